@@ -1,0 +1,2 @@
+//! Bench placeholder: filled by the detect issue.
+fn main() {}

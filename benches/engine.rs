@@ -1,0 +1,2 @@
+//! Bench placeholder: filled by the engine issue.
+fn main() {}

@@ -1,0 +1,2 @@
+//! Bench placeholder: filled by the pathfind issue.
+fn main() {}

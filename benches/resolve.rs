@@ -1,0 +1,2 @@
+//! Bench placeholder: filled by the resolve issue.
+fn main() {}

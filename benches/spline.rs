@@ -1,0 +1,2 @@
+//! Bench placeholder: filled by the spline issue.
+fn main() {}

@@ -1,0 +1,1 @@
+//! gantry-engine: the facade that wires the subsystem crates together.

@@ -1,0 +1,1 @@
+//! gantry-pathfind: filled by its own issue (see docs/ARCHITECTURE.md for the role of this crate).
