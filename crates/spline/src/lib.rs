@@ -1,1 +1,3 @@
-//! gantry-spline: filled by its own issue (see docs/ARCHITECTURE.md for the role of this crate).
+//! gantry-spline: route smoothing strategies, axis time scaling and controller formats (filled by its issue).
+
+pub mod controller;
