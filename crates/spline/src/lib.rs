@@ -1,3 +1,8 @@
-//! gantry-spline: route smoothing strategies, axis time scaling and controller formats (filled by its issue).
+//! gantry-spline (work in progress).
 
 pub mod controller;
+pub mod cubic;
+mod error;
+
+pub use cubic::{parse_points, Boundary, CubicSegment, CubicSpline};
+pub use error::SplineError;

@@ -1,0 +1,364 @@
+//! One-dimensional cubic splines (thesis §2.4.7 "Cubic Spline Interpolation", §3.1.15).
+//!
+//! The spline is found by one O(n) tridiagonal (Thomas) solve for the quadratic coefficients
+//! `c_i = S''(x_i) / 2`; `b` and `d` follow in closed form. The natural boundary (`S'' = 0` at both
+//! ends) is what the thesis and its test plan (§9.1.3) use; the clamped boundary (given end slopes)
+//! exists because a time-parametrised axis must start and stop at rest (see [`crate::axes`]).
+//!
+//! Input that is not sorted by x is sorted first (CSI-T07); the fast path for sorted input does not
+//! allocate anything but the output. The forward sweep keeps its intermediate values in the output
+//! segments themselves, so a 10-point spline costs one small allocation.
+
+use serde::{Deserialize, Serialize};
+
+use crate::SplineError;
+
+/// One polynomial piece `S_i(x) = a + b(x − x0) + c(x − x0)² + d(x − x0)³` for `x ∈ [x0; x1]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CubicSegment {
+    /// Left end of the domain (the knot `x_i`).
+    pub x0: f64,
+    /// Right end of the domain (the knot `x_{i+1}`).
+    pub x1: f64,
+    /// Constant coefficient (equals `y_i`).
+    pub a: f64,
+    /// Linear coefficient (the slope at `x0`).
+    pub b: f64,
+    /// Quadratic coefficient (half the second derivative at `x0`).
+    pub c: f64,
+    /// Cubic coefficient.
+    pub d: f64,
+}
+
+impl CubicSegment {
+    /// Value at `x` (the polynomial is evaluated outside its domain too, which continuity checks use).
+    pub fn value(&self, x: f64) -> f64 {
+        let u = x - self.x0;
+        ((self.d * u + self.c) * u + self.b) * u + self.a
+    }
+
+    /// First derivative at `x`.
+    pub fn first_derivative(&self, x: f64) -> f64 {
+        let u = x - self.x0;
+        (3.0 * self.d * u + 2.0 * self.c) * u + self.b
+    }
+
+    /// Second derivative at `x`.
+    pub fn second_derivative(&self, x: f64) -> f64 {
+        6.0 * self.d * (x - self.x0) + 2.0 * self.c
+    }
+
+    /// Width of the domain, `x1 − x0`.
+    pub fn width(&self) -> f64 {
+        self.x1 - self.x0
+    }
+}
+
+/// End conditions of a cubic spline.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum Boundary {
+    /// `S'' = 0` at both ends: the thesis' natural cubic spline.
+    Natural,
+    /// Given slopes `S'` at the first and last knot (an axis at rest has slope 0).
+    Clamped {
+        /// `S'(x_0)`.
+        start_slope: f64,
+        /// `S'(x_n)`.
+        end_slope: f64,
+    },
+}
+
+/// A cubic spline through points sorted by x: one [`CubicSegment`] per pair of neighbouring points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CubicSpline {
+    segments: Vec<CubicSegment>,
+}
+
+impl CubicSpline {
+    /// Natural cubic spline through `points` (x, y), in any order.
+    ///
+    /// # Errors
+    /// [`SplineError::TooFewPoints`] for fewer than two points, [`SplineError::NonFinitePoint`] for NaN
+    /// or infinite coordinates and [`SplineError::DuplicateX`] (naming both points) when two points
+    /// share an x value.
+    pub fn natural(points: &[(f64, f64)]) -> Result<Self, SplineError> {
+        Self::with_boundary(points, Boundary::Natural)
+    }
+
+    /// Cubic spline through `points` with the given end slopes.
+    ///
+    /// # Errors
+    /// As [`CubicSpline::natural`], plus [`SplineError::NonFiniteSlope`].
+    pub fn clamped(
+        points: &[(f64, f64)],
+        start_slope: f64,
+        end_slope: f64,
+    ) -> Result<Self, SplineError> {
+        Self::with_boundary(
+            points,
+            Boundary::Clamped {
+                start_slope,
+                end_slope,
+            },
+        )
+    }
+
+    /// Cubic spline through `points` with the given end conditions.
+    ///
+    /// # Errors
+    /// See [`CubicSpline::natural`] and [`CubicSpline::clamped`].
+    pub fn with_boundary(points: &[(f64, f64)], boundary: Boundary) -> Result<Self, SplineError> {
+        if points.len() < 2 {
+            return Err(SplineError::TooFewPoints {
+                given: points.len(),
+            });
+        }
+        if let Boundary::Clamped {
+            start_slope,
+            end_slope,
+        } = boundary
+        {
+            if !start_slope.is_finite() || !end_slope.is_finite() {
+                return Err(SplineError::NonFiniteSlope {
+                    start: start_slope,
+                    end: end_slope,
+                });
+            }
+        }
+        let mut sorted = true;
+        for (index, &(x, y)) in points.iter().enumerate() {
+            if !x.is_finite() || !y.is_finite() {
+                return Err(SplineError::NonFinitePoint { index, x, y });
+            }
+            if index > 0 && x <= points[index - 1].0 {
+                sorted = false;
+            }
+        }
+        if sorted {
+            return Ok(Self {
+                segments: solve(points, boundary),
+            });
+        }
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by(|&i, &j| points[i].0.total_cmp(&points[j].0));
+        for pair in order.windows(2) {
+            let (first, second) = (pair[0].min(pair[1]), pair[0].max(pair[1]));
+            if points[first].0 == points[second].0 {
+                return Err(SplineError::DuplicateX {
+                    first,
+                    second,
+                    x: points[first].0,
+                    y_first: points[first].1,
+                    y_second: points[second].1,
+                });
+            }
+        }
+        let ordered: Vec<(f64, f64)> = order.iter().map(|&i| points[i]).collect();
+        Ok(Self {
+            segments: solve(&ordered, boundary),
+        })
+    }
+
+    /// The polynomial pieces, ordered by x.
+    pub fn segments(&self) -> &[CubicSegment] {
+        &self.segments
+    }
+
+    /// Consumes the spline and returns its pieces.
+    pub fn into_segments(self) -> Vec<CubicSegment> {
+        self.segments
+    }
+
+    /// First and last knot.
+    pub fn domain(&self) -> (f64, f64) {
+        // `segments` is never empty: construction requires two points.
+        let first = self.segments.first().map_or(f64::NAN, |s| s.x0);
+        let last = self.segments.last().map_or(f64::NAN, |s| s.x1);
+        (first, last)
+    }
+
+    /// The piece whose domain contains `x` (the left piece at an inner knot).
+    ///
+    /// # Errors
+    /// [`SplineError::OutsideDomain`] when `x` is not inside the knot range (or is NaN).
+    pub fn segment_at(&self, x: f64) -> Result<&CubicSegment, SplineError> {
+        let (start, end) = self.domain();
+        if !(x >= start && x <= end) {
+            return Err(SplineError::OutsideDomain { x, start, end });
+        }
+        let index = self.segments.partition_point(|s| s.x1 < x);
+        self.segments
+            .get(index.min(self.segments.len() - 1))
+            .ok_or(SplineError::OutsideDomain { x, start, end })
+    }
+
+    /// `S(x)`.
+    ///
+    /// # Errors
+    /// [`SplineError::OutsideDomain`] outside the knot range.
+    pub fn value(&self, x: f64) -> Result<f64, SplineError> {
+        self.segment_at(x).map(|s| s.value(x))
+    }
+
+    /// `S'(x)`.
+    ///
+    /// # Errors
+    /// [`SplineError::OutsideDomain`] outside the knot range.
+    pub fn first_derivative(&self, x: f64) -> Result<f64, SplineError> {
+        self.segment_at(x).map(|s| s.first_derivative(x))
+    }
+
+    /// `S''(x)`.
+    ///
+    /// # Errors
+    /// [`SplineError::OutsideDomain`] outside the knot range.
+    pub fn second_derivative(&self, x: f64) -> Result<f64, SplineError> {
+        self.segment_at(x).map(|s| s.second_derivative(x))
+    }
+}
+
+/// Solves the tridiagonal system for sorted, distinct, finite points (`len >= 2`).
+///
+/// Rows, for unknowns `c_0 … c_{n−1}` with `h_i = x_{i+1} − x_i` and `δ_i = (y_{i+1} − y_i)/h_i`:
+/// inner rows `h_{i−1} c_{i−1} + 2(h_{i−1} + h_i) c_i + h_i c_{i+1} = 3(δ_i − δ_{i−1})`; natural ends
+/// `c_0 = 0`, `c_{n−1} = 0`; clamped ends `2h_0 c_0 + h_0 c_1 = 3(δ_0 − s_0)` and
+/// `h_{n−2} c_{n−2} + 2h_{n−2} c_{n−1} = 3(s_n − δ_{n−2})`. Every row is diagonally dominant, so
+/// elimination without pivoting is stable.
+fn solve(points: &[(f64, f64)], boundary: Boundary) -> Vec<CubicSegment> {
+    let n = points.len();
+    let last = n - 1;
+    let h = |i: usize| points[i + 1].0 - points[i].0;
+    let delta = |i: usize| (points[i + 1].1 - points[i].1) / h(i);
+    // Row i as (lower, diagonal, upper, right-hand side).
+    let row = |i: usize| -> (f64, f64, f64, f64) {
+        if i == 0 {
+            match boundary {
+                Boundary::Clamped { start_slope, .. } => {
+                    let h0 = h(0);
+                    (0.0, 2.0 * h0, h0, 3.0 * (delta(0) - start_slope))
+                }
+                _ => (0.0, 1.0, 0.0, 0.0),
+            }
+        } else if i == last {
+            match boundary {
+                Boundary::Clamped { end_slope, .. } => {
+                    let hl = h(last - 1);
+                    (hl, 2.0 * hl, 0.0, 3.0 * (end_slope - delta(last - 1)))
+                }
+                _ => (0.0, 1.0, 0.0, 0.0),
+            }
+        } else {
+            let (hp, hi) = (h(i - 1), h(i));
+            (hp, 2.0 * (hp + hi), hi, 3.0 * (delta(i) - delta(i - 1)))
+        }
+    };
+    // Forward sweep; segment i temporarily holds the modified upper coefficient in `b` and the
+    // modified right-hand side in `c`.
+    let mut segments = Vec::with_capacity(last);
+    let (mut mu, mut z) = (0.0, 0.0);
+    for i in 0..last {
+        let (lo, diag, up, rhs) = row(i);
+        let pivot = diag - lo * mu;
+        mu = up / pivot;
+        z = (rhs - lo * z) / pivot;
+        segments.push(CubicSegment {
+            x0: points[i].0,
+            x1: points[i + 1].0,
+            a: points[i].1,
+            b: mu,
+            c: z,
+            d: 0.0,
+        });
+    }
+    let (lo, diag, _, rhs) = row(last);
+    let mut c_next = (rhs - lo * z) / (diag - lo * mu);
+    // Back substitution, finishing b and d on the way.
+    for (i, segment) in segments.iter_mut().enumerate().rev() {
+        let c = segment.c - segment.b * c_next;
+        let hi = segment.x1 - segment.x0;
+        segment.b = delta(i) - hi * (2.0 * c + c_next) / 3.0;
+        segment.c = c;
+        segment.d = (c_next - c) / (3.0 * hi);
+        c_next = c;
+    }
+    segments
+}
+
+/// Reads points written as `x,y` pairs separated by whitespace, e.g. `"1,5 2,3 3,3"`.
+///
+/// # Errors
+/// [`SplineError::InvalidPoint`] naming the first pair that is not two comma-separated numbers.
+pub fn parse_points(text: &str) -> Result<Vec<(f64, f64)>, SplineError> {
+    text.split_whitespace()
+        .enumerate()
+        .map(|(index, pair)| {
+            let invalid = |reason: &str| SplineError::InvalidPoint {
+                index,
+                text: pair.to_owned(),
+                reason: reason.to_owned(),
+            };
+            let (x, y) = pair
+                .split_once(',')
+                .ok_or_else(|| invalid("expected one comma between x and y"))?;
+            let x: f64 = x.trim().parse().map_err(|_| invalid("x is not a number"))?;
+            let y: f64 = y.trim().parse().map_err(|_| invalid("y is not a number"))?;
+            Ok((x, y))
+        })
+        .collect()
+}
+
+impl std::fmt::Display for CubicSpline {
+    /// The thesis' notation (§9.1.3): one line per piece, highest power first, coefficients rounded
+    /// to 3 decimals and terms that round to zero left out, e.g.
+    /// `S_0(x) = 0.349(x - 1)^3 - 2.349(x - 1) + 5  for x in [1; 2]`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, s) in self.segments.iter().enumerate() {
+            let shift = if s.x0 == 0.0 {
+                "x".to_owned()
+            } else if s.x0 < 0.0 {
+                format!("(x + {})", -s.x0)
+            } else {
+                format!("(x - {})", s.x0)
+            };
+            let mut text = String::new();
+            for (coefficient, power) in [(s.d, "^3"), (s.c, "^2"), (s.b, ""), (s.a, "const")] {
+                let rounded = round3(coefficient);
+                if rounded == 0.0 {
+                    continue;
+                }
+                let magnitude = rounded.abs();
+                let sign = match (text.is_empty(), rounded < 0.0) {
+                    (true, true) => "-",
+                    (true, false) => "",
+                    (false, true) => " - ",
+                    (false, false) => " + ",
+                };
+                text.push_str(sign);
+                if power == "const" {
+                    text.push_str(&format!("{magnitude}"));
+                } else {
+                    if magnitude != 1.0 {
+                        text.push_str(&format!("{magnitude}"));
+                    }
+                    text.push_str(&format!("{shift}{power}"));
+                }
+            }
+            if text.is_empty() {
+                text.push('0');
+            }
+            writeln!(f, "S_{i}(x) = {text}  for x in [{}; {}]", s.x0, s.x1)?;
+        }
+        Ok(())
+    }
+}
+
+/// Rounds to 3 decimals, mapping `-0` to `0`.
+fn round3(value: f64) -> f64 {
+    let rounded = (value * 1000.0).round() / 1000.0;
+    if rounded == 0.0 {
+        0.0
+    } else {
+        rounded
+    }
+}

@@ -1,0 +1,3 @@
+//! The crate's one integration-test binary (one link on a 2-core machine); each module covers one area.
+
+mod csi;
