@@ -1,1 +1,79 @@
-//! gantry-dispatch: filled by its own issue (see docs/ARCHITECTURE.md for the role of this crate).
+//! gantry-dispatch: runs planned moves on motion controllers, asynchronously (thesis §3.1.7 Move
+//! Dispatcher, §3.1.9 Motion Controller, §3.1.14 Move Result).
+//!
+//! The engine plans; this crate executes. A plan ([`DevicePlan`]) is, per device axis, a list of
+//! polynomial segments in the controller format of §2.4.7 ([`InterpolationSegment`]) with start
+//! times. [`Dispatcher::submit`] checks it and returns a [`MoveResult`] at once; the dispatcher
+//! then feeds each [`MotionController`] as its queue drains (without busy waiting), and the result
+//! resolves exactly once — with a [`MoveReport`] or a typed [`MoveError`]. Callers wait, poll
+//! [`status`](MoveResult::status), `.await` it, or update the move (abort, pause, resume with a
+//! [`Replanner`] from the engine). [`Dispatcher::submit_group`] starts the statements of one
+//! request together once every device is configured (§3.1.14 Synchronization), and
+//! [`Dispatcher::subscribe`] streams [`DispatchEvent`]s for live views.
+//!
+//! [`SimulatedController`] stands in for hardware: it executes segments in closed form
+//! (Algorithm 1 of §2.4.7 with an infinitely fine step), faults when a segment breaks `v_max`,
+//! `a_max` or the axis range, and logs what it did. On a [`VirtualClock`] everything is
+//! deterministic and instant; on [`Clock::real_time`] or [`Clock::scaled`] it moves in (sped-up)
+//! real time.
+//!
+//! Device drivers stay free of planning logic (§16.2.5 Generic Algorithms): a controller only
+//! queues, starts, stops and reports; start times become hold segments in the dispatcher.
+//!
+//! # Example
+//!
+//! ```
+//! use gantry_dispatch::{
+//!     AxisKinematics, DeviceKinematics, DevicePlan, Dispatcher, SimConfig, SimulatedController,
+//!     VirtualClock,
+//! };
+//! use gantry_spline::controller::InterpolationSegment;
+//!
+//! let time = VirtualClock::new();
+//! let dispatcher = Dispatcher::new(time.clock())?;
+//! let arm = SimulatedController::new(
+//!     DeviceKinematics::new(vec![AxisKinematics::new("x", [0.0, 1000.0], 400.0, 2000.0)]),
+//!     time.clock(),
+//!     SimConfig { queue_capacity: 2, ..SimConfig::default() },
+//! )?;
+//! dispatcher.add_device("liha/1", arm.clone())?;
+//!
+//! // Accelerate at 1000 mm/s² for 0.4 s (p = 500·t²), cruise at 400 mm/s (= v_max) for 1 s,
+//! // brake symmetrically. Segments are relative to where each one starts.
+//! let accelerate = InterpolationSegment { b: 0.0, c: 500.0, d: 0.0, domain_end: 0.4, step_width: 1.0 };
+//! let cruise = InterpolationSegment { b: 400.0, c: 0.0, d: 0.0, domain_end: 1.0, step_width: 1.0 };
+//! let brake = InterpolationSegment { b: 400.0, c: -500.0, d: 0.0, domain_end: 0.4, step_width: 1.0 };
+//! let plan = DevicePlan::new("liha/1").with_contiguous_axis(0, &[accelerate, cruise, brake]);
+//!
+//! let result = dispatcher.submit(plan)?;
+//! time.run_until_idle();
+//! let report = result.wait()?;
+//! // 80 mm + 400 mm + 80 mm, 1.8 s after the start.
+//! assert!((report.position[0] - 560.0).abs() < 1e-9);
+//! assert!((report.finished - 1.8).abs() < 1e-9);
+//! assert_eq!(arm.log().len(), 3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod clock;
+mod controller;
+mod dispatcher;
+mod error;
+mod evaluator;
+mod event;
+mod plan;
+mod result;
+mod sim;
+
+pub use clock::{Clock, ClockError, VirtualClock};
+pub use controller::{
+    segment_problem, AxisKinematics, ControllerError, ControllerFault, ControllerStatus,
+    DeviceKinematics, FaultKind, MotionController,
+};
+pub use dispatcher::{Dispatcher, DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
+pub use error::{DispatchError, MoveError, UpdateError};
+pub use event::{DispatchEvent, MoveId};
+pub use gantry_spline::controller::InterpolationSegment;
+pub use plan::{AxisPlan, DevicePlan, TimedSegment};
+pub use result::{MoveReport, MoveResult, MoveState, MoveStatus};
+pub use sim::{ExecutedSegment, InjectedFault, SimConfig, SimulatedController};

@@ -1,0 +1,286 @@
+//! The motion-controller seam of thesis §3.1.9: what the dispatcher needs from a device driver.
+//!
+//! A driver reports its kinematics (per axis: range, maximal speed and acceleration) and its
+//! position, accepts per-axis polynomial segments ([`InterpolationSegment`], thesis §2.4.7
+//! "Interpolation Formula") into a queue of limited size, starts them at an instant, can drop
+//! pending segments or stop, and reports faults. It does no planning (§16.2.5 "Generic
+//! Algorithms": no additional logic in device drivers); the dispatcher turns a plan's start times
+//! into hold segments and feeds small queues as they drain.
+
+use gantry_spline::controller::InterpolationSegment;
+use serde::{Deserialize, Serialize};
+
+/// Physical limits of one axis, in the engine's internal units (lengths, seconds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisKinematics {
+    /// Axis name as the engine and the request language use it (`x`, `y`, `z`, …).
+    pub name: String,
+    /// Reachable positions `[min, max]`.
+    pub range: [f64; 2],
+    /// Maximal speed (absolute value).
+    pub v_max: f64,
+    /// Maximal acceleration (absolute value).
+    pub a_max: f64,
+}
+
+impl AxisKinematics {
+    /// An axis named `name` with the given range and limits.
+    pub fn new(name: impl Into<String>, range: [f64; 2], v_max: f64, a_max: f64) -> Self {
+        Self {
+            name: name.into(),
+            range,
+            v_max,
+            a_max,
+        }
+    }
+
+    /// Why these limits cannot describe a real axis, if they cannot.
+    pub fn problem(&self) -> Option<String> {
+        let [lo, hi] = self.range;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Some(format!("range [{lo}, {hi}] must be finite with min <= max"));
+        }
+        if !(self.v_max.is_finite() && self.v_max > 0.0) {
+            return Some(format!("v_max {} must be finite and > 0", self.v_max));
+        }
+        if !(self.a_max.is_finite() && self.a_max > 0.0) {
+            return Some(format!("a_max {} must be finite and > 0", self.a_max));
+        }
+        None
+    }
+}
+
+/// The axes of one device, in the order the controller numbers them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeviceKinematics {
+    /// One entry per axis; the index is the axis number used in plans and controller calls.
+    pub axes: Vec<AxisKinematics>,
+}
+
+impl DeviceKinematics {
+    /// Kinematics from a list of axes.
+    pub fn new(axes: Vec<AxisKinematics>) -> Self {
+        Self { axes }
+    }
+
+    /// Index of the axis called `name`.
+    pub fn axis_index(&self, name: &str) -> Option<usize> {
+        self.axes.iter().position(|a| a.name == name)
+    }
+
+    /// The first axis whose limits are unusable, with the reason.
+    pub fn problem(&self) -> Option<(usize, String)> {
+        self.axes
+            .iter()
+            .enumerate()
+            .find_map(|(i, a)| a.problem().map(|p| (i, p)))
+    }
+}
+
+/// What went wrong inside a controller while it executed segments.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[non_exhaustive]
+pub enum FaultKind {
+    /// The commanded speed exceeded the axis' `v_max`.
+    #[error("speed {peak} exceeds v_max {limit}")]
+    VelocityLimit {
+        /// Largest absolute speed of the offending segment.
+        peak: f64,
+        /// The axis limit.
+        limit: f64,
+    },
+    /// The commanded acceleration exceeded the axis' `a_max` (Algorithm 1: "|accel| is too high").
+    #[error("acceleration {peak} exceeds a_max {limit}")]
+    AccelerationLimit {
+        /// Largest absolute acceleration of the offending segment.
+        peak: f64,
+        /// The axis limit.
+        limit: f64,
+    },
+    /// The commanded position left the axis range.
+    #[error("position {position} leaves the axis range [{}, {}]", range[0], range[1])]
+    OutOfRange {
+        /// The extreme position the segment would reach.
+        position: f64,
+        /// The axis range.
+        range: [f64; 2],
+    },
+    /// A fault injected into a simulated controller.
+    #[error("injected fault: {reason}")]
+    Injected {
+        /// Why the test or demo injected it.
+        reason: String,
+    },
+    /// A fault reported by device hardware.
+    #[error("device fault: {message}")]
+    Device {
+        /// The driver's description.
+        message: String,
+    },
+}
+
+/// A latched controller fault: the device stopped and accepts nothing until [`MotionController::stop`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[error("{kind} at t = {time} s{}", axis.map(|a| format!(" on axis {a}")).unwrap_or_default())]
+pub struct ControllerFault {
+    /// Clock time at which the fault happened.
+    pub time: f64,
+    /// The axis that faulted, when the fault belongs to one axis.
+    pub axis: Option<usize>,
+    /// What happened.
+    pub kind: FaultKind,
+}
+
+/// Errors of controller calls (the call was refused; nothing changed on the device).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControllerError {
+    /// The axis number does not exist on this device.
+    #[error("axis {axis} does not exist; the device has {axes} axes")]
+    UnknownAxis {
+        /// The requested axis number.
+        axis: usize,
+        /// Number of axes of the device.
+        axes: usize,
+    },
+    /// The axis queue holds `capacity` unfinished segments already; wait until one finishes.
+    #[error("queue of axis {axis} is full ({capacity} unfinished segments); queue again after one finishes")]
+    QueueFull {
+        /// The axis.
+        axis: usize,
+        /// The queue capacity.
+        capacity: usize,
+    },
+    /// A segment no controller could execute (non-finite coefficient, non-positive step width, …).
+    #[error("segment for axis {axis} rejected: {reason}")]
+    InvalidSegment {
+        /// The axis.
+        axis: usize,
+        /// What is wrong with the segment.
+        reason: String,
+    },
+    /// An invalid argument other than a segment (a non-finite start instant, …).
+    #[error("invalid controller argument: {reason}")]
+    InvalidArgument {
+        /// What is wrong.
+        reason: String,
+    },
+    /// The controller has a latched fault; call [`MotionController::stop`] to acknowledge it.
+    #[error("controller is faulted ({fault}); stop it to acknowledge the fault")]
+    Faulted {
+        /// The latched fault.
+        fault: ControllerFault,
+    },
+    /// A driver-specific failure.
+    #[error("device error: {message}")]
+    Device {
+        /// The driver's description.
+        message: String,
+    },
+}
+
+/// A snapshot of a controller, taken by [`MotionController::status`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerStatus {
+    /// Position per axis.
+    pub position: Vec<f64>,
+    /// Unfinished segments per axis (the executing one and those waiting behind it).
+    pub unfinished: Vec<usize>,
+    /// The latched fault, if the controller has stopped because of one.
+    pub fault: Option<ControllerFault>,
+    /// The next clock instant at which this status changes by itself (a segment ends, a fault
+    /// happens), so the dispatcher can sleep until then instead of polling. `None` when idle.
+    pub next_change: Option<f64>,
+}
+
+/// A device driver as the dispatcher sees it (thesis §3.1.9).
+///
+/// Times are seconds on the dispatcher's [`Clock`](crate::Clock). Segments queued on an axis run
+/// back to back, each starting where the previous one ended; segments queued while the controller
+/// is stopped wait for [`start`](Self::start), segments queued while it runs start as soon as
+/// their axis is free. A driver for real hardware implements these calls with its own protocol.
+pub trait MotionController: Send {
+    /// Limits of every axis. Read once, when the device is added to a dispatcher.
+    fn kinematics(&self) -> DeviceKinematics;
+
+    /// How many unfinished segments one axis can hold at a time; the dispatcher never queues
+    /// more and refills the queue as segments finish. Unlimited unless overridden.
+    fn queue_capacity(&self) -> usize {
+        usize::MAX
+    }
+
+    /// Current position, queue fill and fault.
+    fn status(&mut self) -> ControllerStatus;
+
+    /// Appends `segment` to the queue of `axis`.
+    fn queue(&mut self, axis: usize, segment: InterpolationSegment) -> Result<(), ControllerError>;
+
+    /// Starts executing the queued segments of all axes at clock instant `at`, so that several
+    /// devices given the same instant move off together (thesis §3.1.14 Synchronization).
+    fn start(&mut self, at: f64) -> Result<(), ControllerError>;
+
+    /// Halts every axis where it is now, drops all queued segments, acknowledges a latched fault
+    /// and returns to the stopped state (segments queued next wait for [`start`](Self::start)).
+    fn stop(&mut self) -> Result<(), ControllerError>;
+
+    /// Drops the segments that have not begun yet; the executing ones finish (thesis §2.4.7: "an
+    /// option to clear already pending polynomials would allow a delayed updating").
+    fn clear_pending(&mut self) -> Result<(), ControllerError>;
+}
+
+impl<C: MotionController + ?Sized> MotionController for Box<C> {
+    fn kinematics(&self) -> DeviceKinematics {
+        (**self).kinematics()
+    }
+    fn queue_capacity(&self) -> usize {
+        (**self).queue_capacity()
+    }
+    fn status(&mut self) -> ControllerStatus {
+        (**self).status()
+    }
+    fn queue(&mut self, axis: usize, segment: InterpolationSegment) -> Result<(), ControllerError> {
+        (**self).queue(axis, segment)
+    }
+    fn start(&mut self, at: f64) -> Result<(), ControllerError> {
+        (**self).start(at)
+    }
+    fn stop(&mut self) -> Result<(), ControllerError> {
+        (**self).stop()
+    }
+    fn clear_pending(&mut self) -> Result<(), ControllerError> {
+        (**self).clear_pending()
+    }
+}
+
+/// Why a segment cannot be executed by any controller, if it cannot (Algorithm 1 requires
+/// `x_inc > 0`; NaN or infinite coefficients would move the axis nowhere sensible).
+pub fn segment_problem(segment: &InterpolationSegment) -> Option<String> {
+    let InterpolationSegment {
+        b,
+        c,
+        d,
+        domain_end,
+        step_width,
+    } = *segment;
+    if !(b.is_finite() && c.is_finite() && d.is_finite()) {
+        return Some(format!(
+            "coefficients b = {b}, c = {c}, d = {d} must be finite"
+        ));
+    }
+    if !(domain_end.is_finite() && domain_end >= 0.0) {
+        return Some(format!("domain end {domain_end} must be finite and >= 0"));
+    }
+    if !(step_width.is_finite() && step_width > 0.0) {
+        return Some(format!("step width {step_width} must be finite and > 0"));
+    }
+    let duration = segment.duration();
+    if !duration.is_finite() {
+        return Some(format!(
+            "duration domain_end / step_width = {duration} s must be finite"
+        ));
+    }
+    if !segment.offset_at(domain_end).is_finite() {
+        return Some("end offset overflows".to_string());
+    }
+    None
+}

@@ -1,0 +1,245 @@
+//! Error types of the dispatcher: refused calls ([`DispatchError`]), how a move ended when it did
+//! not succeed ([`MoveError`]), and refused move updates ([`UpdateError`]).
+//!
+//! They are separate because they reach the caller at different moments: a `DispatchError` at once
+//! from `submit` (nothing was sent to a device), a `MoveError` when the move resolves, an
+//! `UpdateError` from `pause`/`resume`/`abort` (the move carries on as before).
+
+use crate::controller::{ControllerError, ControllerFault};
+
+/// A dispatcher call was refused; nothing was sent to any device.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DispatchError {
+    /// No device of that name was added.
+    #[error("unknown device `{device}`; add it with Dispatcher::add_device first")]
+    UnknownDevice {
+        /// The name asked for.
+        device: String,
+    },
+    /// A device of that name exists already.
+    #[error("device `{device}` was added already; device names must be unique")]
+    DuplicateDevice {
+        /// The name.
+        device: String,
+    },
+    /// The controller reported kinematics no axis can have.
+    #[error("device `{device}` axis {axis}: {reason}")]
+    InvalidKinematics {
+        /// The device.
+        device: String,
+        /// The axis number.
+        axis: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A plan without any segment (nothing to dispatch).
+    #[error("plan for `{device}` has no segments; a move needs at least one")]
+    EmptyPlan {
+        /// The device.
+        device: String,
+    },
+    /// A group without members.
+    #[error("a group needs at least one move")]
+    EmptyGroup,
+    /// One device appears twice in a group.
+    #[error("device `{device}` appears twice in one group; merge its segments into one plan")]
+    DeviceTwiceInGroup {
+        /// The device.
+        device: String,
+    },
+    /// The plan names an axis the device does not have.
+    #[error("device `{device}` has {axes} axes; the plan uses axis {axis}")]
+    UnknownAxis {
+        /// The device.
+        device: String,
+        /// The axis number used by the plan.
+        axis: usize,
+        /// Number of axes of the device.
+        axes: usize,
+    },
+    /// The plan lists one axis twice.
+    #[error("plan for `{device}` lists axis {axis} twice; put all its segments in one list")]
+    DuplicateAxis {
+        /// The device.
+        device: String,
+        /// The axis.
+        axis: usize,
+    },
+    /// A segment no controller could execute.
+    #[error("plan for `{device}` axis {axis} segment {index}: {reason}")]
+    InvalidSegment {
+        /// The device.
+        device: String,
+        /// The axis.
+        axis: usize,
+        /// Index of the segment in the axis list.
+        index: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A segment start time that is negative or not finite.
+    #[error(
+        "plan for `{device}` axis {axis} segment {index}: start {start} must be finite and >= 0"
+    )]
+    InvalidStart {
+        /// The device.
+        device: String,
+        /// The axis.
+        axis: usize,
+        /// Index of the segment.
+        index: usize,
+        /// The rejected start time.
+        start: f64,
+    },
+    /// A segment starts before the previous one on the same axis has ended.
+    #[error("plan for `{device}` axis {axis} segment {index} starts {overlap} s before the previous one ends; sort segments by start and remove overlaps")]
+    OverlappingSegments {
+        /// The device.
+        device: String,
+        /// The axis.
+        axis: usize,
+        /// Index of the late segment.
+        index: usize,
+        /// How much they overlap, in seconds.
+        overlap: f64,
+    },
+    /// A group start instant that is not finite.
+    #[error("group start instant {at} must be finite")]
+    InvalidStartInstant {
+        /// The rejected instant.
+        at: f64,
+    },
+    /// The dispatcher's worker thread could not be started.
+    #[error("cannot start the dispatcher thread: {message}")]
+    WorkerSpawn {
+        /// The operating system's message.
+        message: String,
+    },
+}
+
+/// Why a move ended without reaching its target. Every [`MoveResult`](crate::MoveResult)
+/// resolves exactly once, with a report or one of these.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MoveError {
+    /// [`MoveResult::abort`](crate::MoveResult::abort) stopped the device where it was.
+    #[error("move of `{device}` aborted at t = {time} s")]
+    Aborted {
+        /// The device.
+        device: String,
+        /// Clock time of the abort.
+        time: f64,
+        /// Where the device stopped.
+        position: Vec<f64>,
+    },
+    /// The controller faulted; it stopped at `position`.
+    #[error("controller of `{device}` faulted at t = {time} s")]
+    ControllerFault {
+        /// The device.
+        device: String,
+        /// Clock time of the fault.
+        time: f64,
+        /// Where the device stopped.
+        position: Vec<f64>,
+        /// The controller's report.
+        #[source]
+        fault: ControllerFault,
+    },
+    /// The controller refused a segment or the start.
+    #[error("controller of `{device}` refused the move")]
+    ControllerRejected {
+        /// The device.
+        device: String,
+        /// The controller's answer.
+        #[source]
+        source: ControllerError,
+    },
+    /// [`MoveResult::resume`](crate::MoveResult::resume) could not plan a route on.
+    #[error("move of `{device}` could not be resumed: replanning failed: {reason}")]
+    ReplanFailed {
+        /// The device.
+        device: String,
+        /// The replanner's reason (or what was wrong with its plan).
+        reason: String,
+    },
+    /// The engine stopped the move, e.g. because an object changed and the motion would collide.
+    #[error("move of `{device}` paused by the engine at t = {time} s: {reason}")]
+    PausedByEngine {
+        /// The device.
+        device: String,
+        /// Clock time of the stop.
+        time: f64,
+        /// Where the device stopped.
+        position: Vec<f64>,
+        /// Why the engine stopped it.
+        reason: String,
+    },
+    /// Another device of the same group could not be configured, so the group never started.
+    #[error("move of `{device}` not started: `{failed_device}` in the same group could not be configured")]
+    GroupMemberFailed {
+        /// The device of this move.
+        device: String,
+        /// The device whose configuration failed.
+        failed_device: String,
+    },
+    /// The dispatcher was dropped before the move ended; its device was stopped.
+    #[error("dispatcher shut down before the move of `{device}` ended")]
+    DispatcherStopped {
+        /// The device.
+        device: String,
+    },
+}
+
+/// A move update (`pause`, `resume`, `abort`, `interrupt`) was refused; the move is unchanged.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum UpdateError {
+    /// The move has resolved already.
+    #[error("move of `{device}` has already ended")]
+    Finished {
+        /// The device.
+        device: String,
+    },
+    /// The move is still waiting for its device or group and cannot be paused yet.
+    #[error("move of `{device}` has not started yet; abort it instead of pausing")]
+    NotStarted {
+        /// The device.
+        device: String,
+    },
+    /// `resume` on a move that is not paused.
+    #[error("move of `{device}` is not paused")]
+    NotPaused {
+        /// The device.
+        device: String,
+    },
+    /// `resume` without a replanner given at submit.
+    #[error("move of `{device}` has no replanner; submit it with MoveOrder::with_replanner to resume it")]
+    NoReplanner {
+        /// The device.
+        device: String,
+    },
+    /// Another `resume` of this move is still replanning.
+    #[error("move of `{device}` is being resumed already")]
+    ReplanInProgress {
+        /// The device.
+        device: String,
+    },
+    /// The replanner failed; the move resolved with [`MoveError::ReplanFailed`].
+    #[error("replanning the move of `{device}` failed: {reason}")]
+    ReplanFailed {
+        /// The device.
+        device: String,
+        /// The reason.
+        reason: String,
+    },
+    /// The controller refused to stop or start; the move resolved with a [`MoveError`].
+    #[error("controller of `{device}` refused the update")]
+    Controller {
+        /// The device.
+        device: String,
+        /// The controller's answer.
+        #[source]
+        source: ControllerError,
+    },
+}
