@@ -1,0 +1,543 @@
+//! Loading and validating scene files (TOML; format in `docs/scene-format.md`).
+//!
+//! The file is read into span-carrying raw structs first, so every validation error can name the file,
+//! line, column and key that is wrong, and say how to fix it. Nothing in here panics on any input.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::ops::Range;
+use std::path::Path;
+
+use gantry_units::Axis;
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::{Aabb, AxisLimits, Body, BodyId, Object, Scene};
+
+/// The embedded default scene: a Tecan Freedom EVO 150 style deck (see the comments in the file).
+pub const DEFAULT_SCENE_TOML: &str = include_str!("../scenes/evo150.toml");
+
+/// The embedded default scene, loaded.
+pub fn default_scene() -> Scene {
+    // The embedded file is checked by a unit test; failing here would be a build defect.
+    load_scene_str(DEFAULT_SCENE_TOML, "<default evo150 scene>")
+        .unwrap_or_else(|e| unreachable!("embedded default scene is invalid: {e}"))
+}
+
+/// Why a scene file could not be loaded.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene file {file}: {source}")]
+    Io {
+        /// The path given.
+        file: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML or does not have the scene's shape.
+    #[error("{file}:{line}:{column}: {message}")]
+    Syntax {
+        /// File name as given.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the TOML reader said.
+        message: String,
+    },
+    /// The file parsed but a value is not acceptable.
+    #[error("{file}:{line}:{column}: `{key}`: {problem}")]
+    Invalid {
+        /// File name as given.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// Dotted key path, e.g. `device[2].axes.x.range`.
+        key: String,
+        /// What is wrong and how to fix it.
+        problem: String,
+    },
+}
+
+impl SceneError {
+    /// The line of the offending input, when known.
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            SceneError::Io { .. } => None,
+            SceneError::Syntax { line, .. } | SceneError::Invalid { line, .. } => Some(*line),
+        }
+    }
+}
+
+/// Reads and validates a scene file.
+pub fn load_scene(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    load_scene_str(&text, &file)
+}
+
+/// Parses and validates scene text; `file` is used in error messages only.
+pub fn load_scene_str(text: &str, file: &str) -> Result<Scene, SceneError> {
+    let ctx = Ctx { text, file };
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+        SceneError::Syntax {
+            file: file.to_owned(),
+            line,
+            column,
+            message: e.message().trim_end().to_owned(),
+        }
+    })?;
+    build(&ctx, raw)
+}
+
+struct Ctx<'a> {
+    text: &'a str,
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        problem: impl fmt::Display,
+    ) -> SceneError {
+        let (line, column) = line_col(self.text, span.start);
+        SceneError::Invalid {
+            file: self.file.to_owned(),
+            line,
+            column,
+            key: key.into(),
+            problem: problem.to_string(),
+        }
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    name: Option<String>,
+    deck: Spanned<RawBox>,
+    #[serde(default)]
+    object: Vec<Spanned<RawObject>>,
+    #[serde(default)]
+    device: Vec<Spanned<RawDevice>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBox {
+    min: [f64; 3],
+    max: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    id: Spanned<String>,
+    min: [f64; 3],
+    max: [f64; 3],
+    #[serde(default)]
+    movable: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDevice {
+    id: Spanned<String>,
+    parent: Option<Spanned<String>>,
+    #[serde(default)]
+    mount: [f64; 3],
+    #[serde(rename = "box")]
+    shape: Spanned<RawBox>,
+    clearance: Option<Spanned<f64>>,
+    #[serde(default)]
+    axes: BTreeMap<Spanned<String>, Spanned<RawAxis>>,
+    #[serde(default)]
+    home: BTreeMap<Spanned<String>, Spanned<f64>>,
+    #[serde(default)]
+    gripper: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    range: Spanned<[f64; 2]>,
+    v_max: Spanned<f64>,
+    a_max: Spanned<f64>,
+}
+
+fn check_box(ctx: &Ctx, b: &Spanned<RawBox>, key: &str) -> Result<Aabb, SceneError> {
+    let raw = b.get_ref();
+    let aabb = Aabb {
+        min: raw.min,
+        max: raw.max,
+    };
+    if !aabb.min.iter().chain(&aabb.max).all(|v| v.is_finite()) {
+        return Err(ctx.err(b.span(), key, "every coordinate must be a finite number"));
+    }
+    if let Some(a) = Axis::ALL
+        .into_iter()
+        .find(|a| aabb.min[a.index()] > aabb.max[a.index()])
+    {
+        return Err(ctx.err(
+            b.span(),
+            key,
+            format!(
+                "min {a} = {} is above max {a} = {}; swap them so min <= max",
+                aabb.min[a.index()],
+                aabb.max[a.index()]
+            ),
+        ));
+    }
+    Ok(aabb)
+}
+
+fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
+    let deck = check_box(ctx, &raw.deck, "deck")?;
+
+    let mut objects = Vec::with_capacity(raw.object.len());
+    let mut object_ids: BTreeMap<String, Range<usize>> = BTreeMap::new();
+    for (i, o) in raw.object.iter().enumerate() {
+        let key = format!("object[{i}]");
+        let ro = o.get_ref();
+        let id = ro.id.get_ref().clone();
+        check_id(ctx, &ro.id, &format!("{key}.id"))?;
+        if let Some(first) = object_ids.get(&id) {
+            let (l, _) = line_col(ctx.text, first.start);
+            return Err(ctx.err(
+                ro.id.span(),
+                format!("{key}.id"),
+                format!("duplicate id `{id}` (first defined on line {l}); ids must be unique"),
+            ));
+        }
+        object_ids.insert(id.clone(), ro.id.span());
+        let aabb = check_box(
+            ctx,
+            &Spanned::new(
+                o.span(),
+                RawBox {
+                    min: ro.min,
+                    max: ro.max,
+                },
+            ),
+            &key,
+        )?;
+        objects.push(Object {
+            id,
+            aabb,
+            movable: ro.movable,
+        });
+    }
+
+    // Devices: ids first, so parents can be referenced in any order.
+    let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    for (i, d) in raw.device.iter().enumerate() {
+        let rd = d.get_ref();
+        let id = rd.id.get_ref();
+        check_id(ctx, &rd.id, &format!("device[{i}].id"))?;
+        if let Some(&j) = index.get(id) {
+            let (l, _) = line_col(ctx.text, raw.device[j].get_ref().id.span().start);
+            return Err(ctx.err(
+                rd.id.span(),
+                format!("device[{i}].id"),
+                format!("duplicate id `{id}` (first defined on line {l}); ids must be unique"),
+            ));
+        }
+        if object_ids.contains_key(id) {
+            return Err(ctx.err(rd.id.span(), format!("device[{i}].id"), format!("`{id}` is already the id of an object; devices and objects share one namespace")));
+        }
+        index.insert(id.clone(), i);
+    }
+    let mut parent_of: Vec<Option<usize>> = Vec::with_capacity(raw.device.len());
+    for (i, d) in raw.device.iter().enumerate() {
+        let rd = d.get_ref();
+        parent_of.push(match &rd.parent {
+            None => None,
+            Some(p) => match index.get(p.get_ref()) {
+                Some(&j) => Some(j),
+                None => {
+                    let hint = did_you_mean(p.get_ref(), index.keys().map(String::as_str))
+                        .map(|s| format!("; did you mean `{s}`?"))
+                        .unwrap_or_else(|| "; define that device or remove `parent`".into());
+                    return Err(ctx.err(
+                        p.span(),
+                        format!("device[{i}].parent"),
+                        format!("unknown parent `{}`{hint}", p.get_ref()),
+                    ));
+                }
+            },
+        });
+    }
+    // Parents-first order (and cycle detection) by depth-first walk.
+    let n = raw.device.len();
+    let mut order = Vec::with_capacity(n);
+    let mut mark = vec![0u8; n]; // 0 new, 1 on stack, 2 done
+    for start in 0..n {
+        let mut path = Vec::new();
+        let mut cur = Some(start);
+        while let Some(c) = cur {
+            match mark[c] {
+                2 => break,
+                1 => {
+                    let cycle: Vec<&str> = path
+                        .iter()
+                        .skip_while(|&&p| p != c)
+                        .map(|&p: &usize| raw.device[p].get_ref().id.get_ref().as_str())
+                        .collect();
+                    let rd = raw.device[c].get_ref();
+                    let span = rd.parent.as_ref().map_or(rd.id.span(), |p| p.span());
+                    return Err(ctx.err(
+                        span,
+                        format!("device[{c}].parent"),
+                        format!(
+                            "parent chain forms a cycle ({} -> {}); a device cannot ride on itself",
+                            cycle.join(" -> "),
+                            cycle[0]
+                        ),
+                    ));
+                }
+                _ => {
+                    mark[c] = 1;
+                    path.push(c);
+                    cur = parent_of[c];
+                }
+            }
+        }
+        for &p in path.iter().rev() {
+            mark[p] = 2;
+            order.push(p);
+        }
+    }
+    let mut new_index = vec![0usize; n];
+    for (new, &old) in order.iter().enumerate() {
+        new_index[old] = new;
+    }
+
+    let mut bodies = Vec::with_capacity(n);
+    for &old in &order {
+        let d = &raw.device[old];
+        let rd = d.get_ref();
+        let key = format!("device[{old}]");
+        if !rd.mount.iter().all(|v| v.is_finite()) {
+            return Err(ctx.err(
+                d.span(),
+                format!("{key}.mount"),
+                "every coordinate must be a finite number",
+            ));
+        }
+        let shape = check_box(ctx, &rd.shape, &format!("{key}.box"))?;
+        let clearance = match &rd.clearance {
+            None => 0.0,
+            Some(c) => {
+                let v = *c.get_ref();
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(ctx.err(
+                        c.span(),
+                        format!("{key}.clearance"),
+                        format!("clearance {v} must be a finite number >= 0"),
+                    ));
+                }
+                v
+            }
+        };
+        let mut axes: [Option<AxisLimits>; 3] = [None; 3];
+        for (name, ax) in &rd.axes {
+            let akey = format!("{key}.axes.{}", name.get_ref());
+            let axis: Axis = name
+                .get_ref()
+                .parse()
+                .map_err(|e| ctx.err(name.span(), &akey, e))?;
+            let ra = ax.get_ref();
+            let [lo, hi] = *ra.range.get_ref();
+            if !(lo.is_finite() && hi.is_finite()) {
+                return Err(ctx.err(
+                    ra.range.span(),
+                    format!("{akey}.range"),
+                    "range ends must be finite numbers",
+                ));
+            }
+            if lo > hi {
+                return Err(ctx.err(
+                    ra.range.span(),
+                    format!("{akey}.range"),
+                    format!("range [{lo}, {hi}] is inverted; write it as [min, max]"),
+                ));
+            }
+            if lo == hi {
+                return Err(ctx.err(ra.range.span(), format!("{akey}.range"), format!("range [{lo}, {hi}] is empty; an axis that cannot move should be left out (use `mount` for a fixed offset)")));
+            }
+            for (what, v) in [("v_max", &ra.v_max), ("a_max", &ra.a_max)] {
+                let x = *v.get_ref();
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(ctx.err(
+                        v.span(),
+                        format!("{akey}.{what}"),
+                        format!("{what} = {x} must be a finite number > 0"),
+                    ));
+                }
+            }
+            axes[axis.index()] = Some(AxisLimits {
+                range: [lo, hi],
+                v_max: *ra.v_max.get_ref(),
+                a_max: *ra.a_max.get_ref(),
+            });
+        }
+        let mut home = [0.0; 3];
+        for a in Axis::ALL {
+            if let Some(l) = axes[a.index()] {
+                home[a.index()] = l.range[0];
+            }
+        }
+        for (name, v) in &rd.home {
+            let hkey = format!("{key}.home.{}", name.get_ref());
+            let axis: Axis = name
+                .get_ref()
+                .parse()
+                .map_err(|e| ctx.err(name.span(), &hkey, e))?;
+            let x = *v.get_ref();
+            let Some(l) = axes[axis.index()] else {
+                return Err(ctx.err(
+                    name.span(),
+                    &hkey,
+                    format!(
+                        "`{}` has no own {axis} axis; add `axes.{axis}` or remove this home value",
+                        rd.id.get_ref()
+                    ),
+                ));
+            };
+            if !(x.is_finite() && l.range[0] <= x && x <= l.range[1]) {
+                return Err(ctx.err(
+                    v.span(),
+                    &hkey,
+                    format!(
+                        "home {axis} = {x} is outside the axis range [{}, {}]",
+                        l.range[0], l.range[1]
+                    ),
+                ));
+            }
+            home[axis.index()] = x;
+        }
+        bodies.push(Body {
+            id: rd.id.get_ref().clone(),
+            parent: parent_of[old].map(|p| BodyId(new_index[p] as u32)),
+            mount: rd.mount,
+            shape,
+            clearance,
+            axes,
+            home,
+            gripper: rd.gripper,
+            merged_range: [[0.0; 2]; 3],
+        });
+    }
+
+    let mut scene = Scene {
+        name: raw.name.unwrap_or_else(|| "unnamed scene".into()),
+        deck,
+        objects,
+        bodies,
+    };
+    scene.compute_merged_ranges();
+
+    // Placement at home: inside the deck, no overlaps with objects or unrelated bodies.
+    let state = scene.home_state();
+    let device_span = |b: BodyId| raw.device[order[b.index()]].get_ref().id.span();
+    let device_key = |b: BodyId| format!("device[{}]", order[b.index()]);
+    for b in scene.body_ids() {
+        let body = scene.body(b);
+        let placed = body.shape.translated(scene.absolute_origin(b, &state));
+        if !scene.deck.contains(&placed) {
+            return Err(ctx.err(device_span(b), device_key(b), format!("`{}` at home occupies {} which is not inside the deck {}; change its mount, box or home", body.id, fmt_box(&placed), fmt_box(&scene.deck))));
+        }
+        let vol = scene.volume(b, &state);
+        for o in &scene.objects {
+            if vol.overlaps(&o.aabb) {
+                return Err(ctx.err(device_span(b), device_key(b), format!("`{}` at home (with clearance {}) overlaps object `{}`; change its home or mount", body.id, body.clearance, o.id)));
+            }
+        }
+        for other in scene.body_ids().filter(|o| *o < b) {
+            if !scene.related(b, other) && vol.overlaps(&scene.volume(other, &state)) {
+                return Err(ctx.err(device_span(b), device_key(b), format!("`{}` at home overlaps device `{}` (clearances included); move one of their homes apart", body.id, scene.body(other).id)));
+            }
+        }
+    }
+    Ok(scene)
+}
+
+fn fmt_box(b: &Aabb) -> String {
+    format!(
+        "[{}, {}, {}]..[{}, {}, {}]",
+        b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]
+    )
+}
+
+fn check_id(ctx: &Ctx, id: &Spanned<String>, key: &str) -> Result<(), SceneError> {
+    let s = id.get_ref();
+    let ok = !s.is_empty()
+        && s.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/' || c == '-');
+    if ok {
+        Ok(())
+    } else {
+        Err(ctx.err(id.span(), key, format!("`{s}` is not a valid id: start with a letter, then letters, digits, `_`, `-` or `/`")))
+    }
+}
+
+/// The closest candidate by edit distance, if it is close enough to be a plausible typo.
+pub(crate) fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl Iterator<Item = &'a str>,
+) -> Option<&'a str> {
+    candidates
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|(d, c)| *d <= (c.len().max(word.len()) / 3).max(1))
+        .min()
+        .map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    // Optimal string alignment distance: insertions, deletions, substitutions and swaps of two
+    // neighbouring characters (the commonest typo, `amr` for `arm`) each cost 1.
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let w = b.len() + 1;
+    let mut d = vec![0usize; (a.len() + 1) * w];
+    for i in 0..=a.len() {
+        d[i * w] = i;
+    }
+    for (j, cell) in d.iter_mut().enumerate().take(w) {
+        *cell = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut v = (d[(i - 1) * w + j] + 1)
+                .min(d[i * w + j - 1] + 1)
+                .min(d[(i - 1) * w + j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                v = v.min(d[(i - 2) * w + j - 2] + 1);
+            }
+            d[i * w + j] = v;
+        }
+    }
+    d[a.len() * w + b.len()]
+}
