@@ -1,3 +1,4 @@
 //! The crate's one integration-test binary (one link on a 2-core machine); each module covers one area.
 
+mod cli;
 mod csi;
