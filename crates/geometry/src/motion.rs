@@ -1,0 +1,863 @@
+//! Motion model: a body's motion as per-axis piecewise polynomials of time (thesis §2.3.2 `fm_a`,
+//! §3.1.8 Function Representation, Fig. A.6–A.8).
+//!
+//! The thesis represents moves by linear and quadratic functions and checks their values at the start
+//! and end of a move. Here every axis of a body carries an [`AxisMotion`]: a contiguous list of
+//! [`Segment`]s, each a polynomial of degree ≤ 3 in the local time `τ = t − t0`. Before the first and
+//! after the last segment the value is constant, so a motion is defined for every instant and a parked
+//! body is just a constant. Degree 3 leaves room for jerk-limited profiles; trapezoidal profiles
+//! ([`crate::profile`]) use degree ≤ 2.
+//!
+//! Sub-devices (§2.4.3) compose by addition: a child's absolute motion is its parent's absolute motion
+//! plus its mount plus its own axis motion ([`BodyMotion::compose`], [`absolute_motions`]).
+//!
+//! Dynamic dimensions (§3.2.4 left them out; Fig. A.6): a body's box may change while it moves, e.g. a
+//! gripper opening. [`DimensionMotion`] gives time-dependent offsets of the box corners; detection
+//! solves against them exactly like against positions.
+//!
+//! Every type is plain data with serde derives, so the engine can put motions into its trajectory
+//! report as `{"segments": [{"t0": …, "t1": …, "c": [c0, c1, c2, c3]}]}`.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::{Aabb, Scene};
+
+/// Relative tolerance for position continuity between consecutive segments: the jump allowed is
+/// `CONTINUITY_TOLERANCE * (1 + |left| + |right|)` length units. Segment ends computed by different
+/// formulas differ by rounding; real jumps (teleports) are far larger.
+pub const CONTINUITY_TOLERANCE: f64 = 1e-9;
+
+/// What is wrong with a list of segments given to [`AxisMotion::new`] or [`AxisMotion::push`].
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum MotionError {
+    /// No segment at all.
+    #[error(
+        "an axis motion needs at least one segment; use AxisMotion::constant for a parked axis"
+    )]
+    Empty,
+    /// A time or coefficient is NaN or infinite.
+    #[error("segment {index} has a non-finite time or coefficient; give finite numbers")]
+    NotFinite {
+        /// Index of the segment.
+        index: usize,
+    },
+    /// A segment ends before it starts.
+    #[error("segment {index} ends at {t1} before it starts at {t0}; swap or fix the times")]
+    Reversed {
+        /// Index of the segment.
+        index: usize,
+        /// Its start time.
+        t0: f64,
+        /// Its end time.
+        t1: f64,
+    },
+    /// A segment does not start where the previous one ends.
+    #[error("segment {index} starts at {t0} but the previous one ends at {previous_end}; segments must be contiguous")]
+    Gap {
+        /// Index of the segment.
+        index: usize,
+        /// Its start time.
+        t0: f64,
+        /// End time of the previous segment.
+        previous_end: f64,
+    },
+    /// The position jumps between two segments.
+    #[error("position jumps from {from} to {to} at t = {t} (segment {index}); motions must be continuous")]
+    Jump {
+        /// Index of the segment that starts with the jump.
+        index: usize,
+        /// Time of the jump.
+        t: f64,
+        /// Position at the end of the previous segment.
+        from: f64,
+        /// Position at the start of this segment.
+        to: f64,
+    },
+    /// [`absolute_motions`] got a different number of own motions than the scene has bodies.
+    #[error("got {got} own motions for a scene with {bodies} bodies; give one per body (index = BodyId)")]
+    BodyCount {
+        /// Number of bodies in the scene.
+        bodies: usize,
+        /// Number of motions given.
+        got: usize,
+    },
+}
+
+/// Evaluates `c0 + c1 τ + c2 τ² + c3 τ³` (Horner).
+#[inline]
+pub fn poly_value(c: &[f64; 4], tau: f64) -> f64 {
+    ((c[3] * tau + c[2]) * tau + c[1]) * tau + c[0]
+}
+
+/// First derivative of the cubic with coefficients `c` at `τ`.
+#[inline]
+pub fn poly_velocity(c: &[f64; 4], tau: f64) -> f64 {
+    (3.0 * c[3] * tau + 2.0 * c[2]) * tau + c[1]
+}
+
+/// Second derivative of the cubic with coefficients `c` at `τ`.
+#[inline]
+pub fn poly_acceleration(c: &[f64; 4], tau: f64) -> f64 {
+    6.0 * c[3] * tau + 2.0 * c[2]
+}
+
+/// Re-expresses a cubic given in `τ` around `τ = d` (Taylor shift): returns `c'` with
+/// `p'(σ) = p(σ + d)`. Used to line up segments of different motions on a common local time.
+#[inline]
+pub fn poly_rebased(c: &[f64; 4], d: f64) -> [f64; 4] {
+    if d == 0.0 {
+        return *c;
+    }
+    [
+        poly_value(c, d),
+        poly_velocity(c, d),
+        c[2] + 3.0 * c[3] * d,
+        c[3],
+    ]
+}
+
+/// One polynomial piece of an axis motion, valid for `t0 ≤ t ≤ t1`:
+/// `p(τ) = c[0] + c[1] τ + c[2] τ² + c[3] τ³` with `τ = t − t0` (seconds, length units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    /// Start time (s).
+    pub t0: f64,
+    /// End time (s), `≥ t0`.
+    pub t1: f64,
+    /// Coefficients `[c0, c1, c2, c3]` in the local time `τ = t − t0`.
+    pub c: [f64; 4],
+}
+
+impl Segment {
+    /// A segment with the given times and coefficients.
+    pub fn new(t0: f64, t1: f64, c: [f64; 4]) -> Segment {
+        Segment { t0, t1, c }
+    }
+
+    /// A segment that holds `value` from `t0` to `t1`.
+    pub fn constant(t0: f64, t1: f64, value: f64) -> Segment {
+        Segment::new(t0, t1, [value, 0.0, 0.0, 0.0])
+    }
+
+    /// `t1 − t0`.
+    pub fn duration(&self) -> f64 {
+        self.t1 - self.t0
+    }
+
+    /// Highest power with a non-zero coefficient (0 for a constant).
+    pub fn degree(&self) -> usize {
+        (1..4).rev().find(|&k| self.c[k] != 0.0).unwrap_or(0)
+    }
+
+    /// Position at absolute time `t` (the polynomial is evaluated even outside `[t0, t1]`).
+    pub fn position(&self, t: f64) -> f64 {
+        poly_value(&self.c, t - self.t0)
+    }
+
+    /// Velocity at absolute time `t`.
+    pub fn velocity(&self, t: f64) -> f64 {
+        poly_velocity(&self.c, t - self.t0)
+    }
+
+    /// Acceleration at absolute time `t`.
+    pub fn acceleration(&self, t: f64) -> f64 {
+        poly_acceleration(&self.c, t - self.t0)
+    }
+
+    /// Position at the start.
+    pub fn start_position(&self) -> f64 {
+        self.c[0]
+    }
+
+    /// Position at the end.
+    pub fn end_position(&self) -> f64 {
+        poly_value(&self.c, self.duration())
+    }
+
+    /// The same polynomial with its local time origin moved to `t0` (the validity interval is set to
+    /// `[t0, t1]`): lines segments of different motions up on common breakpoints.
+    pub fn rebased(&self, t0: f64, t1: f64) -> Segment {
+        Segment::new(t0, t1, poly_rebased(&self.c, t0 - self.t0))
+    }
+
+    /// Exact minimum and maximum of the position over `[a, b]` (absolute times, clamped to the
+    /// segment), from the end values and the derivative's roots (closed-form quadratic).
+    pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
+        let ta = (a.max(self.t0) - self.t0).max(0.0);
+        let tb = (b.min(self.t1) - self.t0).max(ta);
+        let mut lo = poly_value(&self.c, ta).min(poly_value(&self.c, tb));
+        let mut hi = poly_value(&self.c, ta).max(poly_value(&self.c, tb));
+        let [r0, r1] = derivative_roots(&self.c);
+        for r in [r0, r1].into_iter().flatten() {
+            if r > ta && r < tb {
+                let v = poly_value(&self.c, r);
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        [lo, hi]
+    }
+
+    fn is_finite(&self) -> bool {
+        self.t0.is_finite() && self.t1.is_finite() && self.c.iter().all(|c| c.is_finite())
+    }
+}
+
+/// Real roots of the derivative `c1 + 2 c2 τ + 3 c3 τ²` in ascending order (closed form, the
+/// cancellation-free variant of the quadratic formula). Both `None` when the derivative has no root or
+/// is identically zero.
+pub fn derivative_roots(c: &[f64; 4]) -> [Option<f64>; 2] {
+    quadratic_roots(3.0 * c[3], 2.0 * c[2], c[1])
+}
+
+/// Real roots of `a τ² + b τ + c` in ascending order (closed form without cancellation). A double root
+/// is reported once; a degenerate linear equation gives one root; an identically zero one none.
+pub fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
+    if a == 0.0 {
+        if b == 0.0 {
+            return [None, None];
+        }
+        return [Some(-c / b), None];
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return [None, None];
+    }
+    if disc == 0.0 {
+        return [Some(-b / (2.0 * a)), None];
+    }
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    if q == 0.0 {
+        // b == 0 and c == 0: double root at 0 (disc would be 0), handled above; keep safe anyway.
+        return [Some(0.0), None];
+    }
+    let (r0, r1) = (q / a, c / q);
+    if r0 <= r1 {
+        [Some(r0), Some(r1)]
+    } else {
+        [Some(r1), Some(r0)]
+    }
+}
+
+/// Where an instant falls relative to an axis motion's segments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Locus {
+    Before,
+    In(usize),
+    After,
+}
+
+/// One axis of a motion: a contiguous, continuous piecewise polynomial of time (degree ≤ 3).
+///
+/// Invariants (checked by [`AxisMotion::new`] and on deserialisation): at least one segment, finite
+/// numbers, `t0 ≤ t1`, each segment starts exactly where the previous ends, and the position does not
+/// jump (within [`CONTINUITY_TOLERANCE`]). Before the first segment the value is the first segment's
+/// start value; after the last, its end value; velocity and acceleration are 0 there.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "AxisMotionData")]
+pub struct AxisMotion {
+    segments: Vec<Segment>,
+}
+
+/// Unchecked serde mirror of [`AxisMotion`].
+#[derive(Deserialize)]
+struct AxisMotionData {
+    segments: Vec<Segment>,
+}
+
+impl TryFrom<AxisMotionData> for AxisMotion {
+    type Error = MotionError;
+    fn try_from(d: AxisMotionData) -> Result<Self, MotionError> {
+        AxisMotion::new(d.segments)
+    }
+}
+
+impl AxisMotion {
+    /// An axis motion from contiguous, continuous segments (see the type's invariants).
+    pub fn new(segments: Vec<Segment>) -> Result<AxisMotion, MotionError> {
+        if segments.is_empty() {
+            return Err(MotionError::Empty);
+        }
+        for (index, s) in segments.iter().enumerate() {
+            check_segment(index, s, index.checked_sub(1).map(|p| &segments[p]))?;
+        }
+        Ok(AxisMotion { segments })
+    }
+
+    /// An axis that holds `value` forever.
+    pub fn constant(value: f64) -> AxisMotion {
+        AxisMotion {
+            segments: vec![Segment::constant(0.0, 0.0, value)],
+        }
+    }
+
+    /// Appends a segment at the end (it must start where the motion ends, at the same position).
+    pub fn push(&mut self, segment: Segment) -> Result<(), MotionError> {
+        let index = self.segments.len();
+        check_segment(index, &segment, self.segments.last())?;
+        self.segments.push(segment);
+        Ok(())
+    }
+
+    /// The segments, in time order.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// Start of the first segment.
+    pub fn start_time(&self) -> f64 {
+        self.first().t0
+    }
+
+    /// End of the last segment; the value is constant afterwards.
+    pub fn end_time(&self) -> f64 {
+        self.last().t1
+    }
+
+    /// Value before the motion starts.
+    pub fn start_position(&self) -> f64 {
+        self.first().start_position()
+    }
+
+    /// Value after the motion ends.
+    pub fn end_position(&self) -> f64 {
+        self.last().end_position()
+    }
+
+    /// True when the value never changes (every coefficient but `c0` is zero, or no segment has
+    /// positive length).
+    pub fn is_constant(&self) -> bool {
+        self.segments
+            .iter()
+            .all(|s| s.duration() == 0.0 || s.c[1..].iter().all(|&c| c == 0.0))
+    }
+
+    fn first(&self) -> &Segment {
+        // Non-empty by construction.
+        &self.segments[0]
+    }
+
+    fn last(&self) -> &Segment {
+        &self.segments[self.segments.len() - 1]
+    }
+
+    fn locate(&self, t: f64) -> Locus {
+        let i = self.segments.partition_point(|s| s.t1 <= t);
+        if i == self.segments.len() {
+            Locus::After
+        } else if t < self.segments[i].t0 {
+            Locus::Before
+        } else {
+            Locus::In(i)
+        }
+    }
+
+    /// Position at time `t`.
+    pub fn position(&self, t: f64) -> f64 {
+        match self.locate(t) {
+            Locus::Before => self.start_position(),
+            Locus::In(i) => self.segments[i].position(t),
+            Locus::After => self.end_position(),
+        }
+    }
+
+    /// Velocity at time `t` (right-sided at segment boundaries; 0 outside the segments).
+    pub fn velocity(&self, t: f64) -> f64 {
+        match self.locate(t) {
+            Locus::In(i) => self.segments[i].velocity(t),
+            _ => 0.0,
+        }
+    }
+
+    /// Acceleration at time `t` (right-sided at segment boundaries; 0 outside the segments).
+    pub fn acceleration(&self, t: f64) -> f64 {
+        match self.locate(t) {
+            Locus::In(i) => self.segments[i].acceleration(t),
+            _ => 0.0,
+        }
+    }
+
+    /// The polynomial in force at `t` and the instant it stops being in force: `(segment, until)`.
+    /// Outside the segments the segment is a constant over the open-ended part (`until` is the first
+    /// segment's start, or `+∞` after the last). Detection walks motions with this.
+    pub fn piece_at(&self, t: f64) -> (Segment, f64) {
+        match self.locate(t) {
+            Locus::Before => {
+                let t0 = self.start_time();
+                (Segment::constant(t, t0, self.start_position()), t0)
+            }
+            Locus::In(i) => (self.segments[i], self.segments[i].t1),
+            Locus::After => (
+                Segment::constant(t, f64::INFINITY, self.end_position()),
+                f64::INFINITY,
+            ),
+        }
+    }
+
+    /// Exact minimum and maximum position over `[a, b]` (`b` may be `+∞`).
+    pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
+        let v = self.position(a);
+        let mut r = [v, v];
+        let i0 = self.segments.partition_point(|s| s.t1 <= a);
+        for s in &self.segments[i0..] {
+            if s.t0 >= b {
+                break;
+            }
+            let [lo, hi] = s.range_on(a, b);
+            r = [r[0].min(lo), r[1].max(hi)];
+        }
+        let e = self.position(b.min(self.end_time().max(a)));
+        [r[0].min(e), r[1].max(e)]
+    }
+
+    /// Exact minimum and maximum position over all time.
+    pub fn range(&self) -> [f64; 2] {
+        self.range_on(self.start_time(), self.end_time())
+    }
+
+    /// The same motion `dt` seconds later.
+    pub fn shifted(&self, dt: f64) -> AxisMotion {
+        AxisMotion {
+            segments: self
+                .segments
+                .iter()
+                .map(|s| Segment::new(s.t0 + dt, s.t1 + dt, s.c))
+                .collect(),
+        }
+    }
+
+    /// The motion with `offset` added to every position (e.g. a mount).
+    pub fn offset(&self, offset: f64) -> AxisMotion {
+        AxisMotion {
+            segments: self
+                .segments
+                .iter()
+                .map(|s| {
+                    let mut c = s.c;
+                    c[0] += offset;
+                    Segment::new(s.t0, s.t1, c)
+                })
+                .collect(),
+        }
+    }
+
+    /// The motion with every position multiplied by `factor` (`-1` mirrors it).
+    pub fn scaled(&self, factor: f64) -> AxisMotion {
+        AxisMotion {
+            segments: self
+                .segments
+                .iter()
+                .map(|s| Segment::new(s.t0, s.t1, s.c.map(|c| c * factor)))
+                .collect(),
+        }
+    }
+
+    /// Pointwise sum `self(t) + other(t)`, with the union of both breakpoints. Composes a child's own
+    /// motion with its parent's (§2.4.3: "all gradients and offsets of the parent's formula can be
+    /// added up").
+    pub fn plus(&self, other: &AxisMotion) -> AxisMotion {
+        self.combine(other, 1.0)
+    }
+
+    /// Pointwise difference `self(t) − other(t)`: the relative motion of two bodies on one axis.
+    pub fn minus(&self, other: &AxisMotion) -> AxisMotion {
+        self.combine(other, -1.0)
+    }
+
+    fn combine(&self, other: &AxisMotion, sign: f64) -> AxisMotion {
+        let mut cuts: Vec<f64> = self
+            .segments
+            .iter()
+            .chain(other.segments.iter())
+            .filter(|s| s.t1 > s.t0)
+            .flat_map(|s| [s.t0, s.t1])
+            .collect();
+        let at = |t: f64| self.position(t) + sign * other.position(t);
+        if cuts.is_empty() {
+            return AxisMotion::constant(at(self.start_time()));
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut segments = Vec::with_capacity(cuts.len().saturating_sub(1).max(1));
+        for w in cuts.windows(2) {
+            let (t0, t1) = (w[0], w[1]);
+            let a = self.piece_at(t0).0.rebased(t0, t1);
+            let b = other.piece_at(t0).0.rebased(t0, t1);
+            let c = std::array::from_fn(|k| a.c[k] + sign * b.c[k]);
+            segments.push(Segment::new(t0, t1, c));
+        }
+        if segments.is_empty() {
+            // A single cut: every segment of positive length collapsed onto one instant cannot happen,
+            // but keep the invariant without panicking.
+            return AxisMotion::constant(at(cuts[0]));
+        }
+        AxisMotion { segments }
+    }
+}
+
+fn check_segment(index: usize, s: &Segment, previous: Option<&Segment>) -> Result<(), MotionError> {
+    if !s.is_finite() {
+        return Err(MotionError::NotFinite { index });
+    }
+    if s.t1 < s.t0 {
+        return Err(MotionError::Reversed {
+            index,
+            t0: s.t0,
+            t1: s.t1,
+        });
+    }
+    if let Some(p) = previous {
+        if s.t0 != p.t1 {
+            return Err(MotionError::Gap {
+                index,
+                t0: s.t0,
+                previous_end: p.t1,
+            });
+        }
+        let (from, to) = (p.end_position(), s.start_position());
+        if (from - to).abs() > CONTINUITY_TOLERANCE * (1.0 + from.abs() + to.abs()) {
+            return Err(MotionError::Jump {
+                index,
+                t: s.t0,
+                from,
+                to,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// How a body's box changes over time (dynamic dimension, Fig. A.6): offsets added to the minimum
+/// and maximum corner of its shape, per axis (index = [`crate::Axis::index`]). Constant zero offsets
+/// mean the static shape.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DimensionMotion {
+    /// Offset of the box's minimum corner, per axis.
+    pub min: [AxisMotion; 3],
+    /// Offset of the box's maximum corner, per axis.
+    pub max: [AxisMotion; 3],
+}
+
+impl DimensionMotion {
+    /// No change: all offsets zero.
+    pub fn none() -> DimensionMotion {
+        DimensionMotion {
+            min: std::array::from_fn(|_| AxisMotion::constant(0.0)),
+            max: std::array::from_fn(|_| AxisMotion::constant(0.0)),
+        }
+    }
+
+    /// The same change `dt` seconds later.
+    pub fn shifted(&self, dt: f64) -> DimensionMotion {
+        DimensionMotion {
+            min: std::array::from_fn(|i| self.min[i].shifted(dt)),
+            max: std::array::from_fn(|i| self.max[i].shifted(dt)),
+        }
+    }
+}
+
+/// A body's motion: per axis (index = [`crate::Axis::index`]) the position of its origin, and
+/// optionally how its box changes.
+///
+/// Used both for a body's *own* axis values (relative to its mount on the parent) and for its
+/// *absolute* origin; [`BodyMotion::compose`] turns the first into the second.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyMotion {
+    /// Position per axis.
+    pub axes: [AxisMotion; 3],
+    /// Time-dependent box corners; `None` keeps the shape fixed (the common case, and faster).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dimension: Option<DimensionMotion>,
+}
+
+impl BodyMotion {
+    /// A body resting at `position` forever.
+    pub fn stationary(position: [f64; 3]) -> BodyMotion {
+        BodyMotion {
+            axes: position.map(AxisMotion::constant),
+            dimension: None,
+        }
+    }
+
+    /// A motion from three axis motions with a fixed shape.
+    pub fn from_axes(axes: [AxisMotion; 3]) -> BodyMotion {
+        BodyMotion {
+            axes,
+            dimension: None,
+        }
+    }
+
+    /// The same motion with a time-dependent box.
+    pub fn with_dimension(mut self, dimension: DimensionMotion) -> BodyMotion {
+        self.dimension = Some(dimension);
+        self
+    }
+
+    /// Position at `t`.
+    pub fn position(&self, t: f64) -> [f64; 3] {
+        std::array::from_fn(|i| self.axes[i].position(t))
+    }
+
+    /// Velocity at `t`.
+    pub fn velocity(&self, t: f64) -> [f64; 3] {
+        std::array::from_fn(|i| self.axes[i].velocity(t))
+    }
+
+    /// Acceleration at `t`.
+    pub fn acceleration(&self, t: f64) -> [f64; 3] {
+        std::array::from_fn(|i| self.axes[i].acceleration(t))
+    }
+
+    /// Earliest segment start over the axes (and dimensions).
+    pub fn start_time(&self) -> f64 {
+        self.all_axes()
+            .map(AxisMotion::start_time)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Latest segment end over the axes (and dimensions); everything is constant afterwards.
+    pub fn end_time(&self) -> f64 {
+        self.all_axes()
+            .map(AxisMotion::end_time)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    fn all_axes(&self) -> impl Iterator<Item = &AxisMotion> {
+        self.axes.iter().chain(
+            self.dimension
+                .iter()
+                .flat_map(|d| d.min.iter().chain(d.max.iter())),
+        )
+    }
+
+    /// The box of a body with this (absolute) motion at `t`: `shape` moved to the origin, corners
+    /// offset by the dimension motion, grown by `clearance` (§2.4.6).
+    pub fn volume_at(&self, shape: &Aabb, clearance: f64, t: f64) -> Aabb {
+        let o = self.position(t);
+        let mut b = shape.translated(o);
+        if let Some(d) = &self.dimension {
+            for i in 0..3 {
+                b.min[i] += d.min[i].position(t);
+                b.max[i] += d.max[i].position(t);
+            }
+        }
+        b.inflated(clearance)
+    }
+
+    /// The same motion `dt` seconds later (e.g. waiting for another arm).
+    pub fn shifted(&self, dt: f64) -> BodyMotion {
+        BodyMotion {
+            axes: std::array::from_fn(|i| self.axes[i].shifted(dt)),
+            dimension: self.dimension.as_ref().map(|d| d.shifted(dt)),
+        }
+    }
+
+    /// The motion moved by a constant `offset`.
+    pub fn offset(&self, offset: [f64; 3]) -> BodyMotion {
+        BodyMotion {
+            axes: std::array::from_fn(|i| self.axes[i].offset(offset[i])),
+            dimension: self.dimension.clone(),
+        }
+    }
+
+    /// A child's absolute motion from its parent's absolute motion (`None` = the deck frame), its
+    /// mount and its own axis motion (§2.4.3). The box changes are the child's own.
+    pub fn compose(parent: Option<&BodyMotion>, mount: [f64; 3], own: &BodyMotion) -> BodyMotion {
+        BodyMotion {
+            axes: std::array::from_fn(|i| match parent {
+                Some(p) => p.axes[i].plus(&own.axes[i]).offset(mount[i]),
+                None => own.axes[i].offset(mount[i]),
+            }),
+            dimension: own.dimension.clone(),
+        }
+    }
+}
+
+/// Absolute motions of every body of `scene` from their own axis motions (index = [`crate::BodyId`]),
+/// in one forward pass (bodies are stored parents-first).
+pub fn absolute_motions(scene: &Scene, own: &[BodyMotion]) -> Result<Vec<BodyMotion>, MotionError> {
+    if own.len() != scene.bodies.len() {
+        return Err(MotionError::BodyCount {
+            bodies: scene.bodies.len(),
+            got: own.len(),
+        });
+    }
+    let mut out: Vec<BodyMotion> = Vec::with_capacity(own.len());
+    for (i, body) in scene.bodies.iter().enumerate() {
+        let parent = body.parent.map(|p| p.index()).filter(|&p| p < i);
+        let m = BodyMotion::compose(parent.map(|p| &out[p]), body.mount, &own[i]);
+        out.push(m);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp() -> AxisMotion {
+        // 0 → 1 accelerating at 2 on [0, 1], cruise at 2 on [1, 2], rest at 3 afterwards.
+        AxisMotion::new(vec![
+            Segment::new(0.0, 1.0, [0.0, 0.0, 1.0, 0.0]),
+            Segment::new(1.0, 2.0, [1.0, 2.0, 0.0, 0.0]),
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn evaluation_is_constant_outside_and_right_sided_at_breaks() {
+        let m = ramp();
+        assert_eq!(m.position(-5.0), 0.0);
+        assert_eq!(m.velocity(-5.0), 0.0);
+        assert_eq!(m.position(0.5), 0.25);
+        assert_eq!(m.velocity(0.5), 1.0);
+        assert_eq!(m.acceleration(0.5), 2.0);
+        assert_eq!(m.velocity(1.0), 2.0);
+        assert_eq!(m.acceleration(1.0), 0.0);
+        assert_eq!(m.position(1.5), 2.0);
+        assert_eq!(m.position(2.0), 3.0);
+        assert_eq!(m.position(10.0), 3.0);
+        assert_eq!(m.velocity(10.0), 0.0);
+    }
+
+    #[test]
+    fn invalid_segments_are_rejected_with_what_is_wrong() {
+        assert_eq!(AxisMotion::new(vec![]), Err(MotionError::Empty));
+        let e = AxisMotion::new(vec![
+            Segment::new(0.0, 1.0, [0.0; 4]),
+            Segment::new(1.5, 2.0, [0.0; 4]),
+        ]);
+        assert!(matches!(e, Err(MotionError::Gap { index: 1, .. })));
+        let e = AxisMotion::new(vec![
+            Segment::new(0.0, 1.0, [0.0, 1.0, 0.0, 0.0]),
+            Segment::new(1.0, 2.0, [0.0; 4]),
+        ]);
+        assert!(matches!(e, Err(MotionError::Jump { index: 1, .. })));
+        let e = AxisMotion::new(vec![Segment::new(1.0, 0.0, [0.0; 4])]);
+        assert!(matches!(e, Err(MotionError::Reversed { .. })));
+        let e = AxisMotion::new(vec![Segment::new(0.0, 1.0, [f64::NAN, 0.0, 0.0, 0.0])]);
+        assert!(matches!(e, Err(MotionError::NotFinite { index: 0 })));
+        let text = "segments = [{ t0 = 0.0, t1 = 1.0, c = [0.0, 1.0, 0.0, 0.0] }, { t0 = 2.0, t1 = 3.0, c = [1.0, 0.0, 0.0, 0.0] }]";
+        assert!(toml::from_str::<AxisMotion>(text).is_err());
+    }
+
+    #[test]
+    fn serde_round_trip_keeps_the_report_shape() {
+        let m = ramp();
+        let text = toml::to_string(&m).unwrap();
+        let value: toml::Value = toml::from_str(&text).unwrap();
+        let first = &value["segments"][0];
+        assert_eq!(first["t0"].as_float(), Some(0.0));
+        assert_eq!(first["t1"].as_float(), Some(1.0));
+        assert_eq!(first["c"][2].as_float(), Some(1.0));
+        assert_eq!(toml::from_str::<AxisMotion>(&text).unwrap(), m);
+    }
+
+    #[test]
+    fn sum_and_difference_agree_with_pointwise_evaluation() {
+        let a = ramp();
+        let b = AxisMotion::new(vec![
+            Segment::new(0.5, 1.7, [4.0, -1.0, 0.3, 0.2]),
+            Segment::new(
+                1.7,
+                3.0,
+                [4.0 - 1.2 + 0.3 * 1.44 + 0.2 * 1.728, 0.0, 0.0, 0.0],
+            ),
+        ])
+        .unwrap();
+        let s = a.plus(&b);
+        let d = a.minus(&b);
+        for k in -10..=40 {
+            let t = k as f64 * 0.1;
+            assert!(
+                (s.position(t) - (a.position(t) + b.position(t))).abs() < 1e-12,
+                "t={t}"
+            );
+            assert!(
+                (d.position(t) - (a.position(t) - b.position(t))).abs() < 1e-12,
+                "t={t}"
+            );
+            assert!(
+                (s.velocity(t) - (a.velocity(t) + b.velocity(t))).abs() < 1e-12,
+                "t={t}"
+            );
+        }
+        assert_eq!(s.start_time(), 0.0);
+        assert_eq!(s.end_time(), 3.0);
+    }
+
+    #[test]
+    fn shift_offset_scale() {
+        let m = ramp();
+        let s = m.shifted(2.0).offset(10.0).scaled(-1.0);
+        for k in 0..50 {
+            let t = k as f64 * 0.1;
+            assert!((s.position(t + 2.0) + (m.position(t) + 10.0)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn range_matches_dense_sampling() {
+        let m = AxisMotion::new(vec![Segment::new(0.0, 2.0, [0.0, 3.0, -4.0, 1.0])]).unwrap();
+        let [lo, hi] = m.range_on(0.0, 2.0);
+        let (mut slo, mut shi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..=200_000 {
+            let v = m.position(k as f64 * 1e-5);
+            slo = slo.min(v);
+            shi = shi.max(v);
+        }
+        assert!(lo <= slo + 1e-12 && (lo - slo).abs() < 1e-8);
+        assert!(hi >= shi - 1e-12 && (hi - shi).abs() < 1e-8);
+    }
+
+    #[test]
+    fn composition_along_a_chain() {
+        use crate::{AxisLimits, Body, BodyId, Scene};
+        let lim = AxisLimits {
+            range: [0.0, 100.0],
+            v_max: 10.0,
+            a_max: 10.0,
+        };
+        let body = |id: &str, parent: Option<BodyId>, mount: [f64; 3]| Body {
+            id: id.into(),
+            parent,
+            mount,
+            shape: Aabb::from_corners([0.0; 3], [1.0; 3]),
+            clearance: 0.0,
+            axes: [Some(lim), Some(lim), Some(lim)],
+            home: [0.0; 3],
+            gripper: false,
+            merged_range: [[0.0; 2]; 3],
+        };
+        let scene = Scene {
+            name: "chain".into(),
+            deck: Aabb::from_corners([0.0; 3], [1000.0; 3]),
+            objects: vec![],
+            bodies: vec![
+                body("arm", None, [10.0, 0.0, 0.0]),
+                body("channel", Some(BodyId(0)), [0.0, 5.0, 50.0]),
+            ],
+        };
+        let arm =
+            BodyMotion::from_axes([ramp(), AxisMotion::constant(1.0), AxisMotion::constant(0.0)]);
+        let channel = BodyMotion::from_axes([
+            AxisMotion::constant(0.0),
+            AxisMotion::constant(2.0),
+            ramp().shifted(0.5).scaled(-1.0),
+        ]);
+        let abs = absolute_motions(&scene, &[arm.clone(), channel.clone()]).unwrap();
+        for k in 0..40 {
+            let t = k as f64 * 0.1;
+            let p = abs[1].position(t);
+            assert!((p[0] - (10.0 + arm.axes[0].position(t))).abs() < 1e-12);
+            assert!((p[1] - 8.0).abs() < 1e-12);
+            assert!((p[2] - (50.0 - ramp().position(t - 0.5))).abs() < 1e-12);
+        }
+        assert!(matches!(
+            absolute_motions(&scene, &[arm]),
+            Err(MotionError::BodyCount { bodies: 2, got: 1 })
+        ));
+    }
+}
