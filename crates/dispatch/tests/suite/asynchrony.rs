@@ -1,0 +1,160 @@
+//! The asynchronous surface: `impl Future` with a stored waker, blocking waits with and without
+//! timeout, and a dispatcher on a (sped-up) real-time clock driven by its worker thread.
+
+use std::future::Future;
+use std::pin::pin;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::task::{Context, Poll, Wake, Waker};
+use std::thread::{self, Thread};
+use std::time::{Duration, Instant};
+
+use gantry_dispatch::{Clock, DevicePlan, Dispatcher, MoveReport, SimConfig, SimulatedController};
+
+use crate::common::{close, rig, seg_t, trapezoid, xyz};
+
+/// Counts wake-ups and unparks the thread that blocks on the future.
+struct CountingWaker {
+    wakes: AtomicUsize,
+    thread: Thread,
+}
+
+impl Wake for CountingWaker {
+    fn wake(self: Arc<Self>) {
+        self.wakes.fetch_add(1, Ordering::SeqCst);
+        self.thread.unpark();
+    }
+}
+
+/// A minimal executor: poll, park until woken, poll again.
+fn block_on<F: Future>(future: F) -> (F::Output, usize) {
+    let waker_state = Arc::new(CountingWaker {
+        wakes: AtomicUsize::new(0),
+        thread: thread::current(),
+    });
+    let waker = Waker::from(Arc::clone(&waker_state));
+    let mut cx = Context::from_waker(&waker);
+    let mut future = pin!(future);
+    let mut polls = 0;
+    loop {
+        polls += 1;
+        if let Poll::Ready(out) = future.as_mut().poll(&mut cx) {
+            return (out, polls);
+        }
+        thread::park_timeout(Duration::from_secs(5));
+    }
+}
+
+#[test]
+fn future_is_woken_when_the_move_resolves() {
+    let r = rig(&[("arm", 2)]);
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(50.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    let waker_state = Arc::new(CountingWaker {
+        wakes: AtomicUsize::new(0),
+        thread: thread::current(),
+    });
+    let waker = Waker::from(Arc::clone(&waker_state));
+    let mut cx = Context::from_waker(&waker);
+    let mut future = pin!(result);
+    // Time stands still: pending, and nobody wakes us.
+    assert!(future.as_mut().poll(&mut cx).is_pending());
+    r.time.advance_to(0.5);
+    assert!(future.as_mut().poll(&mut cx).is_pending());
+    assert_eq!(waker_state.wakes.load(Ordering::SeqCst), 0);
+    // Resolution wakes the stored waker exactly once.
+    r.time.run_until_idle();
+    assert_eq!(waker_state.wakes.load(Ordering::SeqCst), 1);
+    match future.as_mut().poll(&mut cx) {
+        Poll::Ready(Ok(MoveReport { position, .. })) => assert!(close(position[0], 150.0, 1e-9)),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn block_on_a_move_driven_from_another_thread() {
+    let r = rig(&[("arm", 2)]);
+    let result = r
+        .dispatcher
+        .submit(
+            DevicePlan::new("arm").with_contiguous_axis(0, &trapezoid(100.0, 100.0, 500.0, 1.0)),
+        )
+        .expect("submit");
+    let time = r.time.clone();
+    let driver = thread::spawn(move || {
+        thread::sleep(Duration::from_millis(20));
+        time.run_until_idle()
+    });
+    let (outcome, polls) = block_on(result);
+    let end = driver.join().expect("driver");
+    let report = outcome.expect("ok");
+    assert!(close(report.position[0], 200.0, 1e-9));
+    assert_eq!(report.finished, end);
+    assert!(polls >= 2, "the first poll must have been pending");
+}
+
+#[test]
+fn wait_timeout_times_out_while_time_stands_still() {
+    let r = rig(&[("arm", 2)]);
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(50.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    let before = Instant::now();
+    assert!(result.wait_timeout(Duration::from_millis(30)).is_none());
+    assert!(before.elapsed() >= Duration::from_millis(30));
+    assert!(result.try_outcome().is_none());
+    r.time.run_until_idle();
+    assert!(matches!(
+        result.wait_timeout(Duration::from_millis(30)),
+        Some(Ok(_))
+    ));
+    // A blocking wait on another thread returns once this thread drives time.
+    let r = rig(&[("arm", 2)]);
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(50.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    let waiter = thread::spawn(move || result.wait());
+    thread::sleep(Duration::from_millis(10));
+    r.time.run_until_idle();
+    assert!(waiter.join().expect("waiter").is_ok());
+}
+
+#[test]
+fn scaled_real_time_clock_runs_a_fed_plan() {
+    // 40x faster than real time: 1.25 s of motion in about 31 ms of wall time.
+    let clock = Clock::scaled(40.0).expect("clock");
+    let dispatcher = Dispatcher::new(clock.clone()).expect("dispatcher");
+    let sim = SimulatedController::new(
+        xyz(),
+        clock,
+        SimConfig {
+            queue_capacity: 2,
+            initial_position: Some(vec![100.0, 50.0, 20.0]),
+            fault: None,
+        },
+    )
+    .expect("sim");
+    dispatcher.add_device("arm", sim.clone()).expect("add");
+    let segments: Vec<_> = trapezoid(200.0, 400.0, 2000.0, 1.0)
+        .into_iter()
+        .chain(trapezoid(-150.0, 400.0, 2000.0, 2.0))
+        .collect();
+    let wall = Instant::now();
+    let result = dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &segments))
+        .expect("submit");
+    let (outcome, _) = block_on(result);
+    let report = outcome.expect("ok");
+    assert!(wall.elapsed() < Duration::from_secs(5));
+    // Positions are exact whatever the thread timing: each segment ran to its end.
+    assert!(close(report.position[0], 150.0, 1e-9));
+    let log = sim.log();
+    assert_eq!(log.len(), segments.len());
+    assert!(log.iter().all(|e| e.completed));
+    let planned: f64 = segments.iter().map(|s| s.domain_end / s.step_width).sum();
+    assert!(report.finished - report.started >= planned - 1e-9);
+}

@@ -1,0 +1,228 @@
+//! Faults: the simulated controller signals Algorithm 1's error condition at the instant a limit
+//! breaks (checked here against a literal stepping loop of Algorithm 1), the move resolves with a
+//! typed error naming device and time, and the device is usable again afterwards.
+
+use gantry_dispatch::{
+    AxisKinematics, DeviceKinematics, DevicePlan, DispatchEvent, Dispatcher, FaultKind,
+    InjectedFault, InterpolationSegment, MoveError, SimConfig, SimulatedController, VirtualClock,
+};
+
+use crate::common::{close, offset_after, rig, seg_t};
+
+/// Algorithm 1 as printed (§2.4.7), stepping the parameter by `x_inc`, with the speed applied per
+/// step `(pos − oldpos)/Δt` and the acceleration as its change per step. Returns the first time
+/// (seconds into the segment) at which |speed| > v_max or |accel| > a_max.
+fn algorithm1_first_error(
+    s: &InterpolationSegment,
+    x_inc: f64,
+    v_max: f64,
+    a_max: f64,
+) -> Option<f64> {
+    let dt = x_inc / s.step_width;
+    let mut x = 0.0;
+    let mut old_pos = 0.0;
+    let mut old_speed: Option<f64> = None;
+    while x < s.domain_end {
+        x += x_inc;
+        let pos = s.d * x * x * x + s.c * x * x + s.b * x;
+        let speed = (pos - old_pos) / dt;
+        if speed.abs() > v_max {
+            return Some(x / s.step_width);
+        }
+        if let Some(old) = old_speed {
+            if ((speed - old) / dt).abs() > a_max {
+                return Some(x / s.step_width);
+            }
+        }
+        old_pos = pos;
+        old_speed = Some(speed);
+    }
+    None
+}
+
+fn fast_rail() -> (VirtualClock, Dispatcher, SimulatedController) {
+    let time = VirtualClock::new();
+    let dispatcher = Dispatcher::new(time.clock()).expect("dispatcher");
+    let sim = SimulatedController::new(
+        DeviceKinematics::new(vec![AxisKinematics::new(
+            "x",
+            [0.0, 10_000.0],
+            10_000.0,
+            2000.0,
+        )]),
+        time.clock(),
+        SimConfig {
+            queue_capacity: 2,
+            initial_position: Some(vec![500.0]),
+            fault: None,
+        },
+    )
+    .expect("sim");
+    dispatcher.add_device("rail", sim.clone()).expect("add");
+    (time, dispatcher, sim)
+}
+
+#[test]
+fn acceleration_fault_at_the_instant_algorithm1_signals_it() {
+    let (time, dispatcher, sim) = fast_rail();
+    let events = dispatcher.subscribe();
+    // p(t) = 100 t² + 400 t³: a(t) = 200 + 2400 t reaches a_max = 2000 at t = 0.75 (step width 3).
+    let s = seg_t(0.0, 100.0, 400.0, 1.0, 3.0);
+    let stepped = algorithm1_first_error(&s, 3e-5, 10_000.0, 2000.0).expect("algorithm 1 errs");
+    let result = dispatcher
+        .submit(
+            DevicePlan::new("rail").with_contiguous_axis(0, &[seg_t(50.0, 0.0, 0.0, 0.5, 1.0), s]),
+        )
+        .expect("submit");
+    time.run_until_idle();
+    match result.wait() {
+        Err(MoveError::ControllerFault {
+            device,
+            time: t,
+            position,
+            fault,
+        }) => {
+            assert_eq!(device, "rail");
+            // Fault 0.75 s into the second segment, which starts at 0.5 s.
+            assert!(close(t, 1.25, 1e-9), "{t}");
+            assert!(
+                close(t - 0.5, stepped, 2e-5),
+                "closed form {} vs stepped {stepped}",
+                t - 0.5
+            );
+            assert_eq!(fault.time, t);
+            assert_eq!(fault.axis, Some(0));
+            assert!(
+                matches!(fault.kind, FaultKind::AccelerationLimit { limit, .. } if limit == 2000.0)
+            );
+            let expected = 500.0 + 25.0 + offset_after(&s, 0.75);
+            assert!(
+                close(position[0], expected, 1e-6),
+                "{} vs {expected}",
+                position[0]
+            );
+        }
+        other => panic!("expected a controller fault, got {other:?}"),
+    }
+    assert!(events
+        .try_iter()
+        .any(|e| matches!(e, DispatchEvent::Faulted { .. })));
+    let log = sim.log();
+    assert!(!log.last().expect("log").completed);
+    // The fault was acknowledged; the device takes the next move.
+    let next = dispatcher
+        .submit(
+            DevicePlan::new("rail").with_contiguous_axis(0, &[seg_t(-10.0, 0.0, 0.0, 1.0, 1.0)]),
+        )
+        .expect("submit");
+    time.run_until_idle();
+    assert!(next.wait().is_ok());
+}
+
+#[test]
+fn velocity_fault_matches_algorithm1() {
+    let time = VirtualClock::new();
+    let dispatcher = Dispatcher::new(time.clock()).expect("dispatcher");
+    let sim = SimulatedController::new(
+        DeviceKinematics::new(vec![AxisKinematics::new(
+            "x",
+            [0.0, 10_000.0],
+            300.0,
+            5000.0,
+        )]),
+        time.clock(),
+        SimConfig::default(),
+    )
+    .expect("sim");
+    dispatcher.add_device("rail", sim).expect("add");
+    // p(t) = 100 t + 500 t²: v = 100 + 1000 t reaches 300 at t = 0.2.
+    let s = seg_t(100.0, 500.0, 0.0, 0.5, 0.25);
+    let stepped = algorithm1_first_error(&s, 0.25e-5, 300.0, 5000.0).expect("errs");
+    let result = dispatcher
+        .submit(DevicePlan::new("rail").with_contiguous_axis(0, &[s]))
+        .expect("submit");
+    time.run_until_idle();
+    match result.wait() {
+        Err(MoveError::ControllerFault { time: t, fault, .. }) => {
+            assert!(close(t, 0.2, 1e-9), "{t}");
+            assert!(close(t, stepped, 2e-5), "{t} vs {stepped}");
+            assert!(
+                matches!(fault.kind, FaultKind::VelocityLimit { peak, limit }
+                if limit == 300.0 && close(peak, 600.0, 1e-9))
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn leaving_the_axis_range_faults_at_the_crossing() {
+    let r = rig(&[("arm", 2)]);
+    // y starts at 50 and runs at 100 mm/s: it reaches the end of its 300 mm range at 2.5 s.
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(1, &[seg_t(100.0, 0.0, 0.0, 3.0, 1.0)]))
+        .expect("submit");
+    r.time.run_until_idle();
+    match result.wait() {
+        Err(MoveError::ControllerFault {
+            time,
+            position,
+            fault,
+            ..
+        }) => {
+            assert!(close(time, 2.5, 1e-6), "{time}");
+            assert!(close(position[1], 300.0, 1e-4));
+            assert!(
+                matches!(fault.kind, FaultKind::OutOfRange { position, .. } if close(position, 350.0, 1e-9))
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn injected_fault_resolves_with_device_and_time() {
+    let r = rig(&[("left", 2), ("right", 2)]);
+    r.devices[0].inject_fault(InjectedFault {
+        time: 0.7,
+        axis: None,
+        reason: "emergency stop pressed".into(),
+    });
+    let plan =
+        |d: &str| DevicePlan::new(d).with_contiguous_axis(0, &[seg_t(100.0, 0.0, 0.0, 2.0, 1.0)]);
+    let left = r.dispatcher.submit(plan("left")).expect("left");
+    let right = r.dispatcher.submit(plan("right")).expect("right");
+    r.time.run_until_idle();
+    match left.wait() {
+        Err(e @ MoveError::ControllerFault { .. }) => {
+            let MoveError::ControllerFault {
+                ref device,
+                time,
+                ref position,
+                ref fault,
+            } = e
+            else {
+                unreachable!()
+            };
+            assert_eq!(device, "left");
+            assert_eq!(time, 0.7);
+            assert!(close(position[0], 170.0, 1e-9));
+            assert!(
+                matches!(&fault.kind, FaultKind::Injected { reason } if reason == "emergency stop pressed")
+            );
+            let message = format!("{e}: {fault}");
+            assert!(
+                message.contains("left") && message.contains("0.7"),
+                "{message}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // The other device is not affected.
+    assert!(close(
+        right.wait().expect("right ok").position[0],
+        300.0,
+        1e-9
+    ));
+}

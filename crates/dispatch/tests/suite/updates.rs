@@ -1,0 +1,295 @@
+//! Move updates of §3.1.14: abort (stop where it is), pause (stop, keep the target), continue
+//! (replan from the stop position), and the engine's interrupt. Each move resolves once.
+
+use std::sync::{Arc, Mutex};
+
+use gantry_dispatch::{
+    AxisPlan, DevicePlan, DispatchEvent, MoveError, MoveOrder, MoveState, ReplanRequest,
+    UpdateError,
+};
+
+use crate::common::{close, end_offset, offset_after, rig, seg_t, trapezoid};
+
+fn cruise(v: f64, seconds: f64) -> DevicePlan {
+    DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(v, 0.0, 0.0, seconds, 1.0)])
+}
+
+fn terminal_events(events: &[DispatchEvent]) -> usize {
+    events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e,
+                DispatchEvent::Finished { .. }
+                    | DispatchEvent::Failed { .. }
+                    | DispatchEvent::Faulted { .. }
+            )
+        })
+        .count()
+}
+
+#[test]
+fn abort_stops_at_the_current_position_and_resolves_once() {
+    let r = rig(&[("arm", 2)]);
+    let events = r.dispatcher.subscribe();
+    let result = r.dispatcher.submit(cruise(100.0, 3.0)).expect("submit");
+    r.time.advance_to(1.25);
+    result.abort().expect("abort");
+    let stop = 100.0 + 100.0 * 1.25;
+    match result.try_outcome() {
+        Some(Err(MoveError::Aborted {
+            device,
+            time,
+            position,
+        })) => {
+            assert_eq!(device, "arm");
+            assert_eq!(time, 1.25);
+            assert!(close(position[0], stop, 1e-9));
+        }
+        other => panic!("expected aborted, got {other:?}"),
+    }
+    r.time.advance_to(5.0);
+    assert!(
+        close(r.devices[0].position()[0], stop, 1e-9),
+        "device stays where it stopped"
+    );
+    assert!(matches!(result.abort(), Err(UpdateError::Finished { .. })));
+    assert!(matches!(result.pause(), Err(UpdateError::Finished { .. })));
+    assert!(matches!(result.wait(), Err(MoveError::Aborted { .. })));
+    let log = r.devices[0].log();
+    let last = log.last().expect("log");
+    assert!(!last.completed);
+    assert_eq!(last.end_time, 1.25);
+    let got: Vec<_> = events.try_iter().collect();
+    assert_eq!(terminal_events(&got), 1, "{got:?}");
+    // The device is free again.
+    let next = r.dispatcher.submit(cruise(-10.0, 1.0)).expect("next");
+    r.time.run_until_idle();
+    assert!(close(
+        next.wait().expect("ok").position[0],
+        stop - 10.0,
+        1e-9
+    ));
+}
+
+#[test]
+fn abort_of_a_waiting_move_resolves_without_moving() {
+    let r = rig(&[("arm", 2)]);
+    let first = r.dispatcher.submit(cruise(100.0, 1.0)).expect("first");
+    let second = r.dispatcher.submit(cruise(-100.0, 1.0)).expect("second");
+    second.abort().expect("abort waiting");
+    assert!(matches!(
+        second.try_outcome(),
+        Some(Err(MoveError::Aborted { .. }))
+    ));
+    r.time.run_until_idle();
+    assert!(close(first.wait().expect("ok").position[0], 200.0, 1e-9));
+    assert_eq!(r.devices[0].log().len(), 1);
+}
+
+/// A replanner that plans a rest-to-rest trapezoid on x from wherever it is asked to `target`,
+/// and records the requests.
+fn to_target(target: f64, seen: Arc<Mutex<Vec<ReplanRequest>>>) -> MoveOrder {
+    let initial = trapezoid(target - 100.0, 100.0, 400.0, 1.0);
+    MoveOrder::new(DevicePlan::new("arm").with_contiguous_axis(0, &initial)).with_replanner(
+        move |req: &ReplanRequest| {
+            seen.lock().map_err(|e| e.to_string())?.push(req.clone());
+            let rest = trapezoid(target - req.position[0], 100.0, 400.0, 1.0);
+            Ok(DevicePlan::new("arm").with_contiguous_axis(0, &rest).axes)
+        },
+    )
+}
+
+#[test]
+fn pause_then_resume_replans_from_the_stop_position() {
+    let r = rig(&[("arm", 2)]);
+    let seen = Arc::new(Mutex::new(Vec::new()));
+    let result = r
+        .dispatcher
+        .submit(to_target(400.0, Arc::clone(&seen)))
+        .expect("submit");
+    let plan = trapezoid(300.0, 100.0, 400.0, 1.0);
+    // Closed-form position at 1.0 s: 0.25 s of acceleration (12.5 mm), then 0.75 s at 100 mm/s.
+    let stop = 100.0 + 0.5 * 400.0 * 0.25 * 0.25 + 100.0 * 0.75;
+    assert!(close(plan[0].domain_end, 0.25, 1e-12));
+    r.time.advance_to(1.0);
+    result.pause().expect("pause");
+    result.pause().expect("pausing twice is harmless");
+    let s = result.status();
+    assert_eq!(s.state, MoveState::Paused);
+    assert!(close(s.position[0], stop, 1e-9));
+    assert!(close(s.time_done, 1.0, 1e-12));
+    // The device holds while paused, however long.
+    r.time.advance_to(3.0);
+    assert!(close(
+        r.dispatcher.position("arm").expect("pos")[0],
+        stop,
+        1e-9
+    ));
+    assert!(
+        result.try_outcome().is_none(),
+        "a paused move is not resolved"
+    );
+    assert!(matches!(result.resume(), Ok(())));
+    {
+        let seen = seen.lock().expect("seen");
+        assert_eq!(seen.len(), 1);
+        assert!(close(seen[0].position[0], stop, 1e-9));
+        assert_eq!(seen[0].paused_at, 1.0);
+        assert_eq!(seen[0].now, 3.0);
+    }
+    assert!(matches!(
+        result.resume(),
+        Err(UpdateError::NotPaused { .. })
+    ));
+    r.time.run_until_idle();
+    let report = result.wait().expect("reaches the old target");
+    assert!(close(report.position[0], 400.0, 1e-9));
+    assert_eq!(report.started, 0.0);
+    // The new route started at the resume instant from the stop position.
+    let log = r.devices[0].log();
+    let after: Vec<_> = log.iter().filter(|e| e.start_time >= 3.0).collect();
+    assert_eq!(after[0].start_time, 3.0);
+    assert!(close(after[0].start_position, stop, 1e-9));
+    let rest = trapezoid(400.0 - stop, 100.0, 400.0, 1.0);
+    let rest_time: f64 = rest.iter().map(|s| s.domain_end / s.step_width).sum();
+    assert!(close(report.finished, 3.0 + rest_time, 1e-9));
+    let travelled: f64 = rest.iter().map(end_offset).sum();
+    assert!(close(stop + travelled, 400.0, 1e-9));
+}
+
+#[test]
+fn resume_errors_are_typed() {
+    let r = rig(&[("arm", 2)]);
+    // No replanner.
+    let plain = r.dispatcher.submit(cruise(50.0, 2.0)).expect("submit");
+    assert!(matches!(plain.resume(), Err(UpdateError::NotPaused { .. })));
+    r.time.advance_to(0.5);
+    plain.pause().expect("pause");
+    assert!(matches!(
+        plain.resume(),
+        Err(UpdateError::NoReplanner { .. })
+    ));
+    assert!(
+        plain.try_outcome().is_none(),
+        "still paused and resumable by abort"
+    );
+    plain.abort().expect("abort");
+
+    // A replanner that finds no route.
+    let failing = MoveOrder::new(cruise(50.0, 2.0))
+        .with_replanner(|_: &ReplanRequest| Err("target now inside an obstacle".to_string()));
+    let result = r.dispatcher.submit(failing).expect("submit");
+    r.time.advance(std::time::Duration::from_millis(500));
+    result.pause().expect("pause");
+    match result.resume() {
+        Err(UpdateError::ReplanFailed { reason, .. }) => {
+            assert_eq!(reason, "target now inside an obstacle")
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        result.try_outcome(),
+        Some(Err(MoveError::ReplanFailed { reason, .. })) if reason == "target now inside an obstacle"
+    ));
+
+    // A replanner that returns garbage (NaN) is a failed replan, not a panic.
+    let garbage = MoveOrder::new(cruise(50.0, 2.0)).with_replanner(|_: &ReplanRequest| {
+        Ok(vec![AxisPlan {
+            axis: 0,
+            segments: vec![gantry_dispatch::TimedSegment {
+                start: 0.0,
+                segment: seg_t(f64::NAN, 0.0, 0.0, 1.0, 1.0),
+            }],
+        }])
+    });
+    let result = r.dispatcher.submit(garbage).expect("submit");
+    r.time.advance(std::time::Duration::from_millis(500));
+    result.pause().expect("pause");
+    assert!(matches!(
+        result.resume(),
+        Err(UpdateError::ReplanFailed { .. })
+    ));
+    assert!(matches!(result.wait(), Err(MoveError::ReplanFailed { .. })));
+
+    // Pausing a move that waits for its device is refused; aborting it is not.
+    let running = r.dispatcher.submit(cruise(10.0, 1.0)).expect("running");
+    let waiting = r.dispatcher.submit(cruise(10.0, 1.0)).expect("waiting");
+    assert!(matches!(
+        waiting.pause(),
+        Err(UpdateError::NotStarted { .. })
+    ));
+    r.time.run_until_idle();
+    assert!(running.wait().is_ok() && waiting.wait().is_ok());
+}
+
+#[test]
+fn empty_replan_means_already_at_target() {
+    let r = rig(&[("arm", 2)]);
+    let order =
+        MoveOrder::new(cruise(50.0, 2.0)).with_replanner(|_: &ReplanRequest| Ok(Vec::new()));
+    let result = r.dispatcher.submit(order).expect("submit");
+    r.time.advance_to(1.0);
+    result.pause().expect("pause");
+    result.resume().expect("resume");
+    let report = result
+        .wait_timeout(std::time::Duration::ZERO)
+        .expect("resolved")
+        .expect("ok");
+    assert!(close(report.position[0], 150.0, 1e-9));
+}
+
+#[test]
+fn engine_interrupt_resolves_with_its_reason() {
+    let r = rig(&[("arm", 2)]);
+    let result = r.dispatcher.submit(cruise(100.0, 2.0)).expect("submit");
+    r.time.advance_to(0.4);
+    r.dispatcher
+        .interrupt(result.id(), "tip rack moved into the path")
+        .expect("interrupt");
+    match result.wait() {
+        Err(MoveError::PausedByEngine {
+            reason,
+            time,
+            position,
+            ..
+        }) => {
+            assert_eq!(reason, "tip rack moved into the path");
+            assert_eq!(time, 0.4);
+            assert!(close(
+                position[0],
+                100.0 + offset_after(&seg_t(100.0, 0.0, 0.0, 2.0, 1.0), 0.4),
+                1e-9
+            ));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        r.dispatcher.interrupt(result.id(), "again"),
+        Err(UpdateError::Finished { .. })
+    ));
+}
+
+#[test]
+fn dropping_the_dispatcher_stops_devices_and_resolves_moves() {
+    let r = rig(&[("arm", 2)]);
+    let result = r.dispatcher.submit(cruise(100.0, 2.0)).expect("submit");
+    r.time.advance_to(0.5);
+    let crate::common::Rig {
+        time,
+        dispatcher,
+        devices,
+    } = r;
+    drop(dispatcher);
+    assert!(matches!(
+        result.wait(),
+        Err(MoveError::DispatcherStopped { .. })
+    ));
+    time.advance_to(2.0);
+    assert!(close(devices[0].position()[0], 150.0, 1e-9));
+    // Dropping a result does not cancel its move.
+    let r = rig(&[("arm", 2)]);
+    drop(r.dispatcher.submit(cruise(100.0, 1.0)).expect("submit"));
+    r.time.run_until_idle();
+    assert!(close(r.devices[0].position()[0], 200.0, 1e-9));
+}
