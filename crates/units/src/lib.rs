@@ -19,6 +19,7 @@
 
 mod axis;
 mod quantity;
+pub mod suggest;
 mod unit;
 
 pub use axis::{Axis, ParseAxisError};

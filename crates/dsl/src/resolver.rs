@@ -1,0 +1,419 @@
+//! AST → [`MoveRequest`]s: names looked up in a [`Catalogue`], units converted into the internal
+//! unit, relative targets applied to the current position, and every target checked against reach.
+
+use std::ops::Range;
+
+use gantry_units::suggest::did_you_mean;
+use gantry_units::{Acceleration, Axis, Dimension, InternalUnits, Length, Speed, UnitSpec};
+use serde::{Deserialize, Serialize};
+
+use crate::ast::{Command, Group, Ident, Op, Param, Statement};
+use crate::catalogue::{BodyHandle, Catalogue, ObjectHandle};
+use crate::error::{ErrorKind, RequestError};
+
+/// How requests are resolved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ResolveConfig {
+    /// The internal calculation unit: numbers without a unit are in it, and so are all outputs.
+    pub units: InternalUnits,
+    /// Priority of a request that gives none (§2.4.4: bigger = higher; default 0).
+    pub default_priority: i32,
+}
+
+
+/// What a resolved statement asks for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Action {
+    /// Move a body's absolute origin to the given targets (`None` = leave that axis).
+    Move {
+        /// The body addressed.
+        body: BodyHandle,
+        /// Absolute targets per axis x, y, z in the internal unit.
+        targets: [Option<f64>; 3],
+    },
+    /// Attach an object to a gripper.
+    Take {
+        /// The gripper.
+        body: BodyHandle,
+        /// The object.
+        object: ObjectHandle,
+    },
+    /// Release what the gripper holds (or the named object).
+    Free {
+        /// The gripper.
+        body: BodyHandle,
+        /// The object, if named.
+        object: Option<ObjectHandle>,
+    },
+    /// Action-oriented transfer (§3.1.16): bring `object` to `destination`; the engine picks the device.
+    Transfer {
+        /// What to carry.
+        object: ObjectHandle,
+        /// Where to put it.
+        destination: ObjectHandle,
+    },
+}
+
+/// One resolved statement of a request group.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MoveRequest {
+    /// What to do.
+    pub action: Action,
+    /// Speed limit (internal length unit per second), if given.
+    pub speed: Option<f64>,
+    /// Acceleration limit (internal length unit per second²), if given.
+    pub accel: Option<f64>,
+    /// Move priority (§2.4.4).
+    pub priority: i32,
+    /// Byte span of the statement in the request text.
+    pub span: Range<usize>,
+}
+
+/// Resolves every statement of a group; `text` is the request text the spans refer to.
+pub fn resolve(
+    group: &Group,
+    text: &str,
+    catalogue: &impl Catalogue,
+    config: &ResolveConfig,
+) -> Result<Vec<MoveRequest>, RequestError> {
+    group
+        .statements
+        .iter()
+        .map(|s| {
+            Resolver {
+                text,
+                catalogue,
+                config,
+            }
+            .statement(s)
+        })
+        .collect()
+}
+
+struct Resolver<'a, C> {
+    text: &'a str,
+    catalogue: &'a C,
+    config: &'a ResolveConfig,
+}
+
+/// `name_index` and `name/index` name the same thing (`dev_3` = `dev/3`).
+fn alias(name: &str) -> Option<String> {
+    let (sep, other) = if let Some(i) = name.rfind('/') {
+        (i, '_')
+    } else {
+        (name.rfind('_')?, '/')
+    };
+    let (head, idx) = (&name[..sep], &name[sep + 1..]);
+    (!head.is_empty() && !idx.is_empty() && idx.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| format!("{head}{other}{idx}"))
+}
+
+impl<C: Catalogue> Resolver<'_, C> {
+    fn err(&self, kind: ErrorKind, span: Range<usize>) -> RequestError {
+        RequestError::new(kind, span, self.text)
+    }
+
+    fn body(&self, id: &Ident) -> Result<BodyHandle, RequestError> {
+        if let Some(b) = self.catalogue.body(&id.name) {
+            return Ok(b);
+        }
+        if let Some(b) = alias(&id.name).and_then(|a| self.catalogue.body(&a)) {
+            return Ok(b);
+        }
+        let names = self.catalogue.body_names();
+        let suggestion =
+            did_you_mean(&id.name, names.iter().map(String::as_str)).map(str::to_owned);
+        Err(self.err(
+            ErrorKind::UnknownBody {
+                name: id.name.clone(),
+                suggestion,
+            },
+            id.span.clone(),
+        ))
+    }
+
+    fn object(&self, id: &Ident) -> Result<ObjectHandle, RequestError> {
+        if let Some(o) = self.catalogue.object(&id.name) {
+            return Ok(o);
+        }
+        if let Some(o) = alias(&id.name).and_then(|a| self.catalogue.object(&a)) {
+            return Ok(o);
+        }
+        let names = self.catalogue.object_names();
+        let suggestion =
+            did_you_mean(&id.name, names.iter().map(String::as_str)).map(str::to_owned);
+        Err(self.err(
+            ErrorKind::UnknownObject {
+                name: id.name.clone(),
+                suggestion,
+            },
+            id.span.clone(),
+        ))
+    }
+
+    fn statement(&self, s: &Statement) -> Result<MoveRequest, RequestError> {
+        let mut speed = None;
+        let mut accel = None;
+        let mut priority = None;
+        let mut axis_params: Vec<(Axis, &Param)> = Vec::with_capacity(3);
+        for p in &s.params {
+            let dup = || {
+                self.err(
+                    ErrorKind::Duplicate {
+                        name: p.name.clone(),
+                    },
+                    p.name_span.clone(),
+                )
+            };
+            match p.name.as_str() {
+                "speed" | "accel" | "priority" if p.op != Op::Set => {
+                    return Err(self.err(
+                        ErrorKind::RelativeKeyword {
+                            name: p.name.clone(),
+                        },
+                        p.span.clone(),
+                    ))
+                }
+                "speed" => {
+                    if speed.is_some() {
+                        return Err(dup());
+                    }
+                    let v = self.quantity(p, Dimension::Speed)?;
+                    speed = Some(self.positive(p, v)?);
+                }
+                "accel" => {
+                    if accel.is_some() {
+                        return Err(dup());
+                    }
+                    let v = self.quantity(p, Dimension::Acceleration)?;
+                    accel = Some(self.positive(p, v)?);
+                }
+                "priority" => {
+                    if priority.is_some() {
+                        return Err(dup());
+                    }
+                    let fits = p.value.fract() == 0.0 && p.value.abs() <= i32::MAX as f64;
+                    if !fits || p.unit.is_some() {
+                        return Err(self.err(
+                            ErrorKind::BadPriority {
+                                text: self.text[p.value_span.start..p.span.end].to_owned(),
+                            },
+                            p.value_span.start..p.span.end,
+                        ));
+                    }
+                    priority = Some(p.value as i32);
+                }
+                name => {
+                    let axis = name.parse::<Axis>().ok();
+                    if let Some(a) = axis {
+                        if axis_params.iter().any(|(b, _)| *b == a) {
+                            return Err(dup());
+                        }
+                    }
+                    // Unknown names are reported against the body below, once it is known.
+                    axis_params.push((axis.unwrap_or(Axis::X), p));
+                }
+            }
+        }
+        let priority = priority.unwrap_or(self.config.default_priority);
+        let action = match s.command {
+            Command::Move if s.transfer => {
+                let object = self.object(&s.target)?;
+                let second = s.second.as_ref().ok_or_else(|| {
+                    self.err(
+                        ErrorKind::Expected {
+                            expected: "a destination object after `,`",
+                            found: "end of input".into(),
+                        },
+                        s.span.end..s.span.end,
+                    )
+                })?;
+                let destination = self.object(second)?;
+                if let Some((_, p)) = axis_params.first() {
+                    return Err(self.err(
+                        ErrorKind::Expected {
+                            expected: "`;` or end of input after a transfer",
+                            found: format!("`{}`", &self.text[p.span.clone()]),
+                        },
+                        p.span.clone(),
+                    ));
+                }
+                Action::Transfer {
+                    object,
+                    destination,
+                }
+            }
+            Command::Move => {
+                let body = self.body(&s.target)?;
+                if axis_params.is_empty() {
+                    return Err(self.err(
+                        ErrorKind::NoParameters {
+                            body: s.target.name.clone(),
+                        },
+                        s.span.clone(),
+                    ));
+                }
+                Action::Move {
+                    body,
+                    targets: self.targets(body, &s.target.name, &axis_params)?,
+                }
+            }
+            Command::Take | Command::Free => {
+                let body = self.body(&s.target)?;
+                if !self.catalogue.is_gripper(body) {
+                    return Err(self.err(
+                        ErrorKind::NotAGripper {
+                            body: s.target.name.clone(),
+                        },
+                        s.target.span.clone(),
+                    ));
+                }
+                if let Some((_, p)) = axis_params.first() {
+                    return Err(self.err(
+                        ErrorKind::Expected {
+                            expected: "only speed=, accel= or priority= after take/free",
+                            found: format!("`{}`", &self.text[p.span.clone()]),
+                        },
+                        p.span.clone(),
+                    ));
+                }
+                let object = s.second.as_ref().map(|o| self.object(o)).transpose()?;
+                if s.command == Command::Take {
+                    let (Some(object), Some(id)) = (object, s.second.as_ref()) else {
+                        return Err(self.err(
+                            ErrorKind::Expected {
+                                expected: "the object to take",
+                                found: "end of input".into(),
+                            },
+                            s.span.end..s.span.end,
+                        ));
+                    };
+                    if !self.catalogue.is_movable(object) {
+                        return Err(self.err(
+                            ErrorKind::NotMovable {
+                                object: id.name.clone(),
+                            },
+                            id.span.clone(),
+                        ));
+                    }
+                    Action::Take { body, object }
+                } else {
+                    Action::Free { body, object }
+                }
+            }
+        };
+        Ok(MoveRequest {
+            action,
+            speed,
+            accel,
+            priority,
+            span: s.span.clone(),
+        })
+    }
+
+    fn targets(
+        &self,
+        body: BodyHandle,
+        name: &str,
+        params: &[(Axis, &Param)],
+    ) -> Result<[Option<f64>; 3], RequestError> {
+        let movable = self.catalogue.movable_axes(body);
+        let position = self.catalogue.position(body);
+        let mut targets = [None; 3];
+        for (axis, p) in params {
+            let known = p.name.parse::<Axis>().is_ok();
+            if !known || !movable[axis.index()] {
+                let list: Vec<&str> = Axis::ALL
+                    .into_iter()
+                    .filter(|a| movable[a.index()])
+                    .map(Axis::name)
+                    .collect();
+                return Err(self.err(
+                    ErrorKind::UnknownAxis {
+                        axis: p.name.clone(),
+                        body: name.to_owned(),
+                        movable: if list.is_empty() {
+                            "no axis".into()
+                        } else {
+                            list.join(", ")
+                        },
+                    },
+                    p.name_span.clone(),
+                ));
+            }
+            let v = self.quantity(p, Dimension::Length)?;
+            let current = position[axis.index()];
+            let target = match p.op {
+                Op::Set => v,
+                Op::Add => current + v,
+                Op::Sub => current - v,
+            };
+            let [min, max] = self.catalogue.reach(body, *axis);
+            // A tolerance of a few ulps keeps round-trips like `x=1cm` on a reach end of 10 mm valid.
+            let tol = 1e-9 * (1.0 + min.abs().max(max.abs()));
+            if !target.is_finite() || target < min - tol || target > max + tol {
+                return Err(self.err(
+                    ErrorKind::OutOfReach {
+                        body: name.to_owned(),
+                        axis: axis.name().to_owned(),
+                        value: target,
+                        min,
+                        max,
+                    },
+                    p.span.clone(),
+                ));
+            }
+            targets[axis.index()] = Some(target.clamp(min, max));
+        }
+        Ok(targets)
+    }
+
+    /// The parameter's value in internal units, checking its unit's dimension.
+    fn quantity(&self, p: &Param, expected: Dimension) -> Result<f64, RequestError> {
+        let units = self.config.units;
+        let Some((unit, span)) = &p.unit else {
+            return Ok(p.value);
+        };
+        let v = match (expected, unit) {
+            (Dimension::Length, UnitSpec::Length(u)) => units.length(Length::new(p.value, *u)),
+            (Dimension::Speed, UnitSpec::Speed(u)) => units.speed(Speed::new(p.value, *u)),
+            (Dimension::Acceleration, UnitSpec::Acceleration(u)) => {
+                units.acceleration(Acceleration::new(p.value, *u))
+            }
+            _ => {
+                return Err(self.err(
+                    ErrorKind::WrongDimension {
+                        param: p.name.clone(),
+                        expected,
+                        found: unit.dimension(),
+                        unit: self.text[span.clone()].to_owned(),
+                    },
+                    p.value_span.start..span.end,
+                ))
+            }
+        };
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(
+                ErrorKind::NumberOutOfRange {
+                    text: self.text[p.value_span.start..span.end].to_owned(),
+                },
+                p.value_span.start..span.end,
+            ))
+        }
+    }
+
+    fn positive(&self, p: &Param, v: f64) -> Result<f64, RequestError> {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                ErrorKind::NotPositive {
+                    name: p.name.clone(),
+                },
+                p.span.clone(),
+            ))
+        }
+    }
+}
