@@ -1,0 +1,70 @@
+//! Errors of detection: wrong ids, windows or boxes, each saying how to fix the call.
+
+use gantry_geometry::{BodyId, ObjectId};
+use thiserror::Error;
+
+/// What is wrong with a detection request or update.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum DetectError {
+    /// A body id outside the scene.
+    #[error("body {body:?} does not exist; the scene has {bodies} bodies")]
+    UnknownBody {
+        /// The id given.
+        body: BodyId,
+        /// Number of bodies.
+        bodies: usize,
+    },
+    /// An object id outside the scene.
+    #[error("object {object:?} does not exist; the scene has {objects} objects")]
+    UnknownObject {
+        /// The id given.
+        object: ObjectId,
+        /// Number of objects.
+        objects: usize,
+    },
+    /// A proposed motion for a body that is neither the addressed body nor one of its ancestors.
+    #[error("motion given for body {moving:?}, which is not {body:?} or one of its ancestors; propose motions only along the addressed body's chain")]
+    NotInChain {
+        /// The addressed body.
+        body: BodyId,
+        /// The body whose motion was given.
+        moving: BodyId,
+    },
+    /// The same body got two proposed motions.
+    #[error("body {body:?} got two proposed motions; give one")]
+    DuplicateMotion {
+        /// The body.
+        body: BodyId,
+    },
+    /// The window is empty, reversed or not a number.
+    #[error("window [{start}, {end}] is invalid; the start must be finite and not after the end")]
+    InvalidWindow {
+        /// Its start.
+        start: f64,
+        /// Its end.
+        end: f64,
+    },
+    /// A box with non-finite coordinates or `min > max`.
+    #[error("box of {what} is invalid (non-finite or min > max); give finite corners with min <= max")]
+    InvalidBox {
+        /// Which box (object or body identifier).
+        what: String,
+    },
+    /// A body stored before its parent (bodies must be parents-first).
+    #[error("body {body:?} comes before its parent {parent:?}; store bodies parents-first")]
+    BodyOrder {
+        /// The body.
+        body: BodyId,
+        /// Its parent.
+        parent: BodyId,
+    },
+    /// A state with the wrong number of bodies.
+    #[error("state has {got} bodies, the scene {bodies}; give one entry per body")]
+    StateSize {
+        /// Bodies in the scene.
+        bodies: usize,
+        /// Entries in the state.
+        got: usize,
+    },
+}

@@ -1,0 +1,256 @@
+//! Exact per-axis interval solving: the open set of times at which a piecewise cubic of time lies
+//! strictly inside a band `lo < f(t) < hi` (thesis §2.3.2: evaluate the move functions `fm_a` of both
+//! bodies "to determine whether they have an intersecting solution space, and if so, at which tΔ").
+//!
+//! Two boxes overlap on an axis exactly when the relative motion of their origins lies strictly inside
+//! a band given by their extents. Each polynomial piece is split at the roots of its derivative (a
+//! closed-form quadratic) into monotone parts; on a monotone part the band is entered and left at most
+//! once, and whether it is entered at all follows from the values at the part's two ends — the sign
+//! test of Algorithm 2, which is exact on a monotone part. Crossing times come in closed form for
+//! degree ≤ 2 and from safeguarded Newton iteration to machine precision for degree 3. No sampling.
+
+use gantry_geometry::motion::{derivative_roots, poly_rebased, poly_value, poly_velocity, quadratic_roots, AxisMotion};
+
+/// An open time interval `(start, end)`; `end` may be `+∞`.
+pub(crate) type Interval = (f64, f64);
+
+/// A relative axis function `a(t) − b(t)`, evaluated piece by piece without building it.
+#[derive(Clone, Copy)]
+pub(crate) struct Relative<'a> {
+    pub a: &'a AxisMotion,
+    pub b: Option<&'a AxisMotion>,
+}
+
+impl Relative<'_> {
+    /// Coefficients of `a − b` in `τ = t' − t` for the piece starting at `t`, and where it ends.
+    #[inline]
+    fn piece(&self, t: f64) -> ([f64; 4], f64) {
+        let (sa, ua) = self.a.piece_at(t);
+        let ca = poly_rebased(&sa.c, t - sa.t0);
+        match self.b {
+            None => (ca, ua),
+            Some(b) => {
+                let (sb, ub) = b.piece_at(t);
+                let cb = poly_rebased(&sb.c, t - sb.t0);
+                (
+                    [ca[0] - cb[0], ca[1] - cb[1], ca[2] - cb[2], ca[3] - cb[3]],
+                    ua.min(ub),
+                )
+            }
+        }
+    }
+}
+
+/// Appends to `out` the open sub-intervals of `within` on which `lo < f(t) < hi`, in time order,
+/// merging intervals that touch. `lo` may be `−∞`, `hi` `+∞`.
+pub(crate) fn band(f: Relative<'_>, lo: f64, hi: f64, within: Interval, out: &mut Vec<Interval>) {
+    let (s, e) = within;
+    let mut t = s;
+    while t < e {
+        let (c, until) = f.piece(t);
+        let u = until.min(e);
+        band_piece(&c, lo, hi, t, u, out);
+        if u <= t {
+            break;
+        }
+        t = u;
+    }
+}
+
+#[inline]
+fn push(out: &mut Vec<Interval>, a: f64, b: f64) {
+    if a >= b {
+        return;
+    }
+    if let Some(last) = out.last_mut() {
+        if last.1 >= a {
+            last.1 = last.1.max(b);
+            return;
+        }
+    }
+    out.push((a, b));
+}
+
+/// One polynomial piece on `[t, u]` (local time `τ ∈ [0, u − t]`).
+#[inline]
+fn band_piece(c: &[f64; 4], lo: f64, hi: f64, t: f64, u: f64, out: &mut Vec<Interval>) {
+    let len = u - t;
+    let constant = c[1] == 0.0 && c[2] == 0.0 && c[3] == 0.0;
+    if constant || !len.is_finite() {
+        // Beyond every breakpoint both motions are constant, so an infinite piece is constant.
+        if lo < c[0] && c[0] < hi {
+            push(out, t, u);
+        }
+        return;
+    }
+    // Split at the derivative's roots inside (0, len): at most three monotone parts.
+    let mut cuts = [0.0, len, len, len];
+    let mut n = 1;
+    if c[2] != 0.0 || c[3] != 0.0 {
+        for r in derivative_roots(c).into_iter().flatten() {
+            if r > cuts[n - 1] && r < len {
+                cuts[n] = r;
+                n += 1;
+            }
+        }
+    }
+    cuts[n] = len;
+    let mut q0 = c[0];
+    for k in 0..n {
+        let (u0, u1) = (cuts[k], cuts[k + 1]);
+        let q1 = poly_value(c, u1);
+        monotone_part(c, lo, hi, (u0, u1), (q0, q1), (t, u), out);
+        q0 = q1;
+    }
+}
+
+/// Band entry and exit on a monotone part `[u0, u1]` (local time) with end values `q0`, `q1`, of the
+/// piece `[t, u]` (absolute time; its end is passed so that adjacent pieces meet exactly).
+#[inline]
+fn monotone_part(
+    c: &[f64; 4],
+    lo: f64,
+    hi: f64,
+    (u0, u1): (f64, f64),
+    (q0, q1): (f64, f64),
+    (t, u): (f64, f64),
+    out: &mut Vec<Interval>,
+) {
+    // Sign test (Algorithm 2), exact because the part is monotone.
+    let (qmin, qmax) = if q0 <= q1 { (q0, q1) } else { (q1, q0) };
+    if qmax <= lo || qmin >= hi {
+        return;
+    }
+    let (enter, exit) = if q0 <= q1 {
+        let enter = if q0 > lo { u0 } else { root(c, lo, u0, u1, q0, q1) };
+        let exit = if q1 < hi { u1 } else { root(c, hi, u0, u1, q0, q1) };
+        (enter, exit)
+    } else {
+        let enter = if q0 < hi { u0 } else { root(c, hi, u0, u1, q0, q1) };
+        let exit = if q1 > lo { u1 } else { root(c, lo, u0, u1, q0, q1) };
+        (enter, exit)
+    };
+    let len = u - t;
+    let at = |tau: f64| if tau >= len { u } else { t + tau };
+    push(out, at(enter), at(exit));
+}
+
+/// The `τ ∈ [u0, u1]` where the monotone polynomial crosses `level` (`q0`, `q1` are its end values,
+/// bracketing `level`).
+fn root(c: &[f64; 4], level: f64, u0: f64, u1: f64, q0: f64, q1: f64) -> f64 {
+    if q0 == level {
+        return u0;
+    }
+    if q1 == level {
+        return u1;
+    }
+    let clamp = |x: f64| x.clamp(u0, u1);
+    if c[3] == 0.0 {
+        if c[2] == 0.0 {
+            return clamp((level - c[0]) / c[1]);
+        }
+        // Closed form; pick the root inside the bracket (the other lies outside a monotone part).
+        let mid = 0.5 * (u0 + u1);
+        let best = quadratic_roots(c[2], c[1], c[0] - level)
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| (a - mid).abs().total_cmp(&(b - mid).abs()));
+        if let Some(r) = best {
+            if r >= u0 - 1e-9 * (1.0 + u1) && r <= u1 + 1e-9 * (1.0 + u1) {
+                return clamp(r);
+            }
+        }
+    }
+    newton_bisect(c, level, u0, u1, q0 - level)
+}
+
+/// Safeguarded Newton iteration on a bracket `[a, b]` where `p − level` changes sign; falls back to
+/// bisection whenever a step leaves the bracket. Converges to machine precision.
+fn newton_bisect(c: &[f64; 4], level: f64, mut a: f64, mut b: f64, fa: f64) -> f64 {
+    let rising = fa < 0.0;
+    let mut x = 0.5 * (a + b);
+    for _ in 0..200 {
+        let fx = poly_value(c, x) - level;
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx < 0.0) == rising {
+            a = x;
+        } else {
+            b = x;
+        }
+        if b - a <= f64::EPSILON * b.abs().max(a.abs()).max(f64::MIN_POSITIVE) {
+            break;
+        }
+        let d = poly_velocity(c, x);
+        let next = x - fx / d;
+        x = if d != 0.0 && next > a && next < b {
+            next
+        } else {
+            0.5 * (a + b)
+        };
+        if x == a || x == b {
+            break;
+        }
+    }
+    x.clamp(a, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gantry_geometry::motion::Segment;
+
+    fn motion(segs: &[(f64, f64, [f64; 4])]) -> AxisMotion {
+        AxisMotion::new(segs.iter().map(|&(a, b, c)| Segment::new(a, b, c)).collect()).unwrap()
+    }
+
+    #[test]
+    fn linear_crossing_in_closed_form() {
+        // x(t) = t on [0, 10]: inside (2, 3) for t ∈ (2, 3).
+        let m = motion(&[(0.0, 10.0, [0.0, 1.0, 0.0, 0.0])]);
+        let mut out = vec![];
+        band(Relative { a: &m, b: None }, 2.0, 3.0, (0.0, 20.0), &mut out);
+        assert_eq!(out, vec![(2.0, 3.0)]);
+    }
+
+    #[test]
+    fn cubic_with_three_crossings_matches_its_roots() {
+        // p(t) = (t−1)(t−2)(t−3) = t³ − 6t² + 11t − 6 > 0 on (1, 2) ∪ (3, 4].
+        let m = motion(&[(0.0, 4.0, [-6.0, 11.0, -6.0, 1.0])]);
+        let mut out = vec![];
+        band(Relative { a: &m, b: None }, 0.0, f64::INFINITY, (0.0, 4.0), &mut out);
+        assert_eq!(out.len(), 2);
+        assert!((out[0].0 - 1.0).abs() < 1e-14 && (out[0].1 - 2.0).abs() < 1e-14, "{out:?}");
+        assert!((out[1].0 - 3.0).abs() < 1e-14 && out[1].1 == 4.0, "{out:?}");
+    }
+
+    #[test]
+    fn tangent_touch_is_not_inside() {
+        // p(t) = −(t−1)² touches 0 at t = 1 only.
+        let m = motion(&[(0.0, 2.0, [-1.0, 2.0, -1.0, 0.0])]);
+        let mut out = vec![];
+        band(Relative { a: &m, b: None }, 0.0, 1.0, (0.0, 2.0), &mut out);
+        assert!(out.is_empty(), "{out:?}");
+    }
+
+    #[test]
+    fn relative_motion_across_misaligned_breakpoints() {
+        let a = motion(&[(0.0, 1.0, [0.0, 0.0, 1.0, 0.0]), (1.0, 3.0, [1.0, 2.0, 0.0, 0.0])]);
+        let b = motion(&[(0.5, 2.5, [2.0, 1.0, 0.0, 0.0])]);
+        // a − b inside (−0.5, 0.5): compare with the explicit difference.
+        let d = a.minus(&b);
+        let (mut x, mut y) = (vec![], vec![]);
+        band(Relative { a: &a, b: Some(&b) }, -0.5, 0.5, (0.0, 10.0), &mut x);
+        band(Relative { a: &d, b: None }, -0.5, 0.5, (0.0, 10.0), &mut y);
+        assert_eq!(x.len(), y.len());
+        for (p, q) in x.iter().zip(&y) {
+            assert!((p.0 - q.0).abs() < 1e-12 && (p.1 - q.1).abs() < 1e-12);
+        }
+        for &(s, e) in &x {
+            let m = 0.5 * (s + e);
+            let v = a.position(m) - b.position(m);
+            assert!(v > -0.5 && v < 0.5);
+        }
+    }
+}

@@ -1,0 +1,648 @@
+//! The sweep-and-prune detector (thesis §2.3.1 Sweep Prune, §2.3.2 Parallel Pruning).
+//!
+//! * Static objects sit in three lists sorted by their lower bound, one per axis (§2.3.1 List
+//!   Creation). A query takes the box swept by the moving body over the window and finds the
+//!   candidates on each axis with two binary searches; the axis with the fewest candidates is scanned.
+//!   Cost: `O(log n + k)`.
+//! * Other bodies are compared through their committed motions (§2.3.2): a swept-box test first, then
+//!   the exact per-axis interval solve of [`crate::solve`], narrowed axis by axis.
+//! * Sub-devices (§2.4.3): a proposal moves the addressed body and possibly its ancestors; every body
+//!   whose absolute motion changes (the addressed body, the moved ancestors and everything riding on
+//!   them) is checked on its own, never against its own ancestors or descendants.
+
+use gantry_geometry::motion::{AxisMotion, BodyMotion};
+use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
+use serde::{Deserialize, Serialize};
+
+use crate::solve::{band, Interval, Relative};
+use crate::{AxisSet, CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
+
+/// A proposed own-axis motion of one body (relative to its mount, like [`State::axis_values`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OwnMotion {
+    /// The body.
+    pub body: BodyId,
+    /// Its own axis values over time.
+    pub motion: BodyMotion,
+}
+
+impl OwnMotion {
+    /// A proposed motion of `body`.
+    pub fn new(body: BodyId, motion: BodyMotion) -> OwnMotion {
+        OwnMotion { body, motion }
+    }
+}
+
+/// What the detector keeps of a body from the scene.
+#[derive(Clone, Debug)]
+struct BodyInfo {
+    parent: Option<BodyId>,
+    mount: [f64; 3],
+    /// Shape grown by clearance, relative to the body's origin.
+    extent: Aabb,
+}
+
+/// A committed absolute motion with its all-time swept box (cached for the prefilter).
+#[derive(Clone, Debug)]
+struct Tracked {
+    motion: BodyMotion,
+    swept: Aabb,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    min: f64,
+    max: f64,
+    id: u32,
+}
+
+/// Static objects in per-axis lists sorted by lower bound (§2.3.1).
+#[derive(Clone, Debug, Default)]
+struct StaticIndex {
+    boxes: Vec<Option<Aabb>>,
+    sorted: [Vec<Entry>; 3],
+    max_len: [f64; 3],
+}
+
+impl StaticIndex {
+    fn insert_entries(&mut self, id: u32, b: &Aabb) {
+        for a in 0..3 {
+            let list = &mut self.sorted[a];
+            let at = list.partition_point(|e| e.min < b.min[a]);
+            list.insert(
+                at,
+                Entry {
+                    min: b.min[a],
+                    max: b.max[a],
+                    id,
+                },
+            );
+            self.max_len[a] = self.max_len[a].max(b.max[a] - b.min[a]);
+        }
+    }
+
+    fn remove_entries(&mut self, id: u32, b: &Aabb) {
+        for a in 0..3 {
+            let list = &mut self.sorted[a];
+            let from = list.partition_point(|e| e.min < b.min[a]);
+            if let Some(k) = list[from..].iter().position(|e| e.id == id) {
+                list.remove(from + k);
+            }
+            self.max_len[a] = list.iter().map(|e| e.max - e.min).fold(0.0, f64::max);
+        }
+    }
+
+    /// Calls `f` for every object whose box overlaps `swept` (strictly), found by binary search.
+    fn for_candidates(&self, swept: &Aabb, mut f: impl FnMut(ObjectId, &Aabb)) {
+        let mut best = (usize::MAX, 0, 0, 0);
+        for a in 0..3 {
+            let list = &self.sorted[a];
+            // Every candidate has max > swept.min, hence min > swept.min − max_len (with slack for
+            // rounding), and min < swept.max.
+            let reach = self.max_len[a] * (1.0 + 1e-12) + 1e-12 * (1.0 + swept.min[a].abs());
+            let lo = list.partition_point(|e| e.min <= swept.min[a] - reach);
+            let hi = list.partition_point(|e| e.min < swept.max[a]);
+            let n = hi.saturating_sub(lo);
+            if n < best.0 {
+                best = (n, a, lo, hi);
+            }
+            if n == 0 {
+                return;
+            }
+        }
+        let (_, a, lo, hi) = best;
+        for e in &self.sorted[a][lo..hi] {
+            if e.max <= swept.min[a] {
+                continue;
+            }
+            if let Some(Some(b)) = self.boxes.get(e.id as usize) {
+                if b.overlaps(swept) {
+                    f(ObjectId(e.id), b);
+                }
+            }
+        }
+    }
+}
+
+/// One side of a pair: a motion with its box relative to the origin, or a static box.
+#[derive(Clone, Copy)]
+struct Side<'a> {
+    motion: Option<&'a BodyMotion>,
+    extent: Aabb,
+}
+
+impl Side<'_> {
+    fn snapshot(&self, t: f64) -> Snapshot {
+        match self.motion {
+            Some(m) => Snapshot {
+                origin: m.position(t),
+                velocity: m.velocity(t),
+                acceleration: m.acceleration(t),
+                volume: m.volume_at(&self.extent, 0.0, t),
+            },
+            None => Snapshot {
+                origin: self.extent.min,
+                velocity: [0.0; 3],
+                acceleration: [0.0; 3],
+                volume: self.extent,
+            },
+        }
+    }
+}
+
+/// Reusable interval buffers for one query.
+#[derive(Default)]
+struct Scratch {
+    cur: Vec<Interval>,
+    next: Vec<Interval>,
+    tmp: Vec<Interval>,
+}
+
+/// The sweep-and-prune [`CollisionDetector`]: static objects in sorted axis lists, committed motions
+/// of bodies compared exactly through their time functions.
+///
+/// Build it from a scene and a state with [`SweepPrune::new`]; [`SweepPrune::commit`] records a body's
+/// planned motion so later queries of other bodies take it into account; passive objects can be
+/// changed one at a time with [`SweepPrune::update_object`] without rebuilding.
+#[derive(Clone, Debug)]
+pub struct SweepPrune {
+    bodies: Vec<BodyInfo>,
+    own: Vec<BodyMotion>,
+    absolute: Vec<Tracked>,
+    objects: StaticIndex,
+}
+
+fn check_box(b: &Aabb, what: impl FnOnce() -> String) -> Result<(), DetectError> {
+    if b.is_valid() {
+        Ok(())
+    } else {
+        Err(DetectError::InvalidBox { what: what() })
+    }
+}
+
+/// Box swept by `motion` (with box `extent` relative to the origin) over `[a, b]`.
+fn swept_box(motion: &BodyMotion, extent: &Aabb, a: f64, b: f64) -> Aabb {
+    let mut out = *extent;
+    for i in 0..3 {
+        let [lo, hi] = motion.axes[i].range_on(a, b);
+        out.min[i] += lo;
+        out.max[i] += hi;
+        if let Some(d) = &motion.dimension {
+            out.min[i] += d.min[i].range_on(a, b)[0];
+            out.max[i] += d.max[i].range_on(a, b)[1];
+        }
+    }
+    out
+}
+
+fn tracked(motion: BodyMotion, extent: &Aabb) -> Tracked {
+    let swept = swept_box(&motion, extent, f64::NEG_INFINITY, f64::INFINITY);
+    Tracked { motion, swept }
+}
+
+impl SweepPrune {
+    /// A detector for `scene` with every body resting at its own-axis values in `state`.
+    pub fn new(scene: &Scene, state: &State) -> Result<SweepPrune, DetectError> {
+        if state.axis_values.len() != scene.bodies.len() {
+            return Err(DetectError::StateSize {
+                bodies: scene.bodies.len(),
+                got: state.axis_values.len(),
+            });
+        }
+        let mut bodies = Vec::with_capacity(scene.bodies.len());
+        for (i, b) in scene.bodies.iter().enumerate() {
+            if let Some(p) = b.parent {
+                if p.index() >= i {
+                    return Err(DetectError::BodyOrder {
+                        body: BodyId(i as u32),
+                        parent: p,
+                    });
+                }
+            }
+            let extent = b.shape.inflated(b.clearance);
+            check_box(&extent, || b.id.clone())?;
+            if !b.mount.iter().all(|m| m.is_finite()) {
+                return Err(DetectError::InvalidBox { what: b.id.clone() });
+            }
+            bodies.push(BodyInfo {
+                parent: b.parent,
+                mount: b.mount,
+                extent,
+            });
+        }
+        let mut objects = StaticIndex::default();
+        for o in &scene.objects {
+            check_box(&o.aabb, || o.id.clone())?;
+            objects.boxes.push(Some(o.aabb));
+        }
+        for a in 0..3 {
+            let mut list: Vec<Entry> = objects
+                .boxes
+                .iter()
+                .enumerate()
+                .filter_map(|(i, b)| {
+                    b.map(|b| Entry {
+                        min: b.min[a],
+                        max: b.max[a],
+                        id: i as u32,
+                    })
+                })
+                .collect();
+            list.sort_by(|x, y| x.min.total_cmp(&y.min));
+            objects.max_len[a] = list.iter().map(|e| e.max - e.min).fold(0.0, f64::max);
+            objects.sorted[a] = list;
+        }
+        let own = state
+            .axis_values
+            .iter()
+            .map(|v| BodyMotion::stationary(*v))
+            .collect();
+        let mut d = SweepPrune {
+            bodies,
+            own,
+            absolute: Vec::new(),
+            objects,
+        };
+        d.recompute_from(0);
+        Ok(d)
+    }
+
+    /// Recomputes committed absolute motions of bodies `from..` (parents-first, so one pass).
+    fn recompute_from(&mut self, from: usize) {
+        self.absolute.truncate(from);
+        for i in from..self.bodies.len() {
+            let info = &self.bodies[i];
+            let parent = info.parent.map(|p| &self.absolute[p.index()].motion);
+            let m = BodyMotion::compose(parent, info.mount, &self.own[i]);
+            let t = tracked(m, &info.extent);
+            self.absolute.push(t);
+        }
+    }
+
+    fn check_body(&self, body: BodyId) -> Result<(), DetectError> {
+        if body.index() < self.bodies.len() {
+            Ok(())
+        } else {
+            Err(DetectError::UnknownBody {
+                body,
+                bodies: self.bodies.len(),
+            })
+        }
+    }
+
+    fn check_object(&self, object: ObjectId) -> Result<(), DetectError> {
+        if object.index() < self.objects.boxes.len() {
+            Ok(())
+        } else {
+            Err(DetectError::UnknownObject {
+                object,
+                objects: self.objects.boxes.len(),
+            })
+        }
+    }
+
+    /// Records `own` as the committed own-axis motion of `body`; it and every body riding on it are
+    /// then seen by later queries through their new absolute motions.
+    pub fn commit(&mut self, body: BodyId, own: BodyMotion) -> Result<(), DetectError> {
+        self.check_body(body)?;
+        self.own[body.index()] = own;
+        self.recompute_from(body.index());
+        Ok(())
+    }
+
+    /// Commits several own motions at once (e.g. a whole chain's move).
+    pub fn commit_all(&mut self, motions: &[OwnMotion]) -> Result<(), DetectError> {
+        for m in motions {
+            self.check_body(m.body)?;
+        }
+        let mut first = self.bodies.len();
+        for m in motions {
+            self.own[m.body.index()] = m.motion.clone();
+            first = first.min(m.body.index());
+        }
+        self.recompute_from(first);
+        Ok(())
+    }
+
+    /// Parks every body at its own-axis values in `state`, dropping committed motions.
+    pub fn set_state(&mut self, state: &State) -> Result<(), DetectError> {
+        if state.axis_values.len() != self.bodies.len() {
+            return Err(DetectError::StateSize {
+                bodies: self.bodies.len(),
+                got: state.axis_values.len(),
+            });
+        }
+        self.own = state
+            .axis_values
+            .iter()
+            .map(|v| BodyMotion::stationary(*v))
+            .collect();
+        self.recompute_from(0);
+        Ok(())
+    }
+
+    /// The committed absolute motion of `body`'s origin.
+    pub fn absolute_motion(&self, body: BodyId) -> Option<&BodyMotion> {
+        self.absolute.get(body.index()).map(|t| &t.motion)
+    }
+
+    /// The committed own-axis motion of `body`.
+    pub fn own_motion(&self, body: BodyId) -> Option<&BodyMotion> {
+        self.own.get(body.index())
+    }
+
+    /// Moves or resizes passive object `object` (§2.1: outside actors may change passive objects),
+    /// re-sorting only its entries.
+    pub fn update_object(&mut self, object: ObjectId, aabb: Aabb) -> Result<(), DetectError> {
+        self.check_object(object)?;
+        check_box(&aabb, || format!("object {}", object.0))?;
+        if let Some(old) = self.objects.boxes[object.index()] {
+            self.objects.remove_entries(object.0, &old);
+        }
+        self.objects.insert_entries(object.0, &aabb);
+        self.objects.boxes[object.index()] = Some(aabb);
+        Ok(())
+    }
+
+    /// Takes passive object `object` out of detection (e.g. picked up by a gripper); its id stays
+    /// reserved and [`SweepPrune::update_object`] puts it back.
+    pub fn remove_object(&mut self, object: ObjectId) -> Result<(), DetectError> {
+        self.check_object(object)?;
+        if let Some(old) = self.objects.boxes[object.index()].take() {
+            self.objects.remove_entries(object.0, &old);
+        }
+        Ok(())
+    }
+
+    /// Adds a passive object and returns its id (the next index after the scene's objects).
+    pub fn add_object(&mut self, aabb: Aabb) -> Result<ObjectId, DetectError> {
+        check_box(&aabb, || "new object".to_string())?;
+        let id = self.objects.boxes.len() as u32;
+        self.objects.boxes.push(Some(aabb));
+        self.objects.insert_entries(id, &aabb);
+        Ok(ObjectId(id))
+    }
+
+    /// The current box of passive object `object` (`None` if removed or unknown).
+    pub fn object_box(&self, object: ObjectId) -> Option<Aabb> {
+        self.objects.boxes.get(object.index()).copied().flatten()
+    }
+
+    fn related(&self, a: usize, b: usize) -> bool {
+        let up = |mut x: usize, target: usize| loop {
+            if x == target {
+                return true;
+            }
+            match self.bodies[x].parent {
+                Some(p) if p.index() < x => x = p.index(),
+                _ => return false,
+            }
+        };
+        up(a, b) || up(b, a)
+    }
+
+    /// Absolute motions of the bodies moved by the proposal (`None` = unchanged).
+    fn moving_motions(
+        &self,
+        body: BodyId,
+        motion: &[OwnMotion],
+    ) -> Result<Vec<Option<BodyMotion>>, DetectError> {
+        self.check_body(body)?;
+        let mut proposed: Vec<Option<&BodyMotion>> = vec![None; self.bodies.len()];
+        for m in motion {
+            self.check_body(m.body)?;
+            if !self.related(body.index(), m.body.index())
+                || (m.body != body && self.is_descendant(m.body.index(), body.index()))
+            {
+                return Err(DetectError::NotInChain {
+                    body,
+                    moving: m.body,
+                });
+            }
+            if proposed[m.body.index()].is_some() {
+                return Err(DetectError::DuplicateMotion { body: m.body });
+            }
+            proposed[m.body.index()] = Some(&m.motion);
+        }
+        let mut out: Vec<Option<BodyMotion>> = Vec::with_capacity(self.bodies.len());
+        for (i, info) in self.bodies.iter().enumerate() {
+            let parent_moves = info.parent.is_some_and(|p| out[p.index()].is_some());
+            if proposed[i].is_none() && !parent_moves {
+                out.push(None);
+                continue;
+            }
+            let own = proposed[i].unwrap_or(&self.own[i]);
+            let parent = info.parent.map(|p| {
+                out[p.index()]
+                    .as_ref()
+                    .unwrap_or(&self.absolute[p.index()].motion)
+            });
+            out.push(Some(BodyMotion::compose(parent, info.mount, own)));
+        }
+        Ok(out)
+    }
+
+    /// True when `a` is a strict descendant of `b`.
+    fn is_descendant(&self, a: usize, b: usize) -> bool {
+        a != b && {
+            let mut x = a;
+            loop {
+                match self.bodies[x].parent {
+                    Some(p) if p.index() < x => {
+                        if p.index() == b {
+                            break true;
+                        }
+                        x = p.index();
+                    }
+                    _ => break false,
+                }
+            }
+        }
+    }
+}
+
+/// Order in which to solve the axes: the one whose swept ranges overlap least first (most likely to
+/// separate, so the narrowing stops early).
+fn axis_order(sa: &Aabb, sb: &Aabb) -> [usize; 3] {
+    let depth = |i: usize| {
+        let d = (sa.max[i] - sb.min[i]).min(sb.max[i] - sa.min[i]);
+        d / ((sa.max[i] - sa.min[i]) + (sb.max[i] - sb.min[i]) + f64::MIN_POSITIVE)
+    };
+    let (d0, d1, d2) = (depth(0), depth(1), depth(2));
+    let mut o = [0, 1, 2];
+    let d = [d0, d1, d2];
+    o.sort_by(|&x, &y| d[x].total_cmp(&d[y]));
+    o
+}
+
+/// The open time intervals within `within` where the boxes of `a` and `b` overlap; result in
+/// `scratch.cur`. False when empty.
+fn solve_pair(a: &Side<'_>, b: &Side<'_>, within: Interval, order: [usize; 3], s: &mut Scratch) -> bool {
+    let Some(ma) = a.motion else {
+        return false;
+    };
+    s.cur.clear();
+    s.cur.push(within);
+    let dynamic = ma.dimension.is_some() || b.motion.is_some_and(|m| m.dimension.is_some());
+    for i in order {
+        let lo = b.extent.min[i] - a.extent.max[i];
+        let hi = b.extent.max[i] - a.extent.min[i];
+        s.next.clear();
+        if !dynamic {
+            let f = Relative {
+                a: &ma.axes[i],
+                b: b.motion.map(|m| &m.axes[i]),
+            };
+            for &iv in &s.cur {
+                band(f, lo, hi, iv, &mut s.next);
+            }
+        } else {
+            // Box corners move too: A.lo < B.hi ⟺ g1 < hi, B.lo < A.hi ⟺ g2 > lo, with
+            // g1 = oA + dA.min − oB − dB.max and g2 = oA + dA.max − oB − dB.min.
+            let zero = AxisMotion::constant(0.0);
+            let da = ma.dimension.as_ref();
+            let db = b.motion.and_then(|m| m.dimension.as_ref());
+            let (da_min, da_max) = da.map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
+            let (db_min, db_max) = db.map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
+            let ob = b.motion.map_or(&zero, |m| &m.axes[i]);
+            let g1 = ma.axes[i].plus(da_min).minus(ob).minus(db_max);
+            let g2 = ma.axes[i].plus(da_max).minus(ob).minus(db_min);
+            s.tmp.clear();
+            for &iv in &s.cur {
+                band(Relative { a: &g2, b: None }, lo, f64::INFINITY, iv, &mut s.tmp);
+            }
+            for &iv in &s.tmp {
+                band(Relative { a: &g1, b: None }, f64::NEG_INFINITY, hi, iv, &mut s.next);
+            }
+        }
+        std::mem::swap(&mut s.cur, &mut s.next);
+        if s.cur.is_empty() {
+            return false;
+        }
+    }
+    true
+}
+
+/// Turns the overlap intervals of one pair into moments.
+fn emit(
+    a: &Side<'_>,
+    b: &Side<'_>,
+    body: BodyId,
+    obstacle: Obstacle,
+    window: Window,
+    order: [usize; 3],
+    s: &mut Scratch,
+    out: &mut Vec<CollisionMoment>,
+) {
+    let intervals = std::mem::take(&mut s.cur);
+    for &(start, end) in &intervals {
+        let mut separation = end;
+        if end >= window.end && window.end.is_finite() {
+            // Cut by the window: follow the overlap past it to its real end.
+            let mut more = Scratch::default();
+            if solve_pair(a, b, (window.end, f64::INFINITY), order, &mut more) {
+                if let Some(&(s0, e0)) = more.cur.first() {
+                    if s0 <= window.end {
+                        separation = e0;
+                    }
+                }
+            }
+        }
+        let body_state = a.snapshot(start);
+        let obstacle_state = b.snapshot(start);
+        let overlapping_at_start = start <= window.start;
+        let mut axes = AxisSet::EMPTY;
+        if !overlapping_at_start {
+            let (va, vb) = (&body_state.volume, &obstacle_state.volume);
+            let mut margins = [0.0; 3];
+            let mut tightest = 0;
+            for i in 0..3 {
+                margins[i] = (vb.max[i] - va.min[i]).min(va.max[i] - vb.min[i]);
+                let scale = 1.0 + va.min[i].abs() + va.max[i].abs() + vb.min[i].abs() + vb.max[i].abs();
+                if margins[i] <= 1e-9 * scale {
+                    axes = axes.with(Axis::ALL[i]);
+                }
+                if margins[i] < margins[tightest] {
+                    tightest = i;
+                }
+            }
+            axes = axes.with(Axis::ALL[tightest]);
+        }
+        out.push(CollisionMoment {
+            contact: start,
+            separation,
+            body,
+            obstacle,
+            axes,
+            overlapping_at_start,
+            body_state,
+            obstacle_state,
+        });
+    }
+    s.cur = intervals;
+}
+
+impl CollisionDetector for SweepPrune {
+    fn collision_moments_into(
+        &self,
+        body: BodyId,
+        motion: &[OwnMotion],
+        window: Window,
+        out: &mut Vec<CollisionMoment>,
+    ) -> Result<(), DetectError> {
+        if !window.is_valid() {
+            return Err(DetectError::InvalidWindow {
+                start: window.start,
+                end: window.end,
+            });
+        }
+        let moving = self.moving_motions(body, motion)?;
+        let within = (window.start, window.end);
+        let mut scratch = Scratch::default();
+        for (m, mm) in moving.iter().enumerate() {
+            let Some(mm) = mm else { continue };
+            let info = &self.bodies[m];
+            let a = Side {
+                motion: Some(mm),
+                extent: info.extent,
+            };
+            let swept = swept_box(mm, &info.extent, window.start, window.end);
+            let id = BodyId(m as u32);
+            // Static objects: sorted lists, binary search (§2.3.1).
+            self.objects.for_candidates(&swept, |oid, aabb| {
+                let b = Side {
+                    motion: None,
+                    extent: *aabb,
+                };
+                let order = axis_order(&swept, aabb);
+                if solve_pair(&a, &b, within, order, &mut scratch) {
+                    emit(&a, &b, id, Obstacle::Object(oid), window, order, &mut scratch, out);
+                }
+            });
+            // Other bodies through their time functions (§2.3.2).
+            for (j, info_j) in self.bodies.iter().enumerate() {
+                if j == m || self.related(m, j) {
+                    continue;
+                }
+                let (motion_j, swept_j) = match &moving[j] {
+                    // A pair that both move is reported once, from the earlier body.
+                    Some(_) if j < m => continue,
+                    Some(mj) => (mj, swept_box(mj, &info_j.extent, window.start, window.end)),
+                    None => (&self.absolute[j].motion, self.absolute[j].swept),
+                };
+                if !swept.overlaps(&swept_j) {
+                    continue;
+                }
+                let b = Side {
+                    motion: Some(motion_j),
+                    extent: info_j.extent,
+                };
+                let order = axis_order(&swept, &swept_j);
+                if solve_pair(&a, &b, within, order, &mut scratch) {
+                    emit(&a, &b, id, Obstacle::Body(BodyId(j as u32)), window, order, &mut scratch, out);
+                }
+            }
+        }
+        Ok(())
+    }
+}
