@@ -1,0 +1,525 @@
+//! "Apply Curve to Axes" (thesis §2.4.7, Fig. 2.22–2.26): from a smoothed route to synchronised,
+//! limit-respecting position-over-time polynomials per axis.
+//!
+//! The thesis' procedure, made exact:
+//! 1. The route is cut into *chunks* at its stops (start, goal, sharp corners); inside a chunk the
+//!    route is sampled into knots (piece ends plus [`TimeScalingConfig::knots_per_piece`] points
+//!    inside every piece, which lets the axes cruise on long legs).
+//! 2. Normalisation (Fig. 2.24–2.25): the time between two knots starts as the largest
+//!    `|Δx_a| / v_max_a` over the axes, i.e. the axis that would need a slope above 1 sets the pace and
+//!    the others are slowed down with it, so all axes stay synchronised through the same knot times.
+//! 3. Every axis is splined over time through its knots, with zero velocity at the chunk's ends (the
+//!    arm starts and stops at rest; a natural end would start with a velocity jump).
+//! 4. Check again (Fig. 2.26): per segment, velocity is a quadratic and acceleration a line, so
+//!    their peaks are closed form (ends, plus the vertex of the velocity parabola). Segments whose
+//!    ratio `f = max(|v|/v_max, sqrt(|a|/a_max))` exceeds 1 are stretched by `sqrt(f)`, and the chunk is
+//!    re-splined; after [`TimeScalingConfig::max_iterations`] rounds the whole chunk is stretched
+//!    uniformly by the largest remaining `f`. A spline through the same values at knot times scaled
+//!    by λ is exactly `x(t/λ)` (the clamped system is homogeneous in time), so velocities shrink by
+//!    λ and accelerations by λ²: afterwards every ratio is at most 1. The final check is analytic,
+//!    never sampled, and [`AxisMotion::limit_ratio`] exposes it.
+//!
+//! How far from time-optimal: [`duration_lower_bound`] is a bound no motion through the same knots
+//! can beat — per chunk, each axis must cover its total travel from rest to rest (a trapezoidal
+//! profile is the fastest way), and each knot-to-knot step takes at least `|Δx_a| / v_max_a`. The
+//! ratio duration / bound is an upper bound on the sub-optimality; the bench reports it per route.
+
+use serde::{Deserialize, Serialize};
+
+use crate::route::{norm, quadratic_roots, sub};
+use crate::{CubicSpline, InterpolationSegment, SmoothedRoute, SplineError};
+
+/// Limits of one axis, in internal length units per second (squared).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisKinematics {
+    /// Maximum speed.
+    pub v_max: f64,
+    /// Maximum acceleration (and deceleration).
+    pub a_max: f64,
+}
+
+/// Settings of [`apply_to_axes`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TimeScalingConfig {
+    /// Limits of the x, y and z axis.
+    pub axes: [AxisKinematics; 3],
+    /// Extra knots sampled inside every route piece (more knots follow the smoothed shape more
+    /// closely and let the axes hold speed on long legs).
+    pub knots_per_piece: usize,
+    /// Rounds of local stretching (each stretches an offending segment by `sqrt(f)`, which overshoots
+    /// less than `f`) before the uniform stretch.
+    pub max_iterations: usize,
+}
+
+impl TimeScalingConfig {
+    /// Defaults for the given axes: 6 knots per piece, 64 rounds.
+    pub fn new(axes: [AxisKinematics; 3]) -> Self {
+        Self {
+            axes,
+            knots_per_piece: 6,
+            max_iterations: 64,
+        }
+    }
+
+    fn validate(&self) -> Result<(), SplineError> {
+        for (axis, k) in self.axes.iter().enumerate() {
+            let ok = |v: f64| v.is_finite() && v > 0.0;
+            if !ok(k.v_max) || !ok(k.a_max) {
+                return Err(SplineError::InvalidKinematics {
+                    axis,
+                    v_max: k.v_max,
+                    a_max: k.a_max,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A point the driven motion passes through.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TimeKnot {
+    /// Position.
+    pub position: [f64; 3],
+    /// The axes are at rest here.
+    pub stop: bool,
+    /// The route piece this knot lies on (the piece that starts here at piece ends).
+    pub piece: usize,
+}
+
+/// The knots [`apply_to_axes`] splines through: every piece's start, `knots_per_piece` points inside
+/// it, and the route's end; a piece start after a piece with `stop_after` is a stop.
+pub fn time_knots(route: &SmoothedRoute, knots_per_piece: usize) -> Vec<TimeKnot> {
+    let mut knots: Vec<TimeKnot> = Vec::new();
+    let push = |knot: TimeKnot, knots: &mut Vec<TimeKnot>| match knots.last_mut() {
+        // Drop repeated positions (zero-length steps), keeping the stronger stop flag.
+        Some(prev) if prev.position == knot.position => prev.stop |= knot.stop,
+        _ => knots.push(knot),
+    };
+    let mut stop = true;
+    for (index, piece) in route.pieces.iter().enumerate() {
+        let length = piece.length();
+        for j in 0..=knots_per_piece {
+            let sigma = length * j as f64 / (knots_per_piece + 1) as f64;
+            let knot = TimeKnot {
+                position: piece.position(sigma),
+                stop: j == 0 && stop,
+                piece: index,
+            };
+            push(knot, &mut knots);
+        }
+        stop = piece.stop_after;
+    }
+    if let Some(last) = route.pieces.last() {
+        let knot = TimeKnot {
+            position: last.position(last.length()),
+            stop: true,
+            piece: route.pieces.len() - 1,
+        };
+        push(knot, &mut knots);
+    }
+    knots
+}
+
+/// One axis' motion on one segment: `p(τ) = c0 + c1·τ + c2·τ² + c3·τ³`, `τ = t − t0`, `t ∈ [t0, t1]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisPolynomial {
+    /// Start time.
+    pub t0: f64,
+    /// End time.
+    pub t1: f64,
+    /// `c0 … c3`.
+    pub c: [f64; 4],
+}
+
+impl AxisPolynomial {
+    /// Position at time `t`.
+    pub fn position(&self, t: f64) -> f64 {
+        let u = t - self.t0;
+        ((self.c[3] * u + self.c[2]) * u + self.c[1]) * u + self.c[0]
+    }
+
+    /// Velocity at time `t`.
+    pub fn velocity(&self, t: f64) -> f64 {
+        let u = t - self.t0;
+        (3.0 * self.c[3] * u + 2.0 * self.c[2]) * u + self.c[1]
+    }
+
+    /// Acceleration at time `t`.
+    pub fn acceleration(&self, t: f64) -> f64 {
+        6.0 * self.c[3] * (t - self.t0) + 2.0 * self.c[2]
+    }
+
+    /// Largest |velocity| on the segment, exactly: the ends and the vertex of the parabola.
+    pub fn peak_velocity(&self) -> f64 {
+        let h = self.t1 - self.t0;
+        let mut peak = self.c[1].abs().max(self.velocity(self.t1).abs());
+        if self.c[3] != 0.0 {
+            let vertex = -self.c[2] / (3.0 * self.c[3]);
+            if vertex > 0.0 && vertex < h {
+                peak = peak.max(self.velocity(self.t0 + vertex).abs());
+            }
+        }
+        peak
+    }
+
+    /// Largest |acceleration| on the segment, exactly: acceleration is linear, so an end.
+    pub fn peak_acceleration(&self) -> f64 {
+        (2.0 * self.c[2])
+            .abs()
+            .max(self.acceleration(self.t1).abs())
+    }
+
+    /// The controller record (thesis "Interpolation Formula") with parameter `x = step_width · τ`:
+    /// `b = c1/S_w`, `c = c2/S_w²`, `d = c3/S_w³`, `D_e = (t1 − t0)·S_w`; the offset `c0` is dropped
+    /// because segments are relative.
+    pub fn to_interpolation_segment(&self, step_width: f64) -> InterpolationSegment {
+        InterpolationSegment {
+            b: self.c[1] / step_width,
+            c: self.c[2] / (step_width * step_width),
+            d: self.c[3] / (step_width * step_width * step_width),
+            domain_end: (self.t1 - self.t0) * step_width,
+            step_width,
+        }
+    }
+}
+
+/// One time segment of all three axes between two consecutive knots.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MotionSegment {
+    /// Start time.
+    pub t0: f64,
+    /// End time.
+    pub t1: f64,
+    /// `c0 … c3` per axis.
+    pub coefficients: [[f64; 4]; 3],
+    /// The route piece the segment starts on; its `corners` are what to make sharp if this segment
+    /// collides.
+    pub piece: usize,
+}
+
+impl MotionSegment {
+    /// The segment of one axis.
+    pub fn axis(&self, axis: usize) -> AxisPolynomial {
+        AxisPolynomial {
+            t0: self.t0,
+            t1: self.t1,
+            c: self.coefficients[axis % 3],
+        }
+    }
+
+    /// Position at time `t`.
+    pub fn position(&self, t: f64) -> [f64; 3] {
+        std::array::from_fn(|a| self.axis(a).position(t))
+    }
+
+    /// The exact axis-aligned box swept on this segment (closed-form extrema), as (min, max).
+    pub fn bounding_box(&self) -> ([f64; 3], [f64; 3]) {
+        let h = self.t1 - self.t0;
+        let mut low = [0.0; 3];
+        let mut high = [0.0; 3];
+        for a in 0..3 {
+            let p = self.axis(a);
+            let c = p.c;
+            let mut values = vec![p.position(self.t0), p.position(self.t1)];
+            for root in quadratic_roots(3.0 * c[3], 2.0 * c[2], c[1]) {
+                if root > 0.0 && root < h {
+                    values.push(p.position(self.t0 + root));
+                }
+            }
+            low[a] = values.iter().copied().fold(f64::INFINITY, f64::min);
+            high[a] = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        }
+        (low, high)
+    }
+}
+
+/// The driven motion: synchronised per-axis time polynomials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisMotion {
+    /// Segments in time order, contiguous from `t = 0`.
+    pub segments: Vec<MotionSegment>,
+    /// The knots the motion passes through, in order (segment `i` runs from knot `i` to a later one).
+    pub knots: Vec<TimeKnot>,
+    /// Chunks that needed the final uniform stretch.
+    pub uniformly_stretched_chunks: usize,
+}
+
+impl AxisMotion {
+    /// Total duration.
+    pub fn duration(&self) -> f64 {
+        self.segments.last().map_or(0.0, |s| s.t1)
+    }
+
+    /// One axis' polynomials, e.g. for [`AxisPolynomial::to_interpolation_segment`].
+    pub fn axis(&self, axis: usize) -> Vec<AxisPolynomial> {
+        self.segments.iter().map(|s| s.axis(axis)).collect()
+    }
+
+    /// Position at time `t` (clamped to the motion).
+    pub fn position(&self, t: f64) -> [f64; 3] {
+        let index = self
+            .segments
+            .partition_point(|s| s.t1 < t)
+            .min(self.segments.len().saturating_sub(1));
+        match self.segments.get(index) {
+            Some(s) => s.position(t.clamp(s.t0, s.t1)),
+            None => self.knots.first().map_or([0.0; 3], |k| k.position),
+        }
+    }
+
+    /// The largest `max(|v|/v_max, sqrt(|a|/a_max))` over all segments and axes, computed exactly;
+    /// at most 1 means every limit is obeyed.
+    pub fn limit_ratio(&self, axes: &[AxisKinematics; 3]) -> f64 {
+        self.segments
+            .iter()
+            .map(|s| segment_ratio(s, axes))
+            .fold(0.0, f64::max)
+    }
+}
+
+fn segment_ratio(segment: &MotionSegment, axes: &[AxisKinematics; 3]) -> f64 {
+    (0..3)
+        .map(|a| {
+            let p = segment.axis(a);
+            (p.peak_velocity() / axes[a].v_max).max((p.peak_acceleration() / axes[a].a_max).sqrt())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Time-scales `route` under the axes' limits (see the module documentation for the method).
+///
+/// # Errors
+/// [`SplineError::InvalidKinematics`] for non-positive or non-finite limits; spline errors cannot
+/// occur for routes built by this crate's smoothers.
+pub fn apply_to_axes(
+    route: &SmoothedRoute,
+    config: &TimeScalingConfig,
+) -> Result<AxisMotion, SplineError> {
+    config.validate()?;
+    let knots = time_knots(route, config.knots_per_piece);
+    let mut segments = Vec::with_capacity(knots.len());
+    let mut uniformly_stretched_chunks = 0;
+    let mut start = 0;
+    for end in 1..knots.len() {
+        if !knots[end].stop && end + 1 < knots.len() {
+            continue;
+        }
+        let chunk = &knots[start..=end];
+        let (chunk_segments, uniform) = scale_chunk(chunk, config)?;
+        let offset = segments.last().map_or(0.0, |s: &MotionSegment| s.t1);
+        uniformly_stretched_chunks += usize::from(uniform);
+        segments.extend(chunk_segments.into_iter().map(|mut s| {
+            s.t0 += offset;
+            s.t1 += offset;
+            s
+        }));
+        start = end;
+    }
+    Ok(AxisMotion {
+        segments,
+        knots,
+        uniformly_stretched_chunks,
+    })
+}
+
+/// Splines one rest-to-rest chunk; returns its segments (times from 0) and whether the uniform
+/// stretch was needed.
+fn scale_chunk(
+    chunk: &[TimeKnot],
+    config: &TimeScalingConfig,
+) -> Result<(Vec<MotionSegment>, bool), SplineError> {
+    let axes = &config.axes;
+    let mut h = initial_times(chunk, axes);
+    let mut uniform = false;
+    let mut rounds = 0;
+    loop {
+        let segments = spline_chunk(chunk, &h)?;
+        let ratios: Vec<f64> = segments.iter().map(|s| segment_ratio(s, axes)).collect();
+        let worst = ratios.iter().copied().fold(0.0, f64::max);
+        if worst <= 1.0 {
+            return Ok((segments, uniform));
+        }
+        if rounds < config.max_iterations {
+            for (hk, f) in h.iter_mut().zip(&ratios) {
+                if *f > 1.0 {
+                    *hk *= f.sqrt();
+                }
+            }
+        } else {
+            // Exact in real arithmetic; the tiny margin absorbs rounding, and the loop re-checks.
+            uniform = true;
+            let factor = worst * (1.0 + 1e-12);
+            h.iter_mut().for_each(|hk| *hk *= factor);
+        }
+        rounds += 1;
+    }
+}
+
+/// First guess of the knot-to-knot times of a rest-to-rest chunk: a speed profile along the knot
+/// polyline. Each step gets the limits of its direction (`min_a v_max_a/|u_a|`, `min_a a_max_a/|u_a|`,
+/// which is the thesis' normalisation: the slowest axis sets the pace, the others are slowed with it);
+/// each inner knot gets the speed at which turning from one step's direction to the next within
+/// the two half steps keeps every axis' acceleration within its limit; forward and backward passes make
+/// the knot speeds reachable; each step then takes its trapezoidal time between its end speeds.
+/// Never shorter than `max_a |Δx_a| / v_max_a`, the normalised step time.
+fn initial_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
+    let steps: Vec<([f64; 3], f64)> = chunk
+        .windows(2)
+        .map(|w| {
+            let d = sub(w[1].position, w[0].position);
+            let length = norm(d);
+            (d.map(|x| x / length), length)
+        })
+        .collect();
+    let limits: Vec<(f64, f64)> = steps
+        .iter()
+        .map(|(u, _)| {
+            (0..3).fold((f64::INFINITY, f64::INFINITY), |(v, a), axis| {
+                let share = u[axis].abs();
+                if share > 0.0 {
+                    (
+                        v.min(axes[axis].v_max / share),
+                        a.min(axes[axis].a_max / share),
+                    )
+                } else {
+                    (v, a)
+                }
+            })
+        })
+        .collect();
+    let n = steps.len();
+    let mut speed = vec![0.0; n + 1];
+    for j in 1..n {
+        let (u0, d0) = steps[j - 1];
+        let (u1, d1) = steps[j];
+        let mut cap = limits[j - 1].0.min(limits[j].0);
+        for axis in 0..3 {
+            let turn = (u1[axis] - u0[axis]).abs();
+            if turn > 0.0 {
+                cap = cap.min((axes[axis].a_max * 0.5 * (d0 + d1) / turn).sqrt());
+            }
+        }
+        speed[j] = cap;
+    }
+    for j in 1..=n {
+        speed[j] =
+            speed[j].min((speed[j - 1].powi(2) + 2.0 * limits[j - 1].1 * steps[j - 1].1).sqrt());
+    }
+    for j in (0..n).rev() {
+        speed[j] = speed[j].min((speed[j + 1].powi(2) + 2.0 * limits[j].1 * steps[j].1).sqrt());
+    }
+    (0..n)
+        .map(|k| {
+            let ((_, d), (cap, accel)) = (steps[k], limits[k]);
+            let (v0, v1) = (speed[k], speed[k + 1]);
+            let peak = cap.min(((2.0 * accel * d + v0 * v0 + v1 * v1) / 2.0).sqrt());
+            let ramps = (2.0 * peak - v0 - v1) / accel;
+            let cruise =
+                (d - (2.0 * peak * peak - v0 * v0 - v1 * v1) / (2.0 * accel)).max(0.0) / peak;
+            let normalised = (0..3)
+                .map(|a| (chunk[k + 1].position[a] - chunk[k].position[a]).abs() / axes[a].v_max)
+                .fold(0.0, f64::max);
+            (ramps + cruise).max(normalised)
+        })
+        .collect()
+}
+
+fn spline_chunk(chunk: &[TimeKnot], h: &[f64]) -> Result<Vec<MotionSegment>, SplineError> {
+    let mut t = Vec::with_capacity(chunk.len());
+    let mut now = 0.0;
+    t.push(now);
+    for hk in h {
+        now += hk;
+        t.push(now);
+    }
+    let mut per_axis = Vec::with_capacity(3);
+    for a in 0..3 {
+        let points: Vec<(f64, f64)> = t
+            .iter()
+            .zip(chunk)
+            .map(|(&t, k)| (t, k.position[a]))
+            .collect();
+        per_axis.push(CubicSpline::clamped(&points, 0.0, 0.0)?);
+    }
+    Ok((0..h.len())
+        .map(|i| {
+            let coefficients = std::array::from_fn(|a| {
+                let s = per_axis[a].segments()[i];
+                [s.a, s.b, s.c, s.d]
+            });
+            MotionSegment {
+                t0: t[i],
+                t1: t[i + 1],
+                coefficients,
+                piece: chunk[i].piece,
+            }
+        })
+        .collect())
+}
+
+/// Fastest rest-to-rest time over `distance` with speed limit `v_max` and acceleration limit
+/// `a_max`: the trapezoidal (or, when `v_max` is not reached, triangular) profile.
+pub fn trapezoid_time(distance: f64, v_max: f64, a_max: f64) -> f64 {
+    let distance = distance.abs();
+    if distance * a_max >= v_max * v_max {
+        distance / v_max + v_max / a_max
+    } else {
+        2.0 * (distance / a_max).sqrt()
+    }
+}
+
+/// A duration no motion through the same knots (with the same stops) can undercut under `axes`;
+/// see the module documentation.
+pub fn duration_lower_bound(knots: &[TimeKnot], axes: &[AxisKinematics; 3]) -> f64 {
+    let mut total = 0.0;
+    let mut start = 0;
+    for end in 1..knots.len() {
+        if !knots[end].stop && end + 1 < knots.len() {
+            continue;
+        }
+        let chunk = &knots[start..=end];
+        let mut steps = 0.0;
+        let mut travel = [0.0; 3];
+        for w in chunk.windows(2) {
+            let d = sub(w[1].position, w[0].position);
+            steps += (0..3)
+                .map(|a| d[a].abs() / axes[a].v_max)
+                .fold(0.0, f64::max);
+            for a in 0..3 {
+                travel[a] += d[a].abs();
+            }
+        }
+        let axis_bound = (0..3)
+            .map(|a| trapezoid_time(travel[a], axes[a].v_max, axes[a].a_max))
+            .fold(0.0, f64::max);
+        total += steps.max(axis_bound);
+        start = end;
+    }
+    total
+}
+
+/// Time to drive `waypoints` corner to corner on straight legs, stopping at every corner, with the
+/// fastest synchronised trapezoidal profile per leg (all axes follow the leg's line, so the leg's
+/// limits are `min_a v_max_a / |u_a|` and `min_a a_max_a / |u_a|` for its unit direction `u`).
+pub fn stop_and_go_time(waypoints: &[[f64; 3]], axes: &[AxisKinematics; 3]) -> f64 {
+    waypoints
+        .windows(2)
+        .map(|w| {
+            let d = sub(w[1], w[0]);
+            let length = norm(d);
+            if length == 0.0 {
+                return 0.0;
+            }
+            let (mut v, mut a) = (f64::INFINITY, f64::INFINITY);
+            for axis in 0..3 {
+                let share = d[axis].abs() / length;
+                if share > 0.0 {
+                    v = v.min(axes[axis].v_max / share);
+                    a = a.min(axes[axis].a_max / share);
+                }
+            }
+            trapezoid_time(length, v, a)
+        })
+        .sum()
+}
