@@ -1,2 +1,157 @@
-//! Bench placeholder: filled by the pathfind issue.
-fn main() {}
+//! Benches of gantry-pathfind on LMT-P-T10 graphs (§9.1.1; built by `RandomGraph`, seeded).
+//!
+//! `lmt_p_t10/*`: root to goal at 1k, 10k and 100k nodes with gantry's strategies side by side
+//! with the peers on the same graph: `pathfinding::dijkstra`, petgraph's `dijkstra`, and a plain
+//! CSR + binary-heap Dijkstra written here as the floor for any generic implementation.
+//! `ida_star/*`: gantry's IDA* (ME-IDA* with controlled growth) against `pathfinding::idastar` on
+//! small graphs, where the latter still finishes. Every entry's distance is checked against
+//! petgraph's before timing. Run: `cargo bench --bench pathfind -- --warm-up-time 1
+//! --measurement-time 2`; figures go to docs/performance.md (## pathfind).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use gantry_pathfind::{
+    AStar, Budget, Dijkstra, FringeSearch, Graph, IdaStar, NodeId, RandomGraph, Traversal,
+};
+use petgraph::graph::{DiGraph, NodeIndex};
+
+const SEED: u64 = 0x5eed_0000;
+
+fn petgraph_of(spec: &RandomGraph) -> DiGraph<(), u64> {
+    let mut g = DiGraph::<(), u64>::with_capacity(spec.nodes, 0);
+    for _ in 0..spec.nodes {
+        g.add_node(());
+    }
+    for (a, b, c) in spec.edges() {
+        g.add_edge(NodeIndex::new(a as usize), NodeIndex::new(b as usize), c);
+    }
+    g
+}
+
+fn petgraph_dijkstra(g: &DiGraph<(), u64>, goal: NodeId) -> Option<u64> {
+    let goal = NodeIndex::new(goal as usize);
+    petgraph::algo::dijkstra(g, NodeIndex::new(0), Some(goal), |e| *e.weight())
+        .get(&goal)
+        .copied()
+}
+
+fn pathfinding_dijkstra(g: &Graph, goal: NodeId) -> Option<u64> {
+    pathfinding::directed::dijkstra::dijkstra(&0, |&n| g.edges_from(n), |&n| n == goal)
+        .map(|(_, c)| c)
+}
+
+/// The floor: Dijkstra on the CSR graph with a binary heap, no generic layer, no path.
+fn csr_heap_dijkstra(g: &Graph, goal: NodeId) -> Option<u64> {
+    let mut dist = vec![u64::MAX; g.node_count()];
+    let mut heap = BinaryHeap::new();
+    dist[0] = 0;
+    heap.push(Reverse((0u64, 0u32)));
+    while let Some(Reverse((d, n))) = heap.pop() {
+        if n == goal {
+            return Some(d);
+        }
+        if d > dist[n as usize] {
+            continue;
+        }
+        for (m, c) in g.edges_from(n) {
+            let nd = d + c;
+            if nd < dist[m as usize] {
+                dist[m as usize] = nd;
+                heap.push(Reverse((nd, m)));
+            }
+        }
+    }
+    None
+}
+
+fn gantry<T: Traversal>(t: &T, g: &Graph, goal: NodeId) -> Option<u64> {
+    let budget = Budget {
+        max_expansions: usize::MAX,
+        max_time: None,
+    };
+    g.shortest_path(t, 0, goal, &budget).ok().map(|f| f.cost)
+}
+
+fn lmt_p_t10(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lmt_p_t10");
+    for nodes in [1_000, 10_000, 100_000] {
+        let spec = RandomGraph::new(nodes, SEED);
+        let g = spec.build().expect("random graph");
+        let pg = petgraph_of(&spec);
+        let goal = spec.goal();
+        let expected = petgraph_dijkstra(&pg, goal);
+        assert!(expected.is_some());
+        assert_eq!(gantry(&Dijkstra, &g, goal), expected);
+        assert_eq!(gantry(&AStar, &g, goal), expected);
+        assert_eq!(gantry(&FringeSearch, &g, goal), expected);
+        assert_eq!(pathfinding_dijkstra(&g, goal), expected);
+        assert_eq!(csr_heap_dijkstra(&g, goal), expected);
+        group.bench_with_input(BenchmarkId::new("gantry_dijkstra", nodes), &g, |b, g| {
+            b.iter(|| gantry(&Dijkstra, black_box(g), goal))
+        });
+        group.bench_with_input(
+            BenchmarkId::new("pathfinding_dijkstra", nodes),
+            &g,
+            |b, g| b.iter(|| pathfinding_dijkstra(black_box(g), goal)),
+        );
+        group.bench_with_input(
+            BenchmarkId::new("petgraph_dijkstra", nodes),
+            &pg,
+            |b, pg| b.iter(|| petgraph_dijkstra(black_box(pg), goal)),
+        );
+        group.bench_with_input(BenchmarkId::new("csr_heap_dijkstra", nodes), &g, |b, g| {
+            b.iter(|| csr_heap_dijkstra(black_box(g), goal))
+        });
+        group.bench_with_input(BenchmarkId::new("gantry_astar", nodes), &g, |b, g| {
+            b.iter(|| gantry(&AStar, black_box(g), goal))
+        });
+        group.bench_with_input(BenchmarkId::new("gantry_fringe", nodes), &g, |b, g| {
+            b.iter(|| gantry(&FringeSearch, black_box(g), goal))
+        });
+    }
+    group.finish();
+}
+
+fn pathfinding_idastar(g: &Graph, goal: NodeId) -> Option<u64> {
+    let q = g.to_goal(goal);
+    pathfinding::directed::idastar::idastar(
+        &0,
+        |&n| g.edges_from(n),
+        |n| gantry_pathfind::SearchSpace::heuristic(&q, n),
+        |&n| n == goal,
+    )
+    .map(|(_, c)| c)
+}
+
+fn ida_star(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ida_star");
+    for nodes in [20, 30, 40] {
+        let spec = RandomGraph::new(nodes, SEED);
+        let g = spec.build().expect("random graph");
+        let goal = spec.goal();
+        let expected = petgraph_dijkstra(&petgraph_of(&spec), goal);
+        assert_eq!(gantry(&IdaStar, &g, goal), expected);
+        assert_eq!(pathfinding_idastar(&g, goal), expected);
+        group.bench_with_input(BenchmarkId::new("gantry_ida_star", nodes), &g, |b, g| {
+            b.iter(|| gantry(&IdaStar, black_box(g), goal))
+        });
+        group.bench_with_input(
+            BenchmarkId::new("pathfinding_idastar", nodes),
+            &g,
+            |b, g| b.iter(|| pathfinding_idastar(black_box(g), goal)),
+        );
+    }
+    let spec = RandomGraph::new(1_000, SEED);
+    let g = spec.build().expect("random graph");
+    let goal = spec.goal();
+    group.bench_with_input(BenchmarkId::new("gantry_ida_star", 1_000), &g, |b, g| {
+        b.iter(|| gantry(&IdaStar, black_box(g), goal))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, lmt_p_t10, ida_star);
+criterion_main!(benches);
