@@ -1,1 +1,215 @@
-fn main() {}
+//! `gantry`: the command-line program. Bad input (a request, a scene file, spline points) prints the
+//! reason on stderr and exits with code 2; other failures exit with 1.
+
+mod cmd_scene;
+mod cmd_spline;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use gantry_dsl::{Action, MoveRequest, ResolveConfig};
+use gantry_engine::{parse_request, SceneCatalogue};
+use gantry_geometry::{default_scene, load_scene, Axis, Scene};
+
+/// Plans and runs collision-free parallel moves for the arms of a liquid-handling deck.
+#[derive(Parser)]
+#[command(name = "gantry", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and resolve a move request against a scene (home state) and print the requests.
+    Parse {
+        /// Scene file (TOML); the embedded EVO 150 deck when absent.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+        /// The request, e.g. "move liha/1 x=300mm z+=2cm; move roma y=120mm".
+        request: String,
+    },
+    /// Print a scene's bodies (own axes, merged ranges) and objects.
+    Scene {
+        /// Scene file (TOML); the embedded EVO 150 deck when absent.
+        file: Option<PathBuf>,
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the natural cubic spline through points "x,y x,y ...".
+    Spline {
+        /// The points, e.g. "1,5 2,3 3,3 4,6 5,9 6,6".
+        points: String,
+        /// Print JSON with full f64 precision.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Bad input: printed as is, exit code 2.
+struct BadInput(String);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(out) => {
+            print!("{out}");
+            ExitCode::SUCCESS
+        }
+        Err(Failure::BadInput(BadInput(msg))) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+enum Failure {
+    BadInput(BadInput),
+    Other(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Other(e)
+    }
+}
+
+fn bad(msg: impl ToString) -> Failure {
+    Failure::BadInput(BadInput(msg.to_string()))
+}
+
+fn scene_from(path: Option<&PathBuf>) -> Result<Scene, Failure> {
+    match path {
+        None => Ok(default_scene()),
+        Some(p) => load_scene(p).map_err(bad),
+    }
+}
+
+fn run(cli: Cli) -> Result<String, Failure> {
+    match cli.command {
+        Command::Parse {
+            scene,
+            json,
+            request,
+        } => {
+            let scene = scene_from(scene.as_ref())?;
+            let state = scene.home_state();
+            let catalogue = SceneCatalogue::new(&scene, &state);
+            let requests =
+                parse_request(&request, &catalogue, &ResolveConfig::default()).map_err(bad)?;
+            Ok(render_requests(&scene, &request, &requests, json)?)
+        }
+        Command::Scene { file, json } => {
+            let scene = scene_from(file.as_ref())?;
+            Ok(cmd_scene::render(&scene, json)?)
+        }
+        Command::Spline { points, json } => cmd_spline::run(&points, json).map_err(bad),
+    }
+}
+
+fn fmt_num(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+fn render_requests(
+    scene: &Scene,
+    text: &str,
+    requests: &[MoveRequest],
+    json: bool,
+) -> anyhow::Result<String> {
+    let body = |h: gantry_dsl::BodyHandle| scene.body(SceneCatalogue::body_id(h)).id.clone();
+    let object = |h: gantry_dsl::ObjectHandle| {
+        scene.objects[SceneCatalogue::object_id(h).index()]
+            .id
+            .clone()
+    };
+    if json {
+        let items: Vec<serde_json::Value> = requests
+            .iter()
+            .map(|r| {
+                let mut v = match &r.action {
+                    Action::Move { body: b, targets } => {
+                        let t: serde_json::Map<String, serde_json::Value> = Axis::ALL
+                            .into_iter()
+                            .filter_map(|a| targets[a.index()].map(|v| (a.name().to_owned(), v.into())))
+                            .collect();
+                        serde_json::json!({"action": "move", "device": body(*b), "targets": t})
+                    }
+                    Action::Take { body: b, object: o } => {
+                        serde_json::json!({"action": "take", "device": body(*b), "object": object(*o)})
+                    }
+                    Action::Free { body: b, object: o } => {
+                        serde_json::json!({"action": "free", "device": body(*b), "object": o.map(object)})
+                    }
+                    Action::Transfer { object: o, destination } => serde_json::json!({
+                        "action": "transfer", "object": object(*o), "destination": object(*destination)
+                    }),
+                };
+                v["speed"] = r.speed.into();
+                v["accel"] = r.accel.into();
+                v["priority"] = r.priority.into();
+                v["text"] = text[r.span.clone()].into();
+                v
+            })
+            .collect();
+        let out = serde_json::json!({ "unit": "mm", "group": items });
+        return Ok(format!("{}\n", serde_json::to_string_pretty(&out)?));
+    }
+    let mut out = String::new();
+    if requests.len() > 1 {
+        out.push_str(&format!(
+            "one group of {} statements, started together:\n",
+            requests.len()
+        ));
+    }
+    for r in requests {
+        let line = match &r.action {
+            Action::Move { body: b, targets } => {
+                let t: Vec<String> = Axis::ALL
+                    .into_iter()
+                    .filter_map(|a| targets[a.index()].map(|v| format!("{a} = {} mm", fmt_num(v))))
+                    .collect();
+                format!("move {}: {}", body(*b), t.join(", "))
+            }
+            Action::Take { body: b, object: o } => {
+                format!("take {}: grip {}", body(*b), object(*o))
+            }
+            Action::Free { body: b, object: o } => match o {
+                Some(o) => format!("free {}: release {}", body(*b), object(*o)),
+                None => format!("free {}: release what it holds", body(*b)),
+            },
+            Action::Transfer {
+                object: o,
+                destination,
+            } => format!(
+                "transfer {} to {} (device chosen by the engine)",
+                object(*o),
+                object(*destination)
+            ),
+        };
+        let mut extra = vec![format!("priority {}", r.priority)];
+        if let Some(s) = r.speed {
+            extra.push(format!("speed {} mm/s", fmt_num(s)));
+        }
+        if let Some(a) = r.accel {
+            extra.push(format!("accel {} mm/s^2", fmt_num(a)));
+        }
+        out.push_str(&format!("{line}  ({})\n", extra.join(", ")));
+    }
+    Ok(out)
+}

@@ -77,7 +77,7 @@ pub enum ErrorKind {
         name: String,
     },
     /// A unit of the wrong dimension, e.g. `x=5ml`.
-    #[error("`{param}` needs a {expected}, but `{unit}` is a {found} unit{}", example(*.expected))]
+    #[error("`{param}` needs a {expected}{}, but `{unit}` is a {found}", example(*.expected))]
     WrongDimension {
         /// The parameter name.
         param: String,
