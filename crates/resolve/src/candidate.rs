@@ -1,0 +1,293 @@
+//! What a resolver proposes: candidates (ways around the collision, each with its time cost) and
+//! refusals (ways that were considered and rejected, with the reason). The path finder picks the
+//! cheapest combination of candidates; the refusals explain an unreachable target.
+
+use std::fmt;
+
+use gantry_geometry::profile::{Kinematics, ProfileError, Trapezoid};
+use gantry_geometry::{Axis, BodyId};
+
+use crate::Priority;
+
+/// Which way along an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Direction {
+    /// Toward smaller values (west on x, south on y, down on z).
+    Negative,
+    /// Toward larger values (east on x, north on y, up on z).
+    Positive,
+}
+
+impl Direction {
+    /// −1 or +1.
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Negative => -1.0,
+            Direction::Positive => 1.0,
+        }
+    }
+
+    /// The other way.
+    pub fn opposite(self) -> Direction {
+        match self {
+            Direction::Negative => Direction::Positive,
+            Direction::Positive => Direction::Negative,
+        }
+    }
+
+    /// Both directions, negative first.
+    pub const BOTH: [Direction; 2] = [Direction::Negative, Direction::Positive];
+}
+
+impl fmt::Display for Direction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Direction::Negative => "negative",
+            Direction::Positive => "positive",
+        })
+    }
+}
+
+/// One body moving one of its own axes, rest to rest (own-axis values, as in
+/// [`gantry_geometry::State::axis_values`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisMove {
+    /// The body that moves.
+    pub body: BodyId,
+    /// Its own axis.
+    pub axis: Axis,
+    /// Own-axis value before.
+    pub from: f64,
+    /// Own-axis value after.
+    pub to: f64,
+    /// Time-optimal duration under the axis' limits (s).
+    pub duration: f64,
+}
+
+impl AxisMove {
+    /// The time-optimal trapezoid of this move starting at `start_time`, for detection and dispatch.
+    pub fn profile(
+        &self,
+        kinematics: Kinematics,
+        start_time: f64,
+    ) -> Result<Trapezoid, ProfileError> {
+        Trapezoid::time_optimal(self.from, self.to, kinematics, start_time)
+    }
+}
+
+/// A way around a collision, with its time cost from kinematics.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Candidate {
+    /// The moving body goes to an evading point first (a new waypoint, §2.4.3). With sub-devices the
+    /// offset is split between the owners of the axis in its chain; row neighbours ahead are pushed.
+    Evade {
+        /// The axis evaded on (resolve on it no more for this obstacle, §2.4.5).
+        axis: Axis,
+        /// Which way.
+        direction: Direction,
+        /// The moving body's absolute origin at the evading point.
+        waypoint: [f64; 3],
+        /// Own-axis moves of the owners and of pushed neighbours.
+        moves: Vec<AxisMove>,
+        /// Time to get there (s): the slowest of the moves, which run together.
+        cost: f64,
+    },
+    /// The moving body waits until the blocker has passed (Change Speed, §2.4; a wait node).
+    Wait {
+        /// How long (s).
+        duration: f64,
+    },
+    /// Passive evading (§2.4.4): an idle blocker is moved out of the way first, as a prefixed waypoint
+    /// of its own (and pushes its row neighbours ahead of it).
+    MoveBlocker {
+        /// The blocking body.
+        blocker: BodyId,
+        /// The axis it moves along.
+        axis: Axis,
+        /// Which way.
+        direction: Direction,
+        /// Own-axis moves of the blocker's owners and pushed neighbours.
+        moves: Vec<AxisMove>,
+        /// Time of the prefix (s): the slowest of its moves.
+        cost: f64,
+    },
+    /// Active evading (§2.4.4 Collaborate): the moving body and a moving blocker both correct, the
+    /// offset divided by their capabilities (Division of Cost). When the requester outranks the
+    /// blocker only the blocker's moves are present (a higher priority is never delayed).
+    Collaborate {
+        /// The blocking body.
+        blocker: BodyId,
+        /// The axis of the correction.
+        axis: Axis,
+        /// Which way the moving body goes (the blocker goes the other way).
+        direction: Direction,
+        /// The moving body's absolute origin after its share.
+        waypoint: [f64; 3],
+        /// Own-axis moves of both sides and pushed neighbours.
+        moves: Vec<AxisMove>,
+        /// Time of the correction (s).
+        cost: f64,
+    },
+}
+
+impl Candidate {
+    /// Its time cost (s).
+    pub fn cost(&self) -> f64 {
+        match self {
+            Candidate::Evade { cost, .. }
+            | Candidate::MoveBlocker { cost, .. }
+            | Candidate::Collaborate { cost, .. } => *cost,
+            Candidate::Wait { duration } => *duration,
+        }
+    }
+
+    /// Its time cost in whole nanoseconds, rounded up (the path finder's integer costs).
+    pub fn cost_nanos(&self) -> u64 {
+        let ns = (self.cost() * 1e9).ceil();
+        if ns.is_finite() && ns > 0.0 {
+            ns.min(u64::MAX as f64) as u64
+        } else {
+            0
+        }
+    }
+
+    /// The own-axis moves it needs (empty for a wait).
+    pub fn moves(&self) -> &[AxisMove] {
+        match self {
+            Candidate::Evade { moves, .. }
+            | Candidate::MoveBlocker { moves, .. }
+            | Candidate::Collaborate { moves, .. } => moves,
+            Candidate::Wait { .. } => &[],
+        }
+    }
+
+    /// The axis the moving body evades on, to record for §2.4.5 (`None` when it does not evade).
+    pub fn evaded_axis(&self) -> Option<Axis> {
+        match self {
+            Candidate::Evade { axis, .. } | Candidate::Collaborate { axis, .. } => Some(*axis),
+            _ => None,
+        }
+    }
+
+    /// Axis and direction of an evasion, blocker move or collaboration.
+    pub fn axis_direction(&self) -> Option<(Axis, Direction)> {
+        match self {
+            Candidate::Evade {
+                axis, direction, ..
+            }
+            | Candidate::MoveBlocker {
+                axis, direction, ..
+            }
+            | Candidate::Collaborate {
+                axis, direction, ..
+            } => Some((*axis, *direction)),
+            Candidate::Wait { .. } => None,
+        }
+    }
+}
+
+/// Why a way around was not offered.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Refusal {
+    /// A body would have to go beyond the end of its range.
+    #[error("{name} would have to reach {axis} = {needed} beyond its range end {limit}")]
+    RangeEnd {
+        /// The body.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// The axis.
+        axis: Axis,
+        /// The value it would need (own-axis value for pushed bodies, absolute origin for evading
+        /// points).
+        needed: f64,
+        /// The range end.
+        limit: f64,
+    },
+    /// A body may not be moved: its move priority is above the requester's (§2.4.4 Priority Schema).
+    #[error("{name} has move priority {} above the requester's {}; it may not be moved", priority.0, requester.0)]
+    Priority {
+        /// The body.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// Its priority.
+        priority: Priority,
+        /// The requester's priority.
+        requester: Priority,
+    },
+    /// The requester outranks a moving blocker, so it must not be delayed by waiting for it.
+    #[error("the requester's priority {} is above {name}'s {}; it does not wait for it", requester.0, priority.0)]
+    Outranks {
+        /// The blocker.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// The blocker's priority.
+        priority: Priority,
+        /// The requester's priority.
+        requester: Priority,
+    },
+    /// Evading this way would pass a body on the same row (rail or beam), which cannot be passed.
+    #[error("{name} cannot pass {neighbour_name} on {axis}: they share a row; move {neighbour_name} instead")]
+    RowOrder {
+        /// The body that would pass.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// The row neighbour in the way.
+        neighbour: BodyId,
+        /// Its identifier.
+        neighbour_name: String,
+        /// The row's axis.
+        axis: Axis,
+    },
+    /// A row neighbour that would have to be pushed is itself moving.
+    #[error("{name} would have to be pushed along {axis} but is moving; wait for it")]
+    Moving {
+        /// The body.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// The axis.
+        axis: Axis,
+    },
+    /// Moving a blocker this way would push the requester itself.
+    #[error("moving {name} along {axis} this way would push the moving body {requester_name}")]
+    PushesRequester {
+        /// The blocker.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// The requester's identifier.
+        requester_name: String,
+        /// The axis.
+        axis: Axis,
+    },
+    /// The bodies that could share an offset cannot move that far before their ranges end.
+    #[error("{axis} needs {distance} of travel {direction}ward but the bodies taking part can move only {capacity} before their range ends")]
+    OutOfRange {
+        /// The axis.
+        axis: Axis,
+        /// Which way.
+        direction: Direction,
+        /// Distance needed.
+        distance: f64,
+        /// Distance available.
+        capacity: f64,
+    },
+    /// The obstacle never moves away, so waiting does not help.
+    #[error("{what} does not move away; waiting does not help")]
+    NeverSeparates {
+        /// The obstacle, in words.
+        what: String,
+    },
+    /// The axis was evaded on already for this obstacle (§2.4.5).
+    #[error("{axis} was evaded on already for this obstacle")]
+    AlreadyEvaded {
+        /// The axis.
+        axis: Axis,
+    },
+}

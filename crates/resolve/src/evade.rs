@@ -1,0 +1,253 @@
+//! Function resolution (thesis §2.4.3, Fig. 2.5–2.7): where on each axis a body could stand instead,
+//! so that its volume no longer overlaps the obstacle.
+//!
+//! The thesis models the axis allocation as a function of the axis value (the origin plus half the
+//! body's size on each side), applies the obstacle to it and reads off the free sub-ranges `[0, o_a1)`
+//! and `(o_a2, 1]` of the normalised axis range. For boxes that function is linear, so the intersection
+//! points have a closed form: the body's volume `[x + r_min, x + r_max]` (origin `x`, `r` = volume
+//! corners relative to the origin, clearance included) overlaps the obstacle `[q_min, q_max]` exactly
+//! for `x ∈ (q_min − r_max, q_max − r_min)`, an open interval because touching boxes do not collide.
+//!
+//! * Clearances (§2.4.6) are in the volumes already (shape grown by the clearance, both for the moving
+//!   body and a body obstacle), so the evading point on the interval's border really clears; an extra
+//!   minimal distance between objects can be asked for with [`Probe::margin`].
+//! * Surrounding obstacles that overlap the body on the other two axes ("obstacles whose dimension
+//!   embraces the moving device … reduce the solution space", §2.4.3) forbid their own intervals: the
+//!   evading point is pushed past every interval chained to the obstacle's, and the free sub-range
+//!   ends at the next one.
+//! * Everything is clipped to the reachable range (the merged range of §2.4.3 Subaxes).
+//!
+//! Nothing here allocates: [`evade_axis`] is the inner loop the bench measures.
+
+use gantry_geometry::{Aabb, Axis};
+
+use crate::AxisSet;
+
+/// The moving body as function resolution sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    /// Its collision volume at the collision moment (shape grown by its clearance).
+    pub volume: Aabb,
+    /// Its absolute origin at the collision moment.
+    pub origin: [f64; 3],
+    /// Reachable absolute origin per axis `[min, max]` (e.g. [`gantry_geometry::Body::merged_range`]).
+    pub reach: [[f64; 2]; 3],
+    /// Axes it can move along (and has not evaded on yet).
+    pub axes: AxisSet,
+    /// Extra distance to keep from every obstacle beyond the clearances (thesis §16.2.5 "minimal
+    /// distance between objects"), ≥ 0.
+    pub margin: f64,
+}
+
+/// One side of an axis evasion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Side {
+    /// The nearest origin value on this side at which the volume clears the obstacle and every
+    /// surrounding obstacle chained to it.
+    pub point: f64,
+    /// Whether `point` lies within the reachable range.
+    pub reachable: bool,
+    /// The free sub-range `point` opens (origin values, clipped to the reachable range; the far end is
+    /// the next obstacle or the range end). Meaningless when not reachable.
+    pub free: [f64; 2],
+}
+
+/// The evading points of one axis: the obstacle's forbidden interval and the nearest free value on
+/// each side of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisEvasion {
+    /// The axis.
+    pub axis: Axis,
+    /// The body's origin on this axis at the collision moment.
+    pub current: f64,
+    /// Reachable origin range on this axis.
+    pub reach: [f64; 2],
+    /// Open interval of origin values at which the body overlaps the obstacle (with the margin).
+    pub forbidden: [f64; 2],
+    /// Evading toward smaller values.
+    pub below: Side,
+    /// Evading toward larger values.
+    pub above: Side,
+}
+
+impl AxisEvasion {
+    /// The thesis' normalised form (Fig. 2.7): the body may stand in `[0, o_a1)` and `(o_a2, 1]` of the
+    /// reachable range without colliding with the obstacle. Returns `(o_a1, o_a2)`; values outside
+    /// `[0, 1]` mean that side is out of reach. A degenerate range (no travel) gives `(0, 0)`.
+    pub fn normalised(&self) -> (f64, f64) {
+        let span = self.reach[1] - self.reach[0];
+        if span <= 0.0 {
+            return (0.0, 0.0);
+        }
+        (
+            (self.below.point - self.reach[0]) / span,
+            (self.above.point - self.reach[0]) / span,
+        )
+    }
+}
+
+/// Evading points on every axis in [`Probe::axes`] (index = [`Axis::index`]; `None` for the others).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvadingPoints {
+    /// Per axis.
+    pub axes: [Option<AxisEvasion>; 3],
+}
+
+/// The open interval of origin values on `axis` at which the probe's volume overlaps `q`, or `None`
+/// when `q` does not overlap the volume on the other two axes (then it never matters on this axis).
+#[inline]
+pub fn forbidden_interval(probe: &Probe, axis: Axis, q: &Aabb) -> Option<[f64; 2]> {
+    let a = axis.index();
+    let v = &probe.volume;
+    let m = probe.margin;
+    for b in 0..3 {
+        if b != a && !(v.min[b] - m < q.max[b] && q.min[b] < v.max[b] + m) {
+            return None;
+        }
+    }
+    let r_min = v.min[a] - probe.origin[a];
+    let r_max = v.max[a] - probe.origin[a];
+    Some([q.min[a] - m - r_max, q.max[a] + m - r_min])
+}
+
+/// Function resolution on one axis: the obstacle's forbidden interval, widened through every
+/// surrounding interval chained to it, and the nearest free value on each side, clipped to reach.
+/// `surroundings` must not contain the obstacle itself (it would only repeat its interval).
+pub fn evade_axis(
+    probe: &Probe,
+    axis: Axis,
+    obstacle: &Aabb,
+    surroundings: &[Aabb],
+) -> AxisEvasion {
+    let a = axis.index();
+    let reach = probe.reach[a];
+    let current = probe.origin[a];
+    // An obstacle that does not overlap on the other axes forbids nothing: the body stays put.
+    let forbidden = forbidden_interval(probe, axis, obstacle).unwrap_or([current, current]);
+
+    // Walk outward: a point inside another open interval moves to that interval's end.
+    let mut lo = forbidden[0];
+    let mut hi = forbidden[1];
+    loop {
+        let mut moved = false;
+        for q in surroundings {
+            if let Some([l, h]) = forbidden_interval(probe, axis, q) {
+                if l < lo && lo < h {
+                    lo = l;
+                    moved = true;
+                }
+                if l < hi && hi < h {
+                    hi = h;
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    // The free sub-ranges reach from the evading points to the next interval or the range end.
+    let mut below_end = reach[0];
+    let mut above_end = reach[1];
+    for q in surroundings {
+        if let Some([l, h]) = forbidden_interval(probe, axis, q) {
+            if h <= lo && h > below_end {
+                below_end = h;
+            }
+            if l >= hi && l < above_end {
+                above_end = l;
+            }
+        }
+    }
+    let below_ok = lo >= reach[0] && lo <= reach[1];
+    let above_ok = hi <= reach[1] && hi >= reach[0];
+    AxisEvasion {
+        axis,
+        current,
+        reach,
+        forbidden,
+        below: Side {
+            point: lo,
+            reachable: below_ok,
+            free: [below_end, lo],
+        },
+        above: Side {
+            point: hi,
+            reachable: above_ok,
+            free: [hi, above_end],
+        },
+    }
+}
+
+/// Evading points for one collision moment on every axis of [`Probe::axes`].
+pub fn evading_points(probe: &Probe, obstacle: &Aabb, surroundings: &[Aabb]) -> EvadingPoints {
+    let mut axes = [None; 3];
+    for axis in Axis::ALL {
+        if probe.axes.contains(axis) {
+            axes[axis.index()] = Some(evade_axis(probe, axis, obstacle, surroundings));
+        }
+    }
+    EvadingPoints { axes }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn probe() -> Probe {
+        Probe {
+            volume: Aabb::from_corners([90.0, 90.0, 0.0], [110.0, 110.0, 10.0]),
+            origin: [100.0, 100.0, 0.0],
+            reach: [[0.0, 1000.0], [0.0, 1000.0], [0.0, 0.0]],
+            axes: AxisSet::only(Axis::X).with(Axis::Y),
+            margin: 0.0,
+        }
+    }
+
+    #[test]
+    fn interval_and_sides_by_hand() {
+        // Obstacle x 95..150: body (half width 10) overlaps for x in (85, 160).
+        let o = Aabb::from_corners([95.0, 0.0, 0.0], [150.0, 200.0, 10.0]);
+        let e = evade_axis(&probe(), Axis::X, &o, &[]);
+        assert_eq!(e.forbidden, [85.0, 160.0]);
+        assert_eq!(e.below.point, 85.0);
+        assert_eq!(e.above.point, 160.0);
+        assert_eq!(e.below.free, [0.0, 85.0]);
+        assert_eq!(e.above.free, [160.0, 1000.0]);
+        assert!(e.below.reachable && e.above.reachable);
+        let (o1, o2) = e.normalised();
+        assert!((o1 - 0.085).abs() < 1e-15 && (o2 - 0.16).abs() < 1e-15);
+    }
+
+    #[test]
+    fn chained_surroundings_push_the_point_and_end_the_free_range() {
+        let o = Aabb::from_corners([95.0, 0.0, 0.0], [150.0, 200.0, 10.0]);
+        // Touching neighbour 150..170 chains: (140, 180) contains 160 → above point 180.
+        // A far one 300..310 ends the free range at 290; one off in y never matters.
+        let s = [
+            Aabb::from_corners([150.0, 0.0, 0.0], [170.0, 200.0, 10.0]),
+            Aabb::from_corners([300.0, 0.0, 0.0], [310.0, 200.0, 10.0]),
+            Aabb::from_corners([170.0, 500.0, 0.0], [400.0, 600.0, 10.0]),
+        ];
+        let e = evade_axis(&probe(), Axis::X, &o, &s);
+        assert_eq!(e.above.point, 180.0);
+        assert_eq!(e.above.free, [180.0, 290.0]);
+        assert_eq!(e.below.point, 85.0);
+        // With a 5 mm margin every interval grows by 5 on each side.
+        let p = Probe {
+            margin: 5.0,
+            ..probe()
+        };
+        let e = evade_axis(&p, Axis::X, &o, &s);
+        assert_eq!(e.forbidden, [80.0, 165.0]);
+        assert_eq!(e.above.point, 185.0);
+    }
+
+    #[test]
+    fn out_of_reach_sides_are_flagged() {
+        let o = Aabb::from_corners([0.0, 0.0, 0.0], [150.0, 200.0, 10.0]);
+        let e = evade_axis(&probe(), Axis::X, &o, &[]);
+        assert!(!e.below.reachable, "below point {} < 0", e.below.point);
+        assert!(e.above.reachable);
+    }
+}

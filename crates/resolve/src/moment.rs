@@ -1,0 +1,163 @@
+//! What the resolver is asked about: the collision moment detection reported (thesis §3.1.5
+//! `CollisionMoment`), the move being planned (its priority, goal and the axes already evaded, §3.1.6's
+//! third parameter) and the deck around it (who is idle, who is moving, with which priority).
+//!
+//! These are plain data so that `gantry-resolve` does not depend on `gantry-detect`: the engine copies
+//! the few fields of detect's moment it needs into a [`CollisionMoment`].
+
+use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
+
+use crate::Rows;
+
+/// What the moving body runs into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Obstacle {
+    /// A passive object of [`Scene::objects`]: it never moves out of the way.
+    Object(ObjectId),
+    /// Another body (arm, channel, gripper): it may be idle, moving, or be asked to move aside.
+    Body(BodyId),
+}
+
+/// A move priority (thesis §2.4.4 Priority Schema, footnote 6: "the bigger the number, the higher the
+/// priority"). A blocker may be moved only when its priority is equal to or below the requester's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Priority(pub i32);
+
+/// Whether a body is currently performing a move.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Activity {
+    /// Parked: it can be moved away as a prefixed waypoint of its own (passive evading, §2.4.4).
+    #[default]
+    Idle,
+    /// Performing a move: the requester may wait for it or both may correct (active evading, §2.4.4).
+    Moving,
+}
+
+/// What the resolver needs to know about every body besides its position.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct BodyStatus {
+    /// Idle or moving.
+    pub activity: Activity,
+    /// Priority of its current move; for an idle body, the priority a request needs to move it.
+    pub priority: Priority,
+}
+
+impl BodyStatus {
+    /// An idle body with the default priority 0.
+    pub fn idle() -> BodyStatus {
+        BodyStatus::default()
+    }
+
+    /// A moving body with the given priority.
+    pub fn moving(priority: Priority) -> BodyStatus {
+        BodyStatus {
+            activity: Activity::Moving,
+            priority,
+        }
+    }
+}
+
+/// A small set of axes (bit set over x, y, z).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct AxisSet(u8);
+
+impl AxisSet {
+    /// No axis.
+    pub const NONE: AxisSet = AxisSet(0);
+    /// All three axes.
+    pub const ALL: AxisSet = AxisSet(0b111);
+
+    /// The set holding only `axis`.
+    pub const fn only(axis: Axis) -> AxisSet {
+        AxisSet(1 << axis.index())
+    }
+
+    /// This set plus `axis`.
+    pub const fn with(self, axis: Axis) -> AxisSet {
+        AxisSet(self.0 | (1 << axis.index()))
+    }
+
+    /// True when `axis` is in the set.
+    pub const fn contains(self, axis: Axis) -> bool {
+        self.0 & (1 << axis.index()) != 0
+    }
+
+    /// True when the set is empty.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+}
+
+impl FromIterator<Axis> for AxisSet {
+    fn from_iter<I: IntoIterator<Item = Axis>>(iter: I) -> AxisSet {
+        iter.into_iter().fold(AxisSet::NONE, AxisSet::with)
+    }
+}
+
+/// A collision found by detection: the moving body, what it hits, when, and the positional state of
+/// the deck at that instant (thesis §2.4.2: "fetches all relevant `state_a` at `tΔ`").
+#[derive(Clone, Debug, PartialEq)]
+pub struct CollisionMoment {
+    /// The body whose move collides.
+    pub body: BodyId,
+    /// What it hits.
+    pub obstacle: Obstacle,
+    /// Time of first contact (s, planner clock).
+    pub contact: f64,
+    /// When the two stop overlapping along their planned motions (s); `None` when they never do (a
+    /// parked obstacle). Waiting this long lets a moving blocker pass.
+    pub separation: Option<f64>,
+    /// Own-axis values of every body at `contact`.
+    pub state: State,
+}
+
+/// The move being planned, as far as resolution cares.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Request {
+    /// The move's priority.
+    pub priority: Priority,
+    /// Absolute origin the moving body is heading for. A blocker moved aside must clear the box the
+    /// body sweeps from its contact position to here; `None` clears only the contact position.
+    pub goal: Option<[f64; 3]>,
+    /// Axes already evaded on for this obstacle: not resolved on again (§2.4.5 Evading Axis
+    /// Alternation, §3.1.6's third parameter).
+    pub evaded: AxisSet,
+}
+
+/// The deck around a collision: the scene, its rows of bodies that keep their order, and every
+/// body's status (index = [`BodyId`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Deck<'a> {
+    /// Bodies, objects, ranges, kinematics.
+    pub scene: &'a Scene,
+    /// Which bodies cannot pass each other on which axis.
+    pub rows: &'a Rows,
+    /// Status per body (index = [`BodyId`]).
+    pub status: &'a [BodyStatus],
+}
+
+impl<'a> Deck<'a> {
+    /// The deck with the given scene, rows and statuses.
+    pub fn new(scene: &'a Scene, rows: &'a Rows, status: &'a [BodyStatus]) -> Deck<'a> {
+        Deck {
+            scene,
+            rows,
+            status,
+        }
+    }
+
+    /// Status of a body (idle with priority 0 when the list is too short; [`crate::Resolver`]s check
+    /// the length first).
+    pub fn status(&self, body: BodyId) -> BodyStatus {
+        self.status.get(body.index()).copied().unwrap_or_default()
+    }
+
+    /// The body's identifier, for messages.
+    pub fn name(&self, body: BodyId) -> String {
+        self.scene
+            .bodies
+            .get(body.index())
+            .map(|b| b.id.clone())
+            .unwrap_or_else(|| format!("body #{}", body.0))
+    }
+}

@@ -1,0 +1,747 @@
+//! The [`Resolver`] seam and its default strategy, [`FunctionResolver`] (thesis §2.4, §3.1.6).
+//!
+//! Given a collision moment, the function resolver proposes:
+//!
+//! 1. evading points for the moving body on every axis it can move (not yet evaded on, §2.4.5), both
+//!    sides, from function resolution ([`crate::evade_axis`]) with the surrounding obstacles narrowing
+//!    the solution space; the offset is divided between the owners of the axis in its chain
+//!    (sub-devices, Fig. A.10) and row neighbours ahead are pushed;
+//! 2. against a body: a wait until it has passed (Change Speed), unless the requester outranks it;
+//! 3. against an idle body: moving it aside first (passive evading) so that it clears the box the
+//!    moving body sweeps to its goal, if its priority allows;
+//! 4. against a moving body: both correcting, the offset divided by capability (active evading,
+//!    Collaborate — the thesis' prototype did not implement this), if its priority allows; when the
+//!    requester outranks the blocker, the blocker takes the whole correction.
+//!
+//! Candidates come back sorted by cost, so "by least overall cost" is the first one; the path finder
+//! may still combine them. Everything rejected on the way is reported as a [`Refusal`].
+
+use gantry_geometry::profile::Kinematics;
+use gantry_geometry::{Aabb, Axis, BodyId, Scene, State};
+
+use crate::candidate::{AxisMove, Candidate, Direction, Refusal};
+use crate::evade::{evade_axis, AxisEvasion, Probe};
+use crate::rows::{push_ahead, Pusher};
+use crate::split::{divide, Capability, Division};
+use crate::{Activity, AxisSet, CollisionMoment, Deck, Obstacle, Request, ResolveError};
+
+/// What a resolver found for one collision moment.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Resolution {
+    /// Ways around, cheapest first.
+    pub candidates: Vec<Candidate>,
+    /// Ways considered and rejected, with the reason.
+    pub refusals: Vec<Refusal>,
+}
+
+impl Resolution {
+    /// The cheapest candidate.
+    pub fn best(&self) -> Option<&Candidate> {
+        self.candidates.first()
+    }
+
+    /// True when nothing avoids the collision: the target is unreachable from here (the refusals say
+    /// why).
+    pub fn is_unreachable(&self) -> bool {
+        self.candidates.is_empty()
+    }
+}
+
+/// A collision resolution strategy: from a collision moment to the ways around it.
+pub trait Resolver {
+    /// Candidates (cheapest first) and refusals for `moment` of the move described by `request`.
+    fn resolve(
+        &self,
+        deck: &Deck<'_>,
+        request: &Request,
+        moment: &CollisionMoment,
+    ) -> Result<Resolution, ResolveError>;
+}
+
+impl<R: Resolver + ?Sized> Resolver for &R {
+    fn resolve(
+        &self,
+        deck: &Deck<'_>,
+        request: &Request,
+        moment: &CollisionMoment,
+    ) -> Result<Resolution, ResolveError> {
+        (**self).resolve(deck, request, moment)
+    }
+}
+
+impl<R: Resolver + ?Sized> Resolver for Box<R> {
+    fn resolve(
+        &self,
+        deck: &Deck<'_>,
+        request: &Request,
+        moment: &CollisionMoment,
+    ) -> Result<Resolution, ResolveError> {
+        (**self).resolve(deck, request, moment)
+    }
+}
+
+/// The no-op strategy: never proposes anything (every collision is a dead end). For tests and for
+/// planners that only want straight moves.
+impl Resolver for () {
+    fn resolve(
+        &self,
+        _deck: &Deck<'_>,
+        _request: &Request,
+        _moment: &CollisionMoment,
+    ) -> Result<Resolution, ResolveError> {
+        Ok(Resolution::default())
+    }
+}
+
+/// Settings of the [`FunctionResolver`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ResolveConfig {
+    /// Extra distance kept from every obstacle beyond the clearances (§16.2.5 "minimal distance
+    /// between objects"), ≥ 0. Clearances themselves live in the volumes (§2.4.6).
+    pub margin: f64,
+    /// Added to every wait (s), ≥ 0: a little slack so the blocker is really gone.
+    pub wait_slack: f64,
+    /// How an offset is split between bodies that can all move along the axis.
+    pub division: Division,
+}
+
+/// The default strategy: function resolution, waits, passive and active evading (module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FunctionResolver {
+    /// Its settings.
+    pub config: ResolveConfig,
+}
+
+impl FunctionResolver {
+    /// A resolver with the given settings.
+    pub fn new(config: ResolveConfig) -> FunctionResolver {
+        FunctionResolver { config }
+    }
+}
+
+/// One owner of an axis in a chain: its own value and what it can do either way.
+#[derive(Clone, Copy, Debug)]
+struct Owner {
+    body: BodyId,
+    own: f64,
+    kinematics: Kinematics,
+    /// Distance to the range end toward negative / positive.
+    room: [f64; 2],
+}
+
+fn owners_of(
+    scene: &Scene,
+    state: &State,
+    chain_of: BodyId,
+    axis: Axis,
+    not_in: Option<BodyId>,
+) -> Vec<Owner> {
+    let a = axis.index();
+    scene
+        .owners(chain_of, axis)
+        .into_iter()
+        .filter(|o| not_in.is_none_or(|n| !scene.chain(n).any(|c| c == *o)))
+        .filter_map(|o| {
+            let limits = scene.body(o).axis(axis)?;
+            let own = state.axis_values[o.index()][a];
+            Some(Owner {
+                body: o,
+                own,
+                kinematics: Kinematics::from(limits),
+                room: [
+                    (own - limits.range[0]).max(0.0),
+                    (limits.range[1] - own).max(0.0),
+                ],
+            })
+        })
+        .collect()
+}
+
+fn side_index(d: Direction) -> usize {
+    match d {
+        Direction::Negative => 0,
+        Direction::Positive => 1,
+    }
+}
+
+/// True when `b` is `root` or rides on it.
+fn in_subtree(scene: &Scene, b: BodyId, root: BodyId) -> bool {
+    scene.chain(b).any(|c| c == root)
+}
+
+struct Ctx<'a, 'd> {
+    deck: &'a Deck<'d>,
+    request: &'a Request,
+    moment: &'a CollisionMoment,
+    config: &'a ResolveConfig,
+}
+
+impl Ctx<'_, '_> {
+    fn scene(&self) -> &Scene {
+        self.deck.scene
+    }
+
+    fn state(&self) -> &State {
+        &self.moment.state
+    }
+
+    /// Obstacle volumes around `around`, except the ones `skip` rejects.
+    fn surroundings(&self, around: BodyId, skip: impl Fn(BodyId) -> bool) -> Vec<Aabb> {
+        let scene = self.scene();
+        let mut out: Vec<Aabb> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| {
+                self.moment.obstacle != Obstacle::Object(gantry_geometry::ObjectId(*i as u32))
+            })
+            .map(|(_, o)| o.aabb)
+            .collect();
+        for b in scene.body_ids() {
+            if scene.related(b, around) || self.moment.obstacle == Obstacle::Body(b) || skip(b) {
+                continue;
+            }
+            out.push(scene.volume(b, self.state()));
+        }
+        out
+    }
+
+    /// Splits `distance` between `owners` moving `dir`, appends their moves and the pushes they cause.
+    fn owner_moves(
+        &self,
+        owners: &[Owner],
+        axis: Axis,
+        dir: Direction,
+        distance: f64,
+        moves: &mut Vec<AxisMove>,
+    ) -> Result<f64, Refusal> {
+        let caps: Vec<Capability> = owners
+            .iter()
+            .map(|o| Capability {
+                kinematics: o.kinematics,
+                capacity: o.room[side_index(dir)],
+            })
+            .collect();
+        let split =
+            divide(distance, &caps, self.config.division).ok_or_else(|| Refusal::OutOfRange {
+                axis,
+                direction: dir,
+                distance,
+                capacity: caps.iter().map(|c| c.capacity).sum(),
+            })?;
+        let mut moved = 0.0;
+        for (o, share) in owners.iter().zip(&split.shares) {
+            if *share > 0.0 {
+                moves.push(AxisMove {
+                    body: o.body,
+                    axis,
+                    from: o.own,
+                    to: o.own + dir.sign() * share,
+                    duration: gantry_geometry::profile::minimum_duration(*share, o.kinematics),
+                });
+                moved += share;
+            }
+        }
+        Ok(dir.sign() * moved)
+    }
+
+    /// Pushes row neighbours ahead of every move in `moves` (appending theirs); the cost is the slowest.
+    fn push_and_cost(&self, axis: Axis, moves: &mut Vec<AxisMove>) -> Result<f64, Refusal> {
+        let own_moves = moves.len();
+        for i in 0..own_moves {
+            let m = moves[i];
+            push_ahead(
+                self.deck,
+                self.state(),
+                Pusher {
+                    body: m.body,
+                    axis,
+                    to: m.to,
+                    requester: Some(self.moment.body),
+                    priority: self.request.priority,
+                    margin: self.config.margin,
+                },
+                moves,
+            )?;
+        }
+        Ok(moves.iter().map(|m| m.duration).fold(0.0, f64::max))
+    }
+
+    /// The row neighbour of one of `owners` on `axis` that `obstacle` rides on (or is), with the
+    /// direction it lies in.
+    fn row_blocker(
+        &self,
+        owners: &[Owner],
+        axis: Axis,
+        obstacle: BodyId,
+    ) -> Option<(BodyId, BodyId, Direction)> {
+        let scene = self.scene();
+        let a = axis.index();
+        for o in owners {
+            for &r in self.deck.rows.neighbours(o.body, axis) {
+                if in_subtree(scene, obstacle, r) {
+                    let pos =
+                        |b: BodyId| scene.body(b).mount[a] + self.state().axis_values[b.index()][a];
+                    let dir = if pos(r) > pos(o.body) {
+                        Direction::Positive
+                    } else {
+                        Direction::Negative
+                    };
+                    return Some((o.body, r, dir));
+                }
+            }
+        }
+        None
+    }
+
+    /// Bodies pushed instead of avoided when `owners` move along `axis`: their row components.
+    fn row_members(&self, owners: &[Owner], axis: Axis) -> Vec<BodyId> {
+        let mut out = Vec::new();
+        for o in owners {
+            for b in self.deck.rows.component(o.body, axis) {
+                if !out.contains(&b) {
+                    out.push(b);
+                }
+            }
+        }
+        out
+    }
+
+    fn evade(&self, out: &mut Resolution, volume: &Aabb, origin: [f64; 3], obstacle: &Aabb) {
+        let scene = self.scene();
+        let body = self.moment.body;
+        for axis in Axis::ALL {
+            if self.request.evaded.contains(axis) {
+                out.refusals.push(Refusal::AlreadyEvaded { axis });
+                continue;
+            }
+            let owners = owners_of(scene, self.state(), body, axis, None);
+            if owners.is_empty() {
+                continue;
+            }
+            let a = axis.index();
+            let mut reach = [[0.0; 2]; 3];
+            reach[a] = [
+                origin[a] - owners.iter().map(|o| o.room[0]).sum::<f64>(),
+                origin[a] + owners.iter().map(|o| o.room[1]).sum::<f64>(),
+            ];
+            let members = self.row_members(&owners, axis);
+            let surroundings = self.surroundings(body, |b| {
+                owners.iter().any(|o| in_subtree(scene, b, o.body))
+                    || members.iter().any(|m| in_subtree(scene, b, *m))
+            });
+            let probe = Probe {
+                volume: *volume,
+                origin,
+                reach,
+                axes: AxisSet::only(axis),
+                margin: self.config.margin,
+            };
+            let ev = evade_axis(&probe, axis, obstacle, &surroundings);
+            let row = match self.moment.obstacle {
+                Obstacle::Body(ob) => self.row_blocker(&owners, axis, ob),
+                Obstacle::Object(_) => None,
+            };
+            for dir in Direction::BOTH {
+                if let Some((o, r, toward)) = row {
+                    if toward == dir {
+                        out.refusals.push(Refusal::RowOrder {
+                            body: o,
+                            name: self.deck.name(o),
+                            neighbour: r,
+                            neighbour_name: self.deck.name(r),
+                            axis,
+                        });
+                        continue;
+                    }
+                }
+                match self.evading_candidate(&ev, &owners, dir, origin) {
+                    Ok(c) => out.candidates.push(c),
+                    Err(r) => out.refusals.push(r),
+                }
+            }
+        }
+    }
+
+    fn evading_candidate(
+        &self,
+        ev: &AxisEvasion,
+        owners: &[Owner],
+        dir: Direction,
+        origin: [f64; 3],
+    ) -> Result<Candidate, Refusal> {
+        let side = match dir {
+            Direction::Negative => ev.below,
+            Direction::Positive => ev.above,
+        };
+        let a = ev.axis.index();
+        if !side.reachable {
+            return Err(Refusal::RangeEnd {
+                body: self.moment.body,
+                name: self.deck.name(self.moment.body),
+                axis: ev.axis,
+                needed: side.point,
+                limit: ev.reach[side_index(dir)],
+            });
+        }
+        let mut moves = Vec::new();
+        self.owner_moves(
+            owners,
+            ev.axis,
+            dir,
+            (side.point - origin[a]).abs(),
+            &mut moves,
+        )?;
+        let cost = self.push_and_cost(ev.axis, &mut moves)?;
+        let mut waypoint = origin;
+        waypoint[a] = side.point;
+        Ok(Candidate::Evade {
+            axis: ev.axis,
+            direction: dir,
+            waypoint,
+            moves,
+            cost,
+        })
+    }
+
+    fn wait(&self, out: &mut Resolution) {
+        let what = match self.moment.obstacle {
+            Obstacle::Object(o) => self
+                .scene()
+                .objects
+                .get(o.index())
+                .map(|x| x.id.clone())
+                .unwrap_or_default(),
+            Obstacle::Body(b) => {
+                let st = self.deck.status(b);
+                if st.priority < self.request.priority {
+                    out.refusals.push(Refusal::Outranks {
+                        body: b,
+                        name: self.deck.name(b),
+                        priority: st.priority,
+                        requester: self.request.priority,
+                    });
+                    return;
+                }
+                self.deck.name(b)
+            }
+        };
+        match self.moment.separation {
+            Some(t) if t > self.moment.contact => out.candidates.push(Candidate::Wait {
+                duration: t - self.moment.contact + self.config.wait_slack,
+            }),
+            _ => out.refusals.push(Refusal::NeverSeparates { what }),
+        }
+    }
+
+    /// Passive evading: the idle blocker leaves the box the moving body sweeps to its goal.
+    fn move_blocker(
+        &self,
+        out: &mut Resolution,
+        blocker: BodyId,
+        volume: &Aabb,
+        origin: [f64; 3],
+        blocker_volume: &Aabb,
+    ) {
+        let scene = self.scene();
+        let body = self.moment.body;
+        let mut clear = *volume;
+        if let Some(goal) = self.request.goal {
+            for i in 0..3 {
+                let d = goal[i] - origin[i];
+                clear.min[i] = clear.min[i].min(volume.min[i] + d);
+                clear.max[i] = clear.max[i].max(volume.max[i] + d);
+            }
+        }
+        let b_origin = scene.absolute_origin(blocker, self.state());
+        for axis in Axis::ALL {
+            let owners = owners_of(scene, self.state(), blocker, axis, Some(body));
+            if owners.is_empty() {
+                continue;
+            }
+            let a = axis.index();
+            let mut reach = [[0.0; 2]; 3];
+            reach[a] = [
+                b_origin[a] - owners.iter().map(|o| o.room[0]).sum::<f64>(),
+                b_origin[a] + owners.iter().map(|o| o.room[1]).sum::<f64>(),
+            ];
+            let members = self.row_members(&owners, axis);
+            let surroundings: Vec<Aabb> = self
+                .surroundings(blocker, |b| {
+                    scene.related(b, body)
+                        || owners.iter().any(|o| in_subtree(scene, b, o.body))
+                        || members.iter().any(|m| in_subtree(scene, b, *m))
+                })
+                .into_iter()
+                .collect();
+            let probe = Probe {
+                volume: *blocker_volume,
+                origin: b_origin,
+                reach,
+                axes: AxisSet::only(axis),
+                margin: self.config.margin,
+            };
+            let ev = evade_axis(&probe, axis, &clear, &surroundings);
+            for dir in Direction::BOTH {
+                let side = match dir {
+                    Direction::Negative => ev.below,
+                    Direction::Positive => ev.above,
+                };
+                if !side.reachable {
+                    out.refusals.push(Refusal::RangeEnd {
+                        body: blocker,
+                        name: self.deck.name(blocker),
+                        axis,
+                        needed: side.point,
+                        limit: ev.reach[side_index(dir)],
+                    });
+                    continue;
+                }
+                let mut moves = Vec::new();
+                let result = self
+                    .owner_moves(
+                        &owners,
+                        axis,
+                        dir,
+                        (side.point - b_origin[a]).abs(),
+                        &mut moves,
+                    )
+                    .and_then(|_| self.push_and_cost(axis, &mut moves));
+                match result {
+                    Ok(cost) => out.candidates.push(Candidate::MoveBlocker {
+                        blocker,
+                        axis,
+                        direction: dir,
+                        moves,
+                        cost,
+                    }),
+                    Err(r) => out.refusals.push(r),
+                }
+            }
+        }
+    }
+
+    /// Active evading: both correct along one axis, in opposite directions.
+    fn collaborate(
+        &self,
+        out: &mut Resolution,
+        blocker: BodyId,
+        volume: &Aabb,
+        origin: [f64; 3],
+        blocker_volume: &Aabb,
+    ) {
+        let scene = self.scene();
+        let body = self.moment.body;
+        let outranks = self.deck.status(blocker).priority < self.request.priority;
+        for axis in Axis::ALL {
+            if self.request.evaded.contains(axis) {
+                continue;
+            }
+            let a = axis.index();
+            let mine = if outranks {
+                Vec::new()
+            } else {
+                owners_of(scene, self.state(), body, axis, Some(blocker))
+            };
+            let theirs = owners_of(scene, self.state(), blocker, axis, Some(body));
+            if theirs.is_empty() {
+                continue;
+            }
+            for dir in Direction::BOTH {
+                let distance = match dir {
+                    Direction::Positive => blocker_volume.max[a] - volume.min[a],
+                    Direction::Negative => volume.max[a] - blocker_volume.min[a],
+                } + self.config.margin;
+                // Both sides share one split: the requester's owners go `dir`, the blocker's the other way.
+                let caps: Vec<Capability> = mine
+                    .iter()
+                    .map(|o| (o, dir))
+                    .chain(theirs.iter().map(|o| (o, dir.opposite())))
+                    .map(|(o, d)| Capability {
+                        kinematics: o.kinematics,
+                        capacity: o.room[side_index(d)],
+                    })
+                    .collect();
+                let Some(split) = divide(distance.max(0.0), &caps, self.config.division) else {
+                    out.refusals.push(Refusal::OutOfRange {
+                        axis,
+                        direction: dir,
+                        distance,
+                        capacity: caps.iter().map(|c| c.capacity).sum(),
+                    });
+                    continue;
+                };
+                let mut moves = Vec::new();
+                let mut shift = 0.0;
+                for (i, share) in split.shares.iter().enumerate() {
+                    if *share <= 0.0 {
+                        continue;
+                    }
+                    let (o, d) = if i < mine.len() {
+                        shift += dir.sign() * share;
+                        (&mine[i], dir)
+                    } else {
+                        (&theirs[i - mine.len()], dir.opposite())
+                    };
+                    moves.push(AxisMove {
+                        body: o.body,
+                        axis,
+                        from: o.own,
+                        to: o.own + d.sign() * share,
+                        duration: gantry_geometry::profile::minimum_duration(*share, o.kinematics),
+                    });
+                }
+                match self.push_and_cost(axis, &mut moves) {
+                    Ok(cost) => {
+                        let mut waypoint = origin;
+                        waypoint[a] += shift;
+                        out.candidates.push(Candidate::Collaborate {
+                            blocker,
+                            axis,
+                            direction: dir,
+                            waypoint,
+                            moves,
+                            cost,
+                        });
+                    }
+                    Err(r) => out.refusals.push(r),
+                }
+            }
+        }
+    }
+}
+
+fn finite(what: &'static str, value: f64) -> Result<(), ResolveError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ResolveError::NotFinite { what, value })
+    }
+}
+
+fn validate(
+    deck: &Deck<'_>,
+    request: &Request,
+    moment: &CollisionMoment,
+    config: &ResolveConfig,
+) -> Result<(), ResolveError> {
+    let scene = deck.scene;
+    let n = scene.bodies.len();
+    let check_body = |b: BodyId| {
+        if b.index() < n {
+            Ok(())
+        } else {
+            Err(ResolveError::UnknownBody {
+                index: b.0,
+                bodies: n,
+            })
+        }
+    };
+    check_body(moment.body)?;
+    if moment.state.axis_values.len() != n {
+        return Err(ResolveError::StateSize {
+            expected: n,
+            got: moment.state.axis_values.len(),
+        });
+    }
+    if deck.status.len() != n {
+        return Err(ResolveError::StatusSize {
+            expected: n,
+            got: deck.status.len(),
+        });
+    }
+    for v in moment.state.axis_values.iter().flatten() {
+        finite("an own-axis value of the state", *v)?;
+    }
+    finite("the contact time", moment.contact)?;
+    if let Some(t) = moment.separation {
+        if !(t.is_finite() || t == f64::INFINITY) {
+            return Err(ResolveError::NotFinite {
+                what: "the separation time",
+                value: t,
+            });
+        }
+    }
+    if let Some(g) = request.goal {
+        for v in g {
+            finite("the goal", v)?;
+        }
+    }
+    if !(config.margin.is_finite() && config.margin >= 0.0) {
+        return Err(ResolveError::NotFinite {
+            what: "the margin (finite, >= 0)",
+            value: config.margin,
+        });
+    }
+    if !(config.wait_slack.is_finite() && config.wait_slack >= 0.0) {
+        return Err(ResolveError::NotFinite {
+            what: "the wait slack (finite, >= 0)",
+            value: config.wait_slack,
+        });
+    }
+    match moment.obstacle {
+        Obstacle::Object(o) => {
+            if o.index() >= scene.objects.len() {
+                return Err(ResolveError::UnknownObject {
+                    index: o.0,
+                    objects: scene.objects.len(),
+                });
+            }
+        }
+        Obstacle::Body(b) => {
+            check_body(b)?;
+            if scene.related(b, moment.body) {
+                return Err(ResolveError::RelatedObstacle {
+                    body: deck.name(moment.body),
+                    obstacle: deck.name(b),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Resolver for FunctionResolver {
+    fn resolve(
+        &self,
+        deck: &Deck<'_>,
+        request: &Request,
+        moment: &CollisionMoment,
+    ) -> Result<Resolution, ResolveError> {
+        validate(deck, request, moment, &self.config)?;
+        let ctx = Ctx {
+            deck,
+            request,
+            moment,
+            config: &self.config,
+        };
+        let scene = deck.scene;
+        let volume = scene.volume(moment.body, &moment.state);
+        let origin = scene.absolute_origin(moment.body, &moment.state);
+        let obstacle = match moment.obstacle {
+            Obstacle::Object(o) => scene.objects[o.index()].aabb,
+            Obstacle::Body(b) => scene.volume(b, &moment.state),
+        };
+        let mut out = Resolution::default();
+        ctx.evade(&mut out, &volume, origin, &obstacle);
+        ctx.wait(&mut out);
+        if let Obstacle::Body(b) = moment.obstacle {
+            let st = deck.status(b);
+            if st.priority > request.priority {
+                out.refusals.push(Refusal::Priority {
+                    body: b,
+                    name: deck.name(b),
+                    priority: st.priority,
+                    requester: request.priority,
+                });
+            } else {
+                match st.activity {
+                    Activity::Idle => ctx.move_blocker(&mut out, b, &volume, origin, &obstacle),
+                    Activity::Moving => ctx.collaborate(&mut out, b, &volume, origin, &obstacle),
+                }
+            }
+        }
+        out.candidates.sort_by(|x, y| x.cost().total_cmp(&y.cost()));
+        Ok(out)
+    }
+}
