@@ -20,8 +20,10 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::fmt;
+use std::ops::{Deref, DerefMut};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError, Weak};
+use std::task::Waker;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -234,6 +236,8 @@ struct State {
     subscribers: Vec<Sender<DispatchEvent>>,
     next_id: u64,
     shut_down: bool,
+    /// Wakers of resolved futures, woken once the state lock is released.
+    wakers: Vec<Waker>,
 }
 
 /// How a move is ended from outside.
@@ -411,7 +415,8 @@ impl State {
                 reason: other.to_string(),
             },
         };
-        if shared.resolve(Err(error), status) {
+        if let Some(waker) = shared.resolve(Err(error), status) {
+            self.wakers.extend(waker);
             self.emit(event);
         }
     }
@@ -552,7 +557,8 @@ impl State {
             time_done: total,
             total_time: total,
         };
-        if active.shared.resolve(Ok(report), status) {
+        if let Some(waker) = active.shared.resolve(Ok(report), status) {
+            self.wakers.extend(waker);
             self.emit(DispatchEvent::Finished {
                 id,
                 device: device_name,
@@ -678,6 +684,36 @@ impl State {
     }
 }
 
+/// The state lock; on release it wakes the futures resolved while it was held.
+struct Locked<'a>(Option<MutexGuard<'a, State>>);
+
+impl Deref for Locked<'_> {
+    type Target = State;
+    fn deref(&self) -> &State {
+        self.0
+            .as_deref()
+            .unwrap_or_else(|| unreachable!("guard present until drop"))
+    }
+}
+
+impl DerefMut for Locked<'_> {
+    fn deref_mut(&mut self) -> &mut State {
+        self.0
+            .as_deref_mut()
+            .unwrap_or_else(|| unreachable!("guard present until drop"))
+    }
+}
+
+impl Drop for Locked<'_> {
+    fn drop(&mut self) {
+        if let Some(mut guard) = self.0.take() {
+            let wakers = std::mem::take(&mut guard.wakers);
+            drop(guard);
+            wakers.into_iter().for_each(Waker::wake);
+        }
+    }
+}
+
 /// Dispatcher state shared with its worker, its clock and every [`MoveResult`].
 pub(crate) struct Shared {
     state: Mutex<State>,
@@ -687,12 +723,16 @@ pub(crate) struct Shared {
 }
 
 impl Shared {
-    fn lock(&self) -> MutexGuard<'_, State> {
+    fn lock_raw(&self) -> MutexGuard<'_, State> {
         self.state.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
+    fn lock(&self) -> Locked<'_> {
+        Locked(Some(self.lock_raw()))
+    }
+
     /// Locks the state brought up to the present instant.
-    fn lock_now(&self) -> (MutexGuard<'_, State>, f64) {
+    fn lock_now(&self) -> (Locked<'_>, f64) {
         let mut st = self.lock();
         let now = self.clock.now();
         st.process(now);
@@ -924,13 +964,22 @@ impl Participant for Shared {
 }
 
 fn worker(shared: Arc<Shared>) {
-    let mut st = shared.lock();
+    let mut st = shared.lock_raw();
     loop {
         if st.shut_down {
             return;
         }
         let now = shared.clock.now();
         st.process(now);
+        if !st.wakers.is_empty() {
+            // Wake resolved futures without the lock, then look again: whatever changed
+            // meanwhile is processed before the next sleep, so no notification is lost.
+            let wakers = std::mem::take(&mut st.wakers);
+            drop(st);
+            wakers.into_iter().for_each(Waker::wake);
+            st = shared.lock_raw();
+            continue;
+        }
         st = match st.next_deadline(now, shared.poll) {
             Some(deadline) => {
                 // A little past the deadline, so the segment has surely ended when we look.

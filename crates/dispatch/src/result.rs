@@ -109,22 +109,21 @@ impl MoveShared {
             .unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// Sets the outcome unless one is set already; wakes every waiter. Returns whether it was set.
-    pub(crate) fn resolve(&self, outcome: Outcome, status: MoveStatus) -> bool {
+    /// Sets the outcome unless one is set already and wakes blocked waiters. Returns `None` if it
+    /// was set before, else the future's waker, which the caller wakes once it holds no lock (a
+    /// waker may poll inline and call back into the dispatcher).
+    pub(crate) fn resolve(&self, outcome: Outcome, status: MoveStatus) -> Option<Option<Waker>> {
         let waker = {
             let mut r = self.lock();
             if r.outcome.is_some() {
-                return false;
+                return None;
             }
             r.outcome = Some(outcome);
             r.status = Some(status);
             r.waker.take()
         };
         self.resolved.notify_all();
-        if let Some(w) = waker {
-            w.wake();
-        }
-        true
+        Some(waker)
     }
 
     pub(crate) fn outcome(&self) -> Option<Outcome> {

@@ -158,3 +158,48 @@ fn scaled_real_time_clock_runs_a_fed_plan() {
     let planned: f64 = segments.iter().map(|s| s.domain_end / s.step_width).sum();
     assert!(report.finished - report.started >= planned - 1e-9);
 }
+
+/// A waker that calls back into the dispatcher when woken (as an executor polling inline would).
+struct ReentrantWaker {
+    dispatcher: Arc<Dispatcher>,
+    saw_idle: AtomicUsize,
+}
+
+impl Wake for ReentrantWaker {
+    fn wake(self: Arc<Self>) {
+        if self.dispatcher.is_idle() {
+            self.saw_idle.fetch_add(1, Ordering::SeqCst);
+        }
+    }
+}
+
+#[test]
+fn wakers_run_without_the_dispatcher_lock() {
+    let time = gantry_dispatch::VirtualClock::new();
+    let dispatcher = Arc::new(Dispatcher::new(time.clock()).expect("dispatcher"));
+    let sim = SimulatedController::new(xyz(), time.clock(), SimConfig::default()).expect("sim");
+    dispatcher.add_device("arm", sim).expect("add");
+    let result = dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(50.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    let state = Arc::new(ReentrantWaker {
+        dispatcher: Arc::clone(&dispatcher),
+        saw_idle: AtomicUsize::new(0),
+    });
+    let waker = Waker::from(Arc::clone(&state));
+    let mut cx = Context::from_waker(&waker);
+    let mut future = pin!(result);
+    assert!(future.as_mut().poll(&mut cx).is_pending());
+    // Would deadlock if the waker ran while the clock's tick held the dispatcher lock.
+    time.run_until_idle();
+    assert_eq!(state.saw_idle.load(Ordering::SeqCst), 1);
+    assert!(future.as_mut().poll(&mut cx).is_ready());
+}
+
+#[test]
+fn dispatcher_and_results_can_be_shared_across_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Dispatcher>();
+    send_sync::<gantry_dispatch::MoveResult>();
+    send_sync::<SimulatedController>();
+}

@@ -103,6 +103,7 @@ fn to_target(target: f64, seen: Arc<Mutex<Vec<ReplanRequest>>>) -> MoveOrder {
 #[test]
 fn pause_then_resume_replans_from_the_stop_position() {
     let r = rig(&[("arm", 2)]);
+    let events = r.dispatcher.subscribe();
     let seen = Arc::new(Mutex::new(Vec::new()));
     let result = r
         .dispatcher
@@ -156,6 +157,18 @@ fn pause_then_resume_replans_from_the_stop_position() {
     assert!(close(report.finished, 3.0 + rest_time, 1e-9));
     let travelled: f64 = rest.iter().map(end_offset).sum();
     assert!(close(stop + travelled, 400.0, 1e-9));
+    let kinds: Vec<&str> = events
+        .try_iter()
+        .filter_map(|e| match e {
+            DispatchEvent::Started { .. } => Some("started"),
+            DispatchEvent::Paused { time, .. } if time == 1.0 => Some("paused"),
+            DispatchEvent::Resumed { time, .. } if time == 3.0 => Some("resumed"),
+            DispatchEvent::Finished { .. } => Some("finished"),
+            DispatchEvent::SegmentDone { .. } => None,
+            _ => Some("other"),
+        })
+        .collect();
+    assert_eq!(kinds, ["started", "paused", "resumed", "finished"]);
 }
 
 #[test]
