@@ -445,6 +445,22 @@ impl State {
         self.resolve_failure(&active.shared, error(position), status, now);
     }
 
+    /// A controller refused a move update: the move ends with the refusal.
+    fn refused(
+        &mut self,
+        id: MoveId,
+        now: f64,
+        device: String,
+        source: ControllerError,
+    ) -> UpdateError {
+        let (d, s) = (device.clone(), source.clone());
+        self.fail_active(id, now, |_| MoveError::ControllerRejected {
+            device: d,
+            source: s,
+        });
+        UpdateError::Controller { device, source }
+    }
+
     /// Feeds running moves and resolves those that ended; whether any ended.
     fn advance_active(&mut self, now: f64) -> bool {
         let ids: Vec<MoveId> = self
@@ -814,16 +830,7 @@ impl Shared {
             });
         };
         if let Err(source) = device.controller.stop() {
-            let d = device_name.clone();
-            let s = source.clone();
-            st.fail_active(id, now, |_| MoveError::ControllerRejected {
-                device: d,
-                source: s,
-            });
-            return Err(UpdateError::Controller {
-                device: device_name,
-                source,
-            });
+            return Err(st.refused(id, now, device_name, source));
         }
         let position = device.controller.status().position;
         let elapsed = (now - active.run_start).clamp(0.0, active.run_duration);
@@ -927,16 +934,7 @@ impl Shared {
         let mut feeds = feeds_of(expanded);
         let started = fill(device, &mut feeds).and_then(|_| device.controller.start(now));
         if let Err(source) = started {
-            let d = device_name.clone();
-            let s = source.clone();
-            st.fail_active(id, now, |_| MoveError::ControllerRejected {
-                device: d,
-                source: s,
-            });
-            return Err(UpdateError::Controller {
-                device: device_name,
-                source,
-            });
+            return Err(st.refused(id, now, device_name, source));
         }
         active.feeds = feeds;
         active.phase = Phase::Running;

@@ -161,8 +161,8 @@ fn pause_then_resume_replans_from_the_stop_position() {
         .try_iter()
         .filter_map(|e| match e {
             DispatchEvent::Started { .. } => Some("started"),
-            DispatchEvent::Paused { time, .. } if time == 1.0 => Some("paused"),
-            DispatchEvent::Resumed { time, .. } if time == 3.0 => Some("resumed"),
+            DispatchEvent::Paused { time: 1.0, .. } => Some("paused"),
+            DispatchEvent::Resumed { time: 3.0, .. } => Some("resumed"),
             DispatchEvent::Finished { .. } => Some("finished"),
             DispatchEvent::SegmentDone { .. } => None,
             _ => Some("other"),
