@@ -46,7 +46,9 @@ pub enum DetectError {
         end: f64,
     },
     /// A box with non-finite coordinates or `min > max`.
-    #[error("box of {what} is invalid (non-finite or min > max); give finite corners with min <= max")]
+    #[error(
+        "box of {what} is invalid (non-finite or min > max); give finite corners with min <= max"
+    )]
     InvalidBox {
         /// Which box (object or body identifier).
         what: String,

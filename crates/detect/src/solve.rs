@@ -9,7 +9,9 @@
 //! test of Algorithm 2, which is exact on a monotone part. Crossing times come in closed form for
 //! degree ≤ 2 and from safeguarded Newton iteration to machine precision for degree 3. No sampling.
 
-use gantry_geometry::motion::{derivative_roots, poly_rebased, poly_value, poly_velocity, quadratic_roots, AxisMotion};
+use gantry_geometry::motion::{
+    derivative_roots, poly_rebased, poly_value, poly_velocity, quadratic_roots, AxisMotion,
+};
 
 /// An open time interval `(start, end)`; `end` may be `+∞`.
 pub(crate) type Interval = (f64, f64);
@@ -122,12 +124,28 @@ fn monotone_part(
         return;
     }
     let (enter, exit) = if q0 <= q1 {
-        let enter = if q0 > lo { u0 } else { root(c, lo, u0, u1, q0, q1) };
-        let exit = if q1 < hi { u1 } else { root(c, hi, u0, u1, q0, q1) };
+        let enter = if q0 > lo {
+            u0
+        } else {
+            root(c, lo, u0, u1, q0, q1)
+        };
+        let exit = if q1 < hi {
+            u1
+        } else {
+            root(c, hi, u0, u1, q0, q1)
+        };
         (enter, exit)
     } else {
-        let enter = if q0 < hi { u0 } else { root(c, hi, u0, u1, q0, q1) };
-        let exit = if q1 > lo { u1 } else { root(c, lo, u0, u1, q0, q1) };
+        let enter = if q0 < hi {
+            u0
+        } else {
+            root(c, hi, u0, u1, q0, q1)
+        };
+        let exit = if q1 > lo {
+            u1
+        } else {
+            root(c, lo, u0, u1, q0, q1)
+        };
         (enter, exit)
     };
     let len = u - t;
@@ -202,7 +220,12 @@ mod tests {
     use gantry_geometry::motion::Segment;
 
     fn motion(segs: &[(f64, f64, [f64; 4])]) -> AxisMotion {
-        AxisMotion::new(segs.iter().map(|&(a, b, c)| Segment::new(a, b, c)).collect()).unwrap()
+        AxisMotion::new(
+            segs.iter()
+                .map(|&(a, b, c)| Segment::new(a, b, c))
+                .collect(),
+        )
+        .unwrap()
     }
 
     #[test]
@@ -219,9 +242,18 @@ mod tests {
         // p(t) = (t−1)(t−2)(t−3) = t³ − 6t² + 11t − 6 > 0 on (1, 2) ∪ (3, 4].
         let m = motion(&[(0.0, 4.0, [-6.0, 11.0, -6.0, 1.0])]);
         let mut out = vec![];
-        band(Relative { a: &m, b: None }, 0.0, f64::INFINITY, (0.0, 4.0), &mut out);
+        band(
+            Relative { a: &m, b: None },
+            0.0,
+            f64::INFINITY,
+            (0.0, 4.0),
+            &mut out,
+        );
         assert_eq!(out.len(), 2);
-        assert!((out[0].0 - 1.0).abs() < 1e-14 && (out[0].1 - 2.0).abs() < 1e-14, "{out:?}");
+        assert!(
+            (out[0].0 - 1.0).abs() < 1e-14 && (out[0].1 - 2.0).abs() < 1e-14,
+            "{out:?}"
+        );
         assert!((out[1].0 - 3.0).abs() < 1e-14 && out[1].1 == 4.0, "{out:?}");
     }
 
@@ -236,12 +268,21 @@ mod tests {
 
     #[test]
     fn relative_motion_across_misaligned_breakpoints() {
-        let a = motion(&[(0.0, 1.0, [0.0, 0.0, 1.0, 0.0]), (1.0, 3.0, [1.0, 2.0, 0.0, 0.0])]);
+        let a = motion(&[
+            (0.0, 1.0, [0.0, 0.0, 1.0, 0.0]),
+            (1.0, 3.0, [1.0, 2.0, 0.0, 0.0]),
+        ]);
         let b = motion(&[(0.5, 2.5, [2.0, 1.0, 0.0, 0.0])]);
         // a − b inside (−0.5, 0.5): compare with the explicit difference.
         let d = a.minus(&b);
         let (mut x, mut y) = (vec![], vec![]);
-        band(Relative { a: &a, b: Some(&b) }, -0.5, 0.5, (0.0, 10.0), &mut x);
+        band(
+            Relative { a: &a, b: Some(&b) },
+            -0.5,
+            0.5,
+            (0.0, 10.0),
+            &mut x,
+        );
         band(Relative { a: &d, b: None }, -0.5, 0.5, (0.0, 10.0), &mut y);
         assert_eq!(x.len(), y.len());
         for (p, q) in x.iter().zip(&y) {

@@ -477,7 +477,13 @@ fn axis_order(sa: &Aabb, sb: &Aabb) -> [usize; 3] {
 
 /// The open time intervals within `within` where the boxes of `a` and `b` overlap; result in
 /// `scratch.cur`. False when empty.
-fn solve_pair(a: &Side<'_>, b: &Side<'_>, within: Interval, order: [usize; 3], s: &mut Scratch) -> bool {
+fn solve_pair(
+    a: &Side<'_>,
+    b: &Side<'_>,
+    within: Interval,
+    order: [usize; 3],
+    s: &mut Scratch,
+) -> bool {
     let Some(ma) = a.motion else {
         return false;
     };
@@ -509,10 +515,22 @@ fn solve_pair(a: &Side<'_>, b: &Side<'_>, within: Interval, order: [usize; 3], s
             let g2 = ma.axes[i].plus(da_max).minus(ob).minus(db_min);
             s.tmp.clear();
             for &iv in &s.cur {
-                band(Relative { a: &g2, b: None }, lo, f64::INFINITY, iv, &mut s.tmp);
+                band(
+                    Relative { a: &g2, b: None },
+                    lo,
+                    f64::INFINITY,
+                    iv,
+                    &mut s.tmp,
+                );
             }
             for &iv in &s.tmp {
-                band(Relative { a: &g1, b: None }, f64::NEG_INFINITY, hi, iv, &mut s.next);
+                band(
+                    Relative { a: &g1, b: None },
+                    f64::NEG_INFINITY,
+                    hi,
+                    iv,
+                    &mut s.next,
+                );
             }
         }
         std::mem::swap(&mut s.cur, &mut s.next);
@@ -527,8 +545,7 @@ fn solve_pair(a: &Side<'_>, b: &Side<'_>, within: Interval, order: [usize; 3], s
 fn emit(
     a: &Side<'_>,
     b: &Side<'_>,
-    body: BodyId,
-    obstacle: Obstacle,
+    (body, obstacle): (BodyId, Obstacle),
     window: Window,
     order: [usize; 3],
     s: &mut Scratch,
@@ -558,7 +575,8 @@ fn emit(
             let mut tightest = 0;
             for i in 0..3 {
                 margins[i] = (vb.max[i] - va.min[i]).min(va.max[i] - vb.min[i]);
-                let scale = 1.0 + va.min[i].abs() + va.max[i].abs() + vb.min[i].abs() + vb.max[i].abs();
+                let scale =
+                    1.0 + va.min[i].abs() + va.max[i].abs() + vb.min[i].abs() + vb.max[i].abs();
                 if margins[i] <= 1e-9 * scale {
                     axes = axes.with(Axis::ALL[i]);
                 }
@@ -616,7 +634,15 @@ impl CollisionDetector for SweepPrune {
                 };
                 let order = axis_order(&swept, aabb);
                 if solve_pair(&a, &b, within, order, &mut scratch) {
-                    emit(&a, &b, id, Obstacle::Object(oid), window, order, &mut scratch, out);
+                    emit(
+                        &a,
+                        &b,
+                        (id, Obstacle::Object(oid)),
+                        window,
+                        order,
+                        &mut scratch,
+                        out,
+                    );
                 }
             });
             // Other bodies through their time functions (§2.3.2).
@@ -639,7 +665,15 @@ impl CollisionDetector for SweepPrune {
                 };
                 let order = axis_order(&swept, &swept_j);
                 if solve_pair(&a, &b, within, order, &mut scratch) {
-                    emit(&a, &b, id, Obstacle::Body(BodyId(j as u32)), window, order, &mut scratch, out);
+                    emit(
+                        &a,
+                        &b,
+                        (id, Obstacle::Body(BodyId(j as u32))),
+                        window,
+                        order,
+                        &mut scratch,
+                        out,
+                    );
                 }
             }
         }

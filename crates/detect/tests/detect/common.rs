@@ -1,0 +1,86 @@
+//! Scene builders and independent reference checks shared by the detect tests.
+
+use gantry_detect::{CollisionMoment, Obstacle};
+use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
+use gantry_geometry::{Aabb, AxisLimits, Body, BodyId, Object, Scene};
+
+pub const LIMITS: AxisLimits = AxisLimits {
+    range: [-10_000.0, 10_000.0],
+    v_max: 1000.0,
+    a_max: 5000.0,
+};
+
+/// A body with motors on every axis.
+pub fn body(id: &str, parent: Option<u32>, mount: [f64; 3], min: [f64; 3], max: [f64; 3]) -> Body {
+    Body {
+        id: id.into(),
+        parent: parent.map(BodyId),
+        mount,
+        shape: Aabb::from_corners(min, max),
+        clearance: 0.0,
+        axes: [Some(LIMITS); 3],
+        home: [0.0; 3],
+        gripper: false,
+        merged_range: [[0.0; 2]; 3],
+    }
+}
+
+pub fn object(id: &str, min: [f64; 3], max: [f64; 3]) -> Object {
+    Object {
+        id: id.into(),
+        aabb: Aabb::from_corners(min, max),
+        movable: false,
+    }
+}
+
+pub fn scene(objects: Vec<Object>, bodies: Vec<Body>) -> Scene {
+    let mut s = Scene {
+        name: "test".into(),
+        deck: Aabb::from_corners([-10_000.0; 3], [10_000.0; 3]),
+        objects,
+        bodies,
+    };
+    s.compute_merged_ranges();
+    s
+}
+
+/// Constant velocity from `from` at `t0` to `to` at `t1`, resting outside.
+pub fn linear(from: f64, to: f64, t0: f64, t1: f64) -> AxisMotion {
+    AxisMotion::new(vec![Segment::new(
+        t0,
+        t1,
+        [from, (to - from) / (t1 - t0), 0.0, 0.0],
+    )])
+    .unwrap()
+}
+
+pub fn constant(v: f64) -> AxisMotion {
+    AxisMotion::constant(v)
+}
+
+pub fn motion(x: AxisMotion, y: AxisMotion, z: AxisMotion) -> BodyMotion {
+    BodyMotion::from_axes([x, y, z])
+}
+
+/// Depth of overlap of two boxes: > 0 when they overlap strictly (independent of the solver).
+pub fn depth(a: &Aabb, b: &Aabb) -> f64 {
+    (0..3)
+        .map(|i| (b.max[i] - a.min[i]).min(a.max[i] - b.min[i]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The moment covering time `t` for this pair, if any.
+pub fn covering(
+    moments: &[CollisionMoment],
+    body: BodyId,
+    obstacle: Obstacle,
+    t: f64,
+    slack: f64,
+) -> bool {
+    moments.iter().any(|m| {
+        m.body == body
+            && m.obstacle == obstacle
+            && m.contact - slack <= t
+            && t <= m.separation + slack
+    })
+}
