@@ -91,7 +91,7 @@ impl AccelerationTable {
                 reason: "must be a positive number of seconds",
             });
         }
-        if !(tolerance >= 0.0) {
+        if tolerance.is_nan() || tolerance < 0.0 {
             return Err(SplineError::InvalidConfig {
                 field: "tolerance",
                 value: tolerance,
@@ -188,7 +188,7 @@ pub fn run_algorithm1(
         let next = (step as f64 * x_inc).min(segment.domain_end);
         let position = segment.offset_at(next);
         let accel = (position - old_position) / (next - x);
-        if !(accel.abs() <= max_accel) {
+        if accel.is_nan() || accel.abs() > max_accel {
             return Err(SplineError::AccelerationTooHigh {
                 step: steps.len() + 1,
                 x: next,

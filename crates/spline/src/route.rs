@@ -432,8 +432,8 @@ impl Smoother for SharpCorners {
 ///
 /// Interpretation (the thesis leaves it open): a `sin[0; π]` bump over a chord can only match both
 /// incoming angles when the chord ends are equally far from the moved point, so both are placed at
-/// the nearer of the two circle intersections (and at most half of either adjacent line, so blends
-/// never overlap). With `h = ℓ·|u1 + u2| / π` the bump's end tangents are exactly the lines', and its
+/// the nearer of the two circle intersections (and at most half of a line shared with the next
+/// blend, so blends never overlap). With `h = ℓ·|u1 + u2| / π` the bump's end tangents are exactly the lines', and its
 /// second derivative vanishes at both ends, so the route is curvature-continuous. The blend stays
 /// inside the triangle `E1 M' E2` (because `sin x ≤ x`), hence inside the circle of radius `r`
 /// around the original waypoint. A straight-through corner keeps its point; a reversal (U-turn)
@@ -492,11 +492,16 @@ impl Smoother for SinusEdges {
                 Corner::Blend { radius }
             };
         }
-        // Blend end points per corner: (E1, E2, ℓ, u1, u2).
-        let mut blends: Vec<Option<([f64; 3], [f64; 3], [f64; 3])>> = vec![None; p.len()];
+        // Per corner: blend start E1, blend end E2 and the bump vector h·n.
+        type Blend = ([f64; 3], [f64; 3], [f64; 3]);
+        let mut blends: Vec<Option<Blend>> = vec![None; p.len()];
         for k in 1..last {
-            let Corner::Blend { radius } = kind[k] else {
-                continue;
+            // A straight corner stays unmoved but may have turned because a neighbour moved; it
+            // is blended too so the route stays tangent-continuous.
+            let radius = match kind[k] {
+                Corner::Blend { radius } => radius,
+                Corner::Straight => 0.5 * norm(sub(p[k - 1], p[k])).min(norm(sub(p[k + 1], p[k]))),
+                Corner::End | Corner::Reversal => continue,
             };
             let m = moved[k];
             let (leg_in, leg_out) = (sub(moved[k - 1], m), sub(moved[k + 1], m));
@@ -506,10 +511,19 @@ impl Smoother for SinusEdges {
                 let wu = dot(w, u);
                 -wu + (wu * wu - dot(w, w) + radius * radius).max(0.0).sqrt()
             };
+            // A leg shared with another inner corner is split between the two blends; a leg to the
+            // route's start or goal belongs to this blend alone.
+            let share = |neighbour: usize| {
+                if neighbour == 0 || neighbour == last {
+                    1.0
+                } else {
+                    0.5
+                }
+            };
             let reach = exit(u1)
                 .min(exit(u2))
-                .min(0.5 * norm(leg_in))
-                .min(0.5 * norm(leg_out));
+                .min(share(k - 1) * norm(leg_in))
+                .min(share(k + 1) * norm(leg_out));
             let sum = add(u1, u2);
             if norm(sum) < STRAIGHT || reach <= 0.0 {
                 continue;

@@ -1,0 +1,153 @@
+//! Controller formats: interpolation formula, compressed acceleration table, Algorithm 1.
+
+use crate::axes::gantry_axes;
+use crate::route::sample_routes;
+use gantry_spline::{
+    apply_to_axes, run_algorithm1, AccelerationTable, InterpolationSegment, NaturalSpline,
+    Smoother, SplineError, TimeScalingConfig,
+};
+
+fn motion() -> gantry_spline::AxisMotion {
+    let smoothed = NaturalSpline.smooth(&sample_routes()[0]).unwrap();
+    apply_to_axes(&smoothed, &TimeScalingConfig::new(gantry_axes())).unwrap()
+}
+
+#[test]
+fn interpolation_segments_reproduce_the_time_polynomials() {
+    let motion = motion();
+    for step_width in [1.0, 1000.0] {
+        for a in 0..3 {
+            for p in motion.axis(a) {
+                let segment = p.to_interpolation_segment(step_width);
+                assert!((segment.duration() - (p.t1 - p.t0)).abs() < 1e-12 * (1.0 + p.t1));
+                for j in 0..=10 {
+                    let tau = (p.t1 - p.t0) * j as f64 / 10.0;
+                    let want = p.position(p.t0 + tau) - p.c[0];
+                    let got = segment.offset_at(tau * step_width);
+                    assert!(
+                        (got - want).abs() < 1e-9 * (1.0 + want.abs()),
+                        "{got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// A motion within v_max passes Algorithm 1 with the limit v_max / S_w, and each step ends at the
+/// polynomial's value.
+#[test]
+fn algorithm1_accepts_motions_within_the_limits() {
+    let motion = motion();
+    let axes = gantry_axes();
+    let step_width = 1000.0; // parameter units per second (1 ms ticks with x_inc = 1)
+    for a in 0..3 {
+        for p in motion.axis(a) {
+            let segment = p.to_interpolation_segment(step_width);
+            let steps = run_algorithm1(&segment, 1.0, axes[a].v_max / step_width).unwrap();
+            let last = steps.last().unwrap();
+            assert_eq!(last.x, segment.domain_end);
+            assert!(
+                (last.position - (p.position(p.t1) - p.c[0])).abs() < 1e-9 * (1.0 + p.c[0].abs())
+            );
+            let waited: f64 = steps.iter().map(|s| s.wait).sum();
+            assert!((waited - (p.t1 - p.t0)).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn algorithm1_signals_too_high_accel() {
+    // p(x) = x² on [0, 10]: step k has accel (k² − (k−1)²)/1 = 2k − 1, so step 4 (accel 7) is the
+    // first above 6.5.
+    let segment = InterpolationSegment {
+        b: 0.0,
+        c: 1.0,
+        d: 0.0,
+        domain_end: 10.0,
+        step_width: 1.0,
+    };
+    let err = run_algorithm1(&segment, 1.0, 6.5).unwrap_err();
+    assert_eq!(
+        err,
+        SplineError::AccelerationTooHigh {
+            step: 4,
+            x: 4.0,
+            accel: 7.0,
+            limit: 6.5
+        }
+    );
+    assert!(matches!(
+        run_algorithm1(&segment, 0.0, 1.0),
+        Err(SplineError::InvalidConfig { field: "x_inc", .. })
+    ));
+    // A final partial step ends exactly at D_e.
+    let steps = run_algorithm1(
+        &InterpolationSegment {
+            domain_end: 2.5,
+            ..segment
+        },
+        1.0,
+        100.0,
+    )
+    .unwrap();
+    assert_eq!(
+        steps.iter().map(|s| s.x).collect::<Vec<_>>(),
+        vec![1.0, 2.0, 2.5]
+    );
+    assert_eq!(steps[2].accel, (6.25 - 4.0) / 0.5);
+}
+
+/// A trapezoidal move (accelerate, cruise, brake) needs exactly three rows (thesis Fig. 2.19), and
+/// replaying them lands on the closed-form distance.
+#[test]
+fn acceleration_table_compresses_a_trapezoid() {
+    let (accel, cruise_v) = (2000.0, 500.0);
+    let ramp = cruise_v / accel; // 0.25 s
+    let end = 2.0 * ramp + 1.0;
+    let velocity = |t: f64| {
+        if t <= ramp {
+            accel * t
+        } else if t <= end - ramp {
+            cruise_v
+        } else {
+            accel * (end - t)
+        }
+    };
+    let table = AccelerationTable::from_velocity(velocity, end, 0.001, 1e-6).unwrap();
+    assert_eq!(table.changes.len(), 3, "{:?}", table.changes);
+    let (v, x) = table.replay(end);
+    assert!(v.abs() < 1e-6);
+    let distance = cruise_v * ramp + cruise_v * 1.0;
+    assert!((x - distance).abs() < 1e-6, "{x} vs {distance}");
+}
+
+/// A spline's acceleration changes on every tick (thesis Fig. 2.20): the table barely compresses,
+/// but replaying it hits the velocity at every tick exactly.
+#[test]
+fn acceleration_table_of_a_spline_keeps_the_velocity() {
+    let motion = motion();
+    let polynomials = motion.axis(0);
+    let velocity = |t: f64| {
+        let index = polynomials
+            .partition_point(|p| p.t1 < t)
+            .min(polynomials.len() - 1);
+        polynomials[index].velocity(t)
+    };
+    let tick = 0.01;
+    let table = AccelerationTable::from_velocity(velocity, motion.duration(), tick, 1e-9).unwrap();
+    let ticks = (motion.duration() / tick).ceil() as usize;
+    assert!(
+        table.changes.len() * 10 > ticks * 9,
+        "{} rows for {ticks} ticks",
+        table.changes.len()
+    );
+    for j in [1, ticks / 3, ticks / 2] {
+        let t = j as f64 * tick;
+        assert!((table.replay(t).0 - velocity(t)).abs() < 1e-6);
+    }
+    assert!(matches!(
+        AccelerationTable::from_velocity(velocity, 1.0, 0.0, 0.0),
+        Err(SplineError::InvalidConfig { field: "tick", .. })
+    ));
+}
