@@ -15,8 +15,9 @@ use crate::table::{walk_back, Meter, StateTable};
 
 /// Per-state labels of the search: tentative distance, parent and the state itself.
 trait Labels<N> {
-    /// The id of `node`, labelled unreached (`Nanos::MAX`) when new.
-    fn id(&mut self, node: &N) -> Result<u32, SearchError>;
+    /// The id of `node`, and whether it is new (then labelled `Nanos::MAX`, which a saturated
+    /// distance can equal, hence the flag).
+    fn id(&mut self, node: &N) -> Result<(u32, bool), SearchError>;
     fn dist(&self, id: u32) -> Nanos;
     fn set(&mut self, id: u32, dist: Nanos, parent: u32);
     fn node(&self, id: u32) -> Option<&N>;
@@ -33,17 +34,18 @@ struct Dense<'s, S: SearchSpace> {
 
 impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
     #[inline]
-    fn id(&mut self, node: &S::Node) -> Result<u32, SearchError> {
+    fn id(&mut self, node: &S::Node) -> Result<(u32, bool), SearchError> {
         let i = self.space.dense_index(node);
         let len = self.nodes.len();
         let slot = self
             .nodes
             .get_mut(i)
             .ok_or(SearchError::DenseIndexOutOfRange { index: i, len })?;
-        if slot.is_none() {
+        let new = slot.is_none();
+        if new {
             *slot = Some(node.clone());
         }
-        Ok(i as u32)
+        Ok((i as u32, new))
     }
     #[inline]
     fn dist(&self, id: u32) -> Nanos {
@@ -75,13 +77,13 @@ struct Hashed<'s, S: SearchSpace> {
 
 impl<S: SearchSpace> Labels<S::Node> for Hashed<'_, S> {
     #[inline]
-    fn id(&mut self, node: &S::Node) -> Result<u32, SearchError> {
+    fn id(&mut self, node: &S::Node) -> Result<(u32, bool), SearchError> {
         let (id, new) = self.table.intern(self.space, node)?;
         if new {
             self.dist.push(Nanos::MAX);
             self.parent.push(id);
         }
-        Ok(id)
+        Ok((id, new))
     }
     #[inline]
     fn dist(&self, id: u32) -> Nanos {
@@ -142,7 +144,7 @@ fn run<S: SearchSpace, L: Labels<S::Node>>(
     mut labels: L,
 ) -> Result<Found<S::Node>, SearchError> {
     let mut meter = Meter::new(budget);
-    let root = labels.id(&start)?;
+    let (root, _) = labels.id(&start)?;
     labels.set(root, 0, root);
     let mut open = BinaryHeap::new();
     open.push(Reverse((0, root)));
@@ -166,8 +168,8 @@ fn run<S: SearchSpace, L: Labels<S::Node>>(
         space.successors(node, &mut out);
         for (next, cost) in out.drain(..) {
             let nd = d.saturating_add(cost);
-            let n = labels.id(&next)?;
-            if nd < labels.dist(n) {
+            let (n, new) = labels.id(&next)?;
+            if new || nd < labels.dist(n) {
                 labels.set(n, nd, id);
                 open.push(Reverse((nd, n)));
             }

@@ -40,8 +40,11 @@ pub(crate) fn search<S: SearchSpace>(
     let (root, _) = table.intern(space, &start)?;
     // Heuristic per state id, computed once.
     let mut h: Vec<Nanos> = vec![space.heuristic(&start)];
-    // Cheapest G per state id in the current iteration.
-    let mut best: Vec<Nanos> = vec![Nanos::MAX];
+    // Cheapest G per state id in the current iteration, valid where `seen` holds the iteration
+    // number (a saturated G may equal `Nanos::MAX`, so no sentinel value).
+    let mut best: Vec<Nanos> = vec![0];
+    let mut seen: Vec<u32> = vec![0];
+    let mut iteration: u32 = 0;
     let mut bound = h[0];
     let mut step: Nanos = 0;
     let mut incumbent: Option<(Vec<S::Node>, Nanos)> = None;
@@ -49,8 +52,13 @@ pub(crate) fn search<S: SearchSpace>(
     let mut out = Vec::new();
     let mut stack: Vec<Frame> = Vec::new();
     loop {
-        best.fill(Nanos::MAX);
+        iteration = iteration.wrapping_add(1);
+        if iteration == 0 {
+            seen.fill(0);
+            iteration = 1;
+        }
         best[root as usize] = 0;
+        seen[root as usize] = iteration;
         children.clear();
         stack.clear();
         stack.push(Frame {
@@ -60,12 +68,12 @@ pub(crate) fn search<S: SearchSpace>(
             end: 0,
             expanded: false,
         });
-        let mut next_bound = Nanos::MAX;
+        let mut next_bound: Option<Nanos> = None;
         while let Some(top) = stack.last_mut() {
             if !top.expanded {
                 let f = top.g.saturating_add(h[top.id as usize]);
                 if f > bound {
-                    next_bound = next_bound.min(f);
+                    next_bound = Some(next_bound.map_or(f, |b| b.min(f)));
                     stack.pop();
                     continue;
                 }
@@ -95,7 +103,8 @@ pub(crate) fn search<S: SearchSpace>(
                     let (n, new) = table.intern(space, &next)?;
                     if new {
                         h.push(space.heuristic(&next));
-                        best.push(Nanos::MAX);
+                        best.push(0);
+                        seen.push(0);
                     }
                     let ng = g.saturating_add(cost);
                     children.push((n, ng, ng.saturating_add(h[n as usize])));
@@ -115,10 +124,12 @@ pub(crate) fn search<S: SearchSpace>(
             top.end -= 1;
             let (n, ng, _) = children[top.end];
             children.truncate(top.end);
-            if ng >= best[n as usize] {
+            let ni = n as usize;
+            if seen[ni] == iteration && ng >= best[ni] {
                 continue;
             }
-            best[n as usize] = ng;
+            best[ni] = ng;
+            seen[ni] = iteration;
             stack.push(Frame {
                 id: n,
                 g: ng,
@@ -134,11 +145,11 @@ pub(crate) fn search<S: SearchSpace>(
                 expanded: meter.expanded,
             });
         }
-        if next_bound == Nanos::MAX {
+        let Some(next_bound) = next_bound else {
             return Err(SearchError::NoPath {
                 expanded: meter.expanded,
             });
-        }
+        };
         // Controlled growth: at least to the smallest F that exceeded the threshold, and at
         // least twice the previous increase, so the iterations grow geometrically.
         step = next_bound.saturating_sub(bound).max(step.saturating_mul(2));
