@@ -305,30 +305,39 @@ impl State {
 
     /// Configures every member (first segments queued), then starts all at the same instant.
     fn launch(&mut self, group: WaitingGroup, now: f64) {
+        struct Configured {
+            shared: Arc<MoveShared>,
+            replanner: Option<Box<dyn Replanner>>,
+            duration: f64,
+            feeds: Vec<AxisFeed>,
+        }
         let mut failure: Option<(String, ControllerError)> = None;
-        let mut configured: Vec<(Member, Vec<AxisFeed>)> = Vec::new();
-        for mut member in group.members {
-            let expanded = std::mem::replace(
-                &mut member.expanded,
-                Expanded {
-                    feeds: Vec::new(),
-                    duration: 0.0,
-                },
-            );
+        let mut configured = Vec::with_capacity(group.members.len());
+        for Member {
+            shared,
+            expanded,
+            replanner,
+        } in group.members
+        {
             let duration = expanded.duration;
             let mut feeds = feeds_of(expanded);
             if failure.is_none() {
-                if let Some(device) = self.devices.get_mut(&member.shared.device) {
+                if let Some(device) = self.devices.get_mut(&shared.device) {
                     if let Err(e) = fill(device, &mut feeds) {
-                        failure = Some((member.shared.device.clone(), e));
+                        failure = Some((shared.device.clone(), e));
                     }
                 }
             }
-            member.expanded.duration = duration;
-            configured.push((member, feeds));
+            configured.push(Configured {
+                shared,
+                replanner,
+                duration,
+                feeds,
+            });
         }
         if failure.is_none() {
-            for (member, _) in &configured {
+            // Every controller has accepted its first segments: start them all at `now`.
+            for member in &configured {
                 if let Some(device) = self.devices.get_mut(&member.shared.device) {
                     if let Err(e) = device.controller.start(now) {
                         failure = Some((member.shared.device.clone(), e));
@@ -338,7 +347,7 @@ impl State {
             }
         }
         if let Some((failed_device, source)) = failure {
-            for (member, _) in configured {
+            for member in configured {
                 let device = member.shared.device.clone();
                 let position = match self.devices.get_mut(&device) {
                     Some(d) => {
@@ -349,12 +358,12 @@ impl State {
                 };
                 let error = if device == failed_device {
                     MoveError::ControllerRejected {
-                        device: device.clone(),
+                        device,
                         source: source.clone(),
                     }
                 } else {
                     MoveError::GroupMemberFailed {
-                        device: device.clone(),
+                        device,
                         failed_device: failed_device.clone(),
                     }
                 };
@@ -362,13 +371,13 @@ impl State {
                     state: MoveState::Failed,
                     position,
                     time_done: 0.0,
-                    total_time: member.expanded.duration,
+                    total_time: member.duration,
                 };
                 self.resolve_failure(&member.shared, error, status, now);
             }
             return;
         }
-        for (member, feeds) in configured {
+        for member in configured {
             let id = member.shared.id;
             let device = member.shared.device.clone();
             if let Some(d) = self.devices.get_mut(&device) {
@@ -380,10 +389,10 @@ impl State {
                     shared: member.shared,
                     replanner: member.replanner,
                     phase: Phase::Running,
-                    feeds,
+                    feeds: member.feeds,
                     first_start: now,
                     run_start: now,
-                    run_duration: member.expanded.duration,
+                    run_duration: member.duration,
                     done_before: 0.0,
                 },
             );

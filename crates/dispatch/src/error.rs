@@ -128,7 +128,8 @@ pub enum MoveError {
     Aborted {
         /// The device.
         device: String,
-        /// Clock time of the abort.
+        /// Clock time at which the dispatcher stopped the device (on a real-time clock the
+        /// controller's own stop instant follows within the call latency).
         time: f64,
         /// Where the device stopped.
         position: Vec<f64>,

@@ -7,6 +7,9 @@
 //! [`VirtualClock`](crate::VirtualClock) it is exact and instant, and on a real-time clock it moves
 //! as fast as the clock runs. It keeps a log of what it actually executed, which is what tests
 //! check a dispatcher against.
+//!
+//! Like Algorithm 1 it checks each segment on its own; a speed jump at the joint of two segments
+//! is not a fault here (an independent trajectory check covers continuity). A stop is immediate.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -71,6 +74,21 @@ pub struct ExecutedSegment {
     pub end_position: f64,
     /// `false` when a stop or fault cut the segment short.
     pub completed: bool,
+}
+
+impl ExecutedSegment {
+    /// The executed motion as a polynomial in time: position at `t ∈ [start_time, end_time]` is
+    /// `c[0] + c[1]·τ + c[2]·τ² + c[3]·τ³` with `τ = t − start_time` (the form of a trajectory
+    /// report's per-axis segments).
+    pub fn time_polynomial(&self) -> [f64; 4] {
+        let w = self.segment.step_width;
+        [
+            self.start_position,
+            self.segment.b * w,
+            self.segment.c * w * w,
+            self.segment.d * w * w * w,
+        ]
+    }
 }
 
 #[derive(Clone, Debug)]

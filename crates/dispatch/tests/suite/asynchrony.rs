@@ -203,3 +203,101 @@ fn dispatcher_and_results_can_be_shared_across_threads() {
     send_sync::<gantry_dispatch::MoveResult>();
     send_sync::<SimulatedController>();
 }
+
+#[test]
+fn real_time_abort_stops_where_the_log_says() {
+    let clock = Clock::scaled(20.0).expect("clock");
+    let dispatcher = Dispatcher::new(clock.clone()).expect("dispatcher");
+    let sim = SimulatedController::new(xyz(), clock, SimConfig::default()).expect("sim");
+    dispatcher.add_device("arm", sim.clone()).expect("add");
+    // 1000 s of clock time = 50 s of wall time: far from done when aborted, even on a busy machine.
+    let result = dispatcher
+        .submit(
+            DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(0.5, 0.0, 0.0, 1000.0, 1.0)]),
+        )
+        .expect("submit");
+    thread::sleep(Duration::from_millis(50));
+    result.abort().expect("abort");
+    let Err(gantry_dispatch::MoveError::Aborted { time, position, .. }) = result.wait() else {
+        panic!("expected aborted");
+    };
+    assert!(time > 0.0 && time < 1000.0, "{time}");
+    let last = *sim.log().last().expect("log");
+    assert!(!last.completed);
+    // The dispatcher reads the clock just before the controller stops: microseconds apart.
+    assert!(
+        last.end_time >= time && last.end_time - time < 0.5,
+        "{} vs {time}",
+        last.end_time
+    );
+    assert_eq!(last.end_position, position[0]);
+    assert!(close(
+        position[0],
+        0.5 * (last.end_time - last.start_time),
+        1e-9
+    ));
+}
+
+/// A controller that cannot predict when its status changes, like a driver without events.
+struct Opaque(SimulatedController);
+
+impl gantry_dispatch::MotionController for Opaque {
+    fn kinematics(&self) -> gantry_dispatch::DeviceKinematics {
+        self.0.kinematics()
+    }
+    fn queue_capacity(&self) -> usize {
+        1
+    }
+    fn status(&mut self) -> gantry_dispatch::ControllerStatus {
+        gantry_dispatch::ControllerStatus {
+            next_change: None,
+            ..self.0.status()
+        }
+    }
+    fn queue(
+        &mut self,
+        axis: usize,
+        segment: gantry_dispatch::InterpolationSegment,
+    ) -> Result<(), gantry_dispatch::ControllerError> {
+        self.0.queue(axis, segment)
+    }
+    fn start(&mut self, at: f64) -> Result<(), gantry_dispatch::ControllerError> {
+        self.0.start(at)
+    }
+    fn stop(&mut self) -> Result<(), gantry_dispatch::ControllerError> {
+        self.0.stop()
+    }
+    fn clear_pending(&mut self) -> Result<(), gantry_dispatch::ControllerError> {
+        self.0.clear_pending()
+    }
+}
+
+#[test]
+fn controllers_without_event_times_are_polled() {
+    let time = gantry_dispatch::VirtualClock::new();
+    let dispatcher = Dispatcher::with_config(
+        time.clock(),
+        gantry_dispatch::DispatcherConfig {
+            poll_interval: Duration::from_millis(100),
+        },
+    )
+    .expect("dispatcher");
+    let sim = SimulatedController::new(xyz(), time.clock(), SimConfig::default()).expect("sim");
+    dispatcher
+        .add_device("arm", Opaque(sim.clone()))
+        .expect("add");
+    let segments = [
+        seg_t(50.0, 0.0, 0.0, 0.25, 1.0),
+        seg_t(50.0, 0.0, 0.0, 0.25, 1.0),
+    ];
+    let result = dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &segments))
+        .expect("submit");
+    time.run_until_idle();
+    let report = result.wait().expect("ok");
+    // Seen on the 100 ms polling grid: the second segment was queued at 0.3 s, after a stall.
+    let log = sim.log();
+    assert!(close(log[1].start_time, 0.3, 1e-9), "{}", log[1].start_time);
+    assert!(close(report.finished, 0.6, 1e-9), "{}", report.finished);
+    assert!(close(report.position[0], 25.0, 1e-9));
+}

@@ -232,3 +232,24 @@ fn status_reports_progress_and_position() {
     assert_eq!(s.fraction(), 1.0);
     assert!(close(s.position[0], 260.0, 1e-9));
 }
+
+#[test]
+fn executed_segments_as_time_polynomials_match_the_motion() {
+    let r = rig(&[("arm", 2)]);
+    let plan = two_axis_plan();
+    let result = r.dispatcher.submit(plan).expect("submit");
+    r.time.run_until_idle();
+    result.wait().expect("ok");
+    for e in r.devices[0].log() {
+        let c = e.time_polynomial();
+        let span = e.end_time - e.start_time;
+        for k in 0..=10 {
+            let tau = span * f64::from(k) / 10.0;
+            let poly = c[0] + c[1] * tau + c[2] * tau * tau + c[3] * tau * tau * tau;
+            let direct = e.start_position + offset_after(&e.segment, tau);
+            assert!(close(poly, direct, 1e-9), "{poly} vs {direct}");
+        }
+        let end = c[0] + c[1] * span + c[2] * span * span + c[3] * span * span * span;
+        assert!(close(end, e.end_position, 1e-9));
+    }
+}
