@@ -1,1 +1,29 @@
-fn main() {}
+//! Project tasks that need more than one cargo command. `cargo xtask test-plan` runs the thesis test
+//! plan (chapter 9) together with every other test and writes a report shaped like the thesis'
+//! chapter 10 to `target/test-plan/report.md`.
+
+mod plan;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("test-plan") => plan::run(&args[1..]),
+        Some("help") | Some("--help") | Some("-h") | None => {
+            println!("usage: cargo xtask test-plan [--skip-benches]\n\n  test-plan   run the thesis test plan and all tests, write target/test-plan/report.md");
+            return ExitCode::SUCCESS;
+        }
+        Some(other) => Err(anyhow::anyhow!(
+            "unknown task `{other}`; try `cargo xtask help`"
+        )),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("xtask: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,5 +1,6 @@
 //! The syntax tree of one request text: a group of statements joined by `;` that start together
-//! (thesis §3.1.14 Synchronization). Every node keeps its byte span into the text.
+//! (thesis §3.1.14 Synchronization). Every node keeps its byte span into the text and borrows its
+//! names from it, so parsing allocates only the statement and parameter lists.
 
 use std::ops::Range;
 
@@ -10,9 +11,9 @@ pub type Span = Range<usize>;
 
 /// A whole request: statements separated by `;`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Group {
+pub struct Group<'a> {
     /// The statements, in text order.
-    pub statements: Vec<Statement>,
+    pub statements: Vec<Statement<'a>>,
 }
 
 /// The command word of a statement (grammar `C → move | take | free`).
@@ -28,9 +29,9 @@ pub enum Command {
 
 /// An object or body identifier as written (`liha/3`, `tube_1`, `ID=abc`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Ident {
+pub struct Ident<'a> {
     /// The identifier text without any `ID=` prefix.
-    pub name: String,
+    pub name: &'a str,
     /// Span of the whole identifier (including an `ID=` prefix).
     pub span: Span,
 }
@@ -48,9 +49,9 @@ pub enum Op {
 
 /// One `name op number [unit]` parameter.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Param {
+pub struct Param<'a> {
     /// Parameter name: an axis (`x`) or a keyword (`speed`, `accel`, `priority`).
-    pub name: String,
+    pub name: &'a str,
     /// Span of the name.
     pub name_span: Span,
     /// The operator.
@@ -67,19 +68,19 @@ pub struct Param {
 
 /// One statement: a command applied to an identifier.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Statement {
+pub struct Statement<'a> {
     /// The command word.
     pub command: Command,
     /// Span of the command word.
     pub command_span: Span,
     /// The body (or, for a transfer, the object) the command applies to.
-    pub target: Ident,
+    pub target: Ident<'a>,
     /// Second identifier: the object for `take`/`free`, the destination for `move a, b`.
-    pub second: Option<Ident>,
+    pub second: Option<Ident<'a>>,
     /// True for the action-oriented form `move object, destination` (§3.1.16).
     pub transfer: bool,
     /// Parameters in text order.
-    pub params: Vec<Param>,
+    pub params: Vec<Param<'a>>,
     /// Span of the whole statement.
     pub span: Span,
 }

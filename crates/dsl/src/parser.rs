@@ -19,7 +19,7 @@ use crate::error::{ErrorKind, RequestError};
 use crate::lexer::{tokens, Tok, Token};
 
 /// Parses a request text into its statements. Does not look at any device.
-pub fn parse(text: &str) -> Result<Group, RequestError> {
+pub fn parse(text: &str) -> Result<Group<'_>, RequestError> {
     let toks = tokens(text);
     if toks.is_empty() {
         return Err(RequestError::new(ErrorKind::Empty, 0..text.len(), text));
@@ -84,7 +84,7 @@ impl<'a> Parser<'a> {
         }
     }
 
-    fn statement(&mut self) -> Result<Statement, RequestError> {
+    fn statement(&mut self) -> Result<Statement<'a>, RequestError> {
         let Some(first) = self.peek() else {
             return Err(self.err(ErrorKind::EmptyStatement, self.eof_span()));
         };
@@ -92,11 +92,15 @@ impl<'a> Parser<'a> {
             return Err(self.err(ErrorKind::EmptyStatement, first.span()));
         }
         let word = self.s(first);
-        let command = match (first.tok, word.to_ascii_lowercase().as_str()) {
-            (Tok::Word, "move") => Command::Move,
-            (Tok::Word, "take") => Command::Take,
-            (Tok::Word, "free") => Command::Free,
-            _ => {
+        let is = |k: &str| first.tok == Tok::Word && word.eq_ignore_ascii_case(k);
+        let command = if is("move") {
+            Command::Move
+        } else if is("take") {
+            Command::Take
+        } else if is("free") {
+            Command::Free
+        } else {
+            {
                 return Err(self.err(
                     ErrorKind::UnknownCommand {
                         found: word.to_owned(),
@@ -107,7 +111,7 @@ impl<'a> Parser<'a> {
                         .map(str::to_owned),
                     },
                     first.span(),
-                ))
+                ));
             }
         };
         self.pos += 1;
@@ -190,7 +194,7 @@ impl<'a> Parser<'a> {
         })
     }
 
-    fn target(&mut self) -> Result<Ident, RequestError> {
+    fn target(&mut self) -> Result<Ident<'a>, RequestError> {
         let t = self.toks[self.pos];
         let id_form = matches!(self.s(t), "ID" | "id")
             && self.peek_at(1).is_some_and(|n| n.tok == Tok::Eq)
@@ -204,7 +208,7 @@ impl<'a> Parser<'a> {
         self.ident()
     }
 
-    fn ident(&mut self) -> Result<Ident, RequestError> {
+    fn ident(&mut self) -> Result<Ident<'a>, RequestError> {
         let t = self.toks[self.pos];
         let s = self.s(t);
         let bad = |reason| {
@@ -228,12 +232,12 @@ impl<'a> Parser<'a> {
         // Glued junk such as `liha/1x` followed by `=`: the caller sees an operator next.
         self.pos += 1;
         Ok(Ident {
-            name: s.to_owned(),
+            name: s,
             span: t.span(),
         })
     }
 
-    fn param(&mut self) -> Result<Param, RequestError> {
+    fn param(&mut self) -> Result<Param<'a>, RequestError> {
         let name_tok = self.toks[self.pos];
         self.pos += 1;
         let op = match self.peek() {
@@ -312,7 +316,7 @@ impl<'a> Parser<'a> {
         }
         let end = self.toks[self.pos - 1].end;
         Ok(Param {
-            name: self.s(name_tok).to_owned(),
+            name: self.s(name_tok),
             name_span: name_tok.span(),
             op,
             value,

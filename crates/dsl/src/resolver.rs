@@ -20,7 +20,6 @@ pub struct ResolveConfig {
     pub default_priority: i32,
 }
 
-
 /// What a resolved statement asks for.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Action {
@@ -71,7 +70,7 @@ pub struct MoveRequest {
 
 /// Resolves every statement of a group; `text` is the request text the spans refer to.
 pub fn resolve(
-    group: &Group,
+    group: &Group<'_>,
     text: &str,
     catalogue: &impl Catalogue,
     config: &ResolveConfig,
@@ -114,18 +113,17 @@ impl<C: Catalogue> Resolver<'_, C> {
     }
 
     fn body(&self, id: &Ident) -> Result<BodyHandle, RequestError> {
-        if let Some(b) = self.catalogue.body(&id.name) {
+        if let Some(b) = self.catalogue.body(id.name) {
             return Ok(b);
         }
-        if let Some(b) = alias(&id.name).and_then(|a| self.catalogue.body(&a)) {
+        if let Some(b) = alias(id.name).and_then(|a| self.catalogue.body(&a)) {
             return Ok(b);
         }
         let names = self.catalogue.body_names();
-        let suggestion =
-            did_you_mean(&id.name, names.iter().map(String::as_str)).map(str::to_owned);
+        let suggestion = did_you_mean(id.name, names.iter().map(String::as_str)).map(str::to_owned);
         Err(self.err(
             ErrorKind::UnknownBody {
-                name: id.name.clone(),
+                name: id.name.to_owned(),
                 suggestion,
             },
             id.span.clone(),
@@ -133,43 +131,44 @@ impl<C: Catalogue> Resolver<'_, C> {
     }
 
     fn object(&self, id: &Ident) -> Result<ObjectHandle, RequestError> {
-        if let Some(o) = self.catalogue.object(&id.name) {
+        if let Some(o) = self.catalogue.object(id.name) {
             return Ok(o);
         }
-        if let Some(o) = alias(&id.name).and_then(|a| self.catalogue.object(&a)) {
+        if let Some(o) = alias(id.name).and_then(|a| self.catalogue.object(&a)) {
             return Ok(o);
         }
         let names = self.catalogue.object_names();
-        let suggestion =
-            did_you_mean(&id.name, names.iter().map(String::as_str)).map(str::to_owned);
+        let suggestion = did_you_mean(id.name, names.iter().map(String::as_str)).map(str::to_owned);
         Err(self.err(
             ErrorKind::UnknownObject {
-                name: id.name.clone(),
+                name: id.name.to_owned(),
                 suggestion,
             },
             id.span.clone(),
         ))
     }
 
-    fn statement(&self, s: &Statement) -> Result<MoveRequest, RequestError> {
+    fn statement(&self, s: &Statement<'_>) -> Result<MoveRequest, RequestError> {
         let mut speed = None;
         let mut accel = None;
         let mut priority = None;
-        let mut axis_params: Vec<(Axis, &Param)> = Vec::with_capacity(3);
+        // Axis parameters in text order; more than three means a duplicate or unknown name, both errors.
+        let mut axis_params: [Option<(Axis, &Param)>; 4] = [None; 4];
+        let mut n_axis = 0;
         for p in &s.params {
             let dup = || {
                 self.err(
                     ErrorKind::Duplicate {
-                        name: p.name.clone(),
+                        name: p.name.to_owned(),
                     },
                     p.name_span.clone(),
                 )
             };
-            match p.name.as_str() {
+            match p.name {
                 "speed" | "accel" | "priority" if p.op != Op::Set => {
                     return Err(self.err(
                         ErrorKind::RelativeKeyword {
-                            name: p.name.clone(),
+                            name: p.name.to_owned(),
                         },
                         p.span.clone(),
                     ))
@@ -206,12 +205,16 @@ impl<C: Catalogue> Resolver<'_, C> {
                 name => {
                     let axis = name.parse::<Axis>().ok();
                     if let Some(a) = axis {
-                        if axis_params.iter().any(|(b, _)| *b == a) {
+                        if axis_params.iter().flatten().any(|(b, _)| *b == a) {
                             return Err(dup());
                         }
                     }
-                    // Unknown names are reported against the body below, once it is known.
-                    axis_params.push((axis.unwrap_or(Axis::X), p));
+                    // Unknown names are reported against the body below, once it is known; the
+                    // first unknown name ends the collection (it is the error to report).
+                    if n_axis < axis_params.len() {
+                        axis_params[n_axis] = Some((axis.unwrap_or(Axis::X), p));
+                        n_axis += 1;
+                    }
                 }
             }
         }
@@ -229,7 +232,7 @@ impl<C: Catalogue> Resolver<'_, C> {
                     )
                 })?;
                 let destination = self.object(second)?;
-                if let Some((_, p)) = axis_params.first() {
+                if let Some((_, p)) = axis_params[0] {
                     return Err(self.err(
                         ErrorKind::Expected {
                             expected: "`;` or end of input after a transfer",
@@ -245,17 +248,17 @@ impl<C: Catalogue> Resolver<'_, C> {
             }
             Command::Move => {
                 let body = self.body(&s.target)?;
-                if axis_params.is_empty() {
+                if n_axis == 0 {
                     return Err(self.err(
                         ErrorKind::NoParameters {
-                            body: s.target.name.clone(),
+                            body: s.target.name.to_owned(),
                         },
                         s.span.clone(),
                     ));
                 }
                 Action::Move {
                     body,
-                    targets: self.targets(body, &s.target.name, &axis_params)?,
+                    targets: self.targets(body, s.target.name, &axis_params[..n_axis])?,
                 }
             }
             Command::Take | Command::Free => {
@@ -263,12 +266,12 @@ impl<C: Catalogue> Resolver<'_, C> {
                 if !self.catalogue.is_gripper(body) {
                     return Err(self.err(
                         ErrorKind::NotAGripper {
-                            body: s.target.name.clone(),
+                            body: s.target.name.to_owned(),
                         },
                         s.target.span.clone(),
                     ));
                 }
-                if let Some((_, p)) = axis_params.first() {
+                if let Some((_, p)) = axis_params[0] {
                     return Err(self.err(
                         ErrorKind::Expected {
                             expected: "only speed=, accel= or priority= after take/free",
@@ -291,7 +294,7 @@ impl<C: Catalogue> Resolver<'_, C> {
                     if !self.catalogue.is_movable(object) {
                         return Err(self.err(
                             ErrorKind::NotMovable {
-                                object: id.name.clone(),
+                                object: id.name.to_owned(),
                             },
                             id.span.clone(),
                         ));
@@ -315,12 +318,12 @@ impl<C: Catalogue> Resolver<'_, C> {
         &self,
         body: BodyHandle,
         name: &str,
-        params: &[(Axis, &Param)],
+        params: &[Option<(Axis, &Param)>],
     ) -> Result<[Option<f64>; 3], RequestError> {
         let movable = self.catalogue.movable_axes(body);
         let position = self.catalogue.position(body);
         let mut targets = [None; 3];
-        for (axis, p) in params {
+        for (axis, p) in params.iter().flatten() {
             let known = p.name.parse::<Axis>().is_ok();
             if !known || !movable[axis.index()] {
                 let list: Vec<&str> = Axis::ALL
@@ -330,7 +333,7 @@ impl<C: Catalogue> Resolver<'_, C> {
                     .collect();
                 return Err(self.err(
                     ErrorKind::UnknownAxis {
-                        axis: p.name.clone(),
+                        axis: p.name.to_owned(),
                         body: name.to_owned(),
                         movable: if list.is_empty() {
                             "no axis".into()
@@ -383,7 +386,7 @@ impl<C: Catalogue> Resolver<'_, C> {
             _ => {
                 return Err(self.err(
                     ErrorKind::WrongDimension {
-                        param: p.name.clone(),
+                        param: p.name.to_owned(),
                         expected,
                         found: unit.dimension(),
                         unit: self.text[span.clone()].to_owned(),
@@ -410,7 +413,7 @@ impl<C: Catalogue> Resolver<'_, C> {
         } else {
             Err(self.err(
                 ErrorKind::NotPositive {
-                    name: p.name.clone(),
+                    name: p.name.to_owned(),
                 },
                 p.span.clone(),
             ))
