@@ -171,6 +171,12 @@ pub enum ControllerError {
         /// The latched fault.
         fault: ControllerFault,
     },
+    /// The device cannot do this at all.
+    #[error("the controller does not support {operation}")]
+    Unsupported {
+        /// The refused operation.
+        operation: &'static str,
+    },
     /// A driver-specific failure.
     #[error("device error: {message}")]
     Device {
@@ -199,6 +205,9 @@ pub struct ControllerStatus {
 /// back to back, each starting where the previous one ended; segments queued while the controller
 /// is stopped wait for [`start`](Self::start), segments queued while it runs start as soon as
 /// their axis is free. A driver for real hardware implements these calls with its own protocol.
+///
+/// The dispatcher calls a controller while holding its own lock, so an implementation must not
+/// call back into the dispatcher.
 pub trait MotionController: Send {
     /// Limits of every axis. Read once, when the device is added to a dispatcher.
     fn kinematics(&self) -> DeviceKinematics;
@@ -224,8 +233,13 @@ pub trait MotionController: Send {
     fn stop(&mut self) -> Result<(), ControllerError>;
 
     /// Drops the segments that have not begun yet; the executing ones finish (thesis §2.4.7: "an
-    /// option to clear already pending polynomials would allow a delayed updating").
-    fn clear_pending(&mut self) -> Result<(), ControllerError>;
+    /// option to clear already pending polynomials would allow a delayed updating"). Drivers
+    /// whose device cannot do this keep the default, which refuses.
+    fn clear_pending(&mut self) -> Result<(), ControllerError> {
+        Err(ControllerError::Unsupported {
+            operation: "clear_pending",
+        })
+    }
 }
 
 impl<C: MotionController + ?Sized> MotionController for Box<C> {

@@ -267,9 +267,6 @@ impl gantry_dispatch::MotionController for Opaque {
     fn stop(&mut self) -> Result<(), gantry_dispatch::ControllerError> {
         self.0.stop()
     }
-    fn clear_pending(&mut self) -> Result<(), gantry_dispatch::ControllerError> {
-        self.0.clear_pending()
-    }
 }
 
 #[test]
@@ -300,4 +297,17 @@ fn controllers_without_event_times_are_polled() {
     assert!(close(log[1].start_time, 0.3, 1e-9), "{}", log[1].start_time);
     assert!(close(report.finished, 0.6, 1e-9), "{}", report.finished);
     assert!(close(report.position[0], 25.0, 1e-9));
+}
+
+#[test]
+fn clear_pending_is_refused_by_default() {
+    let time = gantry_dispatch::VirtualClock::new();
+    let sim = SimulatedController::new(xyz(), time.clock(), SimConfig::default()).expect("sim");
+    let mut opaque = Opaque(sim);
+    assert!(matches!(
+        gantry_dispatch::MotionController::clear_pending(&mut opaque),
+        Err(gantry_dispatch::ControllerError::Unsupported {
+            operation: "clear_pending"
+        })
+    ));
 }

@@ -253,3 +253,32 @@ fn executed_segments_as_time_polynomials_match_the_motion() {
         assert!(close(end, e.end_position, 1e-9));
     }
 }
+
+#[test]
+fn clear_pending_keeps_the_executing_segment_only() {
+    let r = rig(&[("arm", 4)]);
+    let mut sim = r.devices[0].clone();
+    for _ in 0..3 {
+        sim.queue(0, seg_t(10.0, 0.0, 0.0, 1.0, 1.0))
+            .expect("queue");
+    }
+    assert_eq!(sim.status().unfinished[0], 3);
+    sim.start(0.0).expect("start");
+    r.time.advance_to(0.5);
+    sim.clear_pending().expect("clear");
+    assert_eq!(sim.status().unfinished[0], 1);
+    r.time.advance_to(5.0);
+    let log = sim.log();
+    assert_eq!(log.len(), 1);
+    assert!(log[0].completed);
+    assert!(close(sim.position()[0], 110.0, 1e-9));
+    // Segments queued while stopped wait for start; the clock alone does not move them.
+    sim.stop().expect("stop");
+    sim.queue(0, seg_t(10.0, 0.0, 0.0, 1.0, 1.0))
+        .expect("queue");
+    r.time.advance_to(7.0);
+    assert!(close(sim.position()[0], 110.0, 1e-9));
+    assert_eq!(sim.status().next_change, None);
+    sim.start(7.0).expect("start");
+    assert_eq!(sim.status().next_change, Some(8.0));
+}

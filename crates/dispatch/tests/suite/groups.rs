@@ -137,9 +137,6 @@ impl MotionController for Refusing {
     fn stop(&mut self) -> Result<(), ControllerError> {
         self.0.stop()
     }
-    fn clear_pending(&mut self) -> Result<(), ControllerError> {
-        self.0.clear_pending()
-    }
 }
 
 #[test]
