@@ -6,7 +6,11 @@
 //! --measurement-time 2`, then `python3 benches/spline_scipy.py`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use gantry_spline::CubicSpline;
+use gantry_spline::axes::duration_lower_bound;
+use gantry_spline::{
+    apply_to_axes, AxisKinematics, CubicSpline, NaturalSpline, SinusEdges, Smoother,
+    TimeScalingConfig, Waypoint3,
+};
 use std::hint::black_box;
 
 /// SplitMix64, identical to the generator in `spline_scipy.py`.
@@ -50,7 +54,10 @@ fn integer_points(n: usize) -> Vec<(f64, f64)> {
 
 fn natural_spline(c: &mut Criterion) {
     for (name, make) in [
-        ("csi_p_t08_float", float_points as fn(usize) -> Vec<(f64, f64)>),
+        (
+            "csi_p_t08_float",
+            float_points as fn(usize) -> Vec<(f64, f64)>,
+        ),
         ("csi_p_t09_integer", integer_points),
     ] {
         let mut group = c.benchmark_group(name);
@@ -65,5 +72,127 @@ fn natural_spline(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, natural_spline);
+/// Limits of a typical 3-axis gantry (mm/s, mm/s²): fast x, medium y, slow z.
+const AXES: [AxisKinematics; 3] = [
+    AxisKinematics {
+        v_max: 500.0,
+        a_max: 2000.0,
+    },
+    AxisKinematics {
+        v_max: 400.0,
+        a_max: 1500.0,
+    },
+    AxisKinematics {
+        v_max: 200.0,
+        a_max: 1000.0,
+    },
+];
+
+/// The routes of the travel-time comparison (mm).
+fn routes() -> Vec<(&'static str, Vec<[f64; 3]>)> {
+    vec![
+        (
+            "around an obstacle",
+            vec![
+                [0., 0., 0.],
+                [300., 0., 50.],
+                [300., 200., 50.],
+                [600., 250., 0.],
+                [650., 500., 100.],
+            ],
+        ),
+        (
+            "3D detour",
+            vec![
+                [0., 0., 100.],
+                [50., 400., 100.],
+                [400., 420., 60.],
+                [420., 50., 60.],
+                [800., 60., 0.],
+            ],
+        ),
+        (
+            "over a rack",
+            vec![
+                [0., 0., 0.],
+                [40., 30., 120.],
+                [360., 270., 120.],
+                [400., 300., 0.],
+            ],
+        ),
+        (
+            "zigzag, 77° turns",
+            vec![
+                [0., 0., 0.],
+                [100., 80., 0.],
+                [200., 0., 0.],
+                [300., 80., 0.],
+                [400., 0., 0.],
+                [500., 80., 0.],
+            ],
+        ),
+    ]
+}
+
+/// Stop-and-go reference, computed here independently of the crate: every leg is a straight,
+/// synchronised rest-to-rest trapezoid whose limits are the tightest axis limits projected on the
+/// leg's direction.
+fn stop_and_go(route: &[[f64; 3]]) -> f64 {
+    let mut total = 0.0;
+    for leg in route.windows(2) {
+        let d: Vec<f64> = (0..3).map(|a| leg[1][a] - leg[0][a]).collect();
+        let length = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut v = f64::INFINITY;
+        let mut acc = f64::INFINITY;
+        for a in 0..3 {
+            if d[a] != 0.0 {
+                v = v.min(AXES[a].v_max * length / d[a].abs());
+                acc = acc.min(AXES[a].a_max * length / d[a].abs());
+            }
+        }
+        total += if length >= v * v / acc {
+            length / v + v / acc
+        } else {
+            2.0 * (length / acc).sqrt()
+        };
+    }
+    total
+}
+
+fn travel_time(c: &mut Criterion) {
+    let config = TimeScalingConfig::new(AXES);
+    println!("travel time (s): route | stop-and-go | smoothed (saving, duration / lower bound)");
+    let smoothers: [(&str, &dyn Smoother); 2] = [
+        ("natural spline", &NaturalSpline),
+        ("sinus edges", &SinusEdges { move_fraction: 0.5 }),
+    ];
+    for (name, route) in routes() {
+        let waypoints: Vec<Waypoint3> = route.iter().map(|&p| p.into()).collect();
+        let reference = stop_and_go(&route);
+        let mut line = format!("{name} | {reference:.3}");
+        for (label, smoother) in smoothers {
+            let motion = apply_to_axes(&smoother.smooth(&waypoints).unwrap(), &config).unwrap();
+            assert!(motion.limit_ratio(&AXES) <= 1.0);
+            let bound = duration_lower_bound(&motion.knots, &AXES);
+            line += &format!(
+                " | {label} {:.3} ({:+.1} %, {:.2}x)",
+                motion.duration(),
+                100.0 * (reference - motion.duration()) / reference,
+                motion.duration() / bound
+            );
+        }
+        println!("{line}");
+    }
+    let waypoints: Vec<Waypoint3> = routes()[0].1.iter().map(|&p| p.into()).collect();
+    c.bench_function("smooth_and_time_scale_5_waypoints", |b| {
+        b.iter(|| {
+            apply_to_axes(
+                &NaturalSpline.smooth(black_box(&waypoints)).unwrap(),
+                &config,
+            )
+        })
+    });
+}
+
+criterion_group!(benches, natural_spline, travel_time);
 criterion_main!(benches);

@@ -225,62 +225,67 @@ impl CubicSpline {
 /// `c_0 = 0`, `c_{n−1} = 0`; clamped ends `2h_0 c_0 + h_0 c_1 = 3(δ_0 − s_0)` and
 /// `h_{n−2} c_{n−2} + 2h_{n−2} c_{n−1} = 3(s_n − δ_{n−2})`. Every row is diagonally dominant, so
 /// elimination without pivoting is stable.
+///
+/// The forward sweep keeps, in segment `i`, the modified upper coefficient `μ_i` in `b`, the modified
+/// right-hand side `z_i` in `c` and `1/h_i` in `d`; back substitution overwrites them with the
+/// coefficients. Two divisions per point, no scratch memory.
 fn solve(points: &[(f64, f64)], boundary: Boundary) -> Vec<CubicSegment> {
-    let n = points.len();
-    let last = n - 1;
-    let h = |i: usize| points[i + 1].0 - points[i].0;
-    let delta = |i: usize| (points[i + 1].1 - points[i].1) / h(i);
-    // Row i as (lower, diagonal, upper, right-hand side).
-    let row = |i: usize| -> (f64, f64, f64, f64) {
-        if i == 0 {
-            match boundary {
-                Boundary::Clamped { start_slope, .. } => {
-                    let h0 = h(0);
-                    (0.0, 2.0 * h0, h0, 3.0 * (delta(0) - start_slope))
-                }
-                _ => (0.0, 1.0, 0.0, 0.0),
-            }
-        } else if i == last {
-            match boundary {
-                Boundary::Clamped { end_slope, .. } => {
-                    let hl = h(last - 1);
-                    (hl, 2.0 * hl, 0.0, 3.0 * (end_slope - delta(last - 1)))
-                }
-                _ => (0.0, 1.0, 0.0, 0.0),
-            }
-        } else {
-            let (hp, hi) = (h(i - 1), h(i));
-            (hp, 2.0 * (hp + hi), hi, 3.0 * (delta(i) - delta(i - 1)))
-        }
-    };
-    // Forward sweep; segment i temporarily holds the modified upper coefficient in `b` and the
-    // modified right-hand side in `c`.
+    let last = points.len() - 1;
     let mut segments = Vec::with_capacity(last);
-    let (mut mu, mut z) = (0.0, 0.0);
-    for i in 0..last {
-        let (lo, diag, up, rhs) = row(i);
-        let pivot = diag - lo * mu;
-        mu = up / pivot;
-        z = (rhs - lo * z) / pivot;
+    let ((x0, y0), (x1, y1)) = (points[0], points[1]);
+    let inv_h0 = 1.0 / (x1 - x0);
+    let delta0 = (y1 - y0) * inv_h0;
+    // Row 0: natural `c_0 = 0`; clamped `2h_0 c_0 + h_0 c_1 = 3(δ_0 − s_0)`.
+    let (mut mu, mut z) = match boundary {
+        Boundary::Clamped { start_slope, .. } => (0.5, 1.5 * (delta0 - start_slope) * inv_h0),
+        Boundary::Natural => (0.0, 0.0),
+    };
+    segments.push(CubicSegment {
+        x0,
+        x1,
+        a: y0,
+        b: mu,
+        c: z,
+        d: inv_h0,
+    });
+    let (mut h_prev, mut delta_prev) = (x1 - x0, delta0);
+    for pair in points[1..].windows(2) {
+        let ((xi, yi), (xn, yn)) = (pair[0], pair[1]);
+        let h = xn - xi;
+        let inv_h = 1.0 / h;
+        let delta = (yn - yi) * inv_h;
+        let inv_pivot = 1.0 / (2.0 * (h_prev + h) - h_prev * mu);
+        mu = h * inv_pivot;
+        z = (3.0 * (delta - delta_prev) - h_prev * z) * inv_pivot;
         segments.push(CubicSegment {
-            x0: points[i].0,
-            x1: points[i + 1].0,
-            a: points[i].1,
+            x0: xi,
+            x1: xn,
+            a: yi,
             b: mu,
             c: z,
-            d: 0.0,
+            d: inv_h,
         });
+        h_prev = h;
+        delta_prev = delta;
     }
-    let (lo, diag, _, rhs) = row(last);
-    let mut c_next = (rhs - lo * z) / (diag - lo * mu);
-    // Back substitution, finishing b and d on the way.
-    for (i, segment) in segments.iter_mut().enumerate().rev() {
+    // Row n−1: natural `c_{n−1} = 0`; clamped `h c_{n−2} + 2h c_{n−1} = 3(s_n − δ_{n−2})`.
+    let mut c_next = match boundary {
+        Boundary::Clamped { end_slope, .. } => {
+            (3.0 * (end_slope - delta_prev) - h_prev * z) / (h_prev * (2.0 - mu))
+        }
+        Boundary::Natural => 0.0,
+    };
+    let mut a_next = points[last].1;
+    const THIRD: f64 = 1.0 / 3.0;
+    for segment in segments.iter_mut().rev() {
         let c = segment.c - segment.b * c_next;
-        let hi = segment.x1 - segment.x0;
-        segment.b = delta(i) - hi * (2.0 * c + c_next) / 3.0;
+        let inv_h = segment.d;
+        let h = segment.x1 - segment.x0;
+        segment.b = (a_next - segment.a) * inv_h - h * (2.0 * c + c_next) * THIRD;
+        segment.d = (c_next - c) * inv_h * THIRD;
         segment.c = c;
-        segment.d = (c_next - c) / (3.0 * hi);
         c_next = c;
+        a_next = segment.a;
     }
     segments
 }
