@@ -15,5 +15,7 @@ mod execution;
 mod faults;
 #[path = "suite/groups.rs"]
 mod groups;
+#[path = "suite/properties.rs"]
+mod properties;
 #[path = "suite/updates.rs"]
 mod updates;
