@@ -187,12 +187,23 @@ impl Candidate {
     }
 }
 
+/// A length for messages: rounded to 1e-6 so that `1074.1 + 74.1` reads 1148.2, not
+/// 1148.2000000000001.
+fn num(x: f64) -> f64 {
+    let r = (x * 1e6).round() / 1e6;
+    if r.is_finite() {
+        r
+    } else {
+        x
+    }
+}
+
 /// Why a way around was not offered.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum Refusal {
     /// A body would have to go beyond the end of its range.
-    #[error("{name} would have to reach {axis} = {needed} beyond its range end {limit}")]
+    #[error("{name} would have to reach {axis} = {} beyond its range end {}", num(*needed), num(*limit))]
     RangeEnd {
         /// The body.
         body: BodyId,
@@ -267,7 +278,7 @@ pub enum Refusal {
         axis: Axis,
     },
     /// The bodies that could share an offset cannot move that far before their ranges end.
-    #[error("{axis} needs {distance} of travel {direction}ward but the bodies taking part can move only {capacity} before their range ends")]
+    #[error("{axis} needs {} of travel {direction}ward but the bodies taking part can move only {} before their range ends", num(*distance), num(*capacity))]
     OutOfRange {
         /// The axis.
         axis: Axis,

@@ -25,6 +25,10 @@ use crate::rows::{push_ahead, Pusher};
 use crate::split::{divide, Capability, Division};
 use crate::{Activity, AxisSet, CollisionMoment, Deck, Obstacle, Request, ResolveError};
 
+/// Distances up to this (length units) are no evasion: the body already stands on that side, as it
+/// does at the instant of first contact.
+const ZERO_DISTANCE: f64 = 1e-9;
+
 /// What a resolver found for one collision moment.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Resolution {
@@ -356,7 +360,8 @@ impl Ctx<'_, '_> {
                     }
                 }
                 match self.evading_candidate(&ev, &owners, dir, origin) {
-                    Ok(c) => out.candidates.push(c),
+                    Ok(Some(c)) => out.candidates.push(c),
+                    Ok(None) => {}
                     Err(r) => out.refusals.push(r),
                 }
             }
@@ -369,7 +374,7 @@ impl Ctx<'_, '_> {
         owners: &[Owner],
         dir: Direction,
         origin: [f64; 3],
-    ) -> Result<Candidate, Refusal> {
+    ) -> Result<Option<Candidate>, Refusal> {
         let side = match dir {
             Direction::Negative => ev.below,
             Direction::Positive => ev.above,
@@ -384,24 +389,23 @@ impl Ctx<'_, '_> {
                 limit: ev.reach[side_index(dir)],
             });
         }
+        let distance = (side.point - origin[a]).abs();
+        if distance <= ZERO_DISTANCE {
+            // At first contact the body touches the obstacle: staying put is no evasion.
+            return Ok(None);
+        }
         let mut moves = Vec::new();
-        self.owner_moves(
-            owners,
-            ev.axis,
-            dir,
-            (side.point - origin[a]).abs(),
-            &mut moves,
-        )?;
+        self.owner_moves(owners, ev.axis, dir, distance, &mut moves)?;
         let cost = self.push_and_cost(ev.axis, &mut moves)?;
         let mut waypoint = origin;
         waypoint[a] = side.point;
-        Ok(Candidate::Evade {
+        Ok(Some(Candidate::Evade {
             axis: ev.axis,
             direction: dir,
             waypoint,
             moves,
             cost,
-        })
+        }))
     }
 
     fn wait(&self, out: &mut Resolution) {
@@ -497,15 +501,14 @@ impl Ctx<'_, '_> {
                     });
                     continue;
                 }
+                let distance = (side.point - b_origin[a]).abs();
+                if distance <= ZERO_DISTANCE {
+                    // Already clear of the swept box on this axis: nothing to move.
+                    continue;
+                }
                 let mut moves = Vec::new();
                 let result = self
-                    .owner_moves(
-                        &owners,
-                        axis,
-                        dir,
-                        (side.point - b_origin[a]).abs(),
-                        &mut moves,
-                    )
+                    .owner_moves(&owners, axis, dir, distance, &mut moves)
                     .and_then(|_| self.push_and_cost(axis, &mut moves));
                 match result {
                     Ok(cost) => out.candidates.push(Candidate::MoveBlocker {
