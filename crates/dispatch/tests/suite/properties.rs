@@ -158,3 +158,44 @@ proptest! {
         prop_assert!(result.abort().is_err(), "resolves once");
     }
 }
+
+/// Any floats at all, on purpose: NaN, infinities, subnormals, huge values.
+fn wild() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        12 => 0.0..10.0f64,
+        4 => -10.0..0.0f64,
+        1 => any::<f64>(),
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(0.0),
+        1 => Just(1e-320),
+        1 => Just(1e300),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn arbitrary_numbers_are_refused_or_resolve_never_panic(
+        fields in prop::collection::vec((wild(), wild(), wild(), wild(), wild(), wild()), 1..4),
+        capacity in 1usize..3,
+    ) {
+        let (time, dispatcher, _sim) = setup(capacity);
+        // The last number is the gap before the segment (negative: an overlap).
+        let mut t = 0.0;
+        let segments = fields
+            .into_iter()
+            .map(|(b, c, d, domain_end, step_width, gap)| {
+                let segment = gantry_dispatch::InterpolationSegment { b, c, d, domain_end, step_width };
+                let start = t + gap;
+                t = start + segment.duration();
+                TimedSegment { start, segment }
+            })
+            .collect();
+        if let Ok(result) = dispatcher.submit(DevicePlan::new("arm").with_axis(0, segments)) {
+            time.run_until_idle();
+            prop_assert!(result.try_outcome().is_some(), "a dispatched move always resolves");
+        }
+    }
+}
