@@ -199,7 +199,7 @@ mod tests {
             volume: Aabb::from_corners([90.0, 90.0, 0.0], [110.0, 110.0, 10.0]),
             origin: [100.0, 100.0, 0.0],
             reach: [[0.0, 1000.0], [0.0, 1000.0], [0.0, 0.0]],
-            axes: AxisSet::only(Axis::X).with(Axis::Y),
+            axes: AxisSet::EMPTY.with(Axis::X).with(Axis::Y),
             margin: 0.0,
         }
     }

@@ -59,6 +59,7 @@
 //!     contact: 0.0,
 //!     separation: None,
 //!     state,
+//!     volumes: None,
 //! };
 //! let found = FunctionResolver::default()
 //!     .resolve(&deck, &Request::default(), &moment)

@@ -2,21 +2,16 @@
 //! `CollisionMoment`), the move being planned (its priority, goal and the axes already evaded, §3.1.6's
 //! third parameter) and the deck around it (who is idle, who is moving, with which priority).
 //!
-//! These are plain data so that `gantry-resolve` does not depend on `gantry-detect`: the engine copies
-//! the few fields of detect's moment it needs into a [`CollisionMoment`].
+//! Detection's moment ([`gantry_detect::CollisionMoment`]) describes the two parties only; resolution
+//! also needs where every other body is at that instant (owners along the chain, row neighbours,
+//! surrounding obstacles). [`CollisionMoment::from_detected`] pairs detect's moment with that state;
+//! [`Obstacle`] and [`AxisSet`] are detect's own types.
 
-use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
+use gantry_geometry::{Aabb, BodyId, Scene, State};
+
+pub use gantry_detect::{AxisSet, Obstacle};
 
 use crate::Rows;
-
-/// What the moving body runs into.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Obstacle {
-    /// A passive object of [`Scene::objects`]: it never moves out of the way.
-    Object(ObjectId),
-    /// Another body (arm, channel, gripper): it may be idle, moving, or be asked to move aside.
-    Body(BodyId),
-}
 
 /// A move priority (thesis §2.4.4 Priority Schema, footnote 6: "the bigger the number, the higher the
 /// priority"). A blocker may be moved only when its priority is equal to or below the requester's.
@@ -57,43 +52,6 @@ impl BodyStatus {
     }
 }
 
-/// A small set of axes (bit set over x, y, z).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct AxisSet(u8);
-
-impl AxisSet {
-    /// No axis.
-    pub const NONE: AxisSet = AxisSet(0);
-    /// All three axes.
-    pub const ALL: AxisSet = AxisSet(0b111);
-
-    /// The set holding only `axis`.
-    pub const fn only(axis: Axis) -> AxisSet {
-        AxisSet(1 << axis.index())
-    }
-
-    /// This set plus `axis`.
-    pub const fn with(self, axis: Axis) -> AxisSet {
-        AxisSet(self.0 | (1 << axis.index()))
-    }
-
-    /// True when `axis` is in the set.
-    pub const fn contains(self, axis: Axis) -> bool {
-        self.0 & (1 << axis.index()) != 0
-    }
-
-    /// True when the set is empty.
-    pub const fn is_empty(self) -> bool {
-        self.0 == 0
-    }
-}
-
-impl FromIterator<Axis> for AxisSet {
-    fn from_iter<I: IntoIterator<Item = Axis>>(iter: I) -> AxisSet {
-        iter.into_iter().fold(AxisSet::NONE, AxisSet::with)
-    }
-}
-
 /// A collision found by detection: the moving body, what it hits, when, and the positional state of
 /// the deck at that instant (thesis §2.4.2: "fetches all relevant `state_a` at `tΔ`").
 #[derive(Clone, Debug, PartialEq)]
@@ -109,6 +67,25 @@ pub struct CollisionMoment {
     pub separation: Option<f64>,
     /// Own-axis values of every body at `contact`.
     pub state: State,
+    /// The moving body's and the obstacle's collision volumes at `contact` as detection saw them
+    /// (dynamic dimensions included, §3.2.4); `None` computes them from the scene and `state`.
+    pub volumes: Option<(Aabb, Aabb)>,
+}
+
+impl CollisionMoment {
+    /// Resolution's view of a moment detection reported, with the deck's state at its contact time
+    /// (e.g. every committed own motion evaluated at `m.contact`). Detection's volumes are kept; a
+    /// separation at `+∞` (never) becomes `None`.
+    pub fn from_detected(m: &gantry_detect::CollisionMoment, state: State) -> CollisionMoment {
+        CollisionMoment {
+            body: m.body,
+            obstacle: m.obstacle,
+            contact: m.contact,
+            separation: m.separation.is_finite().then_some(m.separation),
+            state,
+            volumes: Some((m.body_state.volume, m.obstacle_state.volume)),
+        }
+    }
 }
 
 /// The move being planned, as far as resolution cares.

@@ -338,7 +338,7 @@ impl Ctx<'_, '_> {
                 volume: *volume,
                 origin,
                 reach,
-                axes: AxisSet::only(axis),
+                axes: AxisSet::EMPTY.with(axis),
                 margin: self.config.margin,
             };
             let ev = evade_axis(&probe, axis, obstacle, &surroundings);
@@ -482,7 +482,7 @@ impl Ctx<'_, '_> {
                 volume: *blocker_volume,
                 origin: b_origin,
                 reach,
-                axes: AxisSet::only(axis),
+                axes: AxisSet::EMPTY.with(axis),
                 margin: self.config.margin,
             };
             let ev = evade_axis(&probe, axis, &clear, &surroundings);
@@ -665,6 +665,14 @@ fn validate(
             });
         }
     }
+    if let Some((a, b)) = moment.volumes {
+        if !(a.is_valid() && b.is_valid()) {
+            return Err(ResolveError::NotFinite {
+                what: "a detected volume (finite, min <= max)",
+                value: f64::NAN,
+            });
+        }
+    }
     if let Some(g) = request.goal {
         for v in g {
             finite("the goal", v)?;
@@ -719,12 +727,16 @@ impl Resolver for FunctionResolver {
             config: &self.config,
         };
         let scene = deck.scene;
-        let volume = scene.volume(moment.body, &moment.state);
         let origin = scene.absolute_origin(moment.body, &moment.state);
-        let obstacle = match moment.obstacle {
-            Obstacle::Object(o) => scene.objects[o.index()].aabb,
-            Obstacle::Body(b) => scene.volume(b, &moment.state),
-        };
+        let (volume, obstacle) = moment.volumes.unwrap_or_else(|| {
+            (
+                scene.volume(moment.body, &moment.state),
+                match moment.obstacle {
+                    Obstacle::Object(o) => scene.objects[o.index()].aabb,
+                    Obstacle::Body(b) => scene.volume(b, &moment.state),
+                },
+            )
+        });
         let mut out = Resolution::default();
         ctx.evade(&mut out, &volume, origin, &obstacle);
         ctx.wait(&mut out);

@@ -105,6 +105,7 @@ fn liha_meets_roma(e: &Evo, goal: f64, mca96_x: f64) -> (CollisionMoment, Reques
         contact: 0.5,
         separation: None,
         state: arms_at(e, 451.8, 600.0, mca96_x),
+        volumes: None,
     };
     let request = Request {
         goal: Some([goal, 0.0, 400.0]),
@@ -367,6 +368,7 @@ fn channel_evading_pushes_its_neighbours() {
         contact: 0.2,
         separation: None,
         state: e.scene.home_state(),
+        volumes: None,
     };
     let status = vec![BodyStatus::idle(); e.scene.bodies.len()];
     let found = resolve(
@@ -419,6 +421,7 @@ fn arms_crossing(e: &Evo, body: BodyId, obstacle: BodyId, sep: f64) -> Collision
         contact: 1.0,
         separation: Some(sep),
         state: arms_at(e, 104.5, 800.0, 900.0),
+        volumes: None,
     }
 }
 
@@ -550,4 +553,52 @@ fn active_evading_chooses_between_waiting_and_collaborating_by_cost() {
     assert!(
         matches!(found.best(), Some(Candidate::Wait { duration }) if (duration - 0.1).abs() < 1e-12)
     );
+}
+
+#[test]
+fn detected_moment_maps_onto_the_resolver_input() {
+    // Detection finds LiHa (300 → 700) touching the idle RoMa (600); resolution moves RoMa aside to
+    // the same 848.2 as computed by hand in idle_arm_pushed_aside_so_another_can_pass.
+    use gantry_detect::{CollisionDetector, OwnMotion, SweepPrune, Window};
+    use gantry_geometry::profile::{Coordination, Kinematics, MultiAxisMove};
+    let e = evo();
+    let start = arms_at(&e, 300.0, 600.0, 1200.0);
+    let detector = SweepPrune::new(&e.scene, &start).unwrap();
+    let limits = e.scene.body(e.liha).axes.map(|a| a.map(Kinematics::from));
+    let plan = MultiAxisMove::plan(
+        [300.0, 0.0, 0.0],
+        [700.0, 0.0, 0.0],
+        limits,
+        Coordination::StraightLine,
+        0.0,
+    )
+    .unwrap();
+    let motion = plan.body_motion();
+    let first = detector
+        .first_collision(
+            e.liha,
+            &[OwnMotion::new(e.liha, motion.clone())],
+            Window::from(0.0),
+        )
+        .unwrap()
+        .unwrap();
+    assert_eq!(first.obstacle, Obstacle::Body(e.roma));
+    let mut state = start.clone();
+    state.axis_values[e.liha.index()] = motion.position(first.contact);
+    close(state.axis_values[e.liha.index()][0], 451.8);
+    let moment = CollisionMoment::from_detected(&first, state);
+    assert_eq!(
+        moment.separation, None,
+        "RoMa is parked: they never separate"
+    );
+    let request = Request {
+        goal: Some([700.0, 0.0, 400.0]),
+        ..Request::default()
+    };
+    let status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    let found = resolve(&e.scene, &Rows::derive(&e.scene), &status, request, &moment);
+    let Candidate::MoveBlocker { moves, .. } = found.best().unwrap() else {
+        panic!("{found:?}")
+    };
+    close(moves[0].to, 848.2);
 }

@@ -81,6 +81,7 @@ fn check(x: f64, y: f64, expected: &[(Axis, Direction)]) {
         contact: 0.0,
         separation: None,
         state,
+        volumes: None,
     };
     let found = FunctionResolver::default()
         .resolve(&deck, &Request::default(), &moment)

@@ -20,6 +20,7 @@ fn moment_at(x: f64, y: f64) -> CollisionMoment {
         contact: 0.0,
         separation: None,
         state,
+        volumes: None,
     }
 }
 
@@ -32,7 +33,7 @@ fn evaded_axis_is_not_resolved_again() {
     let status = [BodyStatus::idle()];
     let deck = Deck::new(&scene, &rows, &status);
     let request = Request {
-        evaded: AxisSet::only(Axis::Y),
+        evaded: AxisSet::EMPTY.with(Axis::Y),
         ..Request::default()
     };
     let found = FunctionResolver::default()
@@ -192,6 +193,7 @@ fn composed_moment(scene: &gantry_geometry::Scene) -> CollisionMoment {
         contact: 0.0,
         separation: None,
         state,
+        volumes: None,
     }
 }
 
