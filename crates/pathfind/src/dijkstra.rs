@@ -1,69 +1,115 @@
 //! Dijkstra's algorithm (§4.1), the default strategy.
 //!
 //! Written here rather than taken from the `pathfinding` crate because the LMT-P-T10 bench
-//! (`benches/pathfind.rs`, figures in docs/performance.md) shows this version faster on our
-//! workload. Distances and parents live in vectors: indexed directly by the node on explicit
-//! graphs (no hashing), by a compact id given on discovery on lazy maps. A binary heap with lazy
-//! deletion holds the unvisited states; an entry popped with a stale distance is skipped.
+//! (`benches/pathfind.rs`, figures in docs/performance.md) shows this version faster than both
+//! `pathfinding::dijkstra` and petgraph's on our workload. Distances and parents live in vectors:
+//! indexed directly by the node on explicit graphs (no hashing, and no copy of the states where
+//! the map rebuilds them from their index), by a compact id given on discovery on lazy maps. A
+//! binary heap of packed `distance << 32 | id` keys with lazy deletion holds the unvisited
+//! states; an entry popped with a stale distance is skipped.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::hash::Hash;
 
 use crate::space::{Budget, Found, Nanos, SearchError, SearchSpace};
-use crate::table::{walk_back, Meter, StateTable};
+use crate::table::{Meter, StateTable};
 
 /// Per-state labels of the search: tentative distance, parent and the state itself.
 trait Labels<N> {
-    /// The id of `node`, and whether it is new (then labelled `Nanos::MAX`, which a saturated
-    /// distance can equal, hence the flag).
-    fn id(&mut self, node: &N) -> Result<(u32, bool), SearchError>;
-    fn dist(&self, id: u32) -> Nanos;
-    fn set(&mut self, id: u32, dist: Nanos, parent: u32);
-    fn node(&self, id: u32) -> Option<&N>;
+    /// Labels the root.
+    fn root(&mut self, node: &N) -> Result<u32, SearchError>;
+    /// Offers distance `dist` via `parent` to `node`; returns its id when that improves it (a new
+    /// state always improves, whatever its possibly saturated distance).
+    fn relax(&mut self, node: &N, dist: Nanos, parent: u32) -> Result<Option<u32>, SearchError>;
+    /// The state `id` if `dist` is still its distance (not a stale heap entry).
+    fn current(&self, id: u32, dist: Nanos) -> Option<N>;
+    /// The states from the root to `goal`.
     fn path(&self, goal: u32) -> Vec<N>;
 }
 
-/// Labels in arrays indexed by the space's dense index.
+/// Distance and parent of one state on a dense map, together so a relaxation touches one cache
+/// line. `parent == UNSEEN` marks a state not met yet (the root is its own parent).
+#[derive(Clone, Copy)]
+struct Slot {
+    dist: Nanos,
+    parent: u32,
+}
+
+const UNSEEN: u32 = u32::MAX;
+
+/// Labels in arrays indexed by the space's dense index. The states themselves are rebuilt from
+/// the index where the space can ([`SearchSpace::dense_node`]), otherwise stored once when met,
+/// apart from the hot distance labels.
 struct Dense<'s, S: SearchSpace> {
     space: &'s S,
-    dist: Vec<Nanos>,
-    parent: Vec<u32>,
+    slots: Vec<Slot>,
+    /// Empty when the space rebuilds states from indices.
     nodes: Vec<Option<S::Node>>,
 }
 
-impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
+impl<S: SearchSpace> Dense<'_, S> {
     #[inline]
-    fn id(&mut self, node: &S::Node) -> Result<(u32, bool), SearchError> {
+    fn node(&self, i: usize) -> Option<S::Node> {
+        if self.nodes.is_empty() {
+            self.space.dense_node(i)
+        } else {
+            self.nodes.get(i).cloned().flatten()
+        }
+    }
+}
+
+impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
+    fn root(&mut self, node: &S::Node) -> Result<u32, SearchError> {
+        let id = self.relax(node, 0, 0)?.unwrap_or(0);
+        if let Some(slot) = self.slots.get_mut(id as usize) {
+            slot.parent = id;
+        }
+        Ok(id)
+    }
+    #[inline]
+    fn relax(
+        &mut self,
+        node: &S::Node,
+        dist: Nanos,
+        parent: u32,
+    ) -> Result<Option<u32>, SearchError> {
         let i = self.space.dense_index(node);
-        let len = self.nodes.len();
+        let len = self.slots.len();
         let slot = self
-            .nodes
+            .slots
             .get_mut(i)
             .ok_or(SearchError::DenseIndexOutOfRange { index: i, len })?;
-        let new = slot.is_none();
-        if new {
-            *slot = Some(node.clone());
+        if slot.parent == UNSEEN {
+            if let Some(n) = self.nodes.get_mut(i) {
+                *n = Some(node.clone());
+            }
+        } else if dist >= slot.dist {
+            return Ok(None);
         }
-        Ok((i as u32, new))
+        *slot = Slot { dist, parent };
+        Ok(Some(i as u32))
     }
     #[inline]
-    fn dist(&self, id: u32) -> Nanos {
-        self.dist[id as usize]
-    }
-    #[inline]
-    fn set(&mut self, id: u32, dist: Nanos, parent: u32) {
-        self.dist[id as usize] = dist;
-        self.parent[id as usize] = parent;
-    }
-    #[inline]
-    fn node(&self, id: u32) -> Option<&S::Node> {
-        self.nodes[id as usize].as_ref()
+    fn current(&self, id: u32, dist: Nanos) -> Option<S::Node> {
+        if dist > self.slots[id as usize].dist {
+            None
+        } else {
+            self.node(id as usize)
+        }
     }
     fn path(&self, goal: u32) -> Vec<S::Node> {
-        walk_back(&self.parent, goal)
-            .filter_map(|id| self.node(id).cloned())
-            .collect()
+        let mut path = Vec::new();
+        let mut at = goal as usize;
+        while let (Some(slot), Some(node)) = (self.slots.get(at), self.node(at)) {
+            path.push(node);
+            if slot.parent as usize == at || path.len() > self.slots.len() {
+                break;
+            }
+            at = slot.parent as usize;
+        }
+        path.reverse();
+        path
     }
 }
 
@@ -76,27 +122,35 @@ struct Hashed<'s, S: SearchSpace> {
 }
 
 impl<S: SearchSpace> Labels<S::Node> for Hashed<'_, S> {
+    fn root(&mut self, node: &S::Node) -> Result<u32, SearchError> {
+        let id = self.relax(node, 0, 0)?.unwrap_or(0);
+        if let Some(p) = self.parent.get_mut(id as usize) {
+            *p = id;
+        }
+        Ok(id)
+    }
     #[inline]
-    fn id(&mut self, node: &S::Node) -> Result<(u32, bool), SearchError> {
+    fn relax(
+        &mut self,
+        node: &S::Node,
+        dist: Nanos,
+        parent: u32,
+    ) -> Result<Option<u32>, SearchError> {
         let (id, new) = self.table.intern(self.space, node)?;
         if new {
-            self.dist.push(Nanos::MAX);
-            self.parent.push(id);
+            self.dist.push(dist);
+            self.parent.push(parent);
+        } else if dist >= self.dist[id as usize] {
+            return Ok(None);
+        } else {
+            self.dist[id as usize] = dist;
+            self.parent[id as usize] = parent;
         }
-        Ok((id, new))
+        Ok(Some(id))
     }
     #[inline]
-    fn dist(&self, id: u32) -> Nanos {
-        self.dist[id as usize]
-    }
-    #[inline]
-    fn set(&mut self, id: u32, dist: Nanos, parent: u32) {
-        self.dist[id as usize] = dist;
-        self.parent[id as usize] = parent;
-    }
-    #[inline]
-    fn node(&self, id: u32) -> Option<&S::Node> {
-        Some(self.table.node(id))
+    fn current(&self, id: u32, dist: Nanos) -> Option<S::Node> {
+        (dist <= self.dist[id as usize]).then(|| self.table.node(id).clone())
     }
     fn path(&self, goal: u32) -> Vec<S::Node> {
         self.table.path(&self.parent, goal)
@@ -118,9 +172,19 @@ where
             budget,
             Dense {
                 space,
-                dist: vec![Nanos::MAX; len],
-                parent: vec![u32::MAX; len],
-                nodes: vec![None; len],
+                slots: vec![
+                    Slot {
+                        dist: Nanos::MAX,
+                        parent: UNSEEN,
+                    };
+                    len
+                ],
+                // A space that rebuilds its states needs no store.
+                nodes: if space.dense_node(0).is_some() {
+                    Vec::new()
+                } else {
+                    vec![None; len]
+                },
             },
         ),
         None => run(
@@ -137,6 +201,17 @@ where
     }
 }
 
+/// Heap entries as one 128-bit integer, distance above id: one comparison orders them.
+#[inline]
+fn key(dist: Nanos, id: u32) -> u128 {
+    (u128::from(dist) << 32) | u128::from(id)
+}
+
+#[inline]
+fn unkey(key: u128) -> (Nanos, u32) {
+    ((key >> 32) as Nanos, key as u32)
+}
+
 fn run<S: SearchSpace, L: Labels<S::Node>>(
     space: &S,
     start: S::Node,
@@ -144,19 +219,16 @@ fn run<S: SearchSpace, L: Labels<S::Node>>(
     mut labels: L,
 ) -> Result<Found<S::Node>, SearchError> {
     let mut meter = Meter::new(budget);
-    let (root, _) = labels.id(&start)?;
-    labels.set(root, 0, root);
+    let root = labels.root(&start)?;
     let mut open = BinaryHeap::new();
-    open.push(Reverse((0, root)));
+    open.push(Reverse(key(0, root)));
     let mut out = Vec::new();
-    while let Some(Reverse((d, id))) = open.pop() {
-        if d > labels.dist(id) {
-            continue;
-        }
-        let Some(node) = labels.node(id) else {
+    while let Some(Reverse(k)) = open.pop() {
+        let (d, id) = unkey(k);
+        let Some(node) = labels.current(id, d) else {
             continue;
         };
-        if space.is_goal(node) {
+        if space.is_goal(&node) {
             return Ok(Found {
                 path: labels.path(id),
                 cost: d,
@@ -165,13 +237,11 @@ fn run<S: SearchSpace, L: Labels<S::Node>>(
         }
         meter.expand()?;
         out.clear();
-        space.successors(node, &mut out);
+        space.successors(&node, &mut out);
         for (next, cost) in out.drain(..) {
             let nd = d.saturating_add(cost);
-            let (n, new) = labels.id(&next)?;
-            if new || nd < labels.dist(n) {
-                labels.set(n, nd, id);
-                open.push(Reverse((nd, n)));
+            if let Some(n) = labels.relax(&next, nd, id)? {
+                open.push(Reverse(key(nd, n)));
             }
         }
     }

@@ -106,6 +106,7 @@ impl Graph {
     }
 
     /// The edges leaving `node` as `(target, cost)`; none for a node outside the graph.
+    #[inline]
     pub fn edges_from(&self, node: NodeId) -> impl Iterator<Item = (NodeId, Nanos)> + '_ {
         let n = node as usize;
         let range = match (self.offsets.get(n), self.offsets.get(n + 1)) {
@@ -200,5 +201,10 @@ impl SearchSpace for GraphQuery<'_> {
     #[inline]
     fn dense_index(&self, node: &NodeId) -> usize {
         *node as usize
+    }
+
+    #[inline]
+    fn dense_node(&self, index: usize) -> Option<NodeId> {
+        NodeId::try_from(index).ok()
     }
 }

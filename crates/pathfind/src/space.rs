@@ -51,6 +51,14 @@ pub trait SearchSpace {
         let _ = node;
         0
     }
+
+    /// The state with dense index `index`, if the map can rebuild it from the index alone (an
+    /// explicit graph, whose states are their indices). Saves storing the states met; the default,
+    /// `None`, makes the strategies store them.
+    fn dense_node(&self, index: usize) -> Option<Self::Node> {
+        let _ = index;
+        None
+    }
 }
 
 /// How much work one search may do before it gives up with an error: a search never runs

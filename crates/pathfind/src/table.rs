@@ -116,6 +116,7 @@ pub(crate) struct Meter {
 }
 
 impl Meter {
+    #[inline]
     pub(crate) fn new(budget: &Budget) -> Self {
         Self {
             budget: *budget,
