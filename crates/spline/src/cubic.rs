@@ -6,8 +6,7 @@
 //! exists because a time-parametrised axis must start and stop at rest (see [`crate::axes`]).
 //!
 //! Input that is not sorted by x is sorted first (CSI-T07); the fast path for sorted input does not
-//! allocate anything but the output. The forward sweep keeps its intermediate values in the output
-//! segments themselves, so a 10-point spline costs one small allocation.
+//! allocate anything but the output, whose segments double as the solver's scratch space.
 
 use serde::{Deserialize, Serialize};
 
@@ -226,68 +225,124 @@ impl CubicSpline {
 /// `h_{n−2} c_{n−2} + 2h_{n−2} c_{n−1} = 3(s_n − δ_{n−2})`. Every row is diagonally dominant, so
 /// elimination without pivoting is stable.
 ///
-/// The forward sweep keeps, in segment `i`, the modified upper coefficient `μ_i` in `b`, the modified
-/// right-hand side `z_i` in `c` and `1/h_i` in `d`; back substitution overwrites them with the
-/// coefficients. Two divisions per point, no scratch memory.
+/// Thomas' algorithm is a chain of dependent divisions, so its speed is the division latency. This
+/// is the *twisted* variant: one elimination runs down from the first row and one up from the last,
+/// interleaved in the same loop so the processor overlaps the two chains; they meet at a middle row,
+/// which is solved directly, and back substitution runs outwards from there, again two chains at
+/// once. Same arithmetic per row, half the chain length.
+///
+/// Scratch lives in the output: first `b = δ_i`, `d = 1/h_i`; the eliminations then keep their
+/// multiplier in `b` and their modified right-hand side in `c`; back substitution writes the
+/// coefficients. Two divisions per point, no other memory.
 fn solve(points: &[(f64, f64)], boundary: Boundary) -> Vec<CubicSegment> {
     let last = points.len() - 1;
-    let mut segments = Vec::with_capacity(last);
-    let ((x0, y0), (x1, y1)) = (points[0], points[1]);
-    let inv_h0 = 1.0 / (x1 - x0);
-    let delta0 = (y1 - y0) * inv_h0;
-    // Row 0: natural `c_0 = 0`; clamped `2h_0 c_0 + h_0 c_1 = 3(δ_0 − s_0)`.
-    let (mut mu, mut z) = match boundary {
-        Boundary::Clamped { start_slope, .. } => (0.5, 1.5 * (delta0 - start_slope) * inv_h0),
-        Boundary::Natural => (0.0, 0.0),
+    let mut seg: Vec<CubicSegment> = points
+        .windows(2)
+        .map(|w| {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            let inv_h = 1.0 / (x1 - x0);
+            CubicSegment {
+                x0,
+                x1,
+                a: y0,
+                b: (y1 - y0) * inv_h,
+                c: 0.0,
+                d: inv_h,
+            }
+        })
+        .collect();
+    let h = |s: &CubicSegment| s.x1 - s.x0;
+    // First row as `c_0 = z − μ c_1`, last row as `c_n = w − ν c_{n−1}`.
+    let ((mut mu, mut z), (nu_end, w_end)) = match boundary {
+        Boundary::Clamped {
+            start_slope,
+            end_slope,
+        } => (
+            (0.5, 1.5 * (seg[0].b - start_slope) * seg[0].d),
+            (0.5, 1.5 * (end_slope - seg[last - 1].b) * seg[last - 1].d),
+        ),
+        Boundary::Natural => ((0.0, 0.0), (0.0, 0.0)),
     };
-    segments.push(CubicSegment {
-        x0,
-        x1,
-        a: y0,
-        b: mu,
-        c: z,
-        d: inv_h0,
-    });
-    let (mut h_prev, mut delta_prev) = (x1 - x0, delta0);
-    for pair in points[1..].windows(2) {
-        let ((xi, yi), (xn, yn)) = (pair[0], pair[1]);
-        let h = xn - xi;
-        let inv_h = 1.0 / h;
-        let delta = (yn - yi) * inv_h;
-        let inv_pivot = 1.0 / (2.0 * (h_prev + h) - h_prev * mu);
-        mu = h * inv_pivot;
-        z = (3.0 * (delta - delta_prev) - h_prev * z) * inv_pivot;
-        segments.push(CubicSegment {
-            x0: xi,
-            x1: xn,
-            a: yi,
-            b: mu,
-            c: z,
-            d: inv_h,
-        });
-        h_prev = h;
-        delta_prev = delta;
+    if last == 1 {
+        // Two rows: c_0 = z − μ c_1 and c_1 = w − ν c_0.
+        let c1 = (w_end - nu_end * z) / (1.0 - nu_end * mu);
+        let c0 = z - mu * c1;
+        finish(&mut seg[0], c0, c1, points[1].1);
+        return seg;
     }
-    // Row n−1: natural `c_{n−1} = 0`; clamped `h c_{n−2} + 2h c_{n−1} = 3(s_n − δ_{n−2})`.
-    let mut c_next = match boundary {
-        Boundary::Clamped { end_slope, .. } => {
-            (3.0 * (end_slope - delta_prev) - h_prev * z) / (h_prev * (2.0 - mu))
+    let middle = last / 2;
+    // Downward elimination over rows 1 … middle−1 (c_i = z_i − μ_i c_{i+1}) and upward elimination
+    // over rows last−1 … middle+1 (c_j = w_j − ν_j c_{j−1}), interleaved. `delta_down` is δ_{i−1}
+    // and `delta_up` is δ_j for the next row of each.
+    let mut delta_down = seg[0].b;
+    seg[0].b = mu;
+    seg[0].c = z;
+    let (mut nu, mut w) = (nu_end, w_end);
+    let mut delta_up = seg[last - 1].b;
+    let (mut i, mut j) = (1, last - 1);
+    while i < middle || j > middle {
+        if i < middle {
+            let (hp, hi) = (h(&seg[i - 1]), h(&seg[i]));
+            let delta = seg[i].b;
+            let inv_pivot = 1.0 / (2.0 * (hp + hi) - hp * mu);
+            mu = hi * inv_pivot;
+            z = (3.0 * (delta - delta_down) - hp * z) * inv_pivot;
+            seg[i].b = mu;
+            seg[i].c = z;
+            delta_down = delta;
+            i += 1;
         }
-        Boundary::Natural => 0.0,
-    };
-    let mut a_next = points[last].1;
-    const THIRD: f64 = 1.0 / 3.0;
-    for segment in segments.iter_mut().rev() {
-        let c = segment.c - segment.b * c_next;
-        let inv_h = segment.d;
-        let h = segment.x1 - segment.x0;
-        segment.b = (a_next - segment.a) * inv_h - h * (2.0 * c + c_next) * THIRD;
-        segment.d = (c_next - c) * inv_h * THIRD;
-        segment.c = c;
-        c_next = c;
-        a_next = segment.a;
+        if j > middle {
+            let (hp, hi) = (h(&seg[j - 1]), h(&seg[j]));
+            let delta_prev = seg[j - 1].b;
+            let inv_pivot = 1.0 / (2.0 * (hp + hi) - hi * nu);
+            nu = hp * inv_pivot;
+            w = (3.0 * (delta_up - delta_prev) - hi * w) * inv_pivot;
+            seg[j].b = nu;
+            seg[j].c = w;
+            delta_up = delta_prev;
+            j -= 1;
+        }
     }
-    segments
+    // The middle row with both neighbours substituted.
+    let (hp, hm) = (h(&seg[middle - 1]), h(&seg[middle]));
+    let c_middle =
+        (3.0 * (delta_up - delta_down) - hp * z - hm * w) / (2.0 * (hp + hm) - hp * mu - hm * nu);
+    // Back substitution outwards, two chains at once; each finishes the segment it passes.
+    let (mut c_up, mut c_down) = (c_middle, c_middle);
+    let (mut i, mut j) = (middle, middle + 1);
+    while i > 0 || j <= last {
+        if i > 0 {
+            let c = seg[i - 1].c - seg[i - 1].b * c_up;
+            let a_next = seg[i].a;
+            finish(&mut seg[i - 1], c, c_up, a_next);
+            c_up = c;
+            i -= 1;
+        }
+        if j <= last {
+            let (c, a_next) = if j == last {
+                (w_end - nu_end * c_down, points[last].1)
+            } else {
+                (seg[j].c - seg[j].b * c_down, seg[j].a)
+            };
+            finish(&mut seg[j - 1], c_down, c, a_next);
+            c_down = c;
+            j += 1;
+        }
+    }
+    seg
+}
+
+/// Writes the final `b`, `c`, `d` of a segment from the second-derivative halves at its ends
+/// (`d` still holds `1/h`).
+#[inline]
+fn finish(segment: &mut CubicSegment, c: f64, c_next: f64, a_next: f64) {
+    const THIRD: f64 = 1.0 / 3.0;
+    let inv_h = segment.d;
+    let h = segment.x1 - segment.x0;
+    segment.b = (a_next - segment.a) * inv_h - h * (2.0 * c + c_next) * THIRD;
+    segment.c = c;
+    segment.d = (c_next - c) * inv_h * THIRD;
 }
 
 /// Reads points written as `x,y` pairs separated by whitespace, e.g. `"1,5 2,3 3,3"`.

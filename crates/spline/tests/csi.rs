@@ -367,6 +367,12 @@ fn assert_interpolation_values(points: &[(f64, f64)], spline: &CubicSpline) {
 /// Builds the (n × n) system of the natural spline for the unknowns `c_i = S''(x_i)/2` directly from
 /// its textbook definition, solves it densely with faer's partial-pivot LU and returns (b, c, d).
 fn dense_reference(points: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
+    dense_reference_with(points, None)
+}
+
+/// As [`dense_reference`], with clamped end rows `2h_0 c_0 + h_0 c_1 = 3(δ_0 − s_0)` and
+/// `h c_{n−2} + 2h c_{n−1} = 3(s_n − δ_{n−2})` when `slopes` is given.
+fn dense_reference_with(points: &[(f64, f64)], slopes: Option<(f64, f64)>) -> Vec<(f64, f64, f64)> {
     use faer::linalg::solvers::Solve;
     let n = points.len();
     let h: Vec<f64> = points.windows(2).map(|w| w[1].0 - w[0].0).collect();
@@ -380,6 +386,15 @@ fn dense_reference(points: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
         a[(i, i + 1)] = h[i];
         r[(i, 0)] = 3.0
             * ((points[i + 1].1 - points[i].1) / h[i] - (points[i].1 - points[i - 1].1) / h[i - 1]);
+    }
+    if let Some((s0, s1)) = slopes {
+        let (h0, hl) = (h[0], h[n - 2]);
+        a[(0, 0)] = 2.0 * h0;
+        a[(0, 1)] = h0;
+        r[(0, 0)] = 3.0 * ((points[1].1 - points[0].1) / h0 - s0);
+        a[(n - 1, n - 2)] = hl;
+        a[(n - 1, n - 1)] = 2.0 * hl;
+        r[(n - 1, 0)] = 3.0 * (s1 - (points[n - 1].1 - points[n - 2].1) / hl);
     }
     let c = a.partial_piv_lu().solve(&r);
     (0..n - 1)
@@ -412,6 +427,19 @@ proptest! {
         let reference = dense_reference(&points);
         // Relative to the largest coefficient of the same kind, so a coefficient that is zero in
         // exact arithmetic is compared at the scale of its neighbours.
+        let scale = |f: fn(&(f64, f64, f64)) -> f64| reference.iter().map(f).fold(1e-300, |m: f64, v| m.max(v.abs()));
+        let (sb, sc, sd) = (scale(|r| r.0), scale(|r| r.1), scale(|r| r.2));
+        for (s, r) in spline.segments().iter().zip(&reference) {
+            prop_assert!((s.b - r.0).abs() <= 1e-9 * sb, "b {} vs {}", s.b, r.0);
+            prop_assert!((s.c - r.1).abs() <= 1e-9 * sc, "c {} vs {}", s.c, r.1);
+            prop_assert!((s.d - r.2).abs() <= 1e-9 * sd, "d {} vs {}", s.d, r.2);
+        }
+    }
+
+    #[test]
+    fn clamped_coefficients_agree_with_a_dense_faer_solve(points in sorted_points(), s0 in -50.0f64..50.0, s1 in -50.0f64..50.0) {
+        let spline = CubicSpline::clamped(&points, s0, s1).unwrap();
+        let reference = dense_reference_with(&points, Some((s0, s1)));
         let scale = |f: fn(&(f64, f64, f64)) -> f64| reference.iter().map(f).fold(1e-300, |m: f64, v| m.max(v.abs()));
         let (sb, sc, sd) = (scale(|r| r.0), scale(|r| r.1), scale(|r| r.2));
         for (s, r) in spline.segments().iter().zip(&reference) {
