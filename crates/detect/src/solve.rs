@@ -16,36 +16,160 @@ use gantry_geometry::motion::{
 /// An open time interval `(start, end)`; `end` may be `+∞`.
 pub(crate) type Interval = (f64, f64);
 
+/// Intervals kept inline up to this many before spilling to the heap.
+const INLINE: usize = 8;
+
+/// A list of intervals that stays on the stack in the common case (a query allocates nothing for
+/// its interval sets), spilling to a `Vec` when a motion oscillates through many bands.
+#[derive(Clone)]
+pub(crate) struct Intervals {
+    inline: [Interval; INLINE],
+    len: usize,
+    spill: Vec<Interval>,
+}
+
+impl Default for Intervals {
+    fn default() -> Intervals {
+        Intervals {
+            inline: [(0.0, 0.0); INLINE],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+}
+
+impl Intervals {
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.spill.clear();
+    }
+
+    pub fn as_slice(&self) -> &[Interval] {
+        if self.spill.is_empty() {
+            &self.inline[..self.len]
+        } else {
+            &self.spill
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0 && self.spill.is_empty()
+    }
+
+    fn last_mut(&mut self) -> Option<&mut Interval> {
+        if !self.spill.is_empty() {
+            self.spill.last_mut()
+        } else if self.len > 0 {
+            Some(&mut self.inline[self.len - 1])
+        } else {
+            None
+        }
+    }
+
+    pub fn push(&mut self, iv: Interval) {
+        if !self.spill.is_empty() {
+            self.spill.push(iv);
+        } else if self.len < INLINE {
+            self.inline[self.len] = iv;
+            self.len += 1;
+        } else {
+            self.spill.extend_from_slice(&self.inline[..self.len]);
+            self.spill.push(iv);
+        }
+    }
+}
+
+/// One side's position on one axis: `base(t) + Σ terms(t) + offset`. A body's absolute motion is
+/// the committed absolute motion of its nearest unmoved ancestor (`base`) plus the own motions of the
+/// moved chain members and their mounts (§2.4.3), summed piece by piece instead of being built.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct AxisSum<'a> {
+    pub base: Option<&'a AxisMotion>,
+    pub terms: &'a [&'a AxisMotion],
+    pub offset: f64,
+}
+
+impl<'a> AxisSum<'a> {
+    fn motions(&self) -> impl Iterator<Item = &'a AxisMotion> + 'a {
+        self.base.into_iter().chain(self.terms.iter().copied())
+    }
+
+    /// Position, velocity and acceleration at `t`.
+    pub fn state(&self, t: f64) -> [f64; 3] {
+        let mut r = [self.offset, 0.0, 0.0];
+        for m in self.motions() {
+            let s = m.state(t);
+            for k in 0..3 {
+                r[k] += s[k];
+            }
+        }
+        r
+    }
+
+    /// When the last of the terms stops moving (`−∞` for a constant).
+    pub fn end_time(&self) -> f64 {
+        self.motions()
+            .filter(|m| !m.is_constant())
+            .map(AxisMotion::end_time)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// A conservative range over `[a, b]`: the sum of the terms' exact ranges.
+    pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
+        let mut r = [self.offset, self.offset];
+        for m in self.motions() {
+            let [lo, hi] = m.range_on(a, b);
+            r[0] += lo;
+            r[1] += hi;
+        }
+        r
+    }
+
+    /// The sum as one explicit axis motion (used on the slower dynamic-dimension path).
+    pub fn build(&self) -> AxisMotion {
+        self.motions()
+            .fold(AxisMotion::constant(self.offset), |acc, m| acc.plus(m))
+    }
+
+    /// Adds the polynomial in force at `t` (rebased to `t`, times `sign`) into `c`; returns where the
+    /// earliest of the pieces ends.
+    #[inline]
+    fn add_piece(&self, t: f64, sign: f64, c: &mut [f64; 4]) -> f64 {
+        c[0] += sign * self.offset;
+        let mut until = f64::INFINITY;
+        for m in self.motions() {
+            let (seg, u) = m.piece_at(t);
+            let p = poly_rebased(&seg.c, t - seg.t0);
+            for k in 0..4 {
+                c[k] += sign * p[k];
+            }
+            until = until.min(u);
+        }
+        until
+    }
+}
+
 /// A relative axis function `a(t) − b(t)`, evaluated piece by piece without building it.
 #[derive(Clone, Copy)]
 pub(crate) struct Relative<'a> {
-    pub a: &'a AxisMotion,
-    pub b: Option<&'a AxisMotion>,
+    pub a: AxisSum<'a>,
+    pub b: AxisSum<'a>,
 }
 
 impl Relative<'_> {
     /// Coefficients of `a − b` in `τ = t' − t` for the piece starting at `t`, and where it ends.
     #[inline]
     fn piece(&self, t: f64) -> ([f64; 4], f64) {
-        let (sa, ua) = self.a.piece_at(t);
-        let ca = poly_rebased(&sa.c, t - sa.t0);
-        match self.b {
-            None => (ca, ua),
-            Some(b) => {
-                let (sb, ub) = b.piece_at(t);
-                let cb = poly_rebased(&sb.c, t - sb.t0);
-                (
-                    [ca[0] - cb[0], ca[1] - cb[1], ca[2] - cb[2], ca[3] - cb[3]],
-                    ua.min(ub),
-                )
-            }
-        }
+        let mut c = [0.0; 4];
+        let ua = self.a.add_piece(t, 1.0, &mut c);
+        let ub = self.b.add_piece(t, -1.0, &mut c);
+        (c, ua.min(ub))
     }
 }
 
 /// Appends to `out` the open sub-intervals of `within` on which `lo < f(t) < hi`, in time order,
 /// merging intervals that touch. `lo` may be `−∞`, `hi` `+∞`.
-pub(crate) fn band(f: Relative<'_>, lo: f64, hi: f64, within: Interval, out: &mut Vec<Interval>) {
+pub(crate) fn band(f: Relative<'_>, lo: f64, hi: f64, within: Interval, out: &mut Intervals) {
     let (s, e) = within;
     let mut t = s;
     while t < e {
@@ -60,7 +184,7 @@ pub(crate) fn band(f: Relative<'_>, lo: f64, hi: f64, within: Interval, out: &mu
 }
 
 #[inline]
-fn push(out: &mut Vec<Interval>, a: f64, b: f64) {
+fn push(out: &mut Intervals, a: f64, b: f64) {
     if a >= b {
         return;
     }
@@ -75,7 +199,7 @@ fn push(out: &mut Vec<Interval>, a: f64, b: f64) {
 
 /// One polynomial piece on `[t, u]` (local time `τ ∈ [0, u − t]`).
 #[inline]
-fn band_piece(c: &[f64; 4], lo: f64, hi: f64, t: f64, u: f64, out: &mut Vec<Interval>) {
+fn band_piece(c: &[f64; 4], lo: f64, hi: f64, t: f64, u: f64, out: &mut Intervals) {
     let len = u - t;
     let constant = c[1] == 0.0 && c[2] == 0.0 && c[3] == 0.0;
     if constant || !len.is_finite() {
@@ -116,7 +240,7 @@ fn monotone_part(
     (u0, u1): (f64, f64),
     (q0, q1): (f64, f64),
     (t, u): (f64, f64),
-    out: &mut Vec<Interval>,
+    out: &mut Intervals,
 ) {
     // Sign test (Algorithm 2), exact because the part is monotone.
     let (qmin, qmax) = if q0 <= q1 { (q0, q1) } else { (q1, q0) };
@@ -228,27 +352,42 @@ mod tests {
         .unwrap()
     }
 
+    fn sum(m: &AxisMotion) -> AxisSum<'_> {
+        AxisSum {
+            base: Some(m),
+            terms: &[],
+            offset: 0.0,
+        }
+    }
+
+    fn solve(
+        a: &AxisMotion,
+        b: Option<&AxisMotion>,
+        lo: f64,
+        hi: f64,
+        w: Interval,
+    ) -> Vec<Interval> {
+        let mut out = Intervals::default();
+        let f = Relative {
+            a: sum(a),
+            b: b.map(sum).unwrap_or_default(),
+        };
+        band(f, lo, hi, w, &mut out);
+        out.as_slice().to_vec()
+    }
+
     #[test]
     fn linear_crossing_in_closed_form() {
         // x(t) = t on [0, 10]: inside (2, 3) for t ∈ (2, 3).
         let m = motion(&[(0.0, 10.0, [0.0, 1.0, 0.0, 0.0])]);
-        let mut out = vec![];
-        band(Relative { a: &m, b: None }, 2.0, 3.0, (0.0, 20.0), &mut out);
-        assert_eq!(out, vec![(2.0, 3.0)]);
+        assert_eq!(solve(&m, None, 2.0, 3.0, (0.0, 20.0)), vec![(2.0, 3.0)]);
     }
 
     #[test]
     fn cubic_with_three_crossings_matches_its_roots() {
         // p(t) = (t−1)(t−2)(t−3) = t³ − 6t² + 11t − 6 > 0 on (1, 2) ∪ (3, 4].
         let m = motion(&[(0.0, 4.0, [-6.0, 11.0, -6.0, 1.0])]);
-        let mut out = vec![];
-        band(
-            Relative { a: &m, b: None },
-            0.0,
-            f64::INFINITY,
-            (0.0, 4.0),
-            &mut out,
-        );
+        let out = solve(&m, None, 0.0, f64::INFINITY, (0.0, 4.0));
         assert_eq!(out.len(), 2);
         assert!(
             (out[0].0 - 1.0).abs() < 1e-14 && (out[0].1 - 2.0).abs() < 1e-14,
@@ -261,9 +400,7 @@ mod tests {
     fn tangent_touch_is_not_inside() {
         // p(t) = −(t−1)² touches 0 at t = 1 only.
         let m = motion(&[(0.0, 2.0, [-1.0, 2.0, -1.0, 0.0])]);
-        let mut out = vec![];
-        band(Relative { a: &m, b: None }, 0.0, 1.0, (0.0, 2.0), &mut out);
-        assert!(out.is_empty(), "{out:?}");
+        assert!(solve(&m, None, 0.0, 1.0, (0.0, 2.0)).is_empty());
     }
 
     #[test]
@@ -275,15 +412,8 @@ mod tests {
         let b = motion(&[(0.5, 2.5, [2.0, 1.0, 0.0, 0.0])]);
         // a − b inside (−0.5, 0.5): compare with the explicit difference.
         let d = a.minus(&b);
-        let (mut x, mut y) = (vec![], vec![]);
-        band(
-            Relative { a: &a, b: Some(&b) },
-            -0.5,
-            0.5,
-            (0.0, 10.0),
-            &mut x,
-        );
-        band(Relative { a: &d, b: None }, -0.5, 0.5, (0.0, 10.0), &mut y);
+        let x = solve(&a, Some(&b), -0.5, 0.5, (0.0, 10.0));
+        let y = solve(&d, None, -0.5, 0.5, (0.0, 10.0));
         assert_eq!(x.len(), y.len());
         for (p, q) in x.iter().zip(&y) {
             assert!((p.0 - q.0).abs() < 1e-12 && (p.1 - q.1).abs() < 1e-12);
@@ -293,5 +423,25 @@ mod tests {
             let v = a.position(m) - b.position(m);
             assert!(v > -0.5 && v < 0.5);
         }
+    }
+
+    #[test]
+    fn many_intervals_spill_to_the_heap_in_order() {
+        // A saw tooth crossing the band 20 times.
+        let segs: Vec<(f64, f64, [f64; 4])> = (0..20)
+            .map(|k| {
+                let t = k as f64;
+                if k % 2 == 0 {
+                    (t, t + 1.0, [0.0, 10.0, 0.0, 0.0])
+                } else {
+                    (t, t + 1.0, [10.0, -10.0, 0.0, 0.0])
+                }
+            })
+            .collect();
+        let m = motion(&segs);
+        let out = solve(&m, None, 4.0, 6.0, (0.0, 20.0));
+        assert_eq!(out.len(), 20);
+        assert!(out.windows(2).all(|w| w[0].1 < w[1].0));
+        assert!((out[0].0 - 0.4).abs() < 1e-12 && (out[0].1 - 0.6).abs() < 1e-12);
     }
 }

@@ -10,11 +10,11 @@
 //!   whose absolute motion changes (the addressed body, the moved ancestors and everything riding on
 //!   them) is checked on its own, never against its own ancestors or descendants.
 
-use gantry_geometry::motion::{AxisMotion, BodyMotion};
+use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion};
 use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
 use serde::{Deserialize, Serialize};
 
-use crate::solve::{band, Interval, Relative};
+use crate::solve::{band, AxisSum, Interval, Intervals, Relative};
 use crate::{AxisSet, CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
 
 /// A proposed own-axis motion of one body (relative to its mount, like [`State::axis_values`]).
@@ -124,38 +124,111 @@ impl StaticIndex {
     }
 }
 
-/// One side of a pair: a motion with its box relative to the origin, or a static box.
+/// One side of a pair: per axis its position as a sum of motions, its box relative to the origin
+/// and its box changes; a static object has no terms and its absolute box as extent.
 #[derive(Clone, Copy)]
 struct Side<'a> {
-    motion: Option<&'a BodyMotion>,
+    axes: [AxisSum<'a>; 3],
+    dimension: Option<&'a DimensionMotion>,
     extent: Aabb,
+    moving: bool,
 }
 
-impl Side<'_> {
+impl<'a> Side<'a> {
+    fn fixed(aabb: Aabb) -> Side<'a> {
+        Side {
+            axes: [AxisSum::default(); 3],
+            dimension: None,
+            extent: aabb,
+            moving: false,
+        }
+    }
+
+    fn committed(t: &'a Tracked, extent: Aabb) -> Side<'a> {
+        Side {
+            axes: std::array::from_fn(|i| AxisSum {
+                base: Some(&t.motion.axes[i]),
+                terms: &[],
+                offset: 0.0,
+            }),
+            dimension: t.motion.dimension.as_ref(),
+            extent,
+            moving: true,
+        }
+    }
+
+    /// Box swept over `[a, b]` (conservative: per-term ranges added up).
+    fn swept(&self, a: f64, b: f64) -> Aabb {
+        let mut v = self.extent;
+        for i in 0..3 {
+            let [lo, hi] = self.axes[i].range_on(a, b);
+            v.min[i] += lo;
+            v.max[i] += hi;
+            if let Some(d) = self.dimension {
+                v.min[i] += d.min[i].range_on(a, b)[0];
+                v.max[i] += d.max[i].range_on(a, b)[1];
+            }
+        }
+        v
+    }
+
     fn snapshot(&self, t: f64) -> Snapshot {
-        match self.motion {
-            Some(m) => Snapshot {
-                origin: m.position(t),
-                velocity: m.velocity(t),
-                acceleration: m.acceleration(t),
-                volume: m.volume_at(&self.extent, 0.0, t),
-            },
-            None => Snapshot {
+        if !self.moving {
+            return Snapshot {
                 origin: self.extent.min,
                 velocity: [0.0; 3],
                 acceleration: [0.0; 3],
                 volume: self.extent,
-            },
+            };
         }
+        let s: [[f64; 3]; 3] = std::array::from_fn(|i| self.axes[i].state(t));
+        let origin = [s[0][0], s[1][0], s[2][0]];
+        let mut volume = self.extent.translated(origin);
+        if let Some(d) = self.dimension {
+            for i in 0..3 {
+                volume.min[i] += d.min[i].position(t);
+                volume.max[i] += d.max[i].position(t);
+            }
+        }
+        Snapshot {
+            origin,
+            velocity: [s[0][1], s[1][1], s[2][1]],
+            acceleration: [s[0][2], s[1][2], s[2][2]],
+            volume,
+        }
+    }
+
+    /// When this side stops moving (position and box).
+    fn end_time(&self) -> f64 {
+        let dims = self.dimension.map_or(f64::NEG_INFINITY, |d| {
+            d.min
+                .iter()
+                .chain(d.max.iter())
+                .filter(|m| !m.is_constant())
+                .map(AxisMotion::end_time)
+                .fold(f64::NEG_INFINITY, f64::max)
+        });
+        self.axes.iter().map(AxisSum::end_time).fold(dims, f64::max)
     }
 }
 
-/// Reusable interval buffers for one query.
+/// Reusable interval buffers for one query (inline, so a query normally allocates nothing here).
 #[derive(Default)]
 struct Scratch {
-    cur: Vec<Interval>,
-    next: Vec<Interval>,
-    tmp: Vec<Interval>,
+    cur: Intervals,
+    next: Intervals,
+    tmp: Intervals,
+}
+
+/// How a moved body's absolute motion is assembled: the committed absolute motion of its nearest
+/// unmoved ancestor (`base`), plus own motions of moved chain members (`terms` ranges into the
+/// query's arena, per axis), plus mounts and constant own values (`offset`).
+#[derive(Clone, Copy)]
+struct Moved<'a> {
+    base: Option<usize>,
+    terms: [(usize, usize); 3],
+    offset: [f64; 3],
+    own: &'a BodyMotion,
 }
 
 /// The sweep-and-prune [`CollisionDetector`]: static objects in sorted axis lists, committed motions
@@ -180,24 +253,13 @@ fn check_box(b: &Aabb, what: impl FnOnce() -> String) -> Result<(), DetectError>
     }
 }
 
-/// Box swept by `motion` (with box `extent` relative to the origin) over `[a, b]`.
-fn swept_box(motion: &BodyMotion, extent: &Aabb, a: f64, b: f64) -> Aabb {
-    let mut out = *extent;
-    for i in 0..3 {
-        let [lo, hi] = motion.axes[i].range_on(a, b);
-        out.min[i] += lo;
-        out.max[i] += hi;
-        if let Some(d) = &motion.dimension {
-            out.min[i] += d.min[i].range_on(a, b)[0];
-            out.max[i] += d.max[i].range_on(a, b)[1];
-        }
-    }
-    out
-}
-
 fn tracked(motion: BodyMotion, extent: &Aabb) -> Tracked {
-    let swept = swept_box(&motion, extent, f64::NEG_INFINITY, f64::INFINITY);
-    Tracked { motion, swept }
+    let mut t = Tracked {
+        motion,
+        swept: *extent,
+    };
+    t.swept = Side::committed(&t, *extent).swept(f64::NEG_INFINITY, f64::INFINITY);
+    t
 }
 
 impl SweepPrune {
@@ -401,45 +463,87 @@ impl SweepPrune {
         up(a, b) || up(b, a)
     }
 
-    /// Absolute motions of the bodies moved by the proposal (`None` = unchanged).
-    fn moving_motions(
-        &self,
+    /// Which bodies the proposal moves and how their absolute motions are assembled (`None` =
+    /// unchanged); the own-motion terms go into `arena`.
+    fn plan<'a>(
+        &'a self,
         body: BodyId,
-        motion: &[OwnMotion],
-    ) -> Result<Vec<Option<BodyMotion>>, DetectError> {
+        motion: &'a [OwnMotion],
+        arena: &mut Vec<&'a AxisMotion>,
+    ) -> Result<Vec<Option<Moved<'a>>>, DetectError> {
         self.check_body(body)?;
-        let mut proposed: Vec<Option<&BodyMotion>> = vec![None; self.bodies.len()];
-        for m in motion {
+        for (k, m) in motion.iter().enumerate() {
             self.check_body(m.body)?;
             if !self.related(body.index(), m.body.index())
-                || (m.body != body && self.is_descendant(m.body.index(), body.index()))
+                || self.is_descendant(m.body.index(), body.index())
             {
                 return Err(DetectError::NotInChain {
                     body,
                     moving: m.body,
                 });
             }
-            if proposed[m.body.index()].is_some() {
+            if motion[..k].iter().any(|o| o.body == m.body) {
                 return Err(DetectError::DuplicateMotion { body: m.body });
             }
-            proposed[m.body.index()] = Some(&m.motion);
         }
-        let mut out: Vec<Option<BodyMotion>> = Vec::with_capacity(self.bodies.len());
+        let mut out: Vec<Option<Moved<'a>>> = Vec::with_capacity(self.bodies.len());
         for (i, info) in self.bodies.iter().enumerate() {
-            let parent_moves = info.parent.is_some_and(|p| out[p.index()].is_some());
-            if proposed[i].is_none() && !parent_moves {
+            let proposed = motion.iter().find(|m| m.body.index() == i);
+            let parent = info.parent.map(|p| p.index());
+            let moved_parent = parent.and_then(|p| out[p]);
+            if proposed.is_none() && moved_parent.is_none() {
                 out.push(None);
                 continue;
             }
-            let own = proposed[i].unwrap_or(&self.own[i]);
-            let parent = info.parent.map(|p| {
-                out[p.index()]
-                    .as_ref()
-                    .unwrap_or(&self.absolute[p.index()].motion)
-            });
-            out.push(Some(BodyMotion::compose(parent, info.mount, own)));
+            let own = proposed.map_or(&self.own[i], |m| &m.motion);
+            let mut terms = [(0, 0); 3];
+            let mut offset = info.mount;
+            for a in 0..3 {
+                let start = arena.len();
+                if let Some(mp) = moved_parent {
+                    offset[a] += mp.offset[a];
+                    let (from, len) = mp.terms[a];
+                    for k in from..from + len {
+                        let t = arena[k];
+                        arena.push(t);
+                    }
+                }
+                let m = &own.axes[a];
+                if m.is_constant() {
+                    offset[a] += m.start_position();
+                } else {
+                    arena.push(m);
+                }
+                terms[a] = (start, arena.len() - start);
+            }
+            let base = match moved_parent {
+                Some(mp) => mp.base,
+                None => parent,
+            };
+            out.push(Some(Moved {
+                base,
+                terms,
+                offset,
+                own,
+            }));
         }
         Ok(out)
+    }
+
+    fn moved_side<'a>(&'a self, i: usize, m: &Moved<'a>, arena: &'a [&'a AxisMotion]) -> Side<'a> {
+        Side {
+            axes: std::array::from_fn(|a| {
+                let (from, len) = m.terms[a];
+                AxisSum {
+                    base: m.base.map(|b| &self.absolute[b].motion.axes[a]),
+                    terms: &arena[from..from + len],
+                    offset: m.offset[a],
+                }
+            }),
+            dimension: m.own.dimension.as_ref(),
+            extent: self.bodies[i].extent,
+            moving: true,
+        }
     }
 
     /// True when `a` is a strict descendant of `b`.
@@ -461,18 +565,53 @@ impl SweepPrune {
     }
 }
 
-/// Order in which to solve the axes: the one whose swept ranges overlap least first (most likely to
-/// separate, so the narrowing stops early).
-fn axis_order(sa: &Aabb, sb: &Aabb) -> [usize; 3] {
-    let depth = |i: usize| {
-        let d = (sa.max[i] - sb.min[i]).min(sb.max[i] - sa.min[i]);
-        d / ((sa.max[i] - sa.min[i]) + (sb.max[i] - sb.min[i]) + f64::MIN_POSITIVE)
+/// The axes to solve, in order: the one whose swept ranges overlap least first (most likely to
+/// separate, so the narrowing stops early). Axes on which the boxes overlap throughout are left out
+/// — a provably sufficient shortcut in the spirit of Algorithm 2's sign test: with fixed extents,
+/// if even the highest lower face of each box stays below the lowest upper face of the other, the
+/// axis never separates (`sa`, `sb` are swept boxes, `ea`, `eb` extents; not for dynamic boxes).
+#[derive(Clone, Copy)]
+struct AxisPlan {
+    order: [usize; 3],
+    len: usize,
+}
+
+impl AxisPlan {
+    const ALL: AxisPlan = AxisPlan {
+        order: [0, 1, 2],
+        len: 3,
     };
-    let (d0, d1, d2) = (depth(0), depth(1), depth(2));
-    let mut o = [0, 1, 2];
-    let d = [d0, d1, d2];
-    o.sort_by(|&x, &y| d[x].total_cmp(&d[y]));
-    o
+
+    fn new(a: &Side<'_>, sa: &Aabb, b: &Side<'_>, sb: &Aabb) -> AxisPlan {
+        let fixed = a.dimension.is_none() && b.dimension.is_none();
+        let mut depth = [0.0; 3];
+        let mut plan = AxisPlan {
+            order: [0; 3],
+            len: 0,
+        };
+        for i in 0..3 {
+            let (size_a, size_b) = (
+                a.extent.max[i] - a.extent.min[i],
+                b.extent.max[i] - b.extent.min[i],
+            );
+            if fixed
+                && sa.max[i] - size_a < sb.min[i] + size_b
+                && sb.max[i] - size_b < sa.min[i] + size_a
+            {
+                continue;
+            }
+            let d = (sa.max[i] - sb.min[i]).min(sb.max[i] - sa.min[i]);
+            depth[i] = d / ((sa.max[i] - sa.min[i]) + (sb.max[i] - sb.min[i]) + f64::MIN_POSITIVE);
+            plan.order[plan.len] = i;
+            plan.len += 1;
+        }
+        plan.order[..plan.len].sort_by(|&x, &y| depth[x].total_cmp(&depth[y]));
+        plan
+    }
+
+    fn axes(&self) -> &[usize] {
+        &self.order[..self.len]
+    }
 }
 
 /// The open time intervals within `within` where the boxes of `a` and `b` overlap; result in
@@ -481,56 +620,56 @@ fn solve_pair(
     a: &Side<'_>,
     b: &Side<'_>,
     within: Interval,
-    order: [usize; 3],
+    plan: AxisPlan,
     s: &mut Scratch,
 ) -> bool {
-    let Some(ma) = a.motion else {
-        return false;
-    };
     s.cur.clear();
     s.cur.push(within);
-    let dynamic = ma.dimension.is_some() || b.motion.is_some_and(|m| m.dimension.is_some());
-    for i in order {
+    let dynamic = a.dimension.is_some() || b.dimension.is_some();
+    for &i in plan.axes() {
         let lo = b.extent.min[i] - a.extent.max[i];
         let hi = b.extent.max[i] - a.extent.min[i];
         s.next.clear();
         if !dynamic {
             let f = Relative {
-                a: &ma.axes[i],
-                b: b.motion.map(|m| &m.axes[i]),
+                a: a.axes[i],
+                b: b.axes[i],
             };
-            for &iv in &s.cur {
+            for &iv in s.cur.as_slice() {
                 band(f, lo, hi, iv, &mut s.next);
             }
         } else {
             // Box corners move too: A.lo < B.hi ⟺ g1 < hi, B.lo < A.hi ⟺ g2 > lo, with
             // g1 = oA + dA.min − oB − dB.max and g2 = oA + dA.max − oB − dB.min.
             let zero = AxisMotion::constant(0.0);
-            let da = ma.dimension.as_ref();
-            let db = b.motion.and_then(|m| m.dimension.as_ref());
-            let (da_min, da_max) = da.map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
-            let (db_min, db_max) = db.map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
-            let ob = b.motion.map_or(&zero, |m| &m.axes[i]);
-            let g1 = ma.axes[i].plus(da_min).minus(ob).minus(db_max);
-            let g2 = ma.axes[i].plus(da_max).minus(ob).minus(db_min);
+            let (da_min, da_max) = a
+                .dimension
+                .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
+            let (db_min, db_max) = b
+                .dimension
+                .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
+            let (oa, ob) = (a.axes[i].build(), b.axes[i].build());
+            let g1 = oa.plus(da_min).minus(&ob).minus(db_max);
+            let g2 = oa.plus(da_max).minus(&ob).minus(db_min);
+            let sum = |m| AxisSum {
+                base: Some(m),
+                terms: &[],
+                offset: 0.0,
+            };
             s.tmp.clear();
-            for &iv in &s.cur {
-                band(
-                    Relative { a: &g2, b: None },
-                    lo,
-                    f64::INFINITY,
-                    iv,
-                    &mut s.tmp,
-                );
+            for &iv in s.cur.as_slice() {
+                let f = Relative {
+                    a: sum(&g2),
+                    b: AxisSum::default(),
+                };
+                band(f, lo, f64::INFINITY, iv, &mut s.tmp);
             }
-            for &iv in &s.tmp {
-                band(
-                    Relative { a: &g1, b: None },
-                    f64::NEG_INFINITY,
-                    hi,
-                    iv,
-                    &mut s.next,
-                );
+            for &iv in s.tmp.as_slice() {
+                let f = Relative {
+                    a: sum(&g1),
+                    b: AxisSum::default(),
+                };
+                band(f, f64::NEG_INFINITY, hi, iv, &mut s.next);
             }
         }
         std::mem::swap(&mut s.cur, &mut s.next);
@@ -541,24 +680,25 @@ fn solve_pair(
     true
 }
 
-/// Turns the overlap intervals of one pair into moments.
+/// Turns the overlap intervals of one pair (in `s.cur`) into moments.
 fn emit(
     a: &Side<'_>,
     b: &Side<'_>,
     (body, obstacle): (BodyId, Obstacle),
     window: Window,
-    order: [usize; 3],
     s: &mut Scratch,
     out: &mut Vec<CollisionMoment>,
 ) {
-    let intervals = std::mem::take(&mut s.cur);
-    for &(start, end) in &intervals {
+    let intervals = s.cur.clone();
+    for &(start, end) in intervals.as_slice() {
         let mut separation = end;
         if end >= window.end && window.end.is_finite() {
-            // Cut by the window: follow the overlap past it to its real end.
-            let mut more = Scratch::default();
-            if solve_pair(a, b, (window.end, f64::INFINITY), order, &mut more) {
-                if let Some(&(s0, e0)) = more.cur.first() {
+            // Cut by the window: follow the overlap past it to its real end — forever if both have
+            // stopped by then.
+            if a.end_time().max(b.end_time()) <= window.end {
+                separation = f64::INFINITY;
+            } else if solve_pair(a, b, (window.end, f64::INFINITY), AxisPlan::ALL, s) {
+                if let Some(&(s0, e0)) = s.cur.as_slice().first() {
                     if s0 <= window.end {
                         separation = e0;
                     }
@@ -597,7 +737,6 @@ fn emit(
             obstacle_state,
         });
     }
-    s.cur = intervals;
 }
 
 impl CollisionDetector for SweepPrune {
@@ -614,32 +753,26 @@ impl CollisionDetector for SweepPrune {
                 end: window.end,
             });
         }
-        let moving = self.moving_motions(body, motion)?;
+        let mut arena = Vec::new();
+        let plan = self.plan(body, motion, &mut arena)?;
+        let arena = arena;
         let within = (window.start, window.end);
         let mut scratch = Scratch::default();
-        for (m, mm) in moving.iter().enumerate() {
-            let Some(mm) = mm else { continue };
-            let info = &self.bodies[m];
-            let a = Side {
-                motion: Some(mm),
-                extent: info.extent,
-            };
-            let swept = swept_box(mm, &info.extent, window.start, window.end);
+        for (m, moved) in plan.iter().enumerate() {
+            let Some(moved) = moved else { continue };
+            let a = self.moved_side(m, moved, &arena);
+            let swept = a.swept(window.start, window.end);
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
             self.objects.for_candidates(&swept, |oid, aabb| {
-                let b = Side {
-                    motion: None,
-                    extent: *aabb,
-                };
-                let order = axis_order(&swept, aabb);
-                if solve_pair(&a, &b, within, order, &mut scratch) {
+                let b = Side::fixed(*aabb);
+                let axes = AxisPlan::new(&a, &swept, &b, aabb);
+                if solve_pair(&a, &b, within, axes, &mut scratch) {
                     emit(
                         &a,
                         &b,
                         (id, Obstacle::Object(oid)),
                         window,
-                        order,
                         &mut scratch,
                         out,
                     );
@@ -650,30 +783,25 @@ impl CollisionDetector for SweepPrune {
                 if j == m || self.related(m, j) {
                     continue;
                 }
-                let (motion_j, swept_j) = match &moving[j] {
+                let (b, swept_j) = match &plan[j] {
                     // A pair that both move is reported once, from the earlier body.
                     Some(_) if j < m => continue,
-                    Some(mj) => (mj, swept_box(mj, &info_j.extent, window.start, window.end)),
-                    None => (&self.absolute[j].motion, self.absolute[j].swept),
+                    Some(mj) => {
+                        let b = self.moved_side(j, mj, &arena);
+                        (b, b.swept(window.start, window.end))
+                    }
+                    None => (
+                        Side::committed(&self.absolute[j], info_j.extent),
+                        self.absolute[j].swept,
+                    ),
                 };
                 if !swept.overlaps(&swept_j) {
                     continue;
                 }
-                let b = Side {
-                    motion: Some(motion_j),
-                    extent: info_j.extent,
-                };
-                let order = axis_order(&swept, &swept_j);
-                if solve_pair(&a, &b, within, order, &mut scratch) {
-                    emit(
-                        &a,
-                        &b,
-                        (id, Obstacle::Body(BodyId(j as u32))),
-                        window,
-                        order,
-                        &mut scratch,
-                        out,
-                    );
+                let axes = AxisPlan::new(&a, &swept, &b, &swept_j);
+                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                    let ids = (id, Obstacle::Body(BodyId(j as u32)));
+                    emit(&a, &b, ids, window, &mut scratch, out);
                 }
             }
         }

@@ -142,6 +142,7 @@ impl Segment {
     }
 
     /// `t1 − t0`.
+    #[inline]
     pub fn duration(&self) -> f64 {
         self.t1 - self.t0
     }
@@ -152,26 +153,31 @@ impl Segment {
     }
 
     /// Position at absolute time `t` (the polynomial is evaluated even outside `[t0, t1]`).
+    #[inline]
     pub fn position(&self, t: f64) -> f64 {
         poly_value(&self.c, t - self.t0)
     }
 
     /// Velocity at absolute time `t`.
+    #[inline]
     pub fn velocity(&self, t: f64) -> f64 {
         poly_velocity(&self.c, t - self.t0)
     }
 
     /// Acceleration at absolute time `t`.
+    #[inline]
     pub fn acceleration(&self, t: f64) -> f64 {
         poly_acceleration(&self.c, t - self.t0)
     }
 
     /// Position at the start.
+    #[inline]
     pub fn start_position(&self) -> f64 {
         self.c[0]
     }
 
     /// Position at the end.
+    #[inline]
     pub fn end_position(&self) -> f64 {
         poly_value(&self.c, self.duration())
     }
@@ -302,16 +308,19 @@ impl AxisMotion {
     }
 
     /// The segments, in time order.
+    #[inline]
     pub fn segments(&self) -> &[Segment] {
         &self.segments
     }
 
     /// Start of the first segment.
+    #[inline]
     pub fn start_time(&self) -> f64 {
         self.first().t0
     }
 
     /// End of the last segment; the value is constant afterwards.
+    #[inline]
     pub fn end_time(&self) -> f64 {
         self.last().t1
     }
@@ -328,21 +337,25 @@ impl AxisMotion {
 
     /// True when the value never changes (every coefficient but `c0` is zero, or no segment has
     /// positive length).
+    #[inline]
     pub fn is_constant(&self) -> bool {
         self.segments
             .iter()
             .all(|s| s.duration() == 0.0 || s.c[1..].iter().all(|&c| c == 0.0))
     }
 
+    #[inline]
     fn first(&self) -> &Segment {
         // Non-empty by construction.
         &self.segments[0]
     }
 
+    #[inline]
     fn last(&self) -> &Segment {
         &self.segments[self.segments.len() - 1]
     }
 
+    #[inline]
     fn locate(&self, t: f64) -> Locus {
         let i = self.segments.partition_point(|s| s.t1 <= t);
         if i == self.segments.len() {
@@ -355,6 +368,7 @@ impl AxisMotion {
     }
 
     /// Position at time `t`.
+    #[inline]
     pub fn position(&self, t: f64) -> f64 {
         match self.locate(t) {
             Locus::Before => self.start_position(),
@@ -364,6 +378,7 @@ impl AxisMotion {
     }
 
     /// Velocity at time `t` (right-sided at segment boundaries; 0 outside the segments).
+    #[inline]
     pub fn velocity(&self, t: f64) -> f64 {
         match self.locate(t) {
             Locus::In(i) => self.segments[i].velocity(t),
@@ -372,6 +387,7 @@ impl AxisMotion {
     }
 
     /// Acceleration at time `t` (right-sided at segment boundaries; 0 outside the segments).
+    #[inline]
     pub fn acceleration(&self, t: f64) -> f64 {
         match self.locate(t) {
             Locus::In(i) => self.segments[i].acceleration(t),
@@ -379,9 +395,23 @@ impl AxisMotion {
         }
     }
 
+    /// Position, velocity and acceleration at `t` from one segment lookup.
+    #[inline]
+    pub fn state(&self, t: f64) -> [f64; 3] {
+        match self.locate(t) {
+            Locus::Before => [self.start_position(), 0.0, 0.0],
+            Locus::In(i) => {
+                let s = &self.segments[i];
+                [s.position(t), s.velocity(t), s.acceleration(t)]
+            }
+            Locus::After => [self.end_position(), 0.0, 0.0],
+        }
+    }
+
     /// The polynomial in force at `t` and the instant it stops being in force: `(segment, until)`.
     /// Outside the segments the segment is a constant over the open-ended part (`until` is the first
     /// segment's start, or `+∞` after the last). Detection walks motions with this.
+    #[inline]
     pub fn piece_at(&self, t: f64) -> (Segment, f64) {
         match self.locate(t) {
             Locus::Before => {
