@@ -408,13 +408,15 @@ impl MotionController for SimulatedController {
             if let Some(f) = &st.injected {
                 offer(f.time);
             }
+            // Later segments start when the front one ends, so the front decides.
             for axis in &st.axes {
-                for q in &axis.queue {
-                    if let Some(t) = &q.timing {
-                        offer(t.end);
-                        if let Some((vt, _)) = &t.violation {
-                            offer(*vt);
-                        }
+                if let Some(Queued {
+                    timing: Some(t), ..
+                }) = axis.queue.front()
+                {
+                    offer(t.end);
+                    if let Some((vt, _)) = &t.violation {
+                        offer(*vt);
                     }
                 }
             }
