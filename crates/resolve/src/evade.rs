@@ -17,7 +17,8 @@
 //!   ends at the next one.
 //! * Everything is clipped to the reachable range (the merged range of §2.4.3 Subaxes).
 //!
-//! Nothing here allocates: [`evade_axis`] is the inner loop the bench measures.
+//! Nothing here allocates unless more than 16 surrounding obstacles overlap the body across the axis:
+//! [`evade_axis`] is the inner loop the bench measures.
 
 use gantry_geometry::{Aabb, Axis};
 
@@ -93,26 +94,39 @@ pub struct EvadingPoints {
     pub axes: [Option<AxisEvasion>; 3],
 }
 
+/// Surrounding intervals kept on the stack before [`evade_axis`] allocates.
+const STACK_INTERVALS: usize = 16;
+
+/// True when `q` overlaps the probe's volume (grown by the margin) on the two axes other than `a`.
+#[inline]
+fn overlaps_across(probe: &Probe, a: usize, q: &Aabb) -> bool {
+    let v = &probe.volume;
+    let m = probe.margin;
+    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+    v.min[b] - m < q.max[b]
+        && q.min[b] < v.max[b] + m
+        && v.min[c] - m < q.max[c]
+        && q.min[c] < v.max[c] + m
+}
+
 /// The open interval of origin values on `axis` at which the probe's volume overlaps `q`, or `None`
 /// when `q` does not overlap the volume on the other two axes (then it never matters on this axis).
 #[inline]
 pub fn forbidden_interval(probe: &Probe, axis: Axis, q: &Aabb) -> Option<[f64; 2]> {
     let a = axis.index();
-    let v = &probe.volume;
-    let m = probe.margin;
-    for b in 0..3 {
-        if b != a && !(v.min[b] - m < q.max[b] && q.min[b] < v.max[b] + m) {
-            return None;
-        }
+    if !overlaps_across(probe, a, q) {
+        return None;
     }
-    let r_min = v.min[a] - probe.origin[a];
-    let r_max = v.max[a] - probe.origin[a];
+    let m = probe.margin;
+    let r_min = probe.volume.min[a] - probe.origin[a];
+    let r_max = probe.volume.max[a] - probe.origin[a];
     Some([q.min[a] - m - r_max, q.max[a] + m - r_min])
 }
 
 /// Function resolution on one axis: the obstacle's forbidden interval, widened through every
 /// surrounding interval chained to it, and the nearest free value on each side, clipped to reach.
 /// `surroundings` must not contain the obstacle itself (it would only repeat its interval).
+#[inline]
 pub fn evade_axis(
     probe: &Probe,
     axis: Axis,
@@ -124,14 +138,36 @@ pub fn evade_axis(
     let current = probe.origin[a];
     // An obstacle that does not overlap on the other axes forbids nothing: the body stays put.
     let forbidden = forbidden_interval(probe, axis, obstacle).unwrap_or([current, current]);
-
-    // Walk outward: a point inside another open interval moves to that interval's end.
-    let mut lo = forbidden[0];
-    let mut hi = forbidden[1];
-    loop {
-        let mut moved = false;
+    let (mut lo, mut hi) = (forbidden[0], forbidden[1]);
+    let (mut below_end, mut above_end) = (reach[0], reach[1]);
+    if !surroundings.is_empty() {
+        // The intervals of the surroundings that matter on this axis, computed once (on the stack
+        // for the common small case).
+        let mut buffer = [[0.0f64; 2]; STACK_INTERVALS];
+        let mut heap = Vec::new();
+        let mut n = 0;
         for q in surroundings {
-            if let Some([l, h]) = forbidden_interval(probe, axis, q) {
+            if let Some(iv) = forbidden_interval(probe, axis, q) {
+                if n < STACK_INTERVALS {
+                    buffer[n] = iv;
+                } else {
+                    if heap.is_empty() {
+                        heap.extend_from_slice(&buffer);
+                    }
+                    heap.push(iv);
+                }
+                n += 1;
+            }
+        }
+        let intervals: &[[f64; 2]] = if n <= STACK_INTERVALS {
+            &buffer[..n]
+        } else {
+            &heap
+        };
+        // Walk outward: a point inside another open interval moves to that interval's end.
+        loop {
+            let mut moved = false;
+            for &[l, h] in intervals {
                 if l < lo && lo < h {
                     lo = l;
                     moved = true;
@@ -141,16 +177,12 @@ pub fn evade_axis(
                     moved = true;
                 }
             }
+            if !moved {
+                break;
+            }
         }
-        if !moved {
-            break;
-        }
-    }
-    // The free sub-ranges reach from the evading points to the next interval or the range end.
-    let mut below_end = reach[0];
-    let mut above_end = reach[1];
-    for q in surroundings {
-        if let Some([l, h]) = forbidden_interval(probe, axis, q) {
+        // The free sub-ranges reach from the evading points to the next interval or the range end.
+        for &[l, h] in intervals {
             if h <= lo && h > below_end {
                 below_end = h;
             }
@@ -159,8 +191,6 @@ pub fn evade_axis(
             }
         }
     }
-    let below_ok = lo >= reach[0] && lo <= reach[1];
-    let above_ok = hi <= reach[1] && hi >= reach[0];
     AxisEvasion {
         axis,
         current,
@@ -168,18 +198,19 @@ pub fn evade_axis(
         forbidden,
         below: Side {
             point: lo,
-            reachable: below_ok,
+            reachable: lo >= reach[0] && lo <= reach[1],
             free: [below_end, lo],
         },
         above: Side {
             point: hi,
-            reachable: above_ok,
+            reachable: hi <= reach[1] && hi >= reach[0],
             free: [hi, above_end],
         },
     }
 }
 
 /// Evading points for one collision moment on every axis of [`Probe::axes`].
+#[inline]
 pub fn evading_points(probe: &Probe, obstacle: &Aabb, surroundings: &[Aabb]) -> EvadingPoints {
     let mut axes = [None; 3];
     for axis in Axis::ALL {
@@ -241,6 +272,54 @@ mod tests {
         let e = evade_axis(&p, Axis::X, &o, &s);
         assert_eq!(e.forbidden, [80.0, 165.0]);
         assert_eq!(e.above.point, 185.0);
+    }
+
+    fn free(p: &Probe, axis: Axis, x: f64, boxes: &[Aabb]) -> bool {
+        // Shrunk by 1e-9: an evading point on a border computed as `q.max − r_min` may touch the box
+        // by a rounding error.
+        let a = axis.index();
+        let mut v = p.volume.inflated(-1e-9);
+        v.min[a] += x - p.origin[a];
+        v.max[a] += x - p.origin[a];
+        boxes.iter().all(|q| !v.overlaps(q))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 128, failure_persistence: None, ..Default::default() })]
+
+        /// Against dense sampling with `Aabb::overlaps` directly: the evading points are free, and
+        /// every sample between the obstacle's border and the point collides with something.
+        #[test]
+        fn evading_points_match_dense_sampling(
+            boxes in proptest::collection::vec((0.0f64..400.0, 1.0f64..60.0, 60.0f64..140.0, 1.0f64..80.0), 1..24),
+        ) {
+            let p = probe();
+            let mk = |(x, w, y, h): (f64, f64, f64, f64)| Aabb::from_corners([x, y, 0.0], [x + w, y + h, 10.0]);
+            let obstacle = Aabb::from_corners([95.0, 95.0, 0.0], [105.0, 105.0, 10.0]);
+            let others: Vec<Aabb> = boxes.into_iter().map(mk).collect();
+            let e = evade_axis(&p, Axis::X, &obstacle, &others);
+            let mut all = others.clone();
+            all.push(obstacle);
+            for (side, border) in [(e.below, e.forbidden[0]), (e.above, e.forbidden[1])] {
+                proptest::prop_assert!(free(&p, Axis::X, side.point, &all), "{:?}", side);
+                let n = 2000;
+                for k in 1..n {
+                    let x = border + (side.point - border) * k as f64 / n as f64;
+                    if (x - side.point).abs() > 1e-6 && (x - border).abs() > 1e-6 {
+                        proptest::prop_assert!(!free(&p, Axis::X, x, &all), "free at {} before {}", x, side.point);
+                    }
+                }
+                // The free sub-range is really free (sampled), up to the range end or next box.
+                if side.reachable {
+                    for k in 0..=200 {
+                        let x = side.free[0] + (side.free[1] - side.free[0]) * k as f64 / 200.0;
+                        if x > side.free[0] + 1e-9 && x < side.free[1] - 1e-9 {
+                            proptest::prop_assert!(free(&p, Axis::X, x, &all), "free range {:?} collides at {}", side.free, x);
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
