@@ -11,8 +11,9 @@
 //! 3. Every axis is splined over time through its knots, with zero velocity at the chunk's ends (the
 //!    arm starts and stops at rest; a natural end would start with a velocity jump).
 //! 4. Check again (Fig. 2.26): per segment, velocity is a quadratic and acceleration a line, so
-//!    their peaks are closed form (ends, plus the vertex of the velocity parabola). Segments whose
-//!    ratio `f = max(|v|/v_max, sqrt(|a|/a_max))` exceeds 1 are stretched by `sqrt(f)`, and the chunk is
+//!    their peaks are closed form (ends, plus the vertex of the velocity parabola). A few balancing
+//!    rounds first move every segment's ratio towards 1 (shrinking slack segments too) and keep the
+//!    shortest feasible timing seen; then segments whose ratio `f = max(|v|/v_max, sqrt(|a|/a_max))` exceeds 1 are stretched by `sqrt(f)`, and the chunk is
 //!    re-splined; after [`TimeScalingConfig::max_iterations`] rounds the whole chunk is stretched
 //!    uniformly by the largest remaining `f`. A spline through the same values at knot times scaled
 //!    by λ is exactly `x(t/λ)` (the clamped system is homogeneous in time), so velocities shrink by
@@ -46,6 +47,10 @@ pub struct TimeScalingConfig {
     /// Extra knots sampled inside every route piece (more knots follow the smoothed shape more
     /// closely and let the axes hold speed on long legs).
     pub knots_per_piece: usize,
+    /// Rounds of balancing before the stretching: every segment's time is multiplied by
+    /// `sqrt(f)` (f clamped to [0.5, 2]), which also shrinks segments with slack; the shortest
+    /// feasible timing seen is kept if the stretching does not beat it.
+    pub balance_rounds: usize,
     /// Rounds of local stretching (each stretches an offending segment by `sqrt(f)`, which overshoots
     /// less than `f`) before the uniform stretch.
     pub max_iterations: usize,
@@ -57,6 +62,7 @@ impl TimeScalingConfig {
         Self {
             axes,
             knots_per_piece: 6,
+            balance_rounds: 32,
             max_iterations: 64,
         }
     }
@@ -331,6 +337,53 @@ fn scale_chunk(
 ) -> Result<(Vec<MotionSegment>, bool), SplineError> {
     let axes = &config.axes;
     let mut h = initial_times(chunk, axes);
+    let floor = normalised_times(chunk, axes);
+    // Balancing: move every segment's ratio towards 1, shrinking slack segments too, and keep the
+    // shortest feasible timing seen.
+    let mut best: Option<(f64, Vec<MotionSegment>)> = None;
+    for _ in 0..config.balance_rounds {
+        let segments = spline_chunk(chunk, &h)?;
+        let ratios: Vec<f64> = segments.iter().map(|s| segment_ratio(s, axes)).collect();
+        if ratios.iter().all(|&f| f <= 1.0) {
+            let duration: f64 = h.iter().sum();
+            if best.as_ref().is_none_or(|(d, _)| duration < *d) {
+                best = Some((duration, segments));
+            }
+        }
+        for ((hk, f), lower) in h.iter_mut().zip(&ratios).zip(&floor) {
+            *hk = (*hk * f.clamp(0.5, 2.0).sqrt()).max(*lower);
+        }
+    }
+    let (segments, uniform) = stretch_until_feasible(chunk, config, h)?;
+    let duration = segments.last().map_or(0.0, |s| s.t1);
+    match best {
+        Some((best_duration, best_segments)) if best_duration < duration => {
+            Ok((best_segments, false))
+        }
+        _ => Ok((segments, uniform)),
+    }
+}
+
+/// The normalised step times `max_a |Δx_a| / v_max_a`: no step can be faster.
+fn normalised_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
+    chunk
+        .windows(2)
+        .map(|w| {
+            (0..3)
+                .map(|a| (w[1].position[a] - w[0].position[a]).abs() / axes[a].v_max)
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// Stretches offending segments by `sqrt(f)` for `max_iterations` rounds, then the whole chunk
+/// uniformly; returns feasible segments and whether the uniform stretch was used.
+fn stretch_until_feasible(
+    chunk: &[TimeKnot],
+    config: &TimeScalingConfig,
+    mut h: Vec<f64>,
+) -> Result<(Vec<MotionSegment>, bool), SplineError> {
+    let axes = &config.axes;
     let mut uniform = false;
     let mut rounds = 0;
     loop {
