@@ -61,19 +61,22 @@ mod dispatcher;
 mod error;
 mod evaluator;
 mod event;
+mod order;
 mod plan;
 mod result;
 mod sim;
+mod state;
 
 pub use clock::{Clock, ClockError, VirtualClock};
 pub use controller::{
     segment_problem, AxisKinematics, ControllerError, ControllerFault, ControllerStatus,
     DeviceKinematics, FaultKind, MotionController,
 };
-pub use dispatcher::{Dispatcher, DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
+pub use dispatcher::Dispatcher;
 pub use error::{DispatchError, MoveError, UpdateError};
 pub use event::{DispatchEvent, MoveId};
 pub use gantry_spline::controller::InterpolationSegment;
+pub use order::{DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
 pub use plan::{AxisPlan, DevicePlan, TimedSegment};
 pub use result::{MoveReport, MoveResult, MoveState, MoveStatus};
 pub use sim::{ExecutedSegment, InjectedFault, SimConfig, SimulatedController};
