@@ -249,6 +249,30 @@ impl Ctx<'_, '_> {
         Ok(dir.sign() * moved)
     }
 
+    /// The blocker-side owners the request may move: a parent carrying the blocker has its own
+    /// priority (a RoMa carrying an idle gripper may be busy with a more urgent move).
+    fn movable(&self, out: &mut Resolution, owners: Vec<Owner>) -> Vec<Owner> {
+        owners
+            .into_iter()
+            .filter(|o| {
+                let st = self.deck.status(o.body);
+                let ok = st.priority <= self.request.priority;
+                if !ok {
+                    let refusal = Refusal::Priority {
+                        body: o.body,
+                        name: self.deck.name(o.body),
+                        priority: st.priority,
+                        requester: self.request.priority,
+                    };
+                    if !out.refusals.contains(&refusal) {
+                        out.refusals.push(refusal);
+                    }
+                }
+                ok
+            })
+            .collect()
+    }
+
     /// Pushes row neighbours ahead of every move in `moves` (appending theirs); the cost is the slowest.
     fn push_and_cost(&self, axis: Axis, moves: &mut Vec<AxisMove>) -> Result<f64, Refusal> {
         let own_moves = moves.len();
@@ -380,6 +404,12 @@ impl Ctx<'_, '_> {
             Direction::Positive => ev.above,
         };
         let a = ev.axis.index();
+        let distance = dir.sign() * (side.point - origin[a]);
+        if distance <= ZERO_DISTANCE {
+            // Already clear on this side (at first contact the body touches the obstacle): staying
+            // put is no evasion.
+            return Ok(None);
+        }
         if !side.reachable {
             return Err(Refusal::RangeEnd {
                 body: self.moment.body,
@@ -388,11 +418,6 @@ impl Ctx<'_, '_> {
                 needed: side.point,
                 limit: ev.reach[side_index(dir)],
             });
-        }
-        let distance = (side.point - origin[a]).abs();
-        if distance <= ZERO_DISTANCE {
-            // At first contact the body touches the obstacle: staying put is no evasion.
-            return Ok(None);
         }
         let mut moves = Vec::new();
         self.owner_moves(owners, ev.axis, dir, distance, &mut moves)?;
@@ -459,7 +484,10 @@ impl Ctx<'_, '_> {
         }
         let b_origin = scene.absolute_origin(blocker, self.state());
         for axis in Axis::ALL {
-            let owners = owners_of(scene, self.state(), blocker, axis, Some(body));
+            let owners = self.movable(
+                out,
+                owners_of(scene, self.state(), blocker, axis, Some(body)),
+            );
             if owners.is_empty() {
                 continue;
             }
@@ -491,6 +519,11 @@ impl Ctx<'_, '_> {
                     Direction::Negative => ev.below,
                     Direction::Positive => ev.above,
                 };
+                let distance = dir.sign() * (side.point - b_origin[a]);
+                if distance <= ZERO_DISTANCE {
+                    // Already clear of the swept box on this axis: nothing to move.
+                    continue;
+                }
                 if !side.reachable {
                     out.refusals.push(Refusal::RangeEnd {
                         body: blocker,
@@ -499,11 +532,6 @@ impl Ctx<'_, '_> {
                         needed: side.point,
                         limit: ev.reach[side_index(dir)],
                     });
-                    continue;
-                }
-                let distance = (side.point - b_origin[a]).abs();
-                if distance <= ZERO_DISTANCE {
-                    // Already clear of the swept box on this axis: nothing to move.
                     continue;
                 }
                 let mut moves = Vec::new();
@@ -546,7 +574,10 @@ impl Ctx<'_, '_> {
             } else {
                 owners_of(scene, self.state(), body, axis, Some(blocker))
             };
-            let theirs = owners_of(scene, self.state(), blocker, axis, Some(body));
+            let theirs = self.movable(
+                out,
+                owners_of(scene, self.state(), blocker, axis, Some(body)),
+            );
             if theirs.is_empty() {
                 continue;
             }
@@ -555,6 +586,10 @@ impl Ctx<'_, '_> {
                     Direction::Positive => blocker_volume.max[a] - volume.min[a],
                     Direction::Negative => volume.max[a] - blocker_volume.min[a],
                 } + self.config.margin;
+                if distance <= ZERO_DISTANCE {
+                    // Not overlapping this way along the axis: nothing to correct.
+                    continue;
+                }
                 // Both sides share one split: the requester's owners go `dir`, the blocker's the other way.
                 let caps: Vec<Capability> = mine
                     .iter()
@@ -565,7 +600,7 @@ impl Ctx<'_, '_> {
                         capacity: o.room[side_index(d)],
                     })
                     .collect();
-                let Some(split) = divide(distance.max(0.0), &caps, self.config.division) else {
+                let Some(split) = divide(distance, &caps, self.config.division) else {
                     out.refusals.push(Refusal::OutOfRange {
                         axis,
                         direction: dir,

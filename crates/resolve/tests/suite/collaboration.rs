@@ -602,3 +602,31 @@ fn detected_moment_maps_onto_the_resolver_input() {
     };
     close(moves[0].to, 848.2);
 }
+
+#[test]
+fn a_carried_blocker_moves_only_if_its_carrier_may() {
+    // The RoMa gripper (roma/1, idle, priority 0; x 579..621 at RoMa x = 600, z 249..631 with its
+    // clearance) hangs in LiHa's way, but RoMa, which carries it on x and y, has priority 5: only the
+    // gripper's own z is left, and that cannot clear LiHa's height (z 398..552) within 60..250
+    // (down needs z ≤ 398 − 381 = 17, up z ≥ 553).
+    let e = evo();
+    let gripper = e.scene.body_id("roma/1").unwrap();
+    let (mut moment, request) = liha_meets_roma(&e, 700.0, 1200.0);
+    moment.obstacle = Obstacle::Body(gripper);
+    let mut status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    status[e.roma.index()].priority = Priority(5);
+    let found = resolve(&e.scene, &Rows::derive(&e.scene), &status, request, &moment);
+    assert!(found
+        .candidates
+        .iter()
+        .all(|c| !moves_body(c, &e.scene, e.roma) || c.moves().iter().all(|m| m.body == gripper)));
+    assert!(found
+        .refusals
+        .iter()
+        .any(|r| matches!(r, Refusal::Priority { body, .. } if *body == e.roma)));
+    assert!(found.is_unreachable(), "{found:?}");
+    assert!(found.refusals.iter().any(|r| matches!(
+        r,
+        Refusal::RangeEnd { body, axis: Axis::Z, .. } if *body == gripper
+    )));
+}
