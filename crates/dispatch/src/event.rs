@@ -24,6 +24,15 @@ impl fmt::Display for MoveId {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub enum DispatchEvent {
+    /// The move was accepted and waits for its device, its group or its start instant.
+    Submitted {
+        /// The move.
+        id: MoveId,
+        /// Its device.
+        device: String,
+        /// Clock time of the submit.
+        time: f64,
+    },
     /// The device's controller was configured and started.
     Started {
         /// The move.

@@ -869,6 +869,13 @@ impl State {
             });
         }
         let moves = members.iter().map(|m| Arc::clone(&m.shared)).collect();
+        for m in &members {
+            self.emit(DispatchEvent::Submitted {
+                id: m.shared.id,
+                device: m.shared.device.clone(),
+                time: now,
+            });
+        }
         self.waiting.push(WaitingGroup { start, members });
         self.process(now);
         Ok(moves)

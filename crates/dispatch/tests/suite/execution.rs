@@ -167,7 +167,9 @@ fn events_report_start_segments_and_finish_in_order() {
     r.time.run_until_idle();
     let report = result.wait().expect("ok");
     let got: Vec<DispatchEvent> = events.try_iter().collect();
-    assert_eq!(got.len(), 1 + segments.len() + 1, "{got:?}");
+    assert_eq!(got.len(), 2 + segments.len() + 1, "{got:?}");
+    assert!(matches!(&got[0], DispatchEvent::Submitted { time, .. } if *time == 1.0));
+    let got = &got[1..];
     assert!(matches!(&got[0], DispatchEvent::Started { time, .. } if *time == 1.0));
     let mut t = 1.0;
     for (i, s) in segments.iter().enumerate() {

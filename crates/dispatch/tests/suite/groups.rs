@@ -175,3 +175,56 @@ fn group_with_a_refusing_controller_moves_no_device() {
     r.time.run_until_idle();
     assert!(next.wait().is_ok());
 }
+
+/// One busy scenario: a group, a queued follow-up, a pause/resume, an abort.
+fn scenario() -> (
+    Vec<DispatchEvent>,
+    Vec<Vec<gantry_dispatch::ExecutedSegment>>,
+) {
+    let r = rig(&[("a", 1), ("b", 2), ("c", 3)]);
+    let events = r.dispatcher.subscribe();
+    let group = r
+        .dispatcher
+        .submit_group(
+            vec![
+                plan("a", 30.0, 1.3),
+                plan("b", -20.0, 0.7),
+                plan("c", 10.0, 2.1),
+            ],
+            Start::Now,
+        )
+        .expect("group");
+    let follow = r
+        .dispatcher
+        .submit(
+            MoveOrder::new(
+                DevicePlan::new("b").with_contiguous_axis(1, &[seg_t(5.0, 1.0, 0.5, 1.9, 2.0)]),
+            )
+            .with_replanner(|req: &gantry_dispatch::ReplanRequest| {
+                Ok(DevicePlan::new("b")
+                    .with_contiguous_axis(
+                        1,
+                        &[seg_t(-5.0, 0.0, 0.0, 0.4 + req.position[1] * 1e-3, 1.0)],
+                    )
+                    .axes)
+            }),
+        )
+        .expect("follow");
+    r.time.advance_to(1.1);
+    follow.pause().expect("pause");
+    r.time.advance_to(1.6);
+    follow.resume().expect("resume");
+    group[2].abort().expect("abort");
+    r.time.run_until_idle();
+    let logs = r.devices.iter().map(SimulatedController::log).collect();
+    (events.try_iter().collect(), logs)
+}
+
+#[test]
+fn equal_requests_in_an_equal_state_dispatch_identically() {
+    let (events_1, logs_1) = scenario();
+    let (events_2, logs_2) = scenario();
+    assert!(events_1.len() > 10);
+    assert_eq!(events_1, events_2);
+    assert_eq!(logs_1, logs_2);
+}

@@ -160,6 +160,7 @@ fn pause_then_resume_replans_from_the_stop_position() {
     let kinds: Vec<&str> = events
         .try_iter()
         .filter_map(|e| match e {
+            DispatchEvent::Submitted { .. } => Some("submitted"),
             DispatchEvent::Started { .. } => Some("started"),
             DispatchEvent::Paused { time: 1.0, .. } => Some("paused"),
             DispatchEvent::Resumed { time: 3.0, .. } => Some("resumed"),
@@ -168,7 +169,10 @@ fn pause_then_resume_replans_from_the_stop_position() {
             _ => Some("other"),
         })
         .collect();
-    assert_eq!(kinds, ["started", "paused", "resumed", "finished"]);
+    assert_eq!(
+        kinds,
+        ["submitted", "started", "paused", "resumed", "finished"]
+    );
 }
 
 #[test]
