@@ -343,7 +343,7 @@ fn scale_chunk(
     let mut best: Option<(f64, Vec<MotionSegment>)> = None;
     for _ in 0..config.balance_rounds {
         let segments = spline_chunk(chunk, &h)?;
-        let ratios: Vec<f64> = segments.iter().map(|s| segment_ratio(s, axes)).collect();
+        let ratios = ratios_of(&segments, axes)?;
         if ratios.iter().all(|&f| f <= 1.0) {
             let duration: f64 = h.iter().sum();
             if best.as_ref().is_none_or(|(d, _)| duration < *d) {
@@ -362,6 +362,24 @@ fn scale_chunk(
         }
         _ => Ok((segments, uniform)),
     }
+}
+
+/// Limit ratios of all segments; an error for any non-finite one (which `max` would hide).
+fn ratios_of(
+    segments: &[MotionSegment],
+    axes: &[AxisKinematics; 3],
+) -> Result<Vec<f64>, SplineError> {
+    segments
+        .iter()
+        .map(|s| {
+            let ratio = segment_ratio(s, axes);
+            if ratio.is_finite() {
+                Ok(ratio)
+            } else {
+                Err(SplineError::TimeScalingFailed { ratio })
+            }
+        })
+        .collect()
 }
 
 /// The normalised step times `max_a |Δx_a| / v_max_a`: no step can be faster.
@@ -388,10 +406,14 @@ fn stretch_until_feasible(
     let mut rounds = 0;
     loop {
         let segments = spline_chunk(chunk, &h)?;
-        let ratios: Vec<f64> = segments.iter().map(|s| segment_ratio(s, axes)).collect();
+        let ratios = ratios_of(&segments, axes)?;
         let worst = ratios.iter().copied().fold(0.0, f64::max);
         if worst <= 1.0 {
             return Ok((segments, uniform));
+        }
+        if rounds > config.max_iterations + 16 {
+            // The uniform stretch is exact up to rounding, so this means degenerate input.
+            return Err(SplineError::TimeScalingFailed { ratio: worst });
         }
         if rounds < config.max_iterations {
             for (hk, f) in h.iter_mut().zip(&ratios) {

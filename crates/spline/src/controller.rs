@@ -77,7 +77,8 @@ impl AccelerationTable {
     /// Builds the table from a velocity function on `[0, end]`.
     ///
     /// # Errors
-    /// [`SplineError::InvalidConfig`] for a non-positive tick or negative tolerance.
+    /// [`SplineError::InvalidConfig`] for a non-positive tick, a negative or non-finite end, or a
+    /// negative tolerance.
     pub fn from_velocity(
         velocity: impl Fn(f64) -> f64,
         end: f64,
@@ -89,6 +90,13 @@ impl AccelerationTable {
                 field: "tick",
                 value: tick,
                 reason: "must be a positive number of seconds",
+            });
+        }
+        if !(end.is_finite() && end >= 0.0) {
+            return Err(SplineError::InvalidConfig {
+                field: "end",
+                value: end,
+                reason: "must be a finite duration >= 0",
             });
         }
         if tolerance.is_nan() || tolerance < 0.0 {
@@ -159,8 +167,8 @@ pub struct ControllerStep {
 /// `v_max` passes with `max_accel = v_max / S_w`.
 ///
 /// # Errors
-/// [`SplineError::InvalidConfig`] when `x_inc` is not positive (the thesis' `Ensure: x_inc > 0`) or
-/// the segment's domain end is negative or not finite; [`SplineError::AccelerationTooHigh`] as above.
+/// [`SplineError::InvalidConfig`] when `x_inc` is not positive (the thesis' `Ensure: x_inc > 0`),
+/// `max_accel` is negative or NaN, or the segment's domain end is negative or not finite; [`SplineError::AccelerationTooHigh`] as above.
 pub fn run_algorithm1(
     segment: &InterpolationSegment,
     x_inc: f64,
@@ -171,6 +179,13 @@ pub fn run_algorithm1(
             field: "x_inc",
             value: x_inc,
             reason: "must be positive (Algorithm 1: ensure x_inc > 0)",
+        });
+    }
+    if max_accel.is_nan() || max_accel < 0.0 {
+        return Err(SplineError::InvalidConfig {
+            field: "max_accel",
+            value: max_accel,
+            reason: "must be a limit >= 0",
         });
     }
     if !(segment.domain_end.is_finite() && segment.domain_end >= 0.0) {

@@ -120,6 +120,13 @@ pub enum SplineError {
         /// What the value must be instead.
         reason: &'static str,
     },
+    /// The time scaling produced non-finite values (limits or coordinates so extreme that the
+    /// arithmetic overflowed).
+    #[error("time scaling failed: a segment's limit ratio became {ratio}; use coordinates and axis limits of realistic magnitude")]
+    TimeScalingFailed {
+        /// The offending ratio.
+        ratio: f64,
+    },
     /// A simulated motion controller (thesis Algorithm 1) saw a step that needs a higher ratio than allowed.
     #[error("controller step {step} at x = {x} needs |accel| = {accel}, above the limit {limit}; slow the segment down (larger domain or smaller step width) or raise the limit")]
     AccelerationTooHigh {

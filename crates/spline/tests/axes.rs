@@ -221,3 +221,15 @@ proptest! {
         assert_continuous_through_knots(&motion);
     }
 }
+
+/// Degenerate input ends in an error, never in a hang or a panic.
+#[test]
+fn extreme_input_is_an_error() {
+    let huge = route(&[[0., 0., 0.], [1e308, 1e308, 0.], [0., 1e308, 0.]]);
+    assert!(NaturalSpline.smooth(&huge).is_err());
+    let mut smoothed = NaturalSpline.smooth(&sample_routes()[0]).unwrap();
+    if let gantry_spline::PieceShape::Cubic { coefficients } = &mut smoothed.pieces[1].shape {
+        coefficients[0][3] = f64::NAN;
+    }
+    assert!(apply_to_axes(&smoothed, &TimeScalingConfig::new(gantry_axes())).is_err());
+}

@@ -151,3 +151,36 @@ fn acceleration_table_of_a_spline_keeps_the_velocity() {
         Err(SplineError::InvalidConfig { field: "tick", .. })
     ));
 }
+
+#[test]
+fn controller_inputs_are_validated() {
+    let segment = InterpolationSegment {
+        b: 1.0,
+        c: 0.0,
+        d: 0.0,
+        domain_end: 1.0,
+        step_width: 1.0,
+    };
+    assert!(matches!(
+        run_algorithm1(&segment, 0.1, f64::NAN),
+        Err(SplineError::InvalidConfig {
+            field: "max_accel",
+            ..
+        })
+    ));
+    let endless = InterpolationSegment {
+        domain_end: f64::INFINITY,
+        ..segment
+    };
+    assert!(matches!(
+        run_algorithm1(&endless, 0.1, 1.0),
+        Err(SplineError::InvalidConfig {
+            field: "domain_end",
+            ..
+        })
+    ));
+    assert!(matches!(
+        AccelerationTable::from_velocity(|t| t, f64::INFINITY, 0.1, 0.0),
+        Err(SplineError::InvalidConfig { field: "end", .. })
+    ));
+}
