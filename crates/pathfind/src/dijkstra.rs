@@ -17,8 +17,6 @@ use crate::table::{Meter, StateTable};
 
 /// Per-state labels of the search: tentative distance, parent and the state itself.
 trait Labels<N> {
-    /// Labels the root.
-    fn root(&mut self, node: &N) -> Result<u32, SearchError>;
     /// Offers distance `dist` via `parent` to `node`; returns its id when that improves it (a new
     /// state always improves, whatever its possibly saturated distance).
     fn relax(&mut self, node: &N, dist: Nanos, parent: u32) -> Result<Option<u32>, SearchError>;
@@ -29,7 +27,7 @@ trait Labels<N> {
 }
 
 /// Distance and parent of one state on a dense map, together so a relaxation touches one cache
-/// line. `parent == UNSEEN` marks a state not met yet (the root is its own parent).
+/// line. `parent == UNSEEN` marks a state not met yet, `NO_PARENT` the root.
 #[derive(Clone, Copy)]
 struct Slot {
     dist: Nanos,
@@ -37,6 +35,10 @@ struct Slot {
 }
 
 const UNSEEN: u32 = u32::MAX;
+
+/// Parent of the root: out of range of any map (at most `u32::MAX - 1` states), so walking the
+/// parents back stops there.
+const NO_PARENT: u32 = u32::MAX - 1;
 
 /// Labels in arrays indexed by the space's dense index. The states themselves are rebuilt from
 /// the index where the space can ([`SearchSpace::dense_node`]), otherwise stored once when met,
@@ -60,13 +62,6 @@ impl<S: SearchSpace> Dense<'_, S> {
 }
 
 impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
-    fn root(&mut self, node: &S::Node) -> Result<u32, SearchError> {
-        let id = self.relax(node, 0, 0)?.unwrap_or(0);
-        if let Some(slot) = self.slots.get_mut(id as usize) {
-            slot.parent = id;
-        }
-        Ok(id)
-    }
     #[inline]
     fn relax(
         &mut self,
@@ -103,7 +98,7 @@ impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
         let mut at = goal as usize;
         while let (Some(slot), Some(node)) = (self.slots.get(at), self.node(at)) {
             path.push(node);
-            if slot.parent as usize == at || path.len() > self.slots.len() {
+            if path.len() > self.slots.len() {
                 break;
             }
             at = slot.parent as usize;
@@ -122,13 +117,6 @@ struct Hashed<'s, S: SearchSpace> {
 }
 
 impl<S: SearchSpace> Labels<S::Node> for Hashed<'_, S> {
-    fn root(&mut self, node: &S::Node) -> Result<u32, SearchError> {
-        let id = self.relax(node, 0, 0)?.unwrap_or(0);
-        if let Some(p) = self.parent.get_mut(id as usize) {
-            *p = id;
-        }
-        Ok(id)
-    }
     #[inline]
     fn relax(
         &mut self,
@@ -219,7 +207,7 @@ fn run<S: SearchSpace, L: Labels<S::Node>>(
     mut labels: L,
 ) -> Result<Found<S::Node>, SearchError> {
     let mut meter = Meter::new(budget);
-    let root = labels.root(&start)?;
+    let root = labels.relax(&start, 0, NO_PARENT)?.unwrap_or(0);
     let mut open = BinaryHeap::new();
     open.push(Reverse(key(0, root)));
     let mut out = Vec::new();

@@ -218,7 +218,7 @@ impl<P: fmt::Debug, B: fmt::Display> fmt::Display for Unreachable<P, B> {
 /// Why planning failed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
-pub enum PlanError<P: fmt::Debug, B: fmt::Display + fmt::Debug> {
+pub enum PlanError<P, B> {
     /// Start and goal are not connected (map state 5 of §2.2.1), with the reason.
     #[error("{0}")]
     Unreachable(Box<Unreachable<P, B>>),

@@ -119,6 +119,12 @@ pub enum SearchError {
         /// States expanded until then.
         expanded: usize,
     },
+    /// The search met more distinct states than its 32-bit tables can index.
+    #[error("search met more than {limit} distinct states, the most it can index; lower `Budget::max_expansions` or give the map fewer alternatives")]
+    StateLimit {
+        /// The most states a search can index.
+        limit: usize,
+    },
     /// A map promised dense indices ([`SearchSpace::dense_len`]) but returned one out of range.
     #[error("state index {index} is out of range for a map of {len} states; `dense_index` must stay below `dense_len`")]
     DenseIndexOutOfRange {

@@ -41,7 +41,8 @@ impl<N: Clone + Eq + std::hash::Hash> StateTable<N> {
     }
 
     /// The id of `node`, and whether it was new. Fails on a dense index out of range and when
-    /// more than `u32::MAX - 1` states were met (far beyond any budget).
+    /// more than `u32::MAX - 2` states were met (far beyond any budget; the top two ids are
+    /// markers).
     #[inline]
     pub(crate) fn intern<S: SearchSpace<Node = N>>(
         &mut self,
@@ -50,9 +51,9 @@ impl<N: Clone + Eq + std::hash::Hash> StateTable<N> {
     ) -> Result<(u32, bool), SearchError> {
         let next = u32::try_from(self.nodes.len())
             .ok()
-            .filter(|&n| n != UNSEEN)
-            .ok_or(SearchError::ExpansionBudget {
-                limit: UNSEEN as usize,
+            .filter(|&n| n < UNSEEN - 1)
+            .ok_or(SearchError::StateLimit {
+                limit: (UNSEEN - 1) as usize,
             })?;
         match &mut self.index {
             Index::Dense(slots) => {
@@ -92,13 +93,13 @@ impl<N: Clone + Eq + std::hash::Hash> StateTable<N> {
     }
 }
 
-/// Ids from `goal` back to the root (whose parent is itself, or out of range), root first.
-/// Stops after `parent.len()` steps, so a corrupt parent cycle cannot loop.
-pub(crate) fn walk_back(parent: &[u32], goal: u32) -> impl Iterator<Item = u32> {
+/// Ids from `goal` back to the root, root first. The root's parent is itself or out of range;
+/// the walk stops after `parent.len()` steps, so a corrupt parent cycle cannot loop.
+fn walk_back(parent: &[u32], goal: u32) -> impl Iterator<Item = u32> {
     let mut ids = vec![goal];
     let mut at = goal;
     while let Some(&p) = parent.get(at as usize) {
-        if p == at || ids.len() > parent.len() {
+        if p == at || p as usize >= parent.len() || ids.len() > parent.len() {
             break;
         }
         ids.push(p);

@@ -43,61 +43,29 @@ pub struct IdaStar;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct FringeSearch;
 
-impl Traversal for Dijkstra {
-    fn name(&self) -> &'static str {
-        "dijkstra"
-    }
-    fn search<S: SearchSpace>(
-        &self,
-        space: &S,
-        start: S::Node,
-        budget: &Budget,
-    ) -> Result<Found<S::Node>, SearchError> {
-        dijkstra::search(space, start, budget)
-    }
+/// Implements [`Traversal`] for a strategy type by naming it and its search function.
+macro_rules! strategy {
+    ($type:ty, $name:literal, $search:path) => {
+        impl Traversal for $type {
+            fn name(&self) -> &'static str {
+                $name
+            }
+            fn search<S: SearchSpace>(
+                &self,
+                space: &S,
+                start: S::Node,
+                budget: &Budget,
+            ) -> Result<Found<S::Node>, SearchError> {
+                $search(space, start, budget)
+            }
+        }
+    };
 }
 
-impl Traversal for AStar {
-    fn name(&self) -> &'static str {
-        "astar"
-    }
-    fn search<S: SearchSpace>(
-        &self,
-        space: &S,
-        start: S::Node,
-        budget: &Budget,
-    ) -> Result<Found<S::Node>, SearchError> {
-        adapter::astar(space, start, budget)
-    }
-}
-
-impl Traversal for IdaStar {
-    fn name(&self) -> &'static str {
-        "ida_star"
-    }
-    fn search<S: SearchSpace>(
-        &self,
-        space: &S,
-        start: S::Node,
-        budget: &Budget,
-    ) -> Result<Found<S::Node>, SearchError> {
-        ida_star::search(space, start, budget)
-    }
-}
-
-impl Traversal for FringeSearch {
-    fn name(&self) -> &'static str {
-        "fringe"
-    }
-    fn search<S: SearchSpace>(
-        &self,
-        space: &S,
-        start: S::Node,
-        budget: &Budget,
-    ) -> Result<Found<S::Node>, SearchError> {
-        adapter::fringe(space, start, budget)
-    }
-}
+strategy!(Dijkstra, "dijkstra", dijkstra::search);
+strategy!(AStar, "astar", adapter::astar);
+strategy!(IdaStar, "ida_star", ida_star::search);
+strategy!(FringeSearch, "fringe", adapter::fringe);
 
 /// The strategies by name, for configuration; [`Strategy::Dijkstra`] is the default, as in the
 /// thesis' implementation (§9.1.1).
