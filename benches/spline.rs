@@ -5,7 +5,7 @@
 //! scipy peer times the same systems. Run: `cargo bench --bench spline -- --warm-up-time 1
 //! --measurement-time 2`, then `python3 benches/spline_scipy.py`.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::{criterion_main, BenchmarkId, Criterion, Throughput};
 use gantry_spline::axes::duration_lower_bound;
 use gantry_spline::{
     apply_to_axes, AxisKinematics, CubicSpline, NaturalSpline, SinusEdges, Smoother,
@@ -52,6 +52,22 @@ fn integer_points(n: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Best-of-30 wall time per call, printed next to criterion's estimates: on a 2-core machine shared
+/// with other jobs the minimum is the figure least disturbed by them (same reason `timeit`
+/// recommends it), and `spline_scipy.py` prints the same statistic.
+fn print_best_of(name: &str, points: &[(f64, f64)]) {
+    let reps = (2_000_000 / points.len()).max(10);
+    let mut best = f64::INFINITY;
+    for _ in 0..30 {
+        let start = std::time::Instant::now();
+        for _ in 0..reps {
+            black_box(CubicSpline::natural(black_box(points)).ok());
+        }
+        best = best.min(start.elapsed().as_secs_f64() / reps as f64);
+    }
+    println!("best-of-30 {name}/{}: {:.3} µs", points.len(), best * 1e6);
+}
+
 fn natural_spline(c: &mut Criterion) {
     for (name, make) in [
         (
@@ -63,6 +79,7 @@ fn natural_spline(c: &mut Criterion) {
         let mut group = c.benchmark_group(name);
         for n in [10, 100, 1_000, 10_000, 100_000] {
             let points = make(n);
+            print_best_of(name, &points);
             group.throughput(Throughput::Elements(n as u64));
             group.bench_with_input(BenchmarkId::from_parameter(n), &points, |b, points| {
                 b.iter(|| CubicSpline::natural(black_box(points)))
@@ -194,5 +211,10 @@ fn travel_time(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, natural_spline, travel_time);
-criterion_main!(benches);
+/// criterion's macro generates a public function without docs; inside a private module it needs
+/// none.
+mod group {
+    use super::{natural_spline, travel_time};
+    criterion::criterion_group!(benches, natural_spline, travel_time);
+}
+criterion_main!(group::benches);

@@ -76,7 +76,7 @@ def main():
     from scipy.interpolate import CubicSpline
 
     print(f"scipy {scipy.__version__}, numpy {np.__version__}, python {sys.version.split()[0]}")
-    print(f"{'input':<10} {'n':>7} {'median time':>14}")
+    print(f"{'input':<10} {'n':>7} {'best of 7':>14} {'median of 7':>14}")
     for name, make in (("float", float_points), ("integer", integer_points)):
         for n in (10, 100, 1_000, 10_000, 100_000):
             xs, ys = make(n)
@@ -85,7 +85,7 @@ def main():
             timer = timeit.Timer(lambda: CubicSpline(x, y, bc_type="natural"))
             best = sorted(timer.repeat(repeat=7, number=runs))
             median = best[len(best) // 2] / runs
-            print(f"{name:<10} {n:>7} {median * 1e6:>11.2f} µs")
+            print(f"{name:<10} {n:>7} {best[0] / runs * 1e6:>11.2f} µs {median * 1e6:>11.2f} µs")
     return 0
 
 
