@@ -316,3 +316,50 @@ fn invalid_input_is_an_error_not_a_panic() {
             .is_unreachable()
     );
 }
+
+mod clears {
+    use super::*;
+    use gantry_geometry::Object;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// Every evading point really clears (§2.4.6): the device's volume there, checked with
+        /// `Aabb::overlaps` against every object of the scene, collides with nothing; and its cost is
+        /// the trapezoid time over the distance.
+        #[test]
+        fn every_evading_point_really_clears(
+            x in 310.0f64..690.0,
+            y in 310.0f64..690.0,
+            extra in prop::collection::vec((0.0f64..900.0, 0.0f64..900.0, 10.0f64..150.0, 10.0f64..150.0), 0..6),
+        ) {
+            let mut scene = cr::scene();
+            for (i, (ox, oy, w, h)) in extra.into_iter().enumerate() {
+                scene.objects.push(Object {
+                    id: format!("extra_{i}"),
+                    aabb: gantry_geometry::Aabb::from_corners([ox, oy, 0.0], [ox + w, oy + h, 30.0]),
+                    movable: false,
+                });
+            }
+            let rows = Rows::derive(&scene);
+            let status = [BodyStatus::idle()];
+            let deck = Deck::new(&scene, &rows, &status);
+            let found = FunctionResolver::default()
+                .resolve(&deck, &Request::default(), &moment_at(x, y))
+                .unwrap();
+            for c in &found.candidates {
+                let Candidate::Evade { waypoint, cost, moves, .. } = c else { continue };
+                let mut state = scene.home_state();
+                state.axis_values[0] = *waypoint;
+                // Shrunk by 1e-9 against rounding on the border.
+                let v = scene.volume(BodyId(0), &state).inflated(-1e-9);
+                for o in &scene.objects {
+                    prop_assert!(!v.overlaps(&o.aabb), "{:?} hits {}", waypoint, o.id);
+                }
+                let d = (moves[0].to - moves[0].from).abs();
+                prop_assert!((cost - trapezoid_time(d, 100.0, 1000.0)).abs() < 1e-9);
+            }
+        }
+    }
+}
