@@ -1,20 +1,362 @@
-//! gantry-engine: the facade that wires the subsystem crates together (thesis §3.1.2).
+//! gantry-engine: the facade that wires the subsystem crates together (thesis §3.1.2 Move Engine
+//! Procedure): parse → find the route (pathfind with detect and resolve plugged in through its
+//! oracle) → smooth (spline) → re-check the smoothed motion, falling back corner by corner → commit
+//! into the timeline of reserved motions → dispatch.
 //!
 //! The engine owns no algorithm of its own: it adapts the scene model to the seams the other crates
-//! define (e.g. [`SceneCatalogue`] implements the request language's [`gantry_dsl::Catalogue`]) and
-//! runs the flow parse → plan → smooth → verify → dispatch.
+//! define ([`SceneCatalogue`] implements the request language's [`gantry_dsl::Catalogue`]; the planner
+//! implements pathfind's `MapOracle`) and keeps the timeline every new request is planned against.
 //!
 //! ```
-//! use gantry_engine::{parse_request, SceneCatalogue};
+//! use gantry_engine::{Config, Engine};
 //! use gantry_geometry::default_scene;
 //!
-//! let scene = default_scene();
-//! let state = scene.home_state();
-//! let catalogue = SceneCatalogue::new(&scene, &state);
-//! let requests = parse_request("move liha/1 x=300mm z+=-2cm; move roma y=120mm", &catalogue, &Default::default()).unwrap();
-//! assert_eq!(requests.len(), 2);
+//! let engine = Engine::new(default_scene(), Config::default()).unwrap();
+//! // liha/3 goes to x = 300 mm and 2 cm down; roma's y travels at the same time.
+//! let plan = engine.plan("move liha/3 x=300mm z+=-2cm; move roma y=120mm").unwrap();
+//! assert_eq!(plan.moves().len(), 2);
+//! assert!(plan.makespan() > 0.0);
+//! let report = plan.report();
+//! assert_eq!(report.schema, "gantry.trajectory/1");
+//! engine.commit(&plan).unwrap();
 //! ```
 
 mod catalogue;
+mod config;
+mod error;
+mod planner;
+mod report;
+mod timeline;
+
+use std::sync::Mutex;
+
+use gantry_dsl::{parse, resolve, Action, ResolveConfig};
+use gantry_geometry::motion::absolute_motions;
+use gantry_geometry::{Axis, BodyId, Scene};
+use gantry_resolve::Rows;
 
 pub use catalogue::{parse_request, SceneCatalogue};
+pub use config::Config;
+pub use error::EngineError;
+pub use report::{
+    AxisJson, BodyJson, BoxJson, MoveJson, ObjectJson, SegmentJson, TrajectoryReport, SCHEMA,
+};
+
+use planner::{plan_move, MovePlanner};
+use timeline::Timeline;
+
+/// A statement's planning summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MoveSummary {
+    /// The statement's record in the report.
+    pub record: MoveJson,
+    /// Whether its route was smoothed.
+    pub smoothed: bool,
+    /// Waits in its route.
+    pub waits: usize,
+    /// Evading points in its route.
+    pub evasions: usize,
+    /// Bodies pushed or moved aside for it.
+    pub pushed: Vec<String>,
+}
+
+/// A planned request: the timeline as it would be after it, not yet committed.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    scene_report: ReportBase,
+    timeline: Timeline,
+    version: u64,
+    summaries: Vec<MoveSummary>,
+}
+
+#[derive(Clone, Debug)]
+struct ReportBase {
+    scene: Scene,
+}
+
+impl Plan {
+    /// The statements planned, in order.
+    pub fn moves(&self) -> &[MoveSummary] {
+        &self.summaries
+    }
+
+    /// End of the last motion of the whole timeline (s).
+    pub fn makespan(&self) -> f64 {
+        self.timeline.makespan()
+    }
+
+    /// The trajectory report of the whole timeline including this plan.
+    pub fn report(&self) -> TrajectoryReport {
+        report_of(&self.scene_report.scene, &self.timeline)
+    }
+}
+
+fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
+    let makespan = tl.makespan();
+    let absolute = absolute_motions(scene, &tl.own).unwrap_or_default();
+    TrajectoryReport {
+        schema: SCHEMA.to_owned(),
+        makespan,
+        deck: BoxJson {
+            min: scene.deck.min,
+            max: scene.deck.max,
+        },
+        objects: scene
+            .objects
+            .iter()
+            .map(|o| ObjectJson {
+                id: o.id.clone(),
+                min: o.aabb.min,
+                max: o.aabb.max,
+            })
+            .collect(),
+        bodies: report::body_jsons(scene, &absolute, makespan),
+        moves: tl.moves.clone(),
+    }
+}
+
+/// The engine: a scene, its configuration and the timeline of committed motions. `Sync`: plan from
+/// many threads; commits are serialised and refuse plans made against an outdated timeline.
+#[derive(Debug)]
+pub struct Engine {
+    scene: Scene,
+    config: Config,
+    rows: Rows,
+    inner: Mutex<(Timeline, u64)>,
+}
+
+impl Engine {
+    /// An engine for `scene` with every body at home at t = 0.
+    pub fn new(scene: Scene, config: Config) -> Result<Engine, EngineError> {
+        let timeline = Timeline::new(&scene).map_err(|detail| EngineError::Internal {
+            request: String::new(),
+            detail,
+        })?;
+        let rows = Rows::derive(&scene);
+        Ok(Engine {
+            scene,
+            config,
+            rows,
+            inner: Mutex::new((timeline, 0)),
+        })
+    }
+
+    /// The scene (thesis §3.1.1 `Devices` and `Objects`).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Device identifiers (§3.1.1 Devices property).
+    pub fn devices(&self) -> Vec<&str> {
+        self.scene.bodies.iter().map(|b| b.id.as_str()).collect()
+    }
+
+    /// Passive object identifiers (§3.1.1 Objects property).
+    pub fn objects(&self) -> Vec<&str> {
+        self.scene.objects.iter().map(|o| o.id.as_str()).collect()
+    }
+
+    /// End of everything committed so far.
+    pub fn makespan(&self) -> f64 {
+        self.lock().0.makespan()
+    }
+
+    /// The trajectory report of everything committed so far.
+    pub fn report(&self) -> TrajectoryReport {
+        report_of(&self.scene, &self.lock().0)
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, (Timeline, u64)> {
+        self.inner.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Plans a request (one `;` group) starting no earlier than `now` seconds, against the
+    /// committed timeline, without committing it.
+    pub fn plan_at(&self, request: &str, now: f64) -> Result<Plan, EngineError> {
+        let (mut tl, version) = {
+            let g = self.lock();
+            (g.0.clone(), g.1)
+        };
+        let summaries = self.plan_into(&mut tl, request, now)?;
+        Ok(Plan {
+            scene_report: ReportBase {
+                scene: self.scene.clone(),
+            },
+            timeline: tl,
+            version,
+            summaries,
+        })
+    }
+
+    /// Plans a request from the time everything committed so far has ended (for an idle engine: its
+    /// home state at t = 0).
+    pub fn plan(&self, request: &str) -> Result<Plan, EngineError> {
+        self.plan_at(request, 0.0)
+    }
+
+    /// Makes a plan part of the timeline. Refused when another plan was committed after this one was
+    /// made (plan again: the deck has changed).
+    pub fn commit(&self, plan: &Plan) -> Result<(), EngineError> {
+        let mut g = self.lock();
+        if g.1 != plan.version {
+            return Err(EngineError::Unsupported {
+                request: plan
+                    .summaries
+                    .iter()
+                    .map(|s| s.record.request.clone())
+                    .collect::<Vec<_>>()
+                    .join("; "),
+                reason: "the timeline changed after this plan was made; plan it again".into(),
+            });
+        }
+        g.0 = plan.timeline.clone();
+        g.1 += 1;
+        Ok(())
+    }
+
+    fn plan_into(
+        &self,
+        tl: &mut Timeline,
+        text: &str,
+        now: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let scene = &self.scene;
+        let group = parse(text)?;
+        // Statements of one group start together, once every body involved is free (§3.1.14).
+        let mut t0 = now.max(0.0);
+        for s in &group.statements {
+            if let Some(b) = scene.body_id(s.target.name) {
+                for c in scene.body_ids().filter(|c| scene.related(*c, b)) {
+                    t0 = t0.max(tl.end_time(c));
+                }
+            }
+        }
+        let state = tl.state_at(t0);
+        let catalogue = SceneCatalogue::new(scene, &state);
+        let cfg = ResolveConfig {
+            units: self.config.units,
+            ..ResolveConfig::default()
+        };
+        let requests = resolve(&group, text, &catalogue, &cfg)?;
+        let mut out = Vec::with_capacity(requests.len());
+        for r in &requests {
+            let stmt = text[r.span.clone()].to_owned();
+            let Action::Move { body, targets } = &r.action else {
+                return Err(EngineError::Unsupported {
+                    request: stmt,
+                    reason: "take, free and transfers are not planned yet; move the gripper with `move` statements".into(),
+                });
+            };
+            let b = BodyId(body.0);
+            let state = tl.state_at(t0);
+            let here = scene.absolute_origin(b, &state);
+            let goal: [f64; 3] = std::array::from_fn(|i| targets[i].unwrap_or(here[i]));
+            let planner =
+                MovePlanner::new(scene, &self.config, &self.rows, b, r.priority, &state, goal)
+                    .map_err(|reason| EngineError::Unsupported {
+                        request: stmt.clone(),
+                        reason,
+                    })?;
+            let planned =
+                plan_move(&planner, tl, t0).map_err(|reason| EngineError::Unreachable {
+                    request: stmt.clone(),
+                    reason,
+                })?;
+            for m in &planned.motions {
+                tl.commit(m.body, m.motion.clone(), r.priority)
+                    .map_err(|detail| EngineError::Internal {
+                        request: stmt.clone(),
+                        detail,
+                    })?;
+            }
+            let record = MoveJson {
+                request: stmt,
+                device: scene.body(b).id.clone(),
+                target: Axis::ALL
+                    .into_iter()
+                    .filter_map(|a| targets[a.index()].map(|v| (a.name().to_owned(), v)))
+                    .collect(),
+                start: t0,
+                end: planned.end,
+            };
+            tl.moves.push(record.clone());
+            let mut pushed: Vec<String> = planned
+                .pushed
+                .iter()
+                .map(|p| scene.body(*p).id.clone())
+                .collect();
+            pushed.dedup();
+            out.push(MoveSummary {
+                record,
+                smoothed: planned.smoothed,
+                waits: planned.waits,
+                evasions: planned.evasions,
+                pushed,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Plans and commits a request at `now` in one step.
+    pub fn plan_and_commit(
+        &self,
+        request: &str,
+        now: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let mut g = self.lock();
+        let mut tl = g.0.clone();
+        let summaries = self.plan_into(&mut tl, request, now)?;
+        g.0 = tl;
+        g.1 += 1;
+        Ok(summaries)
+    }
+}
+
+/// One line of a script (see [`plan_script`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScriptLine<'a> {
+    /// A request group.
+    Request(&'a str),
+    /// Waits for everything before it.
+    Wait,
+}
+
+/// Splits a script into lines: one request per line, `#` comments and blank lines skipped, `wait`
+/// waits for everything before it.
+pub fn script_lines(script: &str) -> Vec<(usize, ScriptLine<'_>)> {
+    script
+        .lines()
+        .enumerate()
+        .filter_map(|(i, l)| {
+            let l = l.split('#').next().unwrap_or("").trim();
+            match l {
+                "" => None,
+                "wait" => Some((i + 1, ScriptLine::Wait)),
+                r => Some((i + 1, ScriptLine::Request(r))),
+            }
+        })
+        .collect()
+}
+
+/// Plans every line of a script in virtual time and returns the trajectory report of the whole run.
+/// Requests start as soon as their devices are free; a `wait` line waits for everything before it.
+pub fn plan_script(
+    scene: Scene,
+    config: Config,
+    lines: &[&str],
+) -> Result<TrajectoryReport, EngineError> {
+    let engine = Engine::new(scene, config)?;
+    let mut now = 0.0;
+    for line in lines {
+        let l = line.split('#').next().unwrap_or("").trim();
+        if l.is_empty() {
+            continue;
+        }
+        if l == "wait" {
+            now = engine.makespan();
+            continue;
+        }
+        engine.plan_and_commit(l, now)?;
+    }
+    Ok(engine.report())
+}

@@ -1,0 +1,664 @@
+//! Planning one statement against the timeline (thesis §3.1.2): rows pushed first, then the fastest
+//! route over the lazy waypoint map (pathfind) with collision detection (detect) and resolution
+//! (resolve) plugged in through the map's oracle, idle blockers moved aside when the map cannot get
+//! past them, then smoothing (spline) re-checked against everything committed, falling back corner
+//! by corner to the unsmoothed route.
+
+use std::cell::RefCell;
+use std::fmt;
+
+use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, Window};
+use gantry_geometry::motion::BodyMotion;
+use gantry_geometry::profile::{Kinematics, MultiAxisMove, Trapezoid};
+use gantry_geometry::{Axis, BodyId, Scene, State};
+use gantry_pathfind::{
+    plan as search, Blocked, Detour, Leg, MapOracle, Nanos, PlanConfig, PlanError, Straight,
+    Waypoint,
+};
+use gantry_resolve::{
+    push_row, Candidate, Deck, FunctionResolver, Priority, Request, ResolveConfig, Resolver,
+    RowMove, Rows,
+};
+use gantry_spline::{
+    apply_to_axes, AxisKinematics, SharpAt, Smoother, TimeScalingConfig, Waypoint3,
+};
+
+use crate::config::Config;
+use crate::timeline::{append, Timeline};
+
+/// Positions on the waypoint map: the addressed body's absolute origin in integer micrometres, so
+/// equal places compare equal.
+pub(crate) type Pos = [i64; 3];
+
+fn to_pos(p: [f64; 3]) -> Pos {
+    p.map(|v| (v * 1000.0).round() as i64)
+}
+
+fn ns(seconds: f64) -> Nanos {
+    if seconds.is_finite() && seconds > 0.0 {
+        (seconds * 1e9).round() as Nanos
+    } else {
+        0
+    }
+}
+
+fn secs(n: Nanos) -> f64 {
+    n as f64 * 1e-9
+}
+
+/// What blocks a move, for the map's "unreachable" reason.
+#[derive(Clone, Debug)]
+pub(crate) struct Blocker {
+    /// The collision; `None` when no straight move could even be formed (e.g. a profile error).
+    pub moment: Option<CollisionMoment>,
+    pub text: String,
+}
+
+impl fmt::Display for Blocker {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+/// Which own axis of which body drives each absolute axis of the addressed body in this plan.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Driver {
+    pub body: BodyId,
+    /// Absolute origin of the addressed body minus the driver's own value, constant during the plan.
+    pub offset: f64,
+    pub kinematics: Kinematics,
+}
+
+/// Everything one statement's planning needs.
+pub(crate) struct MovePlanner<'a> {
+    pub scene: &'a Scene,
+    pub config: &'a Config,
+    pub rows: &'a Rows,
+    /// The addressed body.
+    pub body: BodyId,
+    pub priority: i32,
+    pub drivers: [Option<Driver>; 3],
+    pub goal: [f64; 3],
+    pub start: [f64; 3],
+    /// Blocker moves the resolver suggested while searching (passive evading), cheapest first.
+    pub suggestions: RefCell<Vec<Candidate>>,
+}
+
+impl<'a> MovePlanner<'a> {
+    pub fn new(
+        scene: &'a Scene,
+        config: &'a Config,
+        rows: &'a Rows,
+        body: BodyId,
+        priority: i32,
+        state: &State,
+        goal: [f64; 3],
+    ) -> Result<MovePlanner<'a>, String> {
+        let start = scene.absolute_origin(body, state);
+        let mut drivers = [None; 3];
+        for axis in Axis::ALL {
+            let a = axis.index();
+            let owners = scene.owners(body, axis);
+            // The nearest owner whose own range reaches the target alone drives the axis.
+            let need = goal[a] - start[a];
+            let chosen = owners.iter().copied().find(|o| {
+                let own = state.axis_values[o.index()][a];
+                let r = scene.body(*o).axes[a]
+                    .map(|l| l.range)
+                    .unwrap_or([own, own]);
+                let t = own + need;
+                t >= r[0] - 1e-9 && t <= r[1] + 1e-9
+            });
+            match chosen {
+                Some(o) => {
+                    let l = scene.body(o).axes[a].expect("owner has the axis");
+                    drivers[a] = Some(Driver {
+                        body: o,
+                        offset: start[a] - state.axis_values[o.index()][a],
+                        kinematics: Kinematics::from(l),
+                    });
+                }
+                None if need.abs() > 1e-9 => {
+                    return Err(format!(
+                        "reaching {axis} = {} needs several bodies of the chain to move on {axis} together, which the engine does not split yet; address the ancestor directly",
+                        goal[a]
+                    ))
+                }
+                None => {}
+            }
+        }
+        Ok(MovePlanner {
+            scene,
+            config,
+            rows,
+            body,
+            priority,
+            drivers,
+            goal,
+            start,
+            suggestions: RefCell::new(Vec::new()),
+        })
+    }
+
+    /// Exact position behind a map position (start and goal are kept exact).
+    fn exact(&self, p: &Pos) -> [f64; 3] {
+        if *p == to_pos(self.goal) {
+            self.goal
+        } else if *p == to_pos(self.start) {
+            self.start
+        } else {
+            p.map(|v| v as f64 / 1000.0)
+        }
+    }
+
+    fn limits(&self) -> [Option<Kinematics>; 3] {
+        self.drivers.map(|d| d.map(|d| d.kinematics))
+    }
+
+    /// The straight leg between two absolute positions of the addressed body, starting at `t`.
+    pub fn leg(&self, from: [f64; 3], to: [f64; 3], t: f64) -> Result<MultiAxisMove, String> {
+        MultiAxisMove::plan(from, to, self.limits(), self.config.coordination, t)
+            .map_err(|e| e.to_string())
+    }
+
+    /// Own motions of the drivers for an absolute motion of the addressed body.
+    pub fn own_motions(&self, abs: &BodyMotion, tl: &Timeline) -> Result<Vec<OwnMotion>, String> {
+        let mut out: Vec<OwnMotion> = Vec::new();
+        for axis in Axis::ALL {
+            let a = axis.index();
+            let Some(d) = self.drivers[a] else { continue };
+            let own_axis = abs.axes[a].offset(-d.offset);
+            let entry = match out.iter_mut().position(|m| m.body == d.body) {
+                Some(i) => &mut out[i],
+                None => {
+                    out.push(OwnMotion::new(d.body, tl.own[d.body.index()].clone()));
+                    out.last_mut().expect("just pushed")
+                }
+            };
+            let mut leg = BodyMotion::stationary([0.0; 3]);
+            leg.axes[a] = own_axis;
+            entry.motion = append(&entry.motion, &leg)?;
+        }
+        Ok(out)
+    }
+
+    /// The earliest collision of any moving body if the drivers moved with `motions` during
+    /// `window`.
+    pub fn first_collision(
+        &self,
+        tl: &Timeline,
+        motions: &[OwnMotion],
+        window: Window,
+    ) -> Result<Option<CollisionMoment>, String> {
+        // One query covers every body that moves: detection moves the descendants of the drivers
+        // (all on the addressed body's chain) with them and checks each of them (§2.4.3).
+        tl.detector
+            .first_collision(self.body, motions, window)
+            .map_err(|e| e.to_string())
+    }
+
+    fn describe(&self, tl: &Timeline, m: &CollisionMoment) -> String {
+        let who = &self.scene.body(m.body).id;
+        let what = match m.obstacle {
+            Obstacle::Object(o) => format!(
+                "object `{}`",
+                tl.detector
+                    .object_box(o)
+                    .map(|_| self
+                        .scene
+                        .objects
+                        .get(o.index())
+                        .map_or("?", |x| x.id.as_str()))
+                    .unwrap_or("?")
+            ),
+            Obstacle::Body(b) => format!("`{}`", self.scene.body(b).id),
+        };
+        let axes: Vec<&str> = m.axes.iter().map(Axis::name).collect();
+        format!(
+            "`{who}` would hit {what} at t = {:.3} s (contact on {})",
+            m.contact,
+            if axes.is_empty() {
+                "-".to_string()
+            } else {
+                axes.join(", ")
+            }
+        )
+    }
+}
+
+/// The oracle the lazy waypoint map asks: straight moves checked by detection, detours proposed by
+/// the resolver and checked again before they are offered.
+pub(crate) struct Oracle<'p, 'a> {
+    pub planner: &'p MovePlanner<'a>,
+    pub tl: &'p Timeline,
+    pub resolver: FunctionResolver,
+}
+
+impl Oracle<'_, '_> {
+    fn leg_check(
+        &self,
+        from: [f64; 3],
+        to: [f64; 3],
+        t: f64,
+    ) -> Result<(f64, Option<CollisionMoment>), String> {
+        let leg = self.planner.leg(from, to, t)?;
+        let motions = self.planner.own_motions(&leg.body_motion(), self.tl)?;
+        let end = t + leg.duration();
+        let hit = self
+            .planner
+            .first_collision(self.tl, &motions, Window::new(t, end))?;
+        Ok((leg.duration(), hit))
+    }
+
+    /// A stationary hold of the drivers from `t` on is also a motion that may collide (something
+    /// moving into a waiting arm); checked up to `until`.
+    fn wait_check(&self, at: [f64; 3], t: f64, until: f64) -> Result<bool, String> {
+        let motions: Vec<OwnMotion> = self
+            .planner
+            .own_motions(&BodyMotion::stationary(at), self.tl)?;
+        Ok(self
+            .planner
+            .first_collision(self.tl, &motions, Window::new(t, until))?
+            .is_none())
+    }
+}
+
+impl MapOracle<Pos> for Oracle<'_, '_> {
+    type Blocker = Blocker;
+
+    fn straight(&self, from: &Waypoint<Pos>, goal: &Pos) -> Straight<Blocker> {
+        let a = self.planner.exact(&from.position);
+        let b = self.planner.exact(goal);
+        let t = secs(from.time);
+        match self.leg_check(a, b, t) {
+            Ok((d, None)) => Straight::Free { travel: ns(d) },
+            Ok((_, Some(m))) => Straight::Blocked(Blocked {
+                collision_at: ns(m.contact),
+                blocker: Blocker {
+                    text: self.planner.describe(self.tl, &m),
+                    moment: Some(m),
+                },
+            }),
+            Err(e) => Straight::Blocked(Blocked {
+                collision_at: from.time,
+                blocker: Blocker {
+                    text: format!("no straight move possible: {e}"),
+                    moment: None,
+                },
+            }),
+        }
+    }
+
+    fn detours(&self, at: &Waypoint<Pos>, blocked: &Blocked<Blocker>) -> Vec<Detour<Pos>> {
+        let p = self.planner;
+        let Some(m) = &blocked.blocker.moment else {
+            return Vec::new();
+        };
+        let here = p.exact(&at.position);
+        let t = secs(at.time);
+        // The deck at the collision moment, with the drivers where this leg puts them.
+        let mut state = self.tl.state_at(m.contact);
+        if let Ok(leg) = p.leg(here, p.goal, t) {
+            let pos = leg.body_motion().position(m.contact);
+            for axis in Axis::ALL {
+                if let Some(d) = p.drivers[axis.index()] {
+                    state.axis_values[d.body.index()][axis.index()] = pos[axis.index()] - d.offset;
+                }
+            }
+        }
+        let status = self.tl.status_at(m.contact);
+        let deck = Deck::new(p.scene, p.rows, &status);
+        let request = Request {
+            priority: Priority(p.priority),
+            goal: Some(p.goal),
+            evaded: Default::default(),
+        };
+        let moment = gantry_resolve::CollisionMoment::from_detected(m, state);
+        let Ok(resolution) = self.resolver.resolve(&deck, &request, &moment) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        let mut seen: Vec<Pos> = Vec::new();
+        let mut offer = |to: [f64; 3], out: &mut Vec<Detour<Pos>>| {
+            let pos = to_pos(to);
+            if pos == at.position || seen.contains(&pos) {
+                return;
+            }
+            seen.push(pos);
+            // Detours are edges of the map: offer only those that are themselves collision free.
+            if let Ok((d, None)) = self.leg_check(here, p.exact(&pos), t) {
+                out.push(Detour::Move {
+                    to: pos,
+                    travel: ns(d),
+                });
+            }
+        };
+        for c in &resolution.candidates {
+            match c {
+                Candidate::Evade { axis, waypoint, .. } => {
+                    // The evading point itself, and the "hop": keep the evaded coordinate and
+                    // travel to the goal's other coordinates (up, over, then down).
+                    offer(*waypoint, &mut out);
+                    let mut hop = p.goal;
+                    hop[axis.index()] = waypoint[axis.index()];
+                    offer(hop, &mut out);
+                    // The evaded coordinate taken at once from here, before moving on.
+                    let mut lift = here;
+                    lift[axis.index()] = waypoint[axis.index()];
+                    offer(lift, &mut out);
+                }
+                Candidate::Wait { duration } => {
+                    let d = duration + self.planner.config.wait_slack;
+                    if self.wait_check(here, t, t + d).unwrap_or(false) {
+                        out.push(Detour::Wait {
+                            duration: ns(d).max(1),
+                        });
+                    }
+                }
+                Candidate::MoveBlocker { .. } => p.suggestions.borrow_mut().push(c.clone()),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    fn lower_bound(&self, from: &Pos, goal: &Pos) -> Nanos {
+        let a = self.planner.exact(from);
+        let b = self.planner.exact(goal);
+        // The obstacle-free time-optimal move (independent axes) never overestimates.
+        let mut worst: f64 = 0.0;
+        for axis in Axis::ALL {
+            let i = axis.index();
+            if let Some(d) = self.planner.drivers[i] {
+                worst = worst.max(gantry_geometry::profile::minimum_duration(
+                    (b[i] - a[i]).abs(),
+                    d.kinematics,
+                ));
+            }
+        }
+        ns(worst).saturating_sub(1)
+    }
+}
+
+/// The outcome of planning one statement: the drivers' (and pushed bodies') new own motions.
+pub(crate) struct Planned {
+    pub motions: Vec<OwnMotion>,
+    pub end: f64,
+    pub smoothed: bool,
+    pub waits: usize,
+    pub evasions: usize,
+    pub pushed: Vec<BodyId>,
+}
+
+/// Plans a move of `planner.body` to `planner.goal` starting at `t0`, committing the pushes and
+/// blocker moves it needs into `tl` as it goes; the final motions are committed by the caller.
+pub(crate) fn plan_move(
+    planner: &MovePlanner<'_>,
+    tl: &mut Timeline,
+    t0: f64,
+) -> Result<Planned, String> {
+    let scene = planner.scene;
+    let mut pushed = Vec::new();
+    // Rows first: a target past a neighbour on a rail or beam pushes the neighbours along.
+    for axis in Axis::ALL {
+        let Some(d) = planner.drivers[axis.index()] else {
+            continue;
+        };
+        if planner.rows.neighbours(d.body, axis).is_empty() {
+            continue;
+        }
+        let state = tl.state_at(t0);
+        let status = tl.status_at(t0);
+        let deck = Deck::new(scene, planner.rows, &status);
+        let target = planner.goal[axis.index()] - d.offset;
+        let push = push_row(
+            &deck,
+            &state,
+            &RowMove {
+                body: d.body,
+                axis,
+                target,
+                priority: Priority(planner.priority),
+                margin: planner.config.min_distance,
+            },
+        )
+        .map_err(|r| r.to_string())?;
+        for mv in push.moves.iter().filter(|m| m.body != d.body) {
+            apply_axis_move(
+                scene,
+                tl,
+                mv.body,
+                mv.axis,
+                mv.from,
+                mv.to,
+                t0,
+                planner.priority,
+            )?;
+            pushed.push(mv.body);
+        }
+    }
+
+    let mut blocker_moves = 0;
+    let route = loop {
+        let oracle = Oracle {
+            planner,
+            tl,
+            resolver: FunctionResolver::new(ResolveConfig {
+                margin: planner.config.min_distance,
+                wait_slack: planner.config.wait_slack,
+                ..ResolveConfig::default()
+            }),
+        };
+        planner.suggestions.borrow_mut().clear();
+        let start = Waypoint {
+            position: to_pos(planner.start),
+            time: ns(t0),
+        };
+        let config = PlanConfig {
+            strategy: planner.config.traversal,
+            budget: planner.config.budget,
+        };
+        match search(&oracle, start, to_pos(planner.goal), &config) {
+            Ok(route) => break route,
+            Err(PlanError::Unreachable(why)) => {
+                // Passive evading: move an idle blocker aside, then search again.
+                let suggestion = planner.suggestions.borrow().first().cloned();
+                match suggestion {
+                    Some(Candidate::MoveBlocker { moves, .. })
+                        if blocker_moves < planner.config.max_blocker_moves =>
+                    {
+                        blocker_moves += 1;
+                        for mv in &moves {
+                            apply_axis_move(
+                                scene,
+                                tl,
+                                mv.body,
+                                mv.axis,
+                                mv.from,
+                                mv.to,
+                                t0.max(tl.end_time(mv.body)),
+                                planner.priority,
+                            )?;
+                            pushed.push(mv.body);
+                        }
+                        continue;
+                    }
+                    _ => return Err(unreachable_text(scene, &why)),
+                }
+            }
+            Err(e) => return Err(e.to_string()),
+        }
+    };
+
+    // The unsmoothed route: straight legs between stops, waits as holds.
+    let stops = &route.stops;
+    let mut abs = BodyMotion::stationary(planner.start);
+    let mut waits = 0;
+    let mut evasions = 0;
+    let mut legs: Vec<BodyMotion> = Vec::new();
+    for w in stops.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        match b.leg {
+            Leg::Wait => waits += 1,
+            Leg::Evade => evasions += 1,
+            _ => {}
+        }
+        if b.leg == Leg::Wait {
+            continue;
+        }
+        let leg = planner.leg(
+            planner.exact(&a.waypoint.position),
+            planner.exact(&b.waypoint.position),
+            secs(a.waypoint.time),
+        )?;
+        legs.push(leg.body_motion());
+    }
+    for l in &legs {
+        abs = append(&abs, l)?;
+    }
+    let mut end = secs(route.stops.last().map_or(ns(t0), |s| s.waypoint.time));
+    let mut motions = planner.own_motions(&abs, tl)?;
+    let mut smoothed = false;
+
+    // Smoothing: only routes with corners and without waits (a wait is a stop by definition).
+    if let (Some(cfg), true) = (planner.config.smoothing, waits == 0 && stops.len() >= 3) {
+        let points: Vec<Waypoint3> = stops
+            .iter()
+            .map(|s| Waypoint3::from(planner.exact(&s.waypoint.position)))
+            .collect();
+        let axes = planner.drivers.map(|d| {
+            d.map_or(
+                AxisKinematics {
+                    v_max: 1e9,
+                    a_max: 1e9,
+                },
+                |d| AxisKinematics {
+                    v_max: d.kinematics.v_max,
+                    a_max: d.kinematics.a_max,
+                },
+            )
+        });
+        let smoother = cfg.smoother();
+        let corners = stops.len() - 2;
+        let mut sharp: Vec<usize> = Vec::new();
+        for _attempt in 0..=corners {
+            let wrapped = SharpAt {
+                inner: &smoother,
+                corners: sharp.clone(),
+            };
+            let Ok(route) = wrapped.smooth(&points) else {
+                break;
+            };
+            let Ok(driven) = apply_to_axes(&route, &TimeScalingConfig::new(axes)) else {
+                break;
+            };
+            if driven.duration() >= end - t0 - 1e-9 {
+                break; // no faster than stopping at the corners: keep the plain route
+            }
+            let Some(abs_s) = smoothed_motion(&driven, t0, planner) else {
+                break;
+            };
+            let cand = planner.own_motions(&abs_s, tl)?;
+            let t_end = t0 + driven.duration();
+            match planner.first_collision(tl, &cand, Window::new(t0, t_end))? {
+                None => {
+                    motions = cand;
+                    end = t_end;
+                    smoothed = true;
+                    break;
+                }
+                Some(hit) => {
+                    // Make the corners of the colliding piece sharp and try again.
+                    let piece = driven
+                        .segments
+                        .iter()
+                        .find(|s| s.t0 + t0 <= hit.contact && hit.contact <= s.t1 + t0)
+                        .map(|s| s.piece);
+                    let new: Vec<usize> = piece
+                        .and_then(|p| route.pieces.get(p))
+                        .map(|p| p.corners.clone())
+                        .unwrap_or_default()
+                        .into_iter()
+                        .filter(|c| !sharp.contains(c))
+                        .collect();
+                    if new.is_empty() {
+                        break;
+                    }
+                    sharp.extend(new);
+                }
+            }
+        }
+    }
+    Ok(Planned {
+        motions,
+        end,
+        smoothed,
+        waits,
+        evasions,
+        pushed,
+    })
+}
+
+/// The time-scaled smoothed route as an absolute motion of the addressed body starting at `t0`.
+fn smoothed_motion(
+    driven: &gantry_spline::AxisMotion,
+    t0: f64,
+    planner: &MovePlanner<'_>,
+) -> Option<BodyMotion> {
+    use gantry_geometry::motion::{AxisMotion, Segment};
+    let mut axes: [AxisMotion; 3] = std::array::from_fn(|i| AxisMotion::constant(planner.start[i]));
+    for a in 0..3 {
+        let segs: Vec<Segment> = driven
+            .segments
+            .iter()
+            .map(|s| Segment::new(s.t0 + t0, s.t1 + t0, s.coefficients[a]))
+            .collect();
+        if planner.drivers[a].is_some() && !segs.is_empty() {
+            axes[a] = AxisMotion::new(segs).ok()?;
+        }
+    }
+    Some(BodyMotion::from_axes(axes))
+}
+
+/// Commits a rest-to-rest move of one own axis of one body (a pushed neighbour or a blocker moved
+/// aside) starting at `t`.
+#[allow(clippy::too_many_arguments)]
+fn apply_axis_move(
+    scene: &Scene,
+    tl: &mut Timeline,
+    body: BodyId,
+    axis: Axis,
+    from: f64,
+    to: f64,
+    t: f64,
+    priority: i32,
+) -> Result<(), String> {
+    let Some(l) = scene.body(body).axis(axis) else {
+        return Err(format!(
+            "`{}` has no own {axis} axis to be moved on",
+            scene.body(body).id
+        ));
+    };
+    let start = t.max(tl.end_time(body));
+    let tr =
+        Trapezoid::time_optimal(from, to, Kinematics::from(l), start).map_err(|e| e.to_string())?;
+    let mut leg = BodyMotion::stationary([0.0; 3]);
+    leg.axes[axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
+    let m = append(&tl.own[body.index()], &leg)?;
+    tl.commit(body, m, priority)
+}
+
+fn unreachable_text(scene: &Scene, why: &gantry_pathfind::Unreachable<Pos, Blocker>) -> String {
+    let _ = scene;
+    match why.obstructions.first() {
+        Some(o) if o.evasions == 0 => format!(
+            "target unreachable: {}, and no evading point, wait or blocker move avoids it",
+            o.blocker
+        ),
+        Some(o) => format!(
+            "target unreachable: {}; the {} ways around it lead only to dead ends ({} blocked moves, {} waypoints tried)",
+            o.blocker, o.evasions, why.blocked_moves, why.expanded
+        ),
+        None => "target unreachable".into(),
+    }
+}

@@ -1,0 +1,182 @@
+//! The trajectory report (`gantry.trajectory/1`, `docs/trajectory-format.md`): everything a plan makes
+//! the deck do, as plain data another program can verify independently.
+
+use std::collections::BTreeMap;
+
+use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
+use gantry_geometry::{Axis, Scene};
+use serde::{Deserialize, Serialize};
+
+/// Schema identifier written into every report.
+pub const SCHEMA: &str = "gantry.trajectory/1";
+
+/// A box as `{min, max}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoxJson {
+    /// Minimum corner.
+    pub min: [f64; 3],
+    /// Maximum corner.
+    pub max: [f64; 3],
+}
+
+/// A passive object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObjectJson {
+    /// Identifier.
+    pub id: String,
+    /// Minimum corner.
+    pub min: [f64; 3],
+    /// Maximum corner.
+    pub max: [f64; 3],
+}
+
+/// An own axis of a body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisJson {
+    /// Own-axis range.
+    pub range: [f64; 2],
+    /// Maximum speed.
+    pub v_max: f64,
+    /// Maximum acceleration.
+    pub a_max: f64,
+}
+
+/// One polynomial piece `p(t) = c0 + c1 τ + c2 τ² + c3 τ³`, `τ = t − t0`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SegmentJson {
+    /// Start time (s).
+    pub t0: f64,
+    /// End time (s).
+    pub t1: f64,
+    /// Coefficients.
+    pub c: [f64; 4],
+}
+
+/// A body with its absolute origin over time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyJson {
+    /// Identifier.
+    pub id: String,
+    /// Parent identifier.
+    pub parent: Option<String>,
+    /// Mount offset.
+    pub mount: [f64; 3],
+    /// Box relative to its origin.
+    #[serde(rename = "box")]
+    pub shape: BoxJson,
+    /// Safety clearance.
+    pub clearance: f64,
+    /// Own axes by name.
+    pub axes: BTreeMap<String, AxisJson>,
+    /// Absolute origin per axis name, contiguous segments over `[0, makespan]`.
+    pub origin: BTreeMap<String, Vec<SegmentJson>>,
+}
+
+/// One resolved statement.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MoveJson {
+    /// The statement's text.
+    pub request: String,
+    /// The addressed device.
+    pub device: String,
+    /// Absolute targets per axis name.
+    pub target: BTreeMap<String, f64>,
+    /// Start of its motion (s).
+    pub start: f64,
+    /// End of its motion (s).
+    pub end: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryReport {
+    /// Always [`SCHEMA`].
+    pub schema: String,
+    /// End of the last motion (s).
+    pub makespan: f64,
+    /// The deck box.
+    pub deck: BoxJson,
+    /// Passive objects.
+    pub objects: Vec<ObjectJson>,
+    /// Every body.
+    pub bodies: Vec<BodyJson>,
+    /// Every statement planned.
+    pub moves: Vec<MoveJson>,
+}
+
+/// An axis motion as contiguous segments covering exactly `[0, makespan]`.
+pub(crate) fn cover(m: &AxisMotion, makespan: f64) -> Vec<SegmentJson> {
+    let seg = |s: &Segment| SegmentJson {
+        t0: s.t0,
+        t1: s.t1,
+        c: s.c,
+    };
+    let hold = |t0: f64, t1: f64, v: f64| SegmentJson {
+        t0,
+        t1,
+        c: [v, 0.0, 0.0, 0.0],
+    };
+    let segments = m.segments();
+    if segments.is_empty() {
+        return vec![hold(0.0, makespan, m.position(0.0))];
+    }
+    let mut out = Vec::with_capacity(segments.len() + 2);
+    let first = segments[0];
+    if first.t0 > 0.0 {
+        out.push(hold(0.0, first.t0, first.start_position()));
+    }
+    for s in segments {
+        if s.t1 <= 0.0 || s.t0 >= makespan {
+            continue;
+        }
+        let mut j = seg(s);
+        if j.t0 < 0.0 {
+            // Re-express from t = 0 (never happens for engine plans, which start at t >= 0).
+            j = seg(&s.rebased(0.0, s.t1));
+        }
+        j.t1 = j.t1.min(makespan);
+        out.push(j);
+    }
+    let end = out.last().map_or(0.0, |s| s.t1);
+    if end < makespan {
+        out.push(hold(end, makespan, m.position(makespan)));
+    }
+    out
+}
+
+pub(crate) fn body_jsons(scene: &Scene, absolute: &[BodyMotion], makespan: f64) -> Vec<BodyJson> {
+    scene
+        .bodies
+        .iter()
+        .zip(absolute)
+        .map(|(b, m)| BodyJson {
+            id: b.id.clone(),
+            parent: b.parent.map(|p| scene.body(p).id.clone()),
+            mount: b.mount,
+            shape: BoxJson {
+                min: b.shape.min,
+                max: b.shape.max,
+            },
+            clearance: b.clearance,
+            axes: Axis::ALL
+                .into_iter()
+                .filter_map(|a| {
+                    b.axis(a).map(|l| {
+                        (
+                            a.name().to_owned(),
+                            AxisJson {
+                                range: l.range,
+                                v_max: l.v_max,
+                                a_max: l.a_max,
+                            },
+                        )
+                    })
+                })
+                .collect(),
+            origin: Axis::ALL
+                .into_iter()
+                .map(|a| (a.name().to_owned(), cover(&m.axes[a.index()], makespan)))
+                .collect(),
+        })
+        .collect()
+}

@@ -1,0 +1,116 @@
+//! The timeline: every body's committed own-axis motion (a reservation of space over time) and what
+//! the collision detector knows of it. New requests are planned against it.
+
+use gantry_detect::SweepPrune;
+use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
+use gantry_geometry::{BodyId, Scene, State};
+use gantry_resolve::{BodyStatus, Priority};
+
+use crate::report::MoveJson;
+
+/// Committed motions and the detector that sees them.
+#[derive(Clone, Debug)]
+pub(crate) struct Timeline {
+    /// Committed own-axis motion per body (absolute time, seconds).
+    pub own: Vec<BodyMotion>,
+    /// Priority of each body's latest committed move.
+    pub priority: Vec<i32>,
+    /// The detector, kept in step with `own`.
+    pub detector: SweepPrune,
+    /// Statements planned so far.
+    pub moves: Vec<MoveJson>,
+}
+
+impl Timeline {
+    pub fn new(scene: &Scene) -> Result<Timeline, String> {
+        let home = scene.home_state();
+        Ok(Timeline {
+            own: home
+                .axis_values
+                .iter()
+                .map(|v| BodyMotion::stationary(*v))
+                .collect(),
+            priority: vec![0; scene.bodies.len()],
+            detector: SweepPrune::new(scene, &home).map_err(|e| e.to_string())?,
+            moves: Vec::new(),
+        })
+    }
+
+    /// When a body's committed motion ends (0 for a body that never moved).
+    pub fn end_time(&self, b: BodyId) -> f64 {
+        let m = &self.own[b.index()];
+        m.axes
+            .iter()
+            .filter(|a| !a.segments().is_empty())
+            .map(AxisMotion::end_time)
+            .fold(0.0, f64::max)
+    }
+
+    /// End of everything committed.
+    pub fn makespan(&self) -> f64 {
+        (0..self.own.len() as u32)
+            .map(|i| self.end_time(BodyId(i)))
+            .fold(0.0, f64::max)
+    }
+
+    /// Own-axis values of every body at time `t`.
+    pub fn state_at(&self, t: f64) -> State {
+        State {
+            axis_values: self.own.iter().map(|m| m.position(t)).collect(),
+        }
+    }
+
+    /// Idle or moving (with its priority) for every body at time `t`.
+    pub fn status_at(&self, t: f64) -> Vec<BodyStatus> {
+        (0..self.own.len())
+            .map(|i| {
+                if t < self.end_time(BodyId(i as u32)) {
+                    BodyStatus::moving(Priority(self.priority[i]))
+                } else {
+                    BodyStatus::idle()
+                }
+            })
+            .collect()
+    }
+
+    /// Commits a body's full new own motion.
+    pub fn commit(&mut self, b: BodyId, motion: BodyMotion, priority: i32) -> Result<(), String> {
+        self.detector
+            .commit(b, motion.clone())
+            .map_err(|e| e.to_string())?;
+        self.own[b.index()] = motion;
+        self.priority[b.index()] = priority;
+        Ok(())
+    }
+}
+
+/// `committed` followed by `leg` (which starts at or after the committed motion's end): the
+/// committed segments, a hold until the leg starts, then the leg's segments. Axes on which the leg
+/// does not move keep the committed motion.
+pub(crate) fn append(committed: &BodyMotion, leg: &BodyMotion) -> Result<BodyMotion, String> {
+    let mut axes = committed.axes.clone();
+    for (i, l) in leg.axes.iter().enumerate() {
+        let moving = l
+            .segments()
+            .iter()
+            .any(|s| s.c[1] != 0.0 || s.c[2] != 0.0 || s.c[3] != 0.0);
+        if !moving {
+            continue;
+        }
+        let c = &committed.axes[i];
+        let mut segs: Vec<Segment> = c.segments().to_vec();
+        let start = l.start_time();
+        let end = if segs.is_empty() { start } else { c.end_time() };
+        if end > start + 1e-12 {
+            return Err(format!(
+                "a new motion starts at {start} s before the committed one ends at {end} s"
+            ));
+        }
+        if !segs.is_empty() && start > end {
+            segs.push(Segment::constant(end, start, c.end_position()));
+        }
+        segs.extend(l.segments().iter().copied());
+        axes[i] = AxisMotion::new(segs).map_err(|e| e.to_string())?;
+    }
+    Ok(BodyMotion::from_axes(axes))
+}
