@@ -1,0 +1,360 @@
+//! Tests of the checker itself on hand-built reports: a checker that cannot fail proves nothing.
+//!
+//! Every report here is written by hand from a small deck (two arms `a` and `b` on one x rail, a channel
+//! `a/1` hanging from `a`, one rack on the floor); the motions are trapezoids whose switching times and
+//! positions are worked out in the comments. The clean report must pass; each defect planted into it
+//! (a colliding pair, an over-speed or over-acceleration segment, a missed target, a child drifting on an
+//! axis it does not own, a body leaving the deck or its range, a gap in the segments, a channel driven
+//! through the rack) must be reported with its kind, the ids involved and the time it happens.
+
+use serde_json::{json, Value};
+
+use crate::checker::{check, Kind, Violation};
+
+/// Trapezoid of arm `a` on x from 100 to 600 mm with v = 500 mm/s, a = 1000 mm/s²: ramps of 0.5 s and
+/// 125 mm each, 250 mm cruise in 0.5 s; makespan 1.5 s.
+fn a_x() -> Value {
+    json!([
+        {"t0": 0.0, "t1": 0.5, "c": [100.0, 0.0, 500.0, 0.0]},
+        {"t0": 0.5, "t1": 1.0, "c": [225.0, 500.0, 0.0, 0.0]},
+        {"t0": 1.0, "t1": 1.5, "c": [475.0, 500.0, -500.0, 0.0]}
+    ])
+}
+
+fn hold(value: f64, end: f64) -> Value {
+    json!([{"t0": 0.0, "t1": end, "c": [value, 0.0, 0.0, 0.0]}])
+}
+
+/// Deck 1000 × 400 × 400. `a` (x 50..950) carries `a/1` (own y 10..390, own z 0..250) at own y = 200,
+/// own z = 200 (its box spans z 200..300); `b` (x 200..950) idles at x = 900; the rack spans
+/// x 300..400, y 100..300, z 0..120, so `a/1` passes 80 mm above it.
+fn clean() -> Value {
+    json!({
+        "schema": "gantry.trajectory/1",
+        "makespan": 1.5,
+        "deck": {"min": [0.0, 0.0, 0.0], "max": [1000.0, 400.0, 400.0]},
+        "objects": [ {"id": "rack", "min": [300.0, 100.0, 0.0], "max": [400.0, 300.0, 120.0]} ],
+        "bodies": [
+            {"id": "a", "parent": null, "mount": [0.0, 0.0, 300.0],
+             "box": {"min": [-50.0, 0.0, 0.0], "max": [50.0, 400.0, 50.0]}, "clearance": 0.0,
+             "axes": {"x": {"range": [50.0, 950.0], "v_max": 500.0, "a_max": 1000.0}},
+             "origin": {"x": a_x(), "y": hold(0.0, 1.5), "z": hold(300.0, 1.5)}},
+            {"id": "a/1", "parent": "a", "mount": [0.0, 0.0, -300.0],
+             "box": {"min": [-5.0, -5.0, 0.0], "max": [5.0, 5.0, 100.0]}, "clearance": 0.0,
+             "axes": {"y": {"range": [10.0, 390.0], "v_max": 300.0, "a_max": 1000.0},
+                      "z": {"range": [0.0, 250.0], "v_max": 200.0, "a_max": 1000.0}},
+             "origin": {"x": a_x(), "y": hold(200.0, 1.5), "z": hold(200.0, 1.5)}},
+            {"id": "b", "parent": null, "mount": [0.0, 0.0, 300.0],
+             "box": {"min": [-50.0, 0.0, 0.0], "max": [50.0, 400.0, 50.0]}, "clearance": 0.0,
+             "axes": {"x": {"range": [200.0, 950.0], "v_max": 500.0, "a_max": 1000.0}},
+             "origin": {"x": hold(900.0, 1.5), "y": hold(0.0, 1.5), "z": hold(300.0, 1.5)}}
+        ],
+        "moves": [ {"request": "move a x=600mm", "device": "a", "target": {"x": 600.0},
+                    "start": 0.0, "end": 1.5} ]
+    })
+}
+
+fn body<'a>(report: &'a mut Value, id: &str) -> &'a mut Value {
+    report["bodies"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|b| b["id"] == id)
+        .unwrap()
+}
+
+/// Sets the makespan and stretches every constant track of the clean report to it.
+fn retime(report: &mut Value, makespan: f64) {
+    report["makespan"] = json!(makespan);
+    for id in ["a", "a/1", "b"] {
+        let b = body(report, id);
+        for axis in ["x", "y", "z"] {
+            let track = b["origin"][axis].as_array().unwrap();
+            if track.len() == 1 {
+                let v = track[0]["c"][0].as_f64().unwrap();
+                b["origin"][axis] = hold(v, makespan);
+            }
+        }
+    }
+}
+
+/// The violations, asserting there is exactly one and that it has the expected kind and ids.
+#[track_caller]
+fn single(report: &Value, kind: Kind, ids: &[&str]) -> Violation {
+    let found = check(report);
+    let list: Vec<String> = found.iter().map(ToString::to_string).collect();
+    assert_eq!(
+        found.len(),
+        1,
+        "expected one {kind:?} violation, got {list:#?}"
+    );
+    let v = found.into_iter().next().unwrap();
+    assert_eq!(v.kind, kind, "{v}");
+    assert_eq!(v.ids, ids, "{v}");
+    v
+}
+
+#[test]
+fn clean_report_passes() {
+    let found = check(&clean());
+    assert!(found.is_empty(), "{found:#?}");
+}
+
+#[test]
+fn touching_boxes_pass() {
+    // `a` ends with its right face at x = 650; `b` parked at 700 has its left face at 650: touching only.
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["x"] = hold(700.0, 1.5);
+    let found = check(&r);
+    assert!(found.is_empty(), "{found:#?}");
+}
+
+#[test]
+fn colliding_pair_is_caught_when_it_starts() {
+    // `b` parked at 680: faces meet when a.x + 50 = 630, i.e. a.x = 580 on the braking ramp
+    // 475 + 500τ − 500τ² = 580 → τ = 0.3, t = 1.3 s.
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["x"] = hold(680.0, 1.5);
+    let v = single(&r, Kind::BodyOverlap, &["a", "b"]);
+    let t = v.time.unwrap();
+    assert!((t - 1.3).abs() < 1e-6, "first overlap at {t}, expected 1.3");
+}
+
+#[test]
+fn clearance_makes_a_touching_pair_collide() {
+    // Touching faces at the end (b at 700), but 1 mm clearance on each: grown faces meet when
+    // a.x + 51 = 649 → a.x = 598: 500τ² − 500τ + 123 = 0 → τ = (500 − √(250000 − 246000))/1000 = 0.43683….
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["x"] = hold(700.0, 1.5);
+    body(&mut r, "a")["clearance"] = json!(1.0);
+    body(&mut r, "b")["clearance"] = json!(1.0);
+    let v = single(&r, Kind::BodyOverlap, &["a", "b"]);
+    let expected = 1.0 + (500.0 - 4000f64.sqrt()) / 1000.0;
+    let t = v.time.unwrap();
+    assert!(
+        (t - expected).abs() < 1e-6,
+        "first overlap at {t}, expected {expected}"
+    );
+}
+
+#[test]
+fn related_bodies_never_collide() {
+    // The channel's box (z 200..300) touches its arm's (z 300..350); lift it 20 mm into the arm: they are
+    // parent and child, so that is no collision.
+    let mut r = clean();
+    body(&mut r, "a/1")["origin"]["z"] = hold(220.0, 1.5);
+    let found = check(&r);
+    assert!(found.is_empty(), "{found:#?}");
+}
+
+#[test]
+fn channel_through_a_rack_is_caught() {
+    // Channel at own z = 50 (box z 50..150) crosses the rack (z up to 120) when its right face passes
+    // x = 300: a.x = 295 on the cruise 225 + 500τ → τ = 0.14, t = 0.64 s.
+    let mut r = clean();
+    body(&mut r, "a/1")["origin"]["z"] = hold(50.0, 1.5);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    let t = v.time.unwrap();
+    assert!(
+        (t - 0.64).abs() < 1e-6,
+        "first overlap at {t}, expected 0.64"
+    );
+}
+
+#[test]
+fn over_speed_segment_is_caught() {
+    // 100 → 700 at 600 mm/s (a = 1000): ramps 0.6 s / 180 mm, cruise 240 mm in 0.4 s. v_max is 500.
+    let mut r = clean();
+    let x = json!([
+        {"t0": 0.0, "t1": 0.6, "c": [100.0, 0.0, 500.0, 0.0]},
+        {"t0": 0.6, "t1": 1.0, "c": [280.0, 600.0, 0.0, 0.0]},
+        {"t0": 1.0, "t1": 1.6, "c": [520.0, 600.0, -500.0, 0.0]}
+    ]);
+    retime(&mut r, 1.6);
+    body(&mut r, "a")["origin"]["x"] = x.clone();
+    body(&mut r, "a/1")["origin"]["x"] = x;
+    r["moves"][0] = json!({"request": "move a x=700mm", "device": "a", "target": {"x": 700.0},
+                           "start": 0.0, "end": 1.6});
+    let v = single(&r, Kind::OverSpeed, &["a"]);
+    let t = v.time.unwrap();
+    assert!(
+        (0.6 - 1e-9..=1.0 + 1e-9).contains(&t),
+        "over-speed at {t}, expected in the cruise"
+    );
+    assert!(v.detail.contains("600"), "{v}");
+}
+
+#[test]
+fn over_acceleration_segment_is_caught() {
+    // Ramps at 1250 mm/s² instead of 1000: 100 → 600 with v = 500: ramps 0.4 s / 100 mm, cruise
+    // 300 mm in 0.6 s, makespan 1.4 s.
+    let mut r = clean();
+    let x = json!([
+        {"t0": 0.0, "t1": 0.4, "c": [100.0, 0.0, 625.0, 0.0]},
+        {"t0": 0.4, "t1": 1.0, "c": [200.0, 500.0, 0.0, 0.0]},
+        {"t0": 1.0, "t1": 1.4, "c": [500.0, 500.0, -625.0, 0.0]}
+    ]);
+    retime(&mut r, 1.4);
+    body(&mut r, "a")["origin"]["x"] = x.clone();
+    body(&mut r, "a/1")["origin"]["x"] = x;
+    r["moves"][0]["end"] = json!(1.4);
+    let v = single(&r, Kind::OverAcceleration, &["a"]);
+    assert!(v.detail.contains("1250"), "{v}");
+}
+
+#[test]
+fn velocity_jump_is_caught() {
+    // `b` holds until 1.0 s, then starts at 10 mm/s: p = 900 + 10τ − 40τ² + 40τ³ returns to 900 at rest
+    // at τ = 0.5 (p(0.5) = 900, p'(0.5) = 0, |p''| ≤ 80), so only the start is a jump: an infinite
+    // acceleration at t = 1.0.
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["x"] = json!([
+        {"t0": 0.0, "t1": 1.0, "c": [900.0, 0.0, 0.0, 0.0]},
+        {"t0": 1.0, "t1": 1.5, "c": [900.0, 10.0, -40.0, 40.0]}
+    ]);
+    let v = single(&r, Kind::OverAcceleration, &["b"]);
+    assert_eq!(v.time, Some(1.0), "{v}");
+    assert!(v.detail.contains("jumps"), "{v}");
+}
+
+#[test]
+fn target_not_reached_is_caught() {
+    let mut r = clean();
+    r["moves"][0]["target"]["x"] = json!(600.01);
+    let v = single(&r, Kind::TargetMissed, &["a", "move a x=600mm"]);
+    assert_eq!(v.time, Some(1.5));
+}
+
+#[test]
+fn target_checked_at_the_moves_end() {
+    // Claiming the move ended at 1.2 s: `a` is at 475 + 100 − 20 = 555 then, not at 600.
+    let mut r = clean();
+    r["moves"][0]["end"] = json!(1.2);
+    let v = single(&r, Kind::TargetMissed, &["a", "move a x=600mm"]);
+    assert!(v.detail.contains("555"), "{v}");
+}
+
+#[test]
+fn child_drifting_on_an_axis_it_does_not_own_is_caught() {
+    // `a/1` does not own x, but its x gains 20τ³ on the last ramp: 2.5 mm off its arm at t = 1.5.
+    // (Its own x velocity 60τ² starts at 0, so the positions and velocities still join.)
+    let mut r = clean();
+    body(&mut r, "a/1")["origin"]["x"][2]["c"] = json!([475.0, 500.0, -500.0, 20.0]);
+    let v = single(&r, Kind::Drift, &["a/1"]);
+    assert_eq!(v.time, Some(1.5), "{v}");
+    assert!(v.detail.contains("2.5"), "{v}");
+}
+
+#[test]
+fn child_out_of_its_own_range_is_caught() {
+    // Own z 260 > range max 250 (the box top at 360 is still inside the deck).
+    let mut r = clean();
+    body(&mut r, "a/1")["origin"]["z"] = hold(260.0, 1.5);
+    let v = single(&r, Kind::OutOfRange, &["a/1"]);
+    assert!(v.detail.contains("above"), "{v}");
+}
+
+#[test]
+fn own_value_is_relative_to_the_mount() {
+    // Arm `b` with mount x = 100 parked at absolute 900 has own x = 800, inside [200, 950]; with mount
+    // x = 800 its own x would be 100, below the range.
+    let mut r = clean();
+    body(&mut r, "b")["mount"] = json!([100.0, 0.0, 300.0]);
+    assert!(check(&r).is_empty());
+    body(&mut r, "b")["mount"] = json!([800.0, 0.0, 300.0]);
+    let v = single(&r, Kind::OutOfRange, &["b"]);
+    assert!(v.detail.contains("below"), "{v}");
+}
+
+#[test]
+fn body_outside_the_deck_is_caught() {
+    // `b`'s box spans x 850..950; a deck ending at 920 leaves 30 mm outside.
+    let mut r = clean();
+    r["deck"]["max"] = json!([920.0, 400.0, 400.0]);
+    let v = single(&r, Kind::OutsideDeck, &["b"]);
+    assert!(v.detail.contains("30"), "{v}");
+}
+
+#[test]
+fn gap_between_segments_is_caught() {
+    let mut r = clean();
+    body(&mut r, "a")["origin"]["x"][2]["t0"] = json!(1.1);
+    let found = check(&r);
+    assert!(
+        found
+            .iter()
+            .any(|v| v.kind == Kind::Coverage && v.ids == ["a"]),
+        "{found:#?}"
+    );
+}
+
+#[test]
+fn short_coverage_is_caught() {
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["y"] = hold(0.0, 1.0);
+    let v = single(&r, Kind::Coverage, &["b"]);
+    assert!(v.detail.contains("makespan"), "{v}");
+}
+
+#[test]
+fn position_jump_is_caught() {
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["x"] = json!([
+        {"t0": 0.0, "t1": 1.0, "c": [900.0, 0.0, 0.0, 0.0]},
+        {"t0": 1.0, "t1": 1.5, "c": [905.0, 0.0, 0.0, 0.0]}
+    ]);
+    let v = single(&r, Kind::Coverage, &["b"]);
+    assert_eq!(v.time, Some(1.0));
+}
+
+#[test]
+fn moving_at_the_end_is_caught() {
+    // `b` creeps at 1 mm/s for the whole plan: not at rest at t = 0 or at the makespan.
+    let mut r = clean();
+    body(&mut r, "b")["origin"]["x"] = json!([{"t0": 0.0, "t1": 1.5, "c": [900.0, 1.0, 0.0, 0.0]}]);
+    let found = check(&r);
+    let rest: Vec<_> = found.iter().filter(|v| v.kind == Kind::NotAtRest).collect();
+    assert_eq!(rest.len(), 2, "{found:#?}");
+}
+
+#[test]
+fn malformed_reports_are_reported_not_panicked() {
+    let mut r = clean();
+    r["bodies"][1]["parent"] = json!("arm");
+    let v = single(&r, Kind::Malformed, &[]);
+    assert!(v.detail.contains("unknown body `arm`"), "{v}");
+
+    let mut r = clean();
+    r["schema"] = json!("gantry.trajectory/2");
+    single(&r, Kind::Malformed, &[]);
+
+    let mut r = clean();
+    r["bodies"][0]["origin"]["x"][0]["c"] = json!([1.0, "fast"]);
+    single(&r, Kind::Malformed, &[]);
+
+    single(&json!(null), Kind::Malformed, &[]);
+}
+
+#[test]
+fn zero_makespan_report_is_checked() {
+    // Nothing moves: every list is one instant long; the target is where `a` already is.
+    let mut r = clean();
+    r["makespan"] = json!(0.0);
+    for id in ["a", "a/1", "b"] {
+        let b = body(&mut r, id);
+        for axis in ["x", "y", "z"] {
+            let v = b["origin"][axis][0]["c"][0].as_f64().unwrap();
+            b["origin"][axis] = hold(v, 0.0);
+        }
+    }
+    r["moves"][0] = json!({"request": "move a x=100mm", "device": "a", "target": {"x": 100.0},
+                           "start": 0.0, "end": 0.0});
+    assert!(check(&r).is_empty(), "{:#?}", check(&r));
+    // `b` (range widened to allow it) parked at 140 overlaps `a` at 100 by 60 mm on x and by their full
+    // 50 mm height on z: the depth is the smaller, 50.
+    body(&mut r, "b")["axes"]["x"]["range"] = json!([100.0, 950.0]);
+    body(&mut r, "b")["origin"]["x"] = hold(140.0, 0.0);
+    let v = single(&r, Kind::BodyOverlap, &["a", "b"]);
+    assert_eq!(v.time, Some(0.0));
+    assert!(v.detail.contains("50.000000"), "{v}");
+}
