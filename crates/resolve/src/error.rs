@@ -39,6 +39,14 @@ pub enum ResolveError {
         /// Entries given.
         got: usize,
     },
+    /// The rows were built for a different scene.
+    #[error("the rows were built for {got} bodies but the scene has {expected}; derive them from this scene")]
+    RowsSize {
+        /// Number of bodies in the scene.
+        expected: usize,
+        /// Number the rows were built for.
+        got: usize,
+    },
     /// A time, position or margin is NaN or infinite (or a margin is negative).
     #[error("{what} must be a finite number, got {value}")]
     NotFinite {

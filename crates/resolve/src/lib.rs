@@ -21,8 +21,15 @@
 //!   one pushes its neighbours along or says why the target is unreachable.
 //! * **Evading axis alternation** (§2.4.5): axes in [`Request::evaded`] are not resolved on again.
 //!
-//! Architecture invariant: resolve knows nothing about detection, path finding or dispatch. Its input
-//! is plain data ([`CollisionMoment`], [`Request`], [`Deck`]) over the shared scene model.
+//! Input: a [`CollisionMoment`] — detection's moment ([`gantry_detect::CollisionMoment`], turned into
+//! ours by [`CollisionMoment::from_detected`] together with the deck's state at the contact time, which
+//! resolution needs for owners, rows and surrounding obstacles) — the [`Request`] being planned
+//! (priority, goal, axes already evaded) and the [`Deck`] (scene, rows, every body's status).
+//!
+//! Architecture invariant: resolve never runs detection, path finding or dispatch; it borrows only
+//! detect's plain moment types ([`Obstacle`], [`AxisSet`]) and the shared scene model. Candidates are
+//! proposals: the engine re-checks the moves they add (the blocker's prefix, pushed neighbours) with
+//! detection before committing them.
 //!
 //! ```
 //! use gantry_geometry::{load_scene_str, Axis, ObjectId};
@@ -93,5 +100,5 @@ pub use moment::{
     Activity, AxisSet, BodyStatus, CollisionMoment, Deck, Obstacle, Priority, Request,
 };
 pub use resolver::{FunctionResolver, Resolution, ResolveConfig, Resolver};
-pub use rows::{push_row, Push, RowError, RowMove, Rows};
+pub use rows::{push_row, Push, PushError, RowError, RowMove, Rows};
 pub use split::{divide, Capability, Division, Split};

@@ -676,21 +676,7 @@ fn validate(
         }
     };
     check_body(moment.body)?;
-    if moment.state.axis_values.len() != n {
-        return Err(ResolveError::StateSize {
-            expected: n,
-            got: moment.state.axis_values.len(),
-        });
-    }
-    if deck.status.len() != n {
-        return Err(ResolveError::StatusSize {
-            expected: n,
-            got: deck.status.len(),
-        });
-    }
-    for v in moment.state.axis_values.iter().flatten() {
-        finite("an own-axis value of the state", *v)?;
-    }
+    crate::rows::check_deck(deck, &moment.state)?;
     finite("the contact time", moment.contact)?;
     if let Some(t) = moment.separation {
         if !(t.is_finite() || t == f64::INFINITY) {

@@ -15,7 +15,7 @@
 use gantry_geometry::{Axis, BodyId, Scene, State};
 
 use crate::candidate::{AxisMove, Refusal};
-use crate::{Activity, Deck, Priority};
+use crate::{Activity, Deck, Priority, ResolveError};
 use gantry_geometry::profile::{minimum_duration, Kinematics};
 
 /// What is wrong with an explicit row.
@@ -49,7 +49,7 @@ pub enum RowError {
 }
 
 /// Which bodies cannot pass each other on which axis (a symmetric relation per axis).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Rows {
     /// Per axis, per body, its row neighbours.
     neighbours: [Vec<Vec<BodyId>>; 3],
@@ -164,6 +164,20 @@ impl Rows {
         }
     }
 
+    /// Number of bodies the rows were built for.
+    pub fn body_count(&self) -> usize {
+        self.neighbours[0].len()
+    }
+
+    /// True when a neighbour index is outside a scene of `n` bodies.
+    fn refers_beyond(&self, n: usize) -> bool {
+        self.neighbours
+            .iter()
+            .flatten()
+            .flatten()
+            .any(|b| b.index() >= n)
+    }
+
     /// The bodies that `body` cannot pass on `axis`.
     pub fn neighbours(&self, body: BodyId, axis: Axis) -> &[BodyId] {
         self.neighbours[axis.index()]
@@ -191,6 +205,67 @@ impl Rows {
         }
         out
     }
+}
+
+/// Why [`push_row`] gives no moves.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PushError {
+    /// The target cannot be reached; the refusal says which body stops it and why.
+    #[error("target unreachable: {0}")]
+    Refused(Refusal),
+    /// The input does not fit the deck.
+    #[error(transparent)]
+    Invalid(#[from] ResolveError),
+}
+
+impl PushError {
+    /// The refusal, when the target is unreachable (rather than the input invalid).
+    pub fn refusal(&self) -> Option<&Refusal> {
+        match self {
+            PushError::Refused(r) => Some(r),
+            PushError::Invalid(_) => None,
+        }
+    }
+}
+
+impl From<Refusal> for PushError {
+    fn from(r: Refusal) -> PushError {
+        PushError::Refused(r)
+    }
+}
+
+/// Checks that the deck's statuses, rows and `state` fit its scene.
+pub(crate) fn check_deck(deck: &Deck<'_>, state: &State) -> Result<(), ResolveError> {
+    let n = deck.scene.bodies.len();
+    if state.axis_values.len() != n {
+        return Err(ResolveError::StateSize {
+            expected: n,
+            got: state.axis_values.len(),
+        });
+    }
+    if deck.status.len() != n {
+        return Err(ResolveError::StatusSize {
+            expected: n,
+            got: deck.status.len(),
+        });
+    }
+    let rows = deck.rows.body_count();
+    if rows != n || deck.rows.refers_beyond(n) {
+        return Err(ResolveError::RowsSize {
+            expected: n,
+            got: rows,
+        });
+    }
+    for v in state.axis_values.iter().flatten() {
+        if !v.is_finite() {
+            return Err(ResolveError::NotFinite {
+                what: "an own-axis value of the state",
+                value: *v,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A move of one row member to an own-axis value, for [`push_row`].
@@ -224,9 +299,25 @@ fn kinematics(deck: &Deck<'_>, b: BodyId, axis: Axis) -> Option<Kinematics> {
 /// Sends a row member to an own-axis target, pushing its neighbours along in order, or says why it
 /// cannot (a real case: a channel targeted past its neighbours, an arm targeted past an idle arm on
 /// the same rail). `state` holds every body's own-axis values now.
-pub fn push_row(deck: &Deck<'_>, state: &State, request: &RowMove) -> Result<Push, Refusal> {
+pub fn push_row(deck: &Deck<'_>, state: &State, request: &RowMove) -> Result<Push, PushError> {
     let scene = deck.scene;
     let b = request.body;
+    check_deck(deck, state)?;
+    if b.index() >= scene.bodies.len() {
+        return Err(ResolveError::UnknownBody {
+            index: b.0,
+            bodies: scene.bodies.len(),
+        }
+        .into());
+    }
+    for (what, value) in [
+        ("the target", request.target),
+        ("the margin", request.margin),
+    ] {
+        if !value.is_finite() || (what == "the margin" && value < 0.0) {
+            return Err(ResolveError::NotFinite { what, value }.into());
+        }
+    }
     let a = request.axis.index();
     let name = || deck.name(b);
     let from = state
@@ -247,7 +338,8 @@ pub fn push_row(deck: &Deck<'_>, state: &State, request: &RowMove) -> Result<Pus
             axis: request.axis,
             needed: request.target,
             limit,
-        });
+        }
+        .into());
     }
     let duration = kinematics(deck, b, request.axis)
         .map(|k| minimum_duration(request.target - from, k))

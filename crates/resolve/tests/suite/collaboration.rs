@@ -14,7 +14,7 @@
 use gantry_geometry::{default_scene, Axis, BodyId, ObjectId, Scene, State};
 use gantry_resolve::{
     push_row, Activity, BodyStatus, Candidate, CollisionMoment, Deck, Direction, FunctionResolver,
-    Obstacle, Priority, Refusal, Request, Resolution, Resolver, RowMove, Rows,
+    Obstacle, Priority, PushError, Refusal, Request, Resolution, Resolver, RowMove, Rows,
 };
 
 use crate::{close, trapezoid_time};
@@ -260,11 +260,12 @@ fn push_row_arm_targeted_past_an_idle_arm() {
     // To 900: RoMa would need 1048.2 ≤ 1077, fine; to 1000 it would need 1148.2 > 1077.
     assert!(push_row(&deck, &state, &send(900.0)).is_ok());
     let err = push_row(&deck, &state, &send(932.8)).unwrap_err();
-    assert!(matches!(err, Refusal::RangeEnd { body, .. } if body == e.roma));
+    let err = err.refusal().unwrap();
+    assert!(matches!(err, Refusal::RangeEnd { body, .. } if *body == e.roma));
     // Past its own range end.
     assert!(matches!(
         push_row(&deck, &state, &send(1000.0)),
-        Err(Refusal::RangeEnd { body, .. }) if body == e.liha
+        Err(PushError::Refused(Refusal::RangeEnd { body, .. })) if body == e.liha
     ));
     // Away from RoMa nothing is pushed.
     assert_eq!(
@@ -277,14 +278,14 @@ fn push_row_arm_targeted_past_an_idle_arm() {
     let deck_busy = Deck::new(&e.scene, &rows, &busy);
     assert!(matches!(
         push_row(&deck_busy, &state, &send(700.0)),
-        Err(Refusal::Moving { .. })
+        Err(PushError::Refused(Refusal::Moving { .. }))
     ));
     let mut high = status.clone();
     high[e.roma.index()].priority = Priority(1);
     let deck_high = Deck::new(&e.scene, &rows, &high);
     assert!(matches!(
         push_row(&deck_high, &state, &send(700.0)),
-        Err(Refusal::Priority { .. })
+        Err(PushError::Refused(Refusal::Priority { .. }))
     ));
 }
 
@@ -325,6 +326,7 @@ fn channel_push_on_a_shared_beam() {
     // With 1 mm kept between channels, channel 7 would have to reach 283.5 + 10 = 293.5 > 292.5:
     // the target is unreachable, and the reason names channel 7.
     let err = push_row(&deck, &state, &send(283.5, 1.0)).unwrap_err();
+    let err = err.refusal().unwrap().clone();
     let Refusal::RangeEnd {
         body,
         needed,
@@ -335,6 +337,15 @@ fn channel_push_on_a_shared_beam() {
         panic!("{err:?}")
     };
     assert_eq!(*body, ch[6]);
+    // Invalid input is an error, not a refusal.
+    let bad = RowMove {
+        body: BodyId(99),
+        ..send(280.0, 0.0)
+    };
+    assert!(push_row(&deck, &state, &bad)
+        .unwrap_err()
+        .refusal()
+        .is_none());
     close(*needed, 293.5);
     close(*limit, 292.5);
     assert_eq!(
@@ -344,7 +355,7 @@ fn channel_push_on_a_shared_beam() {
     // Past its own range end.
     assert!(matches!(
         push_row(&deck, &state, &send(300.0, 0.0)),
-        Err(Refusal::RangeEnd { body, .. }) if body == ch[7]
+        Err(PushError::Refused(Refusal::RangeEnd { body, .. })) if body == ch[7]
     ));
 }
 
