@@ -20,6 +20,13 @@
 //!    λ and accelerations by λ²: afterwards every ratio is at most 1. The final check is analytic,
 //!    never sampled, and [`AxisMotion::limit_ratio`] exposes it.
 //!
+//! The driven curve is the time spline through the knots, not the [`SmoothedRoute`] itself: it
+//! passes every knot exactly and follows the smoothed shape between them (for sinus edges it
+//! approximates the sine blends, which a cubic-only controller cannot run); on the test routes it
+//! stays within 0.6 mm of the smoothed route for legs of 100 mm and more. Collision re-checks
+//! therefore belong on the [`AxisMotion`] ([`MotionSegment::bounding_box`] is exact); a segment's
+//! `piece` names the route piece, whose `corners` are what to make sharp.
+//!
 //! How far from time-optimal: [`duration_lower_bound`] is a bound no motion through the same knots
 //! can beat — per chunk, each axis must cover its total travel from rest to rest (a trapezoidal
 //! profile is the fastest way), and each knot-to-knot step takes at least `|Δx_a| / v_max_a`. The

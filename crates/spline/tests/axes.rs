@@ -233,3 +233,39 @@ fn extreme_input_is_an_error() {
     }
     assert!(apply_to_axes(&smoothed, &TimeScalingConfig::new(gantry_axes())).is_err());
 }
+
+/// The driven motion follows the smoothed route: every densely sampled motion position is close
+/// to the route (measured against a dense sampling of the route).
+#[test]
+fn motion_follows_the_smoothed_route() {
+    let config = TimeScalingConfig::new(gantry_axes());
+    for waypoints in sample_routes() {
+        for smoother in [&NaturalSpline as &dyn Smoother, &SinusEdges::default()] {
+            let smoothed = smoother.smooth(&waypoints).unwrap();
+            let motion = apply_to_axes(&smoothed, &config).unwrap();
+            let route_samples: Vec<[f64; 3]> = (0..=5_000)
+                .map(|j| smoothed.position(smoothed.length() * j as f64 / 5_000.0))
+                .collect();
+            let shortest_leg = waypoints
+                .windows(2)
+                .map(|w| w[0].distance(w[1]))
+                .fold(f64::INFINITY, f64::min);
+            let mut worst: f64 = 0.0;
+            for j in 0..=500 {
+                let p = motion.position(motion.duration() * j as f64 / 500.0);
+                let nearest = route_samples
+                    .iter()
+                    .map(|q| {
+                        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
+                            .sqrt()
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(nearest);
+            }
+            assert!(
+                worst < 0.01 * shortest_leg,
+                "motion strays {worst} from the route"
+            );
+        }
+    }
+}

@@ -417,3 +417,65 @@ fn bad_routes_are_rejected() {
         })
     ));
 }
+
+/// The blind-smoothing loop of thesis §2.4.7 as a caller runs it: test each piece against an
+/// obstacle (exact box first, then dense samples), make the corners of colliding pieces sharp, and
+/// smooth again until the route is clear.
+#[test]
+fn collision_fallback_corner_by_corner() {
+    // An L-shaped route; a wall just right of the second leg (x = 100) that the polyline clears
+    // but the spline's overshoot past x = 100 would hit.
+    let waypoints = route(&[
+        [0., 0., 0.],
+        [100., 0., 0.],
+        [100., 100., 0.],
+        [0., 200., 0.],
+    ]);
+    let wall = ([101.0, -50.0, -10.0], [200.0, 150.0, 10.0]);
+    let hits = |smoothed: &SmoothedRoute| -> Vec<usize> {
+        (0..smoothed.pieces.len())
+            .filter(|&i| {
+                let piece = &smoothed.pieces[i];
+                let (low, high) = piece.bounding_box();
+                let boxes_meet = (0..3).all(|a| low[a] <= wall.1[a] && high[a] >= wall.0[a]);
+                boxes_meet
+                    && (0..=1000).any(|j| {
+                        let p = piece.position(piece.length() * j as f64 / 1000.0);
+                        (0..3).all(|a| p[a] >= wall.0[a] && p[a] <= wall.1[a])
+                    })
+            })
+            .collect()
+    };
+    let mut sharp: Vec<usize> = Vec::new();
+    let mut smoothed = NaturalSpline.smooth(&waypoints).unwrap();
+    let first_hits = hits(&smoothed);
+    assert!(
+        !first_hits.is_empty(),
+        "the plain spline overshoots into the wall"
+    );
+    for _ in 0..waypoints.len() {
+        let colliding = hits(&smoothed);
+        if colliding.is_empty() {
+            break;
+        }
+        for i in colliding {
+            sharp.extend(smoothed.pieces[i].corners.iter().copied());
+        }
+        sharp.sort_unstable();
+        sharp.dedup();
+        smoothed = SharpAt {
+            inner: NaturalSpline,
+            corners: sharp.clone(),
+        }
+        .smooth(&waypoints)
+        .unwrap();
+    }
+    assert!(
+        hits(&smoothed).is_empty(),
+        "clear after making corners {sharp:?} sharp"
+    );
+    assert!(
+        sharp.len() < waypoints.len() - 2 || sharp == vec![1, 2],
+        "{sharp:?}"
+    );
+}
