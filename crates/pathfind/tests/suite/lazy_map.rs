@@ -549,3 +549,156 @@ fn lazy_map_later_arrival_at_same_place_is_dominated() {
         }
     }
 }
+
+/// A time-dependent oracle drawn from a seed: on `positions` abstract places, whether the straight
+/// move is free, which evading points exist and what they cost change every `period` time units,
+/// until `calm` from which every straight move is free. Waits until the next change and until
+/// `calm` are always offered. Dominance is off (`free_window` is `None`), so the search must be
+/// exact on any such oracle.
+struct Shifting {
+    seed: u64,
+    positions: u8,
+    period: Nanos,
+    calm: Nanos,
+}
+
+impl Shifting {
+    fn roll(&self, a: u64, b: u64, c: u64) -> u64 {
+        let mut z = self.seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (b << 20) ^ (c << 40);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+impl MapOracle<u8> for Shifting {
+    type Blocker = String;
+
+    fn straight(&self, from: &Waypoint<u8>, goal: &u8) -> Straight<String> {
+        let phase = from.time / self.period;
+        let p = u64::from(from.position);
+        if from.time >= self.calm || self.roll(p, phase, 1) % 6 == 0 {
+            Straight::Free {
+                travel: 5 + self.roll(p, u64::from(*goal), 2) % 36,
+            }
+        } else {
+            Straight::Blocked(Blocked {
+                collision_at: from.time,
+                blocker: format!("obstacle {} in phase {phase}", self.roll(p, phase, 3) % 4),
+            })
+        }
+    }
+
+    fn detours(&self, at: &Waypoint<u8>, _: &Blocked<String>) -> Vec<Detour<u8>> {
+        let phase = at.time / self.period;
+        let p = u64::from(at.position);
+        let mut out = vec![Detour::Wait {
+            duration: self.period - at.time % self.period,
+        }];
+        if at.time < self.calm {
+            out.push(Detour::Wait {
+                duration: self.calm - at.time,
+            });
+        }
+        for q in 0..self.positions {
+            let r = self.roll(p * 31 + u64::from(q), phase, 4);
+            if q != at.position && r % 2 == 0 {
+                out.push(Detour::Move {
+                    to: q,
+                    travel: 1 + (r >> 8) % 10,
+                });
+            }
+        }
+        out
+    }
+
+    fn lower_bound(&self, from: &u8, goal: &u8) -> Nanos {
+        // Every move and wait takes at least 1.
+        Nanos::from(from != goal)
+    }
+
+    fn free_window(&self, _: &Waypoint<u8>) -> Option<u64> {
+        None
+    }
+}
+
+/// The reference: every state reachable before `horizon`, expanded by the rules of §2.2.1 written
+/// out again here (straight move if free, else the detours), as an explicit petgraph graph, and
+/// petgraph's Dijkstra to the cheapest arrival at the goal.
+fn exhaustive(oracle: &Shifting, start: Waypoint<u8>, goal: u8, horizon: Nanos) -> Option<Nanos> {
+    use petgraph::graph::{DiGraph, NodeIndex};
+    use std::collections::HashMap;
+    let mut graph = DiGraph::<(u8, Nanos), Nanos>::new();
+    let mut index: HashMap<(u8, Nanos, bool), NodeIndex> = HashMap::new();
+    let root = graph.add_node((start.position, start.time));
+    index.insert((start.position, start.time, false), root);
+    let mut todo = vec![(start, root)];
+    while let Some((here, at)) = todo.pop() {
+        if here.position == goal {
+            continue;
+        }
+        let steps: Vec<(u8, Nanos, bool)> = match oracle.straight(&here, &goal) {
+            Straight::Free { travel } => vec![(goal, travel, false)],
+            Straight::Blocked(b) => oracle
+                .detours(&here, &b)
+                .into_iter()
+                .map(|d| match d {
+                    Detour::Move { to, travel } => (to, travel, false),
+                    Detour::Wait { duration } => (here.position, duration, true),
+                })
+                .collect(),
+        };
+        for (to, cost, wait) in steps {
+            let time = here.time + cost;
+            if time > horizon {
+                continue;
+            }
+            let next = *index.entry((to, time, wait)).or_insert_with(|| {
+                let n = graph.add_node((to, time));
+                todo.push((Waypoint { position: to, time }, n));
+                n
+            });
+            graph.add_edge(at, next, cost);
+        }
+    }
+    let dist = petgraph::algo::dijkstra(&graph, root, None, |e| *e.weight());
+    dist.iter()
+        .filter(|(n, _)| graph[**n].0 == goal)
+        .map(|(_, d)| *d)
+        .min()
+}
+
+#[test]
+fn lazy_map_random_time_dependent_oracles_match_exhaustive_search() {
+    for seed in 0..48u64 {
+        let oracle = Shifting {
+            seed,
+            positions: 8,
+            period: 7,
+            calm: 120,
+        };
+        let start = Waypoint {
+            position: 0,
+            time: seed % 5,
+        };
+        let goal = 7;
+        // Waiting until `calm` and moving straight ends by calm + 40: nothing later can be part
+        // of a cheapest route.
+        let horizon = oracle.calm + 40;
+        let expected = exhaustive(&oracle, start, goal, horizon).expect("calm makes it reachable");
+        for s in Strategy::ALL {
+            let config = PlanConfig {
+                strategy: s,
+                budget: Budget {
+                    max_expansions: 500_000,
+                    max_time: None,
+                },
+            };
+            let route = plan(&oracle, start, goal, &config)
+                .unwrap_or_else(|e| panic!("{s:?}, seed {seed}: {e}"));
+            assert_eq!(route.travel, expected, "{s:?}, seed {seed}");
+            let last = route.stops.last().expect("a stop");
+            assert_eq!(last.waypoint.time, start.time + expected);
+        }
+    }
+}
