@@ -173,6 +173,14 @@ fn in_subtree(scene: &Scene, b: BodyId, root: BodyId) -> bool {
     scene.chain(b).any(|c| c == root)
 }
 
+/// A body with its volume and absolute origin at the collision moment.
+#[derive(Clone, Copy)]
+struct Placed {
+    body: BodyId,
+    volume: Aabb,
+    origin: [f64; 3],
+}
+
 struct Ctx<'a, 'd> {
     deck: &'a Deck<'d>,
     request: &'a Request,
@@ -335,6 +343,79 @@ impl Ctx<'_, '_> {
         out
     }
 
+    /// Function resolution for `body` (volume and origin at the moment) on one axis: reach from its
+    /// owners' ranges, surroundings without the bodies that move along (the owners' subtrees), the
+    /// row members that get pushed instead, and whatever `skip` rejects.
+    fn axis_evasion(
+        &self,
+        who: Placed,
+        owners: &[Owner],
+        axis: Axis,
+        obstacle: &Aabb,
+        skip: impl Fn(BodyId) -> bool,
+    ) -> AxisEvasion {
+        let Placed {
+            body,
+            volume,
+            origin,
+        } = who;
+        let scene = self.scene();
+        let a = axis.index();
+        let mut reach = [[0.0; 2]; 3];
+        reach[a] = [
+            origin[a] - owners.iter().map(|o| o.room[0]).sum::<f64>(),
+            origin[a] + owners.iter().map(|o| o.room[1]).sum::<f64>(),
+        ];
+        let members = self.row_members(owners, axis);
+        let surroundings = self.surroundings(body, |b| {
+            skip(b)
+                || owners.iter().any(|o| in_subtree(scene, b, o.body))
+                || members.iter().any(|m| in_subtree(scene, b, *m))
+        });
+        let probe = Probe {
+            volume,
+            origin,
+            reach,
+            axes: AxisSet::EMPTY.with(axis),
+            margin: self.config.margin,
+        };
+        evade_axis(&probe, axis, obstacle, &surroundings)
+    }
+
+    /// The moves that bring `body` (at `origin`) to the evading point on side `dir`, split between
+    /// its owners, with the pushes they cause, and their cost. `None` when it already clears that
+    /// side (at first contact the body touches the obstacle: staying put is no evasion).
+    fn side_moves(
+        &self,
+        body: BodyId,
+        ev: &AxisEvasion,
+        owners: &[Owner],
+        dir: Direction,
+        origin: [f64; 3],
+    ) -> Result<Option<(f64, Vec<AxisMove>, f64)>, Refusal> {
+        let side = match dir {
+            Direction::Negative => ev.below,
+            Direction::Positive => ev.above,
+        };
+        let distance = dir.sign() * (side.point - origin[ev.axis.index()]);
+        if distance <= ZERO_DISTANCE {
+            return Ok(None);
+        }
+        if !side.reachable {
+            return Err(Refusal::RangeEnd {
+                body,
+                name: self.deck.name(body),
+                axis: ev.axis,
+                needed: side.point,
+                limit: ev.reach[side_index(dir)],
+            });
+        }
+        let mut moves = Vec::new();
+        self.owner_moves(owners, ev.axis, dir, distance, &mut moves)?;
+        let cost = self.push_and_cost(ev.axis, &mut moves)?;
+        Ok(Some((side.point, moves, cost)))
+    }
+
     fn evade(&self, out: &mut Resolution, volume: &Aabb, origin: [f64; 3], obstacle: &Aabb) {
         let scene = self.scene();
         let body = self.moment.body;
@@ -347,25 +428,12 @@ impl Ctx<'_, '_> {
             if owners.is_empty() {
                 continue;
             }
-            let a = axis.index();
-            let mut reach = [[0.0; 2]; 3];
-            reach[a] = [
-                origin[a] - owners.iter().map(|o| o.room[0]).sum::<f64>(),
-                origin[a] + owners.iter().map(|o| o.room[1]).sum::<f64>(),
-            ];
-            let members = self.row_members(&owners, axis);
-            let surroundings = self.surroundings(body, |b| {
-                owners.iter().any(|o| in_subtree(scene, b, o.body))
-                    || members.iter().any(|m| in_subtree(scene, b, *m))
-            });
-            let probe = Probe {
+            let who = Placed {
+                body,
                 volume: *volume,
                 origin,
-                reach,
-                axes: AxisSet::EMPTY.with(axis),
-                margin: self.config.margin,
             };
-            let ev = evade_axis(&probe, axis, obstacle, &surroundings);
+            let ev = self.axis_evasion(who, &owners, axis, obstacle, |_| false);
             let row = match self.moment.obstacle {
                 Obstacle::Body(ob) => self.row_blocker(&owners, axis, ob),
                 Obstacle::Object(_) => None,
@@ -383,54 +451,23 @@ impl Ctx<'_, '_> {
                         continue;
                     }
                 }
-                match self.evading_candidate(&ev, &owners, dir, origin) {
-                    Ok(Some(c)) => out.candidates.push(c),
+                match self.side_moves(body, &ev, &owners, dir, origin) {
+                    Ok(Some((point, moves, cost))) => {
+                        let mut waypoint = origin;
+                        waypoint[axis.index()] = point;
+                        out.candidates.push(Candidate::Evade {
+                            axis,
+                            direction: dir,
+                            waypoint,
+                            moves,
+                            cost,
+                        });
+                    }
                     Ok(None) => {}
                     Err(r) => out.refusals.push(r),
                 }
             }
         }
-    }
-
-    fn evading_candidate(
-        &self,
-        ev: &AxisEvasion,
-        owners: &[Owner],
-        dir: Direction,
-        origin: [f64; 3],
-    ) -> Result<Option<Candidate>, Refusal> {
-        let side = match dir {
-            Direction::Negative => ev.below,
-            Direction::Positive => ev.above,
-        };
-        let a = ev.axis.index();
-        let distance = dir.sign() * (side.point - origin[a]);
-        if distance <= ZERO_DISTANCE {
-            // Already clear on this side (at first contact the body touches the obstacle): staying
-            // put is no evasion.
-            return Ok(None);
-        }
-        if !side.reachable {
-            return Err(Refusal::RangeEnd {
-                body: self.moment.body,
-                name: self.deck.name(self.moment.body),
-                axis: ev.axis,
-                needed: side.point,
-                limit: ev.reach[side_index(dir)],
-            });
-        }
-        let mut moves = Vec::new();
-        self.owner_moves(owners, ev.axis, dir, distance, &mut moves)?;
-        let cost = self.push_and_cost(ev.axis, &mut moves)?;
-        let mut waypoint = origin;
-        waypoint[a] = side.point;
-        Ok(Some(Candidate::Evade {
-            axis: ev.axis,
-            direction: dir,
-            waypoint,
-            moves,
-            cost,
-        }))
     }
 
     fn wait(&self, out: &mut Resolution) {
@@ -491,61 +528,22 @@ impl Ctx<'_, '_> {
             if owners.is_empty() {
                 continue;
             }
-            let a = axis.index();
-            let mut reach = [[0.0; 2]; 3];
-            reach[a] = [
-                b_origin[a] - owners.iter().map(|o| o.room[0]).sum::<f64>(),
-                b_origin[a] + owners.iter().map(|o| o.room[1]).sum::<f64>(),
-            ];
-            let members = self.row_members(&owners, axis);
-            let surroundings: Vec<Aabb> = self
-                .surroundings(blocker, |b| {
-                    scene.related(b, body)
-                        || owners.iter().any(|o| in_subtree(scene, b, o.body))
-                        || members.iter().any(|m| in_subtree(scene, b, *m))
-                })
-                .into_iter()
-                .collect();
-            let probe = Probe {
+            let who = Placed {
+                body: blocker,
                 volume: *blocker_volume,
                 origin: b_origin,
-                reach,
-                axes: AxisSet::EMPTY.with(axis),
-                margin: self.config.margin,
             };
-            let ev = evade_axis(&probe, axis, &clear, &surroundings);
+            let ev = self.axis_evasion(who, &owners, axis, &clear, |b| scene.related(b, body));
             for dir in Direction::BOTH {
-                let side = match dir {
-                    Direction::Negative => ev.below,
-                    Direction::Positive => ev.above,
-                };
-                let distance = dir.sign() * (side.point - b_origin[a]);
-                if distance <= ZERO_DISTANCE {
-                    // Already clear of the swept box on this axis: nothing to move.
-                    continue;
-                }
-                if !side.reachable {
-                    out.refusals.push(Refusal::RangeEnd {
-                        body: blocker,
-                        name: self.deck.name(blocker),
-                        axis,
-                        needed: side.point,
-                        limit: ev.reach[side_index(dir)],
-                    });
-                    continue;
-                }
-                let mut moves = Vec::new();
-                let result = self
-                    .owner_moves(&owners, axis, dir, distance, &mut moves)
-                    .and_then(|_| self.push_and_cost(axis, &mut moves));
-                match result {
-                    Ok(cost) => out.candidates.push(Candidate::MoveBlocker {
+                match self.side_moves(blocker, &ev, &owners, dir, b_origin) {
+                    Ok(Some((_, moves, cost))) => out.candidates.push(Candidate::MoveBlocker {
                         blocker,
                         axis,
                         direction: dir,
                         moves,
                         cost,
                     }),
+                    Ok(None) => {}
                     Err(r) => out.refusals.push(r),
                 }
             }
