@@ -19,8 +19,12 @@ fn prints_thesis_notation() {
 #[test]
 fn json_keeps_full_precision() {
     let text = cmd_spline::run("1,5 2,3 3,3 4,6 5,9 6,6", true).unwrap();
-    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let value: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
     assert_eq!(value["segments"].as_array().map(Vec::len), Some(5));
+    assert!(
+        text.starts_with(r#"{"segments":[{"x0":1.0,"x1":2.0,"a":5.0,"b":"#),
+        "{text}"
+    );
     // serde_json's default parser may be off by one ulp, so read the numbers back with Rust's exact
     // `f64::from_str` from the raw text: `"key":number` pairs in order.
     let mut pairs = Vec::new();
