@@ -577,7 +577,7 @@ impl MapOracle<u8> for Shifting {
     fn straight(&self, from: &Waypoint<u8>, goal: &u8) -> Straight<String> {
         let phase = from.time / self.period;
         let p = u64::from(from.position);
-        if from.time >= self.calm || self.roll(p, phase, 1) % 6 == 0 {
+        if from.time >= self.calm || self.roll(p, phase, 1).is_multiple_of(6) {
             Straight::Free {
                 travel: 5 + self.roll(p, u64::from(*goal), 2) % 36,
             }
@@ -602,7 +602,7 @@ impl MapOracle<u8> for Shifting {
         }
         for q in 0..self.positions {
             let r = self.roll(p * 31 + u64::from(q), phase, 4);
-            if q != at.position && r % 2 == 0 {
+            if q != at.position && r.is_multiple_of(2) {
                 out.push(Detour::Move {
                     to: q,
                     travel: 1 + (r >> 8) % 10,
