@@ -93,7 +93,10 @@ pub enum Candidate {
         /// Time to get there (s): the slowest of the moves, which run together.
         cost: f64,
     },
-    /// The moving body waits until the blocker has passed (Change Speed, §2.4; a wait node).
+    /// The moving body waits until the blocker has passed (Change Speed, §2.4; a wait node). The
+    /// duration is the overlap interval detection reported (separation − contact): a first guess
+    /// that the path finder verifies — if the delayed move still meets the blocker, detection reports
+    /// the next moment and resolution offers the next wait.
     Wait {
         /// How long (s).
         duration: f64,
