@@ -12,7 +12,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_main, BenchmarkId, Criterion};
 use gantry_pathfind::{
     AStar, Budget, Dijkstra, FringeSearch, Graph, IdaStar, NodeId, RandomGraph, Traversal,
 };
@@ -153,5 +153,10 @@ fn ida_star(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, lmt_p_t10, ida_star);
-criterion_main!(benches);
+/// criterion's macro generates a public function without docs; inside a private module it needs
+/// none.
+mod group {
+    use super::{ida_star, lmt_p_t10};
+    criterion::criterion_group!(benches, lmt_p_t10, ida_star);
+}
+criterion_main!(group::benches);
