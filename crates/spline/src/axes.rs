@@ -313,12 +313,7 @@ pub fn apply_to_axes(
     let knots = time_knots(route, config.knots_per_piece);
     let mut segments = Vec::with_capacity(knots.len());
     let mut uniformly_stretched_chunks = 0;
-    let mut start = 0;
-    for end in 1..knots.len() {
-        if !knots[end].stop && end + 1 < knots.len() {
-            continue;
-        }
-        let chunk = &knots[start..=end];
+    for chunk in chunks(&knots) {
         let (chunk_segments, uniform) = scale_chunk(chunk, config)?;
         let offset = segments.last().map_or(0.0, |s: &MotionSegment| s.t1);
         uniformly_stretched_chunks += usize::from(uniform);
@@ -327,7 +322,6 @@ pub fn apply_to_axes(
             s.t1 += offset;
             s
         }));
-        start = end;
     }
     Ok(AxisMotion {
         segments,
@@ -470,6 +464,7 @@ fn initial_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
             })
         })
         .collect();
+    let floor = normalised_times(chunk, axes);
     let n = steps.len();
     let mut speed = vec![0.0; n + 1];
     for j in 1..n {
@@ -499,10 +494,7 @@ fn initial_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
             let ramps = (2.0 * peak - v0 - v1) / accel;
             let cruise =
                 (d - (2.0 * peak * peak - v0 * v0 - v1 * v1) / (2.0 * accel)).max(0.0) / peak;
-            let normalised = (0..3)
-                .map(|a| (chunk[k + 1].position[a] - chunk[k].position[a]).abs() / axes[a].v_max)
-                .fold(0.0, f64::max);
-            (ramps + cruise).max(normalised)
+            (ramps + cruise).max(floor[k])
         })
         .collect()
 }
@@ -555,19 +547,11 @@ pub fn trapezoid_time(distance: f64, v_max: f64, a_max: f64) -> f64 {
 /// see the module documentation.
 pub fn duration_lower_bound(knots: &[TimeKnot], axes: &[AxisKinematics; 3]) -> f64 {
     let mut total = 0.0;
-    let mut start = 0;
-    for end in 1..knots.len() {
-        if !knots[end].stop && end + 1 < knots.len() {
-            continue;
-        }
-        let chunk = &knots[start..=end];
-        let mut steps = 0.0;
+    for chunk in chunks(knots) {
+        let steps: f64 = normalised_times(chunk, axes).iter().sum();
         let mut travel = [0.0; 3];
         for w in chunk.windows(2) {
             let d = sub(w[1].position, w[0].position);
-            steps += (0..3)
-                .map(|a| d[a].abs() / axes[a].v_max)
-                .fold(0.0, f64::max);
             for a in 0..3 {
                 travel[a] += d[a].abs();
             }
@@ -576,9 +560,22 @@ pub fn duration_lower_bound(knots: &[TimeKnot], axes: &[AxisKinematics; 3]) -> f
             .map(|a| trapezoid_time(travel[a], axes[a].v_max, axes[a].a_max))
             .fold(0.0, f64::max);
         total += steps.max(axis_bound);
-        start = end;
     }
     total
+}
+
+/// The rest-to-rest chunks of a knot chain: from one stop to the next (sharing the stop knot).
+fn chunks(knots: &[TimeKnot]) -> impl Iterator<Item = &[TimeKnot]> {
+    let mut start = 0;
+    (1..knots.len()).filter_map(move |end| {
+        if knots[end].stop || end + 1 == knots.len() {
+            let chunk = &knots[start..=end];
+            start = end;
+            Some(chunk)
+        } else {
+            None
+        }
+    })
 }
 
 /// Time to drive `waypoints` corner to corner on straight legs, stopping at every corner, with the

@@ -406,6 +406,32 @@ fn dense_reference_with(points: &[(f64, f64)], slopes: Option<(f64, f64)>) -> Ve
         .collect()
 }
 
+/// Whether every b, c, d agrees with the reference to 1e-9 relative to the largest coefficient of
+/// the same kind (so a coefficient that is zero in exact arithmetic is compared at the scale of its
+/// neighbours); prints the first disagreement.
+fn agrees_with(spline: &CubicSpline, reference: &[(f64, f64, f64)]) -> bool {
+    let scale = |f: fn(&(f64, f64, f64)) -> f64| {
+        reference
+            .iter()
+            .map(f)
+            .fold(1e-300, |m: f64, v| m.max(v.abs()))
+    };
+    let (sb, sc, sd) = (scale(|r| r.0), scale(|r| r.1), scale(|r| r.2));
+    spline.segments().len() == reference.len()
+        && spline.segments().iter().zip(reference).all(|(s, r)| {
+            let ok = (s.b - r.0).abs() <= 1e-9 * sb
+                && (s.c - r.1).abs() <= 1e-9 * sc
+                && (s.d - r.2).abs() <= 1e-9 * sd;
+            if !ok {
+                eprintln!(
+                    "(b, c, d) = ({}, {}, {}) but the dense solve gives {r:?}",
+                    s.b, s.c, s.d
+                );
+            }
+            ok
+        })
+}
+
 fn sorted_points() -> impl Strategy<Value = Vec<(f64, f64)>> {
     prop::collection::vec((0.05f64..10.0, -1.0e3f64..1.0e3), 2..40).prop_map(|raw| {
         let mut x = -50.0;
@@ -424,29 +450,13 @@ proptest! {
     #[test]
     fn coefficients_agree_with_a_dense_faer_solve(points in sorted_points()) {
         let spline = CubicSpline::natural(&points).unwrap();
-        let reference = dense_reference(&points);
-        // Relative to the largest coefficient of the same kind, so a coefficient that is zero in
-        // exact arithmetic is compared at the scale of its neighbours.
-        let scale = |f: fn(&(f64, f64, f64)) -> f64| reference.iter().map(f).fold(1e-300, |m: f64, v| m.max(v.abs()));
-        let (sb, sc, sd) = (scale(|r| r.0), scale(|r| r.1), scale(|r| r.2));
-        for (s, r) in spline.segments().iter().zip(&reference) {
-            prop_assert!((s.b - r.0).abs() <= 1e-9 * sb, "b {} vs {}", s.b, r.0);
-            prop_assert!((s.c - r.1).abs() <= 1e-9 * sc, "c {} vs {}", s.c, r.1);
-            prop_assert!((s.d - r.2).abs() <= 1e-9 * sd, "d {} vs {}", s.d, r.2);
-        }
+        prop_assert!(agrees_with(&spline, &dense_reference(&points)));
     }
 
     #[test]
     fn clamped_coefficients_agree_with_a_dense_faer_solve(points in sorted_points(), s0 in -50.0f64..50.0, s1 in -50.0f64..50.0) {
         let spline = CubicSpline::clamped(&points, s0, s1).unwrap();
-        let reference = dense_reference_with(&points, Some((s0, s1)));
-        let scale = |f: fn(&(f64, f64, f64)) -> f64| reference.iter().map(f).fold(1e-300, |m: f64, v| m.max(v.abs()));
-        let (sb, sc, sd) = (scale(|r| r.0), scale(|r| r.1), scale(|r| r.2));
-        for (s, r) in spline.segments().iter().zip(&reference) {
-            prop_assert!((s.b - r.0).abs() <= 1e-9 * sb, "b {} vs {}", s.b, r.0);
-            prop_assert!((s.c - r.1).abs() <= 1e-9 * sc, "c {} vs {}", s.c, r.1);
-            prop_assert!((s.d - r.2).abs() <= 1e-9 * sd, "d {} vs {}", s.d, r.2);
-        }
+        prop_assert!(agrees_with(&spline, &dense_reference_with(&points, Some((s0, s1)))));
     }
 
     #[test]
