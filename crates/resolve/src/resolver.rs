@@ -579,7 +579,22 @@ impl Ctx<'_, '_> {
             if theirs.is_empty() {
                 continue;
             }
+            // On a shared row (rail, beam) they can only correct away from each other.
+            let all_mine = owners_of(scene, self.state(), body, axis, None);
+            let row = self.row_blocker(&all_mine, axis, blocker);
             for dir in Direction::BOTH {
+                if let Some((o, r, toward)) = row {
+                    if toward == dir {
+                        out.refusals.push(Refusal::RowOrder {
+                            body: o,
+                            name: self.deck.name(o),
+                            neighbour: r,
+                            neighbour_name: self.deck.name(r),
+                            axis,
+                        });
+                        continue;
+                    }
+                }
                 let distance = match dir {
                     Direction::Positive => blocker_volume.max[a] - volume.min[a],
                     Direction::Negative => volume.max[a] - blocker_volume.min[a],

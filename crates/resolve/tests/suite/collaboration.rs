@@ -641,3 +641,58 @@ fn a_carried_blocker_moves_only_if_its_carrier_may() {
         Refusal::RangeEnd { body, axis: Axis::Z, .. } if *body == gripper
     )));
 }
+
+#[test]
+fn arms_on_one_rail_correct_only_away_from_each_other() {
+    // LiHa at 500 and RoMa at 600, both moving with priority 0: volumes overlap by
+    // 500 + 74.1 − (600 − 74.1) = 48.2 mm. They may only part (LiHa west, RoMa east), 24.1 mm each
+    // with equal x kinematics: 2·√(24.1/1600) s; passing each other is refused.
+    let e = evo();
+    let mut status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    status[e.liha.index()] = BodyStatus::moving(Priority(0));
+    status[e.roma.index()] = BodyStatus::moving(Priority(0));
+    let moment = CollisionMoment {
+        body: e.liha,
+        obstacle: Obstacle::Body(e.roma),
+        contact: 0.0,
+        separation: Some(5.0),
+        state: arms_at(&e, 500.0, 600.0, 1200.0),
+        volumes: None,
+    };
+    let found = resolve(
+        &e.scene,
+        &Rows::derive(&e.scene),
+        &status,
+        Request::default(),
+        &moment,
+    );
+    let parts: Vec<&Candidate> = found
+        .candidates
+        .iter()
+        .filter(|c| matches!(c, Candidate::Collaborate { .. }))
+        .collect();
+    assert_eq!(parts.len(), 1, "{found:?}");
+    let Candidate::Collaborate {
+        axis,
+        direction,
+        moves,
+        cost,
+        ..
+    } = parts[0]
+    else {
+        unreachable!()
+    };
+    assert_eq!((*axis, *direction), (Axis::X, Direction::Negative));
+    close(moves[0].to, 500.0 - 24.1);
+    close(moves[1].to, 600.0 + 24.1);
+    close(*cost, 2.0 * (24.1f64 / 1600.0).sqrt());
+    // LiHa's own evading point east of RoMa is refused as well (same row): two RowOrder refusals.
+    assert_eq!(
+        found
+            .refusals
+            .iter()
+            .filter(|r| matches!(r, Refusal::RowOrder { .. }))
+            .count(),
+        2
+    );
+}
