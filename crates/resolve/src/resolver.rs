@@ -218,7 +218,7 @@ impl Ctx<'_, '_> {
         out
     }
 
-    /// Splits `distance` between `owners` moving `dir`, appends their moves and the pushes they cause.
+    /// Splits `distance` between `owners` moving `dir` and appends their moves.
     fn owner_moves(
         &self,
         owners: &[Owner],
@@ -226,7 +226,7 @@ impl Ctx<'_, '_> {
         dir: Direction,
         distance: f64,
         moves: &mut Vec<AxisMove>,
-    ) -> Result<f64, Refusal> {
+    ) -> Result<(), Refusal> {
         let caps: Vec<Capability> = owners
             .iter()
             .map(|o| Capability {
@@ -241,7 +241,6 @@ impl Ctx<'_, '_> {
                 distance,
                 capacity: caps.iter().map(|c| c.capacity).sum(),
             })?;
-        let mut moved = 0.0;
         for (o, share) in owners.iter().zip(&split.shares) {
             if *share > 0.0 {
                 moves.push(AxisMove {
@@ -251,10 +250,9 @@ impl Ctx<'_, '_> {
                     to: o.own + dir.sign() * share,
                     duration: gantry_geometry::profile::minimum_duration(*share, o.kinematics),
                 });
-                moved += share;
             }
         }
-        Ok(dir.sign() * moved)
+        Ok(())
     }
 
     /// The blocker-side owners the request may move: a parent carrying the blocker has its own
