@@ -35,7 +35,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::route::{norm, quadratic_roots, sub};
-use crate::{CubicSpline, InterpolationSegment, SmoothedRoute, SplineError};
+use crate::{AccelerationTable, CubicSpline, InterpolationSegment, SmoothedRoute, SplineError};
 
 /// Limits of one axis, in internal length units per second (squared).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -267,6 +267,38 @@ impl AxisMotion {
     /// One axis' polynomials, e.g. for [`AxisPolynomial::to_interpolation_segment`].
     pub fn axis(&self, axis: usize) -> Vec<AxisPolynomial> {
         self.segments.iter().map(|s| s.axis(axis)).collect()
+    }
+
+    /// One axis' controller records (thesis "Interpolation Formula"), queued in order.
+    pub fn interpolation_segments(
+        &self,
+        axis: usize,
+        step_width: f64,
+    ) -> Vec<InterpolationSegment> {
+        self.segments
+            .iter()
+            .map(|s| s.axis(axis).to_interpolation_segment(step_width))
+            .collect()
+    }
+
+    /// One axis' compressed acceleration table (thesis Fig. 2.19) with ticks of `tick` seconds.
+    ///
+    /// # Errors
+    /// See [`AccelerationTable::from_velocity`].
+    pub fn acceleration_table(
+        &self,
+        axis: usize,
+        tick: f64,
+        tolerance: f64,
+    ) -> Result<AccelerationTable, SplineError> {
+        let polynomials = self.axis(axis);
+        let velocity = |t: f64| {
+            let index = polynomials
+                .partition_point(|p| p.t1 < t)
+                .min(polynomials.len().saturating_sub(1));
+            polynomials.get(index).map_or(0.0, |p| p.velocity(t))
+        };
+        AccelerationTable::from_velocity(velocity, self.duration(), tick, tolerance)
     }
 
     /// Position at time `t` (clamped to the motion).

@@ -51,6 +51,19 @@ impl CubicSegment {
     pub fn width(&self) -> f64 {
         self.x1 - self.x0
     }
+
+    /// The piece as a controller record (thesis "Interpolation Formula"): the same `b`, `c`, `d`,
+    /// the offset `a` dropped (segments are relative), `D_e = x1 − x0`, and `step_width` units of
+    /// x per second.
+    pub fn to_interpolation_segment(&self, step_width: f64) -> crate::InterpolationSegment {
+        crate::InterpolationSegment {
+            b: self.b,
+            c: self.c,
+            d: self.d,
+            domain_end: self.width(),
+            step_width,
+        }
+    }
 }
 
 /// End conditions of a cubic spline.

@@ -184,3 +184,36 @@ fn controller_inputs_are_validated() {
         Err(SplineError::InvalidConfig { field: "end", .. })
     ));
 }
+
+#[test]
+fn spline_pieces_and_motions_convert_to_controller_records() {
+    let spline =
+        gantry_spline::CubicSpline::natural(&[(1.0, 5.0), (2.0, 3.0), (3.0, 3.0), (4.0, 6.0)])
+            .unwrap();
+    for piece in spline.segments() {
+        let record = piece.to_interpolation_segment(10.0);
+        assert_eq!(record.duration(), piece.width() / 10.0);
+        let x = 0.4 * piece.width();
+        assert!((record.offset_at(x) - (piece.value(piece.x0 + x) - piece.a)).abs() < 1e-12);
+    }
+    let motion = motion();
+    let records = motion.interpolation_segments(1, 1000.0);
+    assert_eq!(records.len(), motion.segments.len());
+    let total: f64 = records.iter().map(InterpolationSegment::duration).sum();
+    assert!((total - motion.duration()).abs() < 1e-9);
+    let table = motion.acceleration_table(1, 0.01, 1e-9).unwrap();
+    assert!((table.end - motion.duration()).abs() < 1e-15);
+    let (v_end, x_end) = table.replay(motion.duration());
+    assert!(v_end.abs() < 1e-6, "ends at rest");
+    // Constant acceleration per tick integrates velocity with the trapezoid rule, whose error per
+    // tick is at most tick³/12 · max|jerk| (jerk = 6·c3 on each segment).
+    let axis = motion.axis(1);
+    let travel = axis.last().unwrap().position(motion.duration()) - axis[0].c[0];
+    let max_jerk = axis.iter().map(|p| 6.0 * p.c[3].abs()).fold(0.0, f64::max);
+    let ticks = (motion.duration() / 0.01).ceil();
+    let bound = ticks * 0.01f64.powi(3) / 12.0 * max_jerk;
+    assert!(
+        (x_end - travel).abs() <= bound + 1e-9,
+        "replayed {x_end} vs {travel}, bound {bound}"
+    );
+}
