@@ -130,6 +130,38 @@ pub fn assert_valid(report: &Value) {
     }
 }
 
+/// A body's absolute origin on `axis` (`"x"`, `"y"`, `"z"`) at time `t`, read from the report
+/// (`None` if the report is malformed or has no such body).
+pub fn position(report: &Value, id: &str, axis: &str, t: f64) -> Option<f64> {
+    let report = Report::parse(report).ok()?;
+    let a = AXES.iter().position(|x| *x == axis)?;
+    let b = report.bodies.iter().find(|b| b.id == id)?;
+    Some(position_at(&b.origin[a], t))
+}
+
+/// Exact `(min, max)` of a body's absolute origin on `axis` over `[t0, t1]`.
+pub fn track_extremes(
+    report: &Value,
+    id: &str,
+    axis: &str,
+    t0: f64,
+    t1: f64,
+) -> Option<(f64, f64)> {
+    let report = Report::parse(report).ok()?;
+    let a = AXES.iter().position(|x| *x == axis)?;
+    let b = report.bodies.iter().find(|b| b.id == id)?;
+    let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &b.origin[a] {
+        let (s0, s1) = (p.t0.max(t0), p.t1.min(t1));
+        if s1 < s0 {
+            continue;
+        }
+        let (lo, _, hi, _) = extremes(&rebase(&p.c, s0 - p.t0), s1 - s0);
+        range = (range.0.min(lo), range.1.max(hi));
+    }
+    (range.0 <= range.1).then_some(range)
+}
+
 // ---------------------------------------------------------------------------------------------------
 // Cubic pieces
 
@@ -867,7 +899,8 @@ impl Report {
                 });
             }
         }
-        let mut found: Vec<Option<(f64, f64)>> = (0..pairs.len()).map(|_| None).collect();
+        // Per pair: the first overlap (time) and the deepest one seen at the samples (depth, time).
+        let mut found: Vec<Option<(f64, f64, f64)>> = vec![None; pairs.len()];
 
         let tracks = self
             .bodies
@@ -889,20 +922,31 @@ impl Report {
                 }
             }
             for (n, pair) in pairs.iter().enumerate() {
-                if found[n].is_some() {
-                    continue;
-                }
                 let d: [[f64; 4]; 3] = std::array::from_fn(|a| match pair.other {
                     Other::Body(j) => sub(&local[pair.i][a], &local[j][a]),
                     Other::Object(_) => local[pair.i][a],
                 });
-                if let Some((tau, depth)) = first_overlap(&d, &pair.lo, &pair.hi, 0.0, u1 - u0) {
-                    found[n] = Some((u0 + tau, depth));
+                match &mut found[n] {
+                    Some((_, worst, at)) => {
+                        let depth = depth_at(&d, &pair.lo, &pair.hi, u1 - u0);
+                        if depth > *worst {
+                            (*worst, *at) = (depth, u1);
+                        }
+                    }
+                    None => {
+                        if let Some((tau, depth)) =
+                            first_overlap(&d, &pair.lo, &pair.hi, 0.0, u1 - u0)
+                        {
+                            found[n] = Some((u0 + tau, depth, u0 + tau));
+                        }
+                    }
                 }
             }
         }
         for (pair, hit) in pairs.iter().zip(found) {
-            let Some((t, depth)) = hit else { continue };
+            let Some((t, depth, worst_t)) = hit else {
+                continue;
+            };
             let bi = &self.bodies[pair.i];
             let (kind, other) = match pair.other {
                 Other::Body(j) => (Kind::BodyOverlap, self.bodies[j].id.clone()),
@@ -915,7 +959,10 @@ impl Report {
                 kind,
                 time: Some(t),
                 ids: vec![bi.id.clone(), other],
-                detail: format!("boxes (clearances included) overlap by {depth:.6} mm; first body's origin at [{}]", at.join(", ")),
+                detail: format!(
+                    "boxes (clearances included) start to overlap here, first body's origin at [{}]; deepest overlap {depth:.6e} mm at t={worst_t:.6}s",
+                    at.join(", ")
+                ),
             });
         }
     }
@@ -961,4 +1008,81 @@ fn first_overlap(
     }
     let mid = 0.5 * (s0 + s1);
     first_overlap(d, lo, hi, s0, mid).or_else(|| first_overlap(d, lo, hi, mid, s1))
+}
+
+#[cfg(test)]
+mod tests {
+    //! The checker's arithmetic against direct evaluation and brute-force sampling.
+
+    use proptest::prelude::*;
+
+    use super::*;
+
+    #[test]
+    fn rebase_is_the_same_polynomial() {
+        let c = [3.0, -2.0, 0.5, 1.25];
+        let d = 0.7;
+        let r = rebase(&c, d);
+        for tau in [0.0, 0.1, 0.33, 1.0] {
+            assert!((value(&r, tau) - value(&c, tau + d)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn extremes_of_a_cubic_with_interior_stationary_points() {
+        // p = τ³ − 1.5τ² on [0, 2]: p' = 3τ(τ − 1), minimum −0.5 at τ = 1, maximum 2 at τ = 2.
+        let (lo, tlo, hi, thi) = extremes(&[0.0, 0.0, -1.5, 1.0], 2.0);
+        assert_eq!((lo, tlo, hi, thi), (-0.5, 1.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn overlap_shorter_than_the_sample_step_is_found() {
+        // x crosses the 0.5 mm window (−0.25, 0.25) at 20 m/s: 25 µs of overlap inside a 1 ms interval
+        // whose ends are both 10 mm away; y and z overlap throughout.
+        let d = [[-10.0, 20_000.0, 0.0, 0.0], [0.0; 4], [0.0; 4]];
+        let (lo, hi) = ([-0.25, -10.0, -10.0], [0.25, 10.0, 10.0]);
+        let (tau, depth) = first_overlap(&d, &lo, &hi, 0.0, 1e-3).expect("the crossing is found");
+        let start = (10.0 - 0.25) / 20_000.0;
+        assert!(
+            (tau - start).abs() < 1e-8,
+            "found at {tau}, starts at {start}"
+        );
+        assert!(depth > LENGTH_TOL);
+        // 11 mm to the side on y it never overlaps.
+        let d = [d[0], [11.0, 0.0, 0.0, 0.0], [0.0; 4]];
+        assert_eq!(first_overlap(&d, &lo, &hi, 0.0, 1e-3), None);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Bisection with exact interval ranges agrees with brute-force sampling every 0.1 µs.
+        #[test]
+        fn first_overlap_agrees_with_dense_sampling(
+            c in proptest::array::uniform3(proptest::array::uniform4(-2000.0..2000.0f64)),
+            half in proptest::array::uniform3(0.1..5.0f64),
+        ) {
+            // Scale the coefficients so that D stays within a few mm over the 1 ms interval.
+            let d: [[f64; 4]; 3] = c.map(|c| [c[0] / 1000.0, c[1] / 100.0, c[2] * 10.0, c[3] * 1e4]);
+            let lo = half.map(|h| -h);
+            let found = first_overlap(&d, &lo, &half, 0.0, 1e-3);
+            let n = 10_000;
+            let dense = (0..=n)
+                .map(|k| k as f64 * 1e-3 / n as f64)
+                .find(|&tau| depth_at(&d, &lo, &half, tau) > 2.0 * LENGTH_TOL);
+            match (found, dense) {
+                (Some((tau, depth)), Some(t_dense)) => {
+                    prop_assert!(depth > LENGTH_TOL);
+                    prop_assert!(tau <= t_dense + 1e-9, "bisection {tau} later than sampling {t_dense}");
+                    prop_assert!(depth_at(&d, &lo, &half, tau) > LENGTH_TOL);
+                }
+                (None, Some(t_dense)) => prop_assert!(false, "missed the overlap at {t_dense}"),
+                (Some((tau, depth)), None) => {
+                    // Only a sliver the grid stepped over may be found by bisection alone.
+                    prop_assert!(depth_at(&d, &lo, &half, tau) > LENGTH_TOL, "{tau} {depth}");
+                }
+                (None, None) => {}
+            }
+        }
+    }
 }

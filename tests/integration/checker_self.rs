@@ -356,5 +356,5 @@ fn zero_makespan_report_is_checked() {
     body(&mut r, "b")["origin"]["x"] = hold(140.0, 0.0);
     let v = single(&r, Kind::BodyOverlap, &["a", "b"]);
     assert_eq!(v.time, Some(0.0));
-    assert!(v.detail.contains("50.000000"), "{v}");
+    assert!(v.detail.contains("deepest overlap 5.000000e1"), "{v}");
 }

@@ -2,6 +2,8 @@
 //!
 //! * `checker` — the independent trajectory-report checker (issue 7, Verification).
 //! * `checker_self` — hand-built reports proving the checker catches each kind of defect.
+//! * `scenarios` — the named scenarios, planned by the engine and judged by the checker.
 
 mod checker;
 mod checker_self;
+mod scenarios;

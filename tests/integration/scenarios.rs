@@ -1,0 +1,422 @@
+//! Named scenarios of issue 7: the engine plans, the independent checker judges the trajectory report.
+//!
+//! Each scenario also asserts the one geometric fact that makes it that scenario (the idle arm really was
+//! pushed far enough, the channel really rose above the rack, every pushed channel really cleared the
+//! one before it), computed here from the scene's numbers, not taken from the engine's output.
+//! Scenes are the default EVO 150 deck (`crates/geometry/scenes/evo150.toml`) or small TOML scenes
+//! written inline.
+
+use gantry_engine::{plan_script, Config, Engine, EngineError, Plan};
+use gantry_geometry::{default_scene, load_scene_str, Scene};
+use serde_json::Value;
+
+use crate::checker::{assert_valid, position, track_extremes};
+
+/// The plan's report as JSON, the way another program would read it.
+pub fn report_json(plan: &Plan) -> Value {
+    serde_json::to_value(plan.report()).expect("a report serialises to JSON")
+}
+
+fn scene(toml: &str) -> Scene {
+    load_scene_str(toml, "inline.toml").unwrap_or_else(|e| panic!("test scene is invalid: {e}"))
+}
+
+fn engine(scene: Scene) -> Engine {
+    Engine::new(scene, Config::default()).expect("engine for a valid scene")
+}
+
+/// Plans `request`, checks its report, commits it and returns the report.
+#[track_caller]
+fn plan_commit(engine: &Engine, request: &str) -> (Plan, Value) {
+    let plan = engine
+        .plan(request)
+        .unwrap_or_else(|e| panic!("`{request}` should be planned: {e}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    engine.commit(&plan).expect("commit of a fresh plan");
+    (plan, report)
+}
+
+fn end_position(report: &Value, id: &str, axis: &str) -> f64 {
+    let makespan = report["makespan"].as_f64().unwrap();
+    position(report, id, axis, makespan).unwrap_or_else(|| panic!("no body `{id}` in the report"))
+}
+
+#[track_caller]
+fn assert_unreachable(result: Result<Plan, EngineError>, blocker: &str) {
+    match result {
+        Ok(plan) => panic!(
+            "expected an unreachable-target error naming `{blocker}`, got a plan of {} s",
+            plan.makespan()
+        ),
+        Err(e) => {
+            let text = e.to_string();
+            assert!(
+                text.contains(blocker),
+                "the reason should name `{blocker}`: {text}"
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// An arm passing an idle arm on the same rail
+
+/// liha to x = 900 on the default deck: roma (x 1000, left half width 72.1 + clearance 2) stands in its
+/// way and must be pushed to x ≥ 900 + 72.1 + 2 + 2 + 72.1 = 1048.2, which in turn pushes mca96 (left
+/// half width 85 + clearance 2, roma's right half width 65) to x ≥ 1048.2 + 65 + 2 + 2 + 85 = 1202.2.
+#[test]
+fn arm_passing_idle_arm_pushes_it_aside_default_deck() {
+    let e = engine(default_scene());
+    let (plan, report) = plan_commit(&e, "move liha x=900mm");
+    assert!((end_position(&report, "liha", "x") - 900.0).abs() < 1e-6);
+    let roma = end_position(&report, "roma", "x");
+    let mca = end_position(&report, "mca96", "x");
+    assert!(
+        roma >= 1048.2 - 1e-6,
+        "roma ends at x = {roma}, must clear liha at 900 (≥ 1048.2)"
+    );
+    assert!(
+        mca >= 1202.2 - 1e-6,
+        "mca96 ends at x = {mca}, must clear roma (≥ 1202.2)"
+    );
+    assert!(
+        plan.moves()[0].pushed.iter().any(|p| p == "roma"),
+        "roma should be listed as pushed: {:?}",
+        plan.moves()[0].pushed
+    );
+}
+
+const TWO_ARMS: &str = r#"
+name = "two arms, one rail"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 400.0] }
+
+[[device]]
+id = "left"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-50.0, 0.0, 0.0], max = [50.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [60.0, 800.0], v_max = 800.0, a_max = 2000.0 }
+home = { x = 100.0 }
+
+[[device]]
+id = "left/1"
+parent = "left"
+mount = [0.0, 0.0, -300.0]
+box = { min = [-5.0, -5.0, 0.0], max = [5.0, 5.0, 100.0] }
+axes.y = { range = [20.0, 380.0], v_max = 300.0, a_max = 1500.0 }
+axes.z = { range = [0.0, 190.0], v_max = 300.0, a_max = 1500.0 }
+home = { y = 200.0, z = 190.0 }
+
+[[device]]
+id = "right"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-40.0, 0.0, 0.0], max = [40.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [200.0, 950.0], v_max = 600.0, a_max = 1500.0 }
+home = { x = 500.0 }
+
+[[device]]
+id = "right/1"
+parent = "right"
+mount = [0.0, 200.0, -300.0]
+box = { min = [-5.0, -5.0, 0.0], max = [5.0, 5.0, 100.0] }
+axes.z = { range = [0.0, 190.0], v_max = 200.0, a_max = 1000.0 }
+home = { z = 190.0 }
+"#;
+
+/// `left` to x = 700: `right` (at 500) must move to x ≥ 700 + 50 + 1 + 1 + 40 = 792, its channel with it.
+#[test]
+fn arm_passing_idle_arm_pushes_it_aside_small_rail() {
+    let e = engine(scene(TWO_ARMS));
+    let (_, report) = plan_commit(&e, "move left x=700mm");
+    let right = end_position(&report, "right", "x");
+    assert!(
+        right >= 792.0 - 1e-6,
+        "right ends at x = {right}, must clear left at 700 (≥ 792)"
+    );
+    assert!((end_position(&report, "right/1", "x") - right).abs() < 1e-6);
+}
+
+/// The pushed arm then comes back past its home towards `left`: `left` is pushed back in turn.
+#[test]
+fn arm_pushed_back_after_being_pushed() {
+    let e = engine(scene(TWO_ARMS));
+    plan_commit(&e, "move left x=700mm");
+    let (_, report) = plan_commit(&e, "move right x=300mm");
+    let left = end_position(&report, "left", "x");
+    assert!(
+        left <= 300.0 - 92.0 + 1e-6,
+        "left ends at x = {left}, must clear right at 300 (≤ 208)"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------------
+// A channel rising over a tall tip rack
+
+/// The default deck: liha/1 goes down to z = 50 in the gap at x = 175 (between the 100 ml troughs,
+/// x ≤ 162, and the DiTi carrier, x ≥ 188), then to x = 334.6 in the gap between the 200 µl DiTi rack
+/// `tips200_1` (x ≤ 328.3, top z = 104.5) and the 1000 µl racks (x ≥ 341), again at z = 50. On the way it
+/// must lift its tip above 104.5.
+#[test]
+fn channel_rises_over_tall_tip_rack_default_deck() {
+    let e = engine(default_scene());
+    plan_commit(&e, "move liha/1 x=175mm z=50mm");
+    let before = e.makespan();
+    let (_, report) = plan_commit(&e, "move liha/1 x=334.6mm z=50mm");
+    let (_, top) = track_extremes(
+        &report,
+        "liha/1",
+        "z",
+        before,
+        report["makespan"].as_f64().unwrap(),
+    )
+    .expect("liha/1 in the report");
+    assert!(
+        top >= 104.5 - 1e-6,
+        "liha/1 rose only to z = {top}, the rack top is 104.5"
+    );
+    assert!((end_position(&report, "liha/1", "z") - 50.0).abs() < 1e-6);
+}
+
+const TALL_RACK: &str = r#"
+name = "one channel, one tall rack"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 400.0] }
+
+[[object]]
+id = "tall_rack"          # spans the whole depth: no way around it in y
+min = [400.0, 0.0, 0.0]
+max = [520.0, 400.0, 150.0]
+
+[[device]]
+id = "arm"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-30.0, 0.0, 0.0], max = [30.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [40.0, 960.0], v_max = 800.0, a_max = 2000.0 }
+home = { x = 100.0 }
+
+[[device]]
+id = "arm/1"
+parent = "arm"
+mount = [0.0, 0.0, -300.0]
+box = { min = [-5.0, -5.0, 0.0], max = [5.0, 5.0, 100.0] }
+clearance = 0.5
+axes.y = { range = [20.0, 380.0], v_max = 300.0, a_max = 1500.0 }
+axes.z = { range = [0.0, 190.0], v_max = 300.0, a_max = 1500.0 }
+home = { y = 200.0, z = 20.0 }
+"#;
+
+/// The channel starts low (z = 20) left of a rack 150 mm tall spanning the whole depth and is sent to
+/// x = 800 at the same height: its tip (with 0.5 mm clearance) must rise above 150.5 and come back.
+#[test]
+fn channel_rises_over_tall_tip_rack_small_scene() {
+    let e = engine(scene(TALL_RACK));
+    let (_, report) = plan_commit(&e, "move arm/1 x=800mm");
+    let end = report["makespan"].as_f64().unwrap();
+    let (_, top) = track_extremes(&report, "arm/1", "z", 0.0, end).unwrap();
+    assert!(
+        top >= 150.5 - 1e-6,
+        "arm/1 rose only to z = {top}, rack top 150 + clearance 0.5"
+    );
+    assert!(
+        (end_position(&report, "arm/1", "z") - 20.0).abs() < 1e-6,
+        "back at z = 20"
+    );
+    assert!((end_position(&report, "arm/1", "x") - 800.0).abs() < 1e-6);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// A fast arm following a slow one
+
+const SLOW_FAST: &str = r#"
+name = "slow arm ahead of a fast one"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 400.0] }
+
+[[device]]
+id = "fast"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-50.0, 0.0, 0.0], max = [50.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [60.0, 800.0], v_max = 1000.0, a_max = 3000.0 }
+home = { x = 200.0 }
+
+[[device]]
+id = "slow"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-50.0, 0.0, 0.0], max = [50.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [300.0, 940.0], v_max = 100.0, a_max = 500.0 }
+home = { x = 400.0 }
+"#;
+
+/// `slow` moves 400 → 900 at 100 mm/s (committed first); `fast` is then sent to 750 and must stay behind
+/// it all the way (its right face may reach 801 only once `slow`'s left face has passed it).
+#[test]
+fn fast_arm_follows_slow_arm() {
+    let e = engine(scene(SLOW_FAST));
+    plan_commit(&e, "move slow x=900mm");
+    let slow_end = e.makespan();
+    let (_, report) = plan_commit(&e, "move fast x=750mm");
+    assert!((end_position(&report, "fast", "x") - 750.0).abs() < 1e-6);
+    assert!(
+        (end_position(&report, "slow", "x") - 900.0).abs() < 1e-6,
+        "slow's committed move kept"
+    );
+    // slow needs at least 500 / 100 = 5 s; fast could do 550 mm in well under a second if it did not
+    // have to follow.
+    assert!(
+        slow_end >= 5.0,
+        "slow's move takes {slow_end} s, expected ≥ 5"
+    );
+}
+
+/// The same two arms in one group: both statements start together and are planned one after another.
+#[test]
+fn fast_arm_follows_slow_arm_in_one_group() {
+    let e = engine(scene(SLOW_FAST));
+    let (_, report) = plan_commit(&e, "move slow x=900mm; move fast x=750mm");
+    assert!((end_position(&report, "fast", "x") - 750.0).abs() < 1e-6);
+    assert!((end_position(&report, "slow", "x") - 900.0).abs() < 1e-6);
+}
+
+/// The same through `plan_script`: the fast arm's request arrives while the slow arm is moving.
+#[test]
+fn fast_arm_follows_slow_arm_script() {
+    let report = plan_script(
+        scene(SLOW_FAST),
+        Config::default(),
+        &[
+            "move slow x=900mm",
+            "move fast x=750mm",
+            "wait",
+            "move fast x=100mm",
+        ],
+    )
+    .expect("script plans");
+    let report = serde_json::to_value(report).unwrap();
+    assert_valid(&report);
+    assert!((end_position(&report, "fast", "x") - 100.0).abs() < 1e-6);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Channels pushed along a shared beam
+
+/// liha/1 (rear-most, y = 336.19) to y = 150 on the default deck: every other channel (9 mm wide, no
+/// clearance, at 9 mm spacing) is in the way and must end at y ≤ 150 − 9·(k − 1) for liha/k.
+#[test]
+fn channels_pushed_along_shared_beam() {
+    let e = engine(default_scene());
+    let (plan, report) = plan_commit(&e, "move liha/1 y=150mm");
+    assert!((end_position(&report, "liha/1", "y") - 150.0).abs() < 1e-6);
+    for k in 2..=8 {
+        let id = format!("liha/{k}");
+        let y = end_position(&report, &id, "y");
+        let limit = 150.0 - 9.0 * (k - 1) as f64;
+        assert!(y <= limit + 1e-6, "{id} ends at y = {y}, must be ≤ {limit}");
+    }
+    assert!(
+        plan.moves()[0].pushed.iter().any(|p| p == "liha/2"),
+        "{:?}",
+        plan.moves()[0].pushed
+    );
+}
+
+/// liha/4 to y = 319.5, the top of its range: liha/1..3 are pushed up to exactly the tops of theirs
+/// (346.5, 337.5, 328.5), where they border at 9 mm spacing.
+#[test]
+fn channels_pushed_to_the_end_of_their_ranges() {
+    let e = engine(default_scene());
+    let (_, report) = plan_commit(&e, "move liha/4 y=319.5mm");
+    for (id, top) in [("liha/1", 346.5), ("liha/2", 337.5), ("liha/3", 328.5)] {
+        let y = end_position(&report, id, "y");
+        assert!(
+            (y - top).abs() < 1e-6,
+            "{id} ends at y = {y}, expected {top}"
+        );
+    }
+}
+
+/// liha at x = 700, liha/8 lowered to z = 100 at y = 20 (nothing below it there), then liha/1 to the
+/// bottom of its range, y = 62.1: every channel is pushed to the bottom of its own range, liha/8 (still
+/// lowered) to y = −0.9.
+#[test]
+fn channels_pushed_to_the_bottom_of_their_ranges_with_one_lowered() {
+    let e = engine(default_scene());
+    plan_commit(&e, "move liha x=700mm");
+    plan_commit(&e, "move liha/8 y=20mm z=100mm");
+    let (_, report) = plan_commit(&e, "move liha/1 y=62.1mm");
+    for k in 2..=8 {
+        let id = format!("liha/{k}");
+        let y = end_position(&report, &id, "y");
+        let bottom = 62.1 - 9.0 * (k - 1) as f64;
+        assert!(
+            (y - bottom).abs() < 1e-6,
+            "{id} ends at y = {y}, expected {bottom}"
+        );
+    }
+    assert!(
+        (end_position(&report, "liha/8", "z") - 100.0).abs() < 1e-6,
+        "liha/8 stays lowered"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Unreachable targets
+
+/// liha/1's tip at z = 50 inside the 200 µl DiTi rack `tips200_1` (x 201.3..328.3, y 265.7..354.2,
+/// z 4.5..104.5): no plan, and the reason names the rack.
+#[test]
+fn unreachable_target_inside_a_rack() {
+    let e = engine(default_scene());
+    assert_unreachable(e.plan("move liha/1 x=265mm y=300mm z=50mm"), "tips200_1");
+    // Nothing was committed: the engine is still at home with nothing to do.
+    assert_eq!(e.makespan(), 0.0);
+}
+
+const BLOCKED_RAIL: &str = r#"
+name = "a neighbour that cannot give way"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 400.0] }
+
+[[device]]
+id = "mover"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-50.0, 0.0, 0.0], max = [50.0, 400.0, 60.0] }
+axes.x = { range = [60.0, 500.0], v_max = 800.0, a_max = 2000.0 }
+home = { x = 100.0 }
+
+[[device]]
+id = "stuck"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-50.0, 0.0, 0.0], max = [50.0, 400.0, 60.0] }
+axes.x = { range = [440.0, 480.0], v_max = 800.0, a_max = 2000.0 }
+home = { x = 460.0 }
+"#;
+
+/// `mover` to x = 420 needs `stuck` at x ≥ 520, beyond its range end 480: unreachable, naming `stuck`.
+#[test]
+fn unreachable_target_behind_a_blocker_at_its_range_end() {
+    let e = engine(scene(BLOCKED_RAIL));
+    assert_unreachable(e.plan("move mover x=420mm"), "stuck");
+    // Up to where `stuck` can give way (x = 480 → mover ≤ 380) it is reachable.
+    plan_commit(&e, "move mover x=380mm");
+}
+
+/// A channel sent into the floor region of a rack that spans the whole depth, from above it.
+#[test]
+fn unreachable_target_under_a_rack_top() {
+    let e = engine(scene(TALL_RACK));
+    assert_unreachable(e.plan("move arm/1 x=460mm z=100mm"), "tall_rack");
+}
+
+/// Requests the language rejects (a target outside the reach, an unknown device) are errors too.
+#[test]
+fn invalid_requests_are_errors() {
+    let e = engine(default_scene());
+    assert!(
+        e.plan("move roma x=100mm").is_err(),
+        "roma cannot reach x = 100"
+    );
+    let err = e.plan("move lihaa x=300mm").unwrap_err().to_string();
+    assert!(err.contains("lihaa"), "{err}");
+}
