@@ -304,6 +304,12 @@ impl<S: Smoother + ?Sized> Smoother for Box<S> {
     }
 }
 
+impl<S: Smoother + ?Sized> Smoother for std::sync::Arc<S> {
+    fn smooth(&self, route: &[Waypoint3]) -> Result<SmoothedRoute, SplineError> {
+        (**self).smooth(route)
+    }
+}
+
 /// Checks the preconditions every smoother shares.
 fn validate(route: &[Waypoint3]) -> Result<(), SplineError> {
     if route.len() < 2 {
@@ -400,7 +406,8 @@ impl Smoother for NaturalSpline {
     }
 }
 
-/// Straight legs with a stop at every corner: no smoothing at all.
+/// Straight legs with a stop at every corner: no smoothing at all (the no-op strategy, for callers
+/// that must run unsmoothed and as the fallback of last resort).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SharpCorners;
 
