@@ -5,20 +5,23 @@
 //! 1. The route is cut into *chunks* at its stops (start, goal, sharp corners); inside a chunk the
 //!    route is sampled into knots (piece ends plus [`TimeScalingConfig::knots_per_piece`] points
 //!    inside every piece, which lets the axes cruise on long legs).
-//! 2. Normalisation (Fig. 2.24–2.25): the time between two knots starts as the largest
-//!    `|Δx_a| / v_max_a` over the axes, i.e. the axis that would need a slope above 1 sets the pace and
-//!    the others are slowed down with it, so all axes stay synchronised through the same knot times.
+//! 2. Normalisation (Fig. 2.24–2.25): the time between two knots is never below the largest
+//!    `|Δx_a| / v_max_a` over the axes, i.e. the axis that would need a slope above 1 sets the pace
+//!    and the others are slowed down with it, so all axes stay synchronised through the same knot
+//!    times. The first guess adds the time to accelerate and to turn: a forward/backward speed
+//!    pass along the knot polyline with each step's projected limits.
 //! 3. Every axis is splined over time through its knots, with zero velocity at the chunk's ends (the
 //!    arm starts and stops at rest; a natural end would start with a velocity jump).
 //! 4. Check again (Fig. 2.26): per segment, velocity is a quadratic and acceleration a line, so
-//!    their peaks are closed form (ends, plus the vertex of the velocity parabola). A few balancing
-//!    rounds first move every segment's ratio towards 1 (shrinking slack segments too) and keep the
-//!    shortest feasible timing seen; then segments whose ratio `f = max(|v|/v_max, sqrt(|a|/a_max))` exceeds 1 are stretched by `sqrt(f)`, and the chunk is
-//!    re-splined; after [`TimeScalingConfig::max_iterations`] rounds the whole chunk is stretched
-//!    uniformly by the largest remaining `f`. A spline through the same values at knot times scaled
-//!    by λ is exactly `x(t/λ)` (the clamped system is homogeneous in time), so velocities shrink by
-//!    λ and accelerations by λ²: afterwards every ratio is at most 1. The final check is analytic,
-//!    never sampled, and [`AxisMotion::limit_ratio`] exposes it.
+//!    their peaks are closed form (ends, plus the vertex of the velocity parabola), giving the
+//!    ratio `f = max(|v|/v_max, sqrt(|a|/a_max))`. A few balancing rounds move every segment's
+//!    ratio towards 1 (shrinking slack segments too) and keep the shortest feasible timing seen;
+//!    then segments with `f > 1` are stretched by `sqrt(f)` and the chunk is re-splined; after
+//!    [`TimeScalingConfig::max_iterations`] rounds the whole chunk is stretched uniformly by the
+//!    largest remaining `f`. A spline through the same values at knot times scaled by λ is exactly
+//!    `x(t/λ)` (the clamped system is homogeneous in time), so velocities shrink by λ and
+//!    accelerations by λ²: afterwards every ratio is at most 1. The final check is analytic, never
+//!    sampled, and [`AxisMotion::limit_ratio`] exposes it.
 //!
 //! The driven curve is the time spline through the knots, not the [`SmoothedRoute`] itself: it
 //! passes every knot exactly and follows the smoothed shape between them (for sinus edges it

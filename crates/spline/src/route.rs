@@ -440,10 +440,12 @@ impl Smoother for SharpCorners {
 /// Interpretation (the thesis leaves it open): a `sin[0; π]` bump over a chord can only match both
 /// incoming angles when the chord ends are equally far from the moved point, so both are placed at
 /// the nearer of the two circle intersections (and at most half of a line shared with the next
-/// blend, so blends never overlap). With `h = ℓ·|u1 + u2| / π` the bump's end tangents are exactly the lines', and its
-/// second derivative vanishes at both ends, so the route is curvature-continuous. The blend stays
-/// inside the triangle `E1 M' E2` (because `sin x ≤ x`), hence inside the circle of radius `r`
-/// around the original waypoint. A straight-through corner keeps its point; a reversal (U-turn)
+/// blend, so blends never overlap). With `h = ℓ·|u1 + u2| / π` (`ℓ` the distance of both ends from
+/// the moved point, `u1`, `u2` the unit directions of the lines) the bump's end tangents are exactly
+/// the lines', and its second derivative vanishes at both ends, so the route is
+/// curvature-continuous. The blend stays inside the triangle `E1 M' E2` (because `sin x ≤ x`),
+/// hence inside the circle of radius `r` around the original waypoint. A straight-through corner
+/// keeps its point (and is blended only if a moved neighbour made it turn); a reversal (U-turn)
 /// cannot be blended and becomes a stop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SinusEdges {
