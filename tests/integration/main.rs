@@ -3,7 +3,9 @@
 //! * `checker` — the independent trajectory-report checker (issue 7, Verification).
 //! * `checker_self` — hand-built reports proving the checker catches each kind of defect.
 //! * `scenarios` — the named scenarios, planned by the engine and judged by the checker.
+//! * `random_scenes` — a property test of random small scenes and requests.
 
 mod checker;
 mod checker_self;
+mod random_scenes;
 mod scenarios;

@@ -151,6 +151,27 @@ fn arm_pushed_back_after_being_pushed() {
     );
 }
 
+/// One arm moved again and again along a free stretch of the rail (nothing in the way): every request is
+/// planned after the previous one ends.
+#[test]
+fn sequential_moves_of_one_arm() {
+    let e = engine(default_scene());
+    for x in [300.0, 500.0, 200.0, 650.0] {
+        let (_, report) = plan_commit(&e, &format!("move liha x={x}mm"));
+        assert!((end_position(&report, "liha", "x") - x).abs() < 1e-6);
+    }
+}
+
+/// A channel moved after its arm: the second request starts when the first ends.
+#[test]
+fn channel_moves_after_its_arm() {
+    let e = engine(default_scene());
+    plan_commit(&e, "move liha x=700mm");
+    let (_, report) = plan_commit(&e, "move liha/3 y=200mm z=120mm");
+    assert!((end_position(&report, "liha/3", "z") - 120.0).abs() < 1e-6);
+    plan_commit(&e, "move liha x=600mm");
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 

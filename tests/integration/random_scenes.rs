@@ -1,0 +1,234 @@
+//! Property test: random small scenes and random requests, judged by the independent checker.
+//!
+//! Each case builds a scene file (one or two arms on an x rail, each maybe with a channel that moves on
+//! y and z, up to three racks on the floor), loads it, and plans a few random requests one after another,
+//! committing every plan that succeeds. Every successful plan's report must pass the checker; every
+//! failure must be a clean error with a message that leaves the timeline as it was (a panic fails the
+//! case). The first two requests of every case move arm 0 a little along a free stretch of rail and back
+//! home, with its channel raised above every rack, so they must succeed: no case passes by failing
+//! everything, and a second request on a device that has just moved is always exercised.
+
+use std::fmt::Write as _;
+
+use gantry_engine::{Config, Engine};
+use gantry_geometry::load_scene_str;
+use proptest::prelude::*;
+
+use crate::checker::check;
+use crate::scenarios::report_json;
+
+#[derive(Clone, Debug)]
+struct Arm {
+    half_width: f64,
+    clearance: f64,
+    v_max: f64,
+    a_max: f64,
+    /// Channel: home y, clearance, (v_max, a_max) of y and z.
+    channel: Option<(f64, f64, f64, f64)>,
+}
+
+#[derive(Clone, Debug)]
+enum Req {
+    /// `move armK x=X` with X as a fraction of the arm's range.
+    ArmX(usize, f64),
+    /// `move armK/1 y=Y z=Z` (fractions of the channel's ranges).
+    ChannelYz(usize, f64, f64),
+    /// `move armK/1 x=X z=Z`.
+    ChannelXz(usize, f64, f64),
+}
+
+const DECK_X: f64 = 1000.0;
+
+fn arm() -> impl Strategy<Value = Arm> {
+    (
+        30.0..60.0f64,
+        prop_oneof![Just(0.0), Just(0.5), Just(2.0)],
+        200.0..1000.0f64,
+        500.0..3000.0f64,
+        proptest::option::weighted(
+            0.8,
+            (
+                20.0..380.0f64,
+                prop_oneof![Just(0.0), Just(0.5)],
+                100.0..400.0f64,
+                500.0..2000.0f64,
+            ),
+        ),
+    )
+        .prop_map(|(half_width, clearance, v_max, a_max, channel)| Arm {
+            half_width: half_width.round(),
+            clearance,
+            v_max: v_max.round(),
+            a_max: a_max.round(),
+            channel: channel.map(|(y, c, v, a)| (y.round(), c, v.round(), a.round())),
+        })
+}
+
+/// A rack on the floor: x0, width, y0, depth, height (all below the raised channels' tips at 190).
+fn rack() -> impl Strategy<Value = [f64; 5]> {
+    (
+        150.0..850.0f64,
+        20.0..150.0f64,
+        0.0..300.0f64,
+        20.0..400.0f64,
+        20.0..150.0f64,
+    )
+        .prop_map(|(x, w, y, d, h)| {
+            [
+                x.round(),
+                w.round(),
+                y.round(),
+                d.round().min(400.0 - y.round()),
+                h.round(),
+            ]
+        })
+}
+
+fn req(arms: usize) -> impl Strategy<Value = Req> {
+    let k = 0..arms;
+    prop_oneof![
+        (k.clone(), 0.0..1.0f64).prop_map(|(k, x)| Req::ArmX(k, x)),
+        (k.clone(), 0.0..1.0f64, 0.0..1.0f64).prop_map(|(k, y, z)| Req::ChannelYz(k, y, z)),
+        (k, 0.0..1.0f64, 0.0..1.0f64).prop_map(|(k, x, z)| Req::ChannelXz(k, x, z)),
+    ]
+}
+
+/// Arm ranges on the rail: one arm has the whole rail; with two, each starts at its end and may travel
+/// past the middle (pushing the other).
+fn x_range(arms: &[Arm], k: usize) -> [f64; 2] {
+    let hw = arms[k].half_width;
+    match (arms.len(), k) {
+        (1, _) => [hw + 10.0, DECK_X - hw - 10.0],
+        (_, 0) => [hw + 10.0, 700.0],
+        _ => [300.0, DECK_X - hw - 10.0],
+    }
+}
+
+fn home_x(arms: &[Arm], k: usize) -> f64 {
+    let [lo, hi] = x_range(arms, k);
+    if k == 0 {
+        lo + 10.0
+    } else {
+        hi - 10.0
+    }
+}
+
+fn scene_toml(arms: &[Arm], racks: &[[f64; 5]]) -> String {
+    let mut s = String::from(
+        "name = \"random\"\ndeck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 400.0] }\n",
+    );
+    for (i, [x, w, y, d, h]) in racks.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "[[object]]\nid = \"rack{i}\"\nmin = [{x:.1}, {y:.1}, 0.0]\nmax = [{:.1}, {:.1}, {h:.1}]",
+            x + w,
+            y + d
+        );
+    }
+    for (k, a) in arms.iter().enumerate() {
+        let [lo, hi] = x_range(arms, k);
+        let _ = writeln!(
+            s,
+            "[[device]]\nid = \"arm{k}\"\nmount = [0.0, 0.0, 300.0]\n\
+             box = {{ min = [-{hw:.1}, 0.0, 0.0], max = [{hw:.1}, 400.0, 50.0] }}\nclearance = {c:.1}\n\
+             axes.x = {{ range = [{lo:.1}, {hi:.1}], v_max = {v:.1}, a_max = {acc:.1} }}\nhome = {{ x = {home:.1} }}",
+            hw = a.half_width,
+            c = a.clearance,
+            v = a.v_max,
+            acc = a.a_max,
+            home = home_x(arms, k),
+        );
+        if let Some((y, c, v, acc)) = a.channel {
+            let _ = writeln!(
+                s,
+                "[[device]]\nid = \"arm{k}/1\"\nparent = \"arm{k}\"\nmount = [0.0, 0.0, -300.0]\n\
+                 box = {{ min = [-5.0, -5.0, 0.0], max = [5.0, 5.0, 100.0] }}\nclearance = {c:.1}\n\
+                 axes.y = {{ range = [20.0, 380.0], v_max = {v:.1}, a_max = {acc:.1} }}\n\
+                 axes.z = {{ range = [0.0, 190.0], v_max = {v:.1}, a_max = {acc:.1} }}\n\
+                 home = {{ y = {y:.1}, z = 190.0 }}"
+            );
+        }
+    }
+    s
+}
+
+/// A value at fraction `f` of `[lo, hi]`, in whole millimetres inside the range.
+fn at(f: f64, [lo, hi]: [f64; 2]) -> f64 {
+    (lo + f * (hi - lo)).round().clamp(lo.ceil(), hi.floor())
+}
+
+fn request_text(arms: &[Arm], r: &Req) -> String {
+    match *r {
+        Req::ArmX(k, x) => format!("move arm{k} x={}mm", at(x, x_range(arms, k))),
+        // Without a channel these address a body that does not exist: an error, which is fine.
+        Req::ChannelYz(k, y, z) => {
+            format!(
+                "move arm{k}/1 y={}mm z={}mm",
+                at(y, [20.0, 380.0]),
+                at(z, [0.0, 190.0])
+            )
+        }
+        Req::ChannelXz(k, x, z) => format!(
+            "move arm{k}/1 x={}mm z={}mm",
+            at(x, x_range(arms, k)),
+            at(z, [0.0, 190.0])
+        ),
+    }
+}
+
+fn case() -> impl Strategy<Value = (Vec<Arm>, Vec<[f64; 5]>, Vec<Req>, f64)> {
+    (
+        proptest::collection::vec(arm(), 1..=2),
+        proptest::collection::vec(rack(), 0..=3),
+    )
+        .prop_flat_map(|(arms, racks)| {
+            let n = arms.len();
+            (
+                Just(arms),
+                Just(racks),
+                proptest::collection::vec(req(n), 1..=3),
+                10.0..150.0f64,
+            )
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_scenes_and_requests_pass_the_checker((arms, racks, reqs, first_step) in case()) {
+        let text = scene_toml(&arms, &racks);
+        let scene = load_scene_str(&text, "random.toml")
+            .unwrap_or_else(|e| panic!("generated scene is invalid: {e}\n{text}"));
+        // A small search budget: an exhausted search must come back as a clean error, and quickly.
+        let mut config = Config::default();
+        config.budget.max_expansions = 20_000;
+        let engine = Engine::new(scene, config).expect("engine");
+
+        let first = format!("move arm0 x={}mm", (home_x(&arms, 0) + first_step).round());
+        let back = format!("move arm0 x={}mm", home_x(&arms, 0));
+        let free = [first.clone(), back.clone()];
+        let mut requests = free.to_vec();
+        requests.extend(reqs.iter().map(|r| request_text(&arms, r)));
+        for request in &requests {
+            let before = engine.makespan();
+            match engine.plan(request) {
+                Ok(plan) => {
+                    let report = report_json(&plan);
+                    let violations = check(&report);
+                    prop_assert!(
+                        violations.is_empty(),
+                        "`{request}` in\n{text}\nbreaks:\n{}",
+                        violations.iter().map(|v| format!("  {v}")).collect::<Vec<_>>().join("\n")
+                    );
+                    engine.commit(&plan).expect("commit of a fresh plan");
+                }
+                Err(e) => {
+                    prop_assert!(!free.contains(request), "the free move `{request}` failed: {e}\n{text}");
+                    prop_assert!(!e.to_string().is_empty());
+                    prop_assert_eq!(engine.makespan(), before, "a failed plan changed the timeline");
+                }
+            }
+        }
+    }
+}
