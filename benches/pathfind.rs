@@ -3,6 +3,8 @@
 //! `lmt_p_t10/*`: root to goal at 1k, 10k and 100k nodes with gantry's strategies side by side
 //! with the peers on the same graph: `pathfinding::dijkstra`, petgraph's `dijkstra`, and a plain
 //! CSR + binary-heap Dijkstra written here as the floor for any generic implementation.
+//! `lmt_p_t10_interleaved/*`: the four Dijkstras at 100k nodes run in turn within each sample,
+//! each timing only itself, for ratios under equal load.
 //! `ida_star/*`: gantry's IDA* (ME-IDA* with controlled growth) against `pathfinding::idastar` on
 //! small graphs, where the latter still finishes. Every entry's distance is checked against
 //! petgraph's before timing. Run: `cargo bench --bench pathfind -- --warm-up-time 1
@@ -115,6 +117,49 @@ fn lmt_p_t10(c: &mut Criterion) {
     group.finish();
 }
 
+/// The same 100k-node comparison with the four Dijkstras interleaved: each sample runs all four
+/// on the graph in turn and times only its own, so every entry sees the same machine load (the
+/// bench machine is shared; sequential entries can land in calm and busy stretches).
+fn lmt_p_t10_interleaved(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lmt_p_t10_interleaved");
+    let spec = RandomGraph::new(100_000, SEED);
+    let g = spec.build().expect("random graph");
+    let pg = petgraph_of(&spec);
+    let goal = spec.goal();
+    let runs: [(&str, &dyn Fn() -> Option<u64>); 4] = [
+        ("gantry_dijkstra", &|| {
+            gantry(&Dijkstra, black_box(&g), goal)
+        }),
+        ("pathfinding_dijkstra", &|| {
+            pathfinding_dijkstra(black_box(&g), goal)
+        }),
+        ("petgraph_dijkstra", &|| {
+            petgraph_dijkstra(black_box(&pg), goal)
+        }),
+        ("csr_heap_dijkstra", &|| {
+            csr_heap_dijkstra(black_box(&g), goal)
+        }),
+    ];
+    for (i, (name, _)) in runs.iter().enumerate() {
+        group.bench_function(BenchmarkId::new(*name, 100_000), |b| {
+            b.iter_custom(|iters| {
+                let mut own = std::time::Duration::ZERO;
+                for _ in 0..iters {
+                    for (j, (_, run)) in runs.iter().enumerate() {
+                        let t = std::time::Instant::now();
+                        black_box(run());
+                        if i == j {
+                            own += t.elapsed();
+                        }
+                    }
+                }
+                own
+            })
+        });
+    }
+    group.finish();
+}
+
 fn pathfinding_idastar(g: &Graph, goal: NodeId) -> Option<u64> {
     let q = g.to_goal(goal);
     pathfinding::directed::idastar::idastar(
@@ -156,7 +201,7 @@ fn ida_star(c: &mut Criterion) {
 /// criterion's macro generates a public function without docs; inside a private module it needs
 /// none.
 mod group {
-    use super::{ida_star, lmt_p_t10};
-    criterion::criterion_group!(benches, lmt_p_t10, ida_star);
+    use super::{ida_star, lmt_p_t10, lmt_p_t10_interleaved};
+    criterion::criterion_group!(benches, lmt_p_t10, lmt_p_t10_interleaved, ida_star);
 }
 criterion_main!(group::benches);
