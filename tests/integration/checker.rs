@@ -20,6 +20,8 @@
 //! * **deck** — every body's box (without clearance, as in the scene loader) stays inside the deck box.
 //! * **targets** — at each move's `end` the addressed device's absolute origin equals its `target`.
 //! * **coverage** — every origin list is contiguous, continuous in position, and covers `[0, makespan]`.
+//! * **rest** — every own axis is at rest at `t = 0` (plans start from a standing deck) and at the
+//!   makespan (the end of the last motion).
 //!
 //! [`check`] returns every [`Violation`] with the time and the ids involved, so a failing test explains
 //! itself; [`assert_valid`] panics with that list.

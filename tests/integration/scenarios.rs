@@ -172,6 +172,23 @@ fn channel_moves_after_its_arm() {
     plan_commit(&e, "move liha x=600mm");
 }
 
+/// Thesis §16.2.2 reliability: equal requests in an equal state give equal plans, bit for bit.
+#[test]
+fn equal_requests_give_equal_reports() {
+    let requests = [
+        "move liha x=600mm",
+        "move roma y=300mm; move liha/2 z=120mm",
+    ];
+    let run = || {
+        let e = engine(default_scene());
+        requests
+            .iter()
+            .map(|r| serde_json::to_string(&plan_commit(&e, r).1).unwrap())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(), run());
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
