@@ -1,6 +1,7 @@
 //! `gantry`: the command-line program. Bad input (a request, a scene file, spline points) prints the
 //! reason on stderr and exits with code 2; other failures exit with 1.
 
+mod cmd_plan;
 mod cmd_scene;
 mod cmd_spline;
 
@@ -41,6 +42,29 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Plan a request from the scene's home state at t = 0 without executing it.
+    Plan {
+        /// Scene file (TOML); the embedded EVO 150 deck when absent.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Print the trajectory report (docs/trajectory-format.md) instead of text.
+        #[arg(long)]
+        json: bool,
+        /// The request, e.g. "move liha/1 x=760mm z=30mm".
+        request: String,
+    },
+    /// Execute a script of requests (one per line, `#` comments, `wait` waits for everything
+    /// before it) on simulated controllers in virtual time and print a summary.
+    Run {
+        /// Scene file (TOML); the embedded EVO 150 deck when absent.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Print the trajectory report of the whole run instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// The script file.
+        script: PathBuf,
+    },
     /// Print the natural cubic spline through points "x,y x,y ...".
     Spline {
         /// The points, e.g. "1,5 2,3 3,3 4,6 5,9 6,6".
@@ -72,7 +96,7 @@ fn main() -> ExitCode {
     }
 }
 
-enum Failure {
+pub(crate) enum Failure {
     BadInput(BadInput),
     Other(anyhow::Error),
 }
@@ -83,7 +107,7 @@ impl From<anyhow::Error> for Failure {
     }
 }
 
-fn bad(msg: impl ToString) -> Failure {
+pub(crate) fn bad(msg: impl ToString) -> Failure {
     Failure::BadInput(BadInput(msg.to_string()))
 }
 
@@ -113,6 +137,25 @@ fn run(cli: Cli) -> Result<String, Failure> {
             Ok(cmd_scene::render(&scene, json)?)
         }
         Command::Spline { points, json } => cmd_spline::run(&points, json).map_err(bad),
+        Command::Plan {
+            scene,
+            json,
+            request,
+        } => cmd_plan::plan(scene_from(scene.as_ref())?, &request, json),
+        Command::Run {
+            scene,
+            json,
+            script,
+        } => {
+            let text = std::fs::read_to_string(&script)
+                .map_err(|e| bad(format!("cannot read script {}: {e}", script.display())))?;
+            cmd_plan::run(
+                scene_from(scene.as_ref())?,
+                &script.display().to_string(),
+                &text,
+                json,
+            )
+        }
     }
 }
 

@@ -17,7 +17,7 @@ pub struct Config {
     pub min_distance: f64,
     /// Path search strategy over the lazy waypoint map (Dijkstra by default).
     pub traversal: Strategy,
-    /// Work limit of one search.
+    /// Work limit of one search (20,000 waypoint expansions by default: a deck move needs tens).
     pub budget: Budget,
     /// Route smoothing (natural cubic spline by default); `None` drives every corner with a stop.
     pub smoothing: Option<SmoothingConfig>,
@@ -38,7 +38,10 @@ impl Default for Config {
             units: InternalUnits::default(),
             min_distance: 0.0,
             traversal: Strategy::Dijkstra,
-            budget: Budget::default(),
+            budget: Budget {
+                max_expansions: 20_000,
+                max_time: None,
+            },
             smoothing: Some(SmoothingConfig::default()),
             coordination: Coordination::StraightLine,
             default_evading_axis: None,

@@ -161,8 +161,17 @@ impl<'a> MovePlanner<'a> {
             .map_err(|e| e.to_string())
     }
 
-    /// Own motions of the drivers for an absolute motion of the addressed body.
-    pub fn own_motions(&self, abs: &BodyMotion, tl: &Timeline) -> Result<Vec<OwnMotion>, String> {
+    /// Own motions of the drivers for an absolute motion of the addressed body. With `history` the
+    /// motion is appended to each driver's committed motion (what is committed in the end);
+    /// without, the drivers hold their positions at the motion's start on the axes it does not
+    /// drive — enough for checking a leg, whose window starts where the leg starts.
+    pub fn own_motions(
+        &self,
+        abs: &BodyMotion,
+        tl: &Timeline,
+        history: bool,
+    ) -> Result<Vec<OwnMotion>, String> {
+        let t_start = abs.start_time();
         let mut out: Vec<OwnMotion> = Vec::new();
         for axis in Axis::ALL {
             let a = axis.index();
@@ -171,13 +180,28 @@ impl<'a> MovePlanner<'a> {
             let entry = match out.iter_mut().position(|m| m.body == d.body) {
                 Some(i) => &mut out[i],
                 None => {
-                    out.push(OwnMotion::new(d.body, tl.own[d.body.index()].clone()));
+                    let base = if history {
+                        tl.own[d.body.index()].clone()
+                    } else {
+                        BodyMotion::stationary(tl.own[d.body.index()].position(t_start))
+                    };
+                    out.push(OwnMotion::new(d.body, base));
                     out.last_mut().expect("just pushed")
                 }
             };
-            let mut leg = BodyMotion::stationary([0.0; 3]);
-            leg.axes[a] = own_axis;
-            entry.motion = append(&entry.motion, &leg)?;
+            if history {
+                let mut leg = BodyMotion::stationary([0.0; 3]);
+                leg.axes[a] = own_axis;
+                entry.motion = append(&entry.motion, &leg).map_err(|e| {
+                    format!(
+                        "{e} ({} {axis}, first segment {:?})",
+                        self.scene.body(d.body).id,
+                        leg.axes[a].segments().first()
+                    )
+                })?;
+            } else {
+                entry.motion.axes[a] = own_axis;
+            }
         }
         Ok(out)
     }
@@ -242,7 +266,9 @@ impl Oracle<'_, '_> {
         t: f64,
     ) -> Result<(f64, Option<CollisionMoment>), String> {
         let leg = self.planner.leg(from, to, t)?;
-        let motions = self.planner.own_motions(&leg.body_motion(), self.tl)?;
+        let motions = self
+            .planner
+            .own_motions(&leg.body_motion(), self.tl, false)?;
         let end = t + leg.duration();
         let hit = self
             .planner
@@ -253,9 +279,22 @@ impl Oracle<'_, '_> {
     /// A stationary hold of the drivers from `t` on is also a motion that may collide (something
     /// moving into a waiting arm); checked up to `until`.
     fn wait_check(&self, at: [f64; 3], t: f64, until: f64) -> Result<bool, String> {
-        let motions: Vec<OwnMotion> = self
-            .planner
-            .own_motions(&BodyMotion::stationary(at), self.tl)?;
+        let p = self.planner;
+        let mut motions: Vec<OwnMotion> = Vec::new();
+        for axis in Axis::ALL {
+            let a = axis.index();
+            let Some(d) = p.drivers[a] else { continue };
+            let i = match motions.iter().position(|m| m.body == d.body) {
+                Some(i) => i,
+                None => {
+                    let base = BodyMotion::stationary(self.tl.own[d.body.index()].position(t));
+                    motions.push(OwnMotion::new(d.body, base));
+                    motions.len() - 1
+                }
+            };
+            motions[i].motion.axes[a] =
+                gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
+        }
         Ok(self
             .planner
             .first_collision(self.tl, &motions, Window::new(t, until))?
@@ -314,9 +353,11 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             evaded: Default::default(),
         };
         let moment = gantry_resolve::CollisionMoment::from_detected(m, state);
-        let Ok(resolution) = self.resolver.resolve(&deck, &request, &moment) else {
-            return Vec::new();
-        };
+        // A resolver that cannot handle this moment still leaves the engine's own evading values.
+        let resolution = self
+            .resolver
+            .resolve(&deck, &request, &moment)
+            .unwrap_or_default();
         let mut out = Vec::new();
         let mut seen: Vec<Pos> = Vec::new();
         let mut offer = |to: [f64; 3], out: &mut Vec<Detour<Pos>>| {
@@ -333,21 +374,66 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
                 });
             }
         };
+        // Where the addressed body is at the contact, on this leg.
+        let b_contact = p
+            .leg(here, p.goal, t)
+            .map(|leg| leg.body_motion().position(m.contact))
+            .unwrap_or(here);
+        // Evading values straight from the two volumes at the contact (§2.4.3 function resolution
+        // on the colliding pair): on every driven axis, the addressed body's coordinate at which the
+        // colliding volume is just clear of the obstacle on either side.
+        let (v, o) = (m.body_state.volume, m.obstacle_state.volume);
+        let margin = p.config.min_distance;
+        for axis in Axis::ALL {
+            let a = axis.index();
+            let Some(d) = p.drivers[a] else { continue };
+            let range = p.scene.body(d.body).axes[a]
+                .map(|l| l.range)
+                .unwrap_or([0.0, 0.0]);
+            // The colliding body rides rigidly with the addressed one during the leg.
+            let rel = b_contact[a] - m.body_state.origin[a];
+            let origin = m.body_state.origin[a];
+            let below = o.min[a] - (v.max[a] - origin) - margin + rel;
+            let above = o.max[a] - (v.min[a] - origin) + margin + rel;
+            // 1 µm outward, rounded outward to the map's µm grid, so the point really clears.
+            for value in [
+                ((below - 1e-3) * 1000.0).floor() / 1000.0,
+                ((above + 1e-3) * 1000.0).ceil() / 1000.0,
+            ] {
+                let own = value - d.offset;
+                if own < range[0] - 1e-9 || own > range[1] + 1e-9 {
+                    continue;
+                }
+                let mut lift = here;
+                lift[a] = value;
+                offer(lift, &mut out);
+                let mut hop = p.goal;
+                hop[a] = value;
+                offer(hop, &mut out);
+            }
+        }
+        let blocker_moving = match m.obstacle {
+            Obstacle::Body(b) => status
+                .get(b.index())
+                .is_some_and(|s| s.activity != gantry_resolve::Activity::Idle),
+            Obstacle::Object(_) => false,
+        };
         for c in &resolution.candidates {
             match c {
                 Candidate::Evade { axis, waypoint, .. } => {
-                    // The evading point itself, and the "hop": keep the evaded coordinate and
-                    // travel to the goal's other coordinates (up, over, then down).
-                    offer(*waypoint, &mut out);
-                    let mut hop = p.goal;
-                    hop[axis.index()] = waypoint[axis.index()];
-                    offer(hop, &mut out);
-                    // The evaded coordinate taken at once from here, before moving on.
+                    // The resolver's evading points as corners of the map: the evaded coordinate
+                    // taken from here ("lift") and the goal with the evaded coordinate ("hop": up,
+                    // over, down). Both depend only on this waypoint, the goal and the obstacle,
+                    // not on where along the leg the contact happened, so the map stays small.
                     let mut lift = here;
                     lift[axis.index()] = waypoint[axis.index()];
                     offer(lift, &mut out);
+                    let mut hop = p.goal;
+                    hop[axis.index()] = waypoint[axis.index()];
+                    offer(hop, &mut out);
                 }
-                Candidate::Wait { duration } => {
+                // Waiting only helps against a body that is moving; a parked one or an object stays.
+                Candidate::Wait { duration } if blocker_moving => {
                     let d = duration + self.planner.config.wait_slack;
                     if self.wait_check(here, t, t + d).unwrap_or(false) {
                         out.push(Detour::Wait {
@@ -438,6 +524,41 @@ pub(crate) fn plan_move(
         }
     }
 
+    // A target inside a passive object can never be reached: say so at once instead of searching.
+    let mut at_goal = tl.state_at(t0);
+    for axis in Axis::ALL {
+        if let Some(d) = planner.drivers[axis.index()] {
+            at_goal.axis_values[d.body.index()][axis.index()] =
+                planner.goal[axis.index()] - d.offset;
+        }
+    }
+    for b in scene.body_ids() {
+        let moves = planner
+            .drivers
+            .iter()
+            .flatten()
+            .any(|d| scene.chain(b).any(|c| c == d.body));
+        if !moves {
+            continue;
+        }
+        let vol = scene
+            .volume(b, &at_goal)
+            .inflated(planner.config.min_distance);
+        for (i, o) in scene.objects.iter().enumerate() {
+            let aabb = tl
+                .detector
+                .object_box(gantry_geometry::ObjectId(i as u32))
+                .unwrap_or(o.aabb);
+            if vol.overlaps(&aabb) {
+                return Err(format!(
+                    "the target puts `{}` inside object `{}` (clearances included); choose a target outside it",
+                    scene.body(b).id,
+                    o.id
+                ));
+            }
+        }
+    }
+
     let mut blocker_moves = 0;
     let route = loop {
         let oracle = Oracle {
@@ -517,7 +638,7 @@ pub(crate) fn plan_move(
         abs = append(&abs, l)?;
     }
     let mut end = secs(route.stops.last().map_or(ns(t0), |s| s.waypoint.time));
-    let mut motions = planner.own_motions(&abs, tl)?;
+    let mut motions = planner.own_motions(&abs, tl, true)?;
     let mut smoothed = false;
 
     // Smoothing: only routes with corners and without waits (a wait is a stop by definition).
@@ -558,7 +679,7 @@ pub(crate) fn plan_move(
             let Some(abs_s) = smoothed_motion(&driven, t0, planner) else {
                 break;
             };
-            let cand = planner.own_motions(&abs_s, tl)?;
+            let cand = planner.own_motions(&abs_s, tl, true)?;
             let t_end = t0 + driven.duration();
             match planner.first_collision(tl, &cand, Window::new(t0, t_end))? {
                 None => {

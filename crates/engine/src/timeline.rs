@@ -98,7 +98,12 @@ pub(crate) fn append(committed: &BodyMotion, leg: &BodyMotion) -> Result<BodyMot
             continue;
         }
         let c = &committed.axes[i];
-        let mut segs: Vec<Segment> = c.segments().to_vec();
+        // A constant committed axis contributes nothing but its value, which the leg starts from.
+        let mut segs: Vec<Segment> = if c.is_constant() {
+            Vec::new()
+        } else {
+            c.segments().to_vec()
+        };
         let start = l.start_time();
         let end = if segs.is_empty() { start } else { c.end_time() };
         if end > start + 1e-12 {
