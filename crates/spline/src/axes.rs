@@ -380,7 +380,7 @@ fn scale_chunk(
     for _ in 0..config.balance_rounds {
         let segments = spline_chunk(chunk, &h)?;
         let ratios = ratios_of(&segments, axes)?;
-        if ratios.iter().all(|&f| f <= 1.0) {
+        if ratios.iter().all(|&f| f <= SAFE_RATIO) {
             let duration: f64 = h.iter().sum();
             if best.as_ref().is_none_or(|(d, _)| duration < *d) {
                 best = Some((duration, segments));
@@ -399,6 +399,10 @@ fn scale_chunk(
         _ => Ok((segments, uniform)),
     }
 }
+
+/// The largest limit ratio the scaling accepts: a hair below 1, so that the rounding in shifting
+/// the chunk to its start time (and in a caller's own re-check) cannot push a ratio above 1.
+const SAFE_RATIO: f64 = 1.0 - 1e-9;
 
 /// Limit ratios of all segments; an error for any non-finite one (which `max` would hide).
 fn ratios_of(
@@ -444,7 +448,7 @@ fn stretch_until_feasible(
         let segments = spline_chunk(chunk, &h)?;
         let ratios = ratios_of(&segments, axes)?;
         let worst = ratios.iter().copied().fold(0.0, f64::max);
-        if worst <= 1.0 {
+        if worst <= SAFE_RATIO {
             return Ok((segments, uniform));
         }
         if rounds > config.max_iterations + 16 {
@@ -460,7 +464,7 @@ fn stretch_until_feasible(
         } else {
             // Exact in real arithmetic; the tiny margin absorbs rounding, and the loop re-checks.
             uniform = true;
-            let factor = worst * (1.0 + 1e-12);
+            let factor = worst / SAFE_RATIO * (1.0 + 1e-12);
             h.iter_mut().for_each(|hk| *hk *= factor);
         }
         rounds += 1;

@@ -5,6 +5,7 @@
 //! path parameter `s`, each knowing which original waypoints and corners shaped it.
 //!
 //! * [`NaturalSpline`] — one natural cubic spline per axis over the **cumulative chord length**
+//!   (split at reversals, where the arm must stop anyway)
 //!   `s_k = Σ |P_{j+1} − P_j|`. Chord length, not time, because time is not known yet when the route
 //!   is smoothed (it depends on the curve and on the axes' limits, see [`crate::axes`]); because it
 //!   depends on geometry only, the curve is the same for any arm speed; and because spacing the
@@ -360,6 +361,17 @@ pub struct NaturalSpline;
 impl Smoother for NaturalSpline {
     fn smooth(&self, route: &[Waypoint3]) -> Result<SmoothedRoute, SplineError> {
         validate(route)?;
+        // A spline through a reversal (U-turn) has a cusp there; the arm stops anyway, so reversals
+        // split the route into runs that are splined separately.
+        let last = route.len() - 1;
+        let reversals: Vec<usize> = (1..last).filter(|&k| is_reversal(route, k)).collect();
+        if !reversals.is_empty() {
+            let boundaries: Vec<usize> = std::iter::once(0)
+                .chain(reversals)
+                .chain(std::iter::once(last))
+                .collect();
+            return smooth_runs(route, &boundaries, |_| self as &dyn Smoother);
+        }
         let mut s = Vec::with_capacity(route.len());
         let mut total = 0.0;
         for (i, w) in route.iter().enumerate() {
@@ -404,6 +416,13 @@ impl Smoother for NaturalSpline {
             waypoints: route.to_vec(),
         })
     }
+}
+
+/// Whether the route turns back on itself at inner waypoint `k`.
+fn is_reversal(route: &[Waypoint3], k: usize) -> bool {
+    let p = |i: usize| route[i].to_array();
+    let (a1, a2) = (unit(sub(p(k - 1), p(k))), unit(sub(p(k + 1), p(k))));
+    norm(sub(a1, a2)) < REVERSAL
 }
 
 /// Straight legs with a stop at every corner: no smoothing at all (the no-op strategy, for callers
@@ -490,7 +509,7 @@ impl Smoother for SinusEdges {
             let (to_prev, to_next) = (sub(p[k - 1], p[k]), sub(p[k + 1], p[k]));
             let (a1, a2) = (unit(to_prev), unit(to_next));
             let bisector = add(a1, a2);
-            kind[k] = if norm(sub(a1, a2)) < REVERSAL {
+            kind[k] = if is_reversal(route, k) {
                 Corner::Reversal
             } else if norm(bisector) < STRAIGHT {
                 Corner::Straight

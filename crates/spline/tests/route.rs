@@ -479,3 +479,43 @@ fn collision_fallback_corner_by_corner() {
         "{sharp:?}"
     );
 }
+
+/// Routes on a coarse integer grid: many straight corners, reversals and short legs.
+fn grid_route() -> impl proptest::strategy::Strategy<Value = Vec<Waypoint3>> {
+    use proptest::prelude::*;
+    prop::collection::vec((-3i32..=3, -3i32..=3, -1i32..=1), 2..9)
+        .prop_filter("consecutive waypoints must differ", |p| {
+            p.windows(2).all(|w| w[0] != w[1])
+        })
+        .prop_map(|p| {
+            p.into_iter()
+                .map(|(x, y, z)| Waypoint3::new(x as f64 * 50.0, y as f64 * 50.0, z as f64 * 50.0))
+                .collect()
+        })
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Every smoother and wrapper handles degenerate corners: the pieces join, smoothed joins are
+    /// tangent, the route ends at the goal, and the time scaling accepts the result.
+    #[test]
+    fn smoothers_handle_degenerate_corners(waypoints in grid_route()) {
+        let config = gantry_spline::TimeScalingConfig::new(crate::axes::gantry_axes());
+        let smoothers: [&dyn Smoother; 5] = [
+            &NaturalSpline,
+            &SinusEdges::default(),
+            &SharpCorners,
+            &MinimumDistance { inner: NaturalSpline, fallback: SinusEdges::default(), min_distance: 80.0 },
+            &SharpAt { inner: SinusEdges::default(), corners: vec![2, 4] },
+        ];
+        for smoother in smoothers {
+            let smoothed = smoother.smooth(&waypoints).unwrap();
+            assert_connected_and_tangent(&smoothed);
+            let end = smoothed.position(smoothed.length());
+            proptest::prop_assert!(dist(end, waypoints.last().unwrap().to_array()) < 1e-9);
+            let motion = gantry_spline::apply_to_axes(&smoothed, &config).unwrap();
+            proptest::prop_assert!(motion.limit_ratio(&config.axes) <= 1.0);
+        }
+    }
+}
