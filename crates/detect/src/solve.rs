@@ -16,6 +16,9 @@ use gantry_geometry::motion::{
 /// An open time interval `(start, end)`; `end` may be `+∞`.
 pub(crate) type Interval = (f64, f64);
 
+/// Motions per side whose segment cursor is kept while walking pieces.
+const HINTS: usize = 6;
+
 /// Intervals kept inline up to this many before spilling to the heap.
 const INLINE: usize = 8;
 
@@ -79,49 +82,71 @@ impl Intervals {
     }
 }
 
-/// One side's position on one axis: `base(t) + Σ terms(t) + offset`. A body's absolute motion is
-/// the committed absolute motion of its nearest unmoved ancestor (`base`) plus the own motions of the
-/// moved chain members and their mounts (§2.4.3), summed piece by piece instead of being built.
+/// One side's position on one axis: `base(t) + own(t) + Σ terms(t) + offset`. A body's absolute
+/// motion is the committed absolute motion of its nearest unmoved ancestor (`base`) plus the own
+/// motions of the moved chain members — its own (`own`) and its moved ancestors' (`terms`) — and
+/// their mounts (§2.4.3), summed piece by piece instead of being built.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct AxisSum<'a> {
     pub base: Option<&'a AxisMotion>,
+    pub own: Option<&'a AxisMotion>,
     pub terms: &'a [&'a AxisMotion],
     pub offset: f64,
 }
 
 impl<'a> AxisSum<'a> {
     fn motions(&self) -> impl Iterator<Item = &'a AxisMotion> + 'a {
-        self.base.into_iter().chain(self.terms.iter().copied())
+        self.base
+            .into_iter()
+            .chain(self.own)
+            .chain(self.terms.iter().copied())
+    }
+
+    /// Calls `f` for the base and every term (a plain loop: hot).
+    #[inline]
+    fn each(&self, mut f: impl FnMut(&'a AxisMotion)) {
+        if let Some(b) = self.base {
+            f(b);
+        }
+        if let Some(o) = self.own {
+            f(o);
+        }
+        for m in self.terms {
+            f(m);
+        }
     }
 
     /// Position, velocity and acceleration at `t`.
     pub fn state(&self, t: f64) -> [f64; 3] {
         let mut r = [self.offset, 0.0, 0.0];
-        for m in self.motions() {
+        self.each(|m| {
             let s = m.state(t);
-            for k in 0..3 {
-                r[k] += s[k];
-            }
-        }
+            r[0] += s[0];
+            r[1] += s[1];
+            r[2] += s[2];
+        });
         r
     }
 
     /// When the last of the terms stops moving (`−∞` for a constant).
     pub fn end_time(&self) -> f64 {
-        self.motions()
-            .filter(|m| !m.is_constant())
-            .map(AxisMotion::end_time)
-            .fold(f64::NEG_INFINITY, f64::max)
+        let mut end = f64::NEG_INFINITY;
+        self.each(|m| {
+            if !m.is_constant() {
+                end = end.max(m.end_time());
+            }
+        });
+        end
     }
 
     /// A conservative range over `[a, b]`: the sum of the terms' exact ranges.
     pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
         let mut r = [self.offset, self.offset];
-        for m in self.motions() {
+        self.each(|m| {
             let [lo, hi] = m.range_on(a, b);
             r[0] += lo;
             r[1] += hi;
-        }
+        });
         r
     }
 
@@ -132,19 +157,25 @@ impl<'a> AxisSum<'a> {
     }
 
     /// Adds the polynomial in force at `t` (rebased to `t`, times `sign`) into `c`; returns where the
-    /// earliest of the pieces ends.
+    /// earliest of the pieces ends. `hints` carry segment cursors between calls with increasing `t`
+    /// (the first [`HINTS`] motions; any further ones are looked up by binary search).
     #[inline]
-    fn add_piece(&self, t: f64, sign: f64, c: &mut [f64; 4]) -> f64 {
+    fn add_piece(&self, t: f64, sign: f64, c: &mut [f64; 4], hints: &mut [usize; HINTS]) -> f64 {
         c[0] += sign * self.offset;
         let mut until = f64::INFINITY;
-        for m in self.motions() {
-            let (seg, u) = m.piece_at(t);
+        let mut k = 0;
+        self.each(|m| {
+            let (seg, u) = match hints.get_mut(k) {
+                Some(h) => m.piece_at_hinted(t, h),
+                None => m.piece_at(t),
+            };
+            k += 1;
             let p = poly_rebased(&seg.c, t - seg.t0);
-            for k in 0..4 {
-                c[k] += sign * p[k];
+            for j in 0..4 {
+                c[j] += sign * p[j];
             }
             until = until.min(u);
-        }
+        });
         until
     }
 }
@@ -159,10 +190,10 @@ pub(crate) struct Relative<'a> {
 impl Relative<'_> {
     /// Coefficients of `a − b` in `τ = t' − t` for the piece starting at `t`, and where it ends.
     #[inline]
-    fn piece(&self, t: f64) -> ([f64; 4], f64) {
+    fn piece(&self, t: f64, hints: &mut [[usize; HINTS]; 2]) -> ([f64; 4], f64) {
         let mut c = [0.0; 4];
-        let ua = self.a.add_piece(t, 1.0, &mut c);
-        let ub = self.b.add_piece(t, -1.0, &mut c);
+        let ua = self.a.add_piece(t, 1.0, &mut c, &mut hints[0]);
+        let ub = self.b.add_piece(t, -1.0, &mut c, &mut hints[1]);
         (c, ua.min(ub))
     }
 }
@@ -172,8 +203,9 @@ impl Relative<'_> {
 pub(crate) fn band(f: Relative<'_>, lo: f64, hi: f64, within: Interval, out: &mut Intervals) {
     let (s, e) = within;
     let mut t = s;
+    let mut hints = [[0; HINTS]; 2];
     while t < e {
-        let (c, until) = f.piece(t);
+        let (c, until) = f.piece(t, &mut hints);
         let u = until.min(e);
         band_piece(&c, lo, hi, t, u, out);
         if u <= t {
@@ -355,8 +387,7 @@ mod tests {
     fn sum(m: &AxisMotion) -> AxisSum<'_> {
         AxisSum {
             base: Some(m),
-            terms: &[],
-            offset: 0.0,
+            ..AxisSum::default()
         }
     }
 

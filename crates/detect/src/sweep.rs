@@ -94,6 +94,9 @@ impl StaticIndex {
 
     /// Calls `f` for every object whose box overlaps `swept` (strictly), found by binary search.
     fn for_candidates(&self, swept: &Aabb, mut f: impl FnMut(ObjectId, &Aabb)) {
+        if self.sorted[0].is_empty() {
+            return;
+        }
         let mut best = (usize::MAX, 0, 0, 0);
         for a in 0..3 {
             let list = &self.sorted[a];
@@ -148,8 +151,7 @@ impl<'a> Side<'a> {
         Side {
             axes: std::array::from_fn(|i| AxisSum {
                 base: Some(&t.motion.axes[i]),
-                terms: &[],
-                offset: 0.0,
+                ..AxisSum::default()
             }),
             dimension: t.motion.dimension.as_ref(),
             extent,
@@ -221,11 +223,13 @@ struct Scratch {
 }
 
 /// How a moved body's absolute motion is assembled: the committed absolute motion of its nearest
-/// unmoved ancestor (`base`), plus own motions of moved chain members (`terms` ranges into the
-/// query's arena, per axis), plus mounts and constant own values (`offset`).
+/// unmoved ancestor (`base`), plus its own motion (`own_term`, where not constant), plus the own
+/// motions of its moved ancestors (`terms` ranges into the query's arena, per axis), plus mounts and
+/// constant own values (`offset`).
 #[derive(Clone, Copy)]
 struct Moved<'a> {
     base: Option<usize>,
+    own_term: [Option<&'a AxisMotion>; 3],
     terms: [(usize, usize); 3],
     offset: [f64; 3],
     own: &'a BodyMotion,
@@ -497,6 +501,7 @@ impl SweepPrune {
             }
             let own = proposed.map_or(&self.own[i], |m| &m.motion);
             let mut terms = [(0, 0); 3];
+            let mut own_term = [None; 3];
             let mut offset = info.mount;
             for a in 0..3 {
                 let start = arena.len();
@@ -507,12 +512,15 @@ impl SweepPrune {
                         let t = arena[k];
                         arena.push(t);
                     }
+                    if let Some(t) = mp.own_term[a] {
+                        arena.push(t);
+                    }
                 }
                 let m = &own.axes[a];
                 if m.is_constant() {
                     offset[a] += m.start_position();
                 } else {
-                    arena.push(m);
+                    own_term[a] = Some(m);
                 }
                 terms[a] = (start, arena.len() - start);
             }
@@ -522,6 +530,7 @@ impl SweepPrune {
             };
             out.push(Some(Moved {
                 base,
+                own_term,
                 terms,
                 offset,
                 own,
@@ -536,6 +545,7 @@ impl SweepPrune {
                 let (from, len) = m.terms[a];
                 AxisSum {
                     base: m.base.map(|b| &self.absolute[b].motion.axes[a]),
+                    own: m.own_term[a],
                     terms: &arena[from..from + len],
                     offset: m.offset[a],
                 }
@@ -600,12 +610,18 @@ impl AxisPlan {
             {
                 continue;
             }
-            let d = (sa.max[i] - sb.min[i]).min(sb.max[i] - sa.min[i]);
-            depth[i] = d / ((sa.max[i] - sa.min[i]) + (sb.max[i] - sb.min[i]) + f64::MIN_POSITIVE);
+            depth[i] = (sa.max[i] - sb.min[i]).min(sb.max[i] - sa.min[i]);
             plan.order[plan.len] = i;
             plan.len += 1;
         }
-        plan.order[..plan.len].sort_by(|&x, &y| depth[x].total_cmp(&depth[y]));
+        // Insertion sort of at most three axes by depth.
+        for k in 1..plan.len {
+            let mut j = k;
+            while j > 0 && depth[plan.order[j]] < depth[plan.order[j - 1]] {
+                plan.order.swap(j, j - 1);
+                j -= 1;
+            }
+        }
         plan
     }
 
@@ -653,8 +669,7 @@ fn solve_pair(
             let g2 = oa.plus(da_max).minus(&ob).minus(db_min);
             let sum = |m| AxisSum {
                 base: Some(m),
-                terms: &[],
-                offset: 0.0,
+                ..AxisSum::default()
             };
             s.tmp.clear();
             for &iv in s.cur.as_slice() {
@@ -689,22 +704,32 @@ fn emit(
     s: &mut Scratch,
     out: &mut Vec<CollisionMoment>,
 ) {
-    let intervals = s.cur.clone();
-    for &(start, end) in intervals.as_slice() {
-        let mut separation = end;
-        if end >= window.end && window.end.is_finite() {
-            // Cut by the window: follow the overlap past it to its real end — forever if both have
-            // stopped by then.
-            if a.end_time().max(b.end_time()) <= window.end {
-                separation = f64::INFINITY;
-            } else if solve_pair(a, b, (window.end, f64::INFINITY), AxisPlan::ALL, s) {
+    // Only the last interval can be cut by the window end: follow that overlap past the window to
+    // its real end — forever if both have stopped moving by then.
+    let mut last_separation = None;
+    let last_end = s.cur.as_slice().last().map_or(f64::NEG_INFINITY, |iv| iv.1);
+    let mut saved = None;
+    if last_end >= window.end && window.end.is_finite() {
+        if a.end_time().max(b.end_time()) <= window.end {
+            last_separation = Some(f64::INFINITY);
+        } else {
+            saved = Some(s.cur.clone());
+            if solve_pair(a, b, (window.end, f64::INFINITY), AxisPlan::ALL, s) {
                 if let Some(&(s0, e0)) = s.cur.as_slice().first() {
                     if s0 <= window.end {
-                        separation = e0;
+                        last_separation = Some(e0);
                     }
                 }
             }
         }
+    }
+    let intervals = saved.as_ref().unwrap_or(&s.cur).as_slice();
+    let n = intervals.len();
+    for (k, &(start, end)) in intervals.iter().enumerate() {
+        let separation = match last_separation {
+            Some(e) if k + 1 == n => e,
+            _ => end,
+        };
         let body_state = a.snapshot(start);
         let obstacle_state = b.snapshot(start);
         let overlapping_at_start = start <= window.start;
@@ -788,16 +813,20 @@ impl CollisionDetector for SweepPrune {
                     Some(_) if j < m => continue,
                     Some(mj) => {
                         let b = self.moved_side(j, mj, &arena);
-                        (b, b.swept(window.start, window.end))
+                        let swept_j = b.swept(window.start, window.end);
+                        if !swept.overlaps(&swept_j) {
+                            continue;
+                        }
+                        (b, swept_j)
                     }
-                    None => (
-                        Side::committed(&self.absolute[j], info_j.extent),
-                        self.absolute[j].swept,
-                    ),
+                    None => {
+                        let t = &self.absolute[j];
+                        if !swept.overlaps(&t.swept) {
+                            continue;
+                        }
+                        (Side::committed(t, info_j.extent), t.swept)
+                    }
                 };
-                if !swept.overlaps(&swept_j) {
-                    continue;
-                }
                 let axes = AxisPlan::new(&a, &swept, &b, &swept_j);
                 if solve_pair(&a, &b, within, axes, &mut scratch) {
                     let ids = (id, Obstacle::Body(BodyId(j as u32)));

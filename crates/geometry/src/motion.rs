@@ -193,8 +193,11 @@ impl Segment {
     pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
         let ta = (a.max(self.t0) - self.t0).max(0.0);
         let tb = (b.min(self.t1) - self.t0).max(ta);
-        let mut lo = poly_value(&self.c, ta).min(poly_value(&self.c, tb));
-        let mut hi = poly_value(&self.c, ta).max(poly_value(&self.c, tb));
+        let (va, vb) = (poly_value(&self.c, ta), poly_value(&self.c, tb));
+        let (mut lo, mut hi) = (va.min(vb), va.max(vb));
+        if self.c[2] == 0.0 && self.c[3] == 0.0 {
+            return [lo, hi];
+        }
         let [r0, r1] = derivative_roots(&self.c);
         for r in [r0, r1].into_iter().flatten() {
             if r > ta && r < tb {
@@ -426,20 +429,73 @@ impl AxisMotion {
         }
     }
 
-    /// Exact minimum and maximum position over `[a, b]` (`b` may be `+∞`).
+    /// [`AxisMotion::piece_at`] for increasing `t`: `hint` remembers the segment index between
+    /// calls, so walking a motion from start to end costs O(1) per piece instead of a binary
+    /// search (start with `hint = 0`; any value is safe).
+    #[inline]
+    pub fn piece_at_hinted(&self, t: f64, hint: &mut usize) -> (Segment, f64) {
+        let segs = &self.segments;
+        let mut i = (*hint).min(segs.len());
+        if i > 0 && segs[i - 1].t1 > t {
+            i = segs.partition_point(|s| s.t1 <= t);
+        } else {
+            let mut steps = 0;
+            while i < segs.len() && segs[i].t1 <= t {
+                i += 1;
+                steps += 1;
+                if steps == 8 {
+                    i = segs.partition_point(|s| s.t1 <= t);
+                    break;
+                }
+            }
+        }
+        *hint = i;
+        if i == segs.len() {
+            (
+                Segment::constant(t, f64::INFINITY, self.end_position()),
+                f64::INFINITY,
+            )
+        } else if t < segs[i].t0 {
+            let t0 = segs[i].t0;
+            (Segment::constant(t, t0, self.start_position()), t0)
+        } else {
+            (segs[i], segs[i].t1)
+        }
+    }
+
+    /// Exact minimum and maximum position over `[a, b]` (`a` may be `−∞`, `b` `+∞`).
     pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
-        let v = self.position(a);
-        let mut r = [v, v];
-        let i0 = self.segments.partition_point(|s| s.t1 <= a);
+        let (first, last) = (self.first(), self.last());
+        let mut r = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut add = |lo: f64, hi: f64| {
+            r[0] = r[0].min(lo);
+            r[1] = r[1].max(hi);
+        };
+        if a < first.t0 {
+            let v = self.start_position();
+            add(v, v);
+        }
+        if b > last.t1 {
+            let v = self.end_position();
+            add(v, v);
+        }
+        let i0 = if a <= first.t0 {
+            0
+        } else {
+            self.segments.partition_point(|s| s.t1 < a)
+        };
         for s in &self.segments[i0..] {
-            if s.t0 >= b {
+            if s.t0 > b {
                 break;
             }
             let [lo, hi] = s.range_on(a, b);
-            r = [r[0].min(lo), r[1].max(hi)];
+            add(lo, hi);
         }
-        let e = self.position(b.min(self.end_time().max(a)));
-        [r[0].min(e), r[1].max(e)]
+        if r[0] > r[1] {
+            let v = self.position(a);
+            r = [v, v];
+        }
+        r
     }
 
     /// Exact minimum and maximum position over all time.
@@ -819,6 +875,31 @@ mod tests {
     }
 
     #[test]
+    fn hinted_lookup_matches_binary_search() {
+        let m = AxisMotion::new(
+            (0..30)
+                .map(|k| {
+                    Segment::new(
+                        k as f64 * 0.5,
+                        (k + 1) as f64 * 0.5,
+                        [k as f64, 2.0, 0.0, 0.0],
+                    )
+                })
+                .collect(),
+        )
+        .unwrap();
+        let mut hint = 0;
+        for k in -10..200 {
+            let t = k as f64 * 0.09;
+            assert_eq!(m.piece_at_hinted(t, &mut hint), m.piece_at(t), "t = {t}");
+        }
+        // Going backwards or starting from a stale hint is still right.
+        for t in [14.0, 3.2, -1.0, 20.0, 0.0] {
+            assert_eq!(m.piece_at_hinted(t, &mut hint), m.piece_at(t), "t = {t}");
+        }
+    }
+
+    #[test]
     fn shift_offset_scale() {
         let m = ramp();
         let s = m.shifted(2.0).offset(10.0).scaled(-1.0);
@@ -840,6 +921,36 @@ mod tests {
         }
         assert!(lo <= slo + 1e-12 && (lo - slo).abs() < 1e-8);
         assert!(hi >= shi - 1e-12 && (hi - shi).abs() < 1e-8);
+        // Several segments, windows cutting them and reaching into the constant tails.
+        let m = AxisMotion::new(vec![
+            Segment::new(0.0, 1.0, [0.0, 2.0, -3.0, 0.0]),
+            Segment::new(1.0, 2.5, [-1.0, -4.0, 0.0, 2.0]),
+        ])
+        .unwrap();
+        for (a, b) in [
+            (0.5, 1.5),
+            (-1.0, 0.3),
+            (1.7, f64::INFINITY),
+            (0.2, 0.2),
+            (-5.0, 9.0),
+        ] {
+            let [lo, hi] = m.range_on(a, b);
+            let (from, to) = (a.max(-1.0), b.min(3.0));
+            let (mut slo, mut shi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for k in 0..=100_000 {
+                let v = m.position(from + (to - from) * k as f64 / 100_000.0);
+                slo = slo.min(v);
+                shi = shi.max(v);
+            }
+            assert!(
+                (lo - slo).abs() < 1e-6 && lo <= slo + 1e-12,
+                "[{a}, {b}]: {lo} vs {slo}"
+            );
+            assert!(
+                (hi - shi).abs() < 1e-6 && hi >= shi - 1e-12,
+                "[{a}, {b}]: {hi} vs {shi}"
+            );
+        }
     }
 
     #[test]
