@@ -172,6 +172,46 @@ fn channel_moves_after_its_arm() {
     plan_commit(&e, "move liha x=600mm");
 }
 
+/// Three arms in one group start together and move at the same time (roma towards liha, mca96 on y).
+#[test]
+fn parallel_arms_move_at_the_same_time() {
+    let e = engine(default_scene());
+    let (plan, report) = plan_commit(
+        &e,
+        "move liha x=400mm; move roma x=700mm; move mca96 y=100mm",
+    );
+    let moves = plan.moves();
+    assert_eq!(moves.len(), 3);
+    for m in moves {
+        assert_eq!(
+            m.record.start, 0.0,
+            "{} should start at once",
+            m.record.request
+        );
+    }
+    assert!((end_position(&report, "roma", "x") - 700.0).abs() < 1e-6);
+}
+
+/// A request arriving while another arm moves is planned against the present state: roma's y move at
+/// t = 0.3 s while liha is still travelling to x = 600.
+#[test]
+fn request_planned_while_another_arm_moves() {
+    let e = engine(default_scene());
+    plan_commit(&e, "move liha x=600mm");
+    let liha_end = e.makespan();
+    assert!(liha_end > 0.3, "liha's move takes {liha_end} s");
+    let plan = e
+        .plan_at("move roma y=500mm", 0.3)
+        .expect("roma's y is free");
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let start = plan.moves()[0].record.start;
+    assert!(
+        (0.3..liha_end).contains(&start),
+        "roma starts at {start}, while liha still moves"
+    );
+}
+
 /// Thesis §16.2.2 reliability: equal requests in an equal state give equal plans, bit for bit.
 #[test]
 fn equal_requests_give_equal_reports() {
