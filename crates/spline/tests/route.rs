@@ -517,5 +517,15 @@ proptest::proptest! {
             let motion = gantry_spline::apply_to_axes(&smoothed, &config).unwrap();
             proptest::prop_assert!(motion.limit_ratio(&config.axes) <= 1.0);
         }
+        // Sine blends stay within r of their corner on any route.
+        for piece in &SinusEdges::default().smooth(&waypoints).unwrap().pieces {
+            let PieceShape::SineBlend { .. } = piece.shape else { continue };
+            let k = piece.waypoints.0;
+            let r = 0.5 * waypoints[k - 1].distance(waypoints[k]).min(waypoints[k].distance(waypoints[k + 1]));
+            for j in 0..=100 {
+                let p = piece.position(piece.length() * j as f64 / 100.0);
+                proptest::prop_assert!(dist(p, waypoints[k].to_array()) <= r * (1.0 + 1e-12));
+            }
+        }
     }
 }
