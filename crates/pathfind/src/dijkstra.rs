@@ -26,26 +26,23 @@ trait Labels<N> {
     fn path(&self, goal: u32) -> Vec<N>;
 }
 
-/// Distance and parent of one state on a dense map, together so a relaxation touches one cache
-/// line. `parent == UNSEEN` marks a state not met yet, `NO_PARENT` the root.
-#[derive(Clone, Copy)]
-struct Slot {
-    dist: Nanos,
-    parent: u32,
-}
-
+/// Parent of a state not met yet.
 const UNSEEN: u32 = u32::MAX;
 
 /// Parent of the root: out of range of any map (at most `u32::MAX - 1` states), so walking the
 /// parents back stops there.
 const NO_PARENT: u32 = u32::MAX - 1;
 
-/// Labels in arrays indexed by the space's dense index. The states themselves are rebuilt from
-/// the index where the space can ([`SearchSpace::dense_node`]), otherwise stored once when met,
-/// apart from the hot distance labels.
+/// Labels in arrays indexed by the space's dense index. Distances, read on every relaxation, have
+/// an array of their own (8 bytes a state, so more of them stay in cache); parents are written
+/// only on improvements. A distance of `Nanos::MAX` with parent `UNSEEN` marks a state not met
+/// yet (a saturated distance can also be `Nanos::MAX`, hence the parent check). The states
+/// themselves are rebuilt from the index where the space can ([`SearchSpace::dense_node`]),
+/// otherwise stored once when met.
 struct Dense<'s, S: SearchSpace> {
     space: &'s S,
-    slots: Vec<Slot>,
+    dist: Vec<Nanos>,
+    parent: Vec<u32>,
     /// Empty when the space rebuilds states from indices.
     nodes: Vec<Option<S::Node>>,
 }
@@ -70,24 +67,27 @@ impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
         parent: u32,
     ) -> Result<Option<u32>, SearchError> {
         let i = self.space.dense_index(node);
-        let len = self.slots.len();
-        let slot = self
-            .slots
-            .get_mut(i)
+        let len = self.dist.len();
+        let old = *self
+            .dist
+            .get(i)
             .ok_or(SearchError::DenseIndexOutOfRange { index: i, len })?;
-        if slot.parent == UNSEEN {
+        let unseen = old == Nanos::MAX && self.parent[i] == UNSEEN;
+        if !unseen && dist >= old {
+            return Ok(None);
+        }
+        if unseen {
             if let Some(n) = self.nodes.get_mut(i) {
                 *n = Some(node.clone());
             }
-        } else if dist >= slot.dist {
-            return Ok(None);
         }
-        *slot = Slot { dist, parent };
+        self.dist[i] = dist;
+        self.parent[i] = parent;
         Ok(Some(i as u32))
     }
     #[inline]
     fn current(&self, id: u32, dist: Nanos) -> Option<S::Node> {
-        if dist > self.slots[id as usize].dist {
+        if dist > self.dist[id as usize] {
             None
         } else {
             self.node(id as usize)
@@ -96,12 +96,12 @@ impl<S: SearchSpace> Labels<S::Node> for Dense<'_, S> {
     fn path(&self, goal: u32) -> Vec<S::Node> {
         let mut path = Vec::new();
         let mut at = goal as usize;
-        while let (Some(slot), Some(node)) = (self.slots.get(at), self.node(at)) {
+        while let (Some(&parent), Some(node)) = (self.parent.get(at), self.node(at)) {
             path.push(node);
-            if path.len() > self.slots.len() {
+            if path.len() > self.parent.len() {
                 break;
             }
-            at = slot.parent as usize;
+            at = parent as usize;
         }
         path.reverse();
         path
@@ -160,13 +160,8 @@ where
             budget,
             Dense {
                 space,
-                slots: vec![
-                    Slot {
-                        dist: Nanos::MAX,
-                        parent: UNSEEN,
-                    };
-                    len
-                ],
+                dist: vec![Nanos::MAX; len],
+                parent: vec![UNSEEN; len],
                 // A space that rebuilds its states needs no store.
                 nodes: if space.dense_node(0).is_some() {
                     Vec::new()

@@ -108,3 +108,56 @@ fn lmt_p_t10_random_graphs_ida_star() {
 fn lmt_p_t10_random_graphs_fringe() {
     all_sizes(Strategy::Fringe);
 }
+
+/// A graph seen through less of the seam: `dense` keeps dense indices but not `dense_node` (the
+/// strategies must store the states), otherwise states are hashed as on a lazy map.
+struct Veiled<'g> {
+    query: gantry_pathfind::GraphQuery<'g>,
+    dense: bool,
+}
+
+impl gantry_pathfind::SearchSpace for Veiled<'_> {
+    type Node = u32;
+    fn successors(&self, node: &u32, out: &mut Vec<(u32, u64)>) {
+        self.query.successors(node, out)
+    }
+    fn is_goal(&self, node: &u32) -> bool {
+        self.query.is_goal(node)
+    }
+    fn heuristic(&self, node: &u32) -> u64 {
+        self.query.heuristic(node)
+    }
+    fn dense_len(&self) -> Option<usize> {
+        self.dense.then(|| self.query.dense_len()).flatten()
+    }
+    fn dense_index(&self, node: &u32) -> usize {
+        self.query.dense_index(node)
+    }
+}
+
+#[test]
+fn lmt_p_t10_random_graphs_stored_and_hashed_states() {
+    for (nodes, seed) in [(10, 1), (200, 2), (1_000, 3), (10_000, 4)] {
+        let spec = RandomGraph::new(nodes, seed);
+        let graph = spec.build().expect("random graph");
+        let expected = petgraph_distance(&spec);
+        for dense in [true, false] {
+            let space = Veiled {
+                query: graph.to_goal(spec.goal()),
+                dense,
+            };
+            for s in Strategy::ALL {
+                if s == Strategy::IdaStar && nodes > 1_000 {
+                    continue;
+                }
+                let found = s.search(&space, 0, &Budget::default());
+                assert_eq!(
+                    found.map(|f| f.cost).ok(),
+                    expected,
+                    "{} on {nodes} nodes, dense {dense}",
+                    s.name()
+                );
+            }
+        }
+    }
+}
