@@ -248,17 +248,22 @@ impl Engine {
                 });
             };
             let b = BodyId(body.0);
-            let state = tl.state_at(t0);
-            let here = scene.absolute_origin(b, &state);
-            let goal: [f64; 3] = std::array::from_fn(|i| targets[i].unwrap_or(here[i]));
-            let planner =
-                MovePlanner::new(scene, &self.config, &self.rows, b, r.priority, &state, goal)
-                    .map_err(|reason| EngineError::Unsupported {
-                        request: stmt.clone(),
-                        reason,
-                    })?;
+            let (planner, t_start) = MovePlanner::new(
+                scene,
+                &self.config,
+                &self.rows,
+                b,
+                r.priority,
+                tl,
+                t0,
+                *targets,
+            )
+            .map_err(|reason| EngineError::Unsupported {
+                request: stmt.clone(),
+                reason,
+            })?;
             let planned =
-                plan_move(&planner, tl, t0).map_err(|reason| EngineError::Unreachable {
+                plan_move(&planner, tl, t_start).map_err(|reason| EngineError::Unreachable {
                     request: stmt.clone(),
                     reason,
                 })?;
@@ -276,7 +281,7 @@ impl Engine {
                     .into_iter()
                     .filter_map(|a| targets[a.index()].map(|v| (a.name().to_owned(), v)))
                     .collect(),
-                start: t0,
+                start: t_start,
                 end: planned.end,
             };
             tl.moves.push(record.clone());

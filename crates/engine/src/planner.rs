@@ -85,30 +85,50 @@ pub(crate) struct MovePlanner<'a> {
 }
 
 impl<'a> MovePlanner<'a> {
+    /// The planner for moving `body` to `targets` (absolute, per axis; `None` = stay) no earlier than
+    /// `t0`, and the time its motion can start: when every body driving a targeted axis is free.
+    /// An axis without a target is driven (available for evading) only if its owner is idle then;
+    /// otherwise it follows the owner's committed motion.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         scene: &'a Scene,
         config: &'a Config,
         rows: &'a Rows,
         body: BodyId,
         priority: i32,
-        state: &State,
-        goal: [f64; 3],
-    ) -> Result<MovePlanner<'a>, String> {
-        let start = scene.absolute_origin(body, state);
+        tl: &Timeline,
+        t0: f64,
+        targets: [Option<f64>; 3],
+    ) -> Result<(MovePlanner<'a>, f64), String> {
+        // Pass 1: which owners the targets need, and when they are all free.
+        let mut t_start = t0;
+        for _ in 0..2 {
+            let state = tl.state_at(t_start);
+            let start = scene.absolute_origin(body, &state);
+            let mut latest = t_start;
+            for axis in Axis::ALL {
+                if let Some(target) = targets[axis.index()] {
+                    if let Some(o) =
+                        choose_owner(scene, body, axis, &state, target - start[axis.index()])
+                    {
+                        latest = latest.max(tl.end_time(o));
+                    }
+                }
+            }
+            if latest <= t_start {
+                break;
+            }
+            t_start = latest;
+        }
+        let state = tl.state_at(t_start);
+        let start = scene.absolute_origin(body, &state);
+        let goal: [f64; 3] = std::array::from_fn(|i| targets[i].unwrap_or(start[i]));
         let mut drivers = [None; 3];
         for axis in Axis::ALL {
             let a = axis.index();
-            let owners = scene.owners(body, axis);
-            // The nearest owner whose own range reaches the target alone drives the axis.
             let need = goal[a] - start[a];
-            let chosen = owners.iter().copied().find(|o| {
-                let own = state.axis_values[o.index()][a];
-                let r = scene.body(*o).axes[a]
-                    .map(|l| l.range)
-                    .unwrap_or([own, own]);
-                let t = own + need;
-                t >= r[0] - 1e-9 && t <= r[1] + 1e-9
-            });
+            let chosen = choose_owner(scene, body, axis, &state, need)
+                .filter(|o| targets[a].is_some() || tl.end_time(*o) <= t_start);
             match chosen {
                 Some(o) => {
                     let l = scene.body(o).axes[a].expect("owner has the axis");
@@ -118,7 +138,7 @@ impl<'a> MovePlanner<'a> {
                         kinematics: Kinematics::from(l),
                     });
                 }
-                None if need.abs() > 1e-9 => {
+                None if targets[a].is_some() && need.abs() > 1e-9 => {
                     return Err(format!(
                         "reaching {axis} = {} needs several bodies of the chain to move on {axis} together, which the engine does not split yet; address the ancestor directly",
                         goal[a]
@@ -127,17 +147,20 @@ impl<'a> MovePlanner<'a> {
                 None => {}
             }
         }
-        Ok(MovePlanner {
-            scene,
-            config,
-            rows,
-            body,
-            priority,
-            drivers,
-            goal,
-            start,
-            suggestions: RefCell::new(Vec::new()),
-        })
+        Ok((
+            MovePlanner {
+                scene,
+                config,
+                rows,
+                body,
+                priority,
+                drivers,
+                goal,
+                start,
+                suggestions: RefCell::new(Vec::new()),
+            },
+            t_start,
+        ))
     }
 
     /// Exact position behind a map position (start and goal are kept exact).
@@ -248,6 +271,23 @@ impl<'a> MovePlanner<'a> {
             }
         )
     }
+}
+
+/// The nearest owner of `axis` in `body`'s chain whose own range can take the change `need` alone.
+fn choose_owner(
+    scene: &Scene,
+    body: BodyId,
+    axis: Axis,
+    state: &State,
+    need: f64,
+) -> Option<BodyId> {
+    let a = axis.index();
+    scene.owners(body, axis).into_iter().find(|o| {
+        let own = state.axis_values[o.index()][a];
+        let r = scene.body(*o).axes[a].map_or([own, own], |l| l.range);
+        let t = own + need;
+        t >= r[0] - 1e-9 && t <= r[1] + 1e-9
+    })
 }
 
 /// The oracle the lazy waypoint map asks: straight moves checked by detection, detours proposed by

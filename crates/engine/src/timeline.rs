@@ -60,14 +60,19 @@ impl Timeline {
         }
     }
 
-    /// Idle or moving (with its priority) for every body at time `t`.
+    /// Idle or moving for every body at time `t`, with the priority of its latest move: a parked
+    /// body keeps it, so a request needs at least that priority to move it aside (§2.4.4).
     pub fn status_at(&self, t: f64) -> Vec<BodyStatus> {
         (0..self.own.len())
             .map(|i| {
+                let priority = Priority(self.priority[i]);
                 if t < self.end_time(BodyId(i as u32)) {
-                    BodyStatus::moving(Priority(self.priority[i]))
+                    BodyStatus::moving(priority)
                 } else {
-                    BodyStatus::idle()
+                    BodyStatus {
+                        priority,
+                        ..BodyStatus::idle()
+                    }
                 }
             })
             .collect()

@@ -1,0 +1,153 @@
+//! Engine behaviour on the default EVO 150 deck: straight moves, rail pushes, evading over a tip
+//! rack, groups, determinism (§16.2.2), stale commits and unreachable targets with reasons.
+
+use gantry_engine::{plan_script, Config, Engine, EngineError, TrajectoryReport};
+use gantry_geometry::default_scene;
+
+fn engine() -> Engine {
+    Engine::new(default_scene(), Config::default()).expect("default deck")
+}
+
+/// Absolute origin of `id` at time `t` from the report's segments.
+fn origin(r: &TrajectoryReport, id: &str, t: f64) -> [f64; 3] {
+    let b = r
+        .bodies
+        .iter()
+        .find(|b| b.id == id)
+        .expect("body in report");
+    ["x", "y", "z"].map(|k| {
+        let segs = &b.origin[k];
+        let s = segs
+            .iter()
+            .find(|s| s.t0 <= t && t <= s.t1)
+            .unwrap_or(&segs[segs.len() - 1]);
+        let tau = t.min(s.t1) - s.t0;
+        s.c[0] + tau * (s.c[1] + tau * (s.c[2] + tau * s.c[3]))
+    })
+}
+
+#[test]
+fn straight_move_is_time_optimal() {
+    let plan = engine().plan("move liha x=600mm").unwrap();
+    let r = plan.report();
+    // Trapezoid by hand: d = 495.5 mm, v = 1000, a = 1600: ramps reach v at 0.625 s over 312.5 mm
+    // each, 625 > 495.5, so triangular: t = 2 sqrt(d / a).
+    let expected = 2.0 * (495.5f64 / 1600.0).sqrt();
+    assert!(
+        (r.makespan - expected).abs() < 1e-9,
+        "{} vs {expected}",
+        r.makespan
+    );
+    assert!((origin(&r, "liha", r.makespan)[0] - 600.0).abs() < 1e-9);
+    // The channels ride along.
+    assert!((origin(&r, "liha/3", r.makespan)[0] - 600.0).abs() < 1e-9);
+}
+
+#[test]
+fn an_idle_arm_on_the_rail_is_pushed_aside() {
+    let plan = engine().plan("move liha x=900mm").unwrap();
+    let r = plan.report();
+    assert!(
+        plan.moves()[0].pushed.contains(&"roma".to_string()),
+        "{:?}",
+        plan.moves()
+    );
+    let liha = origin(&r, "liha", r.makespan)[0];
+    let roma = origin(&r, "roma", r.makespan)[0];
+    assert!((liha - 900.0).abs() < 1e-9);
+    // liha's right half width 72.1 + clearance 2, roma's left 72.1 + clearance 2.
+    assert!(roma - liha >= 148.2 - 1e-9, "roma at {roma}");
+}
+
+#[test]
+fn a_channel_rises_over_a_tip_rack() {
+    // Lower channel 1 between the two DiTi carriers, then send it across the 1000 µl rack
+    // (top at z = 104.5) to above the plate at x = 500.
+    let r = plan_script(
+        default_scene(),
+        Config::default(),
+        &[
+            "move liha x=340mm",
+            "wait",
+            "move liha/1 z=20mm",
+            "wait",
+            "move liha/1 x=500mm z=80mm",
+        ],
+    )
+    .unwrap();
+    let end = r.makespan;
+    let p = origin(&r, "liha/1", end);
+    assert!(
+        (p[0] - 500.0).abs() < 1e-9 && (p[2] - 80.0).abs() < 1e-9,
+        "{p:?}"
+    );
+    // Over the rack (x in [351.3 - 4.5, 478.3 + 4.5]) the channel's bottom is at or above its top.
+    let start = r.moves[2].start;
+    for i in 0..=2000 {
+        let t = start + (end - start) * i as f64 / 2000.0;
+        let q = origin(&r, "liha/1", t);
+        if q[0] > 346.8 + 1e-6 && q[0] < 482.8 - 1e-6 {
+            assert!(q[2] >= 104.5 - 1e-6, "at t = {t}: {q:?}");
+        }
+    }
+}
+
+#[test]
+fn statements_of_a_group_start_together() {
+    let plan = engine()
+        .plan("move liha/3 x=300mm z+=-2cm; move roma y=120mm")
+        .unwrap();
+    let m = plan.moves();
+    assert_eq!(m.len(), 2);
+    assert_eq!(m[0].record.start, m[1].record.start);
+}
+
+#[test]
+fn equal_requests_in_equal_states_give_equal_plans() {
+    let a = engine()
+        .plan("move liha x=900mm; move liha/2 y=200mm")
+        .unwrap()
+        .report();
+    let b = engine()
+        .plan("move liha x=900mm; move liha/2 y=200mm")
+        .unwrap()
+        .report();
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
+}
+
+#[test]
+fn later_requests_are_planned_against_committed_motion() {
+    let e = engine();
+    let first = e.plan("move liha x=700mm").unwrap();
+    e.commit(&first).unwrap();
+    // A plan made before the commit is stale now.
+    let stale = e.plan("move roma y=100mm").unwrap();
+    let second = e.plan("move roma y=300mm").unwrap();
+    e.commit(&second).unwrap();
+    assert!(matches!(
+        e.commit(&stale),
+        Err(EngineError::Unsupported { .. })
+    ));
+    // liha's own move was queued at t = 0 and roma (moved aside) is still where the plan put it.
+    assert!(e.makespan() >= first.makespan());
+}
+
+#[test]
+fn targets_inside_objects_are_refused_with_the_object() {
+    let err = engine().plan("move liha/1 x=400mm z=50mm").unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("tips1000_1"), "{msg}");
+}
+
+#[test]
+fn a_higher_priority_idle_arm_is_not_pushed() {
+    let e = engine();
+    let p = e.plan("move roma y=300mm priority=5").unwrap();
+    e.commit(&p).unwrap();
+    // roma's last move had priority 5; liha's request with priority 0 may not push it.
+    let err = e.plan("move liha x=900mm").unwrap_err().to_string();
+    assert!(err.contains("roma") && err.contains("priority"), "{err}");
+}
