@@ -249,9 +249,12 @@ pub fn run(args: &[String]) -> Result<bool> {
                     eprintln!("    {l}");
                 }
             }
-            for l in lines.iter().filter(|l| !l.starts_with("test ")) {
-                if l.contains("panicked") || l.starts_with("---- ") {
+            // The first few panic locations (proptest shrinking repeats them many times).
+            let mut shown: Vec<&String> = Vec::new();
+            for l in lines.iter().filter(|l| l.contains("panicked") || l.starts_with("---- ")) {
+                if shown.len() < 8 && !shown.contains(&l) {
                     eprintln!("    {l}");
+                    shown.push(l);
                 }
             }
         }
