@@ -1,7 +1,8 @@
 //! Property test: random small scenes and random requests, judged by the independent checker.
 //!
 //! Each case builds a scene file (one or two arms on an x rail, each maybe with a channel that moves on
-//! y and z, up to three racks on the floor), loads it, and plans a few random requests one after another,
+//! y and z, up to three racks on the floor), loads it, and plans a few random requests one after another
+//! (each arriving at the end of everything committed or at a random instant while it still runs),
 //! committing every plan that succeeds. Every successful plan's report must pass the checker; every
 //! failure must be a clean error with a message that leaves the timeline as it was (a panic fails the
 //! case). The first two requests of every case move arm 0 a little along a free stretch of rail and back
@@ -35,6 +36,8 @@ enum Req {
     ChannelYz(usize, f64, f64),
     /// `move armK/1 x=X z=Z`.
     ChannelXz(usize, f64, f64),
+    /// `move arm0 x=X0; move arm1 x=X1`: a group of both arms (an error with one arm).
+    Both(f64, f64),
 }
 
 const DECK_X: f64 = 1000.0;
@@ -90,6 +93,7 @@ fn req(arms: usize) -> impl Strategy<Value = Req> {
         (k.clone(), 0.0..1.0f64).prop_map(|(k, x)| Req::ArmX(k, x)),
         (k.clone(), 0.0..1.0f64, 0.0..1.0f64).prop_map(|(k, y, z)| Req::ChannelYz(k, y, z)),
         (k, 0.0..1.0f64, 0.0..1.0f64).prop_map(|(k, x, z)| Req::ChannelXz(k, x, z)),
+        (0.0..1.0f64, 0.0..1.0f64).prop_map(|(a, b)| Req::Both(a, b)),
     ]
 }
 
@@ -173,20 +177,34 @@ fn request_text(arms: &[Arm], r: &Req) -> String {
             at(x, x_range(arms, k)),
             at(z, [0.0, 190.0])
         ),
+        Req::Both(a, b) if arms.len() == 2 => format!(
+            "move arm0 x={}mm; move arm1 x={}mm",
+            at(a, x_range(arms, 0)),
+            at(b, x_range(arms, 1))
+        ),
+        Req::Both(a, _) => format!(
+            "move arm0 x={}mm; move arm1 x=500mm",
+            at(a, x_range(arms, 0))
+        ),
     }
 }
 
-fn case() -> impl Strategy<Value = (Vec<Arm>, Vec<[f64; 5]>, Vec<Req>, f64)> {
+/// Arms, racks, random requests each with the fraction of the committed makespan at which it arrives,
+/// and the length of the first free move.
+type Case = (Vec<Arm>, Vec<[f64; 5]>, Vec<(Req, f64)>, f64);
+
+fn case() -> impl Strategy<Value = Case> {
     (
         proptest::collection::vec(arm(), 1..=2),
         proptest::collection::vec(rack(), 0..=3),
     )
         .prop_flat_map(|(arms, racks)| {
             let n = arms.len();
+            let when = prop_oneof![Just(1.0), 0.0..1.0f64];
             (
                 Just(arms),
                 Just(racks),
-                proptest::collection::vec(req(n), 1..=3),
+                proptest::collection::vec((req(n), when), 1..=3),
                 10.0..150.0f64,
             )
         })
@@ -208,11 +226,12 @@ proptest! {
         let first = format!("move arm0 x={}mm", (home_x(&arms, 0) + first_step).round());
         let back = format!("move arm0 x={}mm", home_x(&arms, 0));
         let free = [first.clone(), back.clone()];
-        let mut requests = free.to_vec();
-        requests.extend(reqs.iter().map(|r| request_text(&arms, r)));
-        for request in &requests {
+        let mut requests: Vec<(String, f64)> = free.iter().map(|r| (r.clone(), 1.0)).collect();
+        requests.extend(reqs.iter().map(|(r, when)| (request_text(&arms, r), *when)));
+        for (request, when) in &requests {
             let before = engine.makespan();
-            match engine.plan(request) {
+            // Arriving at the end of everything committed (1.0) or while it still runs.
+            match engine.plan_at(request, when * before) {
                 Ok(plan) => {
                     let report = report_json(&plan);
                     let violations = check(&report);
