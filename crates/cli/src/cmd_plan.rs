@@ -155,6 +155,21 @@ pub fn run(scene: Scene, file: &str, script: &str, as_json: bool) -> Result<Stri
         eprintln!();
     }
     let report = engine.report();
+    // Execute the whole run on simulated controllers in virtual time (Algorithm 1 evaluators that
+    // fault on any limit violation) and check that every device ends where the plan says.
+    let time = gantry_dispatch::VirtualClock::new();
+    let dispatcher = engine
+        .simulated_dispatcher(time.clock())
+        .map_err(engine_error)?;
+    let results = engine.dispatch_all(&dispatcher).map_err(engine_error)?;
+    time.run_until_idle();
+    let mut executed = 0;
+    for r in results {
+        match r.wait() {
+            Ok(_) => executed += 1,
+            Err(e) => return Err(Failure::Other(anyhow::anyhow!("execution failed: {e}"))),
+        }
+    }
     if as_json {
         return json(&report);
     }
@@ -208,5 +223,79 @@ pub fn run(scene: Scene, file: &str, script: &str, as_json: bool) -> Result<Stri
     out.push_str(&format!(
         "evading points: {evasions}, waits: {waits}, bodies moved aside: {pushes}\n"
     ));
+    out.push_str(&format!(
+        "executed on {executed} simulated controllers in virtual time: no faults\n"
+    ));
     Ok(out)
+}
+
+/// The built-in protocol of `gantry demo`: tips, a plate transfer by the gripper, pipetting.
+pub const DEMO: &str = "\
+# pick tips at the 200 ul rack while the gripper travels to the plates
+move liha x=265mm; move roma x=700mm y=120mm
+move liha/1 z=110mm; move liha/2 z=110mm
+wait
+# channels up, over to the plates; the gripper backs off to make room on the rail
+move liha/1 z=171mm; move liha/2 z=171mm
+move liha x=557mm
+wait
+move liha/1 z=80mm; move liha/2 z=80mm; move roma y=300mm
+wait
+move liha/1 z=171mm; move liha/2 z=171mm
+move liha x=150mm; move roma x=1000mm
+";
+
+/// `gantry demo`: runs [`DEMO`] on the default deck in real time and shows the devices live.
+pub fn demo(scene: Scene, speed: f64) -> Result<String, Failure> {
+    use std::io::Write;
+    let engine = Engine::new(scene, Config::default()).map_err(engine_error)?;
+    let mut now = 0.0;
+    for (line, l) in script_lines(DEMO) {
+        match l {
+            ScriptLine::Wait => now = engine.makespan(),
+            ScriptLine::Request(r) => {
+                engine
+                    .plan_and_commit(r, now)
+                    .map_err(|e| Failure::Other(anyhow::anyhow!("demo line {line}: {e}")))?;
+            }
+        }
+    }
+    let makespan = engine.makespan();
+    let clock =
+        gantry_dispatch::Clock::scaled(speed).map_err(|e| bad(format!("--speed {speed}: {e}")))?;
+    let dispatcher = engine
+        .simulated_dispatcher(clock.clone())
+        .map_err(engine_error)?;
+    let results = engine.dispatch_all(&dispatcher).map_err(engine_error)?;
+    println!(
+        "demo: {} s of motion at {speed}x on the default deck (Ctrl-C stops)",
+        n(makespan)
+    );
+    let watch = ["liha", "liha/1", "roma", "roma/1", "mca96"];
+    loop {
+        let t = clock.now();
+        let mut line = format!("\rt = {:>6} s ", n(t.min(makespan)));
+        for d in watch {
+            if let Ok(p) = dispatcher.position(d) {
+                let p: Vec<String> = p.iter().map(|v| format!("{v:7.1}")).collect();
+                line.push_str(&format!(" | {d} {}", p.join(" ")));
+            }
+        }
+        print!("{line}");
+        let _ = std::io::stdout().flush();
+        if t >= makespan + 0.05
+            || dispatcher.is_idle() && t > 0.0 && results.iter().all(|r| r.try_outcome().is_some())
+        {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    for r in results {
+        r.wait()
+            .map_err(|e| Failure::Other(anyhow::anyhow!("execution failed: {e}")))?;
+    }
+    Ok(format!(
+        "\ndone: every device finished where the plan says, makespan {} s\n",
+        n(makespan)
+    ))
 }

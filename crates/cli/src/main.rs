@@ -65,6 +65,12 @@ enum Command {
         /// The script file.
         script: PathBuf,
     },
+    /// Run a built-in protocol on the default deck in real time and show the devices live.
+    Demo {
+        /// Time scale: 2 runs twice as fast as real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+    },
     /// Print the natural cubic spline through points "x,y x,y ...".
     Spline {
         /// The points, e.g. "1,5 2,3 3,3 4,6 5,9 6,6".
@@ -142,6 +148,7 @@ fn run(cli: Cli) -> Result<String, Failure> {
             json,
             request,
         } => cmd_plan::plan(scene_from(scene.as_ref())?, &request, json),
+        Command::Demo { speed } => cmd_plan::demo(default_scene(), speed),
         Command::Run {
             scene,
             json,

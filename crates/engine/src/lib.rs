@@ -24,6 +24,7 @@
 mod catalogue;
 mod config;
 mod error;
+mod execute;
 mod planner;
 mod report;
 mod timeline;
@@ -314,6 +315,70 @@ impl Engine {
         g.0 = tl;
         g.1 += 1;
         Ok(summaries)
+    }
+}
+
+impl Engine {
+    /// A dispatcher on `clock` with one simulated controller per body with own axes (named by the
+    /// body's id, at home), ready for [`Engine::submit`].
+    pub fn simulated_dispatcher(
+        &self,
+        clock: gantry_dispatch::Clock,
+    ) -> Result<gantry_dispatch::Dispatcher, EngineError> {
+        let internal = |detail: String| EngineError::Internal {
+            request: String::new(),
+            detail,
+        };
+        let d = gantry_dispatch::Dispatcher::new(clock).map_err(|e| internal(e.to_string()))?;
+        execute::add_simulated_devices(&self.scene, &d).map_err(internal)?;
+        Ok(d)
+    }
+
+    /// Plans a request against the present state (the dispatcher's clock is "now"), commits it and
+    /// hands its motion to the controllers (thesis §3.1.1 Move Method): returns at once with one
+    /// [`gantry_dispatch::MoveResult`] per device that moves, all starting together.
+    pub fn submit(
+        &self,
+        dispatcher: &gantry_dispatch::Dispatcher,
+        request: &str,
+    ) -> Result<Vec<gantry_dispatch::MoveResult>, EngineError> {
+        let now = dispatcher.clock().now();
+        let mut g = self.lock();
+        let before = g.0.clone();
+        let mut tl = g.0.clone();
+        let summaries = self.plan_into(&mut tl, request, now)?;
+        let at = summaries
+            .iter()
+            .map(|s| s.record.start)
+            .fold(f64::INFINITY, f64::min)
+            .max(now);
+        let results = execute::dispatch_difference(&self.scene, &before, &tl, dispatcher, at)
+            .map_err(|detail| EngineError::Internal {
+                request: request.to_owned(),
+                detail,
+            })?;
+        g.0 = tl;
+        g.1 += 1;
+        Ok(results)
+    }
+
+    /// Hands everything committed so far to the controllers as one group starting at clock time 0
+    /// (for scripts planned up front in virtual time, e.g. `gantry run`).
+    pub fn dispatch_all(
+        &self,
+        dispatcher: &gantry_dispatch::Dispatcher,
+    ) -> Result<Vec<gantry_dispatch::MoveResult>, EngineError> {
+        let home = Timeline::new(&self.scene).map_err(|detail| EngineError::Internal {
+            request: String::new(),
+            detail,
+        })?;
+        let g = self.lock();
+        execute::dispatch_difference(&self.scene, &home, &g.0, dispatcher, 0.0).map_err(|detail| {
+            EngineError::Internal {
+                request: String::new(),
+                detail,
+            }
+        })
     }
 }
 

@@ -296,6 +296,14 @@ pub(crate) struct Oracle<'p, 'a> {
     pub planner: &'p MovePlanner<'a>,
     pub tl: &'p Timeline,
     pub resolver: FunctionResolver,
+    /// The exact start time; map times are integer nanoseconds after it (see [`at_time`]).
+    pub t0: f64,
+}
+
+/// The exact time of a map time: the start time `t0` plus the nanoseconds travelled since, so the
+/// first leg starts exactly where the committed motion ends.
+pub(crate) fn at_time(t0: f64, n: Nanos) -> f64 {
+    t0 + secs(n.saturating_sub(ns(t0)))
 }
 
 impl Oracle<'_, '_> {
@@ -348,7 +356,7 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
     fn straight(&self, from: &Waypoint<Pos>, goal: &Pos) -> Straight<Blocker> {
         let a = self.planner.exact(&from.position);
         let b = self.planner.exact(goal);
-        let t = secs(from.time);
+        let t = at_time(self.t0, from.time);
         match self.leg_check(a, b, t) {
             Ok((d, None)) => Straight::Free { travel: ns(d) },
             Ok((_, Some(m))) => Straight::Blocked(Blocked {
@@ -374,7 +382,7 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             return Vec::new();
         };
         let here = p.exact(&at.position);
-        let t = secs(at.time);
+        let t = at_time(self.t0, at.time);
         // The deck at the collision moment, with the drivers where this leg puts them.
         let mut state = self.tl.state_at(m.contact);
         if let Ok(leg) = p.leg(here, p.goal, t) {
@@ -609,6 +617,7 @@ pub(crate) fn plan_move(
                 wait_slack: planner.config.wait_slack,
                 ..ResolveConfig::default()
             }),
+            t0,
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
@@ -670,14 +679,14 @@ pub(crate) fn plan_move(
         let leg = planner.leg(
             planner.exact(&a.waypoint.position),
             planner.exact(&b.waypoint.position),
-            secs(a.waypoint.time),
+            at_time(t0, a.waypoint.time),
         )?;
         legs.push(leg.body_motion());
     }
     for l in &legs {
         abs = append(&abs, l)?;
     }
-    let mut end = secs(route.stops.last().map_or(ns(t0), |s| s.waypoint.time));
+    let mut end = at_time(t0, route.stops.last().map_or(ns(t0), |s| s.waypoint.time));
     let mut motions = planner.own_motions(&abs, tl, true)?;
     let mut smoothed = false;
 

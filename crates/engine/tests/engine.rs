@@ -151,3 +151,71 @@ fn a_higher_priority_idle_arm_is_not_pushed() {
     let err = e.plan("move liha x=900mm").unwrap_err().to_string();
     assert!(err.contains("roma") && err.contains("priority"), "{err}");
 }
+
+#[test]
+fn planned_motion_runs_on_simulated_controllers_and_ends_where_planned() {
+    use gantry_dispatch::VirtualClock;
+    let e = engine();
+    for line in [
+        "move liha x=340mm",
+        "move liha/1 z=20mm",
+        "move liha/1 x=500mm z=80mm",
+        "move roma y=300mm",
+    ] {
+        e.plan_and_commit(line, 0.0).unwrap();
+    }
+    let time = VirtualClock::new();
+    let d = e.simulated_dispatcher(time.clock()).unwrap();
+    let results = e.dispatch_all(&d).unwrap();
+    assert!(!results.is_empty());
+    time.run_until_idle();
+    let report = e.report();
+    for r in results {
+        // Each device finishes without a controller fault (the evaluator checks v_max and a_max).
+        let done = r.wait().expect("no fault");
+        let scene = e.scene();
+        let b = scene.body_id(&done.device).unwrap();
+        let own: Vec<f64> = gantry_geometry::Axis::ALL
+            .into_iter()
+            .filter(|a| scene.body(b).axis(*a).is_some())
+            .map(|a| {
+                // Own value at the end = absolute origin minus the parent's origin minus the mount.
+                let abs = origin(&report, &done.device, report.makespan)[a.index()];
+                let parent = scene.body(b).parent.map_or(0.0, |p| {
+                    origin(&report, &scene.body(p).id, report.makespan)[a.index()]
+                });
+                abs - parent - scene.body(b).mount[a.index()]
+            })
+            .collect();
+        for (got, want) in done.position.iter().zip(&own) {
+            assert!(
+                (got - want).abs() < 1e-6,
+                "{}: {got} vs {want}",
+                done.device
+            );
+        }
+    }
+}
+
+#[test]
+fn submit_runs_against_the_present_state() {
+    use gantry_dispatch::VirtualClock;
+    let e = engine();
+    let time = VirtualClock::new();
+    let d = e.simulated_dispatcher(time.clock()).unwrap();
+    let first = e.submit(&d, "move liha x=600mm").unwrap();
+    time.run_until_idle();
+    for r in first {
+        r.wait().unwrap();
+    }
+    // The second request starts from where the first left liha.
+    let second = e.submit(&d, "move liha x-=100mm").unwrap();
+    time.run_until_idle();
+    let done: Vec<_> = second.into_iter().map(|r| r.wait().unwrap()).collect();
+    let liha = done.iter().find(|r| r.device == "liha").unwrap();
+    assert!(
+        (liha.position[0] - 500.0).abs() < 1e-6,
+        "{:?}",
+        liha.position
+    );
+}
