@@ -8,7 +8,7 @@
 use criterion::{criterion_main, BenchmarkId, Criterion, Throughput};
 use gantry_spline::axes::duration_lower_bound;
 use gantry_spline::{
-    apply_to_axes, AxisKinematics, CubicSpline, NaturalSpline, SinusEdges, Smoother,
+    apply_to_axes, AxisKinematics, CubicSpline, NaturalSpline, SharpCorners, SinusEdges, Smoother,
     TimeScalingConfig, Waypoint3,
 };
 use std::hint::black_box;
@@ -179,9 +179,12 @@ fn stop_and_go(route: &[[f64; 3]]) -> f64 {
 fn travel_time(c: &mut Criterion) {
     let config = TimeScalingConfig::new(AXES);
     println!("travel time (s): route | stop-and-go | smoothed (saving, duration / lower bound)");
-    let smoothers: [(&str, &dyn Smoother); 2] = [
+    // `SharpCorners` through the same time scaling drives the stop-and-go route itself, so its
+    // excess over the closed-form trapezoids is what the cubic time law costs on straight legs.
+    let smoothers: [(&str, &dyn Smoother); 3] = [
         ("natural spline", &NaturalSpline),
         ("sinus edges", &SinusEdges { move_fraction: 0.5 }),
+        ("sharp corners", &SharpCorners),
     ];
     for (name, route) in routes() {
         let waypoints: Vec<Waypoint3> = route.iter().map(|&p| p.into()).collect();
