@@ -33,7 +33,10 @@
 //! How far from time-optimal: [`duration_lower_bound`] is a bound no motion through the same knots
 //! can beat — per chunk, each axis must cover its total travel from rest to rest (a trapezoidal
 //! profile is the fastest way), and each knot-to-knot step takes at least `|Δx_a| / v_max_a`. The
-//! ratio duration / bound is an upper bound on the sub-optimality; the bench reports it per route.
+//! ratio duration / bound is an upper bound on the sub-optimality; the bench reports it per route
+//! (docs/performance.md): 1.13–1.23 on curved test routes, and on straight stop-and-go legs the
+//! cubic time law is 1.5–9 % slower than the exactly time-optimal trapezoid (cubic pieces cannot
+//! hold a constant speed; more knots per piece bring them closer).
 
 use serde::{Deserialize, Serialize};
 
