@@ -36,7 +36,9 @@
 //! ratio duration / bound is an upper bound on the sub-optimality; the bench reports it per route
 //! (docs/performance.md): 1.13–1.23 on curved test routes, and on straight stop-and-go legs the
 //! cubic time law is 1.5–9 % slower than the exactly time-optimal trapezoid (cubic pieces cannot
-//! hold a constant speed; more knots per piece bring them closer).
+//! hold a constant speed). The default of 6 knots per piece was the best of 1, 3, 6, 12 and 24 on
+//! the first bench route; more knots are not better, because the local stretching then has more
+//! segments to get wrong.
 
 use serde::{Deserialize, Serialize};
 
