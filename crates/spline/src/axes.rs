@@ -37,8 +37,8 @@
 //! (docs/performance.md): 1.13–1.23 on curved test routes, and on straight stop-and-go legs the
 //! cubic time law is 1.5–9 % slower than the exactly time-optimal trapezoid (cubic pieces cannot
 //! hold a constant speed). The default of 6 knots per piece was the best of 1, 3, 6, 12 and 24 on
-//! the first bench route; more knots are not better, because the local stretching then has more
-//! segments to get wrong.
+//! the first bench route (time-scaling its stop-and-go polyline); more knots were not better there,
+//! as the stretching is a local heuristic.
 
 use serde::{Deserialize, Serialize};
 
