@@ -11,6 +11,9 @@
 use crate::graph::{Graph, GraphError, NodeId};
 use crate::space::Nanos;
 
+/// Most nodes a [`Graph`] holds.
+const MAX_NODES: usize = u32::MAX as usize - 1;
+
 /// Settings of an LMT-P-T10 graph. Node 0 is the root, nodes `1..nodes` are the list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RandomGraph {
@@ -50,13 +53,14 @@ impl RandomGraph {
         self.nodes.saturating_sub(1) as NodeId
     }
 
-    /// The edges `(from, to, cost)`: black, brown, purple, then orange.
+    /// The edges `(from, to, cost)`: black, brown, purple, then orange. A list longer than a
+    /// [`Graph`] can hold is cut to the first `u32::MAX - 1` nodes.
     pub fn edges(&self) -> Vec<(NodeId, NodeId, Nanos)> {
         let mut rng = SplitMix64(self.seed);
-        let n = self.nodes;
+        let n = self.nodes.min(MAX_NODES);
         let max_cost = self.max_cost.max(1);
         let cost = |rng: &mut SplitMix64| 1 + rng.below(max_cost);
-        let mut edges = Vec::with_capacity(n.saturating_mul(3));
+        let mut edges = Vec::with_capacity(n.saturating_mul(3).min(1 << 24));
         if n >= 2 {
             edges.push((0, 1, cost(&mut rng)));
         }
@@ -84,8 +88,11 @@ impl RandomGraph {
         edges
     }
 
-    /// Builds the graph.
+    /// Builds the graph; [`GraphError::TooLarge`] beyond `u32::MAX - 1` nodes.
     pub fn build(&self) -> Result<Graph, GraphError> {
+        if self.nodes > MAX_NODES {
+            return Graph::from_edges(self.nodes, &[]);
+        }
         Graph::from_edges(self.nodes, &self.edges())
     }
 }
