@@ -72,7 +72,7 @@ pub struct Plan {
 
 #[derive(Clone, Debug)]
 struct ReportBase {
-    scene: Scene,
+    scene: std::sync::Arc<Scene>,
 }
 
 impl Plan {
@@ -120,7 +120,7 @@ fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
 /// many threads; commits are serialised and refuse plans made against an outdated timeline.
 #[derive(Debug)]
 pub struct Engine {
-    scene: Scene,
+    scene: std::sync::Arc<Scene>,
     config: Config,
     rows: Rows,
     inner: Mutex<(Timeline, u64)>,
@@ -135,7 +135,7 @@ impl Engine {
         })?;
         let rows = Rows::derive(&scene);
         Ok(Engine {
-            scene,
+            scene: std::sync::Arc::new(scene),
             config,
             rows,
             inner: Mutex::new((timeline, 0)),
@@ -181,7 +181,7 @@ impl Engine {
         let summaries = self.plan_into(&mut tl, request, now)?;
         Ok(Plan {
             scene_report: ReportBase {
-                scene: self.scene.clone(),
+                scene: std::sync::Arc::clone(&self.scene),
             },
             timeline: tl,
             version,
