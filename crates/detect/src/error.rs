@@ -53,6 +53,12 @@ pub enum DetectError {
         /// Which box (object or body identifier).
         what: String,
     },
+    /// A motion or state value that is NaN or infinite.
+    #[error("motion of body {body:?} has a NaN or infinite value; give finite positions")]
+    NotFinite {
+        /// The body.
+        body: BodyId,
+    },
     /// A body stored before its parent (bodies must be parents-first).
     #[error("body {body:?} comes before its parent {parent:?}; store bodies parents-first")]
     BodyOrder {

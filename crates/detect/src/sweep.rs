@@ -249,6 +249,27 @@ pub struct SweepPrune {
     objects: StaticIndex,
 }
 
+fn check_state(state: &State) -> Result<(), DetectError> {
+    match state
+        .axis_values
+        .iter()
+        .position(|v| !v.iter().all(|x| x.is_finite()))
+    {
+        Some(i) => Err(DetectError::NotFinite {
+            body: BodyId(i as u32),
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_motion(body: BodyId, m: &BodyMotion) -> Result<(), DetectError> {
+    if m.is_finite() {
+        Ok(())
+    } else {
+        Err(DetectError::NotFinite { body })
+    }
+}
+
 fn check_box(b: &Aabb, what: impl FnOnce() -> String) -> Result<(), DetectError> {
     if b.is_valid() {
         Ok(())
@@ -318,6 +339,7 @@ impl SweepPrune {
             objects.max_len[a] = list.iter().map(|e| e.max - e.min).fold(0.0, f64::max);
             objects.sorted[a] = list;
         }
+        check_state(state)?;
         let own = state
             .axis_values
             .iter()
@@ -371,6 +393,7 @@ impl SweepPrune {
     /// then seen by later queries through their new absolute motions.
     pub fn commit(&mut self, body: BodyId, own: BodyMotion) -> Result<(), DetectError> {
         self.check_body(body)?;
+        check_motion(body, &own)?;
         self.own[body.index()] = own;
         self.recompute_from(body.index());
         Ok(())
@@ -380,6 +403,7 @@ impl SweepPrune {
     pub fn commit_all(&mut self, motions: &[OwnMotion]) -> Result<(), DetectError> {
         for m in motions {
             self.check_body(m.body)?;
+            check_motion(m.body, &m.motion)?;
         }
         let mut first = self.bodies.len();
         for m in motions {
@@ -398,6 +422,7 @@ impl SweepPrune {
                 got: state.axis_values.len(),
             });
         }
+        check_state(state)?;
         self.own = state
             .axis_values
             .iter()
@@ -478,6 +503,7 @@ impl SweepPrune {
         self.check_body(body)?;
         for (k, m) in motion.iter().enumerate() {
             self.check_body(m.body)?;
+            check_motion(m.body, &m.motion)?;
             if !self.related(body.index(), m.body.index())
                 || self.is_descendant(m.body.index(), body.index())
             {

@@ -338,6 +338,12 @@ impl AxisMotion {
         self.last().end_position()
     }
 
+    /// True when every time and coefficient is finite (always, except for a motion made by
+    /// [`AxisMotion::constant`] from a NaN or infinite value).
+    pub fn is_finite(&self) -> bool {
+        self.segments.iter().all(Segment::is_finite)
+    }
+
     /// True when the value never changes (every coefficient but `c0` is zero, or no segment has
     /// positive length).
     #[inline]
@@ -659,6 +665,11 @@ pub struct BodyMotion {
 }
 
 impl BodyMotion {
+    /// True when every axis (and dimension) motion is finite; see [`AxisMotion::is_finite`].
+    pub fn is_finite(&self) -> bool {
+        self.all_axes().all(AxisMotion::is_finite)
+    }
+
     /// A body resting at `position` forever.
     pub fn stationary(position: [f64; 3]) -> BodyMotion {
         BodyMotion {

@@ -374,6 +374,15 @@ fn bad_requests_are_errors() {
     let twice = [OwnMotion::new(ARM, m.clone()), OwnMotion::new(ARM, m)];
     let r = d.sorted_collision_moments(ARM, &twice, Window::from(0.0));
     assert!(matches!(r, Err(DetectError::DuplicateMotion { .. })));
+    let nan = OwnMotion::new(ARM, BodyMotion::stationary([f64::NAN, 0.0, 0.0]));
+    let r = d.sorted_collision_moments(ARM, &[nan], Window::from(0.0));
+    assert!(matches!(r, Err(DetectError::NotFinite { body: ARM })));
+    let mut bad = s.home_state();
+    bad.axis_values[1][2] = f64::INFINITY;
+    assert!(matches!(
+        SweepPrune::new(&s, &bad),
+        Err(DetectError::NotFinite { body: BodyId(1) })
+    ));
     // The no-op detector never reports anything.
     assert!(
         ().sorted_collision_moments(ARM, &[], Window::from(0.0))
