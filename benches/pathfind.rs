@@ -14,7 +14,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::hint::black_box;
 
-use criterion::{criterion_main, BenchmarkId, Criterion};
+use criterion::{BenchmarkId, Criterion};
 use gantry_pathfind::{
     AStar, Budget, Dijkstra, FringeSearch, Graph, IdaStar, NodeId, RandomGraph, Traversal,
 };
@@ -204,4 +204,48 @@ mod group {
     use super::{ida_star, lmt_p_t10, lmt_p_t10_interleaved};
     criterion::criterion_group!(benches, lmt_p_t10, lmt_p_t10_interleaved, ida_star);
 }
-criterion_main!(group::benches);
+/// One run of each Dijkstra on the 100k-node graph, each in its own never-inlined function, for
+/// instruction counts that do not depend on machine load:
+/// `PATHFIND_ONCE=1 valgrind --tool=callgrind --toggle-collect='*once_gantry*'
+/// --toggle-collect='*once_pathfinding*' --toggle-collect='*once_petgraph*'
+/// --toggle-collect='*once_floor*' target/release/deps/pathfind-<hash>`, then
+/// `callgrind_annotate --inclusive=yes`.
+fn once() {
+    #[inline(never)]
+    fn once_gantry(g: &Graph, goal: NodeId) -> Option<u64> {
+        gantry(&Dijkstra, g, goal)
+    }
+    #[inline(never)]
+    fn once_pathfinding(g: &Graph, goal: NodeId) -> Option<u64> {
+        pathfinding_dijkstra(g, goal)
+    }
+    #[inline(never)]
+    fn once_petgraph(g: &DiGraph<(), u64>, goal: NodeId) -> Option<u64> {
+        petgraph_dijkstra(g, goal)
+    }
+    #[inline(never)]
+    fn once_floor(g: &Graph, goal: NodeId) -> Option<u64> {
+        csr_heap_dijkstra(g, goal)
+    }
+    let spec = RandomGraph::new(100_000, SEED);
+    let g = spec.build().expect("random graph");
+    let pg = petgraph_of(&spec);
+    let goal = spec.goal();
+    let d = [
+        once_gantry(black_box(&g), goal),
+        once_pathfinding(black_box(&g), goal),
+        once_petgraph(black_box(&pg), goal),
+        once_floor(black_box(&g), goal),
+    ];
+    assert!(d.iter().all(|x| *x == d[0] && x.is_some()), "{d:?}");
+    println!("distance {:?} from all four", d[0]);
+}
+
+fn main() {
+    if std::env::var_os("PATHFIND_ONCE").is_some() {
+        once();
+        return;
+    }
+    group::benches();
+    Criterion::default().configure_from_args().final_summary();
+}
