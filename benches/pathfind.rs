@@ -7,7 +7,8 @@
 //! each timing only itself, for ratios under equal load.
 //! `ida_star/*`: gantry's IDA* (ME-IDA* with controlled growth) against `pathfinding::idastar` on
 //! small graphs, where the latter still finishes. Every entry's distance is checked against
-//! petgraph's before timing. Run: `cargo bench --bench pathfind -- --warm-up-time 1
+//! petgraph's before timing. With `PATHFIND_ONCE=1` the binary instead runs each 100k-node Dijkstra
+//! once, for callgrind (see `once`). Run: `cargo bench --bench pathfind -- --warm-up-time 1
 //! --measurement-time 2`; figures go to docs/performance.md (## pathfind).
 
 use std::cmp::Reverse;
