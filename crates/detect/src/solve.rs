@@ -10,7 +10,7 @@
 //! degree ≤ 2 and from safeguarded Newton iteration to machine precision for degree 3. No sampling.
 
 use gantry_geometry::motion::{
-    derivative_roots, poly_rebased, poly_value, poly_velocity, quadratic_roots, AxisMotion,
+    derivative_roots, poly_value, poly_velocity, quadratic_roots, AxisMotion,
 };
 
 /// An open time interval `(start, end)`; `end` may be `+∞`.
@@ -165,12 +165,10 @@ impl<'a> AxisSum<'a> {
         let mut until = f64::INFINITY;
         let mut k = 0;
         self.each(|m| {
-            let (seg, u) = match hints.get_mut(k) {
-                Some(h) => m.piece_at_hinted(t, h),
-                None => m.piece_at(t),
-            };
+            let mut spare = 0;
+            let h = hints.get_mut(k).unwrap_or(&mut spare);
+            let (p, u) = m.coefficients_at(t, h);
             k += 1;
-            let p = poly_rebased(&seg.c, t - seg.t0);
             for j in 0..4 {
                 c[j] += sign * p[j];
             }

@@ -47,6 +47,8 @@ struct BodyInfo {
 struct Tracked {
     motion: BodyMotion,
     swept: Aabb,
+    /// When it stops moving (`−∞` if it never moves).
+    end: f64,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -135,6 +137,8 @@ struct Side<'a> {
     dimension: Option<&'a DimensionMotion>,
     extent: Aabb,
     moving: bool,
+    /// When it stops moving (`−∞` if never; computed once per side).
+    end: f64,
 }
 
 impl<'a> Side<'a> {
@@ -144,6 +148,7 @@ impl<'a> Side<'a> {
             dimension: None,
             extent: aabb,
             moving: false,
+            end: f64::NEG_INFINITY,
         }
     }
 
@@ -156,6 +161,7 @@ impl<'a> Side<'a> {
             dimension: t.motion.dimension.as_ref(),
             extent,
             moving: true,
+            end: t.end,
         }
     }
 
@@ -282,8 +288,15 @@ fn tracked(motion: BodyMotion, extent: &Aabb) -> Tracked {
     let mut t = Tracked {
         motion,
         swept: *extent,
+        end: f64::NEG_INFINITY,
     };
-    t.swept = Side::committed(&t, *extent).swept(f64::NEG_INFINITY, f64::INFINITY);
+    let side = Side::committed(&t, *extent);
+    let (swept, end) = (
+        side.swept(f64::NEG_INFINITY, f64::INFINITY),
+        side.end_time(),
+    );
+    t.swept = swept;
+    t.end = end;
     t
 }
 
@@ -566,7 +579,7 @@ impl SweepPrune {
     }
 
     fn moved_side<'a>(&'a self, i: usize, m: &Moved<'a>, arena: &'a [&'a AxisMotion]) -> Side<'a> {
-        Side {
+        let mut side = Side {
             axes: std::array::from_fn(|a| {
                 let (from, len) = m.terms[a];
                 AxisSum {
@@ -579,7 +592,10 @@ impl SweepPrune {
             dimension: m.own.dimension.as_ref(),
             extent: self.bodies[i].extent,
             moving: true,
-        }
+            end: f64::NEG_INFINITY,
+        };
+        side.end = side.end_time();
+        side
     }
 
     /// True when `a` is a strict descendant of `b`.
@@ -736,7 +752,7 @@ fn emit(
     let last_end = s.cur.as_slice().last().map_or(f64::NEG_INFINITY, |iv| iv.1);
     let mut saved = None;
     if last_end >= window.end && window.end.is_finite() {
-        if a.end_time().max(b.end_time()) <= window.end {
+        if a.end.max(b.end) <= window.end {
             last_separation = Some(f64::INFINITY);
         } else {
             saved = Some(s.cur.clone());

@@ -440,6 +440,36 @@ impl AxisMotion {
     /// search (start with `hint = 0`; any value is safe).
     #[inline]
     pub fn piece_at_hinted(&self, t: f64, hint: &mut usize) -> (Segment, f64) {
+        match self.locate_hinted(t, hint) {
+            Locus::Before => {
+                let t0 = self.start_time();
+                (Segment::constant(t, t0, self.start_position()), t0)
+            }
+            Locus::In(i) => (self.segments[i], self.segments[i].t1),
+            Locus::After => (
+                Segment::constant(t, f64::INFINITY, self.end_position()),
+                f64::INFINITY,
+            ),
+        }
+    }
+
+    /// The coefficients in force at `t`, re-expressed in `τ = t' − t` (Taylor shift), and the instant
+    /// they stop being in force; `hint` as in [`AxisMotion::piece_at_hinted`]. The inner loop of
+    /// detection.
+    #[inline]
+    pub fn coefficients_at(&self, t: f64, hint: &mut usize) -> ([f64; 4], f64) {
+        match self.locate_hinted(t, hint) {
+            Locus::Before => ([self.start_position(), 0.0, 0.0, 0.0], self.start_time()),
+            Locus::In(i) => {
+                let s = &self.segments[i];
+                (poly_rebased(&s.c, t - s.t0), s.t1)
+            }
+            Locus::After => ([self.end_position(), 0.0, 0.0, 0.0], f64::INFINITY),
+        }
+    }
+
+    #[inline]
+    fn locate_hinted(&self, t: f64, hint: &mut usize) -> Locus {
         let segs = &self.segments;
         let mut i = (*hint).min(segs.len());
         if i > 0 && segs[i - 1].t1 > t {
@@ -457,15 +487,11 @@ impl AxisMotion {
         }
         *hint = i;
         if i == segs.len() {
-            (
-                Segment::constant(t, f64::INFINITY, self.end_position()),
-                f64::INFINITY,
-            )
+            Locus::After
         } else if t < segs[i].t0 {
-            let t0 = segs[i].t0;
-            (Segment::constant(t, t0, self.start_position()), t0)
+            Locus::Before
         } else {
-            (segs[i], segs[i].t1)
+            Locus::In(i)
         }
     }
 
@@ -907,6 +933,12 @@ mod tests {
         // Going backwards or starting from a stale hint is still right.
         for t in [14.0, 3.2, -1.0, 20.0, 0.0] {
             assert_eq!(m.piece_at_hinted(t, &mut hint), m.piece_at(t), "t = {t}");
+            let (c, until) = m.coefficients_at(t, &mut hint);
+            let (seg, u) = m.piece_at(t);
+            assert_eq!(until, u);
+            for tau in [0.0, 0.1, 0.3] {
+                assert!((poly_value(&c, tau) - seg.position(t + tau)).abs() < 1e-12);
+            }
         }
     }
 
