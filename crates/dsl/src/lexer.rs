@@ -50,24 +50,33 @@ fn is_word_char(c: char) -> bool {
     is_word_start(c) || c.is_ascii_digit() || matches!(c, '/' | '^' | '\u{b2}')
 }
 
+/// The character at byte `i` and its length, with a fast path for ASCII (requests are mostly ASCII;
+/// `µ` and `²` are the exceptions).
+#[inline]
+fn char_at(text: &str, i: usize) -> Option<(char, usize)> {
+    let b = *text.as_bytes().get(i)?;
+    if b < 0x80 {
+        Some((b as char, 1))
+    } else {
+        text.get(i..)?.chars().next().map(|c| (c, c.len_utf8()))
+    }
+}
+
 /// Splits the text into tokens, skipping whitespace.
 pub(crate) fn tokens(text: &str) -> Vec<Token> {
     let b = text.as_bytes();
     let mut out = Vec::with_capacity(12);
     let mut i = 0;
-    while i < text.len() {
-        let Some(c) = text[i..].chars().next() else {
-            break;
-        };
+    while let Some((c, len)) = char_at(text, i) {
         let start = i;
         if c.is_whitespace() {
-            i += c.len_utf8();
+            i += len;
             continue;
         }
         let tok = if is_word_start(c) {
-            i += c.len_utf8();
-            while let Some(c) = text[i..].chars().next().filter(|c| is_word_char(*c)) {
-                i += c.len_utf8();
+            i += len;
+            while let Some((_, len)) = char_at(text, i).filter(|(c, _)| is_word_char(*c)) {
+                i += len;
             }
             Tok::Word
         } else if c.is_ascii_digit() || (c == '.' && b.get(i + 1).is_some_and(u8::is_ascii_digit)) {
@@ -95,7 +104,7 @@ pub(crate) fn tokens(text: &str) -> Vec<Token> {
             }
             Tok::Number
         } else {
-            i += c.len_utf8();
+            i += len;
             match c {
                 '=' => Tok::Eq,
                 '+' | '-' if b.get(i) == Some(&b'=') => {

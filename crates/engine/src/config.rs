@@ -15,7 +15,9 @@ pub struct Config {
     pub units: InternalUnits,
     /// Extra distance kept between any two objects beyond their clearances (≥ 0).
     pub min_distance: f64,
-    /// Path search strategy over the lazy waypoint map (Dijkstra by default).
+    /// Path search strategy over the lazy waypoint map. A* by default: the engine has an admissible
+    /// heuristic (the obstacle-free time-optimal move), so it expands fewer waypoints than Dijkstra
+    /// for the same, fastest route.
     pub traversal: Strategy,
     /// Work limit of one search (20,000 waypoint expansions by default: a deck move needs tens).
     pub budget: Budget,
@@ -37,7 +39,7 @@ impl Default for Config {
         Config {
             units: InternalUnits::default(),
             min_distance: 0.0,
-            traversal: Strategy::Dijkstra,
+            traversal: Strategy::AStar,
             budget: Budget {
                 max_expansions: 20_000,
                 max_time: None,

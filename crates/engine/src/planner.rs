@@ -629,7 +629,17 @@ pub(crate) fn plan_move(
             budget: planner.config.budget,
         };
         match search(&oracle, start, to_pos(planner.goal), &config) {
-            Ok(route) => break route,
+            Ok(route) => {
+                if std::env::var_os("GANTRY_PROFILE").is_some() {
+                    eprintln!(
+                        "expanded {} dominated {} stops {}",
+                        route.expanded,
+                        route.dominated,
+                        route.stops.len()
+                    );
+                }
+                break route;
+            }
             Err(PlanError::Unreachable(why)) => {
                 // Passive evading: move an idle blocker aside, then search again.
                 let suggestion = planner.suggestions.borrow().first().cloned();
