@@ -6,8 +6,9 @@
 //! start and end of a move and so misses crossings in the middle; here each axis is solved exactly:
 //! motions are piecewise polynomials of time ([`gantry_geometry::motion`]), so "the boxes overlap on
 //! this axis" is a polynomial inequality whose solution set is computed from closed-form derivative
-//! roots and bracketed crossings ([`solve`](crate) internals), intersected over the three axes. No time
-//! sampling, so nothing slips through between two samples.
+//! roots and bracketed crossings, intersected over the three axes. No time sampling, so nothing slips
+//! through between two samples. Algorithm 2's start/end sign test survives only where it is exact: on
+//! monotone pieces, and to skip axes on which two boxes provably overlap (or are apart) throughout.
 //!
 //! * [`SweepPrune`] — the implementation: static objects in sorted per-axis lists culled by binary
 //!   search (§2.3.1), committed motions of bodies compared through their time functions (§2.3.2),

@@ -390,3 +390,139 @@ fn bad_requests_are_errors() {
             .is_empty()
     );
 }
+
+#[test]
+fn bodies_riding_on_a_moved_ancestor_are_checked_too() {
+    // An arm with two side-by-side channels (y 0..20 and 30..50 relative to the arm). The request
+    // addresses channel 1: the arm moves in x and channel 1 moves in y toward channel 2, which only
+    // rides along. Channel 2 also rides into a post that neither the arm nor channel 1 touch.
+    let s = scene(
+        vec![object("post", [500.0, 30.0, 0.0], [510.0, 50.0, 150.0])],
+        vec![
+            body(
+                "arm",
+                None,
+                [0.0, 0.0, 300.0],
+                [0.0; 3],
+                [100.0, 100.0, 100.0],
+            ),
+            body(
+                "ch1",
+                Some(0),
+                [40.0, 0.0, -200.0],
+                [0.0; 3],
+                [20.0, 20.0, 200.0],
+            ),
+            body(
+                "ch2",
+                Some(0),
+                [40.0, 30.0, -200.0],
+                [0.0; 3],
+                [20.0, 20.0, 200.0],
+            ),
+        ],
+    );
+    let d = SweepPrune::new(&s, &s.home_state()).unwrap();
+    let arm = OwnMotion::new(
+        ARM,
+        motion(linear(0.0, 1000.0, 0.0, 1.0), constant(0.0), constant(0.0)),
+    );
+    // ch1's max-y face 20 + 40 t reaches ch2's min-y face 30 at t = 0.25.
+    let ch1 = OwnMotion::new(
+        BodyId(1),
+        motion(constant(0.0), linear(0.0, 40.0, 0.0, 1.0), constant(0.0)),
+    );
+    let got = d
+        .sorted_collision_moments(BodyId(1), &[arm, ch1], Window::new(0.0, 1.0))
+        .unwrap();
+    let pair: Vec<_> = got
+        .iter()
+        .filter(|m| m.obstacle == Obstacle::Body(BodyId(2)))
+        .collect();
+    assert_eq!(pair.len(), 1, "{got:?}");
+    assert_eq!(pair[0].body, BodyId(1));
+    assert!((pair[0].contact - 0.25).abs() < 1e-12);
+    assert_eq!(pair[0].axes.iter().collect::<Vec<_>>(), vec![Axis::Y]);
+    // ch2 (x 40..60 + 1000 t) reaches the post at x = 500 at t = 0.44; ch1 never reaches y ≥ 30 + …
+    // before it passes: its y range 0..20 + 40 t is below the post's 30 until t = 0.25, and the post
+    // is behind it by then? No: ch1 is at x 480..500 at t = 0.44 — touching — and overlaps right
+    // after, with y 17.6..37.6 meeting the post's 30..50. So both channels hit the post.
+    let post: Vec<_> = got
+        .iter()
+        .filter(|m| m.obstacle == Obstacle::Object(ObjectId(0)))
+        .collect();
+    let bodies: Vec<BodyId> = post.iter().map(|m| m.body).collect();
+    assert_eq!(bodies, vec![BodyId(1), BodyId(2)], "{post:?}");
+    for m in &post {
+        assert!((m.contact - 0.44).abs() < 1e-12, "{m:?}");
+    }
+}
+
+#[test]
+fn long_chains_compose_every_own_motion() {
+    // Eight bodies stacked on each other, each moving its own x by 10 over [0, 1]: the leaf moves 80.
+    // The leaf (x 0..10 at rest) meets a wall at x = 50 when 10 + 80 t = 50, t = 0.5. The arm at the
+    // root is far from the wall in z, so only bodies low enough (the leaf) touch it.
+    let mut bodies = vec![body("b0", None, [0.0, 0.0, 1000.0], [0.0; 3], [10.0; 3])];
+    for i in 1..8 {
+        let z = if i == 7 { -1000.0 } else { 0.0 };
+        bodies.push(body(
+            &format!("b{i}"),
+            Some(i - 1),
+            [0.0, 0.0, z],
+            [0.0; 3],
+            [10.0; 3],
+        ));
+    }
+    let s = scene(
+        vec![object("wall", [50.0, 0.0, 0.0], [60.0, 10.0, 10.0])],
+        bodies,
+    );
+    let d = SweepPrune::new(&s, &s.home_state()).unwrap();
+    let step = || motion(linear(0.0, 10.0, 0.0, 1.0), constant(0.0), constant(0.0));
+    let proposal: Vec<OwnMotion> = (0..8).map(|i| OwnMotion::new(BodyId(i), step())).collect();
+    let got = d
+        .sorted_collision_moments(BodyId(7), &proposal, Window::from(0.0))
+        .unwrap();
+    assert_eq!(got.len(), 1, "{got:?}");
+    assert_eq!(got[0].body, BodyId(7));
+    assert!((got[0].contact - 0.5).abs() < 1e-12, "{}", got[0].contact);
+    assert!((got[0].body_state.velocity[0] - 80.0).abs() < 1e-9);
+}
+
+#[test]
+fn commits_and_state_resets_are_seen_by_later_queries() {
+    let s = scene(
+        vec![],
+        vec![
+            body("a", None, [0.0; 3], [0.0; 3], [100.0; 3]),
+            body("b", None, [0.0; 3], [0.0; 3], [100.0; 3]),
+        ],
+    );
+    let mut d = SweepPrune::new(&s, &s.home_state()).unwrap();
+    let park_b =
+        |x: f64| OwnMotion::new(BodyId(1), motion(constant(x), constant(0.0), constant(0.0)));
+    d.commit_all(&[park_b(300.0)]).unwrap();
+    assert_eq!(
+        d.absolute_motion(BodyId(1)).unwrap().position(5.0),
+        [300.0, 0.0, 0.0]
+    );
+    let go = || motion(linear(0.0, 400.0, 0.0, 1.0), constant(0.0), constant(0.0));
+    let got = d
+        .sorted_collision_moments(
+            BodyId(0),
+            &[OwnMotion::new(BodyId(0), go())],
+            Window::from(0.0),
+        )
+        .unwrap();
+    assert_eq!(got.len(), 1);
+    assert!((got[0].contact - 0.5).abs() < 1e-12);
+    // Back to home: b sits on a (both at 0) — a query of a resting a reports the overlap from the start.
+    d.set_state(&s.home_state()).unwrap();
+    let rest = OwnMotion::new(BodyId(0), BodyMotion::stationary([0.0; 3]));
+    let got = d
+        .sorted_collision_moments(BodyId(0), &[rest], Window::new(0.0, 1.0))
+        .unwrap();
+    assert_eq!(got.len(), 1);
+    assert!(got[0].overlapping_at_start);
+}
