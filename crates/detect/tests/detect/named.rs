@@ -395,7 +395,7 @@ fn bad_requests_are_errors() {
 fn bodies_riding_on_a_moved_ancestor_are_checked_too() {
     // An arm with two side-by-side channels (y 0..20 and 30..50 relative to the arm). The request
     // addresses channel 1: the arm moves in x and channel 1 moves in y toward channel 2, which only
-    // rides along. Channel 2 also rides into a post that neither the arm nor channel 1 touch.
+    // rides along — into a post, too.
     let s = scene(
         vec![object("post", [500.0, 30.0, 0.0], [510.0, 50.0, 150.0])],
         vec![
@@ -443,10 +443,8 @@ fn bodies_riding_on_a_moved_ancestor_are_checked_too() {
     assert_eq!(pair[0].body, BodyId(1));
     assert!((pair[0].contact - 0.25).abs() < 1e-12);
     assert_eq!(pair[0].axes.iter().collect::<Vec<_>>(), vec![Axis::Y]);
-    // ch2 (x 40..60 + 1000 t) reaches the post at x = 500 at t = 0.44; ch1 never reaches y ≥ 30 + …
-    // before it passes: its y range 0..20 + 40 t is below the post's 30 until t = 0.25, and the post
-    // is behind it by then? No: ch1 is at x 480..500 at t = 0.44 — touching — and overlaps right
-    // after, with y 17.6..37.6 meeting the post's 30..50. So both channels hit the post.
+    // Both channels (x 40..60 + 1000 t) reach the post's face x = 500 at t = 0.44: ch2 is in its y range
+    // all along, ch1 (y 17.6..37.6 by then) too. The arm passes above it (z 300..400 against 0..150).
     let post: Vec<_> = got
         .iter()
         .filter(|m| m.obstacle == Obstacle::Object(ObjectId(0)))
