@@ -18,6 +18,12 @@
 //!
 //! Touching is not colliding: boxes that only share a face never produce a moment.
 //!
+//! Typical use by a planner: build one [`SweepPrune`] from the scene and the current state; for each
+//! proposed move, query with the own-axis motions of the addressed body and of the ancestors that move
+//! with it ([`OwnMotion`]); once a move is accepted, [`SweepPrune::commit`] it so that later queries of
+//! other bodies see it. Every body whose absolute motion a proposal changes — the addressed body, its
+//! moved ancestors and whatever rides on them — is checked on its own (§2.4.3).
+//!
 //! ```
 //! use gantry_detect::{CollisionDetector, Obstacle, OwnMotion, SweepPrune, Window};
 //! use gantry_geometry::profile::{Coordination, Kinematics, MultiAxisMove};

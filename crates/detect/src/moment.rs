@@ -99,7 +99,7 @@ pub struct CollisionMoment {
 }
 
 /// The time span a query looks at: `[start, end]` in seconds; `end` may be `+∞` (motions are
-/// constant after their last segment).
+/// constant after their last segment). A zero-length window asks about one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Window {
     /// First instant considered (finite).

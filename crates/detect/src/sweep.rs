@@ -682,6 +682,15 @@ fn solve_pair(
     s: &mut Scratch,
 ) -> bool {
     s.cur.clear();
+    if within.1 <= within.0 {
+        // A zero-length window: do the boxes overlap at that instant?
+        let t = within.0;
+        if a.snapshot(t).volume.overlaps(&b.snapshot(t).volume) {
+            s.cur.push((t, t));
+            return true;
+        }
+        return false;
+    }
     s.cur.push(within);
     let dynamic = a.dimension.is_some() || b.dimension.is_some();
     for &i in plan.axes() {

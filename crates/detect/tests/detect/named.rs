@@ -46,6 +46,14 @@ fn touching_but_not_overlapping_does_not_collide() {
     assert_eq!(got.len(), 1);
     assert!(got[0].overlapping_at_start && got[0].axes.is_empty());
     assert_eq!(got[0].separation, f64::INFINITY);
+    // A zero-length window asks about one instant.
+    let m = motion(linear(401.0, 0.0, 0.0, 1.0), constant(0.0), constant(0.0));
+    let got = moments(&d, ARM, m.clone(), Window::new(0.0, 0.0));
+    assert_eq!(got.len(), 1);
+    assert!(got[0].overlapping_at_start && got[0].contact == 0.0);
+    // It leaves the overlap when 401 − 401 t = 400, at t = 1/401.
+    assert!((got[0].separation - 1.0 / 401.0).abs() < 1e-12);
+    assert!(moments(&d, ARM, m, Window::new(0.5, 0.5)).is_empty());
 }
 
 #[test]
