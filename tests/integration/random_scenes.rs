@@ -42,6 +42,9 @@ enum Req {
 
 const DECK_X: f64 = 1000.0;
 
+/// Fixed seed, so every run checks the same 128 cases (other seeds are worth a try after engine changes).
+const SEED: u64 = 1;
+
 fn arm() -> impl Strategy<Value = Arm> {
     (
         30.0..60.0f64,
@@ -210,44 +213,103 @@ fn case() -> impl Strategy<Value = Case> {
         })
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, failure_persistence: None, ..ProptestConfig::default() })]
+/// Plans one case's requests; `Err` holds the scene, the transcript of requests (with the instant each
+/// arrived and its outcome) and what went wrong.
+fn run_case((arms, racks, reqs, first_step): &Case) -> Result<(), String> {
+    let text = scene_toml(arms, racks);
+    let scene = load_scene_str(&text, "random.toml")
+        .unwrap_or_else(|e| panic!("generated scene is invalid: {e}\n{text}"));
+    // A small search budget: an exhausted search must come back as a clean error, and quickly.
+    let mut config = Config::default();
+    config.budget.max_expansions = 20_000;
+    let engine = Engine::new(scene, config).expect("engine");
 
-    #[test]
-    fn random_scenes_and_requests_pass_the_checker((arms, racks, reqs, first_step) in case()) {
-        let text = scene_toml(&arms, &racks);
-        let scene = load_scene_str(&text, "random.toml")
-            .unwrap_or_else(|e| panic!("generated scene is invalid: {e}\n{text}"));
-        // A small search budget: an exhausted search must come back as a clean error, and quickly.
-        let mut config = Config::default();
-        config.budget.max_expansions = 20_000;
-        let engine = Engine::new(scene, config).expect("engine");
-
-        let first = format!("move arm0 x={}mm", (home_x(&arms, 0) + first_step).round());
-        let back = format!("move arm0 x={}mm", home_x(&arms, 0));
-        let free = [first.clone(), back.clone()];
-        let mut requests: Vec<(String, f64)> = free.iter().map(|r| (r.clone(), 1.0)).collect();
-        requests.extend(reqs.iter().map(|(r, when)| (request_text(&arms, r), *when)));
-        for (request, when) in &requests {
-            let before = engine.makespan();
-            // Arriving at the end of everything committed (1.0) or while it still runs.
-            match engine.plan_at(request, when * before) {
-                Ok(plan) => {
-                    let report = report_json(&plan);
-                    let violations = check(&report);
-                    prop_assert!(
-                        violations.is_empty(),
-                        "`{request}` in\n{text}\nbreaks:\n{}",
-                        violations.iter().map(|v| format!("  {v}")).collect::<Vec<_>>().join("\n")
+    let first = format!("move arm0 x={}mm", (home_x(arms, 0) + first_step).round());
+    let back = format!("move arm0 x={}mm", home_x(arms, 0));
+    let free = [first, back];
+    let mut requests: Vec<(String, f64)> = free.iter().map(|r| (r.clone(), 1.0)).collect();
+    requests.extend(reqs.iter().map(|(r, when)| (request_text(arms, r), *when)));
+    let mut transcript = String::new();
+    for (request, when) in &requests {
+        let before = engine.makespan();
+        // Arriving at the end of everything committed (1.0) or while it still runs.
+        let now = when * before;
+        let _ = write!(transcript, "  plan_at({request:?}, {now:?}) -> ");
+        let fail = |transcript: &str, what: String| Err(format!("{text}\n{transcript}{what}"));
+        match engine.plan_at(request, now) {
+            Ok(plan) => {
+                transcript.push_str("ok\n");
+                let violations = check(&report_json(&plan));
+                if !violations.is_empty() {
+                    let list: Vec<String> = violations.iter().map(|v| format!("  {v}")).collect();
+                    return fail(
+                        &transcript,
+                        format!("the plan breaks:\n{}", list.join("\n")),
                     );
-                    engine.commit(&plan).expect("commit of a fresh plan");
                 }
-                Err(e) => {
-                    prop_assert!(!free.contains(request), "the free move `{request}` failed: {e}\n{text}");
-                    prop_assert!(!e.to_string().is_empty());
-                    prop_assert_eq!(engine.makespan(), before, "a failed plan changed the timeline");
+                engine.commit(&plan).expect("commit of a fresh plan");
+            }
+            Err(e) => {
+                let _ = writeln!(transcript, "error: {e}");
+                if free.contains(request) {
+                    return fail(&transcript, format!("the free move `{request}` failed"));
+                }
+                if e.to_string().is_empty() {
+                    return fail(&transcript, "an error without a message".into());
+                }
+                if engine.makespan() != before {
+                    return fail(&transcript, "a failed plan changed the timeline".into());
                 }
             }
         }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 128,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(SEED),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn random_scenes_and_requests_pass_the_checker(case in case()) {
+        if let Err(why) = run_case(&case) {
+            prop_assert!(false, "{}", why);
+        }
+    }
+}
+
+/// Regression of a case the property test found (seed 5): arm0's channel is sent to x = 503 while arm0's
+/// earlier moves still run, then arm1 is sent to x = 521, into the stretch arm0 will occupy.
+#[test]
+fn random_case_arm_sent_into_a_queued_move() {
+    let arm = |half_width, clearance, v_max, a_max, channel| Arm {
+        half_width,
+        clearance,
+        v_max,
+        a_max,
+        channel: Some(channel),
+    };
+    let case: Case = (
+        vec![
+            arm(46.0, 0.5, 774.0, 1192.0, (300.0, 0.5, 359.0, 913.0)),
+            arm(55.0, 0.0, 624.0, 1644.0, (289.0, 0.0, 199.0, 1759.0)),
+        ],
+        vec![],
+        vec![
+            (
+                Req::ChannelXz(0, 0.693513540974658, 0.5789236524319532),
+                0.05813034669399471,
+            ),
+            (Req::ArmX(1, 0.3487786664456693), 0.05918405587272567),
+            (Req::Both(0.10755568137074448, 0.8665709239544576), 1.0),
+        ],
+        95.24108103648727,
+    );
+    if let Err(why) = run_case(&case) {
+        panic!("{why}");
     }
 }

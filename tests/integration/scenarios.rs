@@ -229,6 +229,63 @@ fn equal_requests_give_equal_reports() {
     assert_eq!(run(), run());
 }
 
+/// `left` is travelling to x = 400 when `right` (at 500) is sent to x = 420, into the space `left` is
+/// moving into: `right` must not drive into it; once `left` has arrived it is pushed back to
+/// x ≤ 420 − 40 − 1 − 1 − 50 = 328.
+#[test]
+fn arm_sent_into_the_path_of_a_moving_arm() {
+    let e = engine(scene(TWO_ARMS));
+    plan_commit(&e, "move left x=400mm");
+    let plan = e
+        .plan_at("move right x=420mm", 0.1)
+        .unwrap_or_else(|err| panic!("`move right x=420mm` at 0.1 s should be planned: {err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let left = end_position(&report, "left", "x");
+    assert!(
+        left <= 328.0 + 1e-6,
+        "left ends at x = {left}, must clear right at 420 (≤ 328)"
+    );
+}
+
+/// The same, but `left` travels because its channel was addressed (x and z together).
+#[test]
+fn arm_sent_into_the_path_of_an_arm_moved_by_its_channel() {
+    let e = engine(scene(TWO_ARMS));
+    plan_commit(&e, "move left/1 x=400mm z=110mm");
+    let plan = e
+        .plan_at("move right x=420mm", 0.1)
+        .unwrap_or_else(|err| panic!("`move right x=420mm` at 0.1 s should be planned: {err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let left = end_position(&report, "left", "x");
+    assert!(
+        left <= 328.0 + 1e-6,
+        "left ends at x = {left}, must clear right at 420 (≤ 328)"
+    );
+}
+
+/// Requests queued while earlier ones still run: `left` goes out and back, its channel is sent to x = 480 while the first move still runs, and `right` is sent
+/// into the stretch the channel's arm will occupy before that move has started. `right` must wait for or
+/// push `left`, never drive into it.
+#[test]
+fn arm_sent_where_a_queued_move_will_go() {
+    let e = engine(scene(TWO_ARMS));
+    let script = [
+        ("move left x=200mm", 0.0),
+        ("move left x=100mm", 0.5),
+        ("move left/1 x=480mm z=110mm", 0.07),
+        ("move right x=500mm", 0.14),
+    ];
+    for (request, now) in script {
+        let plan = e
+            .plan_at(request, now)
+            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+    }
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
