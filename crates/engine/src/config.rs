@@ -32,6 +32,10 @@ pub struct Config {
     pub wait_slack: f64,
     /// How many blockers may be moved aside (passive evading) for one statement.
     pub max_blocker_moves: usize,
+    /// The shared rail: bodies without a parent that own this axis ride one rail and never pass each
+    /// other (thesis §2.1 "objects do collide when mounted on the same track"), whatever their other
+    /// axes do. `None` leaves row detection to geometry alone.
+    pub rail_axis: Option<Axis>,
 }
 
 impl Default for Config {
@@ -49,6 +53,7 @@ impl Default for Config {
             default_evading_axis: None,
             wait_slack: 0.001,
             max_blocker_moves: 4,
+            rail_axis: Some(Axis::X),
         }
     }
 }

@@ -133,7 +133,21 @@ impl Engine {
             request: String::new(),
             detail,
         })?;
-        let rows = Rows::derive(&scene);
+        let mut rows = Rows::derive(&scene);
+        if let Some(axis) = config.rail_axis {
+            let rail: Vec<BodyId> = scene
+                .body_ids()
+                .filter(|b| scene.body(*b).parent.is_none() && scene.body(*b).axis(axis).is_some())
+                .collect();
+            if rail.len() > 1 {
+                rows = rows
+                    .with_row(&scene, axis, &rail)
+                    .map_err(|e| EngineError::Internal {
+                        request: String::new(),
+                        detail: e.to_string(),
+                    })?;
+            }
+        }
         Ok(Engine {
             scene: std::sync::Arc::new(scene),
             config,
@@ -282,7 +296,7 @@ impl Engine {
                     .into_iter()
                     .filter_map(|a| targets[a.index()].map(|v| (a.name().to_owned(), v)))
                     .collect(),
-                start: t_start,
+                start: planned.start,
                 end: planned.end,
             };
             tl.moves.push(record.clone());

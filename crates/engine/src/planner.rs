@@ -163,6 +163,49 @@ impl<'a> MovePlanner<'a> {
         ))
     }
 
+    /// Whether the addressed body at absolute `pos` (drivers moved accordingly, everything else as
+    /// in `state`) keeps every driver inside its own range and every moving body inside the deck.
+    pub fn fits(&self, state: &State, pos: [f64; 3]) -> Result<(), String> {
+        let mut s = state.clone();
+        for axis in Axis::ALL {
+            let a = axis.index();
+            if let Some(d) = self.drivers[a] {
+                let own = pos[a] - d.offset;
+                let r = self.scene.body(d.body).axes[a].map_or([own, own], |l| l.range);
+                if own < r[0] - 1e-9 || own > r[1] + 1e-9 {
+                    return Err(format!(
+                        "`{}` would need own {axis} = {own}, outside its range [{}, {}]",
+                        self.scene.body(d.body).id,
+                        r[0],
+                        r[1]
+                    ));
+                }
+                s.axis_values[d.body.index()][a] = own;
+            }
+        }
+        for b in self.moving_bodies() {
+            let placed = self
+                .scene
+                .body(b)
+                .shape
+                .translated(self.scene.absolute_origin(b, &s));
+            if !self.scene.deck.contains(&placed) {
+                return Err(format!("`{}` would leave the deck", self.scene.body(b).id));
+            }
+        }
+        Ok(())
+    }
+
+    /// The bodies that move when the drivers move: the drivers and everything riding on them.
+    pub fn moving_bodies(&self) -> impl Iterator<Item = BodyId> + '_ {
+        self.scene.body_ids().filter(move |b| {
+            self.drivers
+                .iter()
+                .flatten()
+                .any(|d| self.scene.chain(*b).any(|c| c == d.body))
+        })
+    }
+
     /// Exact position behind a map position (start and goal are kept exact).
     fn exact(&self, p: &Pos) -> [f64; 3] {
         if *p == to_pos(self.goal) {
@@ -199,6 +242,14 @@ impl<'a> MovePlanner<'a> {
         for axis in Axis::ALL {
             let a = axis.index();
             let Some(d) = self.drivers[a] else { continue };
+            // A driver that does not move keeps its committed motion: leave it out, so that its
+            // riders are not re-checked against each other for nothing.
+            let committed = tl.own[d.body.index()].position(t_start)[a];
+            if abs.axes[a].is_constant()
+                && (abs.axes[a].position(t_start) - d.offset - committed).abs() < 1e-9
+            {
+                continue;
+            }
             let own_axis = abs.axes[a].offset(-d.offset);
             let entry = match out.iter_mut().position(|m| m.body == d.body) {
                 Some(i) => &mut out[i],
@@ -406,6 +457,7 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             .resolver
             .resolve(&deck, &request, &moment)
             .unwrap_or_default();
+        let state_here = self.tl.state_at(t);
         let mut out = Vec::new();
         let mut seen: Vec<Pos> = Vec::new();
         let mut offer = |to: [f64; 3], out: &mut Vec<Detour<Pos>>| {
@@ -414,6 +466,9 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
                 return;
             }
             seen.push(pos);
+            if p.fits(&state_here, p.exact(&pos)).is_err() {
+                return;
+            }
             // Detours are edges of the map: offer only those that are themselves collision free.
             if let Ok((d, None)) = self.leg_check(here, p.exact(&pos), t) {
                 out.push(Detour::Move {
@@ -516,6 +571,8 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
 
 /// The outcome of planning one statement: the drivers' (and pushed bodies') new own motions.
 pub(crate) struct Planned {
+    /// When the mover's own motion starts (after any prefixed pushes).
+    pub start: f64,
     pub motions: Vec<OwnMotion>,
     pub end: f64,
     pub smoothed: bool,
@@ -531,9 +588,12 @@ pub(crate) fn plan_move(
     tl: &mut Timeline,
     t0: f64,
 ) -> Result<Planned, String> {
+    let mut t0 = t0;
     let scene = planner.scene;
     let mut pushed = Vec::new();
-    // Rows first: a target past a neighbour on a rail or beam pushes the neighbours along.
+    // Rows first: a target past a neighbour on a rail or beam pushes the neighbours along. The row is
+    // looked at as it will be once every committed motion has ended (a neighbour still moving is
+    // pushed from where it stops, after it has stopped).
     for axis in Axis::ALL {
         let Some(d) = planner.drivers[axis.index()] else {
             continue;
@@ -541,38 +601,50 @@ pub(crate) fn plan_move(
         if planner.rows.neighbours(d.body, axis).is_empty() {
             continue;
         }
-        let state = tl.state_at(t0);
-        let status = tl.status_at(t0);
+        let settled = tl.makespan().max(t0);
+        let mut state = tl.state_at(settled);
+        // The driver itself is idle from t0 on: its value then is its value for good.
+        state.axis_values[d.body.index()] = tl.state_at(t0).axis_values[d.body.index()];
+        let status = tl.status_at(settled);
         let deck = Deck::new(scene, planner.rows, &status);
         let target = planner.goal[axis.index()] - d.offset;
-        let push = push_row(
-            &deck,
-            &state,
-            &RowMove {
-                body: d.body,
-                axis,
-                target,
-                priority: Priority(planner.priority),
-                margin: planner.config.min_distance,
-            },
-        )
-        .map_err(|r| r.to_string())?;
-        for mv in push.moves.iter().filter(|m| m.body != d.body) {
-            apply_axis_move(
-                scene,
-                tl,
-                mv.body,
-                mv.axis,
-                mv.from,
-                mv.to,
-                t0,
-                planner.priority,
-            )?;
-            pushed.push(mv.body);
+        // A nanometre more than touching, because sums of mounts, widths and clearances round; at a
+        // range end, where that nanometre does not fit, exactly touching.
+        let ask = |margin: f64| {
+            push_row(
+                &deck,
+                &state,
+                &RowMove {
+                    body: d.body,
+                    axis,
+                    target,
+                    priority: Priority(planner.priority),
+                    margin,
+                },
+            )
+        };
+        let push = ask(planner.config.min_distance + 1e-6)
+            .or_else(|_| ask(planner.config.min_distance))
+            .map_err(|r| r.to_string())?;
+        let moves: Vec<_> = push
+            .moves
+            .iter()
+            .filter(|m| m.body != d.body)
+            .copied()
+            .collect();
+        if !moves.is_empty() {
+            // All pushed neighbours move on one common normalised profile, so the gap between any two
+            // changes linearly from its start to its end value and never closes in between.
+            let start = moves.iter().map(|m| tl.end_time(m.body)).fold(t0, f64::max);
+            let end = apply_synchronised(scene, tl, &moves, start, planner.priority)?;
+            pushed.extend(moves.iter().map(|m| m.body));
+            // The mover goes once the way is clear (a prefixed move of the blockers, §2.4.4).
+            t0 = t0.max(end);
         }
     }
 
     // A target inside a passive object can never be reached: say so at once instead of searching.
+    planner.fits(&tl.state_at(t0), planner.goal)?;
     let mut at_goal = tl.state_at(t0);
     for axis in Axis::ALL {
         if let Some(d) = planner.drivers[axis.index()] {
@@ -648,7 +720,10 @@ pub(crate) fn plan_move(
                         if blocker_moves < planner.config.max_blocker_moves =>
                     {
                         blocker_moves += 1;
-                        for mv in &moves {
+                        // Only the blocker's side moves ahead of time; the mover's own chain is
+                        // what the search plans.
+                        let own_chain = |b: BodyId| scene.chain(planner.body).any(|c| c == b);
+                        for mv in moves.iter().filter(|m| !own_chain(m.body)) {
                             apply_axis_move(
                                 scene,
                                 tl,
@@ -738,6 +813,19 @@ pub(crate) fn plan_move(
             let Some(abs_s) = smoothed_motion(&driven, t0, planner) else {
                 break;
             };
+            // Smoothing is blind to axis ranges and the deck too: the curve may overshoot a corner.
+            // The exact extremes of every axis bound the curve; all eight corners of that box must fit.
+            let lo: [f64; 3] = std::array::from_fn(|a| abs_s.axes[a].range()[0]);
+            let hi: [f64; 3] = std::array::from_fn(|a| abs_s.axes[a].range()[1]);
+            let state0 = tl.state_at(t0);
+            let fits = (0..8).all(|k| {
+                let c: [f64; 3] =
+                    std::array::from_fn(|a| if k >> a & 1 == 1 { hi[a] } else { lo[a] });
+                planner.fits(&state0, c).is_ok()
+            });
+            if !fits {
+                break;
+            }
             let cand = planner.own_motions(&abs_s, tl, true)?;
             let t_end = t0 + driven.duration();
             match planner.first_collision(tl, &cand, Window::new(t0, t_end))? {
@@ -770,6 +858,7 @@ pub(crate) fn plan_move(
         }
     }
     Ok(Planned {
+        start: t0,
         motions,
         end,
         smoothed,
@@ -800,6 +889,125 @@ fn smoothed_motion(
     Some(BodyMotion::from_axes(axes))
 }
 
+/// Commits several rest-to-rest own-axis moves that start at `start` and share one normalised
+/// profile (every move is `from + (to - from)·s(t)`, `s` time-optimal under every move's limits).
+/// Returns when they end.
+fn apply_synchronised(
+    scene: &Scene,
+    tl: &mut Timeline,
+    moves: &[gantry_resolve::AxisMove],
+    start: f64,
+    priority: i32,
+) -> Result<f64, String> {
+    let mut v = f64::INFINITY;
+    let mut acc = f64::INFINITY;
+    for m in moves {
+        let d = (m.to - m.from).abs();
+        let Some(l) = scene.body(m.body).axis(m.axis) else {
+            return Err(format!(
+                "`{}` has no own {} axis to be moved on",
+                scene.body(m.body).id,
+                m.axis
+            ));
+        };
+        if d > 0.0 {
+            v = v.min(l.v_max / d);
+            acc = acc.min(l.a_max / d);
+        }
+    }
+    if v.is_infinite() {
+        return Ok(start);
+    }
+    let s = Trapezoid::time_optimal(
+        0.0,
+        1.0,
+        Kinematics {
+            v_max: v,
+            a_max: acc,
+        },
+        start,
+    )
+    .map_err(|e| e.to_string())?;
+    let end = gantry_geometry::profile::AxisProfile::end_time(&s);
+    let mut new = Vec::new();
+    for m in moves {
+        let d = m.to - m.from;
+        let tr = Trapezoid {
+            start_time: start,
+            from: m.from,
+            to: m.to,
+            acceleration: s.acceleration * d.abs(),
+            cruise_speed: s.cruise_speed * d.abs(),
+            ramp_time: s.ramp_time,
+            cruise_time: s.cruise_time,
+        };
+        let mut leg = BodyMotion::stationary([0.0; 3]);
+        leg.axes[m.axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
+        let motion = append(&tl.own[m.body.index()], &leg)?;
+        new.push((m.body, motion));
+    }
+    for (b, motion) in &new {
+        tl.commit(*b, motion.clone(), priority)?;
+    }
+    // Checked together: each pushed body against everything, the others already moving. Contacts
+    // whose overlap stays below a nanometre are the rounding of exactly touching neighbours.
+    for (b, motion) in &new {
+        let hits = tl
+            .detector
+            .sorted_collision_moments(
+                *b,
+                &[OwnMotion::new(*b, motion.clone())],
+                Window::new(start, end),
+            )
+            .map_err(|e| e.to_string())?;
+        if let Some(hit) = hits
+            .into_iter()
+            .find(|m| overlap_depth(scene, tl, m, end) > 1e-6)
+        {
+            let what = match hit.obstacle {
+                Obstacle::Object(o) => scene
+                    .objects
+                    .get(o.index())
+                    .map_or("?".into(), |x| format!("object `{}`", x.id)),
+                Obstacle::Body(o) => format!("`{}`", scene.body(o).id),
+            };
+            return Err(format!(
+                "`{}` would have to be pushed aside but would then hit {what} at t = {:.3} s",
+                scene.body(*b).id,
+                hit.contact
+            ));
+        }
+    }
+    Ok(end)
+}
+
+/// How deep the two parties of a committed collision moment overlap, at the middle of their overlap
+/// (within `until`) and at `until`, whichever is deeper (mm).
+fn overlap_depth(scene: &Scene, tl: &Timeline, m: &CollisionMoment, until: f64) -> f64 {
+    let volume = |b: BodyId, t: f64| {
+        let body = scene.body(b);
+        tl.detector
+            .absolute_motion(b)
+            .map(|am| am.volume_at(&body.shape, body.clearance, t))
+    };
+    let end = m.separation.min(until).max(m.contact);
+    [0.5 * (m.contact + end), end]
+        .into_iter()
+        .filter_map(|t| {
+            let a = volume(m.body, t)?;
+            let o = match m.obstacle {
+                Obstacle::Body(b) => volume(b, t)?,
+                Obstacle::Object(o) => tl.detector.object_box(o)?,
+            };
+            Some(
+                (0..3)
+                    .map(|i| a.max[i].min(o.max[i]) - a.min[i].max(o.min[i]))
+                    .fold(f64::INFINITY, f64::min),
+            )
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Commits a rest-to-rest move of one own axis of one body (a pushed neighbour or a blocker moved
 /// aside) starting at `t`.
 #[allow(clippy::too_many_arguments)]
@@ -825,6 +1033,25 @@ fn apply_axis_move(
     let mut leg = BodyMotion::stationary([0.0; 3]);
     leg.axes[axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
     let m = append(&tl.own[body.index()], &leg)?;
+    // A pushed or moved-aside body must not run into anything itself.
+    let window = Window::new(start, gantry_geometry::profile::AxisProfile::end_time(&tr));
+    if let Some(hit) = tl
+        .detector
+        .first_collision(body, &[OwnMotion::new(body, m.clone())], window)
+        .map_err(|e| e.to_string())?
+    {
+        let what = match hit.obstacle {
+            Obstacle::Object(o) => scene
+                .objects
+                .get(o.index())
+                .map_or("?".into(), |x| format!("object `{}`", x.id)),
+            Obstacle::Body(b) => format!("`{}`", scene.body(b).id),
+        };
+        return Err(format!(
+            "`{}` would have to move aside to {axis} = {to}, but would then hit {what} at t = {:.3} s",
+            scene.body(body).id, hit.contact
+        ));
+    }
     tl.commit(body, m, priority)
 }
 

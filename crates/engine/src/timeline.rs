@@ -109,8 +109,19 @@ pub(crate) fn append(committed: &BodyMotion, leg: &BodyMotion) -> Result<BodyMot
         } else {
             c.segments().to_vec()
         };
+        let end = if segs.is_empty() {
+            l.start_time()
+        } else {
+            c.end_time()
+        };
+        // Map times are integer nanoseconds: a leg may start up to a nanosecond before the exact end
+        // it was planned from. Such a leg starts at the end instead.
+        let l = if l.start_time() < end && end - l.start_time() <= 1e-6 {
+            l.shifted(end - l.start_time())
+        } else {
+            l.clone()
+        };
         let start = l.start_time();
-        let end = if segs.is_empty() { start } else { c.end_time() };
         if end > start + 1e-12 {
             return Err(format!(
                 "a new motion starts at {start} s before the committed one ends at {end} s"
