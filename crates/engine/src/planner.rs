@@ -629,7 +629,7 @@ pub(crate) fn plan_move(
         let moves: Vec<_> = push
             .moves
             .iter()
-            .filter(|m| m.body != d.body)
+            .filter(|m| m.body != d.body && (m.to - m.from).abs() > 1e-12)
             .copied()
             .collect();
         if !moves.is_empty() {
