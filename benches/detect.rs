@@ -80,8 +80,12 @@ fn scene(objects: Vec<Object>, bodies: Vec<Body>) -> Scene {
 /// Own-axis linear motion from `from` to `to` over [0, T].
 fn linear(from: [f64; 3], to: [f64; 3], t: f64) -> BodyMotion {
     BodyMotion::from_axes(std::array::from_fn(|i| {
-        AxisMotion::new(vec![Segment::new(0.0, t, [from[i], (to[i] - from[i]) / t, 0.0, 0.0])])
-            .expect("valid segment")
+        AxisMotion::new(vec![Segment::new(
+            0.0,
+            t,
+            [from[i], (to[i] - from[i]) / t, 0.0, 0.0],
+        )])
+        .expect("valid segment")
     }))
 }
 
@@ -186,7 +190,9 @@ const RAIL: [(f64, f64); 5] = [
 ];
 
 fn five_arms() -> (Scene, Vec<BodyMotion>) {
-    let bodies = (0..5).map(|i| body(&format!("arm{i}"), [0.0; 3], ARM)).collect();
+    let bodies = (0..5)
+        .map(|i| body(&format!("arm{i}"), [0.0; 3], ARM))
+        .collect();
     let motions = RAIL
         .iter()
         .enumerate()
@@ -204,9 +210,15 @@ fn five_arms_trapezoid() -> Vec<BodyMotion> {
         .enumerate()
         .map(|(i, &(a, b))| {
             let y = 10.0 * i as f64;
-            MultiAxisMove::plan([a, y, 0.0], [b, y + 5.0, 0.0], [k; 3], Coordination::StraightLine, 0.0)
-                .expect("valid move")
-                .body_motion()
+            MultiAxisMove::plan(
+                [a, y, 0.0],
+                [b, y + 5.0, 0.0],
+                [k; 3],
+                Coordination::StraightLine,
+                0.0,
+            )
+            .expect("valid move")
+            .body_motion()
         })
         .collect()
 }
@@ -267,8 +279,13 @@ fn bench_five(c: &mut Criterion) {
     g.bench_function("ours_1v4", |b| {
         b.iter(|| {
             out.clear();
-            d.collision_moments_into(BodyId(2), black_box(&proposals[2]), Window::new(0.0, T), &mut out)
-                .expect("valid query");
+            d.collision_moments_into(
+                BodyId(2),
+                black_box(&proposals[2]),
+                Window::new(0.0, T),
+                &mut out,
+            )
+            .expect("valid query");
             black_box(out.len())
         })
     });
@@ -286,8 +303,13 @@ fn bench_five(c: &mut Criterion) {
             let mut n = 0;
             for (i, p) in proposals.iter().enumerate() {
                 out.clear();
-                d.collision_moments_into(BodyId(i as u32), black_box(p), Window::new(0.0, T), &mut out)
-                    .expect("valid query");
+                d.collision_moments_into(
+                    BodyId(i as u32),
+                    black_box(p),
+                    Window::new(0.0, T),
+                    &mut out,
+                )
+                .expect("valid query");
                 n += out.len();
             }
             black_box(n)
@@ -308,8 +330,13 @@ fn bench_five(c: &mut Criterion) {
         "five_bodies/1v4",
         || {
             out.clear();
-            d.collision_moments_into(BodyId(2), black_box(&proposals[2]), Window::new(0.0, T), &mut out)
-                .expect("valid query");
+            d.collision_moments_into(
+                BodyId(2),
+                black_box(&proposals[2]),
+                Window::new(0.0, T),
+                &mut out,
+            )
+            .expect("valid query");
             black_box(out.len());
         },
         || {
@@ -323,8 +350,13 @@ fn bench_five(c: &mut Criterion) {
         || {
             for (i, p) in proposals.iter().enumerate() {
                 out.clear();
-                d.collision_moments_into(BodyId(i as u32), black_box(p), Window::new(0.0, T), &mut out)
-                    .expect("valid query");
+                d.collision_moments_into(
+                    BodyId(i as u32),
+                    black_box(p),
+                    Window::new(0.0, T),
+                    &mut out,
+                )
+                .expect("valid query");
                 black_box(out.len());
             }
         },
@@ -339,7 +371,10 @@ fn bench_five(c: &mut Criterion) {
     let trap = five_arms_trapezoid();
     let dt = detector_with(&scene, &trap);
     let tp = vec![OwnMotion::new(BodyId(2), trap[2].clone())];
-    let window = Window::new(0.0, trap.iter().map(BodyMotion::end_time).fold(0.0, f64::max));
+    let window = Window::new(
+        0.0,
+        trap.iter().map(BodyMotion::end_time).fold(0.0, f64::max),
+    );
     g.bench_function("ours_1v4_trapezoid", |b| {
         b.iter(|| {
             out.clear();
@@ -363,7 +398,10 @@ fn labware(n: usize, rng: &mut Rng) -> (Vec<Object>, [f64; 3], [f64; 3]) {
             let h = rng.range(10.0, 60.0);
             Object {
                 id: format!("box{k}"),
-                aabb: Aabb::from_corners([i * CELL, j * CELL, 0.0], [i * CELL + 16.0, j * CELL + 16.0, h]),
+                aabb: Aabb::from_corners(
+                    [i * CELL, j * CELL, 0.0],
+                    [i * CELL + 16.0, j * CELL + 16.0, h],
+                ),
                 movable: false,
             }
         })
@@ -393,9 +431,19 @@ impl ParryStatic {
                 )
             })
             .collect();
-        let start = PAabb::new(Point3::from(from), Point3::from([from[0] + TIP[0], from[1] + TIP[1], from[2] + TIP[2]]));
-        let end = PAabb::new(Point3::from(to), Point3::from([to[0] + TIP[0], to[1] + TIP[1], to[2] + TIP[2]]));
-        let vel = [(to[0] - from[0]) / T, (to[1] - from[1]) / T, (to[2] - from[2]) / T];
+        let start = PAabb::new(
+            Point3::from(from),
+            Point3::from([from[0] + TIP[0], from[1] + TIP[1], from[2] + TIP[2]]),
+        );
+        let end = PAabb::new(
+            Point3::from(to),
+            Point3::from([to[0] + TIP[0], to[1] + TIP[1], to[2] + TIP[2]]),
+        );
+        let vel = [
+            (to[0] - from[0]) / T,
+            (to[1] - from[1]) / T,
+            (to[2] - from[2]) / T,
+        ];
         ParryStatic {
             boxes,
             tip: pmover(from, TIP, vel),
@@ -440,8 +488,13 @@ fn bench_static(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("ours", n), &n, |b, _| {
             b.iter(|| {
                 out.clear();
-                d.collision_moments_into(BodyId(0), black_box(&proposal), Window::new(0.0, T), &mut out)
-                    .expect("valid query");
+                d.collision_moments_into(
+                    BodyId(0),
+                    black_box(&proposal),
+                    Window::new(0.0, T),
+                    &mut out,
+                )
+                .expect("valid query");
                 black_box(out.len())
             })
         });
@@ -452,8 +505,13 @@ fn bench_static(c: &mut Criterion) {
             &format!("static_boxes/{n}"),
             || {
                 out.clear();
-                d.collision_moments_into(BodyId(0), black_box(&proposal), Window::new(0.0, T), &mut out)
-                    .expect("valid query");
+                d.collision_moments_into(
+                    BodyId(0),
+                    black_box(&proposal),
+                    Window::new(0.0, T),
+                    &mut out,
+                )
+                .expect("valid query");
                 black_box(out.len());
             },
             || {

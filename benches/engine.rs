@@ -21,9 +21,15 @@ fn bench(c: &mut Criterion) {
     let t = busy.makespan();
     busy.plan_and_commit("move roma y=600mm", t).unwrap();
     let s = busy.plan_at("move liha/1 x=500mm z=80mm", t).unwrap();
-    assert!(s.moves()[0].evasions >= 1, "the bench must include an evasion");
+    assert!(
+        s.moves()[0].evasions >= 1,
+        "the bench must include an evasion"
+    );
     g.bench_function("plan_with_arm_moving_and_evasion", |b| {
-        b.iter(|| busy.plan_at(black_box("move liha/1 x=500mm z=80mm"), t).unwrap())
+        b.iter(|| {
+            busy.plan_at(black_box("move liha/1 x=500mm z=80mm"), t)
+                .unwrap()
+        })
     });
     g.bench_function("plan_group_of_three_arms", |b| {
         b.iter(|| {

@@ -251,7 +251,10 @@ pub fn run(args: &[String]) -> Result<bool> {
             }
             // The first few panic locations (proptest shrinking repeats them many times).
             let mut shown: Vec<&String> = Vec::new();
-            for l in lines.iter().filter(|l| l.contains("panicked") || l.starts_with("---- ")) {
+            for l in lines
+                .iter()
+                .filter(|l| l.contains("panicked") || l.starts_with("---- "))
+            {
                 if shown.len() < 8 && !shown.contains(&l) {
                     eprintln!("    {l}");
                     shown.push(l);
