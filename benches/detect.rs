@@ -14,6 +14,7 @@
 //! Every scenario's first contact is checked against parry before timing. RNG: SplitMix64, fixed
 //! seed. Run: `cargo bench --bench detect -- --warm-up-time 1 --measurement-time 2`; figures go to
 //! docs/performance.md (## detect).
+#![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
 
 use std::hint::black_box;
 use std::time::Instant;

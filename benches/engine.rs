@@ -1,6 +1,7 @@
 //! End-to-end planning on the default EVO 150 deck (issue targets: one move with the other arms idle
 //! ≤ 20 µs; one arm moving and one evasion ≤ 200 µs; a group of three arms). The thesis' per-stage
 //! figures (§3.2.6) are 4 µs parsing + 3 µs detection per device + 0.8 µs resolution per obstacle.
+#![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gantry_engine::{Config, Engine};

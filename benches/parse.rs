@@ -1,5 +1,6 @@
 //! Parse + resolve of one request against the default deck (thesis §3.2.6: 4 µs per request on a
 //! 2005 Pentium D; target here ≤ 0.3 µs). Figures in docs/performance.md.
+#![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gantry_dsl::{parse, resolve, ResolveConfig};

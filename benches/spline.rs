@@ -4,6 +4,7 @@
 //! Inputs come from a seeded SplitMix64 that `benches/spline_scipy.py` reproduces bit for bit, so the
 //! scipy peer times the same systems. Run: `cargo bench --bench spline -- --warm-up-time 1
 //! --measurement-time 2`, then `python3 benches/spline_scipy.py`.
+#![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
 
 use criterion::{criterion_main, BenchmarkId, Criterion, Throughput};
 use gantry_spline::axes::duration_lower_bound;
