@@ -36,7 +36,7 @@ enum Req {
     ChannelYz(usize, f64, f64),
     /// `move armK/1 x=X z=Z`.
     ChannelXz(usize, f64, f64),
-    /// `move arm0 x=X0; move arm1 x=X1`: a group of both arms (an error with one arm).
+    /// `move arm0 x=X0; move arm1 x=X1`: a group of both arms (just arm 0 when it is alone).
     Both(f64, f64),
 }
 
@@ -164,31 +164,27 @@ fn at(f: f64, [lo, hi]: [f64; 2]) -> f64 {
     (lo + f * (hi - lo)).round().clamp(lo.ceil(), hi.floor())
 }
 
+/// The request text; statements for a channel an arm does not have move the arm instead, so every
+/// request addresses a device of the scene (unknown devices are tested in `scenarios`).
 fn request_text(arms: &[Arm], r: &Req) -> String {
+    let arm_x = |k: usize, f: f64| format!("move arm{k} x={}mm", at(f, x_range(arms, k)));
     match *r {
-        Req::ArmX(k, x) => format!("move arm{k} x={}mm", at(x, x_range(arms, k))),
-        // Without a channel these address a body that does not exist: an error, which is fine.
-        Req::ChannelYz(k, y, z) => {
-            format!(
-                "move arm{k}/1 y={}mm z={}mm",
-                at(y, [20.0, 380.0]),
-                at(z, [0.0, 190.0])
-            )
+        Req::ArmX(k, x) => arm_x(k, x),
+        Req::ChannelYz(k, y, _) | Req::ChannelXz(k, y, _) if arms[k].channel.is_none() => {
+            arm_x(k, y)
         }
+        Req::ChannelYz(k, y, z) => format!(
+            "move arm{k}/1 y={}mm z={}mm",
+            at(y, [20.0, 380.0]),
+            at(z, [0.0, 190.0])
+        ),
         Req::ChannelXz(k, x, z) => format!(
             "move arm{k}/1 x={}mm z={}mm",
             at(x, x_range(arms, k)),
             at(z, [0.0, 190.0])
         ),
-        Req::Both(a, b) if arms.len() == 2 => format!(
-            "move arm0 x={}mm; move arm1 x={}mm",
-            at(a, x_range(arms, 0)),
-            at(b, x_range(arms, 1))
-        ),
-        Req::Both(a, _) => format!(
-            "move arm0 x={}mm; move arm1 x=500mm",
-            at(a, x_range(arms, 0))
-        ),
+        Req::Both(a, b) if arms.len() == 2 => format!("{}; {}", arm_x(0, a), arm_x(1, b)),
+        Req::Both(a, _) => arm_x(0, a),
     }
 }
 
