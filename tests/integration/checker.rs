@@ -8,10 +8,12 @@
 //!
 //! * **overlap** — no two unrelated bodies (neither is an ancestor of the other through `parent`) have
 //!   overlapping boxes grown by their clearances, and no grown body box overlaps an object. Overlap is
-//!   strict: boxes that only touch are fine. Time is sampled every [`SAMPLE_STEP`] and at every segment
-//!   boundary of every body; between two samples the exact range of each pair's relative position (a cubic
-//!   on that interval, extremes at the roots of its derivative) rules the interval out or it is bisected
-//!   down to [`MIN_STEP`], so even a grazing contact between samples is found.
+//!   strict: boxes that only touch are fine. Time is cut at every segment boundary of every body (so each
+//!   body moves along one cubic per axis in between) and sampled every [`SAMPLE_STEP`] within. A pair's
+//!   relative position is then a cubic too: where its exact range (extremes at the roots of the
+//!   derivative) keeps the pair apart on some axis over a whole piece, that piece is ruled out at once;
+//!   otherwise every sample interval is tested the same way and bisected down to [`MIN_STEP`], so even a
+//!   grazing contact between two samples is found, with the first instant to within [`MIN_STEP`].
 //! * **axes** — every own-axis value (absolute origin − parent's absolute origin − mount) stays inside its
 //!   range, and its speed and acceleration (from the polynomial derivatives, exact extremes per piece)
 //!   stay within `v_max` and `a_max`; the own velocity does not jump where pieces meet (a jump would be an
@@ -32,7 +34,7 @@ use serde_json::Value;
 
 /// Grid spacing of the time samples (s).
 pub const SAMPLE_STEP: f64 = 1e-3;
-/// Bisection stops on intervals shorter than this (s); at 1 m/s a body moves 1 µm in that time.
+/// Bisection stops on intervals shorter than this (s); at 1 m/s a body moves 1 nm in that time.
 pub const MIN_STEP: f64 = 1e-9;
 /// Lengths closer than this (mm) count as equal: touching boxes, reached targets, range limits, drift.
 pub const LENGTH_TOL: f64 = 1e-6;
@@ -904,18 +906,14 @@ impl Report {
         // Per pair: the first overlap (time) and the deepest one seen at the samples (depth, time).
         let mut found: Vec<Option<(f64, f64, f64)>> = vec![None; pairs.len()];
 
+        // Elementary pieces between the segment boundaries of all bodies; within a piece every body's
+        // motion is one cubic per axis. Each piece is cut into sample intervals of at most SAMPLE_STEP.
         let tracks = self
             .bodies
             .iter()
             .flat_map(|b| b.origin.iter().map(Vec::as_slice));
-        let mut grid = boundaries(tracks, self.makespan);
-        let steps = (self.makespan / SAMPLE_STEP).ceil() as usize;
-        grid.extend((1..steps).map(|k| k as f64 * SAMPLE_STEP));
-        grid.sort_by(f64::total_cmp);
-        grid.dedup();
-
         let mut local = vec![[[0.0; 4]; 3]; self.bodies.len()];
-        for (u0, u1) in intervals(&grid) {
+        for (u0, u1) in intervals(&boundaries(tracks, self.makespan)) {
             let mid = 0.5 * (u0 + u1);
             for (k, b) in self.bodies.iter().enumerate() {
                 for a in 0..3 {
@@ -923,23 +921,38 @@ impl Report {
                     local[k][a] = rebase(&p.c, u0 - p.t0);
                 }
             }
+            let h = u1 - u0;
+            let steps = ((h / SAMPLE_STEP).ceil() as usize).max(1);
+            let sample = |k: usize| {
+                if k == steps {
+                    h
+                } else {
+                    k as f64 * SAMPLE_STEP
+                }
+            };
             for (n, pair) in pairs.iter().enumerate() {
                 let d: [[f64; 4]; 3] = std::array::from_fn(|a| match pair.other {
                     Other::Body(j) => sub(&local[pair.i][a], &local[j][a]),
                     Other::Object(_) => local[pair.i][a],
                 });
-                match &mut found[n] {
-                    Some((_, worst, at)) => {
-                        let depth = depth_at(&d, &pair.lo, &pair.hi, u1 - u0);
-                        if depth > *worst {
-                            (*worst, *at) = (depth, u1);
+                if found[n].is_none() && apart(&d, &pair.lo, &pair.hi, 0.0, h) {
+                    continue; // the exact ranges over the whole piece keep the pair apart
+                }
+                for k in 0..steps {
+                    let (s0, s1) = (sample(k), sample(k + 1));
+                    match &mut found[n] {
+                        Some((_, worst, at)) => {
+                            let depth = depth_at(&d, &pair.lo, &pair.hi, s1);
+                            if depth > *worst {
+                                (*worst, *at) = (depth, u0 + s1);
+                            }
                         }
-                    }
-                    None => {
-                        if let Some((tau, depth)) =
-                            first_overlap(&d, &pair.lo, &pair.hi, 0.0, u1 - u0)
-                        {
-                            found[n] = Some((u0 + tau, depth, u0 + tau));
+                        None => {
+                            if let Some((tau, depth)) =
+                                first_overlap(&d, &pair.lo, &pair.hi, s0, s1)
+                            {
+                                found[n] = Some((u0 + tau, depth, u0 + tau));
+                            }
                         }
                     }
                 }
@@ -980,6 +993,15 @@ fn depth_at(d: &[[f64; 4]; 3], lo: &[f64; 3], hi: &[f64; 3], tau: f64) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Whether on some axis the exact range of `D` over `[s0, s1]` stays outside the open overlap interval
+/// `(L, U)` (shrunk by [`LENGTH_TOL`]): then the pair cannot overlap anywhere in it.
+fn apart(d: &[[f64; 4]; 3], lo: &[f64; 3], hi: &[f64; 3], s0: f64, s1: f64) -> bool {
+    (0..3).any(|a| {
+        let (min, _, max, _) = extremes(&rebase(&d[a], s0), s1 - s0);
+        max <= lo[a] + LENGTH_TOL || min >= hi[a] - LENGTH_TOL
+    })
+}
+
 /// The first `τ` in `[s0, s1]` where the pair overlaps by more than [`LENGTH_TOL`], with the depth.
 ///
 /// An interval is ruled out when, on some axis, the exact range of `D` over it stays outside the open
@@ -992,19 +1014,14 @@ fn first_overlap(
     s0: f64,
     s1: f64,
 ) -> Option<(f64, f64)> {
-    let h = s1 - s0;
-    for a in 0..3 {
-        let c = rebase(&d[a], s0);
-        let (min, _, max, _) = extremes(&c, h);
-        if max <= lo[a] + LENGTH_TOL || min >= hi[a] - LENGTH_TOL {
-            return None;
-        }
+    if apart(d, lo, hi, s0, s1) {
+        return None;
     }
     let depth = depth_at(d, lo, hi, s0);
     if depth > LENGTH_TOL {
         return Some((s0, depth));
     }
-    if h < MIN_STEP {
+    if s1 - s0 < MIN_STEP {
         let depth = depth_at(d, lo, hi, s1);
         return (depth > LENGTH_TOL).then_some((s1, depth));
     }

@@ -358,3 +358,19 @@ fn zero_makespan_report_is_checked() {
     assert_eq!(v.time, Some(0.0));
     assert!(v.detail.contains("deepest overlap 5.000000e1"), "{v}");
 }
+
+/// Reports an early engine really produced, kept as fixtures: liha to x = 900 pushed roma 2.2 mm into
+/// mca96 (mca96 was not pushed along); a smoothed rise over a rack took a channel 24.5 mm above its z
+/// range. The checker must catch both with the right ids and numbers.
+#[test]
+fn defective_engine_reports_are_caught() {
+    let load = |text: &str| -> Value { serde_json::from_str(text).expect("fixture is JSON") };
+    let push = load(include_str!("fixtures/chain_push_collision.json"));
+    let v = single(&push, Kind::BodyOverlap, &["roma", "mca96"]);
+    // roma held at 1048.2: right face 1048.2 + 65 + 2 = 1115.2 against mca96's 1200 − 85 − 2 = 1113.
+    assert!(v.detail.contains("deepest overlap 2.200000e0"), "{v}");
+
+    let rise = load(include_str!("fixtures/rise_above_range.json"));
+    let v = single(&rise, Kind::OutOfRange, &["arm/1"]);
+    assert!(v.detail.contains("above its range [0.0, 190.0]"), "{v}");
+}
