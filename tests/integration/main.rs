@@ -3,7 +3,8 @@
 //! * `checker` — the independent trajectory-report checker (issue 7, Verification).
 //! * `checker_self` — hand-built reports proving the checker catches each kind of defect.
 //! * `scenarios` — the named scenarios, planned by the engine and judged by the checker.
-//! * `random_scenes` — a property test of random small scenes and requests.
+//! * `random_scenes` — property tests of random small scenes and requests, and of random requests on
+//!   the default deck.
 
 mod checker;
 mod checker_self;

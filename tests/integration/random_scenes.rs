@@ -1,4 +1,5 @@
-//! Property test: random small scenes and random requests, judged by the independent checker.
+//! Property tests: random small scenes and random requests, and random requests on the default deck,
+//! judged by the independent checker.
 //!
 //! Each case builds a scene file (one or two arms on an x rail, each maybe with a channel that moves on
 //! y and z, up to three racks on the floor), loads it, and plans a few random requests one after another
@@ -307,5 +308,96 @@ fn random_case_arm_sent_into_a_queued_move() {
     );
     if let Err(why) = run_case(&case) {
         panic!("{why}");
+    }
+}
+
+/// One random statement on the default deck: (device, axis targets as fractions of the reach).
+fn deck_statement() -> impl Strategy<Value = String> {
+    let f = || 0.0..1.0f64;
+    let pick = |f: f64, lo: f64, hi: f64| (lo + f * (hi - lo)).round().clamp(lo.ceil(), hi.floor());
+    prop_oneof![
+        f().prop_map(move |x| format!("move liha x={}mm", pick(x, 100.0, 932.0))),
+        (1..=8usize, f(), f()).prop_map(move |(k, y, z)| {
+            // liha/k reaches y 62.1 − 9(k − 1) .. 346.5 − 9(k − 1); z mostly above the racks.
+            let off = 9.0 * (k - 1) as f64;
+            format!(
+                "move liha/{k} y={}mm z={}mm",
+                pick(y, 62.1 - off, 346.5 - off),
+                pick(z, 40.0, 171.0)
+            )
+        }),
+        (1..=8usize, f(), f()).prop_map(move |(k, x, y)| {
+            let off = 9.0 * (k - 1) as f64;
+            format!(
+                "move liha/{k} x={}mm y={}mm",
+                pick(x, 100.0, 932.0),
+                pick(y, 62.1 - off, 346.5 - off)
+            )
+        }),
+        (f(), f()).prop_map(move |(x, y)| format!(
+            "move roma x={}mm y={}mm",
+            pick(x, 245.0, 1077.0),
+            pick(y, 30.0, 700.0)
+        )),
+        f().prop_map(move |z| format!("move roma/1 z={}mm", pick(z, 120.0, 250.0))),
+        (f(), f()).prop_map(move |(x, y)| format!(
+            "move mca96 x={}mm y={}mm",
+            pick(x, 395.0, 1227.0),
+            pick(y, 40.0, 340.0)
+        )),
+        f().prop_map(move |z| format!("move mca96/1 z={}mm", pick(z, 140.0, 250.0))),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 32,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(SEED),
+        ..ProptestConfig::default()
+    })]
+
+    /// Random requests (single statements and two-statement groups, arriving at the end of what is
+    /// committed or while it still runs) on the default EVO 150 deck. The first, roma along y with its
+    /// gripper raised above everything, is free and must succeed.
+    #[test]
+    fn random_requests_on_the_default_deck_pass_the_checker(
+        roma_y in 100.0..500.0f64,
+        requests in proptest::collection::vec(
+            (
+                prop_oneof![
+                    deck_statement(),
+                    (deck_statement(), deck_statement()).prop_map(|(a, b)| format!("{a}; {b}")),
+                ],
+                prop_oneof![Just(1.0), 0.0..1.0f64],
+            ),
+            1..=4,
+        ),
+    ) {
+        let mut config = Config::default();
+        config.budget.max_expansions = 20_000;
+        let engine = Engine::new(gantry_geometry::default_scene(), config).expect("engine");
+        let first = format!("move roma y={}mm", roma_y.round());
+        let mut transcript = String::new();
+        for (i, (request, when)) in std::iter::once((first, 1.0)).chain(requests).enumerate() {
+            let before = engine.makespan();
+            let now = when * before;
+            let _ = write!(transcript, "  plan_at({request:?}, {now:?}) -> ");
+            match engine.plan_at(&request, now) {
+                Ok(plan) => {
+                    transcript.push_str("ok\n");
+                    let violations = check(&report_json(&plan));
+                    let list: Vec<String> = violations.iter().map(|v| format!("  {v}")).collect();
+                    prop_assert!(violations.is_empty(), "{transcript}the plan breaks:\n{}", list.join("\n"));
+                    engine.commit(&plan).expect("commit of a fresh plan");
+                }
+                Err(e) => {
+                    let _ = writeln!(transcript, "error: {e}");
+                    prop_assert!(i > 0, "{transcript}the free first move failed");
+                    prop_assert!(!e.to_string().is_empty());
+                    prop_assert_eq!(engine.makespan(), before, "{}a failed plan changed the timeline", transcript);
+                }
+            }
+        }
     }
 }
