@@ -286,6 +286,33 @@ fn arm_sent_where_a_queued_move_will_go() {
     }
 }
 
+/// Found by the default-deck property test (seed 3): mca96 pushes roma far left, then heads back right
+/// while roma is sent to x = 781 in a group with liha, arriving before mca96 has gone. roma must wait
+/// for or follow mca96, never run into it.
+#[test]
+fn arm_planned_against_a_returning_neighbour_default_deck() {
+    let e = engine(default_scene());
+    let script = [
+        ("move roma y=236mm", 0.0),
+        ("move mca96 x=581mm y=328mm", 0.30983866769659335),
+        (
+            "move mca96 x=1055mm y=40mm; move mca96/1 z=140mm",
+            2.8137929224328992,
+        ),
+        ("move roma x=781mm y=169mm; move liha x=100mm", 0.0),
+    ];
+    for (request, now) in script {
+        let plan = e
+            .plan_at(request, now)
+            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+    }
+    let report = serde_json::to_value(e.report()).unwrap();
+    assert!((end_position(&report, "roma", "x") - 781.0).abs() < 1e-6);
+    assert!((end_position(&report, "mca96", "x") - 1055.0).abs() < 1e-6);
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
