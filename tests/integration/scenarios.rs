@@ -10,7 +10,7 @@ use gantry_engine::{plan_script, Config, Engine, EngineError, Plan};
 use gantry_geometry::{default_scene, load_scene_str, Scene};
 use serde_json::Value;
 
-use crate::checker::{assert_valid, position, track_extremes};
+use crate::checker::{assert_valid, check, position, track_extremes};
 
 /// The plan's report as JSON, the way another program would read it.
 pub fn report_json(plan: &Plan) -> Value {
@@ -45,10 +45,19 @@ fn end_position(report: &Value, id: &str, axis: &str) -> f64 {
 #[track_caller]
 fn assert_unreachable(result: Result<Plan, EngineError>, blocker: &str) {
     match result {
-        Ok(plan) => panic!(
-            "expected an unreachable-target error naming `{blocker}`, got a plan of {} s",
-            plan.makespan()
-        ),
+        Ok(plan) => {
+            let violations: Vec<String> = check(&report_json(&plan))
+                .iter()
+                .map(|v| format!("  {v}"))
+                .collect();
+            panic!(
+                "expected an unreachable-target error naming `{blocker}`, got a plan of {} s \
+                 that breaks {} rule(s):\n{}",
+                plan.makespan(),
+                violations.len(),
+                violations.join("\n")
+            )
+        }
         Err(e) => {
             let text = e.to_string();
             assert!(
@@ -311,6 +320,42 @@ fn arm_planned_against_a_returning_neighbour_default_deck() {
     let report = serde_json::to_value(e.report()).unwrap();
     assert!((end_position(&report, "roma", "x") - 781.0).abs() < 1e-6);
     assert!((end_position(&report, "mca96", "x") - 1055.0).abs() < 1e-6);
+}
+
+/// A request whose target is where the device already is (roma's home y is 200): nothing moves, the
+/// makespan is 0, and the report still has a segment on every axis of every body.
+#[test]
+fn request_that_moves_nothing() {
+    let e = engine(default_scene());
+    let (_, report) = plan_commit(&e, "move roma y=200mm");
+    assert_eq!(report["makespan"].as_f64(), Some(0.0));
+}
+
+/// A channel lowered in the same group as its arm's long x move (found by the default-deck property
+/// test, seed 18): liha crosses the deck to x = 895 while liha/1 goes down to z = 40 at y = 63. At
+/// x = 895 that puts the channel inside the carrier `mp4pos_g29` (x 789..938, y 16..396, top 62.7), and
+/// on the way it would cut through the DiTi waste (top 130) and the plate carriers: the engine must
+/// refuse (or find a motion that stays clear, which here does not exist), never plan the collision.
+#[test]
+fn channel_lowered_while_its_arm_crosses_the_deck() {
+    let e = engine(default_scene());
+    let script = [
+        ("move roma y=100mm", 0.0),
+        (
+            "move mca96 x=739mm y=40mm; move liha x=100mm",
+            0.5163977794943222,
+        ),
+        ("move liha/1 x=190mm y=63mm", 2.644558553428025),
+    ];
+    for (request, now) in script {
+        let plan = e
+            .plan_at(request, now)
+            .unwrap_or_else(|err| panic!("`{request}`: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+    }
+    let request = "move liha x=895mm; move liha/1 y=63mm z=40mm";
+    assert_unreachable(e.plan_at(request, 4.4973109543804055), "mp4pos_g29");
 }
 
 // ---------------------------------------------------------------------------------------------------
