@@ -227,7 +227,7 @@ fn run_case((arms, racks, reqs, first_step): &Case) -> Result<(), String> {
     let mut requests: Vec<(String, f64)> = free.iter().map(|r| (r.clone(), 1.0)).collect();
     requests.extend(reqs.iter().map(|(r, when)| (request_text(arms, r), *when)));
     let mut transcript = String::new();
-    for (request, when) in &requests {
+    for (i, (request, when)) in requests.iter().enumerate() {
         let before = engine.makespan();
         // Arriving at the end of everything committed (1.0) or while it still runs.
         let now = when * before;
@@ -248,7 +248,8 @@ fn run_case((arms, racks, reqs, first_step): &Case) -> Result<(), String> {
             }
             Err(e) => {
                 let _ = writeln!(transcript, "error: {e}");
-                if free.contains(request) {
+                // The same text later in the case is not free: the deck has changed by then.
+                if i < free.len() {
                     return fail(&transcript, format!("the free move `{request}` failed"));
                 }
                 if e.to_string().is_empty() {

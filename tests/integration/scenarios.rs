@@ -358,6 +358,56 @@ fn channel_lowered_while_its_arm_crosses_the_deck() {
     assert_unreachable(e.plan_at(request, 4.4973109543804055), "mp4pos_g29");
 }
 
+/// Runs `(request, arrival)` pairs with `plan_at`, checking and committing each plan.
+#[track_caller]
+fn run_script(e: &Engine, script: &[(&str, f64)]) {
+    for &(request, now) in script {
+        let plan = e
+            .plan_at(request, now)
+            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+    }
+}
+
+/// Found by the default-deck property test (seed 24): liha and roma move left together, then mca96 is
+/// sent to x = 633 from t = 0 while roma and its gripper are still on their way; mca96 must not clip
+/// them (it did, by 0.5 mm).
+#[test]
+fn arm_sent_after_a_neighbour_that_is_still_moving_default_deck() {
+    let e = engine(default_scene());
+    run_script(
+        &e,
+        &[
+            ("move roma y=433mm", 0.0),
+            (
+                "move liha x=305mm; move roma x=366mm y=380mm",
+                0.7993333333333333,
+            ),
+            ("move mca96 x=633mm y=266mm", 0.0),
+        ],
+    );
+}
+
+/// Found by the default-deck property test (seed 25): one group moves liha/1 out to x = 756 and back
+/// to x = 100; then mca96 is sent to x = 898. Two statements for the same device in one group run one
+/// after the other, and nothing may drive into liha on its way out (mca96 and roma did, by 145 mm).
+#[test]
+fn same_device_twice_in_one_group_default_deck() {
+    let e = engine(default_scene());
+    run_script(
+        &e,
+        &[
+            ("move roma y=100mm", 0.0),
+            (
+                "move liha/1 x=756mm y=63mm; move liha/1 x=100mm y=63mm",
+                0.5163977794943222,
+            ),
+            ("move mca96 x=898mm y=40mm", 0.0),
+        ],
+    );
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
