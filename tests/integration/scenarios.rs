@@ -37,6 +37,18 @@ fn plan_commit(engine: &Engine, request: &str) -> (Plan, Value) {
     (plan, report)
 }
 
+/// Runs `(request, arrival)` pairs with `plan_at`, checking and committing each plan.
+#[track_caller]
+fn run_script(e: &Engine, script: &[(&str, f64)]) {
+    for &(request, now) in script {
+        let plan = e
+            .plan_at(request, now)
+            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+    }
+}
+
 fn end_position(report: &Value, id: &str, axis: &str) -> f64 {
     let makespan = report["makespan"].as_f64().unwrap();
     position(report, id, axis, makespan).unwrap_or_else(|| panic!("no body `{id}` in the report"))
@@ -274,25 +286,21 @@ fn arm_sent_into_the_path_of_an_arm_moved_by_its_channel() {
     );
 }
 
-/// Requests queued while earlier ones still run: `left` goes out and back, its channel is sent to x = 480 while the first move still runs, and `right` is sent
-/// into the stretch the channel's arm will occupy before that move has started. `right` must wait for or
-/// push `left`, never drive into it.
+/// Requests queued while earlier ones still run: `left` goes out and back, its channel is sent to
+/// x = 480 while the first move still runs, and `right` is sent into the stretch the channel's arm will
+/// occupy before that move has started. `right` must wait for or push `left`, never drive into it.
 #[test]
 fn arm_sent_where_a_queued_move_will_go() {
     let e = engine(scene(TWO_ARMS));
-    let script = [
-        ("move left x=200mm", 0.0),
-        ("move left x=100mm", 0.5),
-        ("move left/1 x=480mm z=110mm", 0.07),
-        ("move right x=500mm", 0.14),
-    ];
-    for (request, now) in script {
-        let plan = e
-            .plan_at(request, now)
-            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
-        assert_valid(&report_json(&plan));
-        e.commit(&plan).unwrap();
-    }
+    run_script(
+        &e,
+        &[
+            ("move left x=200mm", 0.0),
+            ("move left x=100mm", 0.5),
+            ("move left/1 x=480mm z=110mm", 0.07),
+            ("move right x=500mm", 0.14),
+        ],
+    );
 }
 
 /// Found by the default-deck property test (seed 3): mca96 pushes roma far left, then heads back right
@@ -301,22 +309,18 @@ fn arm_sent_where_a_queued_move_will_go() {
 #[test]
 fn arm_planned_against_a_returning_neighbour_default_deck() {
     let e = engine(default_scene());
-    let script = [
-        ("move roma y=236mm", 0.0),
-        ("move mca96 x=581mm y=328mm", 0.30983866769659335),
-        (
-            "move mca96 x=1055mm y=40mm; move mca96/1 z=140mm",
-            2.8137929224328992,
-        ),
-        ("move roma x=781mm y=169mm; move liha x=100mm", 0.0),
-    ];
-    for (request, now) in script {
-        let plan = e
-            .plan_at(request, now)
-            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
-        assert_valid(&report_json(&plan));
-        e.commit(&plan).unwrap();
-    }
+    run_script(
+        &e,
+        &[
+            ("move roma y=236mm", 0.0),
+            ("move mca96 x=581mm y=328mm", 0.30983866769659335),
+            (
+                "move mca96 x=1055mm y=40mm; move mca96/1 z=140mm",
+                2.8137929224328992,
+            ),
+            ("move roma x=781mm y=169mm; move liha x=100mm", 0.0),
+        ],
+    );
     let report = serde_json::to_value(e.report()).unwrap();
     assert!((end_position(&report, "roma", "x") - 781.0).abs() < 1e-6);
     assert!((end_position(&report, "mca96", "x") - 1055.0).abs() < 1e-6);
@@ -339,35 +343,19 @@ fn request_that_moves_nothing() {
 #[test]
 fn channel_lowered_while_its_arm_crosses_the_deck() {
     let e = engine(default_scene());
-    let script = [
-        ("move roma y=100mm", 0.0),
-        (
-            "move mca96 x=739mm y=40mm; move liha x=100mm",
-            0.5163977794943222,
-        ),
-        ("move liha/1 x=190mm y=63mm", 2.644558553428025),
-    ];
-    for (request, now) in script {
-        let plan = e
-            .plan_at(request, now)
-            .unwrap_or_else(|err| panic!("`{request}`: {err}"));
-        assert_valid(&report_json(&plan));
-        e.commit(&plan).unwrap();
-    }
+    run_script(
+        &e,
+        &[
+            ("move roma y=100mm", 0.0),
+            (
+                "move mca96 x=739mm y=40mm; move liha x=100mm",
+                0.5163977794943222,
+            ),
+            ("move liha/1 x=190mm y=63mm", 2.644558553428025),
+        ],
+    );
     let request = "move liha x=895mm; move liha/1 y=63mm z=40mm";
     assert_unreachable(e.plan_at(request, 4.4973109543804055), "mp4pos_g29");
-}
-
-/// Runs `(request, arrival)` pairs with `plan_at`, checking and committing each plan.
-#[track_caller]
-fn run_script(e: &Engine, script: &[(&str, f64)]) {
-    for &(request, now) in script {
-        let plan = e
-            .plan_at(request, now)
-            .unwrap_or_else(|err| panic!("`{request}` at {now} s should be planned: {err}"));
-        assert_valid(&report_json(&plan));
-        e.commit(&plan).unwrap();
-    }
 }
 
 /// Found by the default-deck property test (seed 24): liha and roma move left together, then mca96 is
