@@ -396,6 +396,18 @@ fn same_device_twice_in_one_group_default_deck() {
     );
 }
 
+/// Found by the default-deck property test (seed 67): a group lowers roma's gripper to z = 120 and then
+/// sends roma to x = 854, y = 315, over the tall DiTi rack `tips200sbs_1` (top 136.7). The second
+/// statement must be planned with the gripper where the first leaves it: the target puts the gripper
+/// into that rack, so the group is unreachable (the engine planned it through the rack).
+#[test]
+fn gripper_lowered_then_its_arm_moved_in_one_group() {
+    let e = engine(default_scene());
+    run_script(&e, &[("move roma y=100mm", 0.0)]);
+    let group = "move roma/1 z=120mm; move roma x=854mm y=315mm";
+    assert_unreachable(e.plan_at(group, 0.5163977794943222), "tips200sbs_1");
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
