@@ -352,7 +352,7 @@ fn deck_statement() -> impl Strategy<Value = String> {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 32,
+        cases: 64,
         failure_persistence: None,
         rng_seed: proptest::test_runner::RngSeed::Fixed(SEED),
         ..ProptestConfig::default()
