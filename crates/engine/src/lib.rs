@@ -31,6 +31,7 @@ mod timeline;
 
 use std::sync::Mutex;
 
+use gantry_detect::CollisionDetector;
 use gantry_dsl::{parse, resolve, Action, ResolveConfig};
 use gantry_geometry::motion::absolute_motions;
 use gantry_geometry::{Axis, BodyId, Scene};
@@ -102,13 +103,21 @@ fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
             min: scene.deck.min,
             max: scene.deck.max,
         },
+        // Objects as the timeline knows them now (outside actors may have moved some).
         objects: scene
             .objects
             .iter()
-            .map(|o| ObjectJson {
-                id: o.id.clone(),
-                min: o.aabb.min,
-                max: o.aabb.max,
+            .enumerate()
+            .map(|(i, o)| {
+                let aabb = tl
+                    .detector
+                    .object_box(gantry_geometry::ObjectId(i as u32))
+                    .unwrap_or(o.aabb);
+                ObjectJson {
+                    id: o.id.clone(),
+                    min: aabb.min,
+                    max: aabb.max,
+                }
             })
             .collect(),
         bodies: report::body_jsons(scene, &absolute, makespan),
@@ -124,6 +133,19 @@ pub struct Engine {
     config: Config,
     rows: Rows,
     inner: Mutex<(Timeline, u64)>,
+    /// Moves handed to a dispatcher: device, move id, clock time it ends.
+    dispatched: Mutex<Vec<(String, gantry_dispatch::MoveId, f64)>>,
+}
+
+/// A committed motion that an outside change of an object would make collide (§2.1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Conflict {
+    /// The body that would hit the changed object.
+    pub body: String,
+    /// When it would first touch it (s).
+    pub at: f64,
+    /// Why it had to stop, for the move's result.
+    pub reason: String,
 }
 
 impl Engine {
@@ -153,6 +175,7 @@ impl Engine {
             config,
             rows,
             inner: Mutex::new((timeline, 0)),
+            dispatched: Mutex::new(Vec::new()),
         })
     }
 
@@ -371,9 +394,140 @@ impl Engine {
                 request: request.to_owned(),
                 detail,
             })?;
+        {
+            let mut d = self.dispatched.lock().unwrap_or_else(|p| p.into_inner());
+            for r in &results {
+                let end = self
+                    .scene
+                    .body_id(r.device())
+                    .map_or(f64::INFINITY, |b| tl.end_time(b));
+                d.push((r.device().to_owned(), r.id(), end));
+            }
+        }
         g.0 = tl;
         g.1 += 1;
         Ok(results)
+    }
+
+    /// An outside actor moved or resized a passive object (§2.1): every later plan sees the new box,
+    /// and the committed motions that would now run into it from `now` on are returned, earliest
+    /// first. Their bodies are stopped where they are at the contact's start in the timeline (they
+    /// hold there from `now`), so that later plans start from where they really stand. Nothing is
+    /// planned around the object: resuming is the caller's decision (`MoveResult::resume` replans).
+    pub fn update_object(
+        &self,
+        name: &str,
+        aabb: gantry_geometry::Aabb,
+        now: f64,
+    ) -> Result<Vec<Conflict>, EngineError> {
+        let bad = |reason: String| EngineError::Unsupported {
+            request: format!("update {name}"),
+            reason,
+        };
+        let Some(object) = self.scene.object_id(name) else {
+            let names: Vec<&str> = self.objects();
+            let hint = gantry_units::suggest::did_you_mean(name, names)
+                .map(|s| format!("; did you mean `{s}`?"))
+                .unwrap_or_default();
+            return Err(bad(format!("unknown object `{name}`{hint}")));
+        };
+        if !aabb.is_valid() {
+            return Err(bad(
+                "the new box must be finite with min <= max on every axis".into(),
+            ));
+        }
+        let mut g = self.lock();
+        let mut tl = g.0.clone();
+        tl.detector
+            .update_object(object, aabb)
+            .map_err(|e| bad(e.to_string()))?;
+        let mut conflicts = Vec::new();
+        for b in self.scene.body_ids() {
+            let own = tl.own[b.index()].clone();
+            let moments = tl
+                .detector
+                .sorted_collision_moments(
+                    b,
+                    &[gantry_detect::OwnMotion::new(b, own)],
+                    gantry_detect::Window::from(now),
+                )
+                .map_err(|e| bad(e.to_string()))?;
+            if let Some(m) = moments
+                .iter()
+                .find(|m| m.obstacle == gantry_detect::Obstacle::Object(object))
+            {
+                let who = &self.scene.body(m.body).id;
+                if conflicts.iter().any(|c: &Conflict| &c.body == who) {
+                    continue;
+                }
+                conflicts.push(Conflict {
+                    body: who.clone(),
+                    at: m.contact,
+                    reason: format!(
+                        "object `{name}` was changed by an outside actor; `{who}` would hit it at t = {:.3} s",
+                        m.contact
+                    ),
+                });
+            }
+        }
+        // Every moving body whose chain hits the object holds still from `now` on.
+        for c in &conflicts {
+            let Some(b) = self.scene.body_id(&c.body) else {
+                continue;
+            };
+            for a in self.scene.chain(b).collect::<Vec<_>>() {
+                if tl.end_time(a) > now {
+                    let stop = gantry_geometry::motion::BodyMotion::stationary(
+                        tl.own[a.index()].position(now),
+                    );
+                    tl.commit(
+                        a,
+                        truncate(&tl.own[a.index()], now, &stop),
+                        tl.priority[a.index()],
+                    )
+                    .map_err(bad)?;
+                }
+            }
+        }
+        conflicts.sort_by(|a, b| a.at.total_cmp(&b.at));
+        g.0 = tl;
+        g.1 += 1;
+        Ok(conflicts)
+    }
+
+    /// [`Engine::update_object`] at the dispatcher's present, pausing every dispatched move of the
+    /// bodies concerned (and of the bodies carrying them) with the conflict as the reason: their
+    /// `MoveResult`s resolve with `MoveError::PausedByEngine`.
+    pub fn update_object_live(
+        &self,
+        dispatcher: &gantry_dispatch::Dispatcher,
+        name: &str,
+        aabb: gantry_geometry::Aabb,
+    ) -> Result<Vec<Conflict>, EngineError> {
+        let now = dispatcher.clock().now();
+        let conflicts = self.update_object(name, aabb, now)?;
+        let moves = self
+            .dispatched
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone();
+        for c in &conflicts {
+            let Some(b) = self.scene.body_id(&c.body) else {
+                continue;
+            };
+            let chain: Vec<String> = self
+                .scene
+                .chain(b)
+                .map(|a| self.scene.body(a).id.clone())
+                .collect();
+            for (device, id, end) in &moves {
+                if *end > now && chain.contains(device) {
+                    // A move that has already ended refuses the update; nothing to pause then.
+                    let _ = dispatcher.interrupt(*id, c.reason.clone());
+                }
+            }
+        }
+        Ok(conflicts)
     }
 
     /// Hands everything committed so far to the controllers as one group starting at clock time 0
@@ -394,6 +548,39 @@ impl Engine {
             }
         })
     }
+}
+
+/// `motion` up to `t`, then holding where it is at `t` (`stop` is that hold).
+fn truncate(
+    motion: &gantry_geometry::motion::BodyMotion,
+    t: f64,
+    stop: &gantry_geometry::motion::BodyMotion,
+) -> gantry_geometry::motion::BodyMotion {
+    use gantry_geometry::motion::{AxisMotion, Segment};
+    let axes = std::array::from_fn(|a| {
+        let m = &motion.axes[a];
+        let mut segs: Vec<Segment> = m
+            .segments()
+            .iter()
+            .filter(|s| s.t0 < t)
+            .map(|s| {
+                if s.t1 > t {
+                    Segment::new(s.t0, t, s.c)
+                } else {
+                    *s
+                }
+            })
+            .collect();
+        if segs.is_empty() {
+            return stop.axes[a].clone();
+        }
+        let end = segs.last().map_or(t, |s| s.t1);
+        if end < t {
+            segs.push(Segment::constant(end, t, m.position(end)));
+        }
+        AxisMotion::new(segs).unwrap_or_else(|_| stop.axes[a].clone())
+    });
+    gantry_geometry::motion::BodyMotion::from_axes(axes)
 }
 
 /// One line of a script (see [`plan_script`]).

@@ -219,3 +219,55 @@ fn submit_runs_against_the_present_state() {
         liha.position
     );
 }
+
+#[test]
+fn an_object_moved_into_a_committed_path_is_reported_and_the_arm_stops() {
+    let e = engine();
+    e.plan_and_commit("move liha x=600mm", 0.0).unwrap();
+    // An outside actor puts a tall box across the channels' path (channels fully raised: tips at
+    // z = 171, so a box up to z = 300 at x 400..420 is in the way of every channel).
+    let tall = gantry_geometry::Aabb::from_corners([400.0, 0.0, 0.0], [420.0, 400.0, 300.0]);
+    let conflicts = e.update_object("plate_1", tall, 0.1).unwrap();
+    assert!(!conflicts.is_empty());
+    assert!(
+        conflicts.iter().all(|c| c.body.starts_with("liha")),
+        "{conflicts:?}"
+    );
+    assert!(conflicts[0].reason.contains("plate_1"));
+    // liha holds where it was at t = 0.1: a triangular profile over 495.5 mm at 1600 mm/s²,
+    // x(0.1) = 104.5 + 1600 · 0.1² / 2 = 112.5.
+    let r = e.report();
+    let x = origin(&r, "liha", r.makespan + 1.0)[0];
+    assert!((x - 112.5).abs() < 1e-9, "liha stopped at {x}");
+    // Later plans see the object: going to x = 600 now needs a way around it or fails with it named.
+    match e.plan_at("move liha x=600mm", 0.1) {
+        Ok(p) => assert!(p.moves()[0].evasions > 0 || p.moves()[0].waits > 0),
+        Err(err) => assert!(err.to_string().contains("plate_1"), "{err}"),
+    }
+    assert!(e
+        .update_object("plat_1", tall, 0.1)
+        .unwrap_err()
+        .to_string()
+        .contains("plate_1"));
+}
+
+#[test]
+fn a_live_object_change_pauses_the_dispatched_move_with_the_reason() {
+    use gantry_dispatch::{MoveError, VirtualClock};
+    let e = engine();
+    let time = VirtualClock::new();
+    let d = e.simulated_dispatcher(time.clock()).unwrap();
+    let moves = e.submit(&d, "move liha x=600mm").unwrap();
+    time.advance_to(0.1);
+    let tall = gantry_geometry::Aabb::from_corners([400.0, 0.0, 0.0], [420.0, 400.0, 300.0]);
+    let conflicts = e.update_object_live(&d, "plate_1", tall).unwrap();
+    assert!(!conflicts.is_empty());
+    time.run_until_idle();
+    let liha = moves.into_iter().find(|m| m.device() == "liha").unwrap();
+    match liha.wait() {
+        Err(MoveError::PausedByEngine { reason, .. }) => {
+            assert!(reason.contains("plate_1"), "{reason}")
+        }
+        other => panic!("expected a pause with the reason, got {other:?}"),
+    }
+}
