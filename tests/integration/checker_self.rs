@@ -374,3 +374,15 @@ fn defective_engine_reports_are_caught() {
     let v = single(&rise, Kind::OutOfRange, &["arm/1"]);
     assert!(v.detail.contains("above its range [0.0, 190.0]"), "{v}");
 }
+
+/// A tool rather than a test: checks the report in the file named by `GANTRY_REPORT`, e.g.
+/// `gantry plan --json "move liha x=900mm" > r.json` then
+/// `GANTRY_REPORT=r.json cargo test -p gantry-tests check_report_file -- --ignored`.
+#[test]
+#[ignore = "tool: set GANTRY_REPORT to a trajectory report file"]
+fn check_report_file() {
+    let path = std::env::var("GANTRY_REPORT").expect("set GANTRY_REPORT to a report file");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+    let report: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    crate::checker::assert_valid(&report);
+}
