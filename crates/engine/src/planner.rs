@@ -368,7 +368,13 @@ impl Oracle<'_, '_> {
         let motions = self
             .planner
             .own_motions(&leg.body_motion(), self.tl, false)?;
-        let end = t + leg.duration();
+        // The leg into the goal is checked with the rest that follows it: the arm stays there, and
+        // a committed motion of another body may come by later.
+        let end = if to == self.planner.goal {
+            f64::INFINITY
+        } else {
+            t + leg.duration()
+        };
         let hit = self
             .planner
             .first_collision(self.tl, &motions, Window::new(t, end))?;
@@ -957,13 +963,13 @@ fn apply_synchronised(
             .sorted_collision_moments(
                 *b,
                 &[OwnMotion::new(*b, motion.clone())],
-                Window::new(start, end),
+                // With the rest that follows: other bodies may come by the new place later.
+                Window::from(start),
             )
             .map_err(|e| e.to_string())?;
-        if let Some(hit) = hits
-            .into_iter()
-            .find(|m| overlap_depth(scene, tl, m, end) > 1e-6)
-        {
+        if let Some(hit) = hits.into_iter().find(|m| {
+            overlap_depth(scene, tl, m, m.separation.min(m.contact.max(end) + 1.0)) > 1e-6
+        }) {
             let what = match hit.obstacle {
                 Obstacle::Object(o) => scene
                     .objects

@@ -138,7 +138,7 @@ pub(crate) fn cover(m: &AxisMotion, makespan: f64) -> Vec<SegmentJson> {
         out.push(j);
     }
     let end = out.last().map_or(0.0, |s| s.t1);
-    if end < makespan {
+    if end < makespan || out.is_empty() {
         out.push(hold(end, makespan, m.position(makespan)));
     }
     out
