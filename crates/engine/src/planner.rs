@@ -30,6 +30,9 @@ use crate::timeline::{append, Timeline};
 /// equal places compare equal.
 pub(crate) type Pos = [i64; 3];
 
+/// Smallest evading step the map offers (mm).
+const MIN_STEP: f64 = 0.1;
+
 fn to_pos(p: [f64; 3]) -> Pos {
     p.map(|v| (v * 1000.0).round() as i64)
 }
@@ -513,20 +516,40 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
                 if own < range[0] - 1e-9 || own > range[1] + 1e-9 {
                     continue;
                 }
-                let mut lift = here;
-                lift[a] = value;
-                offer(lift, &mut out);
-                let mut hop = p.goal;
-                hop[a] = value;
-                offer(hop, &mut out);
+                // Corners closer than MIN_STEP to where the arm is (or to the goal) change nothing
+                // but the time: against a moving obstacle they would let the map creep forward in
+                // micrometre steps instead of waiting.
+                if (value - here[a]).abs() >= MIN_STEP {
+                    let mut lift = here;
+                    lift[a] = value;
+                    offer(lift, &mut out);
+                }
+                if (value - p.goal[a]).abs() >= MIN_STEP {
+                    let mut hop = p.goal;
+                    hop[a] = value;
+                    offer(hop, &mut out);
+                }
             }
         }
+        // Waiting helps against a body with committed motion still to come (moving now, or parked
+        // until a later move); an object or a body parked for good stays where it is.
         let blocker_moving = match m.obstacle {
-            Obstacle::Body(b) => status
-                .get(b.index())
-                .is_some_and(|s| s.activity != gantry_resolve::Activity::Idle),
+            Obstacle::Body(b) => self.tl.end_time(b) > m.contact,
             Obstacle::Object(_) => false,
         };
+        // Besides the resolver's guess, one wait until the blocker's committed motion has ended: after
+        // that it stays put, so the map need not creep forward in small waits.
+        if let Obstacle::Body(b) = m.obstacle {
+            let until = self.tl.end_time(b);
+            if until > t {
+                let d = until - t + self.planner.config.wait_slack;
+                if self.wait_check(here, t, t + d).unwrap_or(false) {
+                    out.push(Detour::Wait {
+                        duration: ns(d).max(1),
+                    });
+                }
+            }
+        }
         for c in &resolution.candidates {
             match c {
                 Candidate::Evade { axis, waypoint, .. } => {
@@ -534,12 +557,17 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
                     // taken from here ("lift") and the goal with the evaded coordinate ("hop": up,
                     // over, down). Both depend only on this waypoint, the goal and the obstacle,
                     // not on where along the leg the contact happened, so the map stays small.
-                    let mut lift = here;
-                    lift[axis.index()] = waypoint[axis.index()];
-                    offer(lift, &mut out);
-                    let mut hop = p.goal;
-                    hop[axis.index()] = waypoint[axis.index()];
-                    offer(hop, &mut out);
+                    let a = axis.index();
+                    if (waypoint[a] - here[a]).abs() >= MIN_STEP {
+                        let mut lift = here;
+                        lift[a] = waypoint[a];
+                        offer(lift, &mut out);
+                    }
+                    if (waypoint[a] - p.goal[a]).abs() >= MIN_STEP {
+                        let mut hop = p.goal;
+                        hop[a] = waypoint[a];
+                        offer(hop, &mut out);
+                    }
                 }
                 // Waiting only helps against a body that is moving; a parked one or an object stays.
                 Candidate::Wait { duration } if blocker_moving => {
@@ -650,8 +678,10 @@ pub(crate) fn plan_move(
     }
 
     // A target inside a passive object can never be reached: say so at once instead of searching.
-    planner.fits(&tl.state_at(t0), planner.goal)?;
-    let mut at_goal = tl.state_at(t0);
+    // Judged where the mover's carriers will be once their committed motions have ended.
+    let settled = tl.state_at(tl.makespan().max(t0));
+    planner.fits(&settled, planner.goal)?;
+    let mut at_goal = settled;
     for axis in Axis::ALL {
         if let Some(d) = planner.drivers[axis.index()] {
             at_goal.axis_values[d.body.index()][axis.index()] =
@@ -707,17 +737,7 @@ pub(crate) fn plan_move(
             budget: planner.config.budget,
         };
         match search(&oracle, start, to_pos(planner.goal), &config) {
-            Ok(route) => {
-                if std::env::var_os("GANTRY_PROFILE").is_some() {
-                    eprintln!(
-                        "expanded {} dominated {} stops {}",
-                        route.expanded,
-                        route.dominated,
-                        route.stops.len()
-                    );
-                }
-                break route;
-            }
+            Ok(route) => break route,
             Err(PlanError::Unreachable(why)) => {
                 // Passive evading: move an idle blocker aside, then search again.
                 let suggestion = planner.suggestions.borrow().first().cloned();
@@ -905,6 +925,33 @@ fn apply_synchronised(
     start: f64,
     priority: i32,
 ) -> Result<f64, String> {
+    // A push that would run into a body still on its way (its committed motion) waits until that
+    // body has passed, a few times at most.
+    let mut start = start;
+    for _ in 0..8 {
+        let mut trial = tl.clone();
+        match try_synchronised(scene, &mut trial, moves, start, priority)? {
+            Ok(end) => {
+                *tl = trial;
+                return Ok(end);
+            }
+            Err((_, Some(later))) if later.is_finite() && later > start => start = later,
+            Err((reason, _)) => return Err(reason),
+        }
+    }
+    Err("pushing the neighbours aside keeps running into bodies on their way".into())
+}
+
+/// One attempt of [`apply_synchronised`] at `start`: `Ok(Ok(end))`, or `Ok(Err((reason, retry)))`
+/// with the time after which a retry could succeed when the obstacle is a body that moves away.
+#[allow(clippy::type_complexity)]
+fn try_synchronised(
+    scene: &Scene,
+    tl: &mut Timeline,
+    moves: &[gantry_resolve::AxisMove],
+    start: f64,
+    priority: i32,
+) -> Result<Result<f64, (String, Option<f64>)>, String> {
     let mut v = f64::INFINITY;
     let mut acc = f64::INFINITY;
     for m in moves {
@@ -922,7 +969,7 @@ fn apply_synchronised(
         }
     }
     if v.is_infinite() {
-        return Ok(start);
+        return Ok(Ok(start));
     }
     let s = Trapezoid::time_optimal(
         0.0,
@@ -970,21 +1017,31 @@ fn apply_synchronised(
         if let Some(hit) = hits.into_iter().find(|m| {
             overlap_depth(scene, tl, m, m.separation.min(m.contact.max(end) + 1.0)) > 1e-6
         }) {
-            let what = match hit.obstacle {
-                Obstacle::Object(o) => scene
-                    .objects
-                    .get(o.index())
-                    .map_or("?".into(), |x| format!("object `{}`", x.id)),
-                Obstacle::Body(o) => format!("`{}`", scene.body(o).id),
+            let (what, retry) = match hit.obstacle {
+                Obstacle::Object(o) => (
+                    scene
+                        .objects
+                        .get(o.index())
+                        .map_or("?".into(), |x| format!("object `{}`", x.id)),
+                    None,
+                ),
+                Obstacle::Body(o) => (
+                    format!("`{}`", scene.body(o).id),
+                    // Starting later by the overlap's length lets a passing body clear first.
+                    Some(start + (hit.separation - hit.contact).max(0.0) + 1e-3),
+                ),
             };
-            return Err(format!(
-                "`{}` would have to be pushed aside but would then hit {what} at t = {:.3} s",
-                scene.body(*b).id,
-                hit.contact
-            ));
+            return Ok(Err((
+                format!(
+                    "`{}` would have to be pushed aside but would then hit {what} at t = {:.3} s",
+                    scene.body(*b).id,
+                    hit.contact
+                ),
+                retry,
+            )));
         }
     }
-    Ok(end)
+    Ok(Ok(end))
 }
 
 /// How deep the two parties of a committed collision moment overlap, at the middle of their overlap
