@@ -275,9 +275,10 @@ fn piece_at(track: &[Piece], t: f64) -> &Piece {
     &track[i.saturating_sub(1)]
 }
 
+/// Position at `t`, held at the track's ends outside it (a polynomial is not extrapolated).
 fn position_at(track: &[Piece], t: f64) -> f64 {
     let p = piece_at(track, t);
-    value(&p.c, t - p.t0)
+    value(&p.c, t.clamp(p.t0, p.t1.max(p.t0)) - p.t0)
 }
 
 /// Sorted, deduplicated boundaries of all tracks, clamped to `[0, end]`.

@@ -408,6 +408,35 @@ fn gripper_lowered_then_its_arm_moved_in_one_group() {
     assert_unreachable(e.plan_at(group, 0.5163977794943222), "tips200sbs_1");
 }
 
+/// Found by the default-deck property test (seed 25): a request that finds its device already at the
+/// target arrives after the device stopped (at 0.8 s; mca96/1 stops at about 0.51 s while liha travels
+/// on), then another request for the same device arrives "at 0 s". Requests for one device run in
+/// order, so the last one starts no earlier than the do-nothing one, and each move's device is at its
+/// target at the move's end.
+#[test]
+fn late_do_nothing_request_then_another_for_the_same_device() {
+    let e = engine(default_scene());
+    run_script(
+        &e,
+        &[
+            ("move liha x=800mm; move mca96/1 z=209mm", 0.0),
+            ("move mca96/1 z=209mm", 0.8),
+            ("move mca96/1 z=140mm", 0.0),
+        ],
+    );
+}
+
+/// A do-nothing request arriving after everything has stopped: its move record may not end after the
+/// report's makespan (the report would claim a statement ends where it describes no motion).
+#[test]
+fn do_nothing_request_after_everything_stopped() {
+    let e = engine(default_scene());
+    run_script(
+        &e,
+        &[("move mca96/1 z=209mm", 0.0), ("move mca96/1 z=209mm", 1.2)],
+    );
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
