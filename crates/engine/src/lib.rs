@@ -94,7 +94,8 @@ impl Plan {
 }
 
 fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
-    let makespan = tl.makespan();
+    // A statement that moves nothing still has its instant in the report.
+    let makespan = tl.moves.iter().map(|m| m.end).fold(tl.makespan(), f64::max);
     let absolute = absolute_motions(scene, &tl.own).unwrap_or_default();
     TrajectoryReport {
         schema: SCHEMA.to_owned(),

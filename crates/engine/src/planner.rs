@@ -247,9 +247,12 @@ impl<'a> MovePlanner<'a> {
             let Some(d) = self.drivers[a] else { continue };
             // A driver that does not move keeps its committed motion: leave it out, so that its
             // riders are not re-checked against each other for nothing.
-            let committed = tl.own[d.body.index()].position(t_start)[a];
+            // Compared with where the committed motion leaves the driver (a constant motion has no
+            // start of its own).
+            let at = t_start.max(tl.end_time(d.body));
+            let committed = tl.own[d.body.index()].position(at)[a];
             if abs.axes[a].is_constant()
-                && (abs.axes[a].position(t_start) - d.offset - committed).abs() < 1e-9
+                && (abs.axes[a].position(at) - d.offset - committed).abs() < 1e-9
             {
                 continue;
             }
@@ -799,6 +802,23 @@ pub(crate) fn plan_move(
     }
     let mut end = at_time(t0, route.stops.last().map_or(ns(t0), |s| s.waypoint.time));
     let mut motions = planner.own_motions(&abs, tl, true)?;
+    if motions.is_empty() {
+        // Nothing to move (the target is where the body is): the drivers still belong to this
+        // statement until its time, so a later request for them starts after it, in order.
+        let mut seen: Vec<BodyId> = Vec::new();
+        for d in planner.drivers.iter().flatten() {
+            if seen.contains(&d.body) {
+                continue;
+            }
+            seen.push(d.body);
+            if tl.end_time(d.body) < t0 {
+                motions.push(OwnMotion::new(
+                    d.body,
+                    hold_until(&tl.own[d.body.index()], t0)?,
+                ));
+            }
+        }
+    }
     let mut smoothed = false;
 
     // Smoothing: only routes with corners and without waits (a wait is a stop by definition).
@@ -892,6 +912,23 @@ pub(crate) fn plan_move(
         evasions,
         pushed,
     })
+}
+
+/// `motion` followed by a hold at its end position until `t` (on its first axis), so that its end
+/// time is `t`.
+fn hold_until(motion: &BodyMotion, t: f64) -> Result<BodyMotion, String> {
+    use gantry_geometry::motion::{AxisMotion, Segment};
+    let mut m = motion.clone();
+    let a = &m.axes[0];
+    let mut segs: Vec<Segment> = if a.is_constant() {
+        Vec::new()
+    } else {
+        a.segments().to_vec()
+    };
+    let end = segs.last().map_or(0.0, |s| s.t1);
+    segs.push(Segment::constant(end, t, a.end_position()));
+    m.axes[0] = AxisMotion::new(segs).map_err(|e| e.to_string())?;
+    Ok(m)
 }
 
 /// The time-scaled smoothed route as an absolute motion of the addressed body starting at `t0`.
