@@ -402,3 +402,35 @@ proptest! {
         }
     }
 }
+
+/// Regression of a case the property test found (seed 61): arm1's channel goes to x = 300 and down to
+/// z = 0; arm0 is then sent to x = 268 "at 0 s", which pushes arm1 to x ≥ 372. The push may only start
+/// once arm1/1's statement has ended (its x must still be 300 then).
+#[test]
+fn random_case_push_waits_for_the_whole_statement() {
+    let arm = |half_width, clearance, v_max, a_max, channel| Arm {
+        half_width,
+        clearance,
+        v_max,
+        a_max,
+        channel,
+    };
+    let case: Case = (
+        vec![
+            arm(50.0, 0.5, 638.0, 2315.0, None),
+            arm(53.0, 0.5, 631.0, 731.0, Some((97.0, 0.0, 316.0, 1748.0))),
+        ],
+        vec![
+            [461.0, 117.0, 99.0, 301.0, 82.0],
+            [336.0, 108.0, 123.0, 277.0, 86.0],
+        ],
+        vec![
+            (Req::ChannelXz(1, 0.0, 0.0), 1.0),
+            (Req::ChannelYz(0, 0.3247519918845205, 0.0), 0.0),
+        ],
+        10.0,
+    );
+    if let Err(why) = run_case(&case) {
+        panic!("{why}");
+    }
+}
