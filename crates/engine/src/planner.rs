@@ -672,7 +672,17 @@ pub(crate) fn plan_move(
         if !moves.is_empty() {
             // All pushed neighbours move on one common normalised profile, so the gap between any two
             // changes linearly from its start to its end value and never closes in between.
-            let start = moves.iter().map(|m| tl.end_time(m.body)).fold(t0, f64::max);
+            // Not before every statement riding on a pushed body has ended: a channel still on its
+            // way down must reach its target before its arm is pushed along.
+            let start = moves
+                .iter()
+                .flat_map(|m| {
+                    scene
+                        .body_ids()
+                        .filter(move |b| scene.chain(*b).any(|c| c == m.body))
+                })
+                .map(|b| tl.end_time(b))
+                .fold(t0, f64::max);
             let end = apply_synchronised(scene, tl, &moves, start, planner.priority)?;
             pushed.extend(moves.iter().map(|m| m.body));
             // The mover goes once the way is clear (a prefixed move of the blockers, §2.4.4).
