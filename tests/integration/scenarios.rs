@@ -437,6 +437,19 @@ fn do_nothing_request_after_everything_stopped() {
     );
 }
 
+/// Found by the default-deck property test (seed 97): one group whose statements both drive liha's x
+/// (liha/8 to x = 526 and liha to x = 670). Refusing the group is fine; a plan must reach each target
+/// at its statement's end (the engine's record of the first ended with liha at x = 567.6, on its way
+/// to 670).
+#[test]
+fn group_of_statements_driving_the_same_axis() {
+    let e = engine(default_scene());
+    run_script(&e, &[("move liha/8 y=-0.9mm z=104mm", 0.0)]);
+    if let Ok(plan) = e.plan("move liha/8 x=526mm y=-0.9mm; move liha x=670mm") {
+        assert_valid(&report_json(&plan));
+    }
+}
+
 // ---------------------------------------------------------------------------------------------------
 // A channel rising over a tall tip rack
 
