@@ -114,7 +114,7 @@ impl<'a> MovePlanner<'a> {
                     if let Some(o) =
                         choose_owner(scene, body, axis, &state, target - start[axis.index()])
                     {
-                        latest = latest.max(tl.end_time(o));
+                        latest = latest.max(busy_until(scene, tl, o));
                     }
                 }
             }
@@ -131,7 +131,7 @@ impl<'a> MovePlanner<'a> {
             let a = axis.index();
             let need = goal[a] - start[a];
             let chosen = choose_owner(scene, body, axis, &state, need)
-                .filter(|o| targets[a].is_some() || tl.end_time(*o) <= t_start);
+                .filter(|o| targets[a].is_some() || busy_until(scene, tl, *o) <= t_start);
             match chosen {
                 Some(o) => {
                     let l = scene.body(o).axes[a].expect("owner has the axis");
@@ -328,6 +328,16 @@ impl<'a> MovePlanner<'a> {
             }
         )
     }
+}
+
+/// Until when `owner` is taken: its own committed motion and that of every body riding on it (a
+/// statement for a channel holds its arm until the channel's target is reached).
+pub(crate) fn busy_until(scene: &Scene, tl: &Timeline, owner: BodyId) -> f64 {
+    scene
+        .body_ids()
+        .filter(|b| scene.chain(*b).any(|c| c == owner))
+        .map(|b| tl.end_time(b))
+        .fold(0.0, f64::max)
 }
 
 /// The nearest owner of `axis` in `body`'s chain whose own range can take the change `need` alone.
