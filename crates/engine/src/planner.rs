@@ -301,22 +301,9 @@ impl<'a> MovePlanner<'a> {
             .map_err(|e| e.to_string())
     }
 
-    fn describe(&self, tl: &Timeline, m: &CollisionMoment) -> String {
+    fn describe(&self, m: &CollisionMoment) -> String {
         let who = &self.scene.body(m.body).id;
-        let what = match m.obstacle {
-            Obstacle::Object(o) => format!(
-                "object `{}`",
-                tl.detector
-                    .object_box(o)
-                    .map(|_| self
-                        .scene
-                        .objects
-                        .get(o.index())
-                        .map_or("?", |x| x.id.as_str()))
-                    .unwrap_or("?")
-            ),
-            Obstacle::Body(b) => format!("`{}`", self.scene.body(b).id),
-        };
+        let what = obstacle_name(self.scene, m.obstacle);
         let axes: Vec<&str> = m.axes.iter().map(Axis::name).collect();
         format!(
             "`{who}` would hit {what} at t = {:.3} s (contact on {})",
@@ -327,6 +314,20 @@ impl<'a> MovePlanner<'a> {
                 axes.join(", ")
             }
         )
+    }
+}
+
+/// How an obstacle is named in messages: "object `tips200_1`" or "`roma`".
+fn obstacle_name(scene: &Scene, obstacle: Obstacle) -> String {
+    match obstacle {
+        Obstacle::Object(o) => scene
+            .objects
+            .get(o.index())
+            .map_or("an unknown object".into(), |x| format!("object `{}`", x.id)),
+        Obstacle::Body(b) => scene
+            .bodies
+            .get(b.index())
+            .map_or("an unknown body".into(), |x| format!("`{}`", x.id)),
     }
 }
 
@@ -435,7 +436,7 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             Ok((_, Some(m))) => Straight::Blocked(Blocked {
                 collision_at: ns(m.contact),
                 blocker: Blocker {
-                    text: self.planner.describe(self.tl, &m),
+                    text: self.planner.describe(&m),
                     moment: Some(m),
                 },
             }),
@@ -1074,19 +1075,11 @@ fn try_synchronised(
         if let Some(hit) = hits.into_iter().find(|m| {
             overlap_depth(scene, tl, m, m.separation.min(m.contact.max(end) + 1.0)) > 1e-6
         }) {
-            let (what, retry) = match hit.obstacle {
-                Obstacle::Object(o) => (
-                    scene
-                        .objects
-                        .get(o.index())
-                        .map_or("?".into(), |x| format!("object `{}`", x.id)),
-                    None,
-                ),
-                Obstacle::Body(o) => (
-                    format!("`{}`", scene.body(o).id),
-                    // Starting later by the overlap's length lets a passing body clear first.
-                    Some(start + (hit.separation - hit.contact).max(0.0) + 1e-3),
-                ),
+            let what = obstacle_name(scene, hit.obstacle);
+            let retry = match hit.obstacle {
+                Obstacle::Object(_) => None,
+                // Starting later by the overlap's length lets a passing body clear first.
+                Obstacle::Body(_) => Some(start + (hit.separation - hit.contact).max(0.0) + 1e-3),
             };
             return Ok(Err((
                 format!(
@@ -1160,13 +1153,7 @@ fn apply_axis_move(
         .first_collision(body, &[OwnMotion::new(body, m.clone())], window)
         .map_err(|e| e.to_string())?
     {
-        let what = match hit.obstacle {
-            Obstacle::Object(o) => scene
-                .objects
-                .get(o.index())
-                .map_or("?".into(), |x| format!("object `{}`", x.id)),
-            Obstacle::Body(b) => format!("`{}`", scene.body(b).id),
-        };
+        let what = obstacle_name(scene, hit.obstacle);
         return Err(format!(
             "`{}` would have to move aside to {axis} = {to}, but would then hit {what} at t = {:.3} s",
             scene.body(body).id, hit.contact
