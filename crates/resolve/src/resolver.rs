@@ -301,6 +301,30 @@ impl Ctx<'_, '_> {
         Ok(moves.iter().map(|m| m.duration).fold(0.0, f64::max))
     }
 
+    /// Whether moving `dir` would pass the row neighbour `row` (from [`Ctx::row_blocker`]); if so
+    /// the refusal is recorded in `out`.
+    fn refuse_row_order(
+        &self,
+        row: Option<(BodyId, BodyId, Direction)>,
+        dir: Direction,
+        axis: Axis,
+        out: &mut Resolution,
+    ) -> bool {
+        match row {
+            Some((o, r, toward)) if toward == dir => {
+                out.refusals.push(Refusal::RowOrder {
+                    body: o,
+                    name: self.deck.name(o),
+                    neighbour: r,
+                    neighbour_name: self.deck.name(r),
+                    axis,
+                });
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// The row neighbour of one of `owners` on `axis` that `obstacle` rides on (or is), with the
     /// direction it lies in.
     fn row_blocker(
@@ -437,17 +461,8 @@ impl Ctx<'_, '_> {
                 Obstacle::Object(_) => None,
             };
             for dir in Direction::BOTH {
-                if let Some((o, r, toward)) = row {
-                    if toward == dir {
-                        out.refusals.push(Refusal::RowOrder {
-                            body: o,
-                            name: self.deck.name(o),
-                            neighbour: r,
-                            neighbour_name: self.deck.name(r),
-                            axis,
-                        });
-                        continue;
-                    }
+                if self.refuse_row_order(row, dir, axis, out) {
+                    continue;
                 }
                 match self.side_moves(body, &ev, &owners, dir, origin) {
                     Ok(Some((point, moves, cost))) => {
@@ -581,17 +596,8 @@ impl Ctx<'_, '_> {
             let all_mine = owners_of(scene, self.state(), body, axis, None);
             let row = self.row_blocker(&all_mine, axis, blocker);
             for dir in Direction::BOTH {
-                if let Some((o, r, toward)) = row {
-                    if toward == dir {
-                        out.refusals.push(Refusal::RowOrder {
-                            body: o,
-                            name: self.deck.name(o),
-                            neighbour: r,
-                            neighbour_name: self.deck.name(r),
-                            axis,
-                        });
-                        continue;
-                    }
+                if self.refuse_row_order(row, dir, axis, out) {
+                    continue;
                 }
                 let distance = match dir {
                     Direction::Positive => blocker_volume.max[a] - volume.min[a],
