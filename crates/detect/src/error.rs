@@ -75,4 +75,36 @@ pub enum DetectError {
         /// Entries in the state.
         got: usize,
     },
+    /// A passive object that was removed (see `SweepPrune::remove_object`) cannot be taken.
+    #[error("object {object:?} has been removed; put it back with update_object before taking it")]
+    RemovedObject {
+        /// The object.
+        object: ObjectId,
+    },
+    /// The object is already carried at (or after) the requested take time.
+    #[error("object {object:?} is already carried by body {carrier:?} then; free it (detach_object) before taking it again")]
+    AlreadyCarried {
+        /// The object.
+        object: ObjectId,
+        /// The body carrying it.
+        carrier: BodyId,
+    },
+    /// Freeing an object that no body carries.
+    #[error("object {object:?} is not carried; take it (attach_object) before freeing it")]
+    NotCarried {
+        /// The object.
+        object: ObjectId,
+    },
+    /// A take or free time that is not finite, or a free before the take.
+    #[error(
+        "time {time} for object {object:?} is invalid; give a finite time not before {earliest}"
+    )]
+    InvalidCarryTime {
+        /// The object.
+        object: ObjectId,
+        /// The time given.
+        time: f64,
+        /// The earliest allowed time (the take's time for a free, `-inf` for a take).
+        earliest: f64,
+    },
 }

@@ -15,6 +15,10 @@
 //!   sub-devices checked body by body (§2.4.3), dynamic box dimensions (Fig. A.6) included.
 //! * [`CollisionMoment`] — what a resolver needs: contact and separation time, obstacle, contact axes,
 //!   and the state of both parties at contact.
+//! * Carried objects — [`SweepPrune::attach_object`] / [`SweepPrune::detach_object`]: a gripper takes
+//!   a passive object, which then moves rigidly with it (derived from the carrier's committed motion,
+//!   again after every re-commit) and collides as part of it; a moment where the carried object
+//!   touches names the carrier as `body`, the object in [`CollisionMoment::carried`].
 //!
 //! Touching is not colliding: boxes that only share a face never produce a moment.
 //!
@@ -100,7 +104,7 @@ pub trait CollisionDetector {
     ) -> Result<(), DetectError>;
 
     /// Every collision moment within `window`, chronologically sorted by contact time (ties by body,
-    /// then obstacle, so the order is deterministic).
+    /// then obstacle, then carried object, so the order is deterministic).
     fn sorted_collision_moments(
         &self,
         body: BodyId,
@@ -114,6 +118,7 @@ pub trait CollisionDetector {
                 .total_cmp(&b.contact)
                 .then(a.body.cmp(&b.body))
                 .then(a.obstacle.cmp(&b.obstacle))
+                .then(a.carried.cmp(&b.carried))
         });
         Ok(out)
     }

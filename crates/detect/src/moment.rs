@@ -82,7 +82,8 @@ pub struct CollisionMoment {
     /// Time of separation (s), possibly after the window; `+∞` when they never separate.
     pub separation: f64,
     /// The moving body that collides: the addressed body, one of its ancestors, or a body riding on
-    /// one of them (§2.4.3: parents are checked separately from the merged function).
+    /// one of them (§2.4.3: parents are checked separately from the merged function). When the part
+    /// that touches is an object the body carries ([`carried`](Self::carried)), this is the carrier.
     pub body: BodyId,
     /// What it collides with.
     pub obstacle: Obstacle,
@@ -92,10 +93,16 @@ pub struct CollisionMoment {
     pub axes: AxisSet,
     /// True when the boxes already overlap at the start of the window.
     pub overlapping_at_start: bool,
-    /// The moving body at `contact`.
+    /// The moving body at `contact` — or, when [`carried`](Self::carried) is set, the carried
+    /// object (its box as `volume`, its minimum corner as `origin`), so that a resolver evades the
+    /// volume that really touches.
     pub body_state: Snapshot,
     /// The obstacle at `contact`.
     pub obstacle_state: Snapshot,
+    /// The passive object carried by `body` that touches the obstacle (`None` when the body itself
+    /// does); see [`SweepPrune::attach_object`](crate::SweepPrune::attach_object).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub carried: Option<ObjectId>,
 }
 
 /// The time span a query looks at: `[start, end]` in seconds; `end` may be `+∞` (motions are

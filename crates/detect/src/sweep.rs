@@ -9,11 +9,17 @@
 //! * Sub-devices (§2.4.3): a proposal moves the addressed body and possibly its ancestors; every body
 //!   whose absolute motion changes (the addressed body, the moved ancestors and everything riding on
 //!   them) is checked on its own, never against its own ancestors or descendants.
+//! * Carried objects ([`SweepPrune::attach_object`], module `carry`): a passive object taken by a
+//!   gripper leaves the static lists and is seen, like a committed body, through its time function
+//!   derived from its carriers' committed motions.
+
+mod carry;
 
 use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion};
 use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
 use serde::{Deserialize, Serialize};
 
+use self::carry::Carried;
 use crate::solve::{band, AxisSum, Interval, Intervals, Relative};
 use crate::{AxisSet, CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
 
@@ -253,6 +259,8 @@ pub struct SweepPrune {
     own: Vec<BodyMotion>,
     absolute: Vec<Tracked>,
     objects: StaticIndex,
+    /// Objects that are or were carried (not in `objects`' lists), in the order they were taken.
+    carried: Vec<Carried>,
 }
 
 fn check_state(state: &State) -> Result<(), DetectError> {
@@ -363,6 +371,7 @@ impl SweepPrune {
             own,
             absolute: Vec::new(),
             objects,
+            carried: Vec::new(),
         };
         d.recompute_from(0);
         Ok(d)
@@ -378,6 +387,7 @@ impl SweepPrune {
             let t = tracked(m, &info.extent);
             self.absolute.push(t);
         }
+        self.recompute_carried();
     }
 
     fn check_body(&self, body: BodyId) -> Result<(), DetectError> {
@@ -456,10 +466,11 @@ impl SweepPrune {
     }
 
     /// Moves or resizes passive object `object` (§2.1: outside actors may change passive objects),
-    /// re-sorting only its entries.
+    /// re-sorting only its entries. A carried object loses its carries and rests at `aabb`.
     pub fn update_object(&mut self, object: ObjectId, aabb: Aabb) -> Result<(), DetectError> {
         self.check_object(object)?;
         check_box(&aabb, || format!("object {}", object.0))?;
+        self.carried.retain(|c| c.object != object);
         if let Some(old) = self.objects.boxes[object.index()] {
             self.objects.remove_entries(object.0, &old);
         }
@@ -469,9 +480,11 @@ impl SweepPrune {
     }
 
     /// Takes passive object `object` out of detection (e.g. picked up by a gripper); its id stays
-    /// reserved and [`SweepPrune::update_object`] puts it back.
+    /// reserved and [`SweepPrune::update_object`] puts it back. A carried object loses its carries
+    /// (for a gripper taking an object, [`SweepPrune::attach_object`] keeps it in detection).
     pub fn remove_object(&mut self, object: ObjectId) -> Result<(), DetectError> {
         self.check_object(object)?;
+        self.carried.retain(|c| c.object != object);
         if let Some(old) = self.objects.boxes[object.index()].take() {
             self.objects.remove_entries(object.0, &old);
         }
@@ -487,9 +500,14 @@ impl SweepPrune {
         Ok(ObjectId(id))
     }
 
-    /// The current box of passive object `object` (`None` if removed or unknown).
+    /// The current box of passive object `object` (`None` if removed or unknown). For an object
+    /// that is or was carried: where the committed motions leave it in the end (after every committed
+    /// motion has ended); [`SweepPrune::object_box_at`] tells where it is at a given time.
     pub fn object_box(&self, object: ObjectId) -> Option<Aabb> {
-        self.objects.boxes.get(object.index()).copied().flatten()
+        match self.carried_index(object) {
+            Some(k) => Some(self.carried[k].box_at(f64::INFINITY)),
+            None => self.objects.boxes.get(object.index()).copied().flatten(),
+        }
     }
 
     fn related(&self, a: usize, b: usize) -> bool {
@@ -781,6 +799,48 @@ fn emit(
             Some(e) if k + 1 == n => e,
             _ => end,
         };
+        push_moment(a, b, (body, obstacle), (start, separation), window, out);
+    }
+}
+
+/// Emits the overlaps of one pair whose all-time overlap intervals are in `s.cur` (from
+/// [`solve_pair`] over `(−∞, ∞)`), leaving out every overlap episode for which `excluded` says
+/// yes, clipped to `window`.
+fn emit_all_time(
+    a: &Side<'_>,
+    b: &Side<'_>,
+    ids: (BodyId, Obstacle),
+    window: Window,
+    excluded: impl Fn(Interval) -> bool,
+    s: &Scratch,
+    out: &mut Vec<CollisionMoment>,
+) {
+    for &(start, end) in s.cur.as_slice() {
+        if excluded((start, end)) {
+            continue;
+        }
+        let inside = if window.end <= window.start {
+            start < window.start && window.start < end
+        } else {
+            end > window.start && start < window.end
+        };
+        if inside {
+            let contact = start.max(window.start);
+            push_moment(a, b, ids, (contact, end), window, out);
+        }
+    }
+}
+
+/// One moment of pair `a`–`b` starting at `start` (snapshots of both, contact axes).
+fn push_moment(
+    a: &Side<'_>,
+    b: &Side<'_>,
+    (body, obstacle): (BodyId, Obstacle),
+    (start, separation): Interval,
+    window: Window,
+    out: &mut Vec<CollisionMoment>,
+) {
+    {
         let body_state = a.snapshot(start);
         let obstacle_state = b.snapshot(start);
         let overlapping_at_start = start <= window.start;
@@ -811,6 +871,7 @@ fn emit(
             overlapping_at_start,
             body_state,
             obstacle_state,
+            carried: None,
         });
     }
 }
@@ -834,6 +895,12 @@ impl CollisionDetector for SweepPrune {
         let arena = arena;
         let within = (window.start, window.end);
         let mut scratch = Scratch::default();
+        // Carried objects follow a carrier the proposal moves, as if the proposal were committed.
+        let proposed: Vec<Option<Tracked>> = self
+            .carried
+            .iter()
+            .map(|c| self.proposed_carried(c, &plan, &arena))
+            .collect();
         for (m, moved) in plan.iter().enumerate() {
             let Some(moved) = moved else { continue };
             let a = self.moved_side(m, moved, &arena);
@@ -883,6 +950,93 @@ impl CollisionDetector for SweepPrune {
                     let ids = (id, Obstacle::Body(BodyId(j as u32)));
                     emit(&a, &b, ids, window, &mut scratch, out);
                 }
+            }
+            // Carried objects through their time functions, like committed bodies.
+            for (k, c) in self.carried.iter().enumerate() {
+                let (b, swept_c) = match &proposed[k] {
+                    Some(t) => {
+                        let b = Side::committed(t, c.extent);
+                        (b, b.swept(window.start, window.end))
+                    }
+                    None => (Side::committed(&c.tracked, c.extent), c.tracked.swept),
+                };
+                if swept.overlaps(&swept_c) {
+                    let ids = (id, Obstacle::Object(c.object));
+                    self.carried_pair(
+                        c,
+                        m,
+                        (&a, &swept),
+                        (&b, &swept_c),
+                        ids,
+                        window,
+                        &mut scratch,
+                        out,
+                    );
+                }
+            }
+        }
+        // Carried objects whose carriers the proposal moves: against static objects, bodies the
+        // proposal leaves alone and other carried objects (pairs with moved bodies are done above).
+        for (k, c) in self.carried.iter().enumerate() {
+            let Some(t) = &proposed[k] else { continue };
+            let a = Side::committed(t, c.extent);
+            let swept = a.swept(window.start, window.end);
+            let first = out.len();
+            let placeholder = c.carries[0].carrier;
+            self.objects.for_candidates(&swept, |oid, aabb| {
+                let b = Side::fixed(*aabb);
+                let axes = AxisPlan::new(&a, &swept, &b, aabb);
+                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                    let ids = (placeholder, Obstacle::Object(oid));
+                    emit(&a, &b, ids, window, &mut scratch, out);
+                }
+            });
+            for (j, info_j) in self.bodies.iter().enumerate() {
+                if plan[j].is_some() {
+                    continue;
+                }
+                let tj = &self.absolute[j];
+                if !swept.overlaps(&tj.swept) {
+                    continue;
+                }
+                let b = Side::committed(tj, info_j.extent);
+                let ids = (placeholder, Obstacle::Body(BodyId(j as u32)));
+                self.carried_pair(
+                    c,
+                    j,
+                    (&a, &swept),
+                    (&b, &tj.swept),
+                    ids,
+                    window,
+                    &mut scratch,
+                    out,
+                );
+            }
+            for (k2, c2) in self.carried.iter().enumerate() {
+                if k2 == k {
+                    continue;
+                }
+                let (b, swept_b) = match &proposed[k2] {
+                    // A pair of moved carried objects is reported once, from the earlier one.
+                    Some(_) if k2 < k => continue,
+                    Some(t2) => {
+                        let b = Side::committed(t2, c2.extent);
+                        (b, b.swept(window.start, window.end))
+                    }
+                    None => (Side::committed(&c2.tracked, c2.extent), c2.tracked.swept),
+                };
+                if !swept.overlaps(&swept_b) {
+                    continue;
+                }
+                let axes = AxisPlan::new(&a, &swept, &b, &swept_b);
+                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                    let ids = (placeholder, Obstacle::Object(c2.object));
+                    emit(&a, &b, ids, window, &mut scratch, out);
+                }
+            }
+            for moment in &mut out[first..] {
+                moment.body = c.carrier_near(moment.contact);
+                moment.carried = Some(c.object);
             }
         }
         Ok(())

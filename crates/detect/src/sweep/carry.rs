@@ -1,0 +1,355 @@
+//! Carried objects: a gripper body takes a passive object (the engine's `take`), which from then on
+//! moves rigidly with it and collides as part of it, until it is freed (`free`) and stays where it
+//! was left.
+//!
+//! An object that is or was carried leaves the static lists for good and becomes a time function of
+//! its minimum corner, like a committed body: resting at its old box before the first take, riding
+//! on its carrier during each carry interval, resting where it was left between and after them. The
+//! time function is *derived* — from the list of carry intervals (object, carrier, from, until) and
+//! the carriers' committed absolute motions — and derived again whenever those change (a commit
+//! replaces a body's motion over all time), never frozen at take time. A proposal moving a carrier
+//! sees its objects follow the proposed motion in the same way, as if it were committed.
+//!
+//! The offset of a carry is the object's box relative to the carrier's committed absolute origin at
+//! `from`, taken from the current commitments; so the object never jumps, even when a re-commit
+//! moves the carrier's position at `from`.
+//!
+//! The fingers close around a carried object, so an overlap of the object with its carrier, the
+//! carrier's ancestors or descendants is not a collision during a carry — nor during the grip and
+//! release that are connected to it (an overlap episode that meets a carry interval is left out as a
+//! whole); an unrelated later episode (the carrier coming back and hitting the object it left) is
+//! reported. The object's extent is its own box without clearance: the bodies' clearances keep the
+//! distance, and a plate lifted off the labware carrier it rests on only touches it.
+
+use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
+use gantry_geometry::{Aabb, BodyId, ObjectId};
+
+use super::{
+    emit, emit_all_time, solve_pair, tracked, AxisPlan, Moved, Scratch, Side, SweepPrune, Tracked,
+};
+use crate::{CollisionMoment, DetectError, Obstacle, Window};
+
+/// One interval during which a body carries the object.
+#[derive(Clone, Debug)]
+pub(super) struct Carry {
+    pub(super) carrier: BodyId,
+    pub(super) from: f64,
+    /// `+∞` while it is still carried.
+    pub(super) until: f64,
+    /// The object's minimum corner minus the carrier's absolute origin at `from` (derived from the
+    /// current commitments).
+    pub(super) offset: [f64; 3],
+}
+
+/// An object that is or was carried, with its derived time function.
+#[derive(Clone, Debug)]
+pub(super) struct Carried {
+    pub(super) object: ObjectId,
+    /// Its box before the first take.
+    rest: Aabb,
+    /// Its box relative to its minimum corner.
+    pub(super) extent: Aabb,
+    /// Chronological, not overlapping; only the last one may be open.
+    pub(super) carries: Vec<Carry>,
+    /// Absolute motion of the minimum corner under the committed motions.
+    pub(super) tracked: Tracked,
+}
+
+impl Carried {
+    pub(super) fn box_at(&self, t: f64) -> Aabb {
+        self.extent.translated(self.tracked.motion.position(t))
+    }
+
+    /// The body carrying it at `t` (carried on `[from, until)`).
+    fn carrier_at(&self, t: f64) -> Option<BodyId> {
+        self.carries
+            .iter()
+            .find(|c| c.from <= t && t < c.until)
+            .map(|c| c.carrier)
+    }
+
+    /// The carrier at `t`, else the one that left it last before `t`, else the first one: the body a
+    /// moment of this object is reported for.
+    pub(super) fn carrier_near(&self, t: f64) -> BodyId {
+        self.carrier_at(t)
+            .or_else(|| {
+                self.carries
+                    .iter()
+                    .rev()
+                    .find(|c| c.until <= t)
+                    .map(|c| c.carrier)
+            })
+            .unwrap_or(self.carries[0].carrier)
+    }
+}
+
+/// Appends segments covering `[a, b]` (to the motion's end and no further when `b = +∞`) with the
+/// values of `m` there; at least one segment.
+fn slice(m: &AxisMotion, a: f64, b: f64, out: &mut Vec<Segment>) {
+    let before = out.len();
+    let mut t = a;
+    if m.start_time() > t {
+        let t1 = m.start_time().min(b);
+        out.push(Segment::constant(t, t1, m.start_position()));
+        t = t1;
+    }
+    for s in m.segments() {
+        if t >= b {
+            break;
+        }
+        if s.t1 <= t {
+            continue;
+        }
+        let t1 = s.t1.min(b);
+        out.push(s.rebased(t, t1));
+        t = t1;
+    }
+    if t < b && b.is_finite() {
+        out.push(Segment::constant(t, b, m.end_position()));
+    }
+    if out.len() == before {
+        out.push(Segment::constant(a, a, m.position(a)));
+    }
+}
+
+/// The motion of the minimum corner of an object resting at `rest` before the first carry, riding
+/// rigidly on the carrier's absolute motion `motions[k]` during carry `k`, resting between.
+fn carried_motion(rest: [f64; 3], carries: &[Carry], motions: &[&BodyMotion]) -> BodyMotion {
+    BodyMotion::from_axes(std::array::from_fn(|a| {
+        let mut segs: Vec<Segment> = Vec::new();
+        let mut pos = rest[a];
+        let mut left = f64::NEG_INFINITY;
+        for (c, m) in carries.iter().zip(motions) {
+            if left.is_finite() && c.from > left {
+                segs.push(Segment::constant(left, c.from, pos));
+            }
+            let start = segs.len();
+            slice(&m.axes[a], c.from, c.until, &mut segs);
+            // Rigid: the slice shifted so that it starts where the object is; every further piece
+            // starts exactly where the previous one ends (the carrier's motion is continuous, so
+            // this is the same shift, without rounding that could break continuity).
+            segs[start].c[0] = pos;
+            for k in start + 1..segs.len() {
+                segs[k].c[0] = segs[k - 1].end_position();
+            }
+            pos = segs.last().map_or(pos, Segment::end_position);
+            left = c.until;
+        }
+        // Contiguous, continuous and finite by construction; a constant is the safe fallback.
+        AxisMotion::new(segs).unwrap_or_else(|_| AxisMotion::constant(pos))
+    }))
+}
+
+impl SweepPrune {
+    /// From time `from` on, passive object `object` rides rigidly on `carrier` at the offset it has
+    /// at `from` (its box relative to the carrier's committed absolute origin at `from`); before
+    /// `from` it stays where it is.
+    ///
+    /// The object leaves the static lists; other bodies' queries see it through its time function,
+    /// proposals for the carrier (or its ancestors) check it with the proposed motion. The offset is
+    /// derived again from the carrier's committed motion whenever that changes (see
+    /// [`SweepPrune::commit`]). An object may be taken and freed several times, in time order.
+    pub fn attach_object(
+        &mut self,
+        object: ObjectId,
+        carrier: BodyId,
+        from: f64,
+    ) -> Result<(), DetectError> {
+        self.check_object(object)?;
+        self.check_body(carrier)?;
+        if !from.is_finite() {
+            return Err(DetectError::InvalidCarryTime {
+                object,
+                time: from,
+                earliest: f64::NEG_INFINITY,
+            });
+        }
+        let carry = Carry {
+            carrier,
+            from,
+            until: f64::INFINITY,
+            offset: [0.0; 3],
+        };
+        let k = match self.carried_index(object) {
+            Some(k) => {
+                if let Some(c) = self.carried[k].carries.iter().find(|c| from < c.until) {
+                    return Err(DetectError::AlreadyCarried {
+                        object,
+                        carrier: c.carrier,
+                    });
+                }
+                self.carried[k].carries.push(carry);
+                k
+            }
+            None => {
+                let rest = self.objects.boxes[object.index()]
+                    .take()
+                    .ok_or(DetectError::RemovedObject { object })?;
+                self.objects.remove_entries(object.0, &rest);
+                let extent = rest.translated(rest.min.map(|v| -v));
+                self.carried.push(Carried {
+                    object,
+                    rest,
+                    extent,
+                    carries: vec![carry],
+                    tracked: tracked(BodyMotion::stationary(rest.min), &extent),
+                });
+                self.carried.len() - 1
+            }
+        };
+        self.recompute_one(k);
+        Ok(())
+    }
+
+    /// From time `at` on, the object stays where its carrier has it at `at`; returns that box.
+    pub fn detach_object(&mut self, object: ObjectId, at: f64) -> Result<Aabb, DetectError> {
+        self.check_object(object)?;
+        let k = self
+            .carried_index(object)
+            .ok_or(DetectError::NotCarried { object })?;
+        let Some(last) = self.carried[k]
+            .carries
+            .last_mut()
+            .filter(|c| c.until == f64::INFINITY)
+        else {
+            return Err(DetectError::NotCarried { object });
+        };
+        if !at.is_finite() || at < last.from {
+            return Err(DetectError::InvalidCarryTime {
+                object,
+                time: at,
+                earliest: last.from,
+            });
+        }
+        last.until = at;
+        self.recompute_one(k);
+        Ok(self.carried[k].box_at(at))
+    }
+
+    /// Where the object is at time `t` (static or carried); `None` if removed or unknown (or `t` is
+    /// NaN).
+    pub fn object_box_at(&self, object: ObjectId, t: f64) -> Option<Aabb> {
+        if t.is_nan() {
+            return None;
+        }
+        match self.carried_index(object) {
+            Some(k) => Some(self.carried[k].box_at(t)),
+            None => self.objects.boxes.get(object.index()).copied().flatten(),
+        }
+    }
+
+    /// The absolute motion of the object's minimum corner over all time if it is or was carried
+    /// (`None` for a static object): what a trajectory report shows for it.
+    pub fn object_motion(&self, object: ObjectId) -> Option<BodyMotion> {
+        self.carried_index(object)
+            .map(|k| self.carried[k].tracked.motion.clone())
+    }
+
+    /// Which body carries `object` at time `t`, if any (carried on `[from, until)`).
+    pub fn carrier_at(&self, object: ObjectId, t: f64) -> Option<BodyId> {
+        self.carried_index(object)
+            .and_then(|k| self.carried[k].carrier_at(t))
+    }
+
+    pub(super) fn carried_index(&self, object: ObjectId) -> Option<usize> {
+        self.carried.iter().position(|c| c.object == object)
+    }
+
+    /// Derives every carried object's time function again from the committed motions.
+    pub(super) fn recompute_carried(&mut self) {
+        for k in 0..self.carried.len() {
+            self.recompute_one(k);
+        }
+    }
+
+    fn recompute_one(&mut self, k: usize) {
+        let c = &self.carried[k];
+        let motions: Vec<&BodyMotion> = c
+            .carries
+            .iter()
+            .map(|carry| &self.absolute[carry.carrier.index()].motion)
+            .collect();
+        let motion = carried_motion(c.rest.min, &c.carries, &motions);
+        let offsets: Vec<[f64; 3]> = c
+            .carries
+            .iter()
+            .zip(&motions)
+            .map(|(carry, m)| {
+                let (o, p) = (motion.position(carry.from), m.position(carry.from));
+                std::array::from_fn(|i| o[i] - p[i])
+            })
+            .collect();
+        let t = tracked(motion, &c.extent);
+        let c = &mut self.carried[k];
+        for (carry, o) in c.carries.iter_mut().zip(offsets) {
+            carry.offset = o;
+        }
+        c.tracked = t;
+    }
+
+    /// The time function of `c` if the proposal were committed (`None` when it moves none of the
+    /// object's carriers).
+    pub(super) fn proposed_carried<'a>(
+        &'a self,
+        c: &Carried,
+        plan: &[Option<Moved<'a>>],
+        arena: &'a [&'a AxisMotion],
+    ) -> Option<Tracked> {
+        if !c.carries.iter().any(|k| plan[k.carrier.index()].is_some()) {
+            return None;
+        }
+        let owned: Vec<BodyMotion> = c
+            .carries
+            .iter()
+            .map(|k| {
+                let i = k.carrier.index();
+                match &plan[i] {
+                    Some(mv) => {
+                        let side = self.moved_side(i, mv, arena);
+                        BodyMotion::from_axes(std::array::from_fn(|a| side.axes[a].build()))
+                    }
+                    None => self.absolute[i].motion.clone(),
+                }
+            })
+            .collect();
+        let motions: Vec<&BodyMotion> = owned.iter().collect();
+        Some(tracked(
+            carried_motion(c.rest.min, &c.carries, &motions),
+            &c.extent,
+        ))
+    }
+
+    /// Moments of a pair of carried object `c` and body `j` (sides in moment order: the moving one
+    /// first). Overlap episodes meeting a carry of `c` by a body related to `j` are the grip, not a
+    /// collision: those pairs are solved over all time and such episodes left out.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn carried_pair(
+        &self,
+        c: &Carried,
+        j: usize,
+        (a, sa): (&Side<'_>, &Aabb),
+        (b, sb): (&Side<'_>, &Aabb),
+        ids: (BodyId, Obstacle),
+        window: Window,
+        s: &mut Scratch,
+        out: &mut Vec<CollisionMoment>,
+    ) {
+        let related = |k: &Carry| self.related(k.carrier.index(), j);
+        if !c.carries.iter().any(related) {
+            let axes = AxisPlan::new(a, sa, b, sb);
+            if solve_pair(a, b, (window.start, window.end), axes, s) {
+                emit(a, b, ids, window, s, out);
+            }
+            return;
+        }
+        let all_time = (f64::NEG_INFINITY, f64::INFINITY);
+        if solve_pair(a, b, all_time, AxisPlan::ALL, s) {
+            let grip = |(start, end): (f64, f64)| {
+                c.carries
+                    .iter()
+                    .any(|k| related(k) && start <= k.until && end >= k.from)
+            };
+            emit_all_time(a, b, ids, window, grip, s, out);
+        }
+    }
+}
