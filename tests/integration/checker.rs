@@ -7,7 +7,9 @@
 //! What it asserts (issue 7, Verification; thesis §2.1, §2.4.3, §2.4.6):
 //!
 //! * **overlap** — no two unrelated bodies (neither is an ancestor of the other through `parent`) have
-//!   overlapping boxes grown by their clearances, and no grown body box overlaps an object. Overlap is
+//!   overlapping boxes grown by their clearances, and no grown body box overlaps an object. An object a
+//!   gripper carries (`objects[].origin`) must also not overlap other objects; the gripper's chain may
+//!   overlap it only inside the hold's `exempt` interval (fingers around a plate). Overlap is
 //!   strict: boxes that only touch are fine. Time is cut at every segment boundary of every body (so each
 //!   body moves along one cubic per axis in between) and sampled every [`SAMPLE_STEP`] within. A pair's
 //!   relative position is then a cubic too: where its exact range (extremes at the roots of the
@@ -19,6 +21,8 @@
 //!   stay within `v_max` and `a_max`; the own velocity does not jump where pieces meet (a jump would be an
 //!   infinite acceleration).
 //! * **rigid attachment** — on an axis a body does not own, its own-axis value stays 0.
+//! * **carry** — an object moves only while a gripper holds it (`objects[].carried`), and then rigidly
+//!   with that gripper's origin.
 //! * **deck** — every body's box (without clearance, as in the scene loader) stays inside the deck box.
 //! * **targets** — at each move's `end` the addressed device's absolute origin equals its `target`.
 //! * **coverage** — every origin list is contiguous, continuous in position, and covers `[0, makespan]`.
@@ -73,6 +77,8 @@ pub enum Kind {
     /// An own axis is moving at `t = 0` (the plan starts from rest) or at the makespan (the end of the
     /// last motion).
     NotAtRest,
+    /// An object moves while no gripper holds it, or moves relative to the gripper holding it.
+    CarryDrift,
 }
 
 /// One broken rule: when, who, and by how much.
@@ -116,6 +122,7 @@ pub fn check(report: &Value) -> Vec<Violation> {
     report.check_axes(&mut out);
     report.check_deck(&mut out);
     report.check_moves(&mut out);
+    report.check_carry(&mut out);
     report.check_overlaps(&mut out);
     out
 }
@@ -350,6 +357,18 @@ struct Object {
     id: String,
     min: [f64; 3],
     max: [f64; 3],
+    /// Min corner over time, for an object a gripper takes.
+    track: Option<[Vec<Piece>; 3]>,
+    holds: Vec<Hold>,
+}
+
+/// One hold of an object by a gripper.
+#[derive(Debug)]
+struct Hold {
+    by: usize,
+    from: f64,
+    until: f64,
+    exempt: (f64, f64),
 }
 
 #[derive(Debug)]
@@ -411,6 +430,38 @@ fn string(v: &Value, key: &str, at: &str) -> Result<String, String> {
         .ok_or_else(|| format!("{at}.{key}: expected a string"))
 }
 
+/// Per-axis segment lists `{x, y, z}` of an `origin` value.
+fn track(origin_v: &Value, at: &str) -> Result<[Vec<Piece>; 3], String> {
+    let mut origin: [Vec<Piece>; 3] = Default::default();
+    for a in 0..3 {
+        let oat = format!("{at}.{}", AXES[a]);
+        let segs = array(get(origin_v, AXES[a], at)?, &oat)?;
+        if segs.is_empty() {
+            return Err(format!("{oat}: no segments"));
+        }
+        for (k, s) in segs.iter().enumerate() {
+            let sat = format!("{oat}[{k}]");
+            let c = array(get(s, "c", &sat)?, &sat)?;
+            if c.is_empty() || c.len() > 4 {
+                return Err(format!(
+                    "{sat}.c: expected 1 to 4 coefficients, found {}",
+                    c.len()
+                ));
+            }
+            let mut coeffs = [0.0; 4];
+            for (j, x) in c.iter().enumerate() {
+                coeffs[j] = num(x, &format!("{sat}.c[{j}]"))?;
+            }
+            origin[a].push(Piece {
+                t0: num_at(s, "t0", &sat)?,
+                t1: num_at(s, "t1", &sat)?,
+                c: coeffs,
+            });
+        }
+    }
+    Ok(origin)
+}
+
 fn axis_index(name: &str, at: &str) -> Result<usize, String> {
     AXES.iter()
         .position(|a| *a == name)
@@ -439,20 +490,6 @@ impl Report {
             return Err(format!("report.makespan: {makespan} is negative"));
         }
         let (deck_min, deck_max) = boxed(get(v, "deck", "report")?, "report.deck")?;
-
-        let mut objects = Vec::new();
-        for (i, o) in array(get(v, "objects", "report")?, "report.objects")?
-            .iter()
-            .enumerate()
-        {
-            let at = format!("objects[{i}]");
-            let (min, max) = boxed(o, &at)?;
-            objects.push(Object {
-                id: string(o, "id", &at)?,
-                min,
-                max,
-            });
-        }
 
         let raw_bodies = array(get(v, "bodies", "report")?, "report.bodies")?;
         let ids: Vec<String> = raw_bodies
@@ -499,34 +536,7 @@ impl Report {
                     a_max: num_at(lim, "a_max", &aat)?,
                 });
             }
-            let origin_v = get(b, "origin", &at)?;
-            let mut origin: [Vec<Piece>; 3] = Default::default();
-            for a in 0..3 {
-                let oat = format!("{at}.origin.{}", AXES[a]);
-                let segs = array(get(origin_v, AXES[a], &format!("{at}.origin"))?, &oat)?;
-                if segs.is_empty() {
-                    return Err(format!("{oat}: no segments"));
-                }
-                for (k, s) in segs.iter().enumerate() {
-                    let sat = format!("{oat}[{k}]");
-                    let c = array(get(s, "c", &sat)?, &sat)?;
-                    if c.is_empty() || c.len() > 4 {
-                        return Err(format!(
-                            "{sat}.c: expected 1 to 4 coefficients, found {}",
-                            c.len()
-                        ));
-                    }
-                    let mut coeffs = [0.0; 4];
-                    for (j, x) in c.iter().enumerate() {
-                        coeffs[j] = num(x, &format!("{sat}.c[{j}]"))?;
-                    }
-                    origin[a].push(Piece {
-                        t0: num_at(s, "t0", &sat)?,
-                        t1: num_at(s, "t1", &sat)?,
-                        c: coeffs,
-                    });
-                }
-            }
+            let origin = track(get(b, "origin", &at)?, &format!("{at}.origin"))?;
             bodies.push(Body {
                 id: ids[i].clone(),
                 parent,
@@ -549,6 +559,50 @@ impl Report {
                 }
                 p = bodies[q].parent;
             }
+        }
+
+        let mut objects = Vec::new();
+        for (i, o) in array(get(v, "objects", "report")?, "report.objects")?
+            .iter()
+            .enumerate()
+        {
+            let at = format!("objects[{i}]");
+            let (min, max) = boxed(o, &at)?;
+            let track = match o.get("origin") {
+                None | Some(Value::Null) => None,
+                Some(t) => Some(track(t, &format!("{at}.origin"))?),
+            };
+            let mut holds = Vec::new();
+            if let Some(c) = o.get("carried") {
+                for (k, h) in array(c, &format!("{at}.carried"))?.iter().enumerate() {
+                    let hat = format!("{at}.carried[{k}]");
+                    let by = string(h, "by", &hat)?;
+                    let until = match get(h, "until", &hat)? {
+                        Value::Null => makespan,
+                        u => num(u, &format!("{hat}.until"))?,
+                    };
+                    let ex = array(get(h, "exempt", &hat)?, &format!("{hat}.exempt"))?;
+                    if ex.len() != 2 {
+                        return Err(format!("{hat}.exempt: expected 2 numbers"));
+                    }
+                    holds.push(Hold {
+                        by: index(&by, &format!("{hat}.by"))?,
+                        from: num_at(h, "from", &hat)?,
+                        until,
+                        exempt: (num(&ex[0], &hat)?, num(&ex[1], &hat)?),
+                    });
+                }
+            }
+            if !holds.is_empty() && track.is_none() {
+                return Err(format!("{at}: carried but has no origin"));
+            }
+            objects.push(Object {
+                id: string(o, "id", &at)?,
+                min,
+                max,
+                track,
+                holds,
+            });
         }
 
         let mut moves = Vec::new();
@@ -599,10 +653,15 @@ impl Report {
     }
 
     fn check_coverage(&self, out: &mut Vec<Violation>) {
-        for b in &self.bodies {
+        let tracks = self.bodies.iter().map(|b| (&b.id, &b.origin)).chain(
+            self.objects
+                .iter()
+                .filter_map(|o| o.track.as_ref().map(|t| (&o.id, t))),
+        );
+        for (id, origin) in tracks {
             for a in 0..3 {
-                let track = &b.origin[a];
-                let ids = vec![b.id.clone()];
+                let track = &origin[a];
+                let ids = vec![id.clone()];
                 let mut fail = |time: f64, detail: String| {
                     out.push(Violation {
                         kind: Kind::Coverage,
@@ -867,19 +926,89 @@ impl Report {
         }
     }
 
+    fn check_carry(&self, out: &mut Vec<Violation>) {
+        for o in &self.objects {
+            let Some(track) = &o.track else { continue };
+            let mut ts: Vec<f64> = vec![0.0, self.makespan];
+            for h in &o.holds {
+                ts.push(h.from.clamp(0.0, self.makespan));
+                ts.push(h.until.clamp(0.0, self.makespan));
+            }
+            let mut tracks: Vec<&[Piece]> = track.iter().map(Vec::as_slice).collect();
+            for h in &o.holds {
+                tracks.extend(self.bodies[h.by].origin.iter().map(Vec::as_slice));
+            }
+            ts.extend(boundaries(tracks, self.makespan));
+            ts.sort_by(f64::total_cmp);
+            ts.dedup();
+            for (u0, u1) in intervals(&ts) {
+                let mid = 0.5 * (u0 + u1);
+                let holder = o.holds.iter().find(|h| h.from <= mid && mid < h.until);
+                for a in 0..3 {
+                    let p = piece_at(&track[a], mid);
+                    let mut c = rebase(&p.c, u0 - p.t0);
+                    let mut reference = None;
+                    if let Some(h) = holder {
+                        let g = &self.bodies[h.by].origin[a];
+                        let pg = piece_at(g, mid);
+                        c = sub(&c, &rebase(&pg.c, u0 - pg.t0));
+                        reference = Some(position_at(&track[a], h.from) - position_at(g, h.from));
+                    }
+                    let h = u1 - u0;
+                    let (min, _, max, _) = extremes(&c, h);
+                    let drift = match reference {
+                        Some(r) => (max - r).abs().max((min - r).abs()),
+                        None => max - min,
+                    };
+                    if drift > LENGTH_TOL {
+                        let mut ids = vec![o.id.clone()];
+                        let detail = match holder {
+                            Some(hh) => {
+                                ids.push(self.bodies[hh.by].id.clone());
+                                format!(
+                                    "moves by {drift:.6e} on {} relative to the gripper holding it",
+                                    AXES[a]
+                                )
+                            }
+                            None => {
+                                format!(
+                                    "moves by {drift:.6e} on {} while no gripper holds it",
+                                    AXES[a]
+                                )
+                            }
+                        };
+                        out.push(Violation {
+                            kind: Kind::CarryDrift,
+                            time: Some(u0),
+                            ids,
+                            detail,
+                        });
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
     fn check_overlaps(&self, out: &mut Vec<Violation>) {
         // Every pair that must never overlap, with the open interval (L, U) of the relative position
-        // D = x_i − x_j (objects: x_j = 0) per axis in which the grown boxes overlap on that axis.
-        enum Other {
+        // D = x_first − x_other per axis (a static object's x is 0) in which the grown boxes overlap
+        // on that axis. A body's x is its origin, a carried object's its min corner.
+        #[derive(Clone, Copy)]
+        enum Party {
             Body(usize),
-            Object(usize),
+            Static(usize),
+            Moving(usize),
         }
         struct Pair {
-            i: usize,
-            other: Other,
+            first: Party,
+            other: Party,
             lo: [f64; 3],
             hi: [f64; 3],
+            /// Intervals in which the pair may overlap (a gripper around the object it holds).
+            exempt: Vec<(f64, f64)>,
         }
+        let size = |o: &Object| -> [f64; 3] { std::array::from_fn(|a| o.max[a] - o.min[a]) };
         let mut pairs = Vec::new();
         for (i, bi) in self.bodies.iter().enumerate() {
             for (j, bj) in self.bodies.iter().enumerate().skip(i + 1) {
@@ -888,38 +1017,109 @@ impl Report {
                 }
                 let c = bi.clearance + bj.clearance;
                 pairs.push(Pair {
-                    i,
-                    other: Other::Body(j),
+                    first: Party::Body(i),
+                    other: Party::Body(j),
                     lo: std::array::from_fn(|a| bj.min[a] - bi.max[a] - c),
                     hi: std::array::from_fn(|a| bj.max[a] - bi.min[a] + c),
+                    exempt: Vec::new(),
                 });
             }
             for (k, o) in self.objects.iter().enumerate() {
                 let c = bi.clearance;
+                if o.track.is_none() {
+                    pairs.push(Pair {
+                        first: Party::Body(i),
+                        other: Party::Static(k),
+                        lo: std::array::from_fn(|a| o.min[a] - bi.max[a] - c),
+                        hi: std::array::from_fn(|a| o.max[a] - bi.min[a] + c),
+                        exempt: Vec::new(),
+                    });
+                    continue;
+                }
+                let s = size(o);
                 pairs.push(Pair {
-                    i,
-                    other: Other::Object(k),
-                    lo: std::array::from_fn(|a| o.min[a] - bi.max[a] - c),
-                    hi: std::array::from_fn(|a| o.max[a] - bi.min[a] + c),
+                    first: Party::Body(i),
+                    other: Party::Moving(k),
+                    lo: std::array::from_fn(|a| -bi.max[a] - c),
+                    hi: std::array::from_fn(|a| s[a] - bi.min[a] + c),
+                    exempt: o
+                        .holds
+                        .iter()
+                        .filter(|h| h.by == i || self.related(i, h.by))
+                        .map(|h| h.exempt)
+                        .collect(),
+                });
+            }
+        }
+        for (k, ok) in self.objects.iter().enumerate() {
+            if ok.track.is_none() {
+                continue;
+            }
+            let sk = size(ok);
+            for (j, oj) in self.objects.iter().enumerate() {
+                if j == k || (oj.track.is_some() && j < k) {
+                    continue;
+                }
+                let (other, lo, hi) = if oj.track.is_none() {
+                    (
+                        Party::Static(j),
+                        std::array::from_fn(|a| oj.min[a] - sk[a]),
+                        oj.max,
+                    )
+                } else {
+                    let sj = size(oj);
+                    (Party::Moving(j), std::array::from_fn(|a| -sk[a]), sj)
+                };
+                pairs.push(Pair {
+                    first: Party::Moving(k),
+                    other,
+                    lo,
+                    hi,
+                    exempt: Vec::new(),
                 });
             }
         }
         // Per pair: the first overlap (time) and the deepest one seen at the samples (depth, time).
         let mut found: Vec<Option<(f64, f64, f64)>> = vec![None; pairs.len()];
 
-        // Elementary pieces between the segment boundaries of all bodies; within a piece every body's
-        // motion is one cubic per axis. Each piece is cut into sample intervals of at most SAMPLE_STEP.
+        // Elementary pieces between the segment boundaries of all bodies and carried objects (and the
+        // ends of exempt intervals); within a piece everything moves along one cubic per axis. Each
+        // piece is cut into sample intervals of at most SAMPLE_STEP.
         let tracks = self
             .bodies
             .iter()
-            .flat_map(|b| b.origin.iter().map(Vec::as_slice));
+            .flat_map(|b| b.origin.iter().map(Vec::as_slice))
+            .chain(
+                self.objects
+                    .iter()
+                    .filter_map(|o| o.track.as_ref())
+                    .flat_map(|t| t.iter().map(Vec::as_slice)),
+            );
+        let mut ts = boundaries(tracks, self.makespan);
+        for p in &pairs {
+            for (e0, e1) in &p.exempt {
+                ts.push(e0.clamp(0.0, self.makespan));
+                ts.push(e1.clamp(0.0, self.makespan));
+            }
+        }
+        ts.sort_by(f64::total_cmp);
+        ts.dedup();
         let mut local = vec![[[0.0; 4]; 3]; self.bodies.len()];
-        for (u0, u1) in intervals(&boundaries(tracks, self.makespan)) {
+        let mut local_obj = vec![[[0.0; 4]; 3]; self.objects.len()];
+        for (u0, u1) in intervals(&ts) {
             let mid = 0.5 * (u0 + u1);
             for (k, b) in self.bodies.iter().enumerate() {
                 for a in 0..3 {
                     let p = piece_at(&b.origin[a], mid);
                     local[k][a] = rebase(&p.c, u0 - p.t0);
+                }
+            }
+            for (k, o) in self.objects.iter().enumerate() {
+                if let Some(t) = &o.track {
+                    for a in 0..3 {
+                        let p = piece_at(&t[a], mid);
+                        local_obj[k][a] = rebase(&p.c, u0 - p.t0);
+                    }
                 }
             }
             let h = u1 - u0;
@@ -931,11 +1131,19 @@ impl Report {
                     k as f64 * SAMPLE_STEP
                 }
             };
+            let at = |p: Party, a: usize| -> [f64; 4] {
+                match p {
+                    Party::Body(i) => local[i][a],
+                    Party::Moving(k) => local_obj[k][a],
+                    Party::Static(_) => [0.0; 4],
+                }
+            };
             for (n, pair) in pairs.iter().enumerate() {
-                let d: [[f64; 4]; 3] = std::array::from_fn(|a| match pair.other {
-                    Other::Body(j) => sub(&local[pair.i][a], &local[j][a]),
-                    Other::Object(_) => local[pair.i][a],
-                });
+                if pair.exempt.iter().any(|(e0, e1)| *e0 <= mid && mid <= *e1) {
+                    continue;
+                }
+                let d: [[f64; 4]; 3] =
+                    std::array::from_fn(|a| sub(&at(pair.first, a), &at(pair.other, a)));
                 if found[n].is_none() && apart(&d, &pair.lo, &pair.hi, 0.0, h) {
                     continue; // the exact ranges over the whole piece keep the pair apart
                 }
@@ -959,25 +1167,38 @@ impl Report {
                 }
             }
         }
+        let name = |p: Party| match p {
+            Party::Body(i) => self.bodies[i].id.clone(),
+            Party::Static(k) | Party::Moving(k) => self.objects[k].id.clone(),
+        };
         for (pair, hit) in pairs.iter().zip(found) {
             let Some((t, depth, worst_t)) = hit else {
                 continue;
             };
-            let bi = &self.bodies[pair.i];
-            let (kind, other) = match pair.other {
-                Other::Body(j) => (Kind::BodyOverlap, self.bodies[j].id.clone()),
-                Other::Object(k) => (Kind::ObjectOverlap, self.objects[k].id.clone()),
+            let kind = match (pair.first, pair.other) {
+                (Party::Body(_), Party::Body(_)) => Kind::BodyOverlap,
+                _ => Kind::ObjectOverlap,
             };
-            let at: Vec<String> = (0..3)
-                .map(|a| format!("{:.6}", position_at(&bi.origin[a], t)))
+            let place: Vec<String> = (0..3)
+                .map(|a| match pair.first {
+                    Party::Body(i) => format!("{:.6}", position_at(&self.bodies[i].origin[a], t)),
+                    Party::Moving(k) => format!(
+                        "{:.6}",
+                        self.objects[k]
+                            .track
+                            .as_ref()
+                            .map_or(0.0, |tr| position_at(&tr[a], t))
+                    ),
+                    Party::Static(k) => format!("{:.6}", self.objects[k].min[a]),
+                })
                 .collect();
             out.push(Violation {
                 kind,
                 time: Some(t),
-                ids: vec![bi.id.clone(), other],
+                ids: vec![name(pair.first), name(pair.other)],
                 detail: format!(
-                    "boxes (clearances included) start to overlap here, first body's origin at [{}]; deepest overlap {depth:.6e} mm at t={worst_t:.6}s",
-                    at.join(", ")
+                    "boxes (clearances included) start to overlap here, first party's origin (an object's: min corner) at [{}]; deepest overlap {depth:.6e} mm at t={worst_t:.6}s",
+                    place.join(", ")
                 ),
             });
         }

@@ -6,6 +6,7 @@
 //! * `random_scenes` — property tests of random small scenes and requests, and of random requests on
 //!   the default deck.
 
+mod carrying;
 mod checker;
 mod checker_self;
 mod random_scenes;

@@ -97,8 +97,14 @@ fn summary_line(s: &MoveSummary) -> String {
     if !s.pushed.is_empty() {
         notes.push(format!("moved aside: {}", s.pushed.join(", ")));
     }
+    let step = s
+        .record
+        .step
+        .as_ref()
+        .map(|st| format!(" [{st}]"))
+        .unwrap_or_default();
     format!(
-        "{}: {} s .. {} s{}{}\n",
+        "{}{step}: {} s .. {} s{}{}\n",
         s.record.request,
         n(s.record.start),
         n(s.record.end),
@@ -121,8 +127,51 @@ pub fn plan(scene: Scene, request: &str, as_json: bool) -> Result<String, Failur
     }
     out.push('\n');
     out.push_str(&waypoints(&report));
+    out.push_str(&carried(&report));
     out.push_str(&format!("\nmakespan: {} s\n", n(report.makespan)));
     Ok(out)
+}
+
+/// One line per object a gripper holds in the plan: who holds it when, and where it ends up.
+fn carried(report: &TrajectoryReport) -> String {
+    let mut out = String::new();
+    for o in report.objects.iter().filter(|o| !o.carried.is_empty()) {
+        let at = |t: f64| -> String {
+            let Some(origin) = &o.origin else {
+                return String::new();
+            };
+            let p: Vec<String> = ["x", "y", "z"]
+                .iter()
+                .map(|k| {
+                    let segs = &origin[*k];
+                    let s = segs
+                        .iter()
+                        .find(|s| s.t0 <= t && t <= s.t1)
+                        .unwrap_or(&segs[segs.len() - 1]);
+                    let tau = t - s.t0;
+                    n(s.c[0] + tau * (s.c[1] + tau * (s.c[2] + tau * s.c[3])))
+                })
+                .collect();
+            format!("({})", p.join(", "))
+        };
+        for c in &o.carried {
+            let until = c.until.unwrap_or(report.makespan);
+            out.push_str(&format!(
+                "{}: held by {} {} s .. {}, min corner {} -> {}\n",
+                o.id,
+                c.by,
+                n(c.from),
+                c.until
+                    .map_or("the end".to_owned(), |u| format!("{} s", n(u))),
+                at(c.from),
+                at(until)
+            ));
+        }
+    }
+    if !out.is_empty() {
+        out.insert(0, '\n');
+    }
+    out
 }
 
 /// `gantry run`: plans every line in virtual time on the engine's timeline and prints a summary.

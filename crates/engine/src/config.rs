@@ -36,6 +36,10 @@ pub struct Config {
     /// other (thesis §2.1 "objects do collide when mounted on the same track"), whatever their other
     /// axes do. `None` leaves row detection to geometry alone.
     pub rail_axis: Option<Axis>,
+    /// How far (mm) the bottom of an object may be from the top it is set down on when a gripper
+    /// lets go of it (`free`): closer counts as resting on it, farther is refused as "left in the
+    /// air". Transfers set objects down exactly; this covers hand-typed heights.
+    pub placement_tolerance: f64,
 }
 
 impl Default for Config {
@@ -54,6 +58,7 @@ impl Default for Config {
             wait_slack: 0.001,
             max_blocker_moves: 4,
             rail_axis: Some(Axis::X),
+            placement_tolerance: 0.5,
         }
     }
 }

@@ -25,6 +25,7 @@ mod catalogue;
 mod config;
 mod error;
 mod execute;
+mod handling;
 mod planner;
 mod report;
 mod timeline;
@@ -34,16 +35,18 @@ use std::sync::Mutex;
 use gantry_detect::CollisionDetector;
 use gantry_dsl::{parse, resolve, Action, ResolveConfig};
 use gantry_geometry::motion::absolute_motions;
-use gantry_geometry::{Axis, BodyId, Scene};
+use gantry_geometry::{Axis, BodyId, ObjectId, Scene};
 use gantry_resolve::Rows;
 
 pub use catalogue::{parse_request, SceneCatalogue};
 pub use config::Config;
 pub use error::EngineError;
 pub use report::{
-    AxisJson, BodyJson, BoxJson, MoveJson, ObjectJson, SegmentJson, TrajectoryReport, SCHEMA,
+    AxisJson, BodyJson, BoxJson, CarryJson, MoveJson, ObjectJson, SegmentJson, TrajectoryReport,
+    SCHEMA,
 };
 
+use handling::Leg;
 use planner::{plan_move, MovePlanner};
 use timeline::Timeline;
 
@@ -104,20 +107,43 @@ fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
             min: scene.deck.min,
             max: scene.deck.max,
         },
-        // Objects as the timeline knows them now (outside actors may have moved some).
+        // Objects as the timeline knows them now (outside actors may have moved some, grippers
+        // carry some).
         objects: scene
             .objects
             .iter()
             .enumerate()
             .map(|(i, o)| {
-                let aabb = tl
-                    .detector
-                    .object_box(gantry_geometry::ObjectId(i as u32))
-                    .unwrap_or(o.aabb);
+                let id = ObjectId(i as u32);
+                let aabb = tl.detector.object_box_at(id, 0.0).unwrap_or(o.aabb);
+                let carried: Vec<CarryJson> = tl
+                    .carries
+                    .iter()
+                    .filter(|c| c.object == id)
+                    .map(|c| CarryJson {
+                        by: scene.body(c.gripper).id.clone(),
+                        from: c.from,
+                        until: c.until,
+                        exempt: [c.exempt[0], c.exempt[1].min(makespan)],
+                    })
+                    .collect();
+                let origin = tl.detector.object_motion(id).map(|m| {
+                    Axis::ALL
+                        .into_iter()
+                        .map(|a| {
+                            (
+                                a.name().to_owned(),
+                                report::cover(&m.axes[a.index()], makespan),
+                            )
+                        })
+                        .collect()
+                });
                 ObjectJson {
                     id: o.id.clone(),
                     min: aabb.min,
                     max: aabb.max,
+                    origin,
+                    carried,
                 }
             })
             .collect(),
@@ -279,66 +305,109 @@ impl Engine {
         let requests = resolve(&group, text, &catalogue, &cfg)?;
         let mut out = Vec::with_capacity(requests.len());
         for r in &requests {
-            let stmt = text[r.span.clone()].to_owned();
-            let Action::Move { body, targets } = &r.action else {
-                return Err(EngineError::Unsupported {
-                    request: stmt,
-                    reason: "take, free and transfers are not planned yet; move the gripper with `move` statements".into(),
-                });
-            };
-            let b = BodyId(body.0);
-            let (planner, t_start) = MovePlanner::new(
-                scene,
-                &self.config,
-                &self.rows,
-                b,
-                r.priority,
-                tl,
-                t0,
-                *targets,
-            )
-            .map_err(|reason| EngineError::Unsupported {
+            let stmt = &text[r.span.clone()];
+            match &r.action {
+                Action::Move { body, targets } => out.push(self.plan_leg(
+                    tl,
+                    Leg {
+                        statement: stmt,
+                        body: BodyId(body.0),
+                        targets: *targets,
+                        priority: r.priority,
+                        t0,
+                        exempt: None,
+                        step: None,
+                    },
+                )?),
+                Action::Take { body, object } => out.extend(self.plan_take(
+                    tl,
+                    stmt,
+                    BodyId(body.0),
+                    ObjectId(object.0),
+                    r.priority,
+                    t0,
+                )?),
+                Action::Free { body, object } => out.extend(self.plan_free(
+                    tl,
+                    stmt,
+                    BodyId(body.0),
+                    object.map(|o| ObjectId(o.0)),
+                    r.priority,
+                    t0,
+                )?),
+                Action::Transfer {
+                    object,
+                    destination,
+                } => out.extend(self.plan_transfer(
+                    tl,
+                    stmt,
+                    ObjectId(object.0),
+                    ObjectId(destination.0),
+                    r.priority,
+                    t0,
+                )?),
+            }
+        }
+        Ok(out)
+    }
+
+    /// Plans one motion of one body (a `move` statement, or a step of take/free/transfer) into `tl`.
+    fn plan_leg(&self, tl: &mut Timeline, leg: Leg<'_>) -> Result<MoveSummary, EngineError> {
+        let scene = &self.scene;
+        let stmt = leg.statement.to_owned();
+        let b = leg.body;
+        let (mut planner, t_start) = MovePlanner::new(
+            scene,
+            &self.config,
+            &self.rows,
+            b,
+            leg.priority,
+            tl,
+            leg.t0,
+            leg.targets,
+        )
+        .map_err(|reason| EngineError::Unsupported {
+            request: stmt.clone(),
+            reason,
+        })?;
+        planner.exempt = leg.exempt;
+        let planned =
+            plan_move(&planner, tl, t_start).map_err(|reason| EngineError::Unreachable {
                 request: stmt.clone(),
                 reason,
             })?;
-            let planned =
-                plan_move(&planner, tl, t_start).map_err(|reason| EngineError::Unreachable {
+        for m in &planned.motions {
+            tl.commit(m.body, m.motion.clone(), leg.priority)
+                .map_err(|detail| EngineError::Internal {
                     request: stmt.clone(),
-                    reason,
+                    detail,
                 })?;
-            for m in &planned.motions {
-                tl.commit(m.body, m.motion.clone(), r.priority)
-                    .map_err(|detail| EngineError::Internal {
-                        request: stmt.clone(),
-                        detail,
-                    })?;
-            }
-            let record = MoveJson {
-                request: stmt,
-                device: scene.body(b).id.clone(),
-                target: Axis::ALL
-                    .into_iter()
-                    .filter_map(|a| targets[a.index()].map(|v| (a.name().to_owned(), v)))
-                    .collect(),
-                start: planned.start,
-                end: planned.end,
-            };
-            tl.moves.push(record.clone());
-            let mut pushed: Vec<String> = planned
-                .pushed
-                .iter()
-                .map(|p| scene.body(*p).id.clone())
-                .collect();
-            pushed.dedup();
-            out.push(MoveSummary {
-                record,
-                smoothed: planned.smoothed,
-                waits: planned.waits,
-                evasions: planned.evasions,
-                pushed,
-            });
         }
-        Ok(out)
+        let record = MoveJson {
+            request: stmt,
+            device: scene.body(b).id.clone(),
+            target: Axis::ALL
+                .into_iter()
+                .filter_map(|a| leg.targets[a.index()].map(|v| (a.name().to_owned(), v)))
+                .collect(),
+            start: planned.start,
+            end: planned.end,
+            step: leg.step.map(str::to_owned),
+        };
+        tl.moves.push(record.clone());
+        let mut pushed: Vec<String> = planned
+            .pushed
+            .iter()
+            .map(|p| scene.body(*p).id.clone())
+            .collect();
+        pushed.dedup();
+        Ok(MoveSummary {
+            record,
+            smoothed: planned.smoothed,
+            waits: planned.waits,
+            evasions: planned.evasions,
+            pushed,
+        })
     }
 
     /// Plans and commits a request at `now` in one step.
@@ -439,6 +508,12 @@ impl Engine {
         }
         let mut g = self.lock();
         let mut tl = g.0.clone();
+        if let Some(c) = tl.held(object) {
+            return Err(bad(format!(
+                "`{name}` is held by `{}`; free it before changing it",
+                self.scene.body(c.gripper).id
+            )));
+        }
         tl.detector
             .update_object(object, aabb)
             .map_err(|e| bad(e.to_string()))?;

@@ -10,7 +10,7 @@ use std::fmt;
 use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, Window};
 use gantry_geometry::motion::BodyMotion;
 use gantry_geometry::profile::{Kinematics, MultiAxisMove, Trapezoid};
-use gantry_geometry::{Axis, BodyId, Scene, State};
+use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
 use gantry_pathfind::{
     plan as search, Blocked, Detour, Leg, MapOracle, Nanos, PlanConfig, PlanError, Straight,
     Waypoint,
@@ -24,7 +24,7 @@ use gantry_spline::{
 };
 
 use crate::config::Config;
-use crate::timeline::{append, Timeline};
+use crate::timeline::{append, bridged, Timeline};
 
 /// Positions on the waypoint map: the addressed body's absolute origin in integer micrometres, so
 /// equal places compare equal.
@@ -85,6 +85,15 @@ pub(crate) struct MovePlanner<'a> {
     pub start: [f64; 3],
     /// Blocker moves the resolver suggested while searching (passive evading), cheapest first.
     pub suggestions: RefCell<Vec<Candidate>>,
+    /// A passive object the mover's chain may overlap during this move: the object a gripper goes
+    /// down to take or comes up from after freeing it. Boxes cannot model fingers closing around a
+    /// plate, so the hand's box overlaps the plate's while it grips; this move is planned as if
+    /// that object were not there for the gripper's chain (other bodies still see it).
+    pub exempt: Option<ObjectId>,
+    /// Whether a body of the mover's chain carries or has carried an object. The detector derives a
+    /// carried object's track from its carrier's whole motion, so proposals must then carry the
+    /// committed history too, not just the leg being checked.
+    pub full_history: bool,
 }
 
 impl<'a> MovePlanner<'a> {
@@ -161,6 +170,11 @@ impl<'a> MovePlanner<'a> {
                 goal,
                 start,
                 suggestions: RefCell::new(Vec::new()),
+                exempt: None,
+                full_history: tl
+                    .carries
+                    .iter()
+                    .any(|c| c.gripper == body || scene.related(c.gripper, body)),
             },
             t_start,
         ))
@@ -260,7 +274,7 @@ impl<'a> MovePlanner<'a> {
             let entry = match out.iter_mut().position(|m| m.body == d.body) {
                 Some(i) => &mut out[i],
                 None => {
-                    let base = if history {
+                    let base = if history || self.full_history {
                         tl.own[d.body.index()].clone()
                     } else {
                         BodyMotion::stationary(tl.own[d.body.index()].position(t_start))
@@ -279,6 +293,9 @@ impl<'a> MovePlanner<'a> {
                         leg.axes[a].segments().first()
                     )
                 })?;
+            } else if self.full_history {
+                entry.motion.axes[a] =
+                    bridged(&tl.own[d.body.index()].axes[a], t_start, &own_axis)?;
             } else {
                 entry.motion.axes[a] = own_axis;
             }
@@ -296,9 +313,18 @@ impl<'a> MovePlanner<'a> {
     ) -> Result<Option<CollisionMoment>, String> {
         // One query covers every body that moves: detection moves the descendants of the drivers
         // (all on the addressed body's chain) with them and checks each of them (§2.4.3).
-        tl.detector
-            .first_collision(self.body, motions, window)
-            .map_err(|e| e.to_string())
+        let Some(exempt) = self.exempt else {
+            return tl
+                .detector
+                .first_collision(self.body, motions, window)
+                .map_err(|e| e.to_string());
+        };
+        Ok(tl
+            .detector
+            .sorted_collision_moments(self.body, motions, window)
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .find(|m| m.obstacle != Obstacle::Object(exempt)))
     }
 
     fn describe(&self, m: &CollisionMoment) -> String {
@@ -409,13 +435,21 @@ impl Oracle<'_, '_> {
             let i = match motions.iter().position(|m| m.body == d.body) {
                 Some(i) => i,
                 None => {
-                    let base = BodyMotion::stationary(self.tl.own[d.body.index()].position(t));
+                    let base = if p.full_history {
+                        self.tl.own[d.body.index()].clone()
+                    } else {
+                        BodyMotion::stationary(self.tl.own[d.body.index()].position(t))
+                    };
                     motions.push(OwnMotion::new(d.body, base));
                     motions.len() - 1
                 }
             };
-            motions[i].motion.axes[a] =
-                gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
+            let hold = gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
+            motions[i].motion.axes[a] = if p.full_history {
+                bridged(&self.tl.own[d.body.index()].axes[a], t, &hold)?
+            } else {
+                hold
+            };
         }
         Ok(self
             .planner
@@ -725,10 +759,17 @@ pub(crate) fn plan_move(
             .volume(b, &at_goal)
             .inflated(planner.config.min_distance);
         for (i, o) in scene.objects.iter().enumerate() {
-            let aabb = tl
-                .detector
-                .object_box(gantry_geometry::ObjectId(i as u32))
-                .unwrap_or(o.aabb);
+            let id = ObjectId(i as u32);
+            if planner.exempt == Some(id) {
+                continue;
+            }
+            // Where the object is at the move's start (a carried object is checked on the way).
+            let Some(aabb) = tl.detector.object_box_at(id, t0) else {
+                continue;
+            };
+            if tl.detector.carrier_at(id, t0).is_some() {
+                continue;
+            }
             if vol.overlaps(&aabb) {
                 return Err(format!(
                     "the target puts `{}` inside object `{}` (clearances included); choose a target outside it",
@@ -1110,7 +1151,7 @@ fn overlap_depth(scene: &Scene, tl: &Timeline, m: &CollisionMoment, until: f64) 
             let a = volume(m.body, t)?;
             let o = match m.obstacle {
                 Obstacle::Body(b) => volume(b, t)?,
-                Obstacle::Object(o) => tl.detector.object_box(o)?,
+                Obstacle::Object(o) => tl.detector.object_box_at(o, t)?,
             };
             Some(
                 (0..3)

@@ -24,10 +24,32 @@ pub struct BoxJson {
 pub struct ObjectJson {
     /// Identifier.
     pub id: String,
-    /// Minimum corner.
+    /// Minimum corner (of a carried object: where it is at t = 0).
     pub min: [f64; 3],
-    /// Maximum corner.
+    /// Maximum corner (of a carried object: where it is at t = 0).
     pub max: [f64; 3],
+    /// For an object a gripper takes: its minimum corner per axis over `[0, makespan]`, segments
+    /// like a body's `origin` (its size stays `max − min`). Absent for an object that never moves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<BTreeMap<String, Vec<SegmentJson>>>,
+    /// Every time a gripper holds it, in time order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub carried: Vec<CarryJson>,
+}
+
+/// One hold of an object by a gripper (`take` … `free`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CarryJson {
+    /// The gripper body.
+    pub by: String,
+    /// When the gripper closes on the object; from then on it moves rigidly with the gripper (s).
+    pub from: f64,
+    /// When the gripper lets go; `None` if it still holds the object at the end of the report.
+    pub until: Option<f64>,
+    /// The interval in which the gripper's chain may overlap the object's box: the way down to
+    /// grip it, the hold, and the way up after letting go (boxes cannot model fingers around a
+    /// plate). Outside it, and for every other body at all times, the object is an obstacle.
+    pub exempt: [f64; 2],
 }
 
 /// An own axis of a body.
@@ -85,6 +107,10 @@ pub struct MoveJson {
     pub start: f64,
     /// End of its motion (s).
     pub end: f64,
+    /// For a step of `take`, `free` or a transfer (`move plate_1, site_2`): which step, e.g.
+    /// `approach`, `grip`, `lift`, `carry`, `lower`, `release`, `retreat`. Absent for a plain move.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<String>,
 }
 
 /// The whole report.

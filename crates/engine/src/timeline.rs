@@ -3,7 +3,7 @@
 
 use gantry_detect::SweepPrune;
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
-use gantry_geometry::{BodyId, Scene, State};
+use gantry_geometry::{BodyId, ObjectId, Scene, State};
 use gantry_resolve::{BodyStatus, Priority};
 
 use crate::report::MoveJson;
@@ -19,6 +19,22 @@ pub(crate) struct Timeline {
     pub detector: SweepPrune,
     /// Statements planned so far.
     pub moves: Vec<MoveJson>,
+    /// Every hold of a passive object by a gripper, in the order they were planned.
+    pub carries: Vec<Carry>,
+}
+
+/// One hold of a passive object by a gripper (`take` … `free`).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Carry {
+    pub object: ObjectId,
+    pub gripper: BodyId,
+    /// When the gripper closes on it.
+    pub from: f64,
+    /// When the gripper lets go (`None`: still held).
+    pub until: Option<f64>,
+    /// When the gripper's chain may overlap the object: from the start of the way down to grip it
+    /// to the end of the way up after letting go (`∞` while held).
+    pub exempt: [f64; 2],
 }
 
 impl Timeline {
@@ -33,6 +49,7 @@ impl Timeline {
             priority: vec![0; scene.bodies.len()],
             detector: SweepPrune::new(scene, &home).map_err(|e| e.to_string())?,
             moves: Vec::new(),
+            carries: Vec::new(),
         })
     }
 
@@ -78,6 +95,30 @@ impl Timeline {
             .collect()
     }
 
+    /// The hold in which `gripper` has an object and has not let go yet.
+    pub fn holding(&self, gripper: BodyId) -> Option<&Carry> {
+        self.carries
+            .iter()
+            .find(|c| c.gripper == gripper && c.until.is_none())
+    }
+
+    /// The hold of `object` that has not ended yet.
+    pub fn held(&self, object: ObjectId) -> Option<&Carry> {
+        self.carries
+            .iter()
+            .find(|c| c.object == object && c.until.is_none())
+    }
+
+    /// When every body related to `body` (its chain and everything riding on it) has stopped, and
+    /// no earlier than `t0`.
+    pub fn chain_free(&self, scene: &Scene, body: BodyId, t0: f64) -> f64 {
+        scene
+            .body_ids()
+            .filter(|c| scene.related(*c, body))
+            .map(|c| self.end_time(c))
+            .fold(t0, f64::max)
+    }
+
     /// Commits a body's full new own motion.
     pub fn commit(&mut self, b: BodyId, motion: BodyMotion, priority: i32) -> Result<(), String> {
         self.detector
@@ -87,6 +128,61 @@ impl Timeline {
         self.priority[b.index()] = priority;
         Ok(())
     }
+}
+
+/// `committed` until it ends, then a straight line to where `leg` is at `start`, reached at `start`,
+/// then `leg` (a constant `leg` holds its value from `start` on). For checking a leg in the middle of
+/// a route that is not committed yet: the detector derives a carried object's track from its
+/// carrier's whole, continuous motion, and the bridge keeps it continuous without knowing the route's
+/// earlier legs. The bridge lies before the checked window (which starts at `start`), so what it does
+/// there is never judged.
+pub(crate) fn bridged(
+    committed: &AxisMotion,
+    start: f64,
+    leg: &AxisMotion,
+) -> Result<AxisMotion, String> {
+    let to = leg.position(start);
+    let (end, from) = if committed.is_constant() {
+        (start, committed.end_position())
+    } else {
+        (committed.end_time(), committed.end_position())
+    };
+    let mut segs: Vec<Segment> = if committed.is_constant() {
+        Vec::new()
+    } else {
+        committed.segments().to_vec()
+    };
+    if start > end + 1e-9 {
+        segs.push(Segment {
+            t0: end,
+            t1: start,
+            c: [from, (to - from) / (start - end), 0.0, 0.0],
+        });
+    } else if (to - from).abs() > 1e-6 {
+        return Err(format!(
+            "a leg starting at {start} s at {to} cannot follow a committed motion ending at {end} s at {from}"
+        ));
+    }
+    let t = segs.last().map_or(start, |s| s.t1);
+    let rest: Vec<Segment> = leg
+        .segments()
+        .iter()
+        .filter(|s| s.t1 > t)
+        .copied()
+        .collect();
+    if rest.is_empty() {
+        segs.push(Segment::constant(t, t, to));
+    } else {
+        let first = rest[0];
+        if first.t0 > t {
+            segs.push(Segment::constant(t, first.t0, first.start_position()));
+        }
+        segs.extend(
+            rest.iter()
+                .map(|s| if s.t0 < t { s.rebased(t, s.t1) } else { *s }),
+        );
+    }
+    AxisMotion::new(segs).map_err(|e| e.to_string())
 }
 
 /// `committed` followed by `leg` (which starts at or after the committed motion's end): the

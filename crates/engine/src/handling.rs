@@ -1,0 +1,536 @@
+//! Taking, freeing and carrying passive objects (thesis §3.1.3 `take`/`free`, §3.1.16 action-oriented
+//! moves).
+//!
+//! * `take roma/1 plate_1`: the gripper goes to the object's grip pose (up to travel height, over the
+//!   object's centre, straight down to its mid-height), closes, and from then on the object moves
+//!   rigidly with it and collides as part of it (the detector carries it). Already at the grip pose,
+//!   it just closes.
+//! * `free roma/1` (or `free roma/1 plate_1`): opens where it is — refused unless the object rests
+//!   on something (a box top or the deck floor within [`Config::placement_tolerance`]) — and goes
+//!   straight up to travel height.
+//! * `move plate_1, site_g23_2`: picks the first gripper (scene order) that reaches both the grip
+//!   pose and the place, takes the object, lifts it to travel height, carries it over the
+//!   destination, lowers it onto the destination's top (centred on its footprint) and frees it.
+//!
+//! Boxes cannot model fingers closing around a plate: the hand's box overlaps the plate's while it
+//! grips. The way down to grip and the way up after letting go are therefore planned as if the
+//! object were not there for the gripper's chain ([`Leg::exempt`]); every other body sees it all the
+//! time, and the trajectory report names the interval so an independent checker can apply the same
+//! rule (`docs/trajectory-format.md`).
+//!
+//! [`Config::placement_tolerance`]: crate::Config::placement_tolerance
+
+use std::collections::BTreeMap;
+
+use gantry_geometry::{Aabb, BodyId, ObjectId};
+
+use crate::report::MoveJson;
+use crate::timeline::{Carry, Timeline};
+use crate::{Engine, EngineError, MoveSummary};
+
+/// One motion to plan: a `move` statement or a step of take/free/transfer.
+pub(crate) struct Leg<'a> {
+    /// The statement's text (for records and errors).
+    pub statement: &'a str,
+    pub body: BodyId,
+    /// Absolute targets of `body`'s origin (`None` = stay).
+    pub targets: [Option<f64>; 3],
+    pub priority: i32,
+    /// Earliest start.
+    pub t0: f64,
+    /// An object the body's chain may overlap during this leg (the one it grips or just let go).
+    pub exempt: Option<ObjectId>,
+    /// Which step of a take/free/transfer this is.
+    pub step: Option<&'static str>,
+}
+
+/// Positions closer than this are the same pose (mm).
+const SAME: f64 = 1e-6;
+
+/// A transfer sets an object down this far (mm) above the destination's top: a carried object's
+/// track is its carrier's motion summed piece by piece, and a rounding error of 1e-14 mm below the top
+/// would read as pressing into it. A nanometre is nothing to a plate and far above that rounding.
+const SET_DOWN_GAP: f64 = 1e-6;
+
+impl Engine {
+    fn object_name(&self, o: ObjectId) -> &str {
+        &self.scene.objects[o.index()].id
+    }
+
+    fn body_name(&self, b: BodyId) -> &str {
+        &self.scene.body(b).id
+    }
+
+    fn origin_at(&self, tl: &Timeline, b: BodyId, t: f64) -> [f64; 3] {
+        self.scene.absolute_origin(b, &tl.state_at(t))
+    }
+
+    /// Where the object is at `t`, or an internal error naming it.
+    fn box_at(&self, tl: &Timeline, o: ObjectId, t: f64, stmt: &str) -> Result<Aabb, EngineError> {
+        tl.detector
+            .object_box_at(o, t)
+            .ok_or_else(|| EngineError::Internal {
+                request: stmt.to_owned(),
+                detail: format!(
+                    "object `{}` is not known to the detector",
+                    self.object_name(o)
+                ),
+            })
+    }
+
+    /// The gripper origin that grips `b` (centre of its footprint, mid-height), if `g` reaches it.
+    fn grip_pose(&self, g: BodyId, b: &Aabb) -> Result<[f64; 3], String> {
+        let reach = self.scene.body(g).merged_range;
+        let mut pose: [f64; 3] = std::array::from_fn(|a| 0.5 * (b.min[a] + b.max[a]));
+        // Below the object's mid-height the hand may not reach down so far: grip higher, but never
+        // at or above the object's top.
+        pose[2] = pose[2].max(reach[2][0]);
+        if pose[2] >= b.max[2] {
+            return Err(format!(
+                "`{}` reaches down only to z = {} and cannot grip an object whose top is at z = {}",
+                self.body_name(g),
+                reach[2][0],
+                b.max[2]
+            ));
+        }
+        self.check_reach(g, pose)?;
+        Ok(pose)
+    }
+
+    fn check_reach(&self, g: BodyId, pose: [f64; 3]) -> Result<(), String> {
+        let reach = self.scene.body(g).merged_range;
+        for (a, name) in ["x", "y", "z"].into_iter().enumerate() {
+            if pose[a] < reach[a][0] - SAME || pose[a] > reach[a][1] + SAME {
+                return Err(format!(
+                    "`{}` would need {name} = {:.3}, outside its reach [{}, {}]",
+                    self.body_name(g),
+                    pose[a],
+                    reach[a][0],
+                    reach[a][1]
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn record_instant(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        g: BodyId,
+        t: f64,
+        step: &str,
+    ) -> MoveSummary {
+        let record = MoveJson {
+            request: stmt.to_owned(),
+            device: self.body_name(g).to_owned(),
+            target: BTreeMap::new(),
+            start: t,
+            end: t,
+            step: Some(step.to_owned()),
+        };
+        tl.moves.push(record.clone());
+        MoveSummary {
+            record,
+            smoothed: false,
+            waits: 0,
+            evasions: 0,
+            pushed: Vec::new(),
+        }
+    }
+
+    /// `take g o`: approach (if not at the grip pose already) and close.
+    pub(crate) fn plan_take(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        g: BodyId,
+        o: ObjectId,
+        priority: i32,
+        t0: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let refuse = |reason: String| EngineError::Unsupported {
+            request: stmt.to_owned(),
+            reason,
+        };
+        if let Some(c) = tl.holding(g) {
+            return Err(refuse(format!(
+                "`{}` already holds `{}`; free it first (`free {}`)",
+                self.body_name(g),
+                self.object_name(c.object),
+                self.body_name(g)
+            )));
+        }
+        if let Some(c) = tl.held(o) {
+            return Err(refuse(format!(
+                "`{}` is held by `{}`",
+                self.object_name(o),
+                self.body_name(c.gripper)
+            )));
+        }
+        let t = tl.chain_free(&self.scene, g, t0);
+        let b = self.box_at(tl, o, t, stmt)?;
+        let grip = self.grip_pose(g, &b).map_err(|r| {
+            refuse(format!(
+                "cannot grip `{}` with `{}`: {r}",
+                self.object_name(o),
+                self.body_name(g)
+            ))
+        })?;
+        let mut out = Vec::new();
+        let here = self.origin_at(tl, g, t);
+        let mut exempt_from = t;
+        if (0..3).any(|a| (here[a] - grip[a]).abs() > SAME) {
+            let travel = self.scene.body(g).merged_range[2][1];
+            let over = (0..2).any(|a| (here[a] - grip[a]).abs() > SAME);
+            if over && here[2] < travel - SAME {
+                out.push(self.plan_leg(
+                    tl,
+                    Leg {
+                        statement: stmt,
+                        body: g,
+                        targets: [None, None, Some(travel)],
+                        priority,
+                        t0: t,
+                        exempt: None,
+                        step: Some("approach"),
+                    },
+                )?);
+            }
+            if over {
+                out.push(self.plan_leg(
+                    tl,
+                    Leg {
+                        statement: stmt,
+                        body: g,
+                        targets: [Some(grip[0]), Some(grip[1]), None],
+                        priority,
+                        t0: tl.chain_free(&self.scene, g, t),
+                        exempt: None,
+                        step: Some("approach"),
+                    },
+                )?);
+            }
+            let down = self.plan_leg(
+                tl,
+                Leg {
+                    statement: stmt,
+                    body: g,
+                    targets: [None, None, Some(grip[2])],
+                    priority,
+                    t0: tl.chain_free(&self.scene, g, t),
+                    exempt: Some(o),
+                    step: Some("approach"),
+                },
+            )?;
+            exempt_from = down.record.start;
+            out.push(down);
+        }
+        let t_grip = tl.chain_free(&self.scene, g, t);
+        tl.detector
+            .attach_object(o, g, t_grip)
+            .map_err(|e| EngineError::Internal {
+                request: stmt.to_owned(),
+                detail: e.to_string(),
+            })?;
+        tl.carries.push(Carry {
+            object: o,
+            gripper: g,
+            from: t_grip,
+            until: None,
+            exempt: [exempt_from, f64::INFINITY],
+        });
+        out.push(self.record_instant(tl, stmt, g, t_grip, "grip"));
+        Ok(out)
+    }
+
+    /// `free g [o]`: let go where it is (the object must rest on something) and go up to travel
+    /// height.
+    pub(crate) fn plan_free(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        g: BodyId,
+        named: Option<ObjectId>,
+        priority: i32,
+        t0: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let refuse = |reason: String| EngineError::Unsupported {
+            request: stmt.to_owned(),
+            reason,
+        };
+        let Some(held) = tl.holding(g).cloned() else {
+            return Err(refuse(format!(
+                "`{}` holds nothing to free",
+                self.body_name(g)
+            )));
+        };
+        if let Some(o) = named.filter(|o| *o != held.object) {
+            return Err(refuse(format!(
+                "`{}` holds `{}`, not `{}`",
+                self.body_name(g),
+                self.object_name(held.object),
+                self.object_name(o)
+            )));
+        }
+        let o = held.object;
+        let t = tl.chain_free(&self.scene, g, t0);
+        let b = self.box_at(tl, o, t, stmt)?;
+        self.check_support(tl, o, &b, t).map_err(|r| {
+            refuse(format!(
+                "{r}, or bring it somewhere with `move {}, <destination>`",
+                self.object_name(o)
+            ))
+        })?;
+        tl.detector
+            .detach_object(o, t)
+            .map_err(|e| EngineError::Internal {
+                request: stmt.to_owned(),
+                detail: e.to_string(),
+            })?;
+        let k = tl
+            .carries
+            .iter()
+            .rposition(|c| c.object == o && c.until.is_none())
+            .expect("held above");
+        tl.carries[k].until = Some(t);
+        tl.carries[k].exempt[1] = t;
+        let mut out = vec![self.record_instant(tl, stmt, g, t, "release")];
+        let travel = self.scene.body(g).merged_range[2][1];
+        if self.origin_at(tl, g, t)[2] < travel - SAME {
+            let up = self.plan_leg(
+                tl,
+                Leg {
+                    statement: stmt,
+                    body: g,
+                    targets: [None, None, Some(travel)],
+                    priority,
+                    t0: t,
+                    exempt: Some(o),
+                    step: Some("retreat"),
+                },
+            )?;
+            tl.carries[k].exempt[1] = up.record.end;
+            out.push(up);
+        }
+        Ok(out)
+    }
+
+    /// An object let go at `b` must rest on the deck floor or on the top of another object whose
+    /// footprint it overlaps.
+    fn check_support(&self, tl: &Timeline, o: ObjectId, b: &Aabb, t: f64) -> Result<(), String> {
+        let tol = self.config.placement_tolerance;
+        let bottom = b.min[2];
+        if (bottom - self.scene.deck.min[2]).abs() <= tol {
+            return Ok(());
+        }
+        let mut below: Option<(f64, &str)> = None;
+        for (i, obj) in self.scene.objects.iter().enumerate() {
+            let k = ObjectId(i as u32);
+            if k == o || tl.detector.carrier_at(k, t).is_some() {
+                continue;
+            }
+            let Some(kb) = tl.detector.object_box_at(k, t) else {
+                continue;
+            };
+            let footprint = (0..2).all(|a| kb.min[a] < b.max[a] && b.min[a] < kb.max[a]);
+            if !footprint {
+                continue;
+            }
+            if (kb.max[2] - bottom).abs() <= tol {
+                return Ok(());
+            }
+            if kb.max[2] < bottom && below.is_none_or(|(z, _)| kb.max[2] > z) {
+                below = Some((kb.max[2], &obj.id));
+            }
+        }
+        let (z, what) = below.unwrap_or((self.scene.deck.min[2], "the deck floor"));
+        let what = if what == "the deck floor" {
+            what.to_owned()
+        } else {
+            format!("`{what}`")
+        };
+        Err(format!(
+            "`{}` would be left in the air: its bottom is at z = {bottom:.3}, {:.3} above {what} (top z = {z}); lower it onto {what} first",
+            self.object_name(o),
+            bottom - z
+        ))
+    }
+
+    /// `move o, dest` (§3.1.16): take `o` with a gripper that reaches it and the destination, carry
+    /// it over `dest`, set it down on `dest`'s top and free it.
+    pub(crate) fn plan_transfer(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        o: ObjectId,
+        dest: ObjectId,
+        priority: i32,
+        t0: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let refuse = |reason: String| EngineError::Unsupported {
+            request: stmt.to_owned(),
+            reason,
+        };
+        if o == dest {
+            return Err(refuse(format!(
+                "`{}` cannot be put on itself; name another object as the destination",
+                self.object_name(o)
+            )));
+        }
+        if let Some(c) = tl.held(dest) {
+            return Err(refuse(format!(
+                "the destination `{}` is held by `{}`; free it first",
+                self.object_name(dest),
+                self.body_name(c.gripper)
+            )));
+        }
+        // Pick the gripper: the one already holding the object, else the first in scene order that
+        // is free and reaches both the grip pose and the place.
+        let mut why = Vec::new();
+        let mut chosen = None;
+        if let Some(c) = tl.held(o) {
+            chosen = Some(c.gripper);
+        } else {
+            for g in self
+                .scene
+                .body_ids()
+                .filter(|b| self.scene.body(*b).gripper)
+            {
+                if let Some(c) = tl.holding(g) {
+                    why.push(format!(
+                        "`{}` holds `{}`",
+                        self.body_name(g),
+                        self.object_name(c.object)
+                    ));
+                    continue;
+                }
+                let t = tl.chain_free(&self.scene, g, t0);
+                let b = self.box_at(tl, o, t, stmt)?;
+                let d = self.box_at(tl, dest, t, stmt)?;
+                let reach = self.grip_pose(g, &b).and_then(|grip| {
+                    let place = place_pose(&b, &d, grip);
+                    self.check_reach(g, place)
+                });
+                match reach {
+                    Ok(()) => {
+                        chosen = Some(g);
+                        break;
+                    }
+                    Err(r) => why.push(r),
+                }
+            }
+        }
+        let Some(g) = chosen else {
+            return Err(refuse(if why.is_empty() {
+                "the scene has no gripper (a body with `gripper = true`)".to_owned()
+            } else {
+                format!(
+                    "no gripper can bring `{}` to `{}`: {}",
+                    self.object_name(o),
+                    self.object_name(dest),
+                    why.join("; ")
+                )
+            }));
+        };
+        let mut out = Vec::new();
+        if tl.held(o).is_none() {
+            out.extend(self.plan_take(tl, stmt, g, o, priority, t0)?);
+        }
+        let travel = self.scene.body(g).merged_range[2][1];
+        let t = tl.chain_free(&self.scene, g, t0);
+        let b = self.box_at(tl, o, t, stmt)?;
+        let d = self.box_at(tl, dest, t, stmt)?;
+        let place = place_pose(&b, &d, self.origin_at(tl, g, t));
+        self.check_reach(g, place).map_err(|r| {
+            refuse(format!(
+                "cannot set `{}` down on `{}`: {r}",
+                self.object_name(o),
+                self.object_name(dest)
+            ))
+        })?;
+        // The place must be free: no other object may take up the volume the object will fill.
+        let placed = placed_box(&b, &d);
+        for (i, other) in self.scene.objects.iter().enumerate() {
+            let k = ObjectId(i as u32);
+            if k == o || k == dest {
+                continue;
+            }
+            let Some(kb) = tl.detector.object_box_at(k, t) else {
+                continue;
+            };
+            if (0..3).all(|a| kb.min[a] < placed.max[a] && placed.min[a] < kb.max[a]) {
+                return Err(refuse(format!(
+                    "the place for `{}` on `{}` is taken by `{}`; move it away first",
+                    self.object_name(o),
+                    self.object_name(dest),
+                    other.id
+                )));
+            }
+        }
+        let here = self.origin_at(tl, g, t);
+        if (0..2).any(|a| (here[a] - place[a]).abs() > SAME) && here[2] < travel - SAME {
+            out.push(self.plan_leg(
+                tl,
+                Leg {
+                    statement: stmt,
+                    body: g,
+                    targets: [None, None, Some(travel)],
+                    priority,
+                    t0: t,
+                    exempt: None,
+                    step: Some("lift"),
+                },
+            )?);
+        }
+        out.push(self.plan_leg(
+            tl,
+            Leg {
+                statement: stmt,
+                body: g,
+                targets: [Some(place[0]), Some(place[1]), None],
+                priority,
+                t0: tl.chain_free(&self.scene, g, t),
+                exempt: None,
+                step: Some("carry"),
+            },
+        )?);
+        out.push(self.plan_leg(
+            tl,
+            Leg {
+                statement: stmt,
+                body: g,
+                targets: [None, None, Some(place[2])],
+                priority,
+                t0: tl.chain_free(&self.scene, g, t),
+                exempt: None,
+                step: Some("lower"),
+            },
+        )?);
+        let t = tl.chain_free(&self.scene, g, t);
+        out.extend(self.plan_free(tl, stmt, g, Some(o), priority, t)?);
+        Ok(out)
+    }
+}
+
+/// The object's box once set down on `dest`: centred on its footprint, bottom on its top.
+fn placed_box(b: &Aabb, dest: &Aabb) -> Aabb {
+    let mut min = [0.0; 3];
+    let mut max = [0.0; 3];
+    for a in 0..2 {
+        let half = 0.5 * (b.max[a] - b.min[a]);
+        let c = 0.5 * (dest.min[a] + dest.max[a]);
+        min[a] = c - half;
+        max[a] = c + half;
+    }
+    min[2] = dest.max[2] + SET_DOWN_GAP;
+    max[2] = min[2] + (b.max[2] - b.min[2]);
+    Aabb { min, max }
+}
+
+/// Where the gripper origin must be to set the object (now at `b`, gripped with the hand at `hand`)
+/// down on `dest`.
+fn place_pose(b: &Aabb, dest: &Aabb, hand: [f64; 3]) -> [f64; 3] {
+    let placed = placed_box(b, dest);
+    std::array::from_fn(|a| placed.min[a] + (hand[a] - b.min[a]))
+}

@@ -1,0 +1,242 @@
+//! Taking, freeing and carrying plates on the default deck (issue 7: `take`, `free`, the
+//! action-oriented `move plate_1, site_g23_2` of thesis §3.1.16), judged by the independent checker.
+//!
+//! Expected places are computed here from the scene's numbers (the plate's box, the site's box, the
+//! gripper's reach), not read from the engine's output.
+
+use gantry_engine::{Config, Engine, EngineError};
+use gantry_geometry::default_scene;
+use serde_json::Value;
+
+use crate::checker::{assert_valid, check, Kind};
+use crate::scenarios::report_json;
+
+fn engine() -> Engine {
+    Engine::new(default_scene(), Config::default()).expect("the default deck is valid")
+}
+
+fn object<'a>(report: &'a Value, id: &str) -> &'a Value {
+    report["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["id"] == id)
+        .unwrap_or_else(|| panic!("no object `{id}` in the report"))
+}
+
+fn scene_box(id: &str) -> ([f64; 3], [f64; 3]) {
+    let s = default_scene();
+    let o = &s.objects[s.object_id(id).unwrap().index()];
+    (o.aabb.min, o.aabb.max)
+}
+
+/// The min corner of a carried object at `t`, from its `origin` segments in the report.
+fn corner_at(report: &Value, id: &str, t: f64) -> [f64; 3] {
+    let o = object(report, id);
+    std::array::from_fn(|a| {
+        let segs = o["origin"][["x", "y", "z"][a]].as_array().unwrap();
+        let s = segs
+            .iter()
+            .find(|s| s["t0"].as_f64().unwrap() <= t && t <= s["t1"].as_f64().unwrap())
+            .unwrap();
+        let tau = t - s["t0"].as_f64().unwrap();
+        let c: Vec<f64> = s["c"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        c.iter().rev().fold(0.0, |acc, ci| acc * tau + ci)
+    })
+}
+
+fn makespan(report: &Value) -> f64 {
+    report["makespan"].as_f64().unwrap()
+}
+
+#[track_caller]
+fn refused(result: Result<gantry_engine::Plan, EngineError>, words: &[&str]) {
+    match result {
+        Ok(_) => panic!("expected a refusal mentioning {words:?}"),
+        Err(e) => {
+            let text = e.to_string();
+            for w in words {
+                assert!(text.contains(w), "`{text}` should mention `{w}`");
+            }
+        }
+    }
+}
+
+#[test]
+fn transfer_plate_to_an_empty_site() {
+    let e = engine();
+    let plan = e.plan("move plate_1, site_g23_2").unwrap();
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let (pmin, pmax) = scene_box("plate_1");
+    let (smin, smax) = scene_box("site_g23_2");
+    // Set down centred on the site's footprint, bottom on the site's top (within the 1 nm gap).
+    let end = corner_at(&report, "plate_1", makespan(&report));
+    for a in 0..2 {
+        let centre = 0.5 * (smin[a] + smax[a]);
+        let want = centre - 0.5 * (pmax[a] - pmin[a]);
+        assert!(
+            (end[a] - want).abs() < 1e-9,
+            "axis {a}: {} vs {want}",
+            end[a]
+        );
+    }
+    assert!(
+        (end[2] - smax[2]).abs() < 1e-5,
+        "bottom {} on top {}",
+        end[2],
+        smax[2]
+    );
+    // Carried at the gripper's travel height: its top reach is z = 250 (scene), gripped at the
+    // plate's mid-height, so the plate's bottom is 250 − (mid − bottom) while it crosses.
+    let moves = report["moves"].as_array().unwrap();
+    let carry = moves
+        .iter()
+        .find(|m| m["step"] == "carry")
+        .expect("a carry step");
+    let t = 0.5 * (carry["start"].as_f64().unwrap() + carry["end"].as_f64().unwrap());
+    let mid = 0.5 * (pmin[2] + pmax[2]);
+    assert!((corner_at(&report, "plate_1", t)[2] - (250.0 - (mid - pmin[2]))).abs() < 1e-9);
+    // The steps in order, one grip and one release.
+    let steps: Vec<&str> = moves.iter().map(|m| m["step"].as_str().unwrap()).collect();
+    assert_eq!(
+        steps,
+        ["approach", "approach", "grip", "lift", "carry", "lower", "release", "retreat"]
+    );
+    let carried = object(&report, "plate_1")["carried"].as_array().unwrap();
+    assert_eq!(carried.len(), 1);
+    assert_eq!(carried[0]["by"], "roma/1");
+}
+
+#[test]
+fn take_and_free_in_place_leaves_the_plate_where_it_was() {
+    let e = engine();
+    let plan = e.plan("take roma/1 plate_2").unwrap();
+    e.commit(&plan).unwrap();
+    let plan = e.plan("free roma/1").unwrap();
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let (pmin, _) = scene_box("plate_2");
+    let end = corner_at(&report, "plate_2", makespan(&report));
+    for a in 0..3 {
+        assert!((end[a] - pmin[a]).abs() < 1e-9, "axis {a}");
+    }
+}
+
+#[test]
+fn a_plate_moves_with_the_gripper_that_holds_it() {
+    let e = engine();
+    e.commit(&e.plan("take roma/1 plate_2").unwrap()).unwrap();
+    let t0 = e.makespan();
+    let plan = e.plan("move roma/1 z=200").unwrap();
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let (pmin, pmax) = scene_box("plate_2");
+    let grip = 0.5 * (pmin[2] + pmax[2]);
+    let before = corner_at(&report, "plate_2", t0);
+    let after = corner_at(&report, "plate_2", makespan(&report));
+    assert!((before[2] - pmin[2]).abs() < 1e-9);
+    assert!((after[2] - (pmin[2] + 200.0 - grip)).abs() < 1e-9);
+    assert!((after[0] - before[0]).abs() < 1e-9 && (after[1] - before[1]).abs() < 1e-9);
+}
+
+#[test]
+fn freeing_a_plate_in_the_air_is_refused() {
+    let e = engine();
+    e.commit(&e.plan("take roma/1 plate_2").unwrap()).unwrap();
+    e.commit(&e.plan("move roma/1 z=200").unwrap()).unwrap();
+    refused(
+        e.plan("free roma/1"),
+        &["plate_2", "left in the air", "mp3pos_g17"],
+    );
+}
+
+#[test]
+fn take_and_free_mistakes_are_refused_with_reasons() {
+    let e = engine();
+    refused(e.plan("free roma/1"), &["holds nothing"]);
+    e.commit(&e.plan("take roma/1 plate_2").unwrap()).unwrap();
+    refused(e.plan("take roma/1 plate_1"), &["already holds", "plate_2"]);
+    refused(
+        e.plan("free roma/1 plate_1"),
+        &["holds `plate_2`", "not `plate_1`"],
+    );
+    refused(e.plan("move plate_2, plate_2"), &["itself"]);
+    // A channel is not a gripper (the request language says so before planning).
+    refused(e.plan("take liha/1 plate_1"), &["liha/1"]);
+}
+
+#[test]
+fn transfer_onto_an_occupied_place_is_refused() {
+    // The MP 4Pos carrier's centre falls between its sites 2 and 3, where plate_5 stands.
+    refused(
+        engine().plan("move plate_1, mp4pos_g29"),
+        &["taken by `plate_5`"],
+    );
+}
+
+#[test]
+fn a_placed_plate_is_an_obstacle_for_other_arms() {
+    let e = engine();
+    // Before the transfer a channel may go down to z = 70 over the empty site (its box starts at the
+    // fixed-tip end, above the flat site at z = 62.5) ...
+    let (smin, smax) = scene_box("site_g23_2");
+    let (cx, cy) = (0.5 * (smin[0] + smax[0]), 0.5 * (smin[1] + smax[1]));
+    let down = format!("move liha/1 x={cx} y={cy} z=70");
+    assert!(e.plan(&down).is_ok());
+    // ... after it the plate stands there (62.5 .. 76.85) and the same target is inside it.
+    e.commit(&e.plan("move plate_1, site_g23_2").unwrap())
+        .unwrap();
+    refused(e.plan(&down), &["plate_1"]);
+}
+
+#[test]
+fn equal_transfers_give_equal_reports() {
+    let a = report_json(&engine().plan("move plate_4, site_g35_3").unwrap());
+    let b = report_json(&engine().plan("move plate_4, site_g35_3").unwrap());
+    assert_valid(&a);
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
+}
+
+#[test]
+fn checker_catches_a_gripper_in_a_plate_outside_its_hold() {
+    // The checker is the judge of the exemption: shrink it to nothing and the way down into the
+    // plate and the hold itself must show up as overlaps of the gripper with the plate.
+    let mut report = report_json(&engine().plan("move plate_1, site_g23_2").unwrap());
+    report["objects"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|o| o["id"] == "plate_1")
+        .unwrap()["carried"][0]["exempt"] = serde_json::json!([0.0, 0.0]);
+    let v = check(&report);
+    assert!(
+        v.iter().any(|v| v.kind == Kind::ObjectOverlap
+            && v.ids.contains(&"roma/1".to_owned())
+            && v.ids.contains(&"plate_1".to_owned())),
+        "{v:?}"
+    );
+}
+
+#[test]
+fn checker_catches_a_plate_that_moves_on_its_own() {
+    // Without its holds the plate moves while nobody holds it.
+    let mut report = report_json(&engine().plan("move plate_1, site_g23_2").unwrap());
+    let o = report["objects"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|o| o["id"] == "plate_1")
+        .unwrap();
+    o.as_object_mut().unwrap().remove("carried");
+    let v = check(&report);
+    assert!(v.iter().any(|v| v.kind == Kind::CarryDrift), "{v:?}");
+}
