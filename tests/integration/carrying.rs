@@ -240,3 +240,33 @@ fn checker_catches_a_plate_that_moves_on_its_own() {
     let v = check(&report);
     assert!(v.iter().any(|v| v.kind == Kind::CarryDrift), "{v:?}");
 }
+
+#[test]
+fn arms_keep_working_while_a_plate_is_carried() {
+    // roma carries plate_1 from grid 17 to grid 35; meanwhile liha goes to the left part of the
+    // deck and mca96 is sent to x = 1150, into the way of roma over grid 35 (roma's box reaches
+    // 65 + 2 mm right of its origin, mca96's 85 + 2 mm left of its own): it has to wait or give way.
+    let e = engine();
+    for (request, now) in [
+        ("move plate_1, site_g35_3", 0.0),
+        ("move liha/1 x=450 y=200", 0.5),
+        ("move mca96 x=1150", 1.0),
+    ] {
+        let plan = e
+            .plan_at(request, now)
+            .unwrap_or_else(|err| panic!("`{request}` at {now} s: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+    }
+}
+
+#[test]
+fn a_plate_with_another_on_top_cannot_be_lifted_from_under_it() {
+    // Stacks are not modelled as one load: plate_1 set down on plate_2 stays an obstacle, so
+    // lifting plate_2 would push it through plate_1.
+    let e = engine();
+    e.commit(&e.plan("move plate_1, plate_2").unwrap()).unwrap();
+    let report = report_json(&e.plan("move plate_4, site_g23_2").unwrap());
+    assert_valid(&report);
+    refused(e.plan("move plate_2, site_g23_2"), &["plate_1"]);
+}
