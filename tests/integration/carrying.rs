@@ -270,3 +270,32 @@ fn a_plate_with_another_on_top_cannot_be_lifted_from_under_it() {
     assert_valid(&report);
     refused(e.plan("move plate_2, site_g23_2"), &["plate_1"]);
 }
+
+#[test]
+fn the_demo_protocol_is_sound_and_brings_the_plate_back() {
+    let script: Vec<&str> = include_str!("../../crates/cli/src/demo.gantry")
+        .lines()
+        .collect();
+    let report = gantry_engine::plan_script(default_scene(), Config::default(), &script)
+        .expect("the demo protocol plans");
+    let report = serde_json::to_value(report).unwrap();
+    assert_valid(&report);
+    // Centred on site 1 of grid 17 again, which is where the deck file puts plate_1.
+    let (pmin, _) = scene_box("plate_1");
+    let end = corner_at(&report, "plate_1", makespan(&report));
+    for a in 0..3 {
+        assert!(
+            (end[a] - pmin[a]).abs() < 1e-5,
+            "axis {a}: {} vs {}",
+            end[a],
+            pmin[a]
+        );
+    }
+    assert_eq!(
+        object(&report, "plate_1")["carried"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+}

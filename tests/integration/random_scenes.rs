@@ -347,8 +347,46 @@ fn deck_statement() -> impl Strategy<Value = String> {
             pick(y, 40.0, 340.0)
         )),
         f().prop_map(move |z| format!("move mca96/1 z={}mm", pick(z, 140.0, 250.0))),
+        // The gripper's work: transfers to sites or onto another plate, takes and frees (many of them
+        // refused — occupied places, a hand already full, nothing to free — which must be clean errors).
+        (0..PLATES.len(), 0..PLACES.len())
+            .prop_map(|(o, d)| format!("move {}, {}", PLATES[o], PLACES[d])),
+        (0..PLATES.len()).prop_map(|o| format!("take roma/1 {}", PLATES[o])),
+        Just("free roma/1".to_owned()),
     ]
 }
+
+/// The default deck's plates (everything `movable`).
+const PLATES: [&str; 9] = [
+    "plate_1",
+    "plate_2",
+    "deepwell_1",
+    "plate_3",
+    "plate_4",
+    "plate_5",
+    "plate384_1",
+    "pcr_1",
+    "pcr_2",
+];
+
+/// Places to put a plate: the MP carriers' sites (empty or not) and two plates to stack on.
+const PLACES: [&str; 15] = [
+    "site_g17_1",
+    "site_g17_2",
+    "site_g17_3",
+    "site_g23_1",
+    "site_g23_2",
+    "site_g23_3",
+    "site_g29_1",
+    "site_g29_2",
+    "site_g29_3",
+    "site_g29_4",
+    "site_g35_1",
+    "site_g35_2",
+    "site_g35_3",
+    "plate_2",
+    "plate_4",
+];
 
 proptest! {
     #![proptest_config(ProptestConfig {

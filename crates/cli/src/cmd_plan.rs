@@ -278,21 +278,9 @@ pub fn run(scene: Scene, file: &str, script: &str, as_json: bool) -> Result<Stri
     Ok(out)
 }
 
-/// The built-in protocol of `gantry demo`: tips, a plate transfer by the gripper, pipetting.
-pub const DEMO: &str = "\
-# pick tips at the 200 ul rack while the gripper travels to the plates
-move liha x=265mm; move roma x=700mm y=120mm
-move liha/1 z=110mm; move liha/2 z=110mm
-wait
-# channels up, over to the plates; the gripper backs off to make room on the rail
-move liha/1 z=171mm; move liha/2 z=171mm
-move liha x=557mm
-wait
-move liha/1 z=80mm; move liha/2 z=80mm; move roma y=300mm
-wait
-move liha/1 z=171mm; move liha/2 z=171mm
-move liha x=150mm; move roma x=1000mm
-";
+/// The built-in protocol of `gantry demo`: tips, pipetting, and the gripper carrying the plate to the
+/// cooled carrier and back while the pipetting arm gets out of its way.
+pub const DEMO: &str = include_str!("demo.gantry");
 
 /// `gantry demo`: runs [`DEMO`] on the default deck in real time and shows the devices live.
 pub fn demo(scene: Scene, speed: f64) -> Result<String, Failure> {
