@@ -40,6 +40,38 @@ pub struct Config {
     /// lets go of it (`free`): closer counts as resting on it, farther is refused as "left in the
     /// air". Transfers set objects down exactly; this covers hand-typed heights.
     pub placement_tolerance: f64,
+    /// How hard the time scaling of a smoothed route works (`gantry_spline::TimeScalingConfig`).
+    pub time_scaling: TimeScaling,
+}
+
+/// Effort of the time scaling that drives a smoothed route under the axes' limits (the axes
+/// themselves come from the moving body).
+///
+/// The defaults were chosen with `cargo run --release -p gantry-spline --example time_scaling` on
+/// the engine bench's evading route (up, across, down): 2 knots per piece and 8 balancing rounds
+/// reach a 15 % shorter duration than the spline crate's general defaults (6 knots, 32 rounds,
+/// 64 local stretching rounds: 1.18 s vs 1.00 s) in 19 µs instead of 330 µs; the local stretching
+/// rounds improved that duration by less than 0.1 ms, so they are off and the exact uniform stretch
+/// makes the timing feasible at once. Every smoothed motion is re-checked for collisions whatever
+/// these settings are; they only trade planning time for how closely the motion follows the curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeScaling {
+    /// `TimeScalingConfig::knots_per_piece`.
+    pub knots_per_piece: usize,
+    /// `TimeScalingConfig::balance_rounds`.
+    pub balance_rounds: usize,
+    /// `TimeScalingConfig::max_iterations`.
+    pub max_iterations: usize,
+}
+
+impl Default for TimeScaling {
+    fn default() -> Self {
+        TimeScaling {
+            knots_per_piece: 2,
+            balance_rounds: 8,
+            max_iterations: 0,
+        }
+    }
 }
 
 impl Default for Config {
@@ -59,6 +91,7 @@ impl Default for Config {
             max_blocker_moves: 4,
             rail_axis: Some(Axis::X),
             placement_tolerance: 0.5,
+            time_scaling: TimeScaling::default(),
         }
     }
 }

@@ -83,13 +83,14 @@ pub(crate) fn dispatch_difference(
 ) -> Result<Vec<MoveResult>, String> {
     let mut orders = Vec::new();
     for (i, b) in scene.bodies.iter().enumerate() {
-        if before.own[i] == after.own[i] {
+        let id = gantry_geometry::BodyId(i as u32);
+        if before.own(id) == after.own(id) {
             continue;
         }
         let from = at;
         let mut plan = DevicePlan::new(b.id.clone());
         for (k, axis) in own_axes(scene, i).into_iter().enumerate() {
-            let segs = axis_segments(&after.own[i], axis, from);
+            let segs = axis_segments(after.own(id), axis, from);
             if !segs.is_empty() {
                 plan = plan.with_axis(k, segs);
             }

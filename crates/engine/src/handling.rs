@@ -129,7 +129,7 @@ impl Engine {
             end: t,
             step: Some(step.to_owned()),
         };
-        tl.moves.push(record.clone());
+        tl.moves.push(std::sync::Arc::new(record.clone()));
         MoveSummary {
             record,
             smoothed: false,

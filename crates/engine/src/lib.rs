@@ -34,12 +34,11 @@ use std::sync::Mutex;
 
 use gantry_detect::CollisionDetector;
 use gantry_dsl::{parse, resolve, Action, ResolveConfig};
-use gantry_geometry::motion::absolute_motions;
 use gantry_geometry::{Axis, BodyId, ObjectId, Scene};
 use gantry_resolve::Rows;
 
 pub use catalogue::{parse_request, SceneCatalogue};
-pub use config::Config;
+pub use config::{Config, TimeScaling};
 pub use error::EngineError;
 pub use report::{
     AxisJson, BodyJson, BoxJson, CarryJson, MoveJson, ObjectJson, SegmentJson, TrajectoryReport,
@@ -99,7 +98,10 @@ impl Plan {
 fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
     // A statement that moves nothing still has its instant in the report.
     let makespan = tl.moves.iter().map(|m| m.end).fold(tl.makespan(), f64::max);
-    let absolute = absolute_motions(scene, &tl.own).unwrap_or_default();
+    let absolute: Vec<gantry_geometry::motion::BodyMotion> = scene
+        .body_ids()
+        .filter_map(|b| tl.detector.absolute_motion(b).cloned())
+        .collect();
     TrajectoryReport {
         schema: SCHEMA.to_owned(),
         makespan,
@@ -148,7 +150,7 @@ fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
             })
             .collect(),
         bodies: report::body_jsons(scene, &absolute, makespan),
-        moves: tl.moves.clone(),
+        moves: tl.moves.iter().map(|m| (**m).clone()).collect(),
     }
 }
 
@@ -394,7 +396,7 @@ impl Engine {
             end: planned.end,
             step: leg.step.map(str::to_owned),
         };
-        tl.moves.push(record.clone());
+        tl.moves.push(std::sync::Arc::new(record.clone()));
         let mut pushed: Vec<String> = planned
             .pushed
             .iter()
@@ -519,7 +521,7 @@ impl Engine {
             .map_err(|e| bad(e.to_string()))?;
         let mut conflicts = Vec::new();
         for b in self.scene.body_ids() {
-            let own = tl.own[b.index()].clone();
+            let own = tl.own(b).clone();
             let moments = tl
                 .detector
                 .sorted_collision_moments(
@@ -553,15 +555,10 @@ impl Engine {
             };
             for a in self.scene.chain(b).collect::<Vec<_>>() {
                 if tl.end_time(a) > now {
-                    let stop = gantry_geometry::motion::BodyMotion::stationary(
-                        tl.own[a.index()].position(now),
-                    );
-                    tl.commit(
-                        a,
-                        truncate(&tl.own[a.index()], now, &stop),
-                        tl.priority[a.index()],
-                    )
-                    .map_err(bad)?;
+                    let stop =
+                        gantry_geometry::motion::BodyMotion::stationary(tl.own(a).position(now));
+                    tl.commit(a, truncate(tl.own(a), now, &stop), tl.priority[a.index()])
+                        .map_err(bad)?;
                 }
             }
         }

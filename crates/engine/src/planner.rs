@@ -264,7 +264,7 @@ impl<'a> MovePlanner<'a> {
             // Compared with where the committed motion leaves the driver (a constant motion has no
             // start of its own).
             let at = t_start.max(tl.end_time(d.body));
-            let committed = tl.own[d.body.index()].position(at)[a];
+            let committed = tl.own(d.body).position(at)[a];
             if abs.axes[a].is_constant()
                 && (abs.axes[a].position(at) - d.offset - committed).abs() < 1e-9
             {
@@ -275,9 +275,9 @@ impl<'a> MovePlanner<'a> {
                 Some(i) => &mut out[i],
                 None => {
                     let base = if history || self.full_history {
-                        tl.own[d.body.index()].clone()
+                        tl.own(d.body).clone()
                     } else {
-                        BodyMotion::stationary(tl.own[d.body.index()].position(t_start))
+                        BodyMotion::stationary(tl.own(d.body).position(t_start))
                     };
                     out.push(OwnMotion::new(d.body, base));
                     out.last_mut().expect("just pushed")
@@ -294,8 +294,7 @@ impl<'a> MovePlanner<'a> {
                     )
                 })?;
             } else if self.full_history {
-                entry.motion.axes[a] =
-                    bridged(&tl.own[d.body.index()].axes[a], t_start, &own_axis)?;
+                entry.motion.axes[a] = bridged(&tl.own(d.body).axes[a], t_start, &own_axis)?;
             } else {
                 entry.motion.axes[a] = own_axis;
             }
@@ -436,9 +435,9 @@ impl Oracle<'_, '_> {
                 Some(i) => i,
                 None => {
                     let base = if p.full_history {
-                        self.tl.own[d.body.index()].clone()
+                        self.tl.own(d.body).clone()
                     } else {
-                        BodyMotion::stationary(self.tl.own[d.body.index()].position(t))
+                        BodyMotion::stationary(self.tl.own(d.body).position(t))
                     };
                     motions.push(OwnMotion::new(d.body, base));
                     motions.len() - 1
@@ -446,7 +445,7 @@ impl Oracle<'_, '_> {
             };
             let hold = gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
             motions[i].motion.axes[a] = if p.full_history {
-                bridged(&self.tl.own[d.body.index()].axes[a], t, &hold)?
+                bridged(&self.tl.own(d.body).axes[a], t, &hold)?
             } else {
                 hold
             };
@@ -746,35 +745,43 @@ pub(crate) fn plan_move(
                 planner.goal[axis.index()] - d.offset;
         }
     }
-    for b in scene.body_ids() {
-        let moves = planner
-            .drivers
-            .iter()
-            .flatten()
-            .any(|d| scene.chain(b).any(|c| c == d.body));
-        if !moves {
-            continue;
-        }
-        let vol = scene
-            .volume(b, &at_goal)
-            .inflated(planner.config.min_distance);
-        for (i, o) in scene.objects.iter().enumerate() {
-            let id = ObjectId(i as u32);
-            if planner.exempt == Some(id) {
-                continue;
-            }
-            // Where the object is at the move's start (a carried object is checked on the way).
-            let Some(aabb) = tl.detector.object_box_at(id, t0) else {
-                continue;
-            };
-            if tl.detector.carrier_at(id, t0).is_some() {
-                continue;
-            }
-            if vol.overlaps(&aabb) {
+    // Objects where they are at the move's start (a carried object is checked on the way), culled
+    // against the box around every moving body's volume at the goal before the pairwise test.
+    let volumes: Vec<(BodyId, gantry_geometry::Aabb)> = planner
+        .moving_bodies()
+        .map(|b| {
+            (
+                b,
+                scene
+                    .volume(b, &at_goal)
+                    .inflated(planner.config.min_distance),
+            )
+        })
+        .collect();
+    if let Some(all) = volumes
+        .iter()
+        .map(|(_, v)| *v)
+        .reduce(|a, v| gantry_geometry::Aabb {
+            min: std::array::from_fn(|k| a.min[k].min(v.min[k])),
+            max: std::array::from_fn(|k| a.max[k].max(v.max[k])),
+        })
+    {
+        let near: Vec<(usize, gantry_geometry::Aabb)> = (0..scene.objects.len())
+            .filter_map(|i| {
+                let id = ObjectId(i as u32);
+                if planner.exempt == Some(id) || tl.detector.carrier_at(id, t0).is_some() {
+                    return None;
+                }
+                let aabb = tl.detector.object_box_at(id, t0)?;
+                all.overlaps(&aabb).then_some((i, aabb))
+            })
+            .collect();
+        for (b, vol) in &volumes {
+            if let Some((i, _)) = near.iter().find(|(_, aabb)| vol.overlaps(aabb)) {
                 return Err(format!(
                     "the target puts `{}` inside object `{}` (clearances included); choose a target outside it",
-                    scene.body(b).id,
-                    o.id
+                    scene.body(*b).id,
+                    scene.objects[*i].id
                 ));
             }
         }
@@ -874,10 +881,7 @@ pub(crate) fn plan_move(
             }
             seen.push(d.body);
             if tl.end_time(d.body) < t0 {
-                motions.push(OwnMotion::new(
-                    d.body,
-                    hold_until(&tl.own[d.body.index()], t0)?,
-                ));
+                motions.push(OwnMotion::new(d.body, hold_until(&tl.own(d.body), t0)?));
             }
         }
     }
@@ -912,7 +916,14 @@ pub(crate) fn plan_move(
             let Ok(route) = wrapped.smooth(&points) else {
                 break;
             };
-            let Ok(driven) = apply_to_axes(&route, &TimeScalingConfig::new(axes)) else {
+            let effort = planner.config.time_scaling;
+            let scaling = TimeScalingConfig {
+                knots_per_piece: effort.knots_per_piece,
+                balance_rounds: effort.balance_rounds,
+                max_iterations: effort.max_iterations,
+                ..TimeScalingConfig::new(axes)
+            };
+            let Ok(driven) = apply_to_axes(&route, &scaling) else {
                 break;
             };
             if driven.duration() >= end - t0 - 1e-9 {
@@ -1095,7 +1106,7 @@ fn try_synchronised(
         };
         let mut leg = BodyMotion::stationary([0.0; 3]);
         leg.axes[m.axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-        let motion = append(&tl.own[m.body.index()], &leg)?;
+        let motion = append(&tl.own(m.body), &leg)?;
         new.push((m.body, motion));
     }
     for (b, motion) in &new {
@@ -1186,7 +1197,7 @@ fn apply_axis_move(
         Trapezoid::time_optimal(from, to, Kinematics::from(l), start).map_err(|e| e.to_string())?;
     let mut leg = BodyMotion::stationary([0.0; 3]);
     leg.axes[axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-    let m = append(&tl.own[body.index()], &leg)?;
+    let m = append(&tl.own(body), &leg)?;
     // A pushed or moved-aside body must not run into anything itself.
     let window = Window::new(start, gantry_geometry::profile::AxisProfile::end_time(&tr));
     if let Some(hit) = tl

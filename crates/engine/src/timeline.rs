@@ -1,6 +1,8 @@
 //! The timeline: every body's committed own-axis motion (a reservation of space over time) and what
 //! the collision detector knows of it. New requests are planned against it.
 
+use std::sync::Arc;
+
 use gantry_detect::SweepPrune;
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{BodyId, ObjectId, Scene, State};
@@ -11,14 +13,13 @@ use crate::report::MoveJson;
 /// Committed motions and the detector that sees them.
 #[derive(Clone, Debug)]
 pub(crate) struct Timeline {
-    /// Committed own-axis motion per body (absolute time, seconds).
-    pub own: Vec<BodyMotion>,
     /// Priority of each body's latest committed move.
     pub priority: Vec<i32>,
     /// The detector, kept in step with `own`.
     pub detector: SweepPrune,
-    /// Statements planned so far.
-    pub moves: Vec<MoveJson>,
+    /// Statements planned so far (shared with the timeline this one was copied from: a plan copies
+    /// the list of pointers, not the records).
+    pub moves: Vec<Arc<MoveJson>>,
     /// Every hold of a passive object by a gripper, in the order they were planned.
     pub carries: Vec<Carry>,
 }
@@ -41,11 +42,6 @@ impl Timeline {
     pub fn new(scene: &Scene) -> Result<Timeline, String> {
         let home = scene.home_state();
         Ok(Timeline {
-            own: home
-                .axis_values
-                .iter()
-                .map(|v| BodyMotion::stationary(*v))
-                .collect(),
             priority: vec![0; scene.bodies.len()],
             detector: SweepPrune::new(scene, &home).map_err(|e| e.to_string())?,
             moves: Vec::new(),
@@ -53,9 +49,20 @@ impl Timeline {
         })
     }
 
+    /// The committed own-axis motion of `b` (absolute time, seconds); the detector keeps it.
+    pub fn own(&self, b: BodyId) -> &BodyMotion {
+        self.detector
+            .own_motion(b)
+            .expect("the timeline's detector has every body of its scene")
+    }
+
+    fn bodies(&self) -> impl Iterator<Item = BodyId> {
+        (0..self.priority.len() as u32).map(BodyId)
+    }
+
     /// When a body's committed motion ends (0 for a body that never moved).
     pub fn end_time(&self, b: BodyId) -> f64 {
-        let m = &self.own[b.index()];
+        let m = self.own(b);
         m.axes
             .iter()
             .filter(|a| !a.segments().is_empty())
@@ -65,22 +72,20 @@ impl Timeline {
 
     /// End of everything committed.
     pub fn makespan(&self) -> f64 {
-        (0..self.own.len() as u32)
-            .map(|i| self.end_time(BodyId(i)))
-            .fold(0.0, f64::max)
+        self.bodies().map(|b| self.end_time(b)).fold(0.0, f64::max)
     }
 
     /// Own-axis values of every body at time `t`.
     pub fn state_at(&self, t: f64) -> State {
         State {
-            axis_values: self.own.iter().map(|m| m.position(t)).collect(),
+            axis_values: self.bodies().map(|b| self.own(b).position(t)).collect(),
         }
     }
 
     /// Idle or moving for every body at time `t`, with the priority of its latest move: a parked
     /// body keeps it, so a request needs at least that priority to move it aside (§2.4.4).
     pub fn status_at(&self, t: f64) -> Vec<BodyStatus> {
-        (0..self.own.len())
+        (0..self.priority.len())
             .map(|i| {
                 let priority = Priority(self.priority[i]);
                 if t < self.end_time(BodyId(i as u32)) {
@@ -121,10 +126,7 @@ impl Timeline {
 
     /// Commits a body's full new own motion.
     pub fn commit(&mut self, b: BodyId, motion: BodyMotion, priority: i32) -> Result<(), String> {
-        self.detector
-            .commit(b, motion.clone())
-            .map_err(|e| e.to_string())?;
-        self.own[b.index()] = motion;
+        self.detector.commit(b, motion).map_err(|e| e.to_string())?;
         self.priority[b.index()] = priority;
         Ok(())
     }
