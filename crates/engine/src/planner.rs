@@ -881,7 +881,7 @@ pub(crate) fn plan_move(
             }
             seen.push(d.body);
             if tl.end_time(d.body) < t0 {
-                motions.push(OwnMotion::new(d.body, hold_until(&tl.own(d.body), t0)?));
+                motions.push(OwnMotion::new(d.body, hold_until(tl.own(d.body), t0)?));
             }
         }
     }
@@ -1106,7 +1106,7 @@ fn try_synchronised(
         };
         let mut leg = BodyMotion::stationary([0.0; 3]);
         leg.axes[m.axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-        let motion = append(&tl.own(m.body), &leg)?;
+        let motion = append(tl.own(m.body), &leg)?;
         new.push((m.body, motion));
     }
     for (b, motion) in &new {
@@ -1197,7 +1197,7 @@ fn apply_axis_move(
         Trapezoid::time_optimal(from, to, Kinematics::from(l), start).map_err(|e| e.to_string())?;
     let mut leg = BodyMotion::stationary([0.0; 3]);
     leg.axes[axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-    let m = append(&tl.own(body), &leg)?;
+    let m = append(tl.own(body), &leg)?;
     // A pushed or moved-aside body must not run into anything itself.
     let window = Window::new(start, gantry_geometry::profile::AxisProfile::end_time(&tr));
     if let Some(hit) = tl
