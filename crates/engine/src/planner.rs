@@ -33,6 +33,9 @@ pub(crate) type Pos = [i64; 3];
 /// Smallest evading step the map offers (mm).
 const MIN_STEP: f64 = 0.1;
 
+/// Detour corners closer than this on every axis (µm, the map's unit) are one corner.
+const SAME_CORNER: i64 = 5;
+
 fn to_pos(p: [f64; 3]) -> Pos {
     p.map(|v| (v * 1000.0).round() as i64)
 }
@@ -518,7 +521,11 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
         let mut seen: Vec<Pos> = Vec::new();
         let mut offer = |to: [f64; 3], out: &mut Vec<Detour<Pos>>| {
             let pos = to_pos(to);
-            if pos == at.position || seen.contains(&pos) {
+            // The volumes' evading values and the resolver's describe the same corners up to the
+            // 1 µm outward rounding: corners within SAME_CORNER of one already offered add nothing
+            // but another detection query.
+            let near = |q: &Pos| (0..3).all(|a| (q[a] - pos[a]).abs() <= SAME_CORNER);
+            if pos == at.position || seen.iter().any(near) {
                 return;
             }
             seen.push(pos);

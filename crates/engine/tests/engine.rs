@@ -284,9 +284,21 @@ fn a_submitted_transfer_runs_on_the_controllers_and_ends_over_the_site() {
     // The site's footprint centre, from the deck file: x (643.5 + 770.5) / 2, y (163.2 + 248.7) / 2;
     // roma's own axes are absolute (no parent, zero mount on x and y).
     let roma = done.iter().find(|r| r.device == "roma").unwrap();
-    assert!((roma.position[0] - 707.0).abs() < 1e-6, "{:?}", roma.position);
-    assert!((roma.position[1] - 205.95).abs() < 1e-6, "{:?}", roma.position);
+    assert!(
+        (roma.position[0] - 707.0).abs() < 1e-6,
+        "{:?}",
+        roma.position
+    );
+    assert!(
+        (roma.position[1] - 205.95).abs() < 1e-6,
+        "{:?}",
+        roma.position
+    );
     // The hand went back up to its travel height, the top of its z range.
     let hand = done.iter().find(|r| r.device == "roma/1").unwrap();
-    assert!((hand.position[0] - 250.0).abs() < 1e-6, "{:?}", hand.position);
+    assert!(
+        (hand.position[0] - 250.0).abs() < 1e-6,
+        "{:?}",
+        hand.position
+    );
 }
