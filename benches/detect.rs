@@ -19,7 +19,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, BenchmarkId, Criterion};
 use gantry_detect::{CollisionDetector, CollisionMoment, OwnMotion, SweepPrune, Window};
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::profile::{Coordination, Kinematics, MultiAxisMove};
@@ -523,5 +523,120 @@ fn bench_static(c: &mut Criterion) {
     g.finish();
 }
 
+/// One timed call, kept out of line so that `valgrind --tool=callgrind --toggle-collect='*measured*'`
+/// counts exactly the instructions of the calls (see [`profile`]).
+#[inline(never)]
+fn measured(f: &mut dyn FnMut()) {
+    f()
+}
+
+/// `DETECT_PROFILE=<case>` runs one case `PROFILE_CALLS` times through [`measured`] instead of the
+/// benches, for instruction counts independent of the machine's load:
+/// `DETECT_PROFILE=five_ours valgrind --tool=callgrind --toggle-collect='*measured*' <bench binary>`,
+/// then the total `Ir` divided by `PROFILE_CALLS` (`DETECT_PROFILE_CALLS` overrides it; the time per
+/// call is printed too). Cases: `five_ours`, `five_parry` (1 vs 4),
+/// `static_ours_<N>`, `static_parry_<N>` (N of the static benches).
+const PROFILE_CALLS: usize = 10_000;
+
+fn profile(case: &str) {
+    let calls = std::env::var("DETECT_PROFILE_CALLS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(PROFILE_CALLS);
+    let run = |f: &mut dyn FnMut()| {
+        let t = Instant::now();
+        for _ in 0..calls {
+            measured(f);
+        }
+        let ns = t.elapsed().as_nanos() as f64 / calls as f64;
+        eprintln!("{case}: {calls} calls, {ns:.0} ns per call");
+    };
+    let (rail, motions) = five_arms();
+    let d = detector_with(&rail, &motions);
+    let proposal = vec![OwnMotion::new(BodyId(2), motions[2].clone())];
+    let mut out = Vec::with_capacity(16);
+    match case {
+        "five_ours" => run(&mut || {
+            out.clear();
+            d.collision_moments_into(
+                BodyId(2),
+                black_box(&proposal),
+                Window::new(0.0, T),
+                &mut out,
+            )
+            .expect("valid query");
+            black_box(out.len());
+        }),
+        "five_parry" => {
+            let pm: Vec<PMover> = RAIL
+                .iter()
+                .enumerate()
+                .map(|(i, &(a, b))| {
+                    let y = 10.0 * i as f64;
+                    pmover([a, y, 0.0], ARM, [(b - a) / T, 5.0 / T, 0.0])
+                })
+                .collect();
+            run(&mut || {
+                for j in [0, 1, 3, 4] {
+                    black_box(cast(black_box(&pm[2]), &pm[j], T));
+                }
+            })
+        }
+        _ => {
+            let Some((who, n)) = case
+                .strip_prefix("static_")
+                .and_then(|r| r.split_once('_'))
+                .and_then(|(w, n)| Some((w, n.parse::<usize>().ok()?)))
+            else {
+                eprintln!("unknown DETECT_PROFILE case {case}");
+                return;
+            };
+            let mut rng = Rng(SEED);
+            // The same boxes as the bench (it draws the sizes in order, so replay the smaller ones).
+            let mut drawn = None;
+            for m in [10usize, 100, 1_000, 10_000, 100_000] {
+                let l = labware(m, &mut rng);
+                if m == n {
+                    drawn = Some(l);
+                    break;
+                }
+            }
+            let Some((objects, from, to)) = drawn else {
+                eprintln!("no static bench with {n} boxes");
+                return;
+            };
+            let s = scene(objects.clone(), vec![body("tip", [0.0; 3], TIP)]);
+            let d = SweepPrune::new(&s, &s.home_state()).expect("valid scene");
+            let proposal = vec![OwnMotion::new(BodyId(0), linear(from, to, T))];
+            let p = ParryStatic::new(&objects, from, to);
+            if who == "ours" {
+                run(&mut || {
+                    out.clear();
+                    d.collision_moments_into(
+                        BodyId(0),
+                        black_box(&proposal),
+                        Window::new(0.0, T),
+                        &mut out,
+                    )
+                    .expect("valid query");
+                    black_box(out.len());
+                })
+            } else {
+                run(&mut || {
+                    black_box(black_box(&p).first());
+                })
+            }
+        }
+    }
+}
+
 criterion_group!(benches, bench_five, bench_static);
-criterion_main!(benches);
+
+fn main() {
+    if let Ok(case) = std::env::var("DETECT_PROFILE") {
+        profile(&case);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

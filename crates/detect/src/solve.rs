@@ -104,7 +104,7 @@ impl<'a> AxisSum<'a> {
 
     /// Calls `f` for the base and every term (a plain loop: hot).
     #[inline]
-    fn each(&self, mut f: impl FnMut(&'a AxisMotion)) {
+    pub fn each(&self, mut f: impl FnMut(&'a AxisMotion)) {
         if let Some(b) = self.base {
             f(b);
         }
@@ -176,6 +176,204 @@ impl<'a> AxisSum<'a> {
         });
         until
     }
+}
+
+/// An axis position that moves at constant velocity on one interval and rests outside it: `p0`
+/// until `t0`, `p0 + v (t − t0)` on `[t0, t1]`, `p0 + v (t1 − t0)` after — the common case (a
+/// straight move, a parked body, a static object), for which the band solve, the swept range and the
+/// state come in closed form without walking pieces. Exactly the function the [`AxisSum`] it comes
+/// from evaluates to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Linear {
+    pub t0: f64,
+    pub t1: f64,
+    pub p0: f64,
+    pub v: f64,
+}
+
+impl Linear {
+    pub fn constant(p: f64) -> Linear {
+        Linear {
+            t0: 0.0,
+            t1: 0.0,
+            p0: p,
+            v: 0.0,
+        }
+    }
+
+    /// The sum as one linear piece, when every term is a single segment and at most one of them
+    /// moves, linearly (`None` otherwise: the general piece walk handles it).
+    #[inline]
+    pub fn of(sum: &AxisSum<'_>) -> Option<Linear> {
+        let mut lin = Linear::constant(sum.offset);
+        let mut moving = false;
+        if let Some(m) = sum.base {
+            lin.add(m, &mut moving)?;
+        }
+        if let Some(m) = sum.own {
+            lin.add(m, &mut moving)?;
+        }
+        for m in sum.terms {
+            lin.add(m, &mut moving)?;
+        }
+        Some(lin)
+    }
+
+    /// Adds one term; `None` when the sum stops being one linear piece.
+    #[inline]
+    fn add(&mut self, m: &AxisMotion, moving: &mut bool) -> Option<()> {
+        let [s] = m.segments() else {
+            return None;
+        };
+        if s.t1 == s.t0 || (s.c[1] == 0.0 && s.c[2] == 0.0 && s.c[3] == 0.0) {
+            // At rest at c0 forever (a zero-length segment holds its start value on both sides).
+            self.p0 += s.c[0];
+        } else if !*moving && s.c[2] == 0.0 && s.c[3] == 0.0 {
+            *moving = true;
+            self.t0 = s.t0;
+            self.t1 = s.t1;
+            self.p0 += s.c[0];
+            self.v = s.c[1];
+        } else {
+            return None;
+        }
+        Some(())
+    }
+
+    #[inline]
+    pub fn position(&self, t: f64) -> f64 {
+        // Plain comparisons, not `f64::max`/`min` (their NaN handling costs in this inner loop).
+        let c = if t < self.t0 {
+            self.t0
+        } else if t > self.t1 {
+            self.t1
+        } else {
+            t
+        };
+        self.p0 + self.v * (c - self.t0)
+    }
+
+    /// Position, velocity (right-sided at `t0`, `t1`) and acceleration (0) at `t`.
+    #[inline]
+    pub fn state(&self, t: f64) -> [f64; 3] {
+        let v = if self.t0 <= t && t < self.t1 {
+            self.v
+        } else {
+            0.0
+        };
+        [self.position(t), v, 0.0]
+    }
+
+    /// Exact range over `[a, b]`.
+    #[inline]
+    pub fn range_on(&self, a: f64, b: f64) -> [f64; 2] {
+        let (x, y) = (self.position(a), self.position(b));
+        if x <= y {
+            [x, y]
+        } else {
+            [y, x]
+        }
+    }
+
+    /// When it stops moving (`−∞` if it never moves).
+    #[inline]
+    pub fn end_time(&self) -> f64 {
+        if self.v != 0.0 && self.t1 > self.t0 {
+            self.t1
+        } else {
+            f64::NEG_INFINITY
+        }
+    }
+}
+
+/// Appends to `out` the open sub-intervals of `within` on which `lo < a(t) − b(t) < hi` for two
+/// [`Linear`] positions (finite `lo`, `hi`): the difference is linear between the (at most four)
+/// breakpoints, so each piece is entered and left at closed-form times — the same arithmetic as
+/// [`band`] on these pieces, without the piece walk.
+pub(crate) fn band_linear(
+    a: &Linear,
+    b: &Linear,
+    lo: f64,
+    hi: f64,
+    within: Interval,
+    out: &mut Intervals,
+) {
+    let (s, e) = within;
+    // Breakpoints inside (s, e), sorted.
+    let mut cuts = [0.0; 4];
+    let mut n = 0;
+    for side in [a, b] {
+        if side.v != 0.0 && side.t1 > side.t0 {
+            for t in [side.t0, side.t1] {
+                if t > s && t < e {
+                    let mut k = n;
+                    while k > 0 && cuts[k - 1] > t {
+                        cuts[k] = cuts[k - 1];
+                        k -= 1;
+                    }
+                    cuts[k] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    let mut p = s;
+    for k in 0..=n {
+        let q = if k < n { cuts[k] } else { e };
+        if q > p {
+            if let Some((enter, exit)) = linear_piece(a, b, lo, hi, (p, q)) {
+                push(out, enter, exit);
+            }
+            p = q;
+        }
+    }
+}
+
+/// The one open sub-interval of `within` on which `lo < a(t) − b(t) < hi`, when no breakpoint of
+/// `a` or `b` lies inside `within` (the difference is linear there): `Ok(None)` when there is none,
+/// `Err(())` when a breakpoint lies inside (use [`band_linear`]).
+#[inline]
+pub(crate) fn slab_linear(
+    a: &Linear,
+    b: &Linear,
+    lo: f64,
+    hi: f64,
+    (s, e): Interval,
+) -> Result<Option<Interval>, ()> {
+    let inside = |l: &Linear| {
+        l.v != 0.0 && l.t1 > l.t0 && ((l.t0 > s && l.t0 < e) || (l.t1 > s && l.t1 < e))
+    };
+    if inside(a) || inside(b) {
+        return Err(());
+    }
+    Ok(linear_piece(a, b, lo, hi, (s, e)))
+}
+
+/// Band entry and exit of `a − b` on `[p, q]`, on which it is linear (its slope taken at `p`,
+/// right-sided); the sign test at both ends first, then the crossings in closed form.
+#[inline]
+fn linear_piece(a: &Linear, b: &Linear, lo: f64, hi: f64, (p, q): Interval) -> Option<Interval> {
+    let fp = a.position(p) - b.position(p);
+    let va = if a.t0 <= p && p < a.t1 { a.v } else { 0.0 };
+    let vb = if b.t0 <= p && p < b.t1 { b.v } else { 0.0 };
+    let slope = va - vb;
+    if slope == 0.0 || !(q - p).is_finite() {
+        return (lo < fp && fp < hi && p < q).then_some((p, q));
+    }
+    let fq = fp + slope * (q - p);
+    let (fmin, fmax) = if fp <= fq { (fp, fq) } else { (fq, fp) };
+    if fmax <= lo || fmin >= hi {
+        return None;
+    }
+    let (t_lo, t_hi) = ((lo - fp) / slope, (hi - fp) / slope);
+    let (enter, exit) = if slope > 0.0 {
+        (t_lo, t_hi)
+    } else {
+        (t_hi, t_lo)
+    };
+    let enter = if enter <= 0.0 { p } else { (p + enter).min(q) };
+    let exit = if p + exit >= q { q } else { (p + exit).max(p) };
+    (enter < exit).then_some((enter, exit))
 }
 
 /// A relative axis function `a(t) − b(t)`, evaluated piece by piece without building it.
@@ -472,5 +670,69 @@ mod tests {
         assert_eq!(out.len(), 20);
         assert!(out.windows(2).all(|w| w[0].1 < w[1].0));
         assert!((out[0].0 - 0.4).abs() < 1e-12 && (out[0].1 - 0.6).abs() < 1e-12);
+    }
+    /// A linear piece as the general machinery sees it: one segment (or a constant).
+    fn as_motion(l: &Linear) -> AxisMotion {
+        if l.v == 0.0 || l.t1 <= l.t0 {
+            AxisMotion::constant(l.p0)
+        } else {
+            motion(&[(l.t0, l.t1, [l.p0, l.v, 0.0, 0.0])])
+        }
+    }
+
+    fn linear() -> impl proptest::strategy::Strategy<Value = Linear> {
+        use proptest::prelude::*;
+        (
+            -100.0f64..100.0,
+            -300.0f64..300.0,
+            -1.0f64..2.0,
+            0.0f64..2.0,
+            0u8..4,
+        )
+            .prop_map(|(p0, v, t0, len, kind)| Linear {
+                t0,
+                // Some zero-length and some resting pieces.
+                t1: if kind == 0 { t0 } else { t0 + len },
+                p0,
+                v: if kind == 1 { 0.0 } else { v },
+            })
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 512, failure_persistence: None, ..Default::default() })]
+
+        /// The closed-form linear band and slab agree with the general piece walk on the same
+        /// motions, and `Linear::of` evaluates like the sum it comes from.
+        #[test]
+        fn linear_fast_paths_agree_with_the_piece_walk(
+            a in linear(), b in linear(), lo in -150.0f64..50.0, width in 0.0f64..150.0,
+            s in -1.5f64..2.5, len in 0.0f64..3.0, open in proptest::bool::ANY,
+        ) {
+            let hi = lo + width;
+            let within = (s, if open { f64::INFINITY } else { s + len.max(1e-3) });
+            let (ma, mb) = (as_motion(&a), as_motion(&b));
+            let general = solve(&ma, Some(&mb), lo, hi, within);
+            let mut fast = Intervals::default();
+            band_linear(&a, &b, lo, hi, within, &mut fast);
+            let fast = fast.as_slice().to_vec();
+            let close = |x: f64, y: f64| x == y || (x - y).abs() <= 1e-9 * (1.0 + x.abs());
+            proptest::prop_assert_eq!(general.len(), fast.len(), "{:?} vs {:?}", general, fast);
+            for (g, f) in general.iter().zip(&fast) {
+                proptest::prop_assert!(close(g.0, f.0) && close(g.1, f.1), "{:?} vs {:?}", general, fast);
+            }
+            if let Ok(slab) = slab_linear(&a, &b, lo, hi, within) {
+                proptest::prop_assert!(general.len() <= 1);
+                proptest::prop_assert_eq!(slab.is_some(), general.len() == 1);
+                if let (Some(x), Some(g)) = (slab, general.first()) {
+                    proptest::prop_assert!(close(x.0, g.0) && close(x.1, g.1));
+                }
+            }
+            let sa = sum(&ma);
+            let la = Linear::of(&sa).unwrap();
+            for t in [-2.0, a.t0, 0.3, a.t1, 5.0] {
+                proptest::prop_assert!(close(la.position(t), ma.position(t)));
+                proptest::prop_assert_eq!(la.state(t)[1], ma.velocity(t));
+            }
+        }
     }
 }

@@ -20,7 +20,9 @@ use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
 use serde::{Deserialize, Serialize};
 
 use self::carry::Carried;
-use crate::solve::{band, AxisSum, Interval, Intervals, Relative};
+use crate::solve::{
+    band, band_linear, slab_linear, AxisSum, Interval, Intervals, Linear, Relative,
+};
 use crate::{AxisSet, CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
 
 /// A proposed own-axis motion of one body (relative to its mount, like [`State::axis_values`]).
@@ -55,13 +57,30 @@ struct Tracked {
     swept: Aabb,
     /// When it stops moving (`−∞` if it never moves).
     end: f64,
+    /// Per axis, the motion as one linear piece where it is one (closed-form fast path).
+    lin: [Option<Linear>; 3],
+    /// All three axes linear and a fixed box: pairs are decided by [`slab3`] without a [`Side`].
+    lin3: Option<[Linear; 3]>,
 }
 
+/// An object in one axis list, with its whole box (the scan tests the other axes without looking the
+/// box up elsewhere).
 #[derive(Clone, Copy, Debug)]
 struct Entry {
-    min: f64,
-    max: f64,
+    aabb: Aabb,
     id: u32,
+}
+
+/// Strict overlap of two boxes ([`Aabb::overlaps`], inlined here: it is the innermost test of every
+/// scan).
+#[inline]
+fn overlap(a: &Aabb, b: &Aabb) -> bool {
+    a.min[0] < b.max[0]
+        && b.min[0] < a.max[0]
+        && a.min[1] < b.max[1]
+        && b.min[1] < a.max[1]
+        && a.min[2] < b.max[2]
+        && b.min[2] < a.max[2]
 }
 
 /// Static objects in per-axis lists sorted by lower bound (§2.3.1).
@@ -76,15 +95,8 @@ impl StaticIndex {
     fn insert_entries(&mut self, id: u32, b: &Aabb) {
         for a in 0..3 {
             let list = &mut self.sorted[a];
-            let at = list.partition_point(|e| e.min < b.min[a]);
-            list.insert(
-                at,
-                Entry {
-                    min: b.min[a],
-                    max: b.max[a],
-                    id,
-                },
-            );
+            let at = list.partition_point(|e| e.aabb.min[a] < b.min[a]);
+            list.insert(at, Entry { aabb: *b, id });
             self.max_len[a] = self.max_len[a].max(b.max[a] - b.min[a]);
         }
     }
@@ -92,11 +104,14 @@ impl StaticIndex {
     fn remove_entries(&mut self, id: u32, b: &Aabb) {
         for a in 0..3 {
             let list = &mut self.sorted[a];
-            let from = list.partition_point(|e| e.min < b.min[a]);
+            let from = list.partition_point(|e| e.aabb.min[a] < b.min[a]);
             if let Some(k) = list[from..].iter().position(|e| e.id == id) {
                 list.remove(from + k);
             }
-            self.max_len[a] = list.iter().map(|e| e.max - e.min).fold(0.0, f64::max);
+            self.max_len[a] = list
+                .iter()
+                .map(|e| e.aabb.max[a] - e.aabb.min[a])
+                .fold(0.0, f64::max);
         }
     }
 
@@ -111,8 +126,8 @@ impl StaticIndex {
             // Every candidate has max > swept.min, hence min > swept.min − max_len (with slack for
             // rounding), and min < swept.max.
             let reach = self.max_len[a] * (1.0 + 1e-12) + 1e-12 * (1.0 + swept.min[a].abs());
-            let lo = list.partition_point(|e| e.min <= swept.min[a] - reach);
-            let hi = list.partition_point(|e| e.min < swept.max[a]);
+            let lo = list.partition_point(|e| e.aabb.min[a] <= swept.min[a] - reach);
+            let hi = list.partition_point(|e| e.aabb.min[a] < swept.max[a]);
             let n = hi.saturating_sub(lo);
             if n < best.0 {
                 best = (n, a, lo, hi);
@@ -123,13 +138,8 @@ impl StaticIndex {
         }
         let (_, a, lo, hi) = best;
         for e in &self.sorted[a][lo..hi] {
-            if e.max <= swept.min[a] {
-                continue;
-            }
-            if let Some(Some(b)) = self.boxes.get(e.id as usize) {
-                if b.overlaps(swept) {
-                    f(ObjectId(e.id), b);
-                }
+            if overlap(&e.aabb, swept) {
+                f(ObjectId(e.id), &e.aabb);
             }
         }
     }
@@ -145,6 +155,8 @@ struct Side<'a> {
     moving: bool,
     /// When it stops moving (`−∞` if never; computed once per side).
     end: f64,
+    /// Per axis, `axes[i]` as one linear piece where it is one (closed-form fast path).
+    lin: [Option<Linear>; 3],
 }
 
 impl<'a> Side<'a> {
@@ -155,6 +167,7 @@ impl<'a> Side<'a> {
             extent: aabb,
             moving: false,
             end: f64::NEG_INFINITY,
+            lin: [Some(Linear::constant(0.0)); 3],
         }
     }
 
@@ -168,6 +181,15 @@ impl<'a> Side<'a> {
             extent,
             moving: true,
             end: t.end,
+            lin: t.lin,
+        }
+    }
+
+    /// All three axes as linear pieces, when they are and the box is fixed.
+    fn lin3(&self) -> Option<[Linear; 3]> {
+        match (self.lin, self.dimension) {
+            ([Some(x), Some(y), Some(z)], None) => Some([x, y, z]),
+            _ => None,
         }
     }
 
@@ -175,7 +197,10 @@ impl<'a> Side<'a> {
     fn swept(&self, a: f64, b: f64) -> Aabb {
         let mut v = self.extent;
         for i in 0..3 {
-            let [lo, hi] = self.axes[i].range_on(a, b);
+            let [lo, hi] = match &self.lin[i] {
+                Some(l) => l.range_on(a, b),
+                None => self.axes[i].range_on(a, b),
+            };
             v.min[i] += lo;
             v.max[i] += hi;
             if let Some(d) = self.dimension {
@@ -195,25 +220,59 @@ impl<'a> Side<'a> {
                 volume: self.extent,
             };
         }
-        let s: [[f64; 3]; 3] = std::array::from_fn(|i| self.axes[i].state(t));
-        let origin = [s[0][0], s[1][0], s[2][0]];
-        let mut volume = self.extent.translated(origin);
-        if let Some(d) = self.dimension {
-            for i in 0..3 {
+        if let ([Some(x), Some(y), Some(z)], None) = (&self.lin, self.dimension) {
+            // All linear, fixed box: closed form, the common case.
+            let [sx, sy, sz] = [x.state(t), y.state(t), z.state(t)];
+            let origin = [sx[0], sy[0], sz[0]];
+            let e = &self.extent;
+            return Snapshot {
+                origin,
+                velocity: [sx[1], sy[1], sz[1]],
+                acceleration: [0.0; 3],
+                volume: Aabb {
+                    min: [
+                        e.min[0] + origin[0],
+                        e.min[1] + origin[1],
+                        e.min[2] + origin[2],
+                    ],
+                    max: [
+                        e.max[0] + origin[0],
+                        e.max[1] + origin[1],
+                        e.max[2] + origin[2],
+                    ],
+                },
+            };
+        }
+        let (mut origin, mut velocity, mut acceleration) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        let mut volume = self.extent;
+        for i in 0..3 {
+            let [x, v, acc] = match &self.lin[i] {
+                Some(l) => l.state(t),
+                None => self.axes[i].state(t),
+            };
+            origin[i] = x;
+            velocity[i] = v;
+            acceleration[i] = acc;
+            volume.min[i] += x;
+            volume.max[i] += x;
+            if let Some(d) = self.dimension {
                 volume.min[i] += d.min[i].position(t);
                 volume.max[i] += d.max[i].position(t);
             }
         }
         Snapshot {
             origin,
-            velocity: [s[0][1], s[1][1], s[2][1]],
-            acceleration: [s[0][2], s[1][2], s[2][2]],
+            velocity,
+            acceleration,
             volume,
         }
     }
 
     /// When this side stops moving (position and box).
     fn end_time(&self) -> f64 {
+        if let ([Some(x), Some(y), Some(z)], None) = (&self.lin, self.dimension) {
+            return x.end_time().max(y.end_time()).max(z.end_time());
+        }
         let dims = self.dimension.map_or(f64::NEG_INFINITY, |d| {
             d.min
                 .iter()
@@ -222,7 +281,12 @@ impl<'a> Side<'a> {
                 .map(AxisMotion::end_time)
                 .fold(f64::NEG_INFINITY, f64::max)
         });
-        self.axes.iter().map(AxisSum::end_time).fold(dims, f64::max)
+        (0..3)
+            .map(|i| match &self.lin[i] {
+                Some(l) => l.end_time(),
+                None => self.axes[i].end_time(),
+            })
+            .fold(dims, f64::max)
     }
 }
 
@@ -239,12 +303,51 @@ struct Scratch {
 /// motions of its moved ancestors (`terms` ranges into the query's arena, per axis), plus mounts and
 /// constant own values (`offset`).
 #[derive(Clone, Copy)]
-struct Moved<'a> {
+pub(crate) struct Moved<'a> {
     base: Option<usize>,
     own_term: [Option<&'a AxisMotion>; 3],
     terms: [(usize, usize); 3],
     offset: [f64; 3],
     own: &'a BodyMotion,
+}
+
+/// Bodies up to which a query's plan stays on the stack.
+const PLAN_INLINE: usize = 8;
+
+/// The per-body plan of a query ([`SweepPrune::plan`]), inline for small scenes so that a query
+/// allocates nothing (the large inline variant is the point: it lives on the stack of one query).
+#[allow(clippy::large_enum_variant)]
+enum PlanBuf<'a> {
+    Inline([Option<Moved<'a>>; PLAN_INLINE], usize),
+    Heap(Vec<Option<Moved<'a>>>),
+}
+
+impl<'a> PlanBuf<'a> {
+    /// `n` bodies, all unchanged.
+    fn with_bodies(n: usize) -> PlanBuf<'a> {
+        if n <= PLAN_INLINE {
+            PlanBuf::Inline([None; PLAN_INLINE], n)
+        } else {
+            PlanBuf::Heap(vec![None; n])
+        }
+    }
+
+    fn set(&mut self, i: usize, m: Moved<'a>) {
+        let slot = match self {
+            PlanBuf::Inline(b, len) => b[..*len].get_mut(i),
+            PlanBuf::Heap(v) => v.get_mut(i),
+        };
+        if let Some(slot) = slot {
+            *slot = Some(m);
+        }
+    }
+
+    fn as_slice(&self) -> &[Option<Moved<'a>>] {
+        match self {
+            PlanBuf::Inline(b, len) => &b[..*len],
+            PlanBuf::Heap(v) => v,
+        }
+    }
 }
 
 /// The sweep-and-prune [`CollisionDetector`]: static objects in sorted axis lists, committed motions
@@ -276,8 +379,31 @@ fn check_state(state: &State) -> Result<(), DetectError> {
     }
 }
 
+/// True when every time and coefficient of `m` is finite: `x · 0` is `±0` exactly for finite `x` and
+/// NaN otherwise, so one sum over all of them decides without a branch per value (a query validates
+/// its proposal every time).
+fn finite_motion(m: &BodyMotion) -> bool {
+    let mut acc = 0.0;
+    let mut add = |a: &AxisMotion| {
+        for s in a.segments() {
+            acc += (s.t0 * 0.0 + s.t1 * 0.0)
+                + (s.c[0] * 0.0 + s.c[1] * 0.0)
+                + (s.c[2] * 0.0 + s.c[3] * 0.0);
+        }
+    };
+    for a in &m.axes {
+        add(a);
+    }
+    if let Some(d) = &m.dimension {
+        for a in d.min.iter().chain(d.max.iter()) {
+            add(a);
+        }
+    }
+    acc == 0.0
+}
+
 fn check_motion(body: BodyId, m: &BodyMotion) -> Result<(), DetectError> {
-    if m.is_finite() {
+    if finite_motion(m) {
         Ok(())
     } else {
         Err(DetectError::NotFinite { body })
@@ -297,14 +423,20 @@ fn tracked(motion: BodyMotion, extent: &Aabb) -> Tracked {
         motion,
         swept: *extent,
         end: f64::NEG_INFINITY,
+        lin: [None; 3],
+        lin3: None,
     };
-    let side = Side::committed(&t, *extent);
+    let mut side = Side::committed(&t, *extent);
+    side.lin = std::array::from_fn(|i| Linear::of(&side.axes[i]));
     let (swept, end) = (
         side.swept(f64::NEG_INFINITY, f64::INFINITY),
         side.end_time(),
     );
+    let (lin, lin3) = (side.lin, side.lin3());
     t.swept = swept;
     t.end = end;
+    t.lin = lin;
+    t.lin3 = lin3;
     t
 }
 
@@ -348,16 +480,13 @@ impl SweepPrune {
                 .boxes
                 .iter()
                 .enumerate()
-                .filter_map(|(i, b)| {
-                    b.map(|b| Entry {
-                        min: b.min[a],
-                        max: b.max[a],
-                        id: i as u32,
-                    })
-                })
+                .filter_map(|(i, b)| b.map(|aabb| Entry { aabb, id: i as u32 }))
                 .collect();
-            list.sort_by(|x, y| x.min.total_cmp(&y.min));
-            objects.max_len[a] = list.iter().map(|e| e.max - e.min).fold(0.0, f64::max);
+            list.sort_by(|x, y| x.aabb.min[a].total_cmp(&y.aabb.min[a]));
+            objects.max_len[a] = list
+                .iter()
+                .map(|e| e.aabb.max[a] - e.aabb.min[a])
+                .fold(0.0, f64::max);
             objects.sorted[a] = list;
         }
         check_state(state)?;
@@ -530,7 +659,8 @@ impl SweepPrune {
         body: BodyId,
         motion: &'a [OwnMotion],
         arena: &mut Vec<&'a AxisMotion>,
-    ) -> Result<Vec<Option<Moved<'a>>>, DetectError> {
+        out: &mut PlanBuf<'a>,
+    ) -> Result<(), DetectError> {
         self.check_body(body)?;
         for (k, m) in motion.iter().enumerate() {
             self.check_body(m.body)?;
@@ -547,13 +677,11 @@ impl SweepPrune {
                 return Err(DetectError::DuplicateMotion { body: m.body });
             }
         }
-        let mut out: Vec<Option<Moved<'a>>> = Vec::with_capacity(self.bodies.len());
         for (i, info) in self.bodies.iter().enumerate() {
             let proposed = motion.iter().find(|m| m.body.index() == i);
             let parent = info.parent.map(|p| p.index());
-            let moved_parent = parent.and_then(|p| out[p]);
+            let moved_parent = parent.and_then(|p| out.as_slice()[p]);
             if proposed.is_none() && moved_parent.is_none() {
-                out.push(None);
                 continue;
             }
             let own = proposed.map_or(&self.own[i], |m| &m.motion);
@@ -585,17 +713,21 @@ impl SweepPrune {
                 Some(mp) => mp.base,
                 None => parent,
             };
-            out.push(Some(Moved {
-                base,
-                own_term,
-                terms,
-                offset,
-                own,
-            }));
+            out.set(
+                i,
+                Moved {
+                    base,
+                    own_term,
+                    terms,
+                    offset,
+                    own,
+                },
+            );
         }
-        Ok(out)
+        Ok(())
     }
 
+    #[inline]
     fn moved_side<'a>(&'a self, i: usize, m: &Moved<'a>, arena: &'a [&'a AxisMotion]) -> Side<'a> {
         let mut side = Side {
             axes: std::array::from_fn(|a| {
@@ -611,7 +743,9 @@ impl SweepPrune {
             extent: self.bodies[i].extent,
             moving: true,
             end: f64::NEG_INFINITY,
+            lin: [None; 3],
         };
+        side.lin = std::array::from_fn(|a| Linear::of(&side.axes[a]));
         side.end = side.end_time();
         side
     }
@@ -647,10 +781,14 @@ struct AxisPlan {
 }
 
 impl AxisPlan {
-    const ALL: AxisPlan = AxisPlan {
-        order: [0, 1, 2],
-        len: 3,
-    };
+    /// Axes `first..3` in order.
+    fn from(first: usize) -> AxisPlan {
+        let first = first.min(3);
+        AxisPlan {
+            order: [first, first + 1, first + 2].map(|i| i.min(2)),
+            len: 3 - first,
+        }
+    }
 
     fn new(a: &Side<'_>, sa: &Aabb, b: &Side<'_>, sb: &Aabb) -> AxisPlan {
         let fixed = a.dimension.is_none() && b.dimension.is_none();
@@ -690,78 +828,193 @@ impl AxisPlan {
     }
 }
 
+/// A static object as [`slab3`] sees it: at rest, its absolute box as extent.
+const AT_REST: [Linear; 3] = [Linear {
+    t0: 0.0,
+    t1: 0.0,
+    p0: 0.0,
+    v: 0.0,
+}; 3];
+
+/// The overlap of two all-linear boxes (extents `ea`, `eb`) within `within`, axis by axis in closed
+/// form (a slab test): `Ok(None)` when they do not overlap, `Err(())` when a breakpoint of a motion
+/// falls inside the interval (the general solve decides then).
+fn slab3(
+    a: &[Linear; 3],
+    ea: &Aabb,
+    b: &[Linear; 3],
+    eb: &Aabb,
+    within: Interval,
+) -> Result<Option<Interval>, ()> {
+    let mut iv = within;
+    for i in 0..3 {
+        let (lo, hi) = (eb.min[i] - ea.max[i], eb.max[i] - ea.min[i]);
+        match slab_linear(&a[i], &b[i], lo, hi, iv)? {
+            Some(x) => iv = x,
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(iv))
+}
+
+/// The fast decision for a pair before any [`Side`] of the obstacle is built: `Some(true)` with the
+/// overlap in `s.cur`, `Some(false)` when they do not overlap, `None` when the general solve must
+/// decide (not both all-linear, a breakpoint inside, or a zero-length window).
+fn slab_fast(
+    a: Option<&[Linear; 3]>,
+    ea: &Aabb,
+    b: Option<&[Linear; 3]>,
+    eb: &Aabb,
+    within: Interval,
+    s: &mut Scratch,
+) -> Option<bool> {
+    let (a, b) = (a?, b?);
+    if within.1 <= within.0 {
+        return None;
+    }
+    match slab3(a, ea, b, eb, within) {
+        Ok(Some(iv)) => {
+            s.cur.clear();
+            s.cur.push(iv);
+            Some(true)
+        }
+        Ok(None) => Some(false),
+        Err(()) => None,
+    }
+}
+
 /// The open time intervals within `within` where the boxes of `a` and `b` overlap; result in
 /// `scratch.cur`. False when empty.
 fn solve_pair(
     a: &Side<'_>,
     b: &Side<'_>,
     within: Interval,
-    plan: AxisPlan,
+    swept: Option<(&Aabb, &Aabb)>,
     s: &mut Scratch,
 ) -> bool {
     s.cur.clear();
     if within.1 <= within.0 {
         // A zero-length window: do the boxes overlap at that instant?
         let t = within.0;
-        if a.snapshot(t).volume.overlaps(&b.snapshot(t).volume) {
+        if overlap(&a.snapshot(t).volume, &b.snapshot(t).volume) {
             s.cur.push((t, t));
             return true;
         }
         return false;
     }
-    s.cur.push(within);
     let dynamic = a.dimension.is_some() || b.dimension.is_some();
-    for &i in plan.axes() {
-        let lo = b.extent.min[i] - a.extent.max[i];
-        let hi = b.extent.max[i] - a.extent.min[i];
-        s.next.clear();
-        if !dynamic {
-            let f = Relative {
-                a: a.axes[i],
-                b: b.axes[i],
+    // Fast path: while both sides are linear without a breakpoint inside the interval left, the
+    // overlap on each axis is one interval in closed form (a slab test); narrow it axis by axis.
+    let mut single = within;
+    let mut done = 0;
+    if !dynamic {
+        for i in 0..3 {
+            let (Some(la), Some(lb)) = (&a.lin[i], &b.lin[i]) else {
+                break;
             };
-            for &iv in s.cur.as_slice() {
-                band(f, lo, hi, iv, &mut s.next);
+            let lo = b.extent.min[i] - a.extent.max[i];
+            let hi = b.extent.max[i] - a.extent.min[i];
+            match slab_linear(la, lb, lo, hi, single) {
+                Ok(Some(iv)) => single = iv,
+                Ok(None) => return false,
+                Err(()) => break,
             }
-        } else {
-            // Box corners move too: A.lo < B.hi ⟺ g1 < hi, B.lo < A.hi ⟺ g2 > lo, with
-            // g1 = oA + dA.min − oB − dB.max and g2 = oA + dA.max − oB − dB.min.
-            let zero = AxisMotion::constant(0.0);
-            let (da_min, da_max) = a
-                .dimension
-                .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
-            let (db_min, db_max) = b
-                .dimension
-                .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
-            let (oa, ob) = (a.axes[i].build(), b.axes[i].build());
-            let g1 = oa.plus(da_min).minus(&ob).minus(db_max);
-            let g2 = oa.plus(da_max).minus(&ob).minus(db_min);
-            let sum = |m| AxisSum {
-                base: Some(m),
-                ..AxisSum::default()
-            };
-            s.tmp.clear();
-            for &iv in s.cur.as_slice() {
-                let f = Relative {
-                    a: sum(&g2),
-                    b: AxisSum::default(),
-                };
-                band(f, lo, f64::INFINITY, iv, &mut s.tmp);
-            }
-            for &iv in s.tmp.as_slice() {
-                let f = Relative {
-                    a: sum(&g1),
-                    b: AxisSum::default(),
-                };
-                band(f, f64::NEG_INFINITY, hi, iv, &mut s.next);
-            }
+            done += 1;
         }
-        std::mem::swap(&mut s.cur, &mut s.next);
-        if s.cur.is_empty() {
+    }
+    if done == 3 {
+        s.cur.push(single);
+        return true;
+    }
+    // The rest by the general solve: all axes ordered by the plan of the swept boxes, or the axes
+    // the fast path has not done.
+    let plan = match (done, swept) {
+        (0, Some((sa, sb))) => AxisPlan::new(a, sa, b, sb),
+        _ => AxisPlan::from(done),
+    };
+    s.cur.push(single);
+    // Narrow axis by axis, alternating between the two buffers (no copies of whole buffers).
+    let mut in_next = false;
+    for &i in plan.axes() {
+        let (src, dst) = if in_next {
+            (&s.next, &mut s.cur)
+        } else {
+            (&s.cur, &mut s.next)
+        };
+        dst.clear();
+        solve_axis(a, b, i, dynamic, src, dst, &mut s.tmp);
+        in_next = !in_next;
+        if dst.is_empty() {
             return false;
         }
     }
+    if in_next {
+        s.cur.clear();
+        for &iv in s.next.as_slice() {
+            s.cur.push(iv);
+        }
+    }
     true
+}
+
+/// Appends to `dst` the parts of the intervals in `src` where the boxes of `a` and `b` overlap on
+/// axis `i`.
+fn solve_axis(
+    a: &Side<'_>,
+    b: &Side<'_>,
+    i: usize,
+    dynamic: bool,
+    src: &Intervals,
+    dst: &mut Intervals,
+    tmp: &mut Intervals,
+) {
+    let lo = b.extent.min[i] - a.extent.max[i];
+    let hi = b.extent.max[i] - a.extent.min[i];
+    if let (false, Some(la), Some(lb)) = (dynamic, &a.lin[i], &b.lin[i]) {
+        for &iv in src.as_slice() {
+            band_linear(la, lb, lo, hi, iv, dst);
+        }
+    } else if !dynamic {
+        let f = Relative {
+            a: a.axes[i],
+            b: b.axes[i],
+        };
+        for &iv in src.as_slice() {
+            band(f, lo, hi, iv, dst);
+        }
+    } else {
+        // Box corners move too: A.lo < B.hi ⟺ g1 < hi, B.lo < A.hi ⟺ g2 > lo, with
+        // g1 = oA + dA.min − oB − dB.max and g2 = oA + dA.max − oB − dB.min.
+        let zero = AxisMotion::constant(0.0);
+        let (da_min, da_max) = a
+            .dimension
+            .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
+        let (db_min, db_max) = b
+            .dimension
+            .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
+        let (oa, ob) = (a.axes[i].build(), b.axes[i].build());
+        let g1 = oa.plus(da_min).minus(&ob).minus(db_max);
+        let g2 = oa.plus(da_max).minus(&ob).minus(db_min);
+        let sum = |m| AxisSum {
+            base: Some(m),
+            ..AxisSum::default()
+        };
+        tmp.clear();
+        for &iv in src.as_slice() {
+            let f = Relative {
+                a: sum(&g2),
+                b: AxisSum::default(),
+            };
+            band(f, lo, f64::INFINITY, iv, tmp);
+        }
+        for &iv in tmp.as_slice() {
+            let f = Relative {
+                a: sum(&g1),
+                b: AxisSum::default(),
+            };
+            band(f, f64::NEG_INFINITY, hi, iv, dst);
+        }
+    }
 }
 
 /// Turns the overlap intervals of one pair (in `s.cur`) into moments.
@@ -783,7 +1036,7 @@ fn emit(
             last_separation = Some(f64::INFINITY);
         } else {
             saved = Some(s.cur.clone());
-            if solve_pair(a, b, (window.end, f64::INFINITY), AxisPlan::ALL, s) {
+            if solve_pair(a, b, (window.end, f64::INFINITY), None, s) {
                 if let Some(&(s0, e0)) = s.cur.as_slice().first() {
                     if s0 <= window.end {
                         last_separation = Some(e0);
@@ -891,7 +1144,9 @@ impl CollisionDetector for SweepPrune {
             });
         }
         let mut arena = Vec::new();
-        let plan = self.plan(body, motion, &mut arena)?;
+        let mut plan = PlanBuf::with_bodies(self.bodies.len());
+        self.plan(body, motion, &mut arena, &mut plan)?;
+        let plan = plan.as_slice();
         let arena = arena;
         let within = (window.start, window.end);
         let mut scratch = Scratch::default();
@@ -899,18 +1154,30 @@ impl CollisionDetector for SweepPrune {
         let proposed: Vec<Option<Tracked>> = self
             .carried
             .iter()
-            .map(|c| self.proposed_carried(c, &plan, &arena))
+            .map(|c| self.proposed_carried(c, plan, &arena))
             .collect();
         for (m, moved) in plan.iter().enumerate() {
             let Some(moved) = moved else { continue };
             let a = self.moved_side(m, moved, &arena);
+            let a_lin = a.lin3();
             let swept = a.swept(window.start, window.end);
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
             self.objects.for_candidates(&swept, |oid, aabb| {
+                let fast = slab_fast(
+                    a_lin.as_ref(),
+                    &a.extent,
+                    Some(&AT_REST),
+                    aabb,
+                    within,
+                    &mut scratch,
+                );
+                if fast == Some(false) {
+                    return;
+                }
                 let b = Side::fixed(*aabb);
-                let axes = AxisPlan::new(&a, &swept, &b, aabb);
-                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                let swept_pair = Some((&swept, aabb));
+                if fast == Some(true) || solve_pair(&a, &b, within, swept_pair, &mut scratch) {
                     emit(
                         &a,
                         &b,
@@ -926,27 +1193,32 @@ impl CollisionDetector for SweepPrune {
                 if j == m || self.related(m, j) {
                     continue;
                 }
-                let (b, swept_j) = match &plan[j] {
+                let (b, swept_j, fast) = match &plan[j] {
                     // A pair that both move is reported once, from the earlier body.
                     Some(_) if j < m => continue,
                     Some(mj) => {
                         let b = self.moved_side(j, mj, &arena);
                         let swept_j = b.swept(window.start, window.end);
-                        if !swept.overlaps(&swept_j) {
+                        if !overlap(&swept, &swept_j) {
                             continue;
                         }
-                        (b, swept_j)
+                        (b, swept_j, None)
                     }
                     None => {
                         let t = &self.absolute[j];
-                        if !swept.overlaps(&t.swept) {
+                        if !overlap(&swept, &t.swept) {
                             continue;
                         }
-                        (Side::committed(t, info_j.extent), t.swept)
+                        let (la, lb, eb) = (a_lin.as_ref(), t.lin3.as_ref(), &info_j.extent);
+                        let fast = slab_fast(la, &a.extent, lb, eb, within, &mut scratch);
+                        if fast == Some(false) {
+                            continue;
+                        }
+                        (Side::committed(t, info_j.extent), t.swept, fast)
                     }
                 };
-                let axes = AxisPlan::new(&a, &swept, &b, &swept_j);
-                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                let swept_pair = Some((&swept, &swept_j));
+                if fast == Some(true) || solve_pair(&a, &b, within, swept_pair, &mut scratch) {
                     let ids = (id, Obstacle::Body(BodyId(j as u32)));
                     emit(&a, &b, ids, window, &mut scratch, out);
                 }
@@ -960,7 +1232,7 @@ impl CollisionDetector for SweepPrune {
                     }
                     None => (Side::committed(&c.tracked, c.extent), c.tracked.swept),
                 };
-                if swept.overlaps(&swept_c) {
+                if overlap(&swept, &swept_c) {
                     let ids = (id, Obstacle::Object(c.object));
                     self.carried_pair(
                         c,
@@ -985,8 +1257,8 @@ impl CollisionDetector for SweepPrune {
             let placeholder = c.carries[0].carrier;
             self.objects.for_candidates(&swept, |oid, aabb| {
                 let b = Side::fixed(*aabb);
-                let axes = AxisPlan::new(&a, &swept, &b, aabb);
-                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                let swept_pair = Some((&swept, aabb));
+                if solve_pair(&a, &b, within, swept_pair, &mut scratch) {
                     let ids = (placeholder, Obstacle::Object(oid));
                     emit(&a, &b, ids, window, &mut scratch, out);
                 }
@@ -996,7 +1268,7 @@ impl CollisionDetector for SweepPrune {
                     continue;
                 }
                 let tj = &self.absolute[j];
-                if !swept.overlaps(&tj.swept) {
+                if !overlap(&swept, &tj.swept) {
                     continue;
                 }
                 let b = Side::committed(tj, info_j.extent);
@@ -1025,11 +1297,11 @@ impl CollisionDetector for SweepPrune {
                     }
                     None => (Side::committed(&c2.tracked, c2.extent), c2.tracked.swept),
                 };
-                if !swept.overlaps(&swept_b) {
+                if !overlap(&swept, &swept_b) {
                     continue;
                 }
-                let axes = AxisPlan::new(&a, &swept, &b, &swept_b);
-                if solve_pair(&a, &b, within, axes, &mut scratch) {
+                let swept_pair = Some((&swept, &swept_b));
+                if solve_pair(&a, &b, within, swept_pair, &mut scratch) {
                     let ids = (placeholder, Obstacle::Object(c2.object));
                     emit(&a, &b, ids, window, &mut scratch, out);
                 }

@@ -24,9 +24,7 @@
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{Aabb, BodyId, ObjectId};
 
-use super::{
-    emit, emit_all_time, solve_pair, tracked, AxisPlan, Moved, Scratch, Side, SweepPrune, Tracked,
-};
+use super::{emit, emit_all_time, solve_pair, tracked, Moved, Scratch, Side, SweepPrune, Tracked};
 use crate::{CollisionMoment, DetectError, Obstacle, Window};
 
 /// One interval during which a body carries the object.
@@ -336,14 +334,13 @@ impl SweepPrune {
     ) {
         let related = |k: &Carry| self.related(k.carrier.index(), j);
         if !c.carries.iter().any(related) {
-            let axes = AxisPlan::new(a, sa, b, sb);
-            if solve_pair(a, b, (window.start, window.end), axes, s) {
+            if solve_pair(a, b, (window.start, window.end), Some((sa, sb)), s) {
                 emit(a, b, ids, window, s, out);
             }
             return;
         }
         let all_time = (f64::NEG_INFINITY, f64::INFINITY);
-        if solve_pair(a, b, all_time, AxisPlan::ALL, s) {
+        if solve_pair(a, b, all_time, None, s) {
             let grip = |(start, end): (f64, f64)| {
                 c.carries
                     .iter()

@@ -8,8 +8,21 @@ use proptest::prelude::*;
 
 use crate::common::*;
 
-/// A continuous random piecewise cubic: 1–3 segments over [0, 2].
+/// A random axis motion: mostly a continuous piecewise cubic (1–3 segments over [0, 2]), sometimes
+/// one straight segment or a constant (the detector's closed-form linear path).
 fn axis_motion() -> impl Strategy<Value = AxisMotion> {
+    prop_oneof![
+        3 => cubic_motion(),
+        1 => (-150.0f64..150.0, -200.0f64..200.0, 0.0f64..1.0, 0.2f64..1.5).prop_map(
+            |(p, v, t0, len)| AxisMotion::new(vec![Segment::new(t0, t0 + len, [p, v, 0.0, 0.0])])
+                .unwrap()
+        ),
+        1 => (-150.0f64..150.0).prop_map(AxisMotion::constant),
+    ]
+}
+
+/// A continuous random piecewise cubic: 1–3 segments over [0, 2].
+fn cubic_motion() -> impl Strategy<Value = AxisMotion> {
     (
         -150.0f64..150.0,
         prop::collection::vec(
