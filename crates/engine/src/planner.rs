@@ -5,6 +5,7 @@
 //! by corner to the unsmoothed route.
 
 use std::cell::RefCell;
+use std::collections::HashMap;
 use std::fmt;
 
 use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, Window};
@@ -394,6 +395,23 @@ pub(crate) struct Oracle<'p, 'a> {
     pub resolver: FunctionResolver,
     /// The exact start time; map times are integer nanoseconds after it (see [`at_time`]).
     pub t0: f64,
+    /// Detours offered but not checked yet, by arrival (lazy edge evaluation): most detours the
+    /// resolver offers are never expanded by the search, and each check is a detection query.
+    /// Checked in [`MapOracle::arrival_valid`] when the search expands the arrival.
+    pub pending: RefCell<HashMap<(Pos, Nanos), Pending>>,
+}
+
+/// A lazily checked detour.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Pending {
+    /// Offered from `from` departing at `t`, not checked yet.
+    Unchecked {
+        from: [f64; 3],
+        to: [f64; 3],
+        t: f64,
+    },
+    /// Checked.
+    Checked(bool),
 }
 
 /// The exact time of a map time: the start time `t0` plus the nanoseconds travelled since, so the
@@ -532,13 +550,38 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             if p.fits(&state_here, p.exact(&pos)).is_err() {
                 return;
             }
-            // Detours are edges of the map: offer only those that are themselves collision free.
-            if let Ok((d, None)) = self.leg_check(here, p.exact(&pos), t) {
-                out.push(Detour::Move {
-                    to: pos,
-                    travel: ns(d),
-                });
+            let to = p.exact(&pos);
+            // Detours are edges of the map and must be collision free. A detour to the goal is
+            // taken as the goal without being expanded, so it is checked now; the others when the
+            // search expands them (`arrival_valid`).
+            if pos == to_pos(p.goal) {
+                if let Ok((d, None)) = self.leg_check(here, to, t) {
+                    out.push(Detour::Move {
+                        to: pos,
+                        travel: ns(d),
+                    });
+                }
+                return;
             }
+            let Ok(leg) = p.leg(here, to, t) else { return };
+            let travel = ns(leg.duration());
+            let key = (pos, at.time.saturating_add(travel));
+            let mut pending = self.pending.borrow_mut();
+            match pending.get(&key).copied() {
+                None => {
+                    pending.insert(key, Pending::Unchecked { from: here, to, t });
+                }
+                // The same arrival from another waypoint: the search keeps the first parent, so
+                // the arrival stands or falls with that parent's move, checked now.
+                Some(Pending::Unchecked { from, to, t }) => {
+                    drop(pending);
+                    let ok = matches!(self.leg_check(from, to, t), Ok((_, None)));
+                    self.pending.borrow_mut().insert(key, Pending::Checked(ok));
+                    return;
+                }
+                Some(Pending::Checked(_)) => return,
+            }
+            out.push(Detour::Move { to: pos, travel });
         };
         // Where the addressed body is at the contact, on this leg.
         let b_contact = p
@@ -637,6 +680,20 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             }
         }
         out
+    }
+
+    fn arrival_valid(&self, at: &Waypoint<Pos>) -> bool {
+        let key = (at.position, at.time);
+        let entry = self.pending.borrow().get(&key).copied();
+        match entry {
+            None => true,
+            Some(Pending::Checked(ok)) => ok,
+            Some(Pending::Unchecked { from, to, t }) => {
+                let ok = matches!(self.leg_check(from, to, t), Ok((_, None)));
+                self.pending.borrow_mut().insert(key, Pending::Checked(ok));
+                ok
+            }
+        }
     }
 
     fn lower_bound(&self, from: &Pos, goal: &Pos) -> Nanos {
@@ -805,6 +862,7 @@ pub(crate) fn plan_move(
                 ..ResolveConfig::default()
             }),
             t0,
+            pending: RefCell::new(HashMap::new()),
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {

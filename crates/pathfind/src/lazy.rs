@@ -119,6 +119,18 @@ pub trait MapOracle<P> {
         0
     }
 
+    /// Whether the move that arrived at `at` is really possible, asked once when `at` is expanded
+    /// and before it counts for dominance pruning. An oracle may offer [`Detour::Move`]s without
+    /// checking them (lazy edge evaluation: only the detours the search actually expands are ever
+    /// checked) and check them here instead; an arrival that is not valid is a dead end and does
+    /// not shadow a later, valid arrival at the same place. A detour to the goal position itself
+    /// is accepted as the goal without being expanded, so it must be checked when offered. The
+    /// default, `true`, suits oracles that check every detour they offer.
+    fn arrival_valid(&self, at: &Waypoint<P>) -> bool {
+        let _ = at;
+        true
+    }
+
     /// The free window `at` lies in, for dominance pruning: arrivals at the same position in the
     /// same window are interchangeable except for time, so a later arrival by a move is dropped
     /// once an earlier one was expanded. This assumes that what a later arrival could do, the
@@ -144,6 +156,9 @@ impl<P, O: MapOracle<P> + ?Sized> MapOracle<P> for &O {
     }
     fn free_window(&self, at: &Waypoint<P>) -> Option<u64> {
         (**self).free_window(at)
+    }
+    fn arrival_valid(&self, at: &Waypoint<P>) -> bool {
+        (**self).arrival_valid(at)
     }
 }
 
@@ -316,6 +331,9 @@ impl<P: Clone + Eq + Hash, O: MapOracle<P>> SearchSpace for LazyMap<'_, P, O> {
     type Node = Stop<P>;
 
     fn successors(&self, stop: &Stop<P>, out: &mut Vec<(Stop<P>, Nanos)>) {
+        if stop.leg == Leg::Evade && !self.oracle.arrival_valid(&stop.waypoint) {
+            return;
+        }
         if self.dominated(stop) {
             return;
         }

@@ -550,6 +550,58 @@ fn lazy_map_later_arrival_at_same_place_is_dominated() {
     }
 }
 
+/// [`TwoWays`] with lazily checked detours: the fast way's last move, (10, 0) → E, turns out to be
+/// blocked when E is expanded; every check is counted.
+struct TwoWaysLazy {
+    checks: std::cell::Cell<usize>,
+}
+
+impl MapOracle<P> for TwoWaysLazy {
+    type Blocker = &'static str;
+
+    fn straight(&self, from: &Waypoint<P>, goal: &P) -> Straight<&'static str> {
+        TwoWays.straight(from, goal)
+    }
+
+    fn detours(&self, at: &Waypoint<P>, blocked: &Blocked<&'static str>) -> Vec<Detour<P>> {
+        TwoWays.detours(at, blocked)
+    }
+
+    fn lower_bound(&self, from: &P, goal: &P) -> Nanos {
+        travel(*from, *goal)
+    }
+
+    fn arrival_valid(&self, at: &Waypoint<P>) -> bool {
+        self.checks.set(self.checks.get() + 1);
+        // E at 30 ms is the arrival from (10, 0): that move is blocked.
+        !(at.position == (20, 20) && at.time == 30 * MS)
+    }
+}
+
+#[test]
+fn lazy_map_invalid_arrival_does_not_dominate_a_valid_later_one() {
+    // E@30 (via (10, 0)) is invalid, E@50 (via (0, 10)) is valid: the route goes the slow way,
+    // 50 + 80 = 130 ms, for every strategy; with dominance E@30 must not shadow E@50.
+    for s in Strategy::ALL {
+        let oracle = TwoWaysLazy {
+            checks: std::cell::Cell::new(0),
+        };
+        let route = plan(&oracle, at((0, 0), 0), (100, 0), &config(s)).unwrap();
+        assert_eq!(route.travel, 130 * MS, "{s:?}");
+        assert_eq!(
+            positions(&route),
+            [(0, 0), (0, 10), (20, 20), (100, 0)],
+            "{s:?}"
+        );
+        // Only expanded evading arrivals are checked: (10, 0), (0, 10), E@30, E@50 at most.
+        assert!(
+            oracle.checks.get() <= 4 || s == Strategy::IdaStar,
+            "{s:?}: {}",
+            oracle.checks.get()
+        );
+    }
+}
+
 /// A time-dependent oracle drawn from a seed: on `positions` abstract places, whether the straight
 /// move is free, which evading points exist and what they cost change every `period` time units,
 /// until `calm` from which every straight move is free. Waits until the next change and until
