@@ -184,25 +184,31 @@ pub fn run(scene: Scene, file: &str, script: &str, as_json: bool) -> Result<Stri
         .count();
     let mut now = 0.0;
     let mut summaries = Vec::new();
-    let mut done = 0;
+    // On a terminal only (indicatif draws nothing when stderr is a pipe or a file).
+    let bar = if as_json {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(requests as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("planning {bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     for (line, l) in &lines {
         match l {
             ScriptLine::Wait => now = engine.makespan(),
             ScriptLine::Request(r) => {
-                let s = engine
-                    .plan_and_commit(r, now)
-                    .map_err(|e| bad(format!("{file}:{line}: {e}")))?;
+                bar.set_message(format!("line {line}"));
+                let s = engine.plan_and_commit(r, now).map_err(|e| {
+                    bar.abandon();
+                    bad(format!("{file}:{line}: {e}"))
+                })?;
                 summaries.extend(s);
-                done += 1;
-                if !as_json {
-                    eprint!("\rplanning {done}/{requests}");
-                }
+                bar.inc(1);
             }
         }
     }
-    if !as_json && requests > 0 {
-        eprintln!();
-    }
+    bar.finish_and_clear();
     let report = engine.report();
     // Execute the whole run on simulated controllers in virtual time (Algorithm 1 evaluators that
     // fault on any limit violation) and check that every device ends where the plan says.
