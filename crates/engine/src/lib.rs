@@ -378,13 +378,11 @@ impl Engine {
                 request: stmt.clone(),
                 reason,
             })?;
-        for m in &planned.motions {
-            tl.commit(m.body, m.motion.clone(), leg.priority)
-                .map_err(|detail| EngineError::Internal {
-                    request: stmt.clone(),
-                    detail,
-                })?;
-        }
+        tl.commit_all(planned.motions, leg.priority)
+            .map_err(|detail| EngineError::Internal {
+                request: stmt.clone(),
+                detail,
+            })?;
         let record = MoveJson {
             request: stmt,
             device: scene.body(b).id.clone(),

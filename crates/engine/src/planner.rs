@@ -1174,9 +1174,12 @@ fn try_synchronised(
         let motion = append(tl.own(m.body), &leg)?;
         new.push((m.body, motion));
     }
-    for (b, motion) in &new {
-        tl.commit(*b, motion.clone(), priority)?;
-    }
+    tl.commit_all(
+        new.iter()
+            .map(|(b, m)| OwnMotion::new(*b, m.clone()))
+            .collect(),
+        priority,
+    )?;
     // Checked together: each pushed body against everything, the others already moving. Contacts
     // whose overlap stays below a nanometre are the rounding of exactly touching neighbours.
     for (b, motion) in &new {

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use gantry_detect::SweepPrune;
+use gantry_detect::{OwnMotion, SweepPrune};
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{BodyId, ObjectId, Scene, State};
 use gantry_resolve::{BodyStatus, Priority};
@@ -122,6 +122,17 @@ impl Timeline {
             .filter(|c| scene.related(*c, body))
             .map(|c| self.end_time(c))
             .fold(t0, f64::max)
+    }
+
+    /// Commits several bodies' full new own motions at once (one recomputation in the detector).
+    pub fn commit_all(&mut self, motions: Vec<OwnMotion>, priority: i32) -> Result<(), String> {
+        self.detector
+            .commit_all(&motions)
+            .map_err(|e| e.to_string())?;
+        for m in &motions {
+            self.priority[m.body.index()] = priority;
+        }
+        Ok(())
     }
 
     /// Commits a body's full new own motion.
