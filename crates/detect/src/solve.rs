@@ -240,7 +240,7 @@ impl Linear {
         Some(())
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn position(&self, t: f64) -> f64 {
         // Plain comparisons, not `f64::max`/`min` (their NaN handling costs in this inner loop).
         let c = if t < self.t0 {
@@ -332,7 +332,7 @@ pub(crate) fn band_linear(
 /// The one open sub-interval of `within` on which `lo < a(t) − b(t) < hi`, when no breakpoint of
 /// `a` or `b` lies inside `within` (the difference is linear there): `Ok(None)` when there is none,
 /// `Err(())` when a breakpoint lies inside (use [`band_linear`]).
-#[inline]
+#[inline(always)]
 pub(crate) fn slab_linear(
     a: &Linear,
     b: &Linear,
@@ -351,7 +351,7 @@ pub(crate) fn slab_linear(
 
 /// Band entry and exit of `a − b` on `[p, q]`, on which it is linear (its slope taken at `p`,
 /// right-sided); the sign test at both ends first, then the crossings in closed form.
-#[inline]
+#[inline(always)]
 fn linear_piece(a: &Linear, b: &Linear, lo: f64, hi: f64, (p, q): Interval) -> Option<Interval> {
     let fp = a.position(p) - b.position(p);
     let va = if a.t0 <= p && p < a.t1 { a.v } else { 0.0 };

@@ -187,8 +187,8 @@ impl<'a> Side<'a> {
 
     /// All three axes as linear pieces, when they are and the box is fixed.
     fn lin3(&self) -> Option<[Linear; 3]> {
-        match (self.lin, self.dimension) {
-            ([Some(x), Some(y), Some(z)], None) => Some([x, y, z]),
+        match (&self.lin, self.dimension) {
+            ([Some(x), Some(y), Some(z)], None) => Some([*x, *y, *z]),
             _ => None,
         }
     }
@@ -196,6 +196,14 @@ impl<'a> Side<'a> {
     /// Box swept over `[a, b]` (conservative: per-term ranges added up).
     fn swept(&self, a: f64, b: f64) -> Aabb {
         let mut v = self.extent;
+        if let ([Some(x), Some(y), Some(z)], None) = (&self.lin, self.dimension) {
+            for (i, l) in [x, y, z].into_iter().enumerate() {
+                let [lo, hi] = l.range_on(a, b);
+                v.min[i] += lo;
+                v.max[i] += hi;
+            }
+            return v;
+        }
         for i in 0..3 {
             let [lo, hi] = match &self.lin[i] {
                 Some(l) => l.range_on(a, b),
@@ -271,7 +279,9 @@ impl<'a> Side<'a> {
     /// When this side stops moving (position and box).
     fn end_time(&self) -> f64 {
         if let ([Some(x), Some(y), Some(z)], None) = (&self.lin, self.dimension) {
-            return x.end_time().max(y.end_time()).max(z.end_time());
+            let (ex, ey, ez) = (x.end_time(), y.end_time(), z.end_time());
+            let exy = if ex > ey { ex } else { ey };
+            return if exy > ez { exy } else { ez };
         }
         let dims = self.dimension.map_or(f64::NEG_INFINITY, |d| {
             d.min
@@ -665,8 +675,9 @@ impl SweepPrune {
         for (k, m) in motion.iter().enumerate() {
             self.check_body(m.body)?;
             check_motion(m.body, &m.motion)?;
-            if !self.related(body.index(), m.body.index())
-                || self.is_descendant(m.body.index(), body.index())
+            if m.body != body
+                && (!self.related(body.index(), m.body.index())
+                    || self.is_descendant(m.body.index(), body.index()))
             {
                 return Err(DetectError::NotInChain {
                     body,
@@ -727,7 +738,7 @@ impl SweepPrune {
         Ok(())
     }
 
-    #[inline]
+    #[inline(always)]
     fn moved_side<'a>(&'a self, i: usize, m: &Moved<'a>, arena: &'a [&'a AxisMotion]) -> Side<'a> {
         let mut side = Side {
             axes: std::array::from_fn(|a| {
@@ -1028,6 +1039,15 @@ fn emit(
 ) {
     // Only the last interval can be cut by the window end: follow that overlap past the window to
     // its real end — forever if both have stopped moving by then.
+    if let [(start, end)] = *s.cur.as_slice() {
+        // One overlap (the common case), ending inside the window or after both have stopped.
+        let stopped = end >= window.end && window.end.is_finite() && a.end.max(b.end) <= window.end;
+        if end < window.end || stopped {
+            let separation = if stopped { f64::INFINITY } else { end };
+            push_moment(a, b, (body, obstacle), (start, separation), window, out);
+            return;
+        }
+    }
     let mut last_separation = None;
     let last_end = s.cur.as_slice().last().map_or(f64::NEG_INFINITY, |iv| iv.1);
     let mut saved = None;
@@ -1085,6 +1105,7 @@ fn emit_all_time(
 }
 
 /// One moment of pair `a`–`b` starting at `start` (snapshots of both, contact axes).
+#[inline]
 fn push_moment(
     a: &Side<'_>,
     b: &Side<'_>,
