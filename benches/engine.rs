@@ -40,6 +40,11 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    // The action-oriented transfer (thesis §3.1.16): approach, grip, lift, carry, lower, release,
+    // retreat — seven planned steps with the plate carried in detection.
+    g.bench_function("plan_plate_transfer", |b| {
+        b.iter(|| idle.plan(black_box("move plate_1, site_g23_2")).unwrap())
+    });
     g.finish();
 }
 
