@@ -299,3 +299,56 @@ fn the_demo_protocol_is_sound_and_brings_the_plate_back() {
         2
     );
 }
+
+#[test]
+fn an_arm_pushed_aside_takes_its_plate_along_in_the_checks() {
+    // Regression of a case the property test found (256 cases): roma holds deepwell_1 low, at its
+    // grip height, when liha's move pushes roma along the rail. The push was verified with the
+    // gripper's box instead of the carried plate's, so the plate was dragged through plate_4 and
+    // the MP 4Pos carrier. Now the push sees the plate: the plan is refused or sound.
+    let e = engine();
+    e.commit(&e.plan("move roma y=100mm").unwrap()).unwrap();
+    match e.plan_at(
+        "take roma/1 deepwell_1; move liha/1 x=838mm y=63mm",
+        0.5163977794943222,
+    ) {
+        Ok(plan) => assert_valid(&report_json(&plan)),
+        Err(err) => {
+            let text = err.to_string();
+            assert!(
+                text.contains("`deepwell_1` (held by `roma/1`)") && text.contains("plate_4"),
+                "{text}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_held_plate_may_not_be_moved_into_another() {
+    // roma holds plate_3 at its grip height (bottom z = 62.5, on the carrier's top); sending roma
+    // 54.151 mm to the left would put plate_3's box (x 643.12 − 54.151 = 588.969 .. 716.729) into
+    // plate_1 (x 493.12 .. 620.88, same y and z): refused at once, naming the held plate.
+    let e = engine();
+    e.commit(&e.plan("take roma/1 plate_3").unwrap()).unwrap();
+    refused(
+        e.plan("move roma x=652.849"),
+        &["`plate_3` (held by `roma/1`)", "inside object `plate_1`"],
+    );
+    // Found by the property test (seed 4): the held plate was dragged through plate_1 on the
+    // middle legs of an evading route, whose checks started the carried plate from the wrong place.
+    e.commit(&e.plan("free roma/1").unwrap()).unwrap();
+    let e = engine();
+    e.commit(&e.plan("move roma y=100mm").unwrap()).unwrap();
+    e.commit(
+        &e.plan_at("move liha x=100mm; take roma/1 plate_3", 0.5163977794943222)
+            .unwrap(),
+    )
+    .unwrap();
+    match e.plan_at(
+        "move liha x=100mm; move roma x=599mm y=490mm",
+        2.8893753025408913,
+    ) {
+        Ok(plan) => assert_valid(&report_json(&plan)),
+        Err(err) => assert!(err.to_string().contains("plate_3"), "{err}"),
+    }
+}

@@ -390,7 +390,7 @@ const PLACES: [&str; 15] = [
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 64,
+        cases: 256,
         failure_persistence: None,
         rng_seed: proptest::test_runner::RngSeed::Fixed(SEED),
         ..ProptestConfig::default()

@@ -98,6 +98,9 @@ pub(crate) struct MovePlanner<'a> {
     /// carried object's track from its carrier's whole motion, so proposals must then carry the
     /// committed history too, not just the leg being checked.
     pub full_history: bool,
+    /// The last take or free by the mover's chain (`−∞` if none): leg checks must not move the
+    /// chain before it (see [`bridged`]).
+    pub carry_settled: f64,
 }
 
 impl<'a> MovePlanner<'a> {
@@ -179,6 +182,13 @@ impl<'a> MovePlanner<'a> {
                     .carries
                     .iter()
                     .any(|c| c.gripper == body || scene.related(c.gripper, body)),
+                carry_settled: tl
+                    .carries
+                    .iter()
+                    .filter(|c| c.gripper == body || scene.related(c.gripper, body))
+                    .flat_map(|c| [Some(c.from), c.until])
+                    .flatten()
+                    .fold(f64::NEG_INFINITY, f64::max),
             },
             t_start,
         ))
@@ -298,7 +308,12 @@ impl<'a> MovePlanner<'a> {
                     )
                 })?;
             } else if self.full_history {
-                entry.motion.axes[a] = bridged(&tl.own(d.body).axes[a], t_start, &own_axis)?;
+                entry.motion.axes[a] = bridged(
+                    &tl.own(d.body).axes[a],
+                    t_start,
+                    &own_axis,
+                    self.carry_settled,
+                )?;
             } else {
                 entry.motion.axes[a] = own_axis;
             }
@@ -331,11 +346,11 @@ impl<'a> MovePlanner<'a> {
     }
 
     fn describe(&self, m: &CollisionMoment) -> String {
-        let who = &self.scene.body(m.body).id;
+        let who = hitter(self.scene, m);
         let what = obstacle_name(self.scene, m.obstacle);
         let axes: Vec<&str> = m.axes.iter().map(Axis::name).collect();
         format!(
-            "`{who}` would hit {what} at t = {:.3} s (contact on {})",
+            "{who} would hit {what} at t = {:.3} s (contact on {})",
             m.contact,
             if axes.is_empty() {
                 "-".to_string()
@@ -466,7 +481,7 @@ impl Oracle<'_, '_> {
             };
             let hold = gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
             motions[i].motion.axes[a] = if p.full_history {
-                bridged(&self.tl.own(d.body).axes[a], t, &hold)?
+                bridged(&self.tl.own(d.body).axes[a], t, &hold, p.carry_settled)?
             } else {
                 hold
             };
@@ -811,17 +826,42 @@ pub(crate) fn plan_move(
     }
     // Objects where they are at the move's start (a carried object is checked on the way), culled
     // against the box around every moving body's volume at the goal before the pairwise test.
-    let volumes: Vec<(BodyId, gantry_geometry::Aabb)> = planner
+    // Every moving body's volume at the goal, and every object a moving gripper holds, moved
+    // along with its gripper.
+    let mut volumes: Vec<(String, gantry_geometry::Aabb)> = planner
         .moving_bodies()
         .map(|b| {
             (
-                b,
+                format!("`{}`", scene.body(b).id),
                 scene
                     .volume(b, &at_goal)
                     .inflated(planner.config.min_distance),
             )
         })
         .collect();
+    let t_settled = tl.makespan().max(t0);
+    let settled = tl.state_at(t_settled);
+    for c in tl.carries.iter().filter(|c| c.until.is_none()) {
+        if !planner.moving_bodies().any(|b| b == c.gripper) {
+            continue;
+        }
+        let Some(held) = tl.detector.object_box_at(c.object, t_settled) else {
+            continue;
+        };
+        let (now, goal) = (
+            scene.absolute_origin(c.gripper, &settled),
+            scene.absolute_origin(c.gripper, &at_goal),
+        );
+        let shift: [f64; 3] = std::array::from_fn(|a| goal[a] - now[a]);
+        volumes.push((
+            format!(
+                "`{}` (held by `{}`)",
+                scene.objects[c.object.index()].id,
+                scene.body(c.gripper).id
+            ),
+            held.translated(shift).inflated(planner.config.min_distance),
+        ));
+    }
     if let Some(all) = volumes
         .iter()
         .map(|(_, v)| *v)
@@ -840,11 +880,10 @@ pub(crate) fn plan_move(
                 all.overlaps(&aabb).then_some((i, aabb))
             })
             .collect();
-        for (b, vol) in &volumes {
+        for (who, vol) in &volumes {
             if let Some((i, _)) = near.iter().find(|(_, aabb)| vol.overlaps(aabb)) {
                 return Err(format!(
-                    "the target puts `{}` inside object `{}` (clearances included); choose a target outside it",
-                    scene.body(*b).id,
+                    "the target puts {who} inside object `{}` (clearances included); choose a target outside it",
                     scene.objects[*i].id
                 ));
             }
@@ -1203,8 +1242,13 @@ fn try_synchronised(
             };
             return Ok(Err((
                 format!(
-                    "`{}` would have to be pushed aside but would then hit {what} at t = {:.3} s",
+                    "`{}` would have to be pushed aside but {} would then hit {what} at t = {:.3} s",
                     scene.body(*b).id,
+                    if hit.carried.is_some() {
+                        hitter(scene, &hit)
+                    } else {
+                        "it".to_owned()
+                    },
                     hit.contact
                 ),
                 retry,
@@ -1227,7 +1271,11 @@ fn overlap_depth(scene: &Scene, tl: &Timeline, m: &CollisionMoment, until: f64) 
     [0.5 * (m.contact + end), end]
         .into_iter()
         .filter_map(|t| {
-            let a = volume(m.body, t)?;
+            // A carried object that touches counts with its own box, not its carrier's.
+            let a = match m.carried {
+                Some(o) => tl.detector.object_box_at(o, t)?,
+                None => volume(m.body, t)?,
+            };
             let o = match m.obstacle {
                 Obstacle::Body(b) => volume(b, t)?,
                 Obstacle::Object(o) => tl.detector.object_box_at(o, t)?,
@@ -1275,11 +1323,26 @@ fn apply_axis_move(
     {
         let what = obstacle_name(scene, hit.obstacle);
         return Err(format!(
-            "`{}` would have to move aside to {axis} = {to}, but would then hit {what} at t = {:.3} s",
-            scene.body(body).id, hit.contact
+            "`{}` would have to move aside to {axis} = {to}, but {} would then hit {what} at t = {:.3} s",
+            scene.body(body).id,
+            if hit.carried.is_some() {
+                hitter(scene, &hit)
+            } else {
+                "it".to_owned()
+            },
+            hit.contact
         ));
     }
     tl.commit(body, m, priority)
+}
+
+/// Who touches in a collision moment: the body, or the object it carries.
+fn hitter(scene: &Scene, m: &CollisionMoment) -> String {
+    let carrier = &scene.body(m.body).id;
+    match m.carried.and_then(|o| scene.objects.get(o.index())) {
+        Some(o) => format!("`{}` (held by `{carrier}`)", o.id),
+        None => format!("`{carrier}`"),
+    }
 }
 
 fn unreachable_text(scene: &Scene, why: &gantry_pathfind::Unreachable<Pos, Blocker>) -> String {

@@ -143,38 +143,43 @@ impl Timeline {
     }
 }
 
-/// `committed` until it ends, then a straight line to where `leg` is at `start`, reached at `start`,
-/// then `leg` (a constant `leg` holds its value from `start` on). For checking a leg in the middle of
-/// a route that is not committed yet: the detector derives a carried object's track from its
-/// carrier's whole, continuous motion, and the bridge keeps it continuous without knowing the route's
-/// earlier legs. The bridge lies before the checked window (which starts at `start`), so what it does
-/// there is never judged.
+/// `committed` until it ends (held at its end value until `not_before`), then a straight line to
+/// where `leg` is at `start`, reached at `start`, then `leg` (a constant `leg` holds its value from
+/// `start` on). For checking a leg in the middle of a route that is not committed yet: the detector
+/// derives a carried object's track from its carrier's whole, continuous motion, and the bridge keeps
+/// it continuous without knowing the route's earlier legs. The bridge lies before the checked window
+/// (which starts at `start`), so what it does there is never judged — but it must not move the
+/// carrier before the last take or free of its chain (`not_before`): the object taken would then
+/// lag behind by the part of the bridge before the take, and the one left would be moved.
 pub(crate) fn bridged(
     committed: &AxisMotion,
     start: f64,
     leg: &AxisMotion,
+    not_before: f64,
 ) -> Result<AxisMotion, String> {
     let to = leg.position(start);
-    let (end, from) = if committed.is_constant() {
-        (start, committed.end_position())
-    } else {
-        (committed.end_time(), committed.end_position())
-    };
+    let from = committed.end_position();
     let mut segs: Vec<Segment> = if committed.is_constant() {
         Vec::new()
     } else {
         committed.segments().to_vec()
     };
-    if start > end + 1e-9 {
+    let end = segs.last().map_or(not_before.min(start), |s| s.t1);
+    let begin = end.max(not_before).min(start);
+    if (to - from).abs() > 1e-12 {
+        if begin >= start - 1e-9 {
+            return Err(format!(
+                "a leg starting at {start} s at {to} cannot follow a committed motion ending at {end} s at {from}"
+            ));
+        }
+        if begin > end && !segs.is_empty() {
+            segs.push(Segment::constant(end, begin, from));
+        }
         segs.push(Segment {
-            t0: end,
+            t0: begin,
             t1: start,
-            c: [from, (to - from) / (start - end), 0.0, 0.0],
+            c: [from, (to - from) / (start - begin), 0.0, 0.0],
         });
-    } else if (to - from).abs() > 1e-6 {
-        return Err(format!(
-            "a leg starting at {start} s at {to} cannot follow a committed motion ending at {end} s at {from}"
-        ));
     }
     let t = segs.last().map_or(start, |s| s.t1);
     let rest: Vec<Segment> = leg
