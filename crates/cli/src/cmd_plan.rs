@@ -30,6 +30,27 @@ fn json(report: &TrajectoryReport) -> Result<String, Failure> {
 }
 
 /// Per device: its waypoints (absolute origin where its motion changes) with times.
+/// A track's position at `t` per axis x, y, z, formatted (held after its last segment).
+fn point_at(
+    origin: &std::collections::BTreeMap<String, Vec<gantry_engine::SegmentJson>>,
+    t: f64,
+) -> Vec<String> {
+    ["x", "y", "z"]
+        .iter()
+        .map(|k| {
+            let Some(segs) = origin.get(*k).filter(|s| !s.is_empty()) else {
+                return "-".to_owned();
+            };
+            let s = segs
+                .iter()
+                .find(|s| s.t0 <= t && t <= s.t1)
+                .unwrap_or(&segs[segs.len() - 1]);
+            let tau = t - s.t0;
+            n(s.c[0] + tau * (s.c[1] + tau * (s.c[2] + tau * s.c[3])))
+        })
+        .collect()
+}
+
 fn waypoints(report: &TrajectoryReport) -> String {
     let mut out = String::new();
     for b in &report.bodies {
@@ -50,20 +71,7 @@ fn waypoints(report: &TrajectoryReport) -> String {
         }
         times.sort_by(f64::total_cmp);
         times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        let at = |t: f64| -> Vec<String> {
-            ["x", "y", "z"]
-                .iter()
-                .map(|k| {
-                    let segs = &b.origin[*k];
-                    let s = segs
-                        .iter()
-                        .find(|s| s.t0 <= t && t <= s.t1)
-                        .unwrap_or(&segs[segs.len() - 1]);
-                    let tau = t - s.t0;
-                    n(s.c[0] + tau * (s.c[1] + tau * (s.c[2] + tau * s.c[3])))
-                })
-                .collect()
-        };
+        let at = |t: f64| point_at(&b.origin, t);
         out.push_str(&format!("{}:\n", b.id));
         // Print at most 12 points: the first, the last and evenly spread ones between.
         let step = (times.len() / 12).max(1);
@@ -140,19 +148,7 @@ fn carried(report: &TrajectoryReport) -> String {
             let Some(origin) = &o.origin else {
                 return String::new();
             };
-            let p: Vec<String> = ["x", "y", "z"]
-                .iter()
-                .map(|k| {
-                    let segs = &origin[*k];
-                    let s = segs
-                        .iter()
-                        .find(|s| s.t0 <= t && t <= s.t1)
-                        .unwrap_or(&segs[segs.len() - 1]);
-                    let tau = t - s.t0;
-                    n(s.c[0] + tau * (s.c[1] + tau * (s.c[2] + tau * s.c[3])))
-                })
-                .collect();
-            format!("({})", p.join(", "))
+            format!("({})", point_at(origin, t).join(", "))
         };
         for c in &o.carried {
             let until = c.until.unwrap_or(report.makespan);

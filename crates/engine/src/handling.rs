@@ -139,6 +139,35 @@ impl Engine {
         }
     }
 
+    /// One step of a take, free or transfer: a move of gripper `g` to `targets`, starting once its
+    /// chain is free after `t`.
+    #[allow(clippy::too_many_arguments)]
+    fn gripper_leg(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        g: BodyId,
+        targets: [Option<f64>; 3],
+        priority: i32,
+        t: f64,
+        exempt: Option<ObjectId>,
+        step: &'static str,
+    ) -> Result<MoveSummary, EngineError> {
+        let t0 = tl.chain_free(&self.scene, g, t);
+        self.plan_leg(
+            tl,
+            Leg {
+                statement: stmt,
+                body: g,
+                targets,
+                priority,
+                t0,
+                exempt,
+                step: Some(step),
+            },
+        )
+    }
+
     /// `take g o`: approach (if not at the grip pose already) and close.
     pub(crate) fn plan_take(
         &self,
@@ -184,44 +213,38 @@ impl Engine {
             let travel = self.scene.body(g).merged_range[2][1];
             let over = (0..2).any(|a| (here[a] - grip[a]).abs() > SAME);
             if over && here[2] < travel - SAME {
-                out.push(self.plan_leg(
+                out.push(self.gripper_leg(
                     tl,
-                    Leg {
-                        statement: stmt,
-                        body: g,
-                        targets: [None, None, Some(travel)],
-                        priority,
-                        t0: t,
-                        exempt: None,
-                        step: Some("approach"),
-                    },
+                    stmt,
+                    g,
+                    [None, None, Some(travel)],
+                    priority,
+                    t,
+                    None,
+                    "approach",
                 )?);
             }
             if over {
-                out.push(self.plan_leg(
+                out.push(self.gripper_leg(
                     tl,
-                    Leg {
-                        statement: stmt,
-                        body: g,
-                        targets: [Some(grip[0]), Some(grip[1]), None],
-                        priority,
-                        t0: tl.chain_free(&self.scene, g, t),
-                        exempt: None,
-                        step: Some("approach"),
-                    },
+                    stmt,
+                    g,
+                    [Some(grip[0]), Some(grip[1]), None],
+                    priority,
+                    t,
+                    None,
+                    "approach",
                 )?);
             }
-            let down = self.plan_leg(
+            let down = self.gripper_leg(
                 tl,
-                Leg {
-                    statement: stmt,
-                    body: g,
-                    targets: [None, None, Some(grip[2])],
-                    priority,
-                    t0: tl.chain_free(&self.scene, g, t),
-                    exempt: Some(o),
-                    step: Some("approach"),
-                },
+                stmt,
+                g,
+                [None, None, Some(grip[2])],
+                priority,
+                t,
+                Some(o),
+                "approach",
             )?;
             exempt_from = down.record.start;
             out.push(down);
@@ -298,17 +321,15 @@ impl Engine {
         let mut out = vec![self.record_instant(tl, stmt, g, t, "release")];
         let travel = self.scene.body(g).merged_range[2][1];
         if self.origin_at(tl, g, t)[2] < travel - SAME {
-            let up = self.plan_leg(
+            let up = self.gripper_leg(
                 tl,
-                Leg {
-                    statement: stmt,
-                    body: g,
-                    targets: [None, None, Some(travel)],
-                    priority,
-                    t0: t,
-                    exempt: Some(o),
-                    step: Some("retreat"),
-                },
+                stmt,
+                g,
+                [None, None, Some(travel)],
+                priority,
+                t,
+                Some(o),
+                "retreat",
             )?;
             tl.carries[k].exempt[1] = up.record.end;
             out.push(up);
@@ -470,42 +491,36 @@ impl Engine {
         }
         let here = self.origin_at(tl, g, t);
         if (0..2).any(|a| (here[a] - place[a]).abs() > SAME) && here[2] < travel - SAME {
-            out.push(self.plan_leg(
+            out.push(self.gripper_leg(
                 tl,
-                Leg {
-                    statement: stmt,
-                    body: g,
-                    targets: [None, None, Some(travel)],
-                    priority,
-                    t0: t,
-                    exempt: None,
-                    step: Some("lift"),
-                },
+                stmt,
+                g,
+                [None, None, Some(travel)],
+                priority,
+                t,
+                None,
+                "lift",
             )?);
         }
-        out.push(self.plan_leg(
+        out.push(self.gripper_leg(
             tl,
-            Leg {
-                statement: stmt,
-                body: g,
-                targets: [Some(place[0]), Some(place[1]), None],
-                priority,
-                t0: tl.chain_free(&self.scene, g, t),
-                exempt: None,
-                step: Some("carry"),
-            },
+            stmt,
+            g,
+            [Some(place[0]), Some(place[1]), None],
+            priority,
+            t,
+            None,
+            "carry",
         )?);
-        out.push(self.plan_leg(
+        out.push(self.gripper_leg(
             tl,
-            Leg {
-                statement: stmt,
-                body: g,
-                targets: [None, None, Some(place[2])],
-                priority,
-                t0: tl.chain_free(&self.scene, g, t),
-                exempt: None,
-                step: Some("lower"),
-            },
+            stmt,
+            g,
+            [None, None, Some(place[2])],
+            priority,
+            t,
+            None,
+            "lower",
         )?);
         let t = tl.chain_free(&self.scene, g, t);
         out.extend(self.plan_free(tl, stmt, g, Some(o), priority, t)?);
