@@ -535,7 +535,8 @@ fn measured(f: &mut dyn FnMut()) {
 /// `DETECT_PROFILE=five_ours valgrind --tool=callgrind --toggle-collect='*measured*' <bench binary>`,
 /// then the total `Ir` divided by `PROFILE_CALLS` (`DETECT_PROFILE_CALLS` overrides it; the time per
 /// call is printed too). Cases: `five_ours`, `five_parry` (1 vs 4),
-/// `static_ours_<N>`, `static_parry_<N>` (N of the static benches).
+/// `five_trapezoid` (1 vs 4 with trapezoidal profiles), `static_ours_<N>`, `static_parry_<N>` (N of
+/// the static benches).
 const PROFILE_CALLS: usize = 10_000;
 
 fn profile(case: &str) {
@@ -567,6 +568,23 @@ fn profile(case: &str) {
             .expect("valid query");
             black_box(out.len());
         }),
+        "five_trapezoid" => {
+            let trap = five_arms_trapezoid();
+            let dt = detector_with(&rail, &trap);
+            let tp = vec![OwnMotion::new(BodyId(2), trap[2].clone())];
+            let end = trap.iter().map(BodyMotion::end_time).fold(0.0, f64::max);
+            run(&mut || {
+                out.clear();
+                dt.collision_moments_into(
+                    BodyId(2),
+                    black_box(&tp),
+                    Window::new(0.0, end),
+                    &mut out,
+                )
+                .expect("valid query");
+                black_box(out.len());
+            })
+        }
         "five_parry" => {
             let pm: Vec<PMover> = RAIL
                 .iter()

@@ -688,7 +688,9 @@ impl SweepPrune {
                 return Err(DetectError::DuplicateMotion { body: m.body });
             }
         }
-        for (i, info) in self.bodies.iter().enumerate() {
+        // Bodies are stored parents-first: none before the first proposed one can move.
+        let first = motion.iter().map(|m| m.body.index()).min().unwrap_or(0);
+        for (i, info) in self.bodies.iter().enumerate().skip(first) {
             let proposed = motion.iter().find(|m| m.body.index() == i);
             let parent = info.parent.map(|p| p.index());
             let moved_parent = parent.and_then(|p| out.as_slice()[p]);
@@ -1172,11 +1174,14 @@ impl CollisionDetector for SweepPrune {
         let within = (window.start, window.end);
         let mut scratch = Scratch::default();
         // Carried objects follow a carrier the proposal moves, as if the proposal were committed.
-        let proposed: Vec<Option<Tracked>> = self
-            .carried
-            .iter()
-            .map(|c| self.proposed_carried(c, plan, &arena))
-            .collect();
+        let proposed: Vec<Option<Tracked>> = if self.carried.is_empty() {
+            Vec::new()
+        } else {
+            self.carried
+                .iter()
+                .map(|c| self.proposed_carried(c, plan, &arena))
+                .collect()
+        };
         for (m, moved) in plan.iter().enumerate() {
             let Some(moved) = moved else { continue };
             let a = self.moved_side(m, moved, &arena);
