@@ -250,7 +250,7 @@ impl Engine {
             out.push(down);
         }
         let t_grip = tl.chain_free(&self.scene, g, t);
-        tl.detector
+        tl.detector_mut()
             .attach_object(o, g, t_grip)
             .map_err(|e| EngineError::Internal {
                 request: stmt.to_owned(),
@@ -305,7 +305,7 @@ impl Engine {
                 self.object_name(o)
             ))
         })?;
-        tl.detector
+        tl.detector_mut()
             .detach_object(o, t)
             .map_err(|e| EngineError::Internal {
                 request: stmt.to_owned(),

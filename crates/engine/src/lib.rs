@@ -68,7 +68,12 @@ pub struct MoveSummary {
 #[derive(Clone, Debug)]
 pub struct Plan {
     scene_report: ReportBase,
+    /// The timeline with everything the plan commits but its last statement's motions.
     timeline: Timeline,
+    /// The last statement's motions and priority, committed by [`Engine::commit`] (or for the
+    /// report): a plan that is never committed then never copies the detector's state.
+    pending: Vec<gantry_detect::OwnMotion>,
+    pending_priority: i32,
     version: u64,
     summaries: Vec<MoveSummary>,
 }
@@ -86,12 +91,30 @@ impl Plan {
 
     /// End of the last motion of the whole timeline (s).
     pub fn makespan(&self) -> f64 {
-        self.timeline.makespan()
+        self.pending
+            .iter()
+            .map(|m| timeline::motion_end(&m.motion))
+            .fold(self.timeline.makespan(), f64::max)
     }
 
     /// The trajectory report of the whole timeline including this plan.
     pub fn report(&self) -> TrajectoryReport {
-        report_of(&self.scene_report.scene, &self.timeline)
+        match self.settled() {
+            Ok(tl) => report_of(&self.scene_report.scene, &tl),
+            // The planner made these motions from the detector's own; refusing them is a defect
+            // the commit reports. The report then shows the plan without its last statement.
+            Err(_) => report_of(&self.scene_report.scene, &self.timeline),
+        }
+    }
+
+    /// The timeline with the pending motions committed.
+    fn settled(&self) -> Result<std::borrow::Cow<'_, Timeline>, String> {
+        if self.pending.is_empty() {
+            return Ok(std::borrow::Cow::Borrowed(&self.timeline));
+        }
+        let mut tl = self.timeline.clone();
+        tl.commit_all(self.pending.clone(), self.pending_priority)?;
+        Ok(std::borrow::Cow::Owned(tl))
     }
 }
 
@@ -244,12 +267,21 @@ impl Engine {
             let g = self.lock();
             (g.0.clone(), g.1)
         };
-        let summaries = self.plan_into(&mut tl, request, now)?;
+        let mut pending = Vec::new();
+        let mut pending_priority = 0;
+        let summaries = self.plan_into(
+            &mut tl,
+            request,
+            now,
+            Some((&mut pending, &mut pending_priority)),
+        )?;
         Ok(Plan {
             scene_report: ReportBase {
                 scene: std::sync::Arc::clone(&self.scene),
             },
             timeline: tl,
+            pending,
+            pending_priority,
             version,
             summaries,
         })
@@ -276,16 +308,31 @@ impl Engine {
                 reason: "the timeline changed after this plan was made; plan it again".into(),
             });
         }
-        g.0 = plan.timeline.clone();
+        let tl = plan
+            .settled()
+            .map_err(|detail| EngineError::Internal {
+                request: plan
+                    .summaries
+                    .iter()
+                    .map(|s| s.record.request.clone())
+                    .collect::<Vec<_>>()
+                    .join("; "),
+                detail,
+            })?
+            .into_owned();
+        g.0 = tl;
         g.1 += 1;
         Ok(())
     }
 
+    /// Plans `text` into `tl`. With `defer`, a last statement that is a plain move leaves its
+    /// motions uncommitted in `defer` (for [`Plan`]); everything else is committed into `tl`.
     fn plan_into(
         &self,
         tl: &mut Timeline,
         text: &str,
         now: f64,
+        mut defer: Option<(&mut Vec<gantry_detect::OwnMotion>, &mut i32)>,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let scene = &self.scene;
         let group = parse(text)?;
@@ -306,12 +353,11 @@ impl Engine {
         };
         let requests = resolve(&group, text, &catalogue, &cfg)?;
         let mut out = Vec::with_capacity(requests.len());
-        for r in &requests {
+        for (k, r) in requests.iter().enumerate() {
             let stmt = &text[r.span.clone()];
             match &r.action {
-                Action::Move { body, targets } => out.push(self.plan_leg(
-                    tl,
-                    Leg {
+                Action::Move { body, targets } => {
+                    let leg = Leg {
                         statement: stmt,
                         body: BodyId(body.0),
                         targets: *targets,
@@ -319,8 +365,17 @@ impl Engine {
                         t0,
                         exempt: None,
                         step: None,
-                    },
-                )?),
+                    };
+                    match defer.as_mut().filter(|_| k + 1 == requests.len()) {
+                        Some((motions, priority)) => {
+                            let (summary, planned) = self.plan_leg_uncommitted(tl, leg)?;
+                            **motions = planned;
+                            **priority = r.priority;
+                            out.push(summary);
+                        }
+                        None => out.push(self.plan_leg(tl, leg)?),
+                    }
+                }
                 Action::Take { body, object } => out.extend(self.plan_take(
                     tl,
                     stmt,
@@ -355,6 +410,21 @@ impl Engine {
 
     /// Plans one motion of one body (a `move` statement, or a step of take/free/transfer) into `tl`.
     fn plan_leg(&self, tl: &mut Timeline, leg: Leg<'_>) -> Result<MoveSummary, EngineError> {
+        let priority = leg.priority;
+        let request = leg.statement.to_owned();
+        let (summary, motions) = self.plan_leg_uncommitted(tl, leg)?;
+        tl.commit_all(motions, priority)
+            .map_err(|detail| EngineError::Internal { request, detail })?;
+        Ok(summary)
+    }
+
+    /// [`Engine::plan_leg`] without committing the mover's final motions (pushes and blocker
+    /// moves it needed are committed); returns them instead.
+    fn plan_leg_uncommitted(
+        &self,
+        tl: &mut Timeline,
+        leg: Leg<'_>,
+    ) -> Result<(MoveSummary, Vec<gantry_detect::OwnMotion>), EngineError> {
         let scene = &self.scene;
         let stmt = leg.statement.to_owned();
         let b = leg.body;
@@ -378,11 +448,7 @@ impl Engine {
                 request: stmt.clone(),
                 reason,
             })?;
-        tl.commit_all(planned.motions, leg.priority)
-            .map_err(|detail| EngineError::Internal {
-                request: stmt.clone(),
-                detail,
-            })?;
+        let motions = planned.motions;
         let record = MoveJson {
             request: stmt,
             device: scene.body(b).id.clone(),
@@ -401,13 +467,16 @@ impl Engine {
             .map(|p| scene.body(*p).id.clone())
             .collect();
         pushed.dedup();
-        Ok(MoveSummary {
-            record,
-            smoothed: planned.smoothed,
-            waits: planned.waits,
-            evasions: planned.evasions,
-            pushed,
-        })
+        Ok((
+            MoveSummary {
+                record,
+                smoothed: planned.smoothed,
+                waits: planned.waits,
+                evasions: planned.evasions,
+                pushed,
+            },
+            motions,
+        ))
     }
 
     /// Plans and commits a request at `now` in one step.
@@ -418,7 +487,7 @@ impl Engine {
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let mut g = self.lock();
         let mut tl = g.0.clone();
-        let summaries = self.plan_into(&mut tl, request, now)?;
+        let summaries = self.plan_into(&mut tl, request, now, None)?;
         g.0 = tl;
         g.1 += 1;
         Ok(summaries)
@@ -453,7 +522,7 @@ impl Engine {
         let mut g = self.lock();
         let before = g.0.clone();
         let mut tl = g.0.clone();
-        let summaries = self.plan_into(&mut tl, request, now)?;
+        let summaries = self.plan_into(&mut tl, request, now, None)?;
         let at = summaries
             .iter()
             .map(|s| s.record.start)
@@ -514,7 +583,7 @@ impl Engine {
                 self.scene.body(c.gripper).id
             )));
         }
-        tl.detector
+        tl.detector_mut()
             .update_object(object, aabb)
             .map_err(|e| bad(e.to_string()))?;
         let mut conflicts = Vec::new();

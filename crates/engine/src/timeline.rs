@@ -15,13 +15,24 @@ use crate::report::MoveJson;
 pub(crate) struct Timeline {
     /// Priority of each body's latest committed move.
     pub priority: Vec<i32>,
-    /// The detector, kept in step with `own`.
-    pub detector: SweepPrune,
+    /// The detector with every committed motion, shared between a timeline and the copies plans
+    /// make of it until one of them commits (copy on write: a plan that commits nothing, or only
+    /// at the very end, never copies it).
+    pub detector: Arc<SweepPrune>,
     /// Statements planned so far (shared with the timeline this one was copied from: a plan copies
     /// the list of pointers, not the records).
     pub moves: Vec<Arc<MoveJson>>,
     /// Every hold of a passive object by a gripper, in the order they were planned.
     pub carries: Vec<Carry>,
+}
+
+/// When a motion ends (0 for one that never moves).
+pub(crate) fn motion_end(m: &BodyMotion) -> f64 {
+    m.axes
+        .iter()
+        .filter(|a| !a.segments().is_empty())
+        .map(AxisMotion::end_time)
+        .fold(0.0, f64::max)
 }
 
 /// One hold of a passive object by a gripper (`take` … `free`).
@@ -43,10 +54,15 @@ impl Timeline {
         let home = scene.home_state();
         Ok(Timeline {
             priority: vec![0; scene.bodies.len()],
-            detector: SweepPrune::new(scene, &home).map_err(|e| e.to_string())?,
+            detector: Arc::new(SweepPrune::new(scene, &home).map_err(|e| e.to_string())?),
             moves: Vec::new(),
             carries: Vec::new(),
         })
+    }
+
+    /// The detector for a change: copied first if another timeline shares it.
+    pub fn detector_mut(&mut self) -> &mut SweepPrune {
+        Arc::make_mut(&mut self.detector)
     }
 
     /// The committed own-axis motion of `b` (absolute time, seconds); the detector keeps it.
@@ -62,12 +78,7 @@ impl Timeline {
 
     /// When a body's committed motion ends (0 for a body that never moved).
     pub fn end_time(&self, b: BodyId) -> f64 {
-        let m = self.own(b);
-        m.axes
-            .iter()
-            .filter(|a| !a.segments().is_empty())
-            .map(AxisMotion::end_time)
-            .fold(0.0, f64::max)
+        motion_end(self.own(b))
     }
 
     /// End of everything committed.
@@ -126,7 +137,7 @@ impl Timeline {
 
     /// Commits several bodies' full new own motions at once (one recomputation in the detector).
     pub fn commit_all(&mut self, motions: Vec<OwnMotion>, priority: i32) -> Result<(), String> {
-        self.detector
+        self.detector_mut()
             .commit_all(&motions)
             .map_err(|e| e.to_string())?;
         for m in &motions {
@@ -137,7 +148,9 @@ impl Timeline {
 
     /// Commits a body's full new own motion.
     pub fn commit(&mut self, b: BodyId, motion: BodyMotion, priority: i32) -> Result<(), String> {
-        self.detector.commit(b, motion).map_err(|e| e.to_string())?;
+        self.detector_mut()
+            .commit(b, motion)
+            .map_err(|e| e.to_string())?;
         self.priority[b.index()] = priority;
         Ok(())
     }
