@@ -815,19 +815,19 @@ pub(crate) fn plan_move(
 
     // A target inside a passive object can never be reached: say so at once instead of searching.
     // Judged where the mover's carriers will be once their committed motions have ended.
-    let settled = tl.state_at(tl.makespan().max(t0));
+    let t_settled = tl.makespan().max(t0);
+    let settled = tl.state_at(t_settled);
     planner.fits(&settled, planner.goal)?;
-    let mut at_goal = settled;
+    let mut at_goal = settled.clone();
     for axis in Axis::ALL {
         if let Some(d) = planner.drivers[axis.index()] {
             at_goal.axis_values[d.body.index()][axis.index()] =
                 planner.goal[axis.index()] - d.offset;
         }
     }
-    // Objects where they are at the move's start (a carried object is checked on the way), culled
-    // against the box around every moving body's volume at the goal before the pairwise test.
-    // Every moving body's volume at the goal, and every object a moving gripper holds, moved
-    // along with its gripper.
+    // Every moving body's volume at the goal, and every object a moving gripper holds, moved along
+    // with its gripper; against the objects where they are at the move's start, culled by the box
+    // around all those volumes before the pairwise test.
     let mut volumes: Vec<(String, gantry_geometry::Aabb)> = planner
         .moving_bodies()
         .map(|b| {
@@ -839,8 +839,6 @@ pub(crate) fn plan_move(
             )
         })
         .collect();
-    let t_settled = tl.makespan().max(t0);
-    let settled = tl.state_at(t_settled);
     for c in tl.carries.iter().filter(|c| c.until.is_none()) {
         if !planner.moving_bodies().any(|b| b == c.gripper) {
             continue;
