@@ -137,7 +137,10 @@ impl StaticIndex {
             }
         }
         let (_, a, lo, hi) = best;
-        for e in &self.sorted[a][lo..hi] {
+        let Some(list) = self.sorted[a].get(lo..hi) else {
+            return;
+        };
+        for e in list {
             if overlap(&e.aabb, swept) {
                 f(ObjectId(e.id), &e.aabb);
             }
@@ -688,9 +691,7 @@ impl SweepPrune {
                 return Err(DetectError::DuplicateMotion { body: m.body });
             }
         }
-        // Bodies are stored parents-first: none before the first proposed one can move.
-        let first = motion.iter().map(|m| m.body.index()).min().unwrap_or(0);
-        for (i, info) in self.bodies.iter().enumerate().skip(first) {
+        for (i, info) in self.bodies.iter().enumerate() {
             let proposed = motion.iter().find(|m| m.body.index() == i);
             let parent = info.parent.map(|p| p.index());
             let moved_parent = parent.and_then(|p| out.as_slice()[p]);
