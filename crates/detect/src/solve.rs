@@ -8,6 +8,11 @@
 //! once, and whether it is entered at all follows from the values at the part's two ends — the sign
 //! test of Algorithm 2, which is exact on a monotone part. Crossing times come in closed form for
 //! degree ≤ 2 and from safeguarded Newton iteration to machine precision for degree 3. No sampling.
+//!
+//! The common case — a straight move or a body at rest on an axis ([`Linear`]) — skips the piece
+//! walk: the relative motion of two such sides is linear between at most four breakpoints, so the
+//! band is entered and left at closed-form times ([`band_linear`], and [`slab_linear`] when no
+//! breakpoint lies inside: one slab test). Same arithmetic, a fraction of the instructions.
 
 use gantry_geometry::motion::{
     derivative_roots, poly_value, poly_velocity, quadratic_roots, AxisMotion,

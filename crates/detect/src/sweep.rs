@@ -5,7 +5,9 @@
 //!   candidates on each axis with two binary searches; the axis with the fewest candidates is scanned.
 //!   Cost: `O(log n + k)`.
 //! * Other bodies are compared through their committed motions (§2.3.2): a swept-box test first, then
-//!   the exact per-axis interval solve of [`crate::solve`], narrowed axis by axis.
+//!   the exact per-axis interval solve of [`crate::solve`], narrowed axis by axis. Pairs of sides that
+//!   are linear on every axis (straight moves, parked bodies, static objects) are decided by a slab
+//!   test in closed form before the obstacle's side is even built.
 //! * Sub-devices (§2.4.3): a proposal moves the addressed body and possibly its ancestors; every body
 //!   whose absolute motion changes (the addressed body, the moved ancestors and everything riding on
 //!   them) is checked on its own, never against its own ancestors or descendants.
