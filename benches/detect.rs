@@ -205,6 +205,17 @@ fn five_arms() -> (Scene, Vec<BodyMotion>) {
     (scene(vec![], bodies), motions)
 }
 
+/// The five arms as parry movers (linear motions only).
+fn five_arms_parry() -> Vec<PMover> {
+    RAIL.iter()
+        .enumerate()
+        .map(|(i, &(a, b))| {
+            let y = 10.0 * i as f64;
+            pmover([a, y, 0.0], ARM, [(b - a) / T, 5.0 / T, 0.0])
+        })
+        .collect()
+}
+
 fn five_arms_trapezoid() -> Vec<BodyMotion> {
     let k = Some(Kinematics::from(LIMITS));
     RAIL.iter()
@@ -232,15 +243,30 @@ fn detector_with(scene: &Scene, motions: &[BodyMotion]) -> SweepPrune {
     d
 }
 
-fn query(d: &SweepPrune, body: usize, m: &BodyMotion, out: &mut Vec<CollisionMoment>) {
+/// One timed query: the moments of `proposal` for `body` within `window` into `out` (cleared first);
+/// returns how many.
+fn moments(
+    d: &SweepPrune,
+    body: usize,
+    proposal: &[OwnMotion],
+    window: Window,
+    out: &mut Vec<CollisionMoment>,
+) -> usize {
     out.clear();
-    d.collision_moments_into(
-        BodyId(body as u32),
-        std::slice::from_ref(&OwnMotion::new(BodyId(body as u32), m.clone())),
+    d.collision_moments_into(BodyId(body as u32), black_box(proposal), window, out)
+        .expect("valid query");
+    out.len()
+}
+
+fn query(d: &SweepPrune, body: usize, m: &BodyMotion, out: &mut Vec<CollisionMoment>) {
+    let proposal = OwnMotion::new(BodyId(body as u32), m.clone());
+    moments(
+        d,
+        body,
+        std::slice::from_ref(&proposal),
         Window::new(0.0, T),
         out,
-    )
-    .expect("valid query");
+    );
 }
 
 fn bench_five(c: &mut Criterion) {
@@ -249,14 +275,7 @@ fn bench_five(c: &mut Criterion) {
     let proposals: Vec<Vec<OwnMotion>> = (0..5)
         .map(|i| vec![OwnMotion::new(BodyId(i as u32), motions[i].clone())])
         .collect();
-    let pm: Vec<PMover> = RAIL
-        .iter()
-        .enumerate()
-        .map(|(i, &(a, b))| {
-            let y = 10.0 * i as f64;
-            pmover([a, y, 0.0], ARM, [(b - a) / T, 5.0 / T, 0.0])
-        })
-        .collect();
+    let pm = five_arms_parry();
     // Check agreement on every pair before timing.
     for i in 0..5 {
         let mut out = Vec::new();
@@ -278,17 +297,7 @@ fn bench_five(c: &mut Criterion) {
     let mut g = c.benchmark_group("five_bodies");
     let mut out = Vec::with_capacity(8);
     g.bench_function("ours_1v4", |b| {
-        b.iter(|| {
-            out.clear();
-            d.collision_moments_into(
-                BodyId(2),
-                black_box(&proposals[2]),
-                Window::new(0.0, T),
-                &mut out,
-            )
-            .expect("valid query");
-            black_box(out.len())
-        })
+        b.iter(|| black_box(moments(&d, 2, &proposals[2], Window::new(0.0, T), &mut out)))
     });
     g.bench_function("parry_1v4", |b| {
         b.iter(|| {
@@ -303,15 +312,7 @@ fn bench_five(c: &mut Criterion) {
         b.iter(|| {
             let mut n = 0;
             for (i, p) in proposals.iter().enumerate() {
-                out.clear();
-                d.collision_moments_into(
-                    BodyId(i as u32),
-                    black_box(p),
-                    Window::new(0.0, T),
-                    &mut out,
-                )
-                .expect("valid query");
-                n += out.len();
+                n += moments(&d, i, p, Window::new(0.0, T), &mut out);
             }
             black_box(n)
         })
@@ -330,15 +331,7 @@ fn bench_five(c: &mut Criterion) {
     paired(
         "five_bodies/1v4",
         || {
-            out.clear();
-            d.collision_moments_into(
-                BodyId(2),
-                black_box(&proposals[2]),
-                Window::new(0.0, T),
-                &mut out,
-            )
-            .expect("valid query");
-            black_box(out.len());
+            black_box(moments(&d, 2, &proposals[2], Window::new(0.0, T), &mut out));
         },
         || {
             for j in [0, 1, 3, 4] {
@@ -350,15 +343,7 @@ fn bench_five(c: &mut Criterion) {
         "five_bodies/all",
         || {
             for (i, p) in proposals.iter().enumerate() {
-                out.clear();
-                d.collision_moments_into(
-                    BodyId(i as u32),
-                    black_box(p),
-                    Window::new(0.0, T),
-                    &mut out,
-                )
-                .expect("valid query");
-                black_box(out.len());
+                black_box(moments(&d, i, p, Window::new(0.0, T), &mut out));
             }
         },
         || {
@@ -377,12 +362,7 @@ fn bench_five(c: &mut Criterion) {
         trap.iter().map(BodyMotion::end_time).fold(0.0, f64::max),
     );
     g.bench_function("ours_1v4_trapezoid", |b| {
-        b.iter(|| {
-            out.clear();
-            dt.collision_moments_into(BodyId(2), black_box(&tp), window, &mut out)
-                .expect("valid query");
-            black_box(out.len())
-        })
+        b.iter(|| black_box(moments(&dt, 2, &tp, window, &mut out)))
     });
     g.finish();
 }
@@ -487,17 +467,7 @@ fn bench_static(c: &mut Criterion) {
         }
         let mut out = Vec::with_capacity(16);
         g.bench_with_input(BenchmarkId::new("ours", n), &n, |b, _| {
-            b.iter(|| {
-                out.clear();
-                d.collision_moments_into(
-                    BodyId(0),
-                    black_box(&proposal),
-                    Window::new(0.0, T),
-                    &mut out,
-                )
-                .expect("valid query");
-                black_box(out.len())
-            })
+            b.iter(|| black_box(moments(&d, 0, &proposal, Window::new(0.0, T), &mut out)))
         });
         g.bench_with_input(BenchmarkId::new("parry_prefilter", n), &n, |b, _| {
             b.iter(|| black_box(black_box(&p).first()))
@@ -505,15 +475,7 @@ fn bench_static(c: &mut Criterion) {
         paired(
             &format!("static_boxes/{n}"),
             || {
-                out.clear();
-                d.collision_moments_into(
-                    BodyId(0),
-                    black_box(&proposal),
-                    Window::new(0.0, T),
-                    &mut out,
-                )
-                .expect("valid query");
-                black_box(out.len());
+                black_box(moments(&d, 0, &proposal, Window::new(0.0, T), &mut out));
             },
             || {
                 black_box(black_box(&p).first());
@@ -558,15 +520,7 @@ fn profile(case: &str) {
     let mut out = Vec::with_capacity(16);
     match case {
         "five_ours" => run(&mut || {
-            out.clear();
-            d.collision_moments_into(
-                BodyId(2),
-                black_box(&proposal),
-                Window::new(0.0, T),
-                &mut out,
-            )
-            .expect("valid query");
-            black_box(out.len());
+            black_box(moments(&d, 2, &proposal, Window::new(0.0, T), &mut out));
         }),
         "five_trapezoid" => {
             let trap = five_arms_trapezoid();
@@ -574,26 +528,11 @@ fn profile(case: &str) {
             let tp = vec![OwnMotion::new(BodyId(2), trap[2].clone())];
             let end = trap.iter().map(BodyMotion::end_time).fold(0.0, f64::max);
             run(&mut || {
-                out.clear();
-                dt.collision_moments_into(
-                    BodyId(2),
-                    black_box(&tp),
-                    Window::new(0.0, end),
-                    &mut out,
-                )
-                .expect("valid query");
-                black_box(out.len());
+                black_box(moments(&dt, 2, &tp, Window::new(0.0, end), &mut out));
             })
         }
         "five_parry" => {
-            let pm: Vec<PMover> = RAIL
-                .iter()
-                .enumerate()
-                .map(|(i, &(a, b))| {
-                    let y = 10.0 * i as f64;
-                    pmover([a, y, 0.0], ARM, [(b - a) / T, 5.0 / T, 0.0])
-                })
-                .collect();
+            let pm = five_arms_parry();
             run(&mut || {
                 for j in [0, 1, 3, 4] {
                     black_box(cast(black_box(&pm[2]), &pm[j], T));
@@ -629,15 +568,7 @@ fn profile(case: &str) {
             let p = ParryStatic::new(&objects, from, to);
             if who == "ours" {
                 run(&mut || {
-                    out.clear();
-                    d.collision_moments_into(
-                        BodyId(0),
-                        black_box(&proposal),
-                        Window::new(0.0, T),
-                        &mut out,
-                    )
-                    .expect("valid query");
-                    black_box(out.len());
+                    black_box(moments(&d, 0, &proposal, Window::new(0.0, T), &mut out));
                 })
             } else {
                 run(&mut || {

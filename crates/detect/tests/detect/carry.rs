@@ -356,46 +356,6 @@ fn carry_errors_are_typed() {
 
 // ---- property test ---------------------------------------------------------------------------
 
-/// A random continuous piecewise cubic over [0, 2] (1–3 segments).
-fn axis_motion() -> impl Strategy<Value = AxisMotion> {
-    (
-        -100.0f64..100.0,
-        prop::collection::vec(
-            (
-                0.2f64..1.0,
-                -200.0f64..200.0,
-                -150.0f64..150.0,
-                -80.0f64..80.0,
-            ),
-            1..4,
-        ),
-    )
-        .prop_map(|(start, segs)| {
-            let (mut t, mut p, mut out) = (0.0, start, Vec::new());
-            for (len, c1, c2, c3) in segs {
-                let s = Segment::new(t, t + len, [p, c1, c2, c3]);
-                p = s.end_position();
-                t += len;
-                out.push(s);
-            }
-            AxisMotion::new(out).unwrap()
-        })
-}
-
-fn body_motion() -> impl Strategy<Value = BodyMotion> {
-    prop::array::uniform3(axis_motion()).prop_map(BodyMotion::from_axes)
-}
-
-fn cuboid() -> impl Strategy<Value = Aabb> {
-    (
-        prop::array::uniform3(-200.0f64..200.0),
-        prop::array::uniform3(10.0f64..150.0),
-    )
-        .prop_map(|(min, size)| {
-            Aabb::from_corners(min, [min[0] + size[0], min[1] + size[1], min[2] + size[2]])
-        })
-}
-
 /// An arm with a gripper (bodies 0, 1) carrying object 0 from `from` to `until`, 1–2 other bodies,
 /// 0–8 further static objects; committed motions for all, proposals for the chain and for body 2.
 #[derive(Debug, Clone)]

@@ -1,8 +1,10 @@
-//! Scene builders and independent reference checks shared by the detect tests.
+//! Scene builders, random motion and box strategies, and independent reference checks shared by the
+//! detect tests.
 
 use gantry_detect::{CollisionMoment, Obstacle};
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{Aabb, AxisLimits, Body, BodyId, Object, Scene};
+use proptest::prelude::*;
 
 pub const LIMITS: AxisLimits = AxisLimits {
     range: [-10_000.0, 10_000.0],
@@ -83,4 +85,61 @@ pub fn covering(
             && m.contact - slack <= t
             && t <= m.separation + slack
     })
+}
+
+/// A random axis motion: mostly a continuous piecewise cubic (1–3 segments over [0, 2]), sometimes
+/// one straight segment or a constant (the detector's closed-form linear path).
+pub fn axis_motion() -> impl Strategy<Value = AxisMotion> {
+    prop_oneof![
+        3 => cubic_motion(),
+        1 => (-150.0f64..150.0, -200.0f64..200.0, 0.0f64..1.0, 0.2f64..1.5).prop_map(
+            |(p, v, t0, len)| AxisMotion::new(vec![Segment::new(t0, t0 + len, [p, v, 0.0, 0.0])])
+                .unwrap()
+        ),
+        1 => (-150.0f64..150.0).prop_map(AxisMotion::constant),
+    ]
+}
+
+/// A continuous random piecewise cubic: 1–3 segments over [0, 2].
+pub fn cubic_motion() -> impl Strategy<Value = AxisMotion> {
+    (
+        -150.0f64..150.0,
+        prop::collection::vec(
+            (
+                0.2f64..1.0,
+                -200.0f64..200.0,
+                -150.0f64..150.0,
+                -80.0f64..80.0,
+            ),
+            1..4,
+        ),
+    )
+        .prop_map(|(start, segs)| {
+            let mut t = 0.0;
+            let mut p = start;
+            let mut out = Vec::new();
+            for (len, c1, c2, c3) in segs {
+                let s = Segment::new(t, t + len, [p, c1, c2, c3]);
+                p = s.end_position();
+                t += len;
+                out.push(s);
+            }
+            AxisMotion::new(out).unwrap()
+        })
+}
+
+/// Three random axis motions.
+pub fn body_motion() -> impl Strategy<Value = BodyMotion> {
+    prop::array::uniform3(axis_motion()).prop_map(BodyMotion::from_axes)
+}
+
+/// A random box of size 10–200 per axis near the origin.
+pub fn cuboid() -> impl Strategy<Value = Aabb> {
+    (
+        prop::array::uniform3(-200.0f64..200.0),
+        prop::array::uniform3(10.0f64..200.0),
+    )
+        .prop_map(|(min, size)| {
+            Aabb::from_corners(min, [min[0] + size[0], min[1] + size[1], min[2] + size[2]])
+        })
 }

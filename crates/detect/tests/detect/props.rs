@@ -2,66 +2,11 @@
 //! of the boxes (pure evaluation, no solver) and against bisection for the contact time.
 
 use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, SweepPrune, Window};
-use gantry_geometry::motion::{absolute_motions, AxisMotion, BodyMotion, Segment};
+use gantry_geometry::motion::{absolute_motions, BodyMotion};
 use gantry_geometry::{Aabb, BodyId, ObjectId, Scene};
 use proptest::prelude::*;
 
 use crate::common::*;
-
-/// A random axis motion: mostly a continuous piecewise cubic (1–3 segments over [0, 2]), sometimes
-/// one straight segment or a constant (the detector's closed-form linear path).
-fn axis_motion() -> impl Strategy<Value = AxisMotion> {
-    prop_oneof![
-        3 => cubic_motion(),
-        1 => (-150.0f64..150.0, -200.0f64..200.0, 0.0f64..1.0, 0.2f64..1.5).prop_map(
-            |(p, v, t0, len)| AxisMotion::new(vec![Segment::new(t0, t0 + len, [p, v, 0.0, 0.0])])
-                .unwrap()
-        ),
-        1 => (-150.0f64..150.0).prop_map(AxisMotion::constant),
-    ]
-}
-
-/// A continuous random piecewise cubic: 1–3 segments over [0, 2].
-fn cubic_motion() -> impl Strategy<Value = AxisMotion> {
-    (
-        -150.0f64..150.0,
-        prop::collection::vec(
-            (
-                0.2f64..1.0,
-                -200.0f64..200.0,
-                -150.0f64..150.0,
-                -80.0f64..80.0,
-            ),
-            1..4,
-        ),
-    )
-        .prop_map(|(start, segs)| {
-            let mut t = 0.0;
-            let mut p = start;
-            let mut out = Vec::new();
-            for (len, c1, c2, c3) in segs {
-                let s = Segment::new(t, t + len, [p, c1, c2, c3]);
-                p = s.end_position();
-                t += len;
-                out.push(s);
-            }
-            AxisMotion::new(out).unwrap()
-        })
-}
-
-fn body_motion() -> impl Strategy<Value = BodyMotion> {
-    prop::array::uniform3(axis_motion()).prop_map(BodyMotion::from_axes)
-}
-
-fn cuboid() -> impl Strategy<Value = Aabb> {
-    (
-        prop::array::uniform3(-200.0f64..200.0),
-        prop::array::uniform3(10.0f64..200.0),
-    )
-        .prop_map(|(min, size)| {
-            Aabb::from_corners(min, [min[0] + size[0], min[1] + size[1], min[2] + size[2]])
-        })
-}
 
 /// Random scene: an arm with a channel (the moving chain), 0–3 other bodies and 0–12 static boxes.
 #[derive(Debug, Clone)]
