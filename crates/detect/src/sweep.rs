@@ -531,7 +531,7 @@ impl SweepPrune {
             let t = tracked(m, &info.extent);
             self.absolute.push(t);
         }
-        self.recompute_carried();
+        self.recompute_carried(from);
     }
 
     fn check_body(&self, body: BodyId) -> Result<(), DetectError> {

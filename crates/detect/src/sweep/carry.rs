@@ -253,10 +253,17 @@ impl SweepPrune {
         self.carried.iter().position(|c| c.object == object)
     }
 
-    /// Derives every carried object's time function again from the committed motions.
-    pub(super) fn recompute_carried(&mut self) {
+    /// Derives the time functions of the carried objects again whose carriers' absolute motions were
+    /// recomputed (bodies `from..`; the others are unchanged).
+    pub(super) fn recompute_carried(&mut self, from: usize) {
         for k in 0..self.carried.len() {
-            self.recompute_one(k);
+            if self.carried[k]
+                .carries
+                .iter()
+                .any(|c| c.carrier.index() >= from)
+            {
+                self.recompute_one(k);
+            }
         }
     }
 

@@ -268,6 +268,13 @@ fn recommitting_the_carrier_after_attach_moves_the_carried_object_along() {
         d.object_motion(PLATE).unwrap().position(4.0),
         [650.0, 10.0, 250.0]
     );
+    // Committing another body (stored after the gripper) leaves the plate's time function alone.
+    d.commit(ROBOT, BodyMotion::stationary([1500.0, 0.0, 0.0]))
+        .unwrap();
+    assert_eq!(
+        d.object_motion(PLATE).unwrap().position(4.0),
+        [650.0, 10.0, 250.0]
+    );
     let got = query(&d, ROBOT, park(), Window::new(0.0, 10.0));
     assert_eq!(got.len(), 1, "{got:?}");
     assert_eq!(got[0].obstacle, Obstacle::Object(PLATE));
