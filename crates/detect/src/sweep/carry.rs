@@ -303,21 +303,27 @@ impl SweepPrune {
         if !c.carries.iter().any(|k| plan[k.carrier.index()].is_some()) {
             return None;
         }
-        let owned: Vec<BodyMotion> = c
+        // The proposed absolute motion of each moved carrier, built once; the others as committed.
+        let mut built: Vec<(usize, BodyMotion)> = Vec::new();
+        for k in &c.carries {
+            let i = k.carrier.index();
+            if let (Some(mv), false) = (&plan[i], built.iter().any(|(j, _)| *j == i)) {
+                let side = self.moved_side(i, mv, arena);
+                let m = BodyMotion::from_axes(std::array::from_fn(|a| side.axes[a].build()));
+                built.push((i, m));
+            }
+        }
+        let motions: Vec<&BodyMotion> = c
             .carries
             .iter()
             .map(|k| {
                 let i = k.carrier.index();
-                match &plan[i] {
-                    Some(mv) => {
-                        let side = self.moved_side(i, mv, arena);
-                        BodyMotion::from_axes(std::array::from_fn(|a| side.axes[a].build()))
-                    }
-                    None => self.absolute[i].motion.clone(),
-                }
+                built
+                    .iter()
+                    .find(|(j, _)| *j == i)
+                    .map_or(&self.absolute[i].motion, |(_, m)| m)
             })
             .collect();
-        let motions: Vec<&BodyMotion> = owned.iter().collect();
         Some(tracked(
             carried_motion(c.rest.min, &c.carries, &motions),
             &c.extent,
