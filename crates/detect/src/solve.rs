@@ -87,6 +87,33 @@ impl Intervals {
     }
 }
 
+/// Ranges of axis motions over one window, by motion. The riders of a moved body (the channels of
+/// an arm) all carry the arm's motion as a term: its range is computed once per query, not once per
+/// rider. Keys are addresses of motions that live for the whole query; they are compared, never
+/// dereferenced.
+#[derive(Default)]
+pub(crate) struct RangeMemo {
+    window: (f64, f64),
+    entries: Vec<(*const AxisMotion, [f64; 2])>,
+}
+
+impl RangeMemo {
+    /// The range of `m` over `[a, b]`.
+    pub fn range(&mut self, m: &AxisMotion, a: f64, b: f64) -> [f64; 2] {
+        if self.window != (a, b) {
+            self.window = (a, b);
+            self.entries.clear();
+        }
+        let key = m as *const AxisMotion;
+        if let Some((_, r)) = self.entries.iter().find(|(k, _)| *k == key) {
+            return *r;
+        }
+        let r = m.range_on(a, b);
+        self.entries.push((key, r));
+        r
+    }
+}
+
 /// One side's position on one axis: `base(t) + own(t) + Σ terms(t) + offset`. A body's absolute
 /// motion is the committed absolute motion of its nearest unmoved ancestor (`base`) plus the own
 /// motions of the moved chain members — its own (`own`) and its moved ancestors' (`terms`) — and
@@ -149,6 +176,17 @@ impl<'a> AxisSum<'a> {
         let mut r = [self.offset, self.offset];
         self.each(|m| {
             let [lo, hi] = m.range_on(a, b);
+            r[0] += lo;
+            r[1] += hi;
+        });
+        r
+    }
+
+    /// [`AxisSum::range_on`] with the terms' ranges looked up in `memo` (one query window).
+    pub fn range_on_memo(&self, a: f64, b: f64, memo: &mut RangeMemo) -> [f64; 2] {
+        let mut r = [self.offset, self.offset];
+        self.each(|m| {
+            let [lo, hi] = memo.range(m, a, b);
             r[0] += lo;
             r[1] += hi;
         });

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use self::carry::Carried;
 use crate::solve::{
-    band, band_linear, slab_linear, AxisSum, Interval, Intervals, Linear, Relative,
+    band, band_linear, slab_linear, AxisSum, Interval, Intervals, Linear, RangeMemo, Relative,
 };
 use crate::{AxisSet, CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
 
@@ -220,6 +220,23 @@ impl<'a> Side<'a> {
                 v.min[i] += d.min[i].range_on(a, b)[0];
                 v.max[i] += d.max[i].range_on(a, b)[1];
             }
+        }
+        v
+    }
+
+    /// [`Side::swept`] with the ranges of its terms shared through `memo` (one query window).
+    fn swept_memo(&self, a: f64, b: f64, memo: &mut RangeMemo) -> Aabb {
+        if self.dimension.is_some() || self.lin.iter().all(Option::is_some) {
+            return self.swept(a, b);
+        }
+        let mut v = self.extent;
+        for i in 0..3 {
+            let [lo, hi] = match &self.lin[i] {
+                Some(l) => l.range_on(a, b),
+                None => self.axes[i].range_on_memo(a, b, memo),
+            };
+            v.min[i] += lo;
+            v.max[i] += hi;
         }
         v
     }
@@ -766,6 +783,40 @@ impl SweepPrune {
         side
     }
 
+    /// Whether two moved bodies move by exactly the same terms (same unmoved base, same own and
+    /// ancestor motions, no box changes) and are apart, clearances included: their relative position
+    /// is then the constant difference of their offsets, so they stay apart at every time.
+    fn rigidly_apart(
+        &self,
+        i: usize,
+        a: &Moved<'_>,
+        j: usize,
+        b: &Moved<'_>,
+        arena: &[&AxisMotion],
+    ) -> bool {
+        if a.base != b.base || a.own.dimension.is_some() || b.own.dimension.is_some() {
+            return false;
+        }
+        let same = |x: &AxisMotion, y: &AxisMotion| std::ptr::eq(x, y);
+        for k in 0..3 {
+            match (a.own_term[k], b.own_term[k]) {
+                (None, None) => {}
+                (Some(x), Some(y)) if same(x, y) => {}
+                _ => return false,
+            }
+            let (fa, la) = a.terms[k];
+            let (fb, lb) = b.terms[k];
+            if la != lb || (0..la).any(|n| !same(arena[fa + n], arena[fb + n])) {
+                return false;
+            }
+        }
+        let (ea, eb) = (&self.bodies[i].extent, &self.bodies[j].extent);
+        (0..3).any(|k| {
+            ea.max[k] + a.offset[k] <= eb.min[k] + b.offset[k]
+                || eb.max[k] + b.offset[k] <= ea.min[k] + a.offset[k]
+        })
+    }
+
     /// True when `a` is a strict descendant of `b`.
     fn is_descendant(&self, a: usize, b: usize) -> bool {
         a != b && {
@@ -1176,6 +1227,7 @@ impl CollisionDetector for SweepPrune {
         let arena = arena;
         let within = (window.start, window.end);
         let mut scratch = Scratch::default();
+        let mut memo = RangeMemo::default();
         // Carried objects follow a carrier the proposal moves, as if the proposal were committed.
         let proposed: Vec<Option<Tracked>> = if self.carried.is_empty() {
             Vec::new()
@@ -1189,7 +1241,7 @@ impl CollisionDetector for SweepPrune {
             let Some(moved) = moved else { continue };
             let a = self.moved_side(m, moved, &arena);
             let a_lin = a.lin3();
-            let swept = a.swept(window.start, window.end);
+            let swept = a.swept_memo(window.start, window.end, &mut memo);
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
             self.objects.for_candidates(&swept, |oid, aabb| {
@@ -1225,6 +1277,9 @@ impl CollisionDetector for SweepPrune {
                 let (b, swept_j, fast) = match &plan[j] {
                     // A pair that both move is reported once, from the earlier body.
                     Some(_) if j < m => continue,
+                    // Riders of one moved body that do not move themselves (an arm's channels)
+                    // keep their distance: apart now means apart for the whole window.
+                    Some(mj) if self.rigidly_apart(m, moved, j, mj, &arena) => continue,
                     Some(mj) => {
                         let b = self.moved_side(j, mj, &arena);
                         let swept_j = b.swept(window.start, window.end);

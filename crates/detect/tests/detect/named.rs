@@ -532,3 +532,82 @@ fn commits_and_state_resets_are_seen_by_later_queries() {
     assert_eq!(got.len(), 1);
     assert!(got[0].overlapping_at_start);
 }
+
+/// An arm with three 10-wide channels on its beam: `c1` at y = 0, `c2` bordering it at y = 10,
+/// `c3` at y = 15 (inside `c2`'s box). Channels are siblings, not ancestors of each other, so they
+/// are checked against each other when the arm carries them.
+fn arm_with_channels() -> SweepPrune {
+    let s = scene(
+        vec![],
+        vec![
+            body("arm", None, [0.0; 3], [0.0; 3], [1.0; 3]),
+            body("c1", Some(0), [0.0, 0.0, -100.0], [0.0; 3], [10.0; 3]),
+            body("c2", Some(0), [0.0, 10.0, -100.0], [0.0; 3], [10.0; 3]),
+            body("c3", Some(0), [0.0, 15.0, -100.0], [0.0; 3], [10.0; 3]),
+        ],
+    );
+    SweepPrune::new(&s, &s.home_state()).unwrap()
+}
+
+#[test]
+fn channels_carried_together_keep_their_distance() {
+    let d = arm_with_channels();
+    // The arm crosses 500 in x over 2 s with a trapezoidal profile (not one straight piece, so the
+    // general path); its channels keep their own values. c1 and c2 only border, at every instant:
+    // no moment between them. c2 and c3 overlap by 5 in y the whole time: one moment from t = 0,
+    // never separating — the pair is not skipped just because the two ride rigidly together.
+    let tr = Trapezoid::time_optimal(
+        0.0,
+        500.0,
+        Kinematics {
+            v_max: 1000.0,
+            a_max: 1000.0,
+        },
+        0.0,
+    )
+    .unwrap();
+    let m = motion(tr.axis_motion(), constant(0.0), constant(0.0));
+    let got = moments(&d, ARM, m, Window::new(0.0, 2.0));
+    let pairs: Vec<(u32, Obstacle)> = got.iter().map(|g| (g.body.0, g.obstacle)).collect();
+    assert_eq!(pairs, vec![(2, Obstacle::Body(BodyId(3)))], "{got:?}");
+    assert_eq!(got[0].contact, 0.0);
+    assert!(got[0].overlapping_at_start);
+    assert_eq!(got[0].separation, f64::INFINITY);
+}
+
+#[test]
+fn a_channel_moving_on_its_own_is_checked_against_its_neighbours() {
+    let d = arm_with_channels();
+    // The arm moves in x while c1 moves in y from 0 to +20 (into c2 at y 10..20 and c3 at 15..25):
+    // c1's face at 10 + y(t) passes c2's face at 10 at once — contact when y leaves 0, at t = 0.
+    let tr = Trapezoid::time_optimal(
+        0.0,
+        500.0,
+        Kinematics {
+            v_max: 1000.0,
+            a_max: 1000.0,
+        },
+        0.0,
+    )
+    .unwrap();
+    let arm = OwnMotion::new(ARM, motion(tr.axis_motion(), constant(0.0), constant(0.0)));
+    let c1 = OwnMotion::new(
+        BodyId(1),
+        motion(constant(0.0), linear(0.0, 20.0, 0.0, 1.0), constant(0.0)),
+    );
+    let got = d
+        .sorted_collision_moments(BodyId(1), &[arm, c1], Window::new(0.0, 2.0))
+        .unwrap();
+    let with_c1: Vec<Obstacle> = got
+        .iter()
+        .filter(|g| g.body == BodyId(1))
+        .map(|g| g.obstacle)
+        .collect();
+    assert!(with_c1.contains(&Obstacle::Body(BodyId(2))), "{got:?}");
+    // c1's face (10 + 20 t) reaches c3's face at 15 at t = 0.25.
+    let c3 = got
+        .iter()
+        .find(|g| g.body == BodyId(1) && g.obstacle == Obstacle::Body(BodyId(3)))
+        .expect("c1 runs into c3");
+    assert!((c3.contact - 0.25).abs() < 1e-9, "{}", c3.contact);
+}
