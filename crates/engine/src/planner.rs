@@ -121,8 +121,8 @@ impl<'a> MovePlanner<'a> {
     ) -> Result<(MovePlanner<'a>, f64), String> {
         // Pass 1: which owners the targets need, and when they are all free.
         let mut t_start = t0;
+        let mut state = tl.state_at(t_start);
         for _ in 0..2 {
-            let state = tl.state_at(t_start);
             let start = scene.absolute_origin(body, &state);
             let mut latest = t_start;
             for axis in Axis::ALL {
@@ -138,8 +138,8 @@ impl<'a> MovePlanner<'a> {
                 break;
             }
             t_start = latest;
+            state = tl.state_at(t_start);
         }
-        let state = tl.state_at(t_start);
         let start = scene.absolute_origin(body, &state);
         let goal: [f64; 3] = std::array::from_fn(|i| targets[i].unwrap_or(start[i]));
         let mut drivers = [None; 3];
@@ -751,6 +751,8 @@ pub(crate) fn plan_move(
     let mut t0 = t0;
     let scene = planner.scene;
     let mut pushed = Vec::new();
+    // The deck once every committed motion has ended, kept while nothing new is committed.
+    let mut settled_state: Option<(f64, State)> = None;
     // Rows first: a target past a neighbour on a rail or beam pushes the neighbours along. The row is
     // looked at as it will be once every committed motion has ended (a neighbour still moving is
     // pushed from where it stops, after it has stopped).
@@ -762,9 +764,17 @@ pub(crate) fn plan_move(
             continue;
         }
         let settled = tl.makespan().max(t0);
-        let mut state = tl.state_at(settled);
+        let base = match &settled_state {
+            Some((t, s)) if *t == settled => s.clone(),
+            _ => {
+                let s = tl.state_at(settled);
+                settled_state = Some((settled, s.clone()));
+                s
+            }
+        };
+        let mut state = base;
         // The driver itself is idle from t0 on: its value then is its value for good.
-        state.axis_values[d.body.index()] = tl.state_at(t0).axis_values[d.body.index()];
+        state.axis_values[d.body.index()] = tl.own(d.body).position(t0);
         let status = tl.status_at(settled);
         let deck = Deck::new(scene, planner.rows, &status);
         let target = planner.goal[axis.index()] - d.offset;
@@ -807,6 +817,7 @@ pub(crate) fn plan_move(
                 .map(|b| tl.end_time(b))
                 .fold(t0, f64::max);
             let end = apply_synchronised(scene, tl, &moves, start, planner.priority)?;
+            settled_state = None;
             pushed.extend(moves.iter().map(|m| m.body));
             // The mover goes once the way is clear (a prefixed move of the blockers, §2.4.4).
             t0 = t0.max(end);
@@ -816,7 +827,10 @@ pub(crate) fn plan_move(
     // A target inside a passive object can never be reached: say so at once instead of searching.
     // Judged where the mover's carriers will be once their committed motions have ended.
     let t_settled = tl.makespan().max(t0);
-    let settled = tl.state_at(t_settled);
+    let settled = match settled_state {
+        Some((t, s)) if t == t_settled => s,
+        _ => tl.state_at(t_settled),
+    };
     planner.fits(&settled, planner.goal)?;
     let mut at_goal = settled.clone();
     for axis in Axis::ALL {
@@ -828,11 +842,12 @@ pub(crate) fn plan_move(
     // Every moving body's volume at the goal, and every object a moving gripper holds, moved along
     // with its gripper; against the objects where they are at the move's start, culled by the box
     // around all those volumes before the pairwise test.
-    let mut volumes: Vec<(String, gantry_geometry::Aabb)> = planner
+    // (body, the object it holds if the volume is that object's) and the volume.
+    let mut volumes: Vec<((BodyId, Option<ObjectId>), gantry_geometry::Aabb)> = planner
         .moving_bodies()
         .map(|b| {
             (
-                format!("`{}`", scene.body(b).id),
+                (b, None),
                 scene
                     .volume(b, &at_goal)
                     .inflated(planner.config.min_distance),
@@ -852,11 +867,7 @@ pub(crate) fn plan_move(
         );
         let shift: [f64; 3] = std::array::from_fn(|a| goal[a] - now[a]);
         volumes.push((
-            format!(
-                "`{}` (held by `{}`)",
-                scene.objects[c.object.index()].id,
-                scene.body(c.gripper).id
-            ),
+            (c.gripper, Some(c.object)),
             held.translated(shift).inflated(planner.config.min_distance),
         ));
     }
@@ -878,8 +889,16 @@ pub(crate) fn plan_move(
                 all.overlaps(&aabb).then_some((i, aabb))
             })
             .collect();
-        for (who, vol) in &volumes {
+        for ((b, held), vol) in &volumes {
             if let Some((i, _)) = near.iter().find(|(_, aabb)| vol.overlaps(aabb)) {
+                let who = match held {
+                    Some(o) => format!(
+                        "`{}` (held by `{}`)",
+                        scene.objects[o.index()].id,
+                        scene.body(*b).id
+                    ),
+                    None => format!("`{}`", scene.body(*b).id),
+                };
                 return Err(format!(
                     "the target puts {who} inside object `{}` (clearances included); choose a target outside it",
                     scene.objects[*i].id
