@@ -101,6 +101,8 @@ pub(crate) struct MovePlanner<'a> {
     /// The last take or free by the mover's chain (`−∞` if none): leg checks must not move the
     /// chain before it (see [`bridged`]).
     pub carry_settled: f64,
+    /// The drivers and every body riding on them, in scene order.
+    moving: Vec<BodyId>,
 }
 
 impl<'a> MovePlanner<'a> {
@@ -178,6 +180,15 @@ impl<'a> MovePlanner<'a> {
                 start,
                 suggestions: RefCell::new(Vec::new()),
                 exempt: None,
+                moving: scene
+                    .body_ids()
+                    .filter(|b| {
+                        drivers
+                            .iter()
+                            .flatten()
+                            .any(|d: &Driver| scene.chain(*b).any(|c| c == d.body))
+                    })
+                    .collect(),
                 full_history: tl
                     .carries
                     .iter()
@@ -229,12 +240,7 @@ impl<'a> MovePlanner<'a> {
 
     /// The bodies that move when the drivers move: the drivers and everything riding on them.
     pub fn moving_bodies(&self) -> impl Iterator<Item = BodyId> + '_ {
-        self.scene.body_ids().filter(move |b| {
-            self.drivers
-                .iter()
-                .flatten()
-                .any(|d| self.scene.chain(*b).any(|c| c == d.body))
-        })
+        self.moving.iter().copied()
     }
 
     /// Exact position behind a map position (start and goal are kept exact).

@@ -18,14 +18,13 @@ fn main() {
     for (knots, balance, iters) in [
         (6, 32, 64),
         (6, 32, 0),
-        (6, 8, 0),
         (3, 8, 0),
-        (2, 8, 0),
-        (2, 16, 0),
         (2, 32, 0),
-        (2, 32, 64),
-        (1, 16, 0),
-        (3, 16, 8),
+        (2, 8, 0),
+        (2, 4, 0),
+        (2, 2, 0),
+        (2, 0, 0),
+        (1, 4, 0),
     ] {
         let mut cfg = TimeScalingConfig::new(axes);
         cfg.knots_per_piece = knots;
