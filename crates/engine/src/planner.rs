@@ -499,6 +499,73 @@ impl Oracle<'_, '_> {
     }
 }
 
+impl Oracle<'_, '_> {
+    /// For a collision with something that stays put from `t` on (a static object, or a body with
+    /// no committed motion left), a test that a straight detour from `here` certainly runs into
+    /// that same obstacle with the same colliding volume: on a straight-line leg the volume slides
+    /// along `to − here` (on the axes whose drivers it rides), so meeting a fixed box is a slab test
+    /// on the path parameter — exact, no time profile needed. Only clear overlaps count (the
+    /// obstacle shrunk by 1 µm), so the leg check never disagrees; such a detour would only be
+    /// offered to fail its check. `None` when nothing can be said (other coordinations, moving
+    /// obstacles).
+    fn same_blocker(
+        &self,
+        m: &CollisionMoment,
+        here: [f64; 3],
+        b_contact: [f64; 3],
+        t: f64,
+    ) -> Option<impl Fn([f64; 3]) -> bool> {
+        let p = self.planner;
+        if p.config.coordination != gantry_geometry::profile::Coordination::StraightLine {
+            return None;
+        }
+        let fixed = match m.obstacle {
+            Obstacle::Object(o) => self.tl.detector.object_motion(o).is_none(),
+            Obstacle::Body(b) => self.tl.end_time(b) <= t && !p.moving_bodies().any(|x| x == b),
+        };
+        // Boxes that change size over time (a gripper opening) are left to detection.
+        let resizes = |b: BodyId| self.tl.own(b).dimension.is_some();
+        if !fixed || resizes(m.body) || matches!(m.obstacle, Obstacle::Body(b) if resizes(b)) {
+            return None;
+        }
+        let rides: [bool; 3] = std::array::from_fn(|a| {
+            p.drivers[a].is_some_and(|d| p.scene.chain(m.body).any(|c| c == d.body))
+        });
+        let mut v = m.body_state.volume;
+        for a in 0..3 {
+            if rides[a] {
+                let back = here[a] - b_contact[a];
+                v.min[a] += back;
+                v.max[a] += back;
+            }
+        }
+        let o = m.obstacle_state.volume.inflated(-1e-3);
+        Some(move |to: [f64; 3]| {
+            let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+            for a in 0..3 {
+                let d = if rides[a] { to[a] - here[a] } else { 0.0 };
+                // v.min + s d < o.max and o.min < v.max + s d, for some s in [lo, hi].
+                let (x, y) = (o.max[a] - v.min[a], o.min[a] - v.max[a]);
+                if d == 0.0 {
+                    if !(x > 0.0 && y < 0.0) {
+                        return false;
+                    }
+                } else if d > 0.0 {
+                    hi = hi.min(x / d);
+                    lo = lo.max(y / d);
+                } else {
+                    hi = hi.min(y / d);
+                    lo = lo.max(x / d);
+                }
+                if lo >= hi {
+                    return false;
+                }
+            }
+            true
+        })
+    }
+}
+
 impl MapOracle<Pos> for Oracle<'_, '_> {
     type Blocker = Blocker;
 
@@ -556,6 +623,12 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             .resolve(&deck, &request, &moment)
             .unwrap_or_default();
         let state_here = self.tl.state_at(t);
+        // Where the addressed body is at the contact, on this leg.
+        let b_contact = p
+            .leg(here, p.goal, t)
+            .map(|leg| leg.body_motion().position(m.contact))
+            .unwrap_or(here);
+        let same_blocker = self.same_blocker(m, here, b_contact, t);
         let mut out = Vec::new();
         let mut seen: Vec<Pos> = Vec::new();
         let mut offer = |to: [f64; 3], out: &mut Vec<Detour<Pos>>| {
@@ -569,6 +642,12 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             }
             seen.push(pos);
             if p.fits(&state_here, p.exact(&pos)).is_err() {
+                return;
+            }
+            if same_blocker
+                .as_ref()
+                .is_some_and(|hits| hits(p.exact(&pos)))
+            {
                 return;
             }
             let to = p.exact(&pos);
@@ -604,11 +683,6 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             }
             out.push(Detour::Move { to: pos, travel });
         };
-        // Where the addressed body is at the contact, on this leg.
-        let b_contact = p
-            .leg(here, p.goal, t)
-            .map(|leg| leg.body_motion().position(m.contact))
-            .unwrap_or(here);
         // Evading values straight from the two volumes at the contact (§2.4.3 function resolution
         // on the colliding pair): on every driven axis, the addressed body's coordinate at which the
         // colliding volume is just clear of the obstacle on either side.
