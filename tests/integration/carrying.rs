@@ -352,3 +352,17 @@ fn a_held_plate_may_not_be_moved_into_another() {
         Err(err) => assert!(err.to_string().contains("plate_3"), "{err}"),
     }
 }
+
+#[test]
+fn a_plate_a_gripper_moved_is_not_changed_from_outside() {
+    let e = engine();
+    e.commit(&e.plan("take roma/1 plate_2").unwrap()).unwrap();
+    let b = gantry_geometry::Aabb::from_corners([0.0; 3], [1.0; 3]);
+    let err = e.update_object("plate_2", b, 0.0).unwrap_err().to_string();
+    assert!(err.contains("held by `roma/1`"), "{err}");
+    e.commit(&e.plan("free roma/1").unwrap()).unwrap();
+    let err = e.update_object("plate_2", b, 0.0).unwrap_err().to_string();
+    assert!(err.contains("moved by a gripper"), "{err}");
+    // Any other object still can be.
+    assert!(e.update_object("plate_1", b, 0.0).is_ok());
+}

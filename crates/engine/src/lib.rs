@@ -583,6 +583,13 @@ impl Engine {
                 self.scene.body(c.gripper).id
             )));
         }
+        // Its track so far (where grippers took it) would be lost with a new static box, and the
+        // committed motions planned around that track with it.
+        if tl.carries.iter().any(|c| c.object == object) {
+            return Err(bad(format!(
+                "`{name}` has been moved by a gripper in this timeline; changing it from outside is not supported (move it with `move {name}, <destination>`)"
+            )));
+        }
         tl.detector_mut()
             .update_object(object, aabb)
             .map_err(|e| bad(e.to_string()))?;
