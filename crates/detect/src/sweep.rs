@@ -783,9 +783,11 @@ impl SweepPrune {
         side
     }
 
-    /// Whether two moved bodies move by exactly the same terms (same unmoved base, same own and
-    /// ancestor motions, no box changes) and are apart, clearances included: their relative position
-    /// is then the constant difference of their offsets, so they stay apart at every time.
+    /// Whether two moved bodies are apart for good: on some axis they move by exactly the same terms
+    /// (same unmoved base, same own and ancestor motions; no box changes), so their relative
+    /// position on it is the constant difference of their offsets, and on that axis their boxes
+    /// (clearances included) are apart. An arm's channels carried together, or one channel moving
+    /// up and down next to the others on the beam, are such pairs.
     fn rigidly_apart(
         &self,
         i: usize,
@@ -794,26 +796,29 @@ impl SweepPrune {
         b: &Moved<'_>,
         arena: &[&AxisMotion],
     ) -> bool {
-        if a.base != b.base || a.own.dimension.is_some() || b.own.dimension.is_some() {
+        if a.own.dimension.is_some() || b.own.dimension.is_some() {
             return false;
         }
         let same = |x: &AxisMotion, y: &AxisMotion| std::ptr::eq(x, y);
-        for k in 0..3 {
-            match (a.own_term[k], b.own_term[k]) {
-                (None, None) => {}
-                (Some(x), Some(y)) if same(x, y) => {}
-                _ => return false,
-            }
-            let (fa, la) = a.terms[k];
-            let (fb, lb) = b.terms[k];
-            if la != lb || (0..la).any(|n| !same(arena[fa + n], arena[fb + n])) {
-                return false;
-            }
-        }
         let (ea, eb) = (&self.bodies[i].extent, &self.bodies[j].extent);
         (0..3).any(|k| {
-            ea.max[k] + a.offset[k] <= eb.min[k] + b.offset[k]
-                || eb.max[k] + b.offset[k] <= ea.min[k] + a.offset[k]
+            let base = match (a.base, b.base) {
+                (None, None) => true,
+                (Some(x), Some(y)) => x == y,
+                _ => false,
+            };
+            let own = match (a.own_term[k], b.own_term[k]) {
+                (None, None) => true,
+                (Some(x), Some(y)) => same(x, y),
+                _ => false,
+            };
+            let (fa, la) = a.terms[k];
+            let (fb, lb) = b.terms[k];
+            base && own
+                && la == lb
+                && (0..la).all(|n| same(arena[fa + n], arena[fb + n]))
+                && (ea.max[k] + a.offset[k] <= eb.min[k] + b.offset[k]
+                    || eb.max[k] + b.offset[k] <= ea.min[k] + a.offset[k])
         })
     }
 

@@ -611,3 +611,30 @@ fn a_channel_moving_on_its_own_is_checked_against_its_neighbours() {
         .expect("c1 runs into c3");
     assert!((c3.contact - 0.25).abs() < 1e-9, "{}", c3.contact);
 }
+
+#[test]
+fn a_channel_moving_down_beside_its_neighbours_does_not_touch_them() {
+    let d = arm_with_channels();
+    // The arm moves in x while c1 goes down 50 in z: c1 only borders c2 in y (10 | 10) at every
+    // instant, so no moment with c2; c2 and c3 still overlap throughout (moment from t = 0).
+    let tr = Trapezoid::time_optimal(
+        0.0,
+        500.0,
+        Kinematics {
+            v_max: 1000.0,
+            a_max: 1000.0,
+        },
+        0.0,
+    )
+    .unwrap();
+    let arm = OwnMotion::new(ARM, motion(tr.axis_motion(), constant(0.0), constant(0.0)));
+    let c1 = OwnMotion::new(
+        BodyId(1),
+        motion(constant(0.0), constant(0.0), linear(0.0, -50.0, 0.0, 1.0)),
+    );
+    let got = d
+        .sorted_collision_moments(BodyId(1), &[arm, c1], Window::new(0.0, 2.0))
+        .unwrap();
+    let pairs: Vec<(u32, Obstacle)> = got.iter().map(|g| (g.body.0, g.obstacle)).collect();
+    assert_eq!(pairs, vec![(2, Obstacle::Body(BodyId(3)))], "{got:?}");
+}
