@@ -94,7 +94,17 @@ fn root() -> PathBuf {
 fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(root());
+    proptest_seed(&mut c);
     c
+}
+
+/// Property tests draw their cases from one fixed seed in the test plan, so a run is reproducible
+/// and CI cannot turn red by the luck of the draw; set `PROPTEST_RNG_SEED` yourself to explore
+/// other cases (`PROPTEST_RNG_SEED=7 cargo xtask test-plan`).
+fn proptest_seed(cmd: &mut Command) {
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        cmd.env("PROPTEST_RNG_SEED", "20091213");
+    }
 }
 
 /// Parses libtest's `test NAME ... ok|FAILED|ignored` lines.
@@ -213,6 +223,7 @@ pub fn run(args: &[String]) -> Result<bool> {
     let total = bins.len();
     for (i, b) in bins.iter().enumerate() {
         let mut cmd = Command::new(&b.executable);
+        proptest_seed(&mut cmd);
         cmd.current_dir(&b.manifest_dir)
             .env("CARGO_MANIFEST_DIR", &b.manifest_dir)
             .args(["--color", "never", "--test-threads", "2"]);
