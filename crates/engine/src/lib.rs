@@ -107,6 +107,15 @@ impl Plan {
         }
     }
 
+    /// The statements planned, as one request text (for messages).
+    fn request_text(&self) -> String {
+        self.summaries
+            .iter()
+            .map(|s| s.record.request.as_str())
+            .collect::<Vec<_>>()
+            .join("; ")
+    }
+
     /// The timeline with the pending motions committed.
     fn settled(&self) -> Result<std::borrow::Cow<'_, Timeline>, String> {
         if self.pending.is_empty() {
@@ -299,24 +308,14 @@ impl Engine {
         let mut g = self.lock();
         if g.1 != plan.version {
             return Err(EngineError::Unsupported {
-                request: plan
-                    .summaries
-                    .iter()
-                    .map(|s| s.record.request.clone())
-                    .collect::<Vec<_>>()
-                    .join("; "),
+                request: plan.request_text(),
                 reason: "the timeline changed after this plan was made; plan it again".into(),
             });
         }
         let tl = plan
             .settled()
             .map_err(|detail| EngineError::Internal {
-                request: plan
-                    .summaries
-                    .iter()
-                    .map(|s| s.record.request.clone())
-                    .collect::<Vec<_>>()
-                    .join("; "),
+                request: plan.request_text(),
                 detail,
             })?
             .into_owned();

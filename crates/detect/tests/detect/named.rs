@@ -549,14 +549,10 @@ fn arm_with_channels() -> SweepPrune {
     SweepPrune::new(&s, &s.home_state()).unwrap()
 }
 
-#[test]
-fn channels_carried_together_keep_their_distance() {
-    let d = arm_with_channels();
-    // The arm crosses 500 in x over 2 s with a trapezoidal profile (not one straight piece, so the
-    // general path); its channels keep their own values. c1 and c2 only border, at every instant:
-    // no moment between them. c2 and c3 overlap by 5 in y the whole time: one moment from t = 0,
-    // never separating — the pair is not skipped just because the two ride rigidly together.
-    let tr = Trapezoid::time_optimal(
+/// The arm's x motion in the channel tests: 0 → 500 on a trapezoidal profile (v 1000, a 1000), so
+/// the general (not the straight-line) path is taken.
+fn arm_crossing() -> Trapezoid {
+    Trapezoid::time_optimal(
         0.0,
         500.0,
         Kinematics {
@@ -565,7 +561,17 @@ fn channels_carried_together_keep_their_distance() {
         },
         0.0,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn channels_carried_together_keep_their_distance() {
+    let d = arm_with_channels();
+    // The arm crosses 500 in x over 2 s with a trapezoidal profile (not one straight piece, so the
+    // general path); its channels keep their own values. c1 and c2 only border, at every instant:
+    // no moment between them. c2 and c3 overlap by 5 in y the whole time: one moment from t = 0,
+    // never separating — the pair is not skipped just because the two ride rigidly together.
+    let tr = arm_crossing();
     let m = motion(tr.axis_motion(), constant(0.0), constant(0.0));
     let got = moments(&d, ARM, m, Window::new(0.0, 2.0));
     let pairs: Vec<(u32, Obstacle)> = got.iter().map(|g| (g.body.0, g.obstacle)).collect();
@@ -580,16 +586,7 @@ fn a_channel_moving_on_its_own_is_checked_against_its_neighbours() {
     let d = arm_with_channels();
     // The arm moves in x while c1 moves in y from 0 to +20 (into c2 at y 10..20 and c3 at 15..25):
     // c1's face at 10 + y(t) passes c2's face at 10 at once — contact when y leaves 0, at t = 0.
-    let tr = Trapezoid::time_optimal(
-        0.0,
-        500.0,
-        Kinematics {
-            v_max: 1000.0,
-            a_max: 1000.0,
-        },
-        0.0,
-    )
-    .unwrap();
+    let tr = arm_crossing();
     let arm = OwnMotion::new(ARM, motion(tr.axis_motion(), constant(0.0), constant(0.0)));
     let c1 = OwnMotion::new(
         BodyId(1),
@@ -617,16 +614,7 @@ fn a_channel_moving_down_beside_its_neighbours_does_not_touch_them() {
     let d = arm_with_channels();
     // The arm moves in x while c1 goes down 50 in z: c1 only borders c2 in y (10 | 10) at every
     // instant, so no moment with c2; c2 and c3 still overlap throughout (moment from t = 0).
-    let tr = Trapezoid::time_optimal(
-        0.0,
-        500.0,
-        Kinematics {
-            v_max: 1000.0,
-            a_max: 1000.0,
-        },
-        0.0,
-    )
-    .unwrap();
+    let tr = arm_crossing();
     let arm = OwnMotion::new(ARM, motion(tr.axis_motion(), constant(0.0), constant(0.0)));
     let c1 = OwnMotion::new(
         BodyId(1),
