@@ -255,25 +255,21 @@ fn equal_requests_give_equal_reports() {
 /// x ≤ 420 − 40 − 1 − 1 − 50 = 328.
 #[test]
 fn arm_sent_into_the_path_of_a_moving_arm() {
-    let e = engine(scene(TWO_ARMS));
-    plan_commit(&e, "move left x=400mm");
-    let plan = e
-        .plan_at("move right x=420mm", 0.1)
-        .unwrap_or_else(|err| panic!("`move right x=420mm` at 0.1 s should be planned: {err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
-    let left = end_position(&report, "left", "x");
-    assert!(
-        left <= 328.0 + 1e-6,
-        "left ends at x = {left}, must clear right at 420 (≤ 328)"
-    );
+    right_sent_into_left_travelling_to_400("move left x=400mm");
 }
 
 /// The same, but `left` travels because its channel was addressed (x and z together).
 #[test]
 fn arm_sent_into_the_path_of_an_arm_moved_by_its_channel() {
+    right_sent_into_left_travelling_to_400("move left/1 x=400mm z=110mm");
+}
+
+/// `first` sends `left` to x = 400; `right` is sent to x = 420 at 0.1 s: the plan is sound and
+/// `left` ends at x ≤ 328.
+#[track_caller]
+fn right_sent_into_left_travelling_to_400(first: &str) {
     let e = engine(scene(TWO_ARMS));
-    plan_commit(&e, "move left/1 x=400mm z=110mm");
+    plan_commit(&e, first);
     let plan = e
         .plan_at("move right x=420mm", 0.1)
         .unwrap_or_else(|err| panic!("`move right x=420mm` at 0.1 s should be planned: {err}"));

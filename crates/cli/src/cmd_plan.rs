@@ -13,7 +13,8 @@ fn engine_error(e: EngineError) -> Failure {
     bad(e)
 }
 
-fn n(v: f64) -> String {
+/// A number for people: at most 3 decimals, no trailing zeros, no `-0`.
+pub(crate) fn n(v: f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" {

@@ -166,16 +166,6 @@ fn run(cli: Cli) -> Result<String, Failure> {
     }
 }
 
-fn fmt_num(v: f64) -> String {
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.into()
-    }
-}
-
 fn render_requests(
     scene: &Scene,
     text: &str,
@@ -232,7 +222,9 @@ fn render_requests(
             Action::Move { body: b, targets } => {
                 let t: Vec<String> = Axis::ALL
                     .into_iter()
-                    .filter_map(|a| targets[a.index()].map(|v| format!("{a} = {} mm", fmt_num(v))))
+                    .filter_map(|a| {
+                        targets[a.index()].map(|v| format!("{a} = {} mm", cmd_plan::n(v)))
+                    })
                     .collect();
                 format!("move {}: {}", body(*b), t.join(", "))
             }
@@ -254,10 +246,10 @@ fn render_requests(
         };
         let mut extra = vec![format!("priority {}", r.priority)];
         if let Some(s) = r.speed {
-            extra.push(format!("speed {} mm/s", fmt_num(s)));
+            extra.push(format!("speed {} mm/s", cmd_plan::n(s)));
         }
         if let Some(a) = r.accel {
-            extra.push(format!("accel {} mm/s^2", fmt_num(a)));
+            extra.push(format!("accel {} mm/s^2", cmd_plan::n(a)));
         }
         out.push_str(&format!("{line}  ({})\n", extra.join(", ")));
     }

@@ -365,11 +365,9 @@ impl Engine {
                 below = Some((kb.max[2], &obj.id));
             }
         }
-        let (z, what) = below.unwrap_or((self.scene.deck.min[2], "the deck floor"));
-        let what = if what == "the deck floor" {
-            what.to_owned()
-        } else {
-            format!("`{what}`")
+        let (z, what) = match below {
+            Some((z, id)) => (z, format!("`{id}`")),
+            None => (self.scene.deck.min[2], "the deck floor".to_owned()),
         };
         Err(format!(
             "`{}` would be left in the air: its bottom is at z = {bottom:.3}, {:.3} above {what} (top z = {z}); lower it onto {what} first",

@@ -422,17 +422,7 @@ impl AxisMotion {
     /// segment's start, or `+∞` after the last). Detection walks motions with this.
     #[inline]
     pub fn piece_at(&self, t: f64) -> (Segment, f64) {
-        match self.locate(t) {
-            Locus::Before => {
-                let t0 = self.start_time();
-                (Segment::constant(t, t0, self.start_position()), t0)
-            }
-            Locus::In(i) => (self.segments[i], self.segments[i].t1),
-            Locus::After => (
-                Segment::constant(t, f64::INFINITY, self.end_position()),
-                f64::INFINITY,
-            ),
-        }
+        self.piece_of(t, self.locate(t))
     }
 
     /// [`AxisMotion::piece_at`] for increasing `t`: `hint` remembers the segment index between
@@ -440,7 +430,13 @@ impl AxisMotion {
     /// search (start with `hint = 0`; any value is safe).
     #[inline]
     pub fn piece_at_hinted(&self, t: f64, hint: &mut usize) -> (Segment, f64) {
-        match self.locate_hinted(t, hint) {
+        self.piece_of(t, self.locate_hinted(t, hint))
+    }
+
+    /// The piece in force at `t`, found at `locus`, with the instant it stops being in force.
+    #[inline]
+    fn piece_of(&self, t: f64, locus: Locus) -> (Segment, f64) {
+        match locus {
             Locus::Before => {
                 let t0 = self.start_time();
                 (Segment::constant(t, t0, self.start_position()), t0)
