@@ -497,9 +497,7 @@ impl Oracle<'_, '_> {
             .first_collision(self.tl, &motions, Window::new(t, until))?
             .is_none())
     }
-}
 
-impl Oracle<'_, '_> {
     /// For a collision with something that stays put from `t` on (a static object, or a body with
     /// no committed motion left), a test that a straight detour from `here` certainly runs into
     /// that same obstacle with the same colliding volume: on a straight-line leg the volume slides
@@ -599,10 +597,15 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
         };
         let here = p.exact(&at.position);
         let t = at_time(self.t0, at.time);
+        // Where the addressed body is at the contact, on this leg.
+        let at_contact = p
+            .leg(here, p.goal, t)
+            .ok()
+            .map(|leg| leg.body_motion().position(m.contact));
+        let b_contact = at_contact.unwrap_or(here);
         // The deck at the collision moment, with the drivers where this leg puts them.
         let mut state = self.tl.state_at(m.contact);
-        if let Ok(leg) = p.leg(here, p.goal, t) {
-            let pos = leg.body_motion().position(m.contact);
+        if let Some(pos) = at_contact {
             for axis in Axis::ALL {
                 if let Some(d) = p.drivers[axis.index()] {
                     state.axis_values[d.body.index()][axis.index()] = pos[axis.index()] - d.offset;
@@ -623,11 +626,6 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             .resolve(&deck, &request, &moment)
             .unwrap_or_default();
         let state_here = self.tl.state_at(t);
-        // Where the addressed body is at the contact, on this leg.
-        let b_contact = p
-            .leg(here, p.goal, t)
-            .map(|leg| leg.body_motion().position(m.contact))
-            .unwrap_or(here);
         let same_blocker = self.same_blocker(m, here, b_contact, t);
         let mut out = Vec::new();
         let mut seen: Vec<Pos> = Vec::new();
@@ -641,16 +639,12 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
                 return;
             }
             seen.push(pos);
-            if p.fits(&state_here, p.exact(&pos)).is_err() {
-                return;
-            }
-            if same_blocker
-                .as_ref()
-                .is_some_and(|hits| hits(p.exact(&pos)))
+            let to = p.exact(&pos);
+            if p.fits(&state_here, to).is_err()
+                || same_blocker.as_ref().is_some_and(|hits| hits(to))
             {
                 return;
             }
-            let to = p.exact(&pos);
             // Detours are edges of the map and must be collision free. A detour to the goal is
             // taken as the goal without being expanded, so it is checked now; the others when the
             // search expands them (`arrival_valid`).
