@@ -94,10 +94,6 @@ pub(crate) struct MovePlanner<'a> {
     /// plate, so the hand's box overlaps the plate's while it grips; this move is planned as if
     /// that object were not there for the gripper's chain (other bodies still see it).
     pub exempt: Option<ObjectId>,
-    /// Whether a body of the mover's chain carries or has carried an object. The detector derives a
-    /// carried object's track from its carrier's whole motion, so proposals must then carry the
-    /// committed history too, not just the leg being checked.
-    pub full_history: bool,
     /// The last take or free by the mover's chain (`−∞` if none): leg checks must not move the
     /// chain before it (see [`bridged`]).
     pub carry_settled: f64,
@@ -189,10 +185,6 @@ impl<'a> MovePlanner<'a> {
                             .any(|d: &Driver| scene.chain(*b).any(|c| c == d.body))
                     })
                     .collect(),
-                full_history: tl
-                    .carries
-                    .iter()
-                    .any(|c| c.gripper == body || scene.related(c.gripper, body)),
                 carry_settled: tl
                     .carries
                     .iter()
@@ -203,6 +195,13 @@ impl<'a> MovePlanner<'a> {
             },
             t_start,
         ))
+    }
+
+    /// Whether a body of the mover's chain carries or has carried an object (it then has a take,
+    /// which is finite). The detector derives a carried object's track from its carrier's whole
+    /// motion, so proposals must then carry the committed history too, not just the leg checked.
+    pub fn full_history(&self) -> bool {
+        self.carry_settled > f64::NEG_INFINITY
     }
 
     /// Whether the addressed body at absolute `pos` (drivers moved accordingly, everything else as
@@ -294,7 +293,7 @@ impl<'a> MovePlanner<'a> {
             let entry = match out.iter_mut().position(|m| m.body == d.body) {
                 Some(i) => &mut out[i],
                 None => {
-                    let base = if history || self.full_history {
+                    let base = if history || self.full_history() {
                         tl.own(d.body).clone()
                     } else {
                         BodyMotion::stationary(tl.own(d.body).position(t_start))
@@ -313,7 +312,7 @@ impl<'a> MovePlanner<'a> {
                         leg.axes[a].segments().first()
                     )
                 })?;
-            } else if self.full_history {
+            } else if self.full_history() {
                 entry.motion.axes[a] = bridged(
                     &tl.own(d.body).axes[a],
                     t_start,
@@ -476,7 +475,7 @@ impl Oracle<'_, '_> {
             let i = match motions.iter().position(|m| m.body == d.body) {
                 Some(i) => i,
                 None => {
-                    let base = if p.full_history {
+                    let base = if p.full_history() {
                         self.tl.own(d.body).clone()
                     } else {
                         BodyMotion::stationary(self.tl.own(d.body).position(t))
@@ -486,7 +485,7 @@ impl Oracle<'_, '_> {
                 }
             };
             let hold = gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
-            motions[i].motion.axes[a] = if p.full_history {
+            motions[i].motion.axes[a] = if p.full_history() {
                 bridged(&self.tl.own(d.body).axes[a], t, &hold, p.carry_settled)?
             } else {
                 hold
