@@ -43,7 +43,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::route::{norm, quadratic_roots, sub};
-use crate::{AccelerationTable, CubicSpline, InterpolationSegment, SmoothedRoute, SplineError};
+use crate::{AccelerationTable, InterpolationSegment, SmoothedRoute, SplineError};
 
 /// Limits of one axis, in internal length units per second (squared).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -332,12 +332,14 @@ impl AxisMotion {
 }
 
 fn segment_ratio(segment: &MotionSegment, axes: &[AxisKinematics; 3]) -> f64 {
-    (0..3)
-        .map(|a| {
-            let p = segment.axis(a);
-            (p.peak_velocity() / axes[a].v_max).max((p.peak_acceleration() / axes[a].a_max).sqrt())
-        })
-        .fold(0.0, f64::max)
+    // max_a sqrt(x_a) = sqrt(max_a x_a): one square root per segment.
+    let (mut speed, mut accel) = (0.0_f64, 0.0_f64);
+    for (a, limits) in axes.iter().enumerate() {
+        let p = segment.axis(a);
+        speed = speed.max(p.peak_velocity() / limits.v_max);
+        accel = accel.max(p.peak_acceleration() / limits.a_max);
+    }
+    speed.max(accel.sqrt())
 }
 
 /// Time-scales `route` under the axes' limits (see the module documentation for the method).
@@ -353,14 +355,15 @@ pub fn apply_to_axes(
     let knots = time_knots(route, config.knots_per_piece);
     let mut segments = Vec::with_capacity(knots.len());
     let mut uniformly_stretched_chunks = 0;
+    let mut scratch = (Scratch::default(), Vec::new());
     for chunk in chunks(&knots) {
-        let (chunk_segments, uniform) = scale_chunk(chunk, config)?;
         let offset = segments.last().map_or(0.0, |s: &MotionSegment| s.t1);
+        let (chunk_segments, uniform) = scale_chunk(chunk, config, &mut scratch)?;
         uniformly_stretched_chunks += usize::from(uniform);
-        segments.extend(chunk_segments.into_iter().map(|mut s| {
-            s.t0 += offset;
-            s.t1 += offset;
-            s
+        segments.extend(chunk_segments.iter().map(|s| MotionSegment {
+            t0: s.t0 + offset,
+            t1: s.t1 + offset,
+            ..*s
         }));
     }
     Ok(AxisMotion {
@@ -370,38 +373,39 @@ pub fn apply_to_axes(
     })
 }
 
-/// Splines one rest-to-rest chunk; returns its segments (times from 0) and whether the uniform
-/// stretch was needed.
-fn scale_chunk(
+/// Splines one rest-to-rest chunk; returns its segments (times from 0, in one of `scratch`'s
+/// buffers) and whether the uniform stretch was needed.
+fn scale_chunk<'s>(
     chunk: &[TimeKnot],
     config: &TimeScalingConfig,
-) -> Result<(Vec<MotionSegment>, bool), SplineError> {
+    scratch: &'s mut (Scratch, Vec<MotionSegment>),
+) -> Result<(&'s [MotionSegment], bool), SplineError> {
     let axes = &config.axes;
+    let (work, best) = scratch;
     let mut h = initial_times(chunk, axes);
     let floor = normalised_times(chunk, axes);
     // Balancing: move every segment's ratio towards 1, shrinking slack segments too, and keep the
-    // shortest feasible timing seen.
-    let mut best: Option<(f64, Vec<MotionSegment>)> = None;
+    // shortest feasible timing seen (its segments in `best`).
+    let mut best_duration: Option<f64> = None;
     for _ in 0..config.balance_rounds {
-        let segments = spline_chunk(chunk, &h)?;
-        let ratios = ratios_of(&segments, axes)?;
-        if ratios.iter().all(|&f| f <= SAFE_RATIO) {
+        spline_chunk(chunk, &h, work)?;
+        if fill_ratios(work, axes)? <= SAFE_RATIO {
             let duration: f64 = h.iter().sum();
-            if best.as_ref().is_none_or(|(d, _)| duration < *d) {
-                best = Some((duration, segments));
+            if best_duration.is_none_or(|d| duration < d) {
+                best_duration = Some(duration);
+                best.clear();
+                best.extend_from_slice(&work.segments);
             }
         }
-        for ((hk, f), lower) in h.iter_mut().zip(&ratios).zip(&floor) {
+        for ((hk, f), lower) in h.iter_mut().zip(&work.ratios).zip(&floor) {
             *hk = (*hk * f.clamp(0.5, 2.0).sqrt()).max(*lower);
         }
     }
-    let (segments, uniform) = stretch_until_feasible(chunk, config, h)?;
-    let duration = segments.last().map_or(0.0, |s| s.t1);
-    match best {
-        Some((best_duration, best_segments)) if best_duration < duration => {
-            Ok((best_segments, false))
-        }
-        _ => Ok((segments, uniform)),
+    let uniform = stretch_until_feasible(chunk, config, h, work)?;
+    let duration = work.segments.last().map_or(0.0, |s| s.t1);
+    match best_duration {
+        Some(best_duration) if best_duration < duration => Ok((best, false)),
+        _ => Ok((&work.segments, uniform)),
     }
 }
 
@@ -409,22 +413,20 @@ fn scale_chunk(
 /// the chunk to its start time (and in a caller's own re-check) cannot push a ratio above 1.
 const SAFE_RATIO: f64 = 1.0 - 1e-9;
 
-/// Limit ratios of all segments; an error for any non-finite one (which `max` would hide).
-fn ratios_of(
-    segments: &[MotionSegment],
-    axes: &[AxisKinematics; 3],
-) -> Result<Vec<f64>, SplineError> {
-    segments
-        .iter()
-        .map(|s| {
-            let ratio = segment_ratio(s, axes);
-            if ratio.is_finite() {
-                Ok(ratio)
-            } else {
-                Err(SplineError::TimeScalingFailed { ratio })
-            }
-        })
-        .collect()
+/// Limit ratios of `scratch.segments` into `scratch.ratios`; returns the largest, or an error for
+/// any non-finite one (which `max` would hide).
+fn fill_ratios(scratch: &mut Scratch, axes: &[AxisKinematics; 3]) -> Result<f64, SplineError> {
+    scratch.ratios.clear();
+    let mut worst: f64 = 0.0;
+    for s in &scratch.segments {
+        let ratio = segment_ratio(s, axes);
+        if !ratio.is_finite() {
+            return Err(SplineError::TimeScalingFailed { ratio });
+        }
+        worst = worst.max(ratio);
+        scratch.ratios.push(ratio);
+    }
+    Ok(worst)
 }
 
 /// The normalised step times `max_a |Δx_a| / v_max_a`: no step can be faster.
@@ -440,28 +442,28 @@ fn normalised_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> 
 }
 
 /// Stretches offending segments by `sqrt(f)` for `max_iterations` rounds, then the whole chunk
-/// uniformly; returns feasible segments and whether the uniform stretch was used.
+/// uniformly, until `scratch.segments` are feasible; returns whether the uniform stretch was used.
 fn stretch_until_feasible(
     chunk: &[TimeKnot],
     config: &TimeScalingConfig,
     mut h: Vec<f64>,
-) -> Result<(Vec<MotionSegment>, bool), SplineError> {
+    scratch: &mut Scratch,
+) -> Result<bool, SplineError> {
     let axes = &config.axes;
     let mut uniform = false;
     let mut rounds = 0;
     loop {
-        let segments = spline_chunk(chunk, &h)?;
-        let ratios = ratios_of(&segments, axes)?;
-        let worst = ratios.iter().copied().fold(0.0, f64::max);
+        spline_chunk(chunk, &h, scratch)?;
+        let worst = fill_ratios(scratch, axes)?;
         if worst <= SAFE_RATIO {
-            return Ok((segments, uniform));
+            return Ok(uniform);
         }
         if rounds > config.max_iterations + 16 {
             // The uniform stretch is exact up to rounding, so this means degenerate input.
             return Err(SplineError::TimeScalingFailed { ratio: worst });
         }
         if rounds < config.max_iterations {
-            for (hk, f) in h.iter_mut().zip(&ratios) {
+            for (hk, f) in h.iter_mut().zip(&scratch.ratios) {
                 if *f > 1.0 {
                     *hk *= f.sqrt();
                 }
@@ -543,37 +545,121 @@ fn initial_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
         .collect()
 }
 
-fn spline_chunk(chunk: &[TimeKnot], h: &[f64]) -> Result<Vec<MotionSegment>, SplineError> {
-    let mut t = Vec::with_capacity(chunk.len());
+/// Buffers of the time scaling, reused across a route's chunks and balancing rounds so that one
+/// round allocates nothing.
+#[derive(Default)]
+struct Scratch {
+    /// Knot times of the chunk.
+    t: Vec<f64>,
+    /// Per segment, the slopes `δ_i = (y_{i+1} − y_i) / h_i` of the three axes.
+    slope: Vec<[f64; 3]>,
+    /// Thomas elimination: the reduced super-diagonal `c'_i` (the same for all three axes, whose
+    /// systems share the matrix) and the reduced right-hand sides `d'_i` per axis.
+    reduced: Vec<f64>,
+    rhs: Vec<[f64; 3]>,
+    /// The chunk's segments and their limit ratios.
+    segments: Vec<MotionSegment>,
+    ratios: Vec<f64>,
+}
+
+/// Splines the three axes of a chunk over the knot times given by the steps `h`, at rest at both
+/// ends (clamped, slope 0), into `scratch.segments`.
+///
+/// The three clamped systems for `c_i = S''(t_i)/2`,
+/// `h_{i−1} c_{i−1} + 2(h_{i−1} + h_i) c_i + h_i c_{i+1} = 3(δ_i − δ_{i−1})` with the end rows
+/// `2h_0 c_0 + h_0 c_1 = 3δ_0` and `h_{n−1} c_{n−1} + 2h_{n−1} c_n = −3δ_{n−1}`, share their matrix
+/// (it depends on the times only), so one Thomas elimination serves all three right-hand sides. The
+/// matrix is strictly diagonally dominant, so the elimination needs no pivoting. The result equals
+/// [`CubicSpline::clamped`](crate::CubicSpline::clamped) per axis (tested against it).
+fn spline_chunk(chunk: &[TimeKnot], h: &[f64], scratch: &mut Scratch) -> Result<(), SplineError> {
+    let n = h.len();
+    let Scratch {
+        t,
+        slope,
+        reduced,
+        rhs,
+        segments,
+        ..
+    } = scratch;
+    if n == 0 || chunk.len() != n + 1 {
+        return Err(SplineError::TooFewPoints { given: chunk.len() });
+    }
+    t.clear();
+    t.push(0.0);
     let mut now = 0.0;
-    t.push(now);
     for hk in h {
         now += hk;
         t.push(now);
     }
-    let mut per_axis = Vec::with_capacity(3);
-    for a in 0..3 {
-        let points: Vec<(f64, f64)> = t
-            .iter()
-            .zip(chunk)
-            .map(|(&t, k)| (t, k.position[a]))
-            .collect();
-        per_axis.push(CubicSpline::clamped(&points, 0.0, 0.0)?);
-    }
-    Ok((0..h.len())
-        .map(|i| {
-            let coefficients = std::array::from_fn(|a| {
-                let s = per_axis[a].segments()[i];
-                [s.a, s.b, s.c, s.d]
-            });
-            MotionSegment {
-                t0: t[i],
-                t1: t[i + 1],
-                coefficients,
-                piece: chunk[i].piece,
+    for (index, knot) in chunk.iter().enumerate() {
+        for y in knot.position {
+            if !y.is_finite() || !t[index].is_finite() {
+                return Err(SplineError::NonFinitePoint {
+                    index,
+                    x: t[index],
+                    y,
+                });
             }
-        })
-        .collect())
+        }
+        if index > 0 && t[index] <= t[index - 1] {
+            let y_first = chunk[index - 1].position[0];
+            return Err(SplineError::DuplicateX {
+                first: index - 1,
+                second: index,
+                x: t[index],
+                y_first,
+                y_second: knot.position[0],
+            });
+        }
+    }
+    slope.clear();
+    slope.extend((0..n).map(|i| {
+        let (p0, p1) = (chunk[i].position, chunk[i + 1].position);
+        std::array::from_fn(|a| (p1[a] - p0[a]) / h[i])
+    }));
+    // Forward elimination.
+    reduced.clear();
+    rhs.clear();
+    let inv = 1.0 / (2.0 * h[0]);
+    reduced.push(h[0] * inv);
+    rhs.push(slope[0].map(|d| 3.0 * d * inv));
+    for i in 1..=n {
+        let (below, upper) = (h[i - 1], if i < n { h[i] } else { 0.0 });
+        let inv = 1.0 / (2.0 * (below + upper) - below * reduced[i - 1]);
+        let prev = rhs[i - 1];
+        let right: [f64; 3] = std::array::from_fn(|a| {
+            let next = if i < n { slope[i][a] } else { 0.0 };
+            (3.0 * (next - slope[i - 1][a]) - below * prev[a]) * inv
+        });
+        reduced.push(upper * inv);
+        rhs.push(right);
+    }
+    // Back substitution: `rhs[i]` becomes `c_i`.
+    for i in (0..n).rev() {
+        let next = rhs[i + 1];
+        for (a, c) in rhs[i].iter_mut().enumerate() {
+            *c -= reduced[i] * next[a];
+        }
+    }
+    segments.clear();
+    segments.extend((0..n).map(|i| {
+        let (c0, c1) = (rhs[i], rhs[i + 1]);
+        let coefficients = std::array::from_fn(|a| {
+            [
+                chunk[i].position[a],
+                slope[i][a] - h[i] * (2.0 * c0[a] + c1[a]) / 3.0,
+                c0[a],
+                (c1[a] - c0[a]) / (3.0 * h[i]),
+            ]
+        });
+        MotionSegment {
+            t0: t[i],
+            t1: t[i + 1],
+            coefficients,
+            piece: chunk[i].piece,
+        }
+    }));
+    Ok(())
 }
 
 /// Fastest rest-to-rest time over `distance` with speed limit `v_max` and acceleration limit
@@ -645,4 +731,93 @@ pub fn stop_and_go_time(waypoints: &[[f64; 3]], axes: &[AxisKinematics; 3]) -> f
             trapezoid_time(length, v, a)
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::CubicSpline;
+    use proptest::prelude::*;
+
+    fn chunk_and_steps() -> impl Strategy<Value = (Vec<TimeKnot>, Vec<f64>)> {
+        (2usize..24).prop_flat_map(|knots| {
+            (
+                prop::collection::vec(prop::array::uniform3(-500.0..500.0f64), knots),
+                prop::collection::vec(1e-3..2.0f64, knots - 1),
+            )
+                .prop_map(|(positions, h)| {
+                    let chunk = positions
+                        .into_iter()
+                        .enumerate()
+                        .map(|(i, position)| TimeKnot {
+                            position,
+                            stop: false,
+                            piece: i / 3,
+                        })
+                        .collect();
+                    (chunk, h)
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The shared-matrix solve of all three axes against the one-dimensional clamped spline
+        /// (a separate two-way elimination), axis by axis.
+        #[test]
+        fn three_axis_solve_equals_the_clamped_spline_per_axis((chunk, h) in chunk_and_steps()) {
+            let mut scratch = Scratch::default();
+            spline_chunk(&chunk, &h, &mut scratch).unwrap();
+            prop_assert_eq!(scratch.segments.len(), h.len());
+            let mut t = vec![0.0];
+            for hk in &h {
+                t.push(t.last().unwrap() + hk);
+            }
+            for a in 0..3 {
+                let points: Vec<(f64, f64)> =
+                    t.iter().zip(&chunk).map(|(&t, k)| (t, k.position[a])).collect();
+                let reference = CubicSpline::clamped(&points, 0.0, 0.0).unwrap();
+                for (ours, theirs) in scratch.segments.iter().zip(reference.segments()) {
+                    prop_assert_eq!(ours.t0, theirs.x0);
+                    prop_assert_eq!(ours.t1, theirs.x1);
+                    let want = [theirs.a, theirs.b, theirs.c, theirs.d];
+                    for k in 0..4 {
+                        // Relative to the coefficient, or to its natural scale (position / h^k)
+                        // where it is near zero.
+                        let scale =
+                            want[k].abs().max(500.0 / (ours.t1 - ours.t0).powi(k as i32) + 1.0);
+                        prop_assert!(
+                            (ours.coefficients[a][k] - want[k]).abs() <= 1e-9 * scale,
+                            "axis {} coefficient {}: {} vs {}", a, k, ours.coefficients[a][k], want[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn degenerate_steps_are_errors_not_panics() {
+        let knot = |x: f64| TimeKnot {
+            position: [x, 0.0, 0.0],
+            stop: false,
+            piece: 0,
+        };
+        let chunk = [knot(0.0), knot(1.0), knot(2.0)];
+        let mut scratch = Scratch::default();
+        assert!(matches!(
+            spline_chunk(&chunk, &[1.0, 0.0], &mut scratch),
+            Err(SplineError::DuplicateX {
+                first: 1,
+                second: 2,
+                ..
+            })
+        ));
+        assert!(matches!(
+            spline_chunk(&chunk, &[1.0, f64::NAN], &mut scratch),
+            Err(SplineError::NonFinitePoint { index: 2, .. })
+        ));
+        assert!(spline_chunk(&chunk[..1], &[], &mut scratch).is_err());
+    }
 }
