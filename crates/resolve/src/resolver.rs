@@ -186,6 +186,10 @@ struct Ctx<'a, 'd> {
     request: &'a Request,
     moment: &'a CollisionMoment,
     config: &'a ResolveConfig,
+    /// Every body's volume at the moment (see [`Ctx::volumes`]).
+    volumes: std::cell::OnceCell<Vec<Aabb>>,
+    /// Reused between the axes' evasions.
+    surroundings_buffer: std::cell::Cell<Vec<Aabb>>,
 }
 
 impl Ctx<'_, '_> {
@@ -197,25 +201,46 @@ impl Ctx<'_, '_> {
         &self.moment.state
     }
 
-    /// Obstacle volumes around `around`, except the ones `skip` rejects.
-    fn surroundings(&self, around: BodyId, skip: impl Fn(BodyId) -> bool) -> Vec<Aabb> {
+    /// Obstacle volumes around `around`, except the ones `skip` rejects, into `out` (cleared first).
+    fn surroundings(&self, around: BodyId, skip: impl Fn(BodyId) -> bool, out: &mut Vec<Aabb>) {
         let scene = self.scene();
-        let mut out: Vec<Aabb> = scene
-            .objects
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| {
-                self.moment.obstacle != Obstacle::Object(gantry_geometry::ObjectId(*i as u32))
-            })
-            .map(|(_, o)| o.aabb)
-            .collect();
-        for b in scene.body_ids() {
-            if scene.related(b, around) || self.moment.obstacle == Obstacle::Body(b) || skip(b) {
+        out.clear();
+        out.reserve(scene.objects.len() + scene.bodies.len());
+        out.extend(
+            scene
+                .objects
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| {
+                    self.moment.obstacle != Obstacle::Object(gantry_geometry::ObjectId(*i as u32))
+                })
+                .map(|(_, o)| o.aabb),
+        );
+        // `around`'s chain once, so that "related" is one walk up each body's chain.
+        let mut chain_of_around = vec![false; scene.bodies.len()];
+        for c in scene.chain(around) {
+            chain_of_around[c.index()] = true;
+        }
+        for (b, volume) in scene.body_ids().zip(self.volumes()) {
+            let related = chain_of_around[b.index()] || scene.chain(b).any(|c| c == around);
+            if related || self.moment.obstacle == Obstacle::Body(b) || skip(b) {
                 continue;
             }
-            out.push(scene.volume(b, self.state()));
+            out.push(*volume);
         }
-        out
+    }
+
+    /// Every body's volume at the moment, computed once per resolution.
+    fn volumes(&self) -> &[Aabb] {
+        self.volumes
+            .get_or_init(|| {
+                let scene = self.scene();
+                scene
+                    .body_ids()
+                    .map(|b| scene.volume(b, self.state()))
+                    .collect()
+            })
+            .as_slice()
     }
 
     /// Splits `distance` between `owners` moving `dir` and appends their moves.
@@ -389,11 +414,17 @@ impl Ctx<'_, '_> {
             origin[a] + owners.iter().map(|o| o.room[1]).sum::<f64>(),
         ];
         let members = self.row_members(owners, axis);
-        let surroundings = self.surroundings(body, |b| {
-            skip(b)
-                || owners.iter().any(|o| in_subtree(scene, b, o.body))
-                || members.iter().any(|m| in_subtree(scene, b, *m))
-        });
+        // Bodies that move along (the owners' and row members' subtrees): one walk up each chain.
+        let mut roots = vec![false; scene.bodies.len()];
+        for b in owners.iter().map(|o| o.body).chain(members.iter().copied()) {
+            roots[b.index()] = true;
+        }
+        let mut surroundings = self.surroundings_buffer.take();
+        self.surroundings(
+            body,
+            |b| skip(b) || scene.chain(b).any(|c| roots[c.index()]),
+            &mut surroundings,
+        );
         let probe = Probe {
             volume,
             origin,
@@ -401,7 +432,9 @@ impl Ctx<'_, '_> {
             axes: AxisSet::EMPTY.with(axis),
             margin: self.config.margin,
         };
-        evade_axis(&probe, axis, obstacle, &surroundings)
+        let evasion = evade_axis(&probe, axis, obstacle, &surroundings);
+        self.surroundings_buffer.replace(surroundings);
+        evasion
     }
 
     /// The moves that bring `body` (at `origin`) to the evading point on side `dir`, split between
@@ -763,6 +796,8 @@ impl Resolver for FunctionResolver {
             request,
             moment,
             config: &self.config,
+            volumes: Default::default(),
+            surroundings_buffer: Default::default(),
         };
         let scene = deck.scene;
         let origin = scene.absolute_origin(moment.body, &moment.state);

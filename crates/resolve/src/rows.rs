@@ -194,10 +194,15 @@ impl Rows {
     /// Every body connected to `body` through rows on `axis`, `body` included.
     pub fn component(&self, body: BodyId, axis: Axis) -> Vec<BodyId> {
         let mut out = vec![body];
+        let mut seen = vec![false; self.body_count().max(body.index() + 1)];
+        seen[body.index()] = true;
         let mut i = 0;
         while i < out.len() {
             for &q in self.neighbours(out[i], axis) {
-                if !out.contains(&q) {
+                if q.index() >= seen.len() {
+                    seen.resize(q.index() + 1, false);
+                }
+                if !std::mem::replace(&mut seen[q.index()], true) {
                     out.push(q);
                 }
             }
