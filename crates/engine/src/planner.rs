@@ -76,6 +76,75 @@ pub(crate) struct Driver {
     pub kinematics: Kinematics,
 }
 
+/// Why a position of the addressed body does not fit (see [`MovePlanner::fits`]).
+enum Misfit {
+    /// A driver would leave its own range.
+    Range { body: BodyId, axis: Axis, own: f64 },
+    /// A moving body would leave the deck.
+    Deck { body: BodyId },
+}
+
+/// [`MovePlanner::fit_check`]: the moving bodies at one deck state, ready to be moved to many
+/// positions of the addressed body.
+struct FitCheck<'p, 'a> {
+    planner: &'p MovePlanner<'a>,
+    state: &'p State,
+    /// The drivers' own values at the state.
+    own: [f64; 3],
+    /// Per set of driven axes ridden: the union of those moving bodies' boxes. The deck is a box,
+    /// so a union stays inside it exactly when every member does.
+    groups: Vec<([bool; 3], gantry_geometry::Aabb)>,
+}
+
+impl FitCheck<'_, '_> {
+    /// Why the addressed body at absolute `pos` does not fit, or `None` when it does.
+    fn misfit(&self, pos: [f64; 3]) -> Option<Misfit> {
+        let p = self.planner;
+        let mut shift = [0.0; 3];
+        for axis in Axis::ALL {
+            let a = axis.index();
+            if let Some(d) = p.drivers[a] {
+                let own = pos[a] - d.offset;
+                let r = p.scene.body(d.body).axes[a].map_or([own, own], |l| l.range);
+                if own < r[0] - 1e-9 || own > r[1] + 1e-9 {
+                    return Some(Misfit::Range {
+                        body: d.body,
+                        axis,
+                        own,
+                    });
+                }
+                shift[a] = own - self.own[a];
+            }
+        }
+        let moved = |b: gantry_geometry::Aabb, rides: &[bool; 3]| {
+            let mut b = b;
+            for a in 0..3 {
+                if rides[a] {
+                    b.min[a] += shift[a];
+                    b.max[a] += shift[a];
+                }
+            }
+            b
+        };
+        if self
+            .groups
+            .iter()
+            .all(|(rides, union)| p.scene.deck.contains(&moved(*union, rides)))
+        {
+            return None;
+        }
+        // Some body leaves the deck: name the first in scene order.
+        p.moving.iter().zip(&p.rides).find_map(|(&b, rides)| {
+            let placed = p
+                .scene
+                .body(b)
+                .shape
+                .translated(p.scene.absolute_origin(b, self.state));
+            (!p.scene.deck.contains(&moved(placed, rides))).then_some(Misfit::Deck { body: b })
+        })
+    }
+}
+
 /// Everything one statement's planning needs.
 pub(crate) struct MovePlanner<'a> {
     pub scene: &'a Scene,
@@ -99,6 +168,8 @@ pub(crate) struct MovePlanner<'a> {
     pub carry_settled: f64,
     /// The drivers and every body riding on them, in scene order.
     moving: Vec<BodyId>,
+    /// Per body of `moving`, the absolute axes on which it rides a driver.
+    rides: Vec<[bool; 3]>,
 }
 
 impl<'a> MovePlanner<'a> {
@@ -164,6 +235,15 @@ impl<'a> MovePlanner<'a> {
                 None => {}
             }
         }
+        let moving: Vec<BodyId> = scene
+            .body_ids()
+            .filter(|b| {
+                drivers
+                    .iter()
+                    .flatten()
+                    .any(|d: &Driver| scene.chain(*b).any(|c| c == d.body))
+            })
+            .collect();
         Ok((
             MovePlanner {
                 scene,
@@ -176,15 +256,15 @@ impl<'a> MovePlanner<'a> {
                 start,
                 suggestions: RefCell::new(Vec::new()),
                 exempt: None,
-                moving: scene
-                    .body_ids()
-                    .filter(|b| {
-                        drivers
-                            .iter()
-                            .flatten()
-                            .any(|d: &Driver| scene.chain(*b).any(|c| c == d.body))
+                rides: moving
+                    .iter()
+                    .map(|&b| {
+                        std::array::from_fn(|a| {
+                            drivers[a].is_some_and(|d: Driver| scene.chain(b).any(|c| c == d.body))
+                        })
                     })
                     .collect(),
+                moving,
                 carry_settled: tl
                     .carries
                     .iter()
@@ -207,34 +287,57 @@ impl<'a> MovePlanner<'a> {
     /// Whether the addressed body at absolute `pos` (drivers moved accordingly, everything else as
     /// in `state`) keeps every driver inside its own range and every moving body inside the deck.
     pub fn fits(&self, state: &State, pos: [f64; 3]) -> Result<(), String> {
-        let mut s = state.clone();
-        for axis in Axis::ALL {
-            let a = axis.index();
-            if let Some(d) = self.drivers[a] {
-                let own = pos[a] - d.offset;
-                let r = self.scene.body(d.body).axes[a].map_or([own, own], |l| l.range);
-                if own < r[0] - 1e-9 || own > r[1] + 1e-9 {
-                    return Err(format!(
-                        "`{}` would need own {axis} = {own}, outside its range [{}, {}]",
-                        self.scene.body(d.body).id,
-                        r[0],
-                        r[1]
-                    ));
-                }
-                s.axis_values[d.body.index()][a] = own;
+        match self.misfit(state, pos) {
+            None => Ok(()),
+            Some(Misfit::Range { body, axis, own }) => {
+                let r = self.scene.body(body).axes[axis.index()].map_or([own, own], |l| l.range);
+                Err(format!(
+                    "`{}` would need own {axis} = {own}, outside its range [{}, {}]",
+                    self.scene.body(body).id,
+                    r[0],
+                    r[1]
+                ))
             }
+            Some(Misfit::Deck { body }) => Err(format!(
+                "`{}` would leave the deck",
+                self.scene.body(body).id
+            )),
         }
-        for b in self.moving_bodies() {
+    }
+
+    /// What [`fits`](Self::fits) objects to, without building its message.
+    fn misfit(&self, state: &State, pos: [f64; 3]) -> Option<Misfit> {
+        self.fit_check(state).misfit(pos)
+    }
+
+    /// [`fits`](Self::fits) for many positions against one `state` (detours test many candidate
+    /// corners): the moving bodies' boxes at `state`, merged per set of driven axes they ride.
+    fn fit_check<'p>(&'p self, state: &'p State) -> FitCheck<'p, 'a> {
+        let mut groups: Vec<([bool; 3], gantry_geometry::Aabb)> = Vec::new();
+        for (&b, rides) in self.moving.iter().zip(&self.rides) {
             let placed = self
                 .scene
                 .body(b)
                 .shape
-                .translated(self.scene.absolute_origin(b, &s));
-            if !self.scene.deck.contains(&placed) {
-                return Err(format!("`{}` would leave the deck", self.scene.body(b).id));
+                .translated(self.scene.absolute_origin(b, state));
+            match groups.iter_mut().find(|(r, _)| r == rides) {
+                Some((_, union)) => {
+                    for a in 0..3 {
+                        union.min[a] = union.min[a].min(placed.min[a]);
+                        union.max[a] = union.max[a].max(placed.max[a]);
+                    }
+                }
+                None => groups.push((*rides, placed)),
             }
         }
-        Ok(())
+        FitCheck {
+            planner: self,
+            state,
+            own: std::array::from_fn(|a| {
+                self.drivers[a].map_or(0.0, |d| state.axis_values[d.body.index()][a])
+            }),
+            groups,
+        }
     }
 
     /// The bodies that move when the drivers move: the drivers and everything riding on them.
@@ -625,6 +728,7 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             .resolve(&deck, &request, &moment)
             .unwrap_or_default();
         let state_here = self.tl.state_at(t);
+        let fit = p.fit_check(&state_here);
         let same_blocker = self.same_blocker(m, here, b_contact, t);
         let mut out = Vec::new();
         let mut seen: Vec<Pos> = Vec::new();
@@ -639,9 +743,7 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             }
             seen.push(pos);
             let to = p.exact(&pos);
-            if p.fits(&state_here, to).is_err()
-                || same_blocker.as_ref().is_some_and(|hits| hits(to))
-            {
+            if fit.misfit(to).is_some() || same_blocker.as_ref().is_some_and(|hits| hits(to)) {
                 return;
             }
             // Detours are edges of the map and must be collision free. A detour to the goal is
@@ -1131,10 +1233,11 @@ pub(crate) fn plan_move(
             let lo: [f64; 3] = std::array::from_fn(|a| abs_s.axes[a].range()[0]);
             let hi: [f64; 3] = std::array::from_fn(|a| abs_s.axes[a].range()[1]);
             let state0 = tl.state_at(t0);
+            let fit = planner.fit_check(&state0);
             let fits = (0..8).all(|k| {
                 let c: [f64; 3] =
                     std::array::from_fn(|a| if k >> a & 1 == 1 { hi[a] } else { lo[a] });
-                planner.fits(&state0, c).is_ok()
+                fit.misfit(c).is_none()
             });
             if !fits {
                 break;
