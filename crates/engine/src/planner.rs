@@ -5,7 +5,7 @@
 //! by corner to the unsmoothed route.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::fmt;
 
 use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, Window};
@@ -53,17 +53,40 @@ fn secs(n: Nanos) -> f64 {
     n as f64 * 1e-9
 }
 
-/// What blocks a move, for the map's "unreachable" reason.
+/// What blocks a move, for the map's "unreachable" reason. The text of a collision is written
+/// only when shown: the search meets many blockers and reports at most one.
 #[derive(Clone, Debug)]
-pub(crate) struct Blocker {
-    /// The collision; `None` when no straight move could even be formed (e.g. a profile error).
-    pub moment: Option<CollisionMoment>,
-    pub text: String,
+pub(crate) struct Blocker<'s> {
+    pub scene: &'s Scene,
+    pub reason: BlockReason,
 }
 
-impl fmt::Display for Blocker {
+/// See [`Blocker`]. Almost every blocker is a collision, so boxing the moment would only add an
+/// allocation per blocked move.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum BlockReason {
+    /// The collision.
+    Collision(CollisionMoment),
+    /// No straight move could even be formed (e.g. a profile error).
+    NoMove(String),
+}
+
+impl Blocker<'_> {
+    fn moment(&self) -> Option<&CollisionMoment> {
+        match &self.reason {
+            BlockReason::Collision(m) => Some(m),
+            BlockReason::NoMove(_) => None,
+        }
+    }
+}
+
+impl fmt::Display for Blocker<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.text)
+        match &self.reason {
+            BlockReason::Collision(m) => f.write_str(&describe(self.scene, m)),
+            BlockReason::NoMove(e) => write!(f, "no straight move possible: {e}"),
+        }
     }
 }
 
@@ -452,21 +475,22 @@ impl<'a> MovePlanner<'a> {
             .into_iter()
             .find(|m| m.obstacle != Obstacle::Object(exempt)))
     }
+}
 
-    fn describe(&self, m: &CollisionMoment) -> String {
-        let who = hitter(self.scene, m);
-        let what = obstacle_name(self.scene, m.obstacle);
-        let axes: Vec<&str> = m.axes.iter().map(Axis::name).collect();
-        format!(
-            "{who} would hit {what} at t = {:.3} s (contact on {})",
-            m.contact,
-            if axes.is_empty() {
-                "-".to_string()
-            } else {
-                axes.join(", ")
-            }
-        )
-    }
+/// A collision in words: who would hit what, when, on which axes.
+fn describe(scene: &Scene, m: &CollisionMoment) -> String {
+    let who = hitter(scene, m);
+    let what = obstacle_name(scene, m.obstacle);
+    let axes: Vec<&str> = m.axes.iter().map(Axis::name).collect();
+    format!(
+        "{who} would hit {what} at t = {:.3} s (contact on {})",
+        m.contact,
+        if axes.is_empty() {
+            "-".to_string()
+        } else {
+            axes.join(", ")
+        }
+    )
 }
 
 /// How an obstacle is named in messages: "object `tips200_1`" or "`roma`".
@@ -521,7 +545,7 @@ pub(crate) struct Oracle<'p, 'a> {
     /// Detours offered but not checked yet, by arrival (lazy edge evaluation): most detours the
     /// resolver offers are never expanded by the search, and each check is a detection query.
     /// Checked in [`MapOracle::arrival_valid`] when the search expands the arrival.
-    pub pending: RefCell<HashMap<(Pos, Nanos), Pending>>,
+    pub pending: RefCell<BTreeMap<(Pos, Nanos), Pending>>,
 }
 
 /// A lazily checked detour.
@@ -666,10 +690,10 @@ impl Oracle<'_, '_> {
     }
 }
 
-impl MapOracle<Pos> for Oracle<'_, '_> {
-    type Blocker = Blocker;
+impl<'a> MapOracle<Pos> for Oracle<'_, 'a> {
+    type Blocker = Blocker<'a>;
 
-    fn straight(&self, from: &Waypoint<Pos>, goal: &Pos) -> Straight<Blocker> {
+    fn straight(&self, from: &Waypoint<Pos>, goal: &Pos) -> Straight<Blocker<'a>> {
         let a = self.planner.exact(&from.position);
         let b = self.planner.exact(goal);
         let t = at_time(self.t0, from.time);
@@ -678,23 +702,23 @@ impl MapOracle<Pos> for Oracle<'_, '_> {
             Ok((_, Some(m))) => Straight::Blocked(Blocked {
                 collision_at: ns(m.contact),
                 blocker: Blocker {
-                    text: self.planner.describe(&m),
-                    moment: Some(m),
+                    scene: self.planner.scene,
+                    reason: BlockReason::Collision(m),
                 },
             }),
             Err(e) => Straight::Blocked(Blocked {
                 collision_at: from.time,
                 blocker: Blocker {
-                    text: format!("no straight move possible: {e}"),
-                    moment: None,
+                    scene: self.planner.scene,
+                    reason: BlockReason::NoMove(e),
                 },
             }),
         }
     }
 
-    fn detours(&self, at: &Waypoint<Pos>, blocked: &Blocked<Blocker>) -> Vec<Detour<Pos>> {
+    fn detours(&self, at: &Waypoint<Pos>, blocked: &Blocked<Blocker<'a>>) -> Vec<Detour<Pos>> {
         let p = self.planner;
-        let Some(m) = &blocked.blocker.moment else {
+        let Some(m) = blocked.blocker.moment() else {
             return Vec::new();
         };
         let here = p.exact(&at.position);
@@ -1093,7 +1117,7 @@ pub(crate) fn plan_move(
                 ..ResolveConfig::default()
             }),
             t0,
-            pending: RefCell::new(HashMap::new()),
+            pending: RefCell::new(BTreeMap::new()),
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
@@ -1538,7 +1562,7 @@ fn hitter(scene: &Scene, m: &CollisionMoment) -> String {
     }
 }
 
-fn unreachable_text(scene: &Scene, why: &gantry_pathfind::Unreachable<Pos, Blocker>) -> String {
+fn unreachable_text(scene: &Scene, why: &gantry_pathfind::Unreachable<Pos, Blocker<'_>>) -> String {
     let _ = scene;
     match why.obstructions.first() {
         Some(o) if o.evasions == 0 => format!(
