@@ -285,26 +285,28 @@ impl Linear {
 
     #[inline(always)]
     pub fn position(&self, t: f64) -> f64 {
-        // Plain comparisons, not `f64::max`/`min` (their NaN handling costs in this inner loop).
-        let c = if t < self.t0 {
-            self.t0
-        } else if t > self.t1 {
-            self.t1
-        } else {
-            t
-        };
+        // Two plain selects, not `f64::max`/`min` (their NaN handling costs in this inner loop):
+        // each compiles to one `maxsd`/`minsd`, no branch (`t0 ≤ t1`, so this clamps to `[t0, t1]`).
+        let c = if self.t0 > t { self.t0 } else { t };
+        let c = if c > self.t1 { self.t1 } else { c };
         self.p0 + self.v * (c - self.t0)
     }
 
     /// Position, velocity (right-sided at `t0`, `t1`) and acceleration (0) at `t`.
     #[inline]
     pub fn state(&self, t: f64) -> [f64; 3] {
-        let v = if self.t0 <= t && t < self.t1 {
+        [self.position(t), self.velocity_after(t), 0.0]
+    }
+
+    /// Velocity just after `t` (right-sided: `v` on `[t0, t1)`, 0 elsewhere).
+    #[inline(always)]
+    pub fn velocity_after(&self, t: f64) -> f64 {
+        // `&`, not `&&`: two compares and a mask instead of branches.
+        if (self.t0 <= t) & (t < self.t1) {
             self.v
         } else {
             0.0
-        };
-        [self.position(t), v, 0.0]
+        }
     }
 
     /// Exact range over `[a, b]`.
@@ -316,6 +318,16 @@ impl Linear {
         } else {
             [y, x]
         }
+    }
+
+    /// Whether one of its breakpoints (start or end of the move) lies strictly inside `(s, e)`:
+    /// if not, it is one linear function of time on the whole interval.
+    #[inline(always)]
+    pub fn breaks_inside(&self, s: f64, e: f64) -> bool {
+        // Non-short-circuit operators: compares and masks, no branches.
+        (self.v != 0.0)
+            & (self.t1 > self.t0)
+            & (((self.t0 > s) & (self.t0 < e)) | ((self.t1 > s) & (self.t1 < e)))
     }
 
     /// When it stops moving (`−∞` if it never moves).
@@ -383,10 +395,7 @@ pub(crate) fn slab_linear(
     hi: f64,
     (s, e): Interval,
 ) -> Result<Option<Interval>, ()> {
-    let inside = |l: &Linear| {
-        l.v != 0.0 && l.t1 > l.t0 && ((l.t0 > s && l.t0 < e) || (l.t1 > s && l.t1 < e))
-    };
-    if inside(a) || inside(b) {
+    if a.breaks_inside(s, e) || b.breaks_inside(s, e) {
         return Err(());
     }
     Ok(linear_piece(a, b, lo, hi, (s, e)))
@@ -397,9 +406,7 @@ pub(crate) fn slab_linear(
 #[inline(always)]
 fn linear_piece(a: &Linear, b: &Linear, lo: f64, hi: f64, (p, q): Interval) -> Option<Interval> {
     let fp = a.position(p) - b.position(p);
-    let va = if a.t0 <= p && p < a.t1 { a.v } else { 0.0 };
-    let vb = if b.t0 <= p && p < b.t1 { b.v } else { 0.0 };
-    let slope = va - vb;
+    let slope = a.velocity_after(p) - b.velocity_after(p);
     if slope == 0.0 || !(q - p).is_finite() {
         return (lo < fp && fp < hi && p < q).then_some((p, q));
     }

@@ -16,16 +16,19 @@
 //!   derived from its carriers' committed motions.
 
 mod carry;
+mod straight;
 
 use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion};
-use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
+use gantry_geometry::{Aabb, BodyId, ObjectId, Scene, State};
 use serde::{Deserialize, Serialize};
+use std::cell::OnceCell;
 
 use self::carry::Carried;
+use self::straight::{axis_over, known_separation, resting, slab, Slab, Straight};
 use crate::solve::{
     band, band_linear, slab_linear, AxisSum, Interval, Intervals, Linear, RangeMemo, Relative,
 };
-use crate::{AxisSet, CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
+use crate::{CollisionDetector, CollisionMoment, DetectError, Obstacle, Snapshot, Window};
 
 /// A proposed own-axis motion of one body (relative to its mount, like [`State::axis_values`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,6 +53,8 @@ struct BodyInfo {
     mount: [f64; 3],
     /// Shape grown by clearance, relative to the body's origin.
     extent: Aabb,
+    /// Whether other bodies ride on it (a proposal moving it moves them too).
+    riders: bool,
 }
 
 /// A committed absolute motion with its all-time swept box (cached for the prefilter).
@@ -61,7 +66,8 @@ struct Tracked {
     end: f64,
     /// Per axis, the motion as one linear piece where it is one (closed-form fast path).
     lin: [Option<Linear>; 3],
-    /// All three axes linear and a fixed box: pairs are decided by [`slab3`] without a [`Side`].
+    /// All three axes linear and a fixed box: pairs are decided by [`straight::slab`] without a
+    /// [`Side`].
     lin3: Option<[Linear; 3]>,
 }
 
@@ -250,28 +256,9 @@ impl<'a> Side<'a> {
                 volume: self.extent,
             };
         }
-        if let ([Some(x), Some(y), Some(z)], None) = (&self.lin, self.dimension) {
+        if let Some(lin) = self.lin3() {
             // All linear, fixed box: closed form, the common case.
-            let [sx, sy, sz] = [x.state(t), y.state(t), z.state(t)];
-            let origin = [sx[0], sy[0], sz[0]];
-            let e = &self.extent;
-            return Snapshot {
-                origin,
-                velocity: [sx[1], sy[1], sz[1]],
-                acceleration: [0.0; 3],
-                volume: Aabb {
-                    min: [
-                        e.min[0] + origin[0],
-                        e.min[1] + origin[1],
-                        e.min[2] + origin[2],
-                    ],
-                    max: [
-                        e.max[0] + origin[0],
-                        e.max[1] + origin[1],
-                        e.max[2] + origin[2],
-                    ],
-                },
-            };
+            return straight::snapshot(&lin, &self.extent, t);
         }
         let (mut origin, mut velocity, mut acceleration) = ([0.0; 3], [0.0; 3], [0.0; 3]);
         let mut volume = self.extent;
@@ -300,10 +287,8 @@ impl<'a> Side<'a> {
 
     /// When this side stops moving (position and box).
     fn end_time(&self) -> f64 {
-        if let ([Some(x), Some(y), Some(z)], None) = (&self.lin, self.dimension) {
-            let (ex, ey, ez) = (x.end_time(), y.end_time(), z.end_time());
-            let exy = if ex > ey { ex } else { ey };
-            return if exy > ez { exy } else { ez };
+        if let Some(lin) = self.lin3() {
+            return lin_end(&lin);
         }
         let dims = self.dimension.map_or(f64::NEG_INFINITY, |d| {
             d.min
@@ -319,6 +304,18 @@ impl<'a> Side<'a> {
                 None => self.axes[i].end_time(),
             })
             .fold(dims, f64::max)
+    }
+}
+
+/// When a straight side stops moving (`−∞` if it never moves).
+#[inline]
+fn lin_end(lin: &[Linear; 3]) -> f64 {
+    let (ex, ey, ez) = (lin[0].end_time(), lin[1].end_time(), lin[2].end_time());
+    let exy = if ex > ey { ex } else { ey };
+    if exy > ez {
+        exy
+    } else {
+        ez
     }
 }
 
@@ -347,37 +344,44 @@ pub(crate) struct Moved<'a> {
 const PLAN_INLINE: usize = 8;
 
 /// The per-body plan of a query ([`SweepPrune::plan`]), inline for small scenes so that a query
-/// allocates nothing (the large inline variant is the point: it lives on the stack of one query).
-#[allow(clippy::large_enum_variant)]
-enum PlanBuf<'a> {
-    Inline([Option<Moved<'a>>; PLAN_INLINE], usize),
-    Heap(Vec<Option<Moved<'a>>>),
+/// allocates nothing (it lives on the stack of one query; `heap` is used beyond [`PLAN_INLINE`]
+/// bodies).
+struct PlanBuf<'a> {
+    inline: [Option<Moved<'a>>; PLAN_INLINE],
+    heap: Vec<Option<Moved<'a>>>,
+    len: usize,
 }
 
 impl<'a> PlanBuf<'a> {
     /// `n` bodies, all unchanged.
+    #[inline(always)]
     fn with_bodies(n: usize) -> PlanBuf<'a> {
-        if n <= PLAN_INLINE {
-            PlanBuf::Inline([None; PLAN_INLINE], n)
+        PlanBuf {
+            inline: [None; PLAN_INLINE],
+            heap: if n <= PLAN_INLINE {
+                Vec::new()
+            } else {
+                vec![None; n]
+            },
+            len: n,
+        }
+    }
+
+    #[inline]
+    fn as_mut_slice(&mut self) -> &mut [Option<Moved<'a>>] {
+        if self.len <= PLAN_INLINE {
+            &mut self.inline[..self.len]
         } else {
-            PlanBuf::Heap(vec![None; n])
+            &mut self.heap
         }
     }
 
-    fn set(&mut self, i: usize, m: Moved<'a>) {
-        let slot = match self {
-            PlanBuf::Inline(b, len) => b[..*len].get_mut(i),
-            PlanBuf::Heap(v) => v.get_mut(i),
-        };
-        if let Some(slot) = slot {
-            *slot = Some(m);
-        }
-    }
-
+    #[inline]
     fn as_slice(&self) -> &[Option<Moved<'a>>] {
-        match self {
-            PlanBuf::Inline(b, len) => &b[..*len],
-            PlanBuf::Heap(v) => v,
+        if self.len <= PLAN_INLINE {
+            &self.inline[..self.len]
+        } else {
+            &self.heap
         }
     }
 }
@@ -411,27 +415,40 @@ fn check_state(state: &State) -> Result<(), DetectError> {
     }
 }
 
-/// True when every time and coefficient of `m` is finite: `x · 0` is `±0` exactly for finite `x` and
-/// NaN otherwise, so one sum over all of them decides without a branch per value (a query validates
-/// its proposal every time).
+/// True when every time and coefficient of `m` is finite. A sum of finite numbers is finite unless
+/// it overflows, and a NaN or infinity anywhere makes the sum NaN or infinite: so one plain sum over
+/// all values decides in the normal case without a branch per value (a query validates its proposal
+/// every time); only a sum that is not finite is checked again value by value (`x · 0` is `±0`
+/// exactly for finite `x`, NaN otherwise), which tells an overflow from a bad value.
 fn finite_motion(m: &BodyMotion) -> bool {
-    let mut acc = 0.0;
-    let mut add = |a: &AxisMotion| {
-        for s in a.segments() {
-            acc += (s.t0 * 0.0 + s.t1 * 0.0)
-                + (s.c[0] * 0.0 + s.c[1] * 0.0)
-                + (s.c[2] * 0.0 + s.c[3] * 0.0);
-        }
-    };
-    for a in &m.axes {
-        add(a);
-    }
-    if let Some(d) = &m.dimension {
-        for a in d.min.iter().chain(d.max.iter()) {
+    let sum = |scale: f64| {
+        let mut acc = 0.0;
+        let mut add = |a: &AxisMotion| {
+            for s in a.segments() {
+                acc += (s.t0 * scale + s.t1 * scale)
+                    + (s.c[0] * scale + s.c[1] * scale)
+                    + (s.c[2] * scale + s.c[3] * scale);
+            }
+        };
+        for a in &m.axes {
             add(a);
         }
-    }
-    acc == 0.0
+        if let Some(d) = &m.dimension {
+            for a in d.min.iter().chain(d.max.iter()) {
+                add(a);
+            }
+        }
+        acc
+    };
+    sum(1.0).is_finite() || sum(0.0) == 0.0
+}
+
+/// [`AxisMotion::is_constant`] with plain comparisons (every query asks it of every proposed axis).
+#[inline]
+fn still(m: &AxisMotion) -> bool {
+    m.segments()
+        .iter()
+        .all(|s| s.t1 == s.t0 || (s.c[1] == 0.0 && s.c[2] == 0.0 && s.c[3] == 0.0))
 }
 
 fn check_motion(body: BodyId, m: &BodyMotion) -> Result<(), DetectError> {
@@ -500,7 +517,11 @@ impl SweepPrune {
                 parent: b.parent,
                 mount: b.mount,
                 extent,
+                riders: false,
             });
+            if let Some(p) = b.parent {
+                bodies[p.index()].riders = true;
+            }
         }
         let mut objects = StaticIndex::default();
         for o in &scene.objects {
@@ -710,54 +731,78 @@ impl SweepPrune {
                 return Err(DetectError::DuplicateMotion { body: m.body });
             }
         }
-        for (i, info) in self.bodies.iter().enumerate() {
+        let slots = out.as_mut_slice();
+        if motion.iter().all(|m| !self.bodies[m.body.index()].riders) {
+            // Nothing rides on the proposed bodies, so none of them is another's parent: each one
+            // moves by its own motion on its unmoved parent's, and nothing else moves.
+            for m in motion {
+                let i = m.body.index();
+                if let Some(slot) = slots.get_mut(i) {
+                    *slot = Some(self.moved(i, &m.motion, None, arena));
+                }
+            }
+            return Ok(());
+        }
+        // Bodies are stored parents first: one pass from the first proposed body on.
+        let first = motion.iter().map(|m| m.body.index()).min().unwrap_or(0);
+        for i in first..slots.len() {
             let proposed = motion.iter().find(|m| m.body.index() == i);
-            let parent = info.parent.map(|p| p.index());
-            let moved_parent = parent.and_then(|p| out.as_slice()[p]);
+            let moved_parent = self.bodies[i].parent.and_then(|p| slots[p.index()]);
             if proposed.is_none() && moved_parent.is_none() {
                 continue;
             }
             let own = proposed.map_or(&self.own[i], |m| &m.motion);
-            let mut terms = [(0, 0); 3];
-            let mut own_term = [None; 3];
-            let mut offset = info.mount;
-            for a in 0..3 {
-                let start = arena.len();
-                if let Some(mp) = moved_parent {
-                    offset[a] += mp.offset[a];
-                    let (from, len) = mp.terms[a];
-                    for k in from..from + len {
-                        let t = arena[k];
-                        arena.push(t);
-                    }
-                    if let Some(t) = mp.own_term[a] {
-                        arena.push(t);
-                    }
-                }
-                let m = &own.axes[a];
-                if m.is_constant() {
-                    offset[a] += m.start_position();
-                } else {
-                    own_term[a] = Some(m);
-                }
-                terms[a] = (start, arena.len() - start);
-            }
-            let base = match moved_parent {
-                Some(mp) => mp.base,
-                None => parent,
-            };
-            out.set(
-                i,
-                Moved {
-                    base,
-                    own_term,
-                    terms,
-                    offset,
-                    own,
-                },
-            );
+            slots[i] = Some(self.moved(i, own, moved_parent, arena));
         }
         Ok(())
+    }
+
+    /// How body `i` moves with own motion `own` on its parent, moved as `moved_parent` (`None`: the
+    /// parent keeps its committed motion); the moved ancestors' terms go into `arena`.
+    #[inline]
+    fn moved<'a>(
+        &'a self,
+        i: usize,
+        own: &'a BodyMotion,
+        moved_parent: Option<Moved<'a>>,
+        arena: &mut Vec<&'a AxisMotion>,
+    ) -> Moved<'a> {
+        let info = &self.bodies[i];
+        let mut terms = [(0, 0); 3];
+        let mut own_term = [None; 3];
+        let mut offset = info.mount;
+        for a in 0..3 {
+            let start = arena.len();
+            if let Some(mp) = &moved_parent {
+                offset[a] += mp.offset[a];
+                let (from, len) = mp.terms[a];
+                for k in from..from + len {
+                    let t = arena[k];
+                    arena.push(t);
+                }
+                if let Some(t) = mp.own_term[a] {
+                    arena.push(t);
+                }
+            }
+            let m = &own.axes[a];
+            if still(m) {
+                offset[a] += m.start_position();
+            } else {
+                own_term[a] = Some(m);
+            }
+            terms[a] = (start, arena.len() - start);
+        }
+        let base = match moved_parent {
+            Some(mp) => mp.base,
+            None => info.parent.map(|p| p.index()),
+        };
+        Moved {
+            base,
+            own_term,
+            terms,
+            offset,
+            own,
+        }
     }
 
     #[inline(always)]
@@ -781,6 +826,25 @@ impl SweepPrune {
         side.lin = std::array::from_fn(|a| Linear::of(&side.axes[a]));
         side.end = side.end_time();
         side
+    }
+
+    /// [`SweepPrune::moved_side`]'s linear forms alone, when all three axes are one linear piece and
+    /// the box is fixed (the closed-form path needs nothing else of the proposed side).
+    #[inline]
+    fn moved_lin(&self, m: &Moved<'_>, arena: &[&AxisMotion]) -> Option<[Linear; 3]> {
+        if m.own.dimension.is_some() {
+            return None;
+        }
+        let lin = |a: usize| {
+            let (from, len) = m.terms[a];
+            Linear::of(&AxisSum {
+                base: m.base.map(|b| &self.absolute[b].motion.axes[a]),
+                own: m.own_term[a],
+                terms: arena.get(from..from + len).unwrap_or_default(),
+                offset: m.offset[a],
+            })
+        };
+        Some([lin(0)?, lin(1)?, lin(2)?])
     }
 
     /// Whether two moved bodies are apart for good: on some axis they move by exactly the same terms
@@ -897,61 +961,6 @@ impl AxisPlan {
 
     fn axes(&self) -> &[usize] {
         &self.order[..self.len]
-    }
-}
-
-/// A static object as [`slab3`] sees it: at rest, its absolute box as extent.
-const AT_REST: [Linear; 3] = [Linear {
-    t0: 0.0,
-    t1: 0.0,
-    p0: 0.0,
-    v: 0.0,
-}; 3];
-
-/// The overlap of two all-linear boxes (extents `ea`, `eb`) within `within`, axis by axis in closed
-/// form (a slab test): `Ok(None)` when they do not overlap, `Err(())` when a breakpoint of a motion
-/// falls inside the interval (the general solve decides then).
-fn slab3(
-    a: &[Linear; 3],
-    ea: &Aabb,
-    b: &[Linear; 3],
-    eb: &Aabb,
-    within: Interval,
-) -> Result<Option<Interval>, ()> {
-    let mut iv = within;
-    for i in 0..3 {
-        let (lo, hi) = (eb.min[i] - ea.max[i], eb.max[i] - ea.min[i]);
-        match slab_linear(&a[i], &b[i], lo, hi, iv)? {
-            Some(x) => iv = x,
-            None => return Ok(None),
-        }
-    }
-    Ok(Some(iv))
-}
-
-/// The fast decision for a pair before any [`Side`] of the obstacle is built: `Some(true)` with the
-/// overlap in `s.cur`, `Some(false)` when they do not overlap, `None` when the general solve must
-/// decide (not both all-linear, a breakpoint inside, or a zero-length window).
-fn slab_fast(
-    a: Option<&[Linear; 3]>,
-    ea: &Aabb,
-    b: Option<&[Linear; 3]>,
-    eb: &Aabb,
-    within: Interval,
-    s: &mut Scratch,
-) -> Option<bool> {
-    let (a, b) = (a?, b?);
-    if within.1 <= within.0 {
-        return None;
-    }
-    match slab3(a, ea, b, eb, within) {
-        Ok(Some(iv)) => {
-            s.cur.clear();
-            s.cur.push(iv);
-            Some(true)
-        }
-        Ok(None) => Some(false),
-        Err(()) => None,
     }
 }
 
@@ -1170,44 +1179,53 @@ fn emit_all_time(
 fn push_moment(
     a: &Side<'_>,
     b: &Side<'_>,
-    (body, obstacle): (BodyId, Obstacle),
-    (start, separation): Interval,
+    ids: (BodyId, Obstacle),
+    iv: Interval,
     window: Window,
     out: &mut Vec<CollisionMoment>,
 ) {
-    {
-        let body_state = a.snapshot(start);
-        let obstacle_state = b.snapshot(start);
-        let overlapping_at_start = start <= window.start;
-        let mut axes = AxisSet::EMPTY;
-        if !overlapping_at_start {
-            let (va, vb) = (&body_state.volume, &obstacle_state.volume);
-            let mut margins = [0.0; 3];
-            let mut tightest = 0;
-            for i in 0..3 {
-                margins[i] = (vb.max[i] - va.min[i]).min(va.max[i] - vb.min[i]);
-                let scale =
-                    1.0 + va.min[i].abs() + va.max[i].abs() + vb.min[i].abs() + vb.max[i].abs();
-                if margins[i] <= 1e-9 * scale {
-                    axes = axes.with(Axis::ALL[i]);
-                }
-                if margins[i] < margins[tightest] {
-                    tightest = i;
-                }
-            }
-            axes = axes.with(Axis::ALL[tightest]);
+    out.push(straight::moment(
+        a.snapshot(iv.0),
+        b.snapshot(iv.0),
+        ids,
+        iv,
+        window,
+    ));
+}
+
+/// Reports the one overlap `iv` of a pair within `window` that the closed-form slab test found (`a`
+/// straight with box `ea`, stopping at `a_end`; the obstacle's state at contact from `b_state`, it
+/// stops at `b_end`). False when the overlap must be followed past the window: then the general
+/// [`emit`] decides, from `iv` in `s.cur`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn emit_straight(
+    (a, ea, a_end, s_start): (&Straight<'_>, &Aabb, f64, f64),
+    (b_state, b_end): (impl FnOnce(f64) -> Snapshot, f64),
+    ids: (BodyId, Obstacle),
+    iv: Interval,
+    window: Window,
+    s: &mut Scratch,
+    out: &mut Vec<CollisionMoment>,
+) -> bool {
+    let last_move = if a_end > b_end { a_end } else { b_end };
+    match known_separation(iv.1, window, last_move) {
+        Some(separation) => {
+            let a_state = straight::snapshot_within(&a.at, &a.vel, ea, s_start, iv.0);
+            out.push(straight::moment(
+                a_state,
+                b_state(iv.0),
+                ids,
+                (iv.0, separation),
+                window,
+            ));
+            true
         }
-        out.push(CollisionMoment {
-            contact: start,
-            separation,
-            body,
-            obstacle,
-            axes,
-            overlapping_at_start,
-            body_state,
-            obstacle_state,
-            carried: None,
-        });
+        None => {
+            s.cur.clear();
+            s.cur.push(iv);
+            false
+        }
     }
 }
 
@@ -1231,7 +1249,8 @@ impl CollisionDetector for SweepPrune {
         let plan = plan.as_slice();
         let arena = arena;
         let within = (window.start, window.end);
-        let mut scratch = Scratch::default();
+        // Interval buffers only for pairs that need the general solve.
+        let mut scratch: Option<Scratch> = None;
         let mut memo = RangeMemo::default();
         // Carried objects follow a carrier the proposal moves, as if the proposal were committed.
         let proposed: Vec<Option<Tracked>> = if self.carried.is_empty() {
@@ -1244,34 +1263,45 @@ impl CollisionDetector for SweepPrune {
         };
         for (m, moved) in plan.iter().enumerate() {
             let Some(moved) = moved else { continue };
-            let a = self.moved_side(m, moved, &arena);
-            let a_lin = a.lin3();
-            let swept = a.swept_memo(window.start, window.end, &mut memo);
+            let extent = &self.bodies[m].extent;
+            // The proposed side in general form is built only when a pair needs the general solve:
+            // a straight side is decided in closed form from its linear forms.
+            let a_cell = OnceCell::new();
+            let side = || a_cell.get_or_init(|| self.moved_side(m, moved, &arena));
+            let a_lin = self.moved_lin(moved, &arena);
+            let a_straight = a_lin.as_ref().map(|l| Straight::over(l, within));
+            let (swept, a_end) = match (&a_straight, &a_lin) {
+                (Some(st), Some(l)) => (st.swept(extent, window.end), lin_end(l)),
+                _ => {
+                    let a = side();
+                    (a.swept_memo(window.start, window.end, &mut memo), a.end)
+                }
+            };
+            // The closed-form pair test applies while the proposed side has no breakpoint inside.
+            let a_fast = a_straight.filter(|st| st.clean && within.1 > within.0);
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
             self.objects.for_candidates(&swept, |oid, aabb| {
-                let fast = slab_fast(
-                    a_lin.as_ref(),
-                    &a.extent,
-                    Some(&AT_REST),
-                    aabb,
-                    within,
-                    &mut scratch,
-                );
-                if fast == Some(false) {
+                let ids = (id, Obstacle::Object(oid));
+                if let Some(sa) = &a_fast {
+                    let Slab::Overlap(iv, ..) =
+                        slab(sa, extent, |_| (0.0, 0.0, false), aabb, within)
+                    else {
+                        return;
+                    };
+                    let b_state = (|_| resting(aabb), f64::NEG_INFINITY);
+                    let s = scratch.get_or_insert_with(Scratch::default);
+                    let a_info = (sa, extent, a_end, window.start);
+                    if !emit_straight(a_info, b_state, ids, iv, window, s, out) {
+                        emit(side(), &Side::fixed(*aabb), ids, window, s, out);
+                    }
                     return;
                 }
                 let b = Side::fixed(*aabb);
                 let swept_pair = Some((&swept, aabb));
-                if fast == Some(true) || solve_pair(&a, &b, within, swept_pair, &mut scratch) {
-                    emit(
-                        &a,
-                        &b,
-                        (id, Obstacle::Object(oid)),
-                        window,
-                        &mut scratch,
-                        out,
-                    );
+                let s = scratch.get_or_insert_with(Scratch::default);
+                if solve_pair(side(), &b, within, swept_pair, s) {
+                    emit(side(), &b, ids, window, s, out);
                 }
             });
             // Other bodies through their time functions (§2.3.2).
@@ -1279,7 +1309,8 @@ impl CollisionDetector for SweepPrune {
                 if j == m || self.related(m, j) {
                     continue;
                 }
-                let (b, swept_j, fast) = match &plan[j] {
+                let ids = (id, Obstacle::Body(BodyId(j as u32)));
+                let (b, swept_j, found) = match &plan[j] {
                     // A pair that both move is reported once, from the earlier body.
                     Some(_) if j < m => continue,
                     // Riders of one moved body that do not move themselves (an arm's channels)
@@ -1291,25 +1322,47 @@ impl CollisionDetector for SweepPrune {
                         if !overlap(&swept, &swept_j) {
                             continue;
                         }
-                        (b, swept_j, None)
+                        (b, swept_j, false)
                     }
                     None => {
                         let t = &self.absolute[j];
                         if !overlap(&swept, &t.swept) {
                             continue;
                         }
-                        let (la, lb, eb) = (a_lin.as_ref(), t.lin3.as_ref(), &info_j.extent);
-                        let fast = slab_fast(la, &a.extent, lb, eb, within, &mut scratch);
-                        if fast == Some(false) {
-                            continue;
+                        let mut found = false;
+                        if let (Some(sa), Some(lb)) = (&a_fast, &t.lin3) {
+                            let eb = &info_j.extent;
+                            match slab(sa, extent, |i| axis_over(lb, i, within), eb, within) {
+                                Slab::Apart => continue,
+                                Slab::Overlap(iv, at, vel) => {
+                                    let s0 = window.start;
+                                    let b_state =
+                                        |t| straight::snapshot_within(&at, &vel, eb, s0, t);
+                                    let s = scratch.get_or_insert_with(Scratch::default);
+                                    let a_info = (sa, extent, a_end, s0);
+                                    if emit_straight(
+                                        a_info,
+                                        (b_state, t.end),
+                                        ids,
+                                        iv,
+                                        window,
+                                        s,
+                                        out,
+                                    ) {
+                                        continue;
+                                    }
+                                    found = true;
+                                }
+                                Slab::Undecided => {}
+                            }
                         }
-                        (Side::committed(t, info_j.extent), t.swept, fast)
+                        (Side::committed(t, info_j.extent), t.swept, found)
                     }
                 };
                 let swept_pair = Some((&swept, &swept_j));
-                if fast == Some(true) || solve_pair(&a, &b, within, swept_pair, &mut scratch) {
-                    let ids = (id, Obstacle::Body(BodyId(j as u32)));
-                    emit(&a, &b, ids, window, &mut scratch, out);
+                let s = scratch.get_or_insert_with(Scratch::default);
+                if found || solve_pair(side(), &b, within, swept_pair, s) {
+                    emit(side(), &b, ids, window, s, out);
                 }
             }
             // Carried objects through their time functions, like committed bodies.
@@ -1326,11 +1379,11 @@ impl CollisionDetector for SweepPrune {
                     self.carried_pair(
                         c,
                         m,
-                        (&a, &swept),
+                        (side(), &swept),
                         (&b, &swept_c),
                         ids,
                         window,
-                        &mut scratch,
+                        scratch.get_or_insert_with(Scratch::default),
                         out,
                     );
                 }
@@ -1340,6 +1393,7 @@ impl CollisionDetector for SweepPrune {
         // proposal leaves alone and other carried objects (pairs with moved bodies are done above).
         for (k, c) in self.carried.iter().enumerate() {
             let Some(t) = &proposed[k] else { continue };
+            let scratch = scratch.get_or_insert_with(Scratch::default);
             let a = Side::committed(t, c.extent);
             let swept = a.swept(window.start, window.end);
             let first = out.len();
@@ -1347,9 +1401,9 @@ impl CollisionDetector for SweepPrune {
             self.objects.for_candidates(&swept, |oid, aabb| {
                 let b = Side::fixed(*aabb);
                 let swept_pair = Some((&swept, aabb));
-                if solve_pair(&a, &b, within, swept_pair, &mut scratch) {
+                if solve_pair(&a, &b, within, swept_pair, scratch) {
                     let ids = (placeholder, Obstacle::Object(oid));
-                    emit(&a, &b, ids, window, &mut scratch, out);
+                    emit(&a, &b, ids, window, scratch, out);
                 }
             });
             for (j, info_j) in self.bodies.iter().enumerate() {
@@ -1369,7 +1423,7 @@ impl CollisionDetector for SweepPrune {
                     (&b, &tj.swept),
                     ids,
                     window,
-                    &mut scratch,
+                    scratch,
                     out,
                 );
             }
@@ -1390,9 +1444,9 @@ impl CollisionDetector for SweepPrune {
                     continue;
                 }
                 let swept_pair = Some((&swept, &swept_b));
-                if solve_pair(&a, &b, within, swept_pair, &mut scratch) {
+                if solve_pair(&a, &b, within, swept_pair, scratch) {
                     let ids = (placeholder, Obstacle::Object(c2.object));
-                    emit(&a, &b, ids, window, &mut scratch, out);
+                    emit(&a, &b, ids, window, scratch, out);
                 }
             }
             for moment in &mut out[first..] {
