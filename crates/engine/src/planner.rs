@@ -21,7 +21,8 @@ use gantry_resolve::{
     RowMove, Rows,
 };
 use gantry_spline::{
-    apply_to_axes, AxisKinematics, SharpAt, Smoother, TimeScalingConfig, Waypoint3,
+    apply_to_axes, time_knots, AxisKinematics, SharpAt, Smoother, TimeKnot, TimeScalingConfig,
+    Waypoint3,
 };
 
 use crate::config::Config;
@@ -1228,6 +1229,8 @@ pub(crate) fn plan_move(
         let smoother = cfg.smoother();
         let corners = stops.len() - 2;
         let mut sharp: Vec<usize> = Vec::new();
+        let state0 = tl.state_at(t0);
+        let knot_screen = KnotScreen::new(planner, tl, &state0, t0);
         for _attempt in 0..=corners {
             let wrapped = SharpAt {
                 inner: &smoother,
@@ -1237,6 +1240,26 @@ pub(crate) fn plan_move(
                 break;
             };
             let effort = planner.config.time_scaling;
+            // The time-scaled motion passes through every knot exactly, whatever its timing: a knot
+            // where a moving body certainly overlaps a fixed object condemns this attempt before
+            // the time scaling and the detection query are paid for.
+            if let Some(piece) =
+                knot_screen.first_certain_hit(&time_knots(&route, effort.knots_per_piece))
+            {
+                let new: Vec<usize> = route
+                    .pieces
+                    .get(piece)
+                    .map(|p| p.corners.clone())
+                    .unwrap_or_default()
+                    .into_iter()
+                    .filter(|c| !sharp.contains(c))
+                    .collect();
+                if new.is_empty() {
+                    break;
+                }
+                sharp.extend(new);
+                continue;
+            }
             let scaling = TimeScalingConfig {
                 knots_per_piece: effort.knots_per_piece,
                 balance_rounds: effort.balance_rounds,
@@ -1254,9 +1277,9 @@ pub(crate) fn plan_move(
             };
             // Smoothing is blind to axis ranges and the deck too: the curve may overshoot a corner.
             // The exact extremes of every axis bound the curve; all eight corners of that box must fit.
-            let lo: [f64; 3] = std::array::from_fn(|a| abs_s.axes[a].range()[0]);
-            let hi: [f64; 3] = std::array::from_fn(|a| abs_s.axes[a].range()[1]);
-            let state0 = tl.state_at(t0);
+            let ranges: [[f64; 2]; 3] = std::array::from_fn(|a| abs_s.axes[a].range());
+            let lo: [f64; 3] = std::array::from_fn(|a| ranges[a][0]);
+            let hi: [f64; 3] = std::array::from_fn(|a| ranges[a][1]);
             let fit = planner.fit_check(&state0);
             let fits = (0..8).all(|k| {
                 let c: [f64; 3] =
@@ -1323,6 +1346,118 @@ fn hold_until(motion: &BodyMotion, t: f64) -> Result<BodyMotion, String> {
     segs.push(Segment::constant(end, t, a.end_position()));
     m.axes[0] = AxisMotion::new(segs).map_err(|e| e.to_string())?;
     Ok(m)
+}
+
+/// A cheap, certain test of a smoothing attempt: the moving bodies (those whose box does not change
+/// size and whose chain has no committed motion left) at their place at the move's start, and the objects that stay where they are, shrunk by
+/// 1 µm so that only clear overlaps count. Moving the addressed body to a knot moves each of these
+/// bodies by the same amount on the axes it rides; a clear overlap there is a collision the exact
+/// check would find too, so the attempt can be given up at once (like `same_blocker` for detours).
+struct KnotScreen {
+    /// Where the addressed body starts (knots are absolute positions of it).
+    start: [f64; 3],
+    /// Moving bodies' volumes at the start, with the axes on which they ride a driver.
+    bodies: Vec<(gantry_geometry::Aabb, [bool; 3])>,
+    /// Fixed objects (shrunk by 1 µm).
+    objects: Vec<gantry_geometry::Aabb>,
+}
+
+impl KnotScreen {
+    fn new(planner: &MovePlanner<'_>, tl: &Timeline, state0: &State, t0: f64) -> KnotScreen {
+        let scene = planner.scene;
+        let bodies = planner
+            .moving
+            .iter()
+            .zip(&planner.rides)
+            // Only bodies whose whole chain is at rest from `t0` on apart from the drivers' new
+            // motion: their volume then follows the knots exactly.
+            .filter(|(b, _)| {
+                scene
+                    .chain(**b)
+                    .all(|c| tl.own(c).dimension.is_none() && tl.end_time(c) <= t0)
+            })
+            .map(|(&b, rides)| (scene.volume(b, state0), *rides))
+            .collect();
+        let objects = (0..scene.objects.len())
+            .filter_map(|i| {
+                let id = ObjectId(i as u32);
+                if planner.exempt == Some(id) || tl.detector.object_motion(id).is_some() {
+                    return None;
+                }
+                Some(tl.detector.object_box_at(id, t0)?.inflated(-1e-3))
+            })
+            .filter(|o| o.is_valid())
+            .collect();
+        KnotScreen {
+            start: planner.start,
+            bodies,
+            objects,
+        }
+    }
+
+    /// The route piece of the first knot at which a moving body clearly overlaps a fixed object.
+    fn first_certain_hit(&self, knots: &[TimeKnot]) -> Option<usize> {
+        #[cfg(test)]
+        if tests::SCREEN_OFF.with(std::cell::Cell::get) {
+            return None;
+        }
+        let hit = self.certain_hit(knots);
+        #[cfg(test)]
+        if hit.is_some() {
+            tests::CONDEMNED.with(|c| c.set(c.get() + 1));
+        }
+        hit
+    }
+
+    fn certain_hit(&self, knots: &[TimeKnot]) -> Option<usize> {
+        let shift =
+            |k: &TimeKnot| -> [f64; 3] { std::array::from_fn(|a| k.position[a] - self.start[a]) };
+        let moved = |v: &gantry_geometry::Aabb, rides: &[bool; 3], lo: [f64; 3], hi: [f64; 3]| {
+            let mut b = *v;
+            for a in 0..3 {
+                if rides[a] {
+                    b.min[a] += lo[a];
+                    b.max[a] += hi[a];
+                }
+            }
+            b
+        };
+        // Per body, the objects its box meets anywhere between the knots' extremes: the only ones
+        // worth testing knot by knot.
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for k in knots {
+            let d = shift(k);
+            for a in 0..3 {
+                lo[a] = lo[a].min(d[a]);
+                hi[a] = hi[a].max(d[a]);
+            }
+        }
+        let near: Vec<(usize, usize)> = self
+            .bodies
+            .iter()
+            .enumerate()
+            .flat_map(|(i, (v, rides))| {
+                let swept = moved(v, rides, lo, hi);
+                self.objects
+                    .iter()
+                    .enumerate()
+                    .filter(move |(_, o)| swept.overlaps(o))
+                    .map(move |(j, _)| (i, j))
+            })
+            .collect();
+        if near.is_empty() {
+            return None;
+        }
+        knots.iter().find_map(|k| {
+            let d = shift(k);
+            near.iter()
+                .any(|&(i, j)| {
+                    let (v, rides) = &self.bodies[i];
+                    moved(v, rides, d, d).overlaps(&self.objects[j])
+                })
+                .then_some(k.piece)
+        })
+    }
 }
 
 /// The time-scaled smoothed route as an absolute motion of the addressed body starting at `t0`.
@@ -1574,5 +1709,96 @@ fn unreachable_text(scene: &Scene, why: &gantry_pathfind::Unreachable<Pos, Block
             o.blocker, o.evasions, why.blocked_moves, why.expanded
         ),
         None => "target unreachable".into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::Cell;
+
+    use gantry_geometry::default_scene;
+
+    use crate::{Config, Engine};
+
+    thread_local! {
+        /// Plans without the knot screen (the reference the screen must agree with).
+        pub(super) static SCREEN_OFF: Cell<bool> = const { Cell::new(false) };
+        /// Smoothing attempts the screen gave up.
+        pub(super) static CONDEMNED: Cell<usize> = const { Cell::new(0) };
+    }
+
+    /// The request planned after `setup` (each committed at the makespan so far), as its report or
+    /// its error, with the screen on or off; `None` when the set-up itself cannot be planned.
+    fn outcome(setup: &[&str], request: &str, screen: bool) -> Option<String> {
+        SCREEN_OFF.with(|c| c.set(!screen));
+        let engine = Engine::new(default_scene(), Config::default()).unwrap();
+        let ready = setup
+            .iter()
+            .all(|line| engine.plan_and_commit(line, engine.makespan()).is_ok());
+        let out = ready.then(|| match engine.plan_at(request, engine.makespan()) {
+            Ok(plan) => serde_json::to_string(&plan.report()).unwrap(),
+            Err(e) => e.to_string(),
+        });
+        SCREEN_OFF.with(|c| c.set(false));
+        out
+    }
+
+    /// The screen only gives up attempts the exact check would reject: every plan is the same bit
+    /// for bit with and without it, over the bench's evasion case, the tip-rack crossing and seeded
+    /// random moves of the pipetting channels and the gripper among the default deck's labware.
+    #[test]
+    fn the_knot_screen_never_changes_a_plan() {
+        let mut cases: Vec<(Vec<String>, String)> = vec![
+            (
+                vec!["move liha x=340mm".into(), "move liha/1 z=20mm".into()],
+                "move liha/1 x=500mm z=80mm".into(),
+            ),
+            (
+                vec![
+                    "move liha x=340mm".into(),
+                    "move liha/1 z=20mm".into(),
+                    "move roma y=600mm".into(),
+                ],
+                "move liha/1 x=500mm z=80mm".into(),
+            ),
+        ];
+        // SplitMix64, fixed seed.
+        let mut state: u64 = 0x5c2e_e17a;
+        let mut next = |lo: f64, hi: f64| {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            let u = ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64;
+            (lo + (hi - lo) * u).round()
+        };
+        for _ in 0..160 {
+            let channel = next(1.0, 8.0);
+            let setup = vec![
+                format!("move liha x={}mm", next(200.0, 900.0)),
+                format!("move liha/{channel} z={}mm", next(10.0, 120.0)),
+            ];
+            let request = format!(
+                "move liha/{channel} x={}mm z={}mm",
+                next(150.0, 1000.0),
+                next(10.0, 120.0)
+            );
+            cases.push((setup, request));
+        }
+        CONDEMNED.with(|c| c.set(0));
+        let mut compared = 0;
+        for (setup, request) in &cases {
+            let setup: Vec<&str> = setup.iter().map(String::as_str).collect();
+            let with = outcome(&setup, request, true);
+            let without = outcome(&setup, request, false);
+            assert_eq!(with, without, "{setup:?} then `{request}`");
+            compared += usize::from(with.is_some());
+        }
+        assert!(compared >= 32, "only {compared} cases could be set up");
+        // The comparison means something only if the screen fired.
+        assert!(
+            CONDEMNED.with(Cell::get) > 0,
+            "the screen never gave up an attempt"
+        );
     }
 }

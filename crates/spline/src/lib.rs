@@ -62,7 +62,7 @@ mod error;
 pub mod route;
 
 pub use axes::{
-    apply_to_axes, AxisKinematics, AxisMotion, AxisPolynomial, MotionSegment, TimeKnot,
+    apply_to_axes, time_knots, AxisKinematics, AxisMotion, AxisPolynomial, MotionSegment, TimeKnot,
     TimeScalingConfig,
 };
 pub use controller::{
