@@ -1432,19 +1432,31 @@ impl KnotScreen {
                 hi[a] = hi[a].max(d[a]);
             }
         }
-        let near: Vec<(usize, usize)> = self
+        // Objects met by the box around all bodies' sweeps first (one test per object), then the
+        // pairs per body among those.
+        let sweeps: Vec<gantry_geometry::Aabb> = self
             .bodies
             .iter()
-            .enumerate()
-            .flat_map(|(i, (v, rides))| {
-                let swept = moved(v, rides, lo, hi);
-                self.objects
-                    .iter()
-                    .enumerate()
-                    .filter(move |(_, o)| swept.overlaps(o))
-                    .map(move |(j, _)| (i, j))
-            })
+            .map(|(v, rides)| moved(v, rides, lo, hi))
             .collect();
+        let Some(all) = sweeps.iter().copied().reduce(|a, b| gantry_geometry::Aabb {
+            min: std::array::from_fn(|k| a.min[k].min(b.min[k])),
+            max: std::array::from_fn(|k| a.max[k].max(b.max[k])),
+        }) else {
+            return None;
+        };
+        let mut near: Vec<(usize, usize)> = Vec::new();
+        for (j, o) in self.objects.iter().enumerate() {
+            if all.overlaps(o) {
+                near.extend(
+                    sweeps
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, swept)| swept.overlaps(o))
+                        .map(|(i, _)| (i, j)),
+                );
+            }
+        }
         if near.is_empty() {
             return None;
         }
