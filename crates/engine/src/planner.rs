@@ -1439,12 +1439,13 @@ impl KnotScreen {
             .iter()
             .map(|(v, rides)| moved(v, rides, lo, hi))
             .collect();
-        let Some(all) = sweeps.iter().copied().reduce(|a, b| gantry_geometry::Aabb {
-            min: std::array::from_fn(|k| a.min[k].min(b.min[k])),
-            max: std::array::from_fn(|k| a.max[k].max(b.max[k])),
-        }) else {
-            return None;
-        };
+        let all = sweeps
+            .iter()
+            .copied()
+            .reduce(|a, b| gantry_geometry::Aabb {
+                min: std::array::from_fn(|k| a.min[k].min(b.min[k])),
+                max: std::array::from_fn(|k| a.max[k].max(b.max[k])),
+            })?;
         let mut near: Vec<(usize, usize)> = Vec::new();
         for (j, o) in self.objects.iter().enumerate() {
             if all.overlaps(o) {
