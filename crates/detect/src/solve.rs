@@ -262,6 +262,24 @@ impl Linear {
         Some(lin)
     }
 
+    /// The sum of two linear forms (as [`Linear::of`] would make it of their terms together):
+    /// `None` when both move.
+    #[inline]
+    pub fn plus(&self, other: &Linear) -> Option<Linear> {
+        let moves = |l: &Linear| l.v != 0.0 && l.t1 > l.t0;
+        match (moves(self), moves(other)) {
+            (true, true) => None,
+            (false, true) => Some(Linear {
+                p0: self.p0 + other.p0,
+                ..*other
+            }),
+            _ => Some(Linear {
+                p0: self.p0 + other.p0,
+                ..*self
+            }),
+        }
+    }
+
     /// Adds one term; `None` when the sum stops being one linear piece.
     #[inline]
     fn add(&mut self, m: &AxisMotion, moving: &mut bool) -> Option<()> {

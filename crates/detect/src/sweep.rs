@@ -55,6 +55,9 @@ struct BodyInfo {
     extent: Aabb,
     /// Whether other bodies ride on it (a proposal moving it moves them too).
     riders: bool,
+    /// The first body of its chain (itself if it has no parent): bodies of different chains are
+    /// never ancestor and descendant, so most pairs are told unrelated by one comparison.
+    root: usize,
 }
 
 /// A committed absolute motion with its all-time swept box (cached for the prefilter).
@@ -498,7 +501,7 @@ impl SweepPrune {
                 got: state.axis_values.len(),
             });
         }
-        let mut bodies = Vec::with_capacity(scene.bodies.len());
+        let mut bodies: Vec<BodyInfo> = Vec::with_capacity(scene.bodies.len());
         for (i, b) in scene.bodies.iter().enumerate() {
             if let Some(p) = b.parent {
                 if p.index() >= i {
@@ -518,6 +521,7 @@ impl SweepPrune {
                 mount: b.mount,
                 extent,
                 riders: false,
+                root: b.parent.map_or(i, |p| bodies[p.index()].root),
             });
             if let Some(p) = b.parent {
                 bodies[p.index()].riders = true;
@@ -692,7 +696,11 @@ impl SweepPrune {
         }
     }
 
+    #[inline]
     fn related(&self, a: usize, b: usize) -> bool {
+        if self.bodies[a].root != self.bodies[b].root {
+            return false;
+        }
         let up = |mut x: usize, target: usize| loop {
             if x == target {
                 return true;
@@ -835,14 +843,22 @@ impl SweepPrune {
         if m.own.dimension.is_some() {
             return None;
         }
+        // The base's linear forms are kept with its committed motion; the own and ancestor terms
+        // are added to them one by one.
+        let base = m.base.and_then(|b| self.absolute.get(b));
         let lin = |a: usize| {
             let (from, len) = m.terms[a];
-            Linear::of(&AxisSum {
-                base: m.base.map(|b| &self.absolute[b].motion.axes[a]),
+            let own = AxisSum {
+                base: None,
                 own: m.own_term[a],
                 terms: arena.get(from..from + len).unwrap_or_default(),
                 offset: m.offset[a],
-            })
+            };
+            let l = Linear::of(&own)?;
+            match base {
+                Some(t) => t.lin[a]?.plus(&l),
+                None => Some(l),
+            }
         };
         Some([lin(0)?, lin(1)?, lin(2)?])
     }
@@ -1278,12 +1294,15 @@ impl CollisionDetector for SweepPrune {
                 }
             };
             // The closed-form pair test applies while the proposed side has no breakpoint inside.
-            let a_fast = a_straight.filter(|st| st.clean && within.1 > within.0);
+            let a_fast = match &a_straight {
+                Some(st) if st.clean && within.1 > within.0 => Some(st),
+                _ => None,
+            };
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
             self.objects.for_candidates(&swept, |oid, aabb| {
                 let ids = (id, Obstacle::Object(oid));
-                if let Some(sa) = &a_fast {
+                if let Some(sa) = a_fast {
                     let Slab::Overlap(iv, ..) =
                         slab(sa, extent, |_| (0.0, 0.0, false), aabb, within)
                     else {
@@ -1330,7 +1349,7 @@ impl CollisionDetector for SweepPrune {
                             continue;
                         }
                         let mut found = false;
-                        if let (Some(sa), Some(lb)) = (&a_fast, &t.lin3) {
+                        if let (Some(sa), Some(lb)) = (a_fast, &t.lin3) {
                             let eb = &info_j.extent;
                             match slab(sa, extent, |i| axis_over(lb, i, within), eb, within) {
                                 Slab::Apart => continue,
