@@ -691,6 +691,141 @@ impl Oracle<'_, '_> {
     }
 }
 
+impl Oracle<'_, '_> {
+    /// Whether a detour from `here` to `to` that moves one axis only certainly runs a body riding
+    /// that axis' driver into a body at rest: a box translated along one axis sweeps exactly the
+    /// box stretched along it, so a clear overlap (1 µm) of that stretched box with a parked body's
+    /// box is a collision the detour's check would find. Catches, above all, a channel sent past
+    /// its neighbour on the beam (the evading values of the two colliding volumes ignore rows),
+    /// which would otherwise cost a detection query per offer. Bodies whose chain is not at rest
+    /// from `t` on, or whose box changes size, are left to detection. `parked` caches, per axis,
+    /// the riders of its driver and the other bodies, with the addressed body at `here`.
+    fn lift_hits_parked_body(
+        &self,
+        state_here: &State,
+        here: [f64; 3],
+        to: [f64; 3],
+        t: f64,
+        parked: &[std::cell::OnceCell<LiftSets>; 3],
+        at_rest: &std::cell::OnceCell<Vec<ParkedBody>>,
+    ) -> bool {
+        #[cfg(test)]
+        if tests::SCREEN_OFF.with(std::cell::Cell::get) {
+            return false;
+        }
+        let p = self.planner;
+        let mut changed = (0..3).filter(|&a| to[a] != here[a]);
+        let (Some(a), None) = (changed.next(), changed.next()) else {
+            return false;
+        };
+        if p.drivers[a].is_none() {
+            return false;
+        }
+        let sets = parked[a].get_or_init(|| {
+            let mut sets = LiftSets::default();
+            for &(b, v, rides) in self.parked_bodies(state_here, here, t, at_rest) {
+                if rides[a] {
+                    sets.union = Some(sets.union.map_or(v, |u: gantry_geometry::Aabb| {
+                        gantry_geometry::Aabb {
+                            min: std::array::from_fn(|k| u.min[k].min(v.min[k])),
+                            max: std::array::from_fn(|k| u.max[k].max(v.max[k])),
+                        }
+                    }));
+                    sets.movers.push((b, v));
+                } else {
+                    sets.fixed.push((b, v.inflated(-1e-3)));
+                }
+            }
+            sets
+        });
+        let Some(union) = sets.union else {
+            return false;
+        };
+        let delta = to[a] - here[a];
+        let stretch = |mut v: gantry_geometry::Aabb| {
+            if delta > 0.0 {
+                v.max[a] += delta;
+            } else {
+                v.min[a] += delta;
+            }
+            v
+        };
+        let all = stretch(union);
+        let hit = sets.fixed.iter().any(|&(f, fv)| {
+            fv.is_valid()
+                && all.overlaps(&fv)
+                && sets
+                    .movers
+                    .iter()
+                    .any(|&(m, mv)| stretch(mv).overlaps(&fv) && !p.scene.related(m, f))
+        });
+        #[cfg(test)]
+        if hit {
+            tests::LIFTS_SKIPPED.with(|c| c.set(c.get() + 1));
+        }
+        hit
+    }
+}
+
+/// A body at rest from a detour's start: its box with the addressed body at the detour's start,
+/// and the driven axes it rides.
+type ParkedBody = (BodyId, gantry_geometry::Aabb, [bool; 3]);
+
+impl Oracle<'_, '_> {
+    /// The bodies whose chain is at rest from `t` on and whose box keeps its size, placed with the
+    /// addressed body at `here` (computed once per detour round, in `cache`).
+    fn parked_bodies<'c>(
+        &self,
+        state_here: &State,
+        here: [f64; 3],
+        t: f64,
+        cache: &'c std::cell::OnceCell<Vec<ParkedBody>>,
+    ) -> &'c [ParkedBody] {
+        let p = self.planner;
+        cache.get_or_init(|| {
+            // Where the drivers put everything riding them with the addressed body at `here`.
+            let shift: [f64; 3] = std::array::from_fn(|k| {
+                p.drivers[k].map_or(0.0, |d| {
+                    here[k] - d.offset - state_here.axis_values[d.body.index()][k]
+                })
+            });
+            let rest: Vec<bool> = p
+                .scene
+                .body_ids()
+                .map(|c| self.tl.end_time(c) <= t && self.tl.own(c).dimension.is_none())
+                .collect();
+            p.scene
+                .body_ids()
+                .filter(|&b| p.scene.chain(b).all(|c| rest[c.index()]))
+                .map(|b| {
+                    let mut v = p.scene.volume(b, state_here);
+                    let rides = p
+                        .moving
+                        .iter()
+                        .position(|&m| m == b)
+                        .map_or([false; 3], |i| p.rides[i]);
+                    for k in 0..3 {
+                        if rides[k] {
+                            v.min[k] += shift[k];
+                            v.max[k] += shift[k];
+                        }
+                    }
+                    (b, v, rides)
+                })
+                .collect()
+        })
+    }
+}
+
+/// [`Oracle::lift_hits_parked_body`]'s bodies for one axis: the riders of its driver (and the box
+/// around them) and the other bodies (shrunk by 1 µm), all at rest from the detour's start.
+#[derive(Default)]
+struct LiftSets {
+    movers: Vec<(BodyId, gantry_geometry::Aabb)>,
+    union: Option<gantry_geometry::Aabb>,
+    fixed: Vec<(BodyId, gantry_geometry::Aabb)>,
+}
+
 impl<'a> MapOracle<Pos> for Oracle<'_, 'a> {
     type Blocker = Blocker<'a>;
 
@@ -755,6 +890,8 @@ impl<'a> MapOracle<Pos> for Oracle<'_, 'a> {
         let state_here = self.tl.state_at(t);
         let fit = p.fit_check(&state_here);
         let same_blocker = self.same_blocker(m, here, b_contact, t);
+        let parked: [std::cell::OnceCell<LiftSets>; 3] = Default::default();
+        let at_rest = std::cell::OnceCell::new();
         let mut out = Vec::new();
         let mut seen: Vec<Pos> = Vec::new();
         let mut offer = |to: [f64; 3], out: &mut Vec<Detour<Pos>>| {
@@ -768,7 +905,10 @@ impl<'a> MapOracle<Pos> for Oracle<'_, 'a> {
             }
             seen.push(pos);
             let to = p.exact(&pos);
-            if fit.misfit(to).is_some() || same_blocker.as_ref().is_some_and(|hits| hits(to)) {
+            if fit.misfit(to).is_some()
+                || same_blocker.as_ref().is_some_and(|hits| hits(to))
+                || self.lift_hits_parked_body(&state_here, here, to, t, &parked, &at_rest)
+            {
                 return;
             }
             // Detours are edges of the map and must be collision free. A detour to the goal is
@@ -1738,6 +1878,8 @@ mod tests {
         pub(super) static SCREEN_OFF: Cell<bool> = const { Cell::new(false) };
         /// Smoothing attempts the screen gave up.
         pub(super) static CONDEMNED: Cell<usize> = const { Cell::new(0) };
+        /// Detours not offered because they certainly run into a parked body.
+        pub(super) static LIFTS_SKIPPED: Cell<usize> = const { Cell::new(0) };
     }
 
     /// The request planned after `setup` (each committed at the makespan so far), as its report or
@@ -1756,11 +1898,12 @@ mod tests {
         out
     }
 
-    /// The screen only gives up attempts the exact check would reject: every plan is the same bit
-    /// for bit with and without it, over the bench's evasion case, the tip-rack crossing and seeded
-    /// random moves of the pipetting channels and the gripper among the default deck's labware.
+    /// The screens (the knot screen of smoothing attempts and the parked-body screen of one-axis
+    /// detours) only give up what the exact check would reject: every plan is the same bit for
+    /// bit with and without them, over the bench's evasion case, the tip-rack crossing and seeded
+    /// random moves of the pipetting channels among the default deck's labware; both screens fire.
     #[test]
-    fn the_knot_screen_never_changes_a_plan() {
+    fn the_screens_never_change_a_plan() {
         let mut cases: Vec<(Vec<String>, String)> = vec![
             (
                 vec!["move liha x=340mm".into(), "move liha/1 z=20mm".into()],
@@ -1799,6 +1942,7 @@ mod tests {
             cases.push((setup, request));
         }
         CONDEMNED.with(|c| c.set(0));
+        LIFTS_SKIPPED.with(|c| c.set(0));
         let mut compared = 0;
         for (setup, request) in &cases {
             let setup: Vec<&str> = setup.iter().map(String::as_str).collect();
