@@ -158,14 +158,17 @@ impl FitCheck<'_, '_> {
             return None;
         }
         // Some body leaves the deck: name the first in scene order.
-        p.moving.iter().zip(&p.rides).find_map(|(&b, rides)| {
-            let placed = p
-                .scene
-                .body(b)
-                .shape
-                .translated(p.scene.absolute_origin(b, self.state));
-            (!p.scene.deck.contains(&moved(placed, rides))).then_some(Misfit::Deck { body: b })
-        })
+        p.moving
+            .iter()
+            .map(|&b| (b, &p.rides[b.index()]))
+            .find_map(|(b, rides)| {
+                let placed = p
+                    .scene
+                    .body(b)
+                    .shape
+                    .translated(p.scene.absolute_origin(b, self.state));
+                (!p.scene.deck.contains(&moved(placed, rides))).then_some(Misfit::Deck { body: b })
+            })
     }
 }
 
@@ -192,7 +195,8 @@ pub(crate) struct MovePlanner<'a> {
     pub carry_settled: f64,
     /// The drivers and every body riding on them, in scene order.
     moving: Vec<BodyId>,
-    /// Per body of `moving`, the absolute axes on which it rides a driver.
+    /// Per body (by index), the absolute axes on which it rides a driver (none for bodies that do
+    /// not move).
     rides: Vec<[bool; 3]>,
 }
 
@@ -280,9 +284,9 @@ impl<'a> MovePlanner<'a> {
                 start,
                 suggestions: RefCell::new(Vec::new()),
                 exempt: None,
-                rides: moving
-                    .iter()
-                    .map(|&b| {
+                rides: scene
+                    .body_ids()
+                    .map(|b| {
                         std::array::from_fn(|a| {
                             drivers[a].is_some_and(|d: Driver| scene.chain(b).any(|c| c == d.body))
                         })
@@ -338,7 +342,7 @@ impl<'a> MovePlanner<'a> {
     /// corners): the moving bodies' boxes at `state`, merged per set of driven axes they ride.
     fn fit_check<'p>(&'p self, state: &'p State) -> FitCheck<'p, 'a> {
         let mut groups: Vec<([bool; 3], gantry_geometry::Aabb)> = Vec::new();
-        for (&b, rides) in self.moving.iter().zip(&self.rides) {
+        for (b, rides) in self.moving.iter().map(|&b| (b, &self.rides[b.index()])) {
             let placed = self
                 .scene
                 .body(b)
@@ -547,6 +551,33 @@ pub(crate) struct Oracle<'p, 'a> {
     /// resolver offers are never expanded by the search, and each check is a detection query.
     /// Checked in [`MapOracle::arrival_valid`] when the search expands the arrival.
     pub pending: RefCell<BTreeMap<(Pos, Nanos), Pending>>,
+    /// Per body, from when its whole chain is at rest for good (`+∞` when a box of the chain
+    /// changes size): see [`rest_from`].
+    pub rest_from: Vec<f64>,
+}
+
+/// Per body, when the committed motions of its whole chain have ended, or `+∞` when a box of the
+/// chain changes size over time (such bodies are left to detection by the screens).
+fn rest_from(scene: &Scene, tl: &Timeline) -> Vec<f64> {
+    let own: Vec<f64> = scene
+        .body_ids()
+        .map(|b| {
+            if tl.own(b).dimension.is_some() {
+                f64::INFINITY
+            } else {
+                tl.end_time(b)
+            }
+        })
+        .collect();
+    scene
+        .body_ids()
+        .map(|b| {
+            scene
+                .chain(b)
+                .map(|c| own[c.index()])
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect()
 }
 
 /// A lazily checked detour.
@@ -722,8 +753,13 @@ impl Oracle<'_, '_> {
             return false;
         }
         let sets = parked[a].get_or_init(|| {
-            let mut sets = LiftSets::default();
-            for &(b, v, rides) in self.parked_bodies(state_here, here, t, at_rest) {
+            let bodies = self.parked_bodies(state_here, here, t, at_rest);
+            let mut sets = LiftSets {
+                movers: Vec::with_capacity(bodies.len()),
+                union: None,
+                fixed: Vec::with_capacity(bodies.len()),
+            };
+            for &(b, v, rides) in bodies {
                 if rides[a] {
                     sets.union = Some(sets.union.map_or(v, |u: gantry_geometry::Aabb| {
                         gantry_geometry::Aabb {
@@ -789,21 +825,12 @@ impl Oracle<'_, '_> {
                     here[k] - d.offset - state_here.axis_values[d.body.index()][k]
                 })
             });
-            let rest: Vec<bool> = p
-                .scene
-                .body_ids()
-                .map(|c| self.tl.end_time(c) <= t && self.tl.own(c).dimension.is_none())
-                .collect();
             p.scene
                 .body_ids()
-                .filter(|&b| p.scene.chain(b).all(|c| rest[c.index()]))
+                .filter(|&b| self.rest_from[b.index()] <= t)
                 .map(|b| {
                     let mut v = p.scene.volume(b, state_here);
-                    let rides = p
-                        .moving
-                        .iter()
-                        .position(|&m| m == b)
-                        .map_or([false; 3], |i| p.rides[i]);
+                    let rides = p.rides[b.index()];
                     for k in 0..3 {
                         if rides[k] {
                             v.min[k] += shift[k];
@@ -1259,6 +1286,7 @@ pub(crate) fn plan_move(
             }),
             t0,
             pending: RefCell::new(BTreeMap::new()),
+            rest_from: rest_from(scene, tl),
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
@@ -1508,7 +1536,7 @@ impl KnotScreen {
         let bodies = planner
             .moving
             .iter()
-            .zip(&planner.rides)
+            .map(|b| (b, &planner.rides[b.index()]))
             // Only bodies whose whole chain is at rest from `t0` on apart from the drivers' new
             // motion: their volume then follows the knots exactly.
             .filter(|(b, _)| {
