@@ -18,7 +18,7 @@
 mod carry;
 mod straight;
 
-use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion};
+use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion, Segment};
 use gantry_geometry::{Aabb, BodyId, ObjectId, Scene, State};
 use serde::{Deserialize, Serialize};
 use std::cell::OnceCell;
@@ -423,27 +423,34 @@ fn check_state(state: &State) -> Result<(), DetectError> {
 /// all values decides in the normal case without a branch per value (a query validates its proposal
 /// every time); only a sum that is not finite is checked again value by value (`x · 0` is `±0`
 /// exactly for finite `x`, NaN otherwise), which tells an overflow from a bad value.
+#[inline(never)]
 fn finite_motion(m: &BodyMotion) -> bool {
-    let sum = |scale: f64| {
-        let mut acc = 0.0;
-        let mut add = |a: &AxisMotion| {
-            for s in a.segments() {
-                acc += (s.t0 * scale + s.t1 * scale)
-                    + (s.c[0] * scale + s.c[1] * scale)
-                    + (s.c[2] * scale + s.c[3] * scale);
-            }
+    value_sum(m, 1.0).is_finite() || value_sum(m, 0.0) == 0.0
+}
+
+/// The sum of every time and coefficient of `m`, each times `scale` (for [`finite_motion`]).
+#[inline(always)]
+fn value_sum(m: &BodyMotion, scale: f64) -> f64 {
+    #[inline(always)]
+    fn axis(a: &AxisMotion, scale: f64) -> f64 {
+        let values = |s: &Segment| {
+            (s.t0 * scale + s.t1 * scale)
+                + (s.c[0] * scale + s.c[1] * scale)
+                + (s.c[2] * scale + s.c[3] * scale)
         };
-        for a in &m.axes {
-            add(a);
+        match a.segments() {
+            // One segment (a straight move, a rest): no loop.
+            [s] => values(s),
+            segments => segments.iter().map(values).fold(0.0, |acc, v| acc + v),
         }
-        if let Some(d) = &m.dimension {
-            for a in d.min.iter().chain(d.max.iter()) {
-                add(a);
-            }
+    }
+    let mut acc = axis(&m.axes[0], scale) + axis(&m.axes[1], scale) + axis(&m.axes[2], scale);
+    if let Some(d) = &m.dimension {
+        for a in d.min.iter().chain(d.max.iter()) {
+            acc += axis(a, scale);
         }
-        acc
-    };
-    sum(1.0).is_finite() || sum(0.0) == 0.0
+    }
+    acc
 }
 
 /// [`AxisMotion::is_constant`] with plain comparisons (every query asks it of every proposed axis).
@@ -848,13 +855,29 @@ impl SweepPrune {
         let base = m.base.and_then(|b| self.absolute.get(b));
         let lin = |a: usize| {
             let (from, len) = m.terms[a];
-            let own = AxisSum {
-                base: None,
-                own: m.own_term[a],
-                terms: arena.get(from..from + len).unwrap_or_default(),
-                offset: m.offset[a],
+            let l = if len == 0 {
+                // The common case, no moved ancestor: the own move alone (constant own values are
+                // in the offset; an own term is never at rest).
+                match m.own_term[a] {
+                    None => Linear::constant(m.offset[a]),
+                    Some(own) => match own.segments() {
+                        [s] if s.c[2] == 0.0 && s.c[3] == 0.0 => Linear {
+                            t0: s.t0,
+                            t1: s.t1,
+                            p0: m.offset[a] + s.c[0],
+                            v: s.c[1],
+                        },
+                        _ => return None,
+                    },
+                }
+            } else {
+                Linear::of(&AxisSum {
+                    base: None,
+                    own: m.own_term[a],
+                    terms: arena.get(from..from + len).unwrap_or_default(),
+                    offset: m.offset[a],
+                })?
             };
-            let l = Linear::of(&own)?;
             match base {
                 Some(t) => t.lin[a]?.plus(&l),
                 None => Some(l),
@@ -1216,12 +1239,12 @@ fn push_moment(
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn emit_straight(
-    (a, ea, a_end, s_start): (&Straight<'_>, &Aabb, f64, f64),
+    (a, ea, a_end, s_start): (&Straight, &Aabb, f64, f64),
     (b_state, b_end): (impl FnOnce(f64) -> Snapshot, f64),
     ids: (BodyId, Obstacle),
     iv: Interval,
     window: Window,
-    s: &mut Scratch,
+    scratch: &mut Option<Scratch>,
     out: &mut Vec<CollisionMoment>,
 ) -> bool {
     let last_move = if a_end > b_end { a_end } else { b_end };
@@ -1238,6 +1261,7 @@ fn emit_straight(
             true
         }
         None => {
+            let s = scratch.get_or_insert_with(Scratch::default);
             s.cur.clear();
             s.cur.push(iv);
             false
@@ -1285,12 +1309,18 @@ impl CollisionDetector for SweepPrune {
             let a_cell = OnceCell::new();
             let side = || a_cell.get_or_init(|| self.moved_side(m, moved, &arena));
             let a_lin = self.moved_lin(moved, &arena);
-            let a_straight = a_lin.as_ref().map(|l| Straight::over(l, within));
-            let (swept, a_end) = match (&a_straight, &a_lin) {
-                (Some(st), Some(l)) => (st.swept(extent, window.end), lin_end(l)),
-                _ => {
+            let (a_straight, swept, a_end) = match &a_lin {
+                Some(l) => {
+                    let (st, swept, end) = Straight::over(l, extent, within);
+                    (Some(st), swept, end)
+                }
+                None => {
                     let a = side();
-                    (a.swept_memo(window.start, window.end, &mut memo), a.end)
+                    (
+                        None,
+                        a.swept_memo(window.start, window.end, &mut memo),
+                        a.end,
+                    )
                 }
             };
             // The closed-form pair test applies while the proposed side has no breakpoint inside.
@@ -1309,9 +1339,9 @@ impl CollisionDetector for SweepPrune {
                         return;
                     };
                     let b_state = (|_| resting(aabb), f64::NEG_INFINITY);
-                    let s = scratch.get_or_insert_with(Scratch::default);
                     let a_info = (sa, extent, a_end, window.start);
-                    if !emit_straight(a_info, b_state, ids, iv, window, s, out) {
+                    if !emit_straight(a_info, b_state, ids, iv, window, &mut scratch, out) {
+                        let s = scratch.get_or_insert_with(Scratch::default);
                         emit(side(), &Side::fixed(*aabb), ids, window, s, out);
                     }
                     return;
@@ -1357,17 +1387,10 @@ impl CollisionDetector for SweepPrune {
                                     let s0 = window.start;
                                     let b_state =
                                         |t| straight::snapshot_within(&at, &vel, eb, s0, t);
-                                    let s = scratch.get_or_insert_with(Scratch::default);
                                     let a_info = (sa, extent, a_end, s0);
-                                    if emit_straight(
-                                        a_info,
-                                        (b_state, t.end),
-                                        ids,
-                                        iv,
-                                        window,
-                                        s,
-                                        out,
-                                    ) {
+                                    let b_info = (b_state, t.end);
+                                    let sc = &mut scratch;
+                                    if emit_straight(a_info, b_info, ids, iv, window, sc, out) {
                                         continue;
                                     }
                                     found = true;

@@ -17,54 +17,51 @@ use gantry_geometry::{Aabb, Axis, BodyId};
 use crate::solve::{Interval, Linear};
 use crate::{AxisSet, CollisionMoment, Obstacle, Snapshot, Window};
 
-/// A straight side seen over one query window: its linear forms, its position at the window start
-/// and its velocity inside the window. `clean` when no breakpoint of any axis lies strictly inside
-/// the window (then `at + vel · (t − s)` is its exact position on the whole window).
+/// A straight side seen over one query window: its position at the window start and its velocity
+/// inside the window. `clean` when no breakpoint of any axis lies strictly inside the window (then
+/// `at + vel · (t − s)` is its exact position on the whole window).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Straight<'a> {
-    pub(super) lin: &'a [Linear; 3],
+pub(super) struct Straight {
     pub(super) at: [f64; 3],
     pub(super) vel: [f64; 3],
     pub(super) clean: bool,
 }
 
-impl<'a> Straight<'a> {
-    /// `lin` over the window `(s, e)`.
+impl Straight {
+    /// `lin` over the window `(s, e)`, with the box of extent `extent` swept over the window (exact:
+    /// the motion is monotone on every axis) and when the side stops moving (`−∞` if never): one
+    /// pass over the axes, a resting axis taking a shortcut.
     #[inline(always)]
-    pub(super) fn over(lin: &'a [Linear; 3], (s, e): Interval) -> Straight<'a> {
-        let mut at = [0.0; 3];
-        let mut vel = [0.0; 3];
-        let mut inside = false;
+    pub(super) fn over(lin: &[Linear; 3], extent: &Aabb, (s, e): Interval) -> (Self, Aabb, f64) {
+        let mut st = Straight {
+            at: [0.0; 3],
+            vel: [0.0; 3],
+            clean: true,
+        };
+        let mut swept = *extent;
+        let mut end = f64::NEG_INFINITY;
         for i in 0..3 {
             let l = &lin[i];
-            at[i] = l.position(s);
+            if l.v == 0.0 {
+                st.at[i] = l.p0;
+                swept.min[i] += l.p0;
+                swept.max[i] += l.p0;
+                continue;
+            }
+            let (x0, x1) = (l.position(s), l.position(e));
+            st.at[i] = x0;
             // Right-sided at `s`, like the slope the general slab takes at an interval start.
-            vel[i] = l.velocity_after(s);
-            inside |= l.breaks_inside(s, e);
+            st.vel[i] = l.velocity_after(s);
+            st.clean &= !l.breaks_inside(s, e);
+            let (lo, hi) = if x0 <= x1 { (x0, x1) } else { (x1, x0) };
+            swept.min[i] += lo;
+            swept.max[i] += hi;
+            let stop = l.end_time();
+            if stop > end {
+                end = stop;
+            }
         }
-        Straight {
-            lin,
-            at,
-            vel,
-            clean: !inside,
-        }
-    }
-
-    /// The box of extent `extent` swept over the window (exact: the motion is linear there).
-    #[inline]
-    pub(super) fn swept(&self, extent: &Aabb, e: f64) -> Aabb {
-        let mut v = *extent;
-        for i in 0..3 {
-            let end = self.lin[i].position(e);
-            let (lo, hi) = if self.at[i] <= end {
-                (self.at[i], end)
-            } else {
-                (end, self.at[i])
-            };
-            v.min[i] += lo;
-            v.max[i] += hi;
-        }
-        v
+        (st, swept, end)
     }
 }
 
@@ -89,7 +86,7 @@ pub(super) enum Slab {
 /// obstacle is evaluated axis by axis, so a pair apart on its first axis costs a third.
 #[inline(always)]
 pub(super) fn slab(
-    a: &Straight<'_>,
+    a: &Straight,
     ea: &Aabb,
     b: impl Fn(usize) -> (f64, f64, bool),
     eb: &Aabb,
@@ -146,6 +143,10 @@ pub(super) fn slab(
 #[inline(always)]
 pub(super) fn axis_over(lin: &[Linear; 3], i: usize, (s, e): Interval) -> (f64, f64, bool) {
     let l = &lin[i];
+    if l.v == 0.0 {
+        // At rest (a parked axis, the common case): `p0` throughout.
+        return (l.p0, 0.0, false);
+    }
     (l.position(s), l.velocity_after(s), l.breaks_inside(s, e))
 }
 
@@ -361,11 +362,18 @@ mod tests {
                 (true, false) => Linear { t0: l.t0.min(within.0), t1: l.t1.max(within.1), ..l },
                 (true, true) => Linear::constant(l.p0),
             });
-            let a = Straight::over(&la, within);
+            let (a, a_swept, a_stop) = Straight::over(&la, &ea, within);
             prop_assert!(a.clean);
             let fast = slab(&a, &ea, |i| axis_over(&lb, i, within), &eb, within);
             let (ma, mb) = (la.map(|l| as_motion(&l)), lb.map(|l| as_motion(&l)));
             let (ga, gb) = (general(&ma, ea), general(&mb, eb));
+            // The swept box and the end of the move agree with the general side's.
+            let g_swept = ga.swept(within.0, within.1);
+            for i in 0..3 {
+                prop_assert!(close(a_swept.min[i], g_swept.min[i]) && close(a_swept.max[i], g_swept.max[i]),
+                    "{:?} vs {:?}", a_swept, g_swept);
+            }
+            prop_assert_eq!(a_stop, ga.end);
             let mut scratch = Scratch::default();
             let found = solve_pair(&ga, &gb, within, None, &mut scratch);
             // `cur` holds the result only when the solve finds an overlap.
@@ -428,7 +436,7 @@ mod tests {
         for _ in 0..4000 {
             let (la, lb, ea, eb) = strategy.new_tree(&mut runner).unwrap().current();
             let within = (0.0, 1.0);
-            let a = Straight::over(&la, within);
+            let (a, _, _) = Straight::over(&la, &ea, within);
             if !a.clean {
                 continue;
             }
