@@ -195,6 +195,9 @@ pub(crate) struct MovePlanner<'a> {
     pub carry_settled: f64,
     /// The drivers and every body riding on them, in scene order.
     moving: Vec<BodyId>,
+    /// `goal` and `start` on the map.
+    goal_pos: Pos,
+    start_pos: Pos,
     /// Per body (by index), the absolute axes on which it rides a driver (none for bodies that do
     /// not move).
     rides: Vec<[bool; 3]>,
@@ -284,6 +287,8 @@ impl<'a> MovePlanner<'a> {
                 start,
                 suggestions: RefCell::new(Vec::new()),
                 exempt: None,
+                goal_pos: to_pos(goal),
+                start_pos: to_pos(start),
                 rides: scene
                     .body_ids()
                     .map(|b| {
@@ -375,9 +380,9 @@ impl<'a> MovePlanner<'a> {
 
     /// Exact position behind a map position (start and goal are kept exact).
     fn exact(&self, p: &Pos) -> [f64; 3] {
-        if *p == to_pos(self.goal) {
+        if *p == self.goal_pos {
             self.goal
-        } else if *p == to_pos(self.start) {
+        } else if *p == self.start_pos {
             self.start
         } else {
             p.map(|v| v as f64 / 1000.0)
@@ -941,7 +946,7 @@ impl<'a> MapOracle<Pos> for Oracle<'_, 'a> {
             // Detours are edges of the map and must be collision free. A detour to the goal is
             // taken as the goal without being expanded, so it is checked now; the others when the
             // search expands them (`arrival_valid`).
-            if pos == to_pos(p.goal) {
+            if pos == p.goal_pos {
                 if let Ok((d, None)) = self.leg_check(here, to, t) {
                     out.push(Detour::Move {
                         to: pos,
