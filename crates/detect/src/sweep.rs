@@ -753,7 +753,7 @@ impl SweepPrune {
             for m in motion {
                 let i = m.body.index();
                 if let Some(slot) = slots.get_mut(i) {
-                    *slot = Some(self.moved(i, &m.motion, None, arena));
+                    *slot = Some(self.moved_on_committed(i, &m.motion));
                 }
             }
             return Ok(());
@@ -770,6 +770,29 @@ impl SweepPrune {
             slots[i] = Some(self.moved(i, own, moved_parent, arena));
         }
         Ok(())
+    }
+
+    /// [`SweepPrune::moved`] for a body whose parent keeps its committed motion: no ancestor terms.
+    #[inline]
+    fn moved_on_committed<'a>(&'a self, i: usize, own: &'a BodyMotion) -> Moved<'a> {
+        let info = &self.bodies[i];
+        let mut own_term = [None; 3];
+        let mut offset = info.mount;
+        for a in 0..3 {
+            let m = &own.axes[a];
+            if still(m) {
+                offset[a] += m.start_position();
+            } else {
+                own_term[a] = Some(m);
+            }
+        }
+        Moved {
+            base: info.parent.map(|p| p.index()),
+            own_term,
+            terms: [(0, 0); 3],
+            offset,
+            own,
+        }
     }
 
     /// How body `i` moves with own motion `own` on its parent, moved as `moved_parent` (`None`: the
@@ -1355,13 +1378,15 @@ impl CollisionDetector for SweepPrune {
             });
             // Other bodies through their time functions (§2.3.2).
             for (j, info_j) in self.bodies.iter().enumerate() {
-                if j == m || self.related(m, j) {
+                if j == m {
                     continue;
                 }
                 let ids = (id, Obstacle::Body(BodyId(j as u32)));
+                // Bodies never collide with their own ancestors or descendants (§2.4.3); asked
+                // after the cheaper tests that rule most pairs out.
                 let (b, swept_j, found) = match &plan[j] {
                     // A pair that both move is reported once, from the earlier body.
-                    Some(_) if j < m => continue,
+                    Some(_) if j < m || self.related(m, j) => continue,
                     // Riders of one moved body that do not move themselves (an arm's channels)
                     // keep their distance: apart now means apart for the whole window.
                     Some(mj) if self.rigidly_apart(m, moved, j, mj, &arena) => continue,
@@ -1375,7 +1400,7 @@ impl CollisionDetector for SweepPrune {
                     }
                     None => {
                         let t = &self.absolute[j];
-                        if !overlap(&swept, &t.swept) {
+                        if !overlap(&swept, &t.swept) || self.related(m, j) {
                             continue;
                         }
                         let mut found = false;
