@@ -95,10 +95,11 @@ pub(super) fn slab(
     let len = e - s;
     let (mut enter, mut exit) = (0.0, len);
     let (mut b_at, mut b_vel) = ([0.0; 3], [0.0; 3]);
-    for i in 0..3 {
+    // One axis; `Err` ends the test. Called with constant axes below, so that it unrolls.
+    let mut axis = |i: usize| -> Result<(), Slab> {
         let (at, vel, inside) = b(i);
         if inside {
-            return Slab::Undecided;
+            return Err(Slab::Undecided);
         }
         b_at[i] = at;
         b_vel[i] = vel;
@@ -107,15 +108,16 @@ pub(super) fn slab(
         let fp = a.at[i] - at;
         let slope = a.vel[i] - vel;
         if slope == 0.0 {
-            if !(lo < fp && fp < hi) {
-                return Slab::Apart;
-            }
-            continue;
+            return if lo < fp && fp < hi {
+                Ok(())
+            } else {
+                Err(Slab::Apart)
+            };
         }
         let fq = fp + slope * len;
         let (fmin, fmax) = if fp <= fq { (fp, fq) } else { (fq, fp) };
         if fmax <= lo || fmin >= hi {
-            return Slab::Apart;
+            return Err(Slab::Apart);
         }
         let (t_lo, t_hi) = ((lo - fp) / slope, (hi - fp) / slope);
         let (en, ex) = if slope > 0.0 {
@@ -129,6 +131,10 @@ pub(super) fn slab(
         if ex < exit {
             exit = ex;
         }
+        Ok(())
+    };
+    if let Err(outcome) = axis(0).and_then(|()| axis(1)).and_then(|()| axis(2)) {
+        return outcome;
     }
     let start = if enter <= 0.0 { s } else { (s + enter).min(e) };
     let end = if s + exit >= e { e } else { (s + exit).max(s) };
