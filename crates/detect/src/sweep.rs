@@ -456,9 +456,11 @@ fn value_sum(m: &BodyMotion, scale: f64) -> f64 {
 /// [`AxisMotion::is_constant`] with plain comparisons (every query asks it of every proposed axis).
 #[inline]
 fn still(m: &AxisMotion) -> bool {
-    m.segments()
-        .iter()
-        .all(|s| s.t1 == s.t0 || (s.c[1] == 0.0 && s.c[2] == 0.0 && s.c[3] == 0.0))
+    let rests = |s: &Segment| s.t1 == s.t0 || (s.c[1] == 0.0 && s.c[2] == 0.0 && s.c[3] == 0.0);
+    match m.segments() {
+        [s] => rests(s),
+        segments => segments.iter().all(rests),
+    }
 }
 
 fn check_motion(body: BodyId, m: &BodyMotion) -> Result<(), DetectError> {
