@@ -723,14 +723,15 @@ impl SweepPrune {
     }
 
     /// Which bodies the proposal moves and how their absolute motions are assembled (`None` =
-    /// unchanged); the own-motion terms go into `arena`.
+    /// unchanged); the own-motion terms go into `arena`. Returns the range of body indices the
+    /// moved bodies lie in.
     fn plan<'a>(
         &'a self,
         body: BodyId,
         motion: &'a [OwnMotion],
         arena: &mut Vec<&'a AxisMotion>,
         out: &mut PlanBuf<'a>,
-    ) -> Result<(), DetectError> {
+    ) -> Result<std::ops::Range<usize>, DetectError> {
         self.check_body(body)?;
         for (k, m) in motion.iter().enumerate() {
             self.check_body(m.body)?;
@@ -752,13 +753,16 @@ impl SweepPrune {
         if motion.iter().all(|m| !self.bodies[m.body.index()].riders) {
             // Nothing rides on the proposed bodies, so none of them is another's parent: each one
             // moves by its own motion on its unmoved parent's, and nothing else moves.
+            let (mut first, mut last) = (slots.len(), 0);
             for m in motion {
                 let i = m.body.index();
                 if let Some(slot) = slots.get_mut(i) {
                     *slot = Some(self.moved_on_committed(i, &m.motion));
+                    first = first.min(i);
+                    last = last.max(i + 1);
                 }
             }
-            return Ok(());
+            return Ok(first..last.max(first));
         }
         // Bodies are stored parents first: one pass from the first proposed body on.
         let first = motion.iter().map(|m| m.body.index()).min().unwrap_or(0);
@@ -771,7 +775,7 @@ impl SweepPrune {
             let own = proposed.map_or(&self.own[i], |m| &m.motion);
             slots[i] = Some(self.moved(i, own, moved_parent, arena));
         }
-        Ok(())
+        Ok(first..slots.len())
     }
 
     /// [`SweepPrune::moved`] for a body whose parent keeps its committed motion: no ancestor terms.
@@ -868,17 +872,22 @@ impl SweepPrune {
         side
     }
 
-    /// [`SweepPrune::moved_side`]'s linear forms alone, when all three axes are one linear piece and
-    /// the box is fixed (the closed-form path needs nothing else of the proposed side).
-    #[inline]
-    fn moved_lin(&self, m: &Moved<'_>, arena: &[&AxisMotion]) -> Option<[Linear; 3]> {
+    /// [`SweepPrune::moved_side`]'s linear forms alone, axis by axis (`None` from an axis that is
+    /// not one linear piece; `None` at all when the box changes): the closed-form path needs
+    /// nothing else of the proposed side.
+    #[inline(always)]
+    fn moved_lin<'s>(
+        &'s self,
+        m: &'s Moved<'_>,
+        arena: &'s [&AxisMotion],
+    ) -> Option<impl FnMut(usize) -> Option<Linear> + 's> {
         if m.own.dimension.is_some() {
             return None;
         }
         // The base's linear forms are kept with its committed motion; the own and ancestor terms
         // are added to them one by one.
         let base = m.base.and_then(|b| self.absolute.get(b));
-        let lin = |a: usize| {
+        let lin = move |a: usize| {
             let (from, len) = m.terms[a];
             let l = if len == 0 {
                 // The common case, no moved ancestor: the own move alone (constant own values are
@@ -908,7 +917,7 @@ impl SweepPrune {
                 None => Some(l),
             }
         };
-        Some([lin(0)?, lin(1)?, lin(2)?])
+        Some(lin)
     }
 
     /// Whether two moved bodies are apart for good: on some axis they move by exactly the same terms
@@ -1310,7 +1319,7 @@ impl CollisionDetector for SweepPrune {
         }
         let mut arena = Vec::new();
         let mut plan = PlanBuf::with_bodies(self.bodies.len());
-        self.plan(body, motion, &mut arena, &mut plan)?;
+        let moved_range = self.plan(body, motion, &mut arena, &mut plan)?;
         let plan = plan.as_slice();
         let arena = arena;
         let within = (window.start, window.end);
@@ -1326,19 +1335,20 @@ impl CollisionDetector for SweepPrune {
                 .map(|c| self.proposed_carried(c, plan, &arena))
                 .collect()
         };
-        for (m, moved) in plan.iter().enumerate() {
-            let Some(moved) = moved else { continue };
+        for m in moved_range {
+            let Some(Some(moved)) = plan.get(m) else {
+                continue;
+            };
             let extent = &self.bodies[m].extent;
             // The proposed side in general form is built only when a pair needs the general solve:
             // a straight side is decided in closed form from its linear forms.
             let a_cell = OnceCell::new();
             let side = || a_cell.get_or_init(|| self.moved_side(m, moved, &arena));
-            let a_lin = self.moved_lin(moved, &arena);
-            let (a_straight, swept, a_end) = match &a_lin {
-                Some(l) => {
-                    let (st, swept, end) = Straight::over(l, extent, within);
-                    (Some(st), swept, end)
-                }
+            let a_lin = self
+                .moved_lin(moved, &arena)
+                .and_then(|lin| Straight::over_axes(lin, extent, within));
+            let (a_straight, swept, a_end) = match a_lin {
+                Some((st, swept, end)) => (Some(st), swept, end),
                 None => {
                     let a = side();
                     (

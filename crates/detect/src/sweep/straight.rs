@@ -7,7 +7,7 @@
 //! finds in closed form: per axis the sign test of Algorithm 2 at both window ends (exact on a linear
 //! piece), then band entry and exit by one division each, intersected over the axes. The proposed
 //! side's position at `s` and velocity inside the window are computed once per query
-//! ([`Straight::over`]), the obstacle's per pair, and no [`Side`](super::Side) of the obstacle is
+//! ([`Straight::over_axes`]), the obstacle's per pair, and no [`Side`](super::Side) of the obstacle is
 //! built; a moment found this way is assembled straight from the linear forms ([`snapshot`],
 //! [`moment`]). Pairs this path cannot decide (a breakpoint inside the window, a zero-length window,
 //! an overlap that must be followed past the window end) go to the general solve.
@@ -28,11 +28,17 @@ pub(super) struct Straight {
 }
 
 impl Straight {
-    /// `lin` over the window `(s, e)`, with the box of extent `extent` swept over the window (exact:
-    /// the motion is monotone on every axis) and when the side stops moving (`−∞` if never): one
-    /// pass over the axes, a resting axis taking a shortcut.
+    /// The side whose axis `i` is the linear form `lin(i)` over the window `(s, e)`, with the box of
+    /// extent `extent` swept over the window (exact: the motion is monotone on every axis) and when
+    /// the side stops moving (`−∞` if never): one pass over the axes, a resting axis taking a
+    /// shortcut. `None` when an axis is not one linear piece (`lin(i)` is `None`). The linear forms
+    /// are not kept.
     #[inline(always)]
-    pub(super) fn over(lin: &[Linear; 3], extent: &Aabb, (s, e): Interval) -> (Self, Aabb, f64) {
+    pub(super) fn over_axes(
+        mut lin: impl FnMut(usize) -> Option<Linear>,
+        extent: &Aabb,
+        (s, e): Interval,
+    ) -> Option<(Self, Aabb, f64)> {
         let mut st = Straight {
             at: [0.0; 3],
             vel: [0.0; 3],
@@ -41,7 +47,7 @@ impl Straight {
         let mut swept = *extent;
         let mut end = f64::NEG_INFINITY;
         for i in 0..3 {
-            let l = &lin[i];
+            let l = &lin(i)?;
             if l.v == 0.0 {
                 st.at[i] = l.p0;
                 swept.min[i] += l.p0;
@@ -61,7 +67,7 @@ impl Straight {
                 end = stop;
             }
         }
-        (st, swept, end)
+        Some((st, swept, end))
     }
 }
 
@@ -368,7 +374,7 @@ mod tests {
                 (true, false) => Linear { t0: l.t0.min(within.0), t1: l.t1.max(within.1), ..l },
                 (true, true) => Linear::constant(l.p0),
             });
-            let (a, a_swept, a_stop) = Straight::over(&la, &ea, within);
+            let (a, a_swept, a_stop) = Straight::over_axes(|i| Some(la[i]), &ea, within).unwrap();
             prop_assert!(a.clean);
             let fast = slab(&a, &ea, |i| axis_over(&lb, i, within), &eb, within);
             let (ma, mb) = (la.map(|l| as_motion(&l)), lb.map(|l| as_motion(&l)));
@@ -442,7 +448,7 @@ mod tests {
         for _ in 0..4000 {
             let (la, lb, ea, eb) = strategy.new_tree(&mut runner).unwrap().current();
             let within = (0.0, 1.0);
-            let (a, _, _) = Straight::over(&la, &ea, within);
+            let (a, _, _) = Straight::over_axes(|i| Some(la[i]), &ea, within).unwrap();
             if !a.clean {
                 continue;
             }
