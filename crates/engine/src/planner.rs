@@ -292,9 +292,14 @@ impl<'a> MovePlanner<'a> {
                 rides: scene
                     .body_ids()
                     .map(|b| {
-                        std::array::from_fn(|a| {
-                            drivers[a].is_some_and(|d: Driver| scene.chain(b).any(|c| c == d.body))
-                        })
+                        // One walk up the chain, compared with the (at most three) drivers.
+                        let mut rides = [false; 3];
+                        for c in scene.chain(b) {
+                            for a in 0..3 {
+                                rides[a] |= drivers[a].is_some_and(|d: Driver| d.body == c);
+                            }
+                        }
+                        rides
                     })
                     .collect(),
                 moving,
@@ -557,8 +562,8 @@ pub(crate) struct Oracle<'p, 'a> {
     /// Checked in [`MapOracle::arrival_valid`] when the search expands the arrival.
     pub pending: RefCell<BTreeMap<(Pos, Nanos), Pending>>,
     /// Per body, from when its whole chain is at rest for good (`+∞` when a box of the chain
-    /// changes size): see [`rest_from`].
-    pub rest_from: Vec<f64>,
+    /// changes size): see [`rest_from`]. Filled when a detour round first needs it.
+    pub rest_from: std::cell::OnceCell<Vec<f64>>,
 }
 
 /// Per body, when the committed motions of its whole chain have ended, or `+∞` when a box of the
@@ -832,7 +837,9 @@ impl Oracle<'_, '_> {
             });
             p.scene
                 .body_ids()
-                .filter(|&b| self.rest_from[b.index()] <= t)
+                .filter(|&b| {
+                    self.rest_from.get_or_init(|| rest_from(p.scene, self.tl))[b.index()] <= t
+                })
                 .map(|b| {
                     let mut v = p.scene.volume(b, state_here);
                     let rides = p.rides[b.index()];
@@ -1291,7 +1298,7 @@ pub(crate) fn plan_move(
             }),
             t0,
             pending: RefCell::new(BTreeMap::new()),
-            rest_from: rest_from(scene, tl),
+            rest_from: std::cell::OnceCell::new(),
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
