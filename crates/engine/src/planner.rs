@@ -564,6 +564,8 @@ pub(crate) struct Oracle<'p, 'a> {
     /// Per body, from when its whole chain is at rest for good (`+∞` when a box of the chain
     /// changes size): see [`rest_from`]. Filled when a detour round first needs it.
     pub rest_from: std::cell::OnceCell<Vec<f64>>,
+    /// See [`Oracle::certainly_free`]; filled by the first leg check.
+    broad_phase: std::cell::OnceCell<BroadPhase>,
 }
 
 /// Per body, when the committed motions of its whole chain have ended, or `+∞` when a box of the
@@ -617,9 +619,6 @@ impl Oracle<'_, '_> {
         t: f64,
     ) -> Result<(f64, Option<CollisionMoment>), String> {
         let leg = self.planner.leg(from, to, t)?;
-        let motions = self
-            .planner
-            .own_motions(&leg.body_motion(), self.tl, false)?;
         // The leg into the goal is checked with the rest that follows it: the arm stays there, and
         // a committed motion of another body may come by later.
         let end = if to == self.planner.goal {
@@ -627,6 +626,12 @@ impl Oracle<'_, '_> {
         } else {
             t + leg.duration()
         };
+        if self.certainly_free(from, to, t, end) {
+            return Ok((leg.duration(), None));
+        }
+        let motions = self
+            .planner
+            .own_motions(&leg.body_motion(), self.tl, false)?;
         let hit = self
             .planner
             .first_collision(self.tl, &motions, Window::new(t, end))?;
@@ -853,6 +858,147 @@ impl Oracle<'_, '_> {
                 })
                 .collect()
         })
+    }
+}
+
+/// What [`Oracle::certainly_free`] needs of the deck, once per search.
+struct BroadPhase {
+    /// Objects are carried or boxes change size: the screen stays out of the way.
+    disabled: bool,
+    /// Every body's own values once all committed motion has ended.
+    settled: State,
+    /// Every body's volume in `settled`.
+    volumes: Vec<gantry_geometry::Aabb>,
+    /// Every object's box (the detector's, so outside updates count).
+    objects: Vec<gantry_geometry::Aabb>,
+}
+
+impl Oracle<'_, '_> {
+    /// Whether a leg from `from` to `to` starting at `t`, checked up to `end`, certainly touches
+    /// nothing — a broad phase in front of the exact query. Every rest-to-rest axis of a leg moves
+    /// monotonically, so each moving body stays inside the box spanned by its boxes at the two
+    /// ends; another body stays inside the range of its committed motion over the window; objects
+    /// stay put. When none of these boxes overlap (strictly, as detection counts contact) and no
+    /// two moving bodies that move relative to each other come near, detection cannot find a
+    /// collision, and the query is skipped. Only for moving chains at rest apart from the leg, and
+    /// never while an object is carried or a box changes size (the exact query covers those).
+    fn certainly_free(&self, from: [f64; 3], to: [f64; 3], t: f64, end: f64) -> bool {
+        #[cfg(test)]
+        if tests::SCREEN_OFF.with(std::cell::Cell::get) {
+            return false;
+        }
+        let p = self.planner;
+        let scene = p.scene;
+        let bp = self.broad_phase.get_or_init(|| {
+            let disabled = !self.tl.carries.is_empty()
+                || scene.body_ids().any(|b| self.tl.own(b).dimension.is_some());
+            let settled = self.tl.state_at(self.tl.makespan());
+            let volumes = scene
+                .body_ids()
+                .map(|b| scene.volume(b, &settled))
+                .collect();
+            let objects = (0..scene.objects.len())
+                .map(|i| {
+                    self.tl
+                        .detector
+                        .object_box_at(ObjectId(i as u32), t)
+                        .unwrap_or(scene.objects[i].aabb)
+                })
+                .collect();
+            BroadPhase {
+                disabled,
+                settled,
+                volumes,
+                objects,
+            }
+        });
+        if bp.disabled {
+            return false;
+        }
+        let rest = self.rest_from.get_or_init(|| rest_from(scene, self.tl));
+        if p.moving.iter().any(|m| rest[m.index()] > t) {
+            return false;
+        }
+        // Each moving body's box over the leg: its settled box moved to the leg's two ends.
+        let shift = |pos: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|k| {
+                p.drivers[k].map_or(0.0, |d| {
+                    pos[k] - d.offset - bp.settled.axis_values[d.body.index()][k]
+                })
+            })
+        };
+        let (s0, s1) = (shift(from), shift(to));
+        let hull = |b: BodyId| {
+            let (v, rides) = (bp.volumes[b.index()], p.rides[b.index()]);
+            let mut h = v;
+            for k in 0..3 {
+                if rides[k] {
+                    h.min[k] += s0[k].min(s1[k]);
+                    h.max[k] += s0[k].max(s1[k]);
+                }
+            }
+            h
+        };
+        let movers: Vec<(BodyId, gantry_geometry::Aabb)> =
+            p.moving.iter().map(|&m| (m, hull(m))).collect();
+        let Some(all) = movers
+            .iter()
+            .map(|(_, h)| *h)
+            .reduce(|a, b| gantry_geometry::Aabb {
+                min: std::array::from_fn(|k| a.min[k].min(b.min[k])),
+                max: std::array::from_fn(|k| a.max[k].max(b.max[k])),
+            })
+        else {
+            return true;
+        };
+        let hits = |o: &gantry_geometry::Aabb, skip: &dyn Fn(BodyId) -> bool| {
+            all.overlaps(o) && movers.iter().any(|(m, h)| h.overlaps(o) && !skip(*m))
+        };
+        if bp.objects.iter().any(|o| hits(o, &|_| false)) {
+            return false;
+        }
+        // Moving bodies among themselves: only pairs that move relative to each other.
+        for (i, (a, ha)) in movers.iter().enumerate() {
+            for (b, hb) in &movers[i + 1..] {
+                if p.rides[a.index()] != p.rides[b.index()]
+                    && ha.overlaps(hb)
+                    && !scene.related(*a, *b)
+                {
+                    return false;
+                }
+            }
+        }
+        // The other bodies: their box at rest, or the range their committed motion covers.
+        for b in scene.body_ids() {
+            if p.rides[b.index()] != [false; 3] || p.moving.contains(&b) {
+                continue;
+            }
+            let swept = if rest[b.index()] <= t {
+                bp.volumes[b.index()]
+            } else {
+                let body = scene.body(b);
+                let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+                for c in scene.chain(b) {
+                    let cb = scene.body(c);
+                    let own = self.tl.own(c);
+                    for k in 0..3 {
+                        let r = own.axes[k].range_on(t, end);
+                        lo[k] += cb.mount[k] + r[0];
+                        hi[k] += cb.mount[k] + r[1];
+                    }
+                }
+                gantry_geometry::Aabb {
+                    min: std::array::from_fn(|k| lo[k] + body.shape.min[k] - body.clearance),
+                    max: std::array::from_fn(|k| hi[k] + body.shape.max[k] + body.clearance),
+                }
+            };
+            if hits(&swept, &|m| scene.related(m, b)) {
+                return false;
+            }
+        }
+        #[cfg(test)]
+        tests::FREE_SCREENED.with(|c| c.set(c.get() + 1));
+        true
     }
 }
 
@@ -1299,6 +1445,7 @@ pub(crate) fn plan_move(
             t0,
             pending: RefCell::new(BTreeMap::new()),
             rest_from: std::cell::OnceCell::new(),
+            broad_phase: std::cell::OnceCell::new(),
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
@@ -1920,6 +2067,8 @@ mod tests {
         pub(super) static CONDEMNED: Cell<usize> = const { Cell::new(0) };
         /// Detours not offered because they certainly run into a parked body.
         pub(super) static LIFTS_SKIPPED: Cell<usize> = const { Cell::new(0) };
+        /// Leg checks answered by the broad phase.
+        pub(super) static FREE_SCREENED: Cell<usize> = const { Cell::new(0) };
     }
 
     /// The request planned after `setup` (each committed at the makespan so far), as its report or
@@ -1983,6 +2132,7 @@ mod tests {
         }
         CONDEMNED.with(|c| c.set(0));
         LIFTS_SKIPPED.with(|c| c.set(0));
+        FREE_SCREENED.with(|c| c.set(0));
         let mut compared = 0;
         for (setup, request) in &cases {
             let setup: Vec<&str> = setup.iter().map(String::as_str).collect();
