@@ -38,6 +38,10 @@ const MIN_STEP: f64 = 0.1;
 /// Detour corners closer than this on every axis (µm, the map's unit) are one corner.
 const SAME_CORNER: i64 = 5;
 
+/// Slack (mm) of the broad phase against objects and other bodies: far below the 1 µm by which
+/// evading corners clear what they evade, far above the rounding of sums of mounts and offsets.
+const SLACK: f64 = 1e-6;
+
 fn to_pos(p: [f64; 3]) -> Pos {
     p.map(|v| (v * 1000.0).round() as i64)
 }
@@ -951,19 +955,24 @@ impl Oracle<'_, '_> {
         else {
             return true;
         };
+        // Against objects and other bodies with `SLACK`, so that rounding (these boxes are sums in
+        // another order than detection's) can only send a touching leg to the exact query.
         let hits = |o: &gantry_geometry::Aabb, skip: &dyn Fn(BodyId) -> bool| {
-            all.overlaps(o) && movers.iter().any(|(m, h)| h.overlaps(o) && !skip(*m))
+            let o = o.inflated(SLACK);
+            all.overlaps(&o) && movers.iter().any(|(m, h)| h.overlaps(&o) && !skip(*m))
         };
         if bp.objects.iter().any(|o| hits(o, &|_| false)) {
             return false;
         }
-        // Moving bodies among themselves: only pairs that move relative to each other.
+        // Moving bodies among themselves: only pairs whose relative position changes during the leg
+        // (they ride different drivers, and one of those moves). A pair that keeps it does not
+        // overlap during the leg, as it did not at its start (reached by a checked leg). Strict, as
+        // detection counts contact: neighbours on a beam touch.
         for (i, (a, ha)) in movers.iter().enumerate() {
             for (b, hb) in &movers[i + 1..] {
-                if p.rides[a.index()] != p.rides[b.index()]
-                    && ha.overlaps(hb)
-                    && !scene.related(*a, *b)
-                {
+                let (ra, rb) = (p.rides[a.index()], p.rides[b.index()]);
+                let relative = (0..3).any(|k| ra[k] != rb[k] && s0[k] != s1[k]);
+                if relative && ha.overlaps(hb) && !scene.related(*a, *b) {
                     return false;
                 }
             }
@@ -2087,10 +2096,11 @@ mod tests {
         out
     }
 
-    /// The screens (the knot screen of smoothing attempts and the parked-body screen of one-axis
-    /// detours) only give up what the exact check would reject: every plan is the same bit for
-    /// bit with and without them, over the bench's evasion case, the tip-rack crossing and seeded
-    /// random moves of the pipetting channels among the default deck's labware; both screens fire.
+    /// The screens (the knot screen of smoothing attempts, the parked-body screen of one-axis
+    /// detours and the broad phase of leg checks) only decide what the exact check would decide the
+    /// same way: every plan is the same bit for bit with and without them, over the bench's
+    /// evasion case, the tip-rack crossing and seeded random moves of the pipetting channels among
+    /// the default deck's labware; all three screens fire.
     #[test]
     fn the_screens_never_change_a_plan() {
         let mut cases: Vec<(Vec<String>, String)> = vec![
