@@ -867,14 +867,12 @@ impl Oracle<'_, '_> {
 
 /// What [`Oracle::certainly_free`] needs of the deck, once per search.
 struct BroadPhase {
-    /// Objects are carried or boxes change size: the screen stays out of the way.
+    /// Some box changes size over time: the screen stays out of the way.
     disabled: bool,
     /// Every body's own values once all committed motion has ended.
     settled: State,
     /// Every body's volume in `settled`.
     volumes: Vec<gantry_geometry::Aabb>,
-    /// Every object's box (the detector's, so outside updates count).
-    objects: Vec<gantry_geometry::Aabb>,
 }
 
 impl Oracle<'_, '_> {
@@ -893,27 +891,20 @@ impl Oracle<'_, '_> {
         }
         let p = self.planner;
         let scene = p.scene;
+        if !self.tl.carries.is_empty() {
+            return false;
+        }
         let bp = self.broad_phase.get_or_init(|| {
-            let disabled = !self.tl.carries.is_empty()
-                || scene.body_ids().any(|b| self.tl.own(b).dimension.is_some());
+            let disabled = scene.body_ids().any(|b| self.tl.own(b).dimension.is_some());
             let settled = self.tl.state_at(self.tl.makespan());
             let volumes = scene
                 .body_ids()
                 .map(|b| scene.volume(b, &settled))
                 .collect();
-            let objects = (0..scene.objects.len())
-                .map(|i| {
-                    self.tl
-                        .detector
-                        .object_box_at(ObjectId(i as u32), t)
-                        .unwrap_or(scene.objects[i].aabb)
-                })
-                .collect();
             BroadPhase {
                 disabled,
                 settled,
                 volumes,
-                objects,
             }
         });
         if bp.disabled {
@@ -961,7 +952,14 @@ impl Oracle<'_, '_> {
             let o = o.inflated(SLACK);
             all.overlaps(&o) && movers.iter().any(|(m, h)| h.overlaps(&o) && !skip(*m))
         };
-        if bp.objects.iter().any(|o| hits(o, &|_| false)) {
+        // Objects are not carried here (checked above), so each stays where the detector keeps it
+        // (outside updates included); read in place, as most searches check one leg or two.
+        let detector = &self.tl.detector;
+        if (0..scene.objects.len()).any(|i| {
+            detector
+                .object_box_at(ObjectId(i as u32), t)
+                .is_some_and(|o| hits(&o, &|_| false))
+        }) {
             return false;
         }
         // Moving bodies among themselves: only pairs whose relative position changes during the leg
