@@ -1580,18 +1580,9 @@ pub(crate) fn plan_move(
             if let Some(piece) =
                 knot_screen.first_certain_hit(&time_knots(&route, effort.knots_per_piece))
             {
-                let new: Vec<usize> = route
-                    .pieces
-                    .get(piece)
-                    .map(|p| p.corners.clone())
-                    .unwrap_or_default()
-                    .into_iter()
-                    .filter(|c| !sharp.contains(c))
-                    .collect();
-                if new.is_empty() {
+                if !sharpen(&route, Some(piece), &mut sharp) {
                     break;
                 }
-                sharp.extend(new);
                 continue;
             }
             let scaling = TimeScalingConfig {
@@ -1639,17 +1630,9 @@ pub(crate) fn plan_move(
                         .iter()
                         .find(|s| s.t0 + t0 <= hit.contact && hit.contact <= s.t1 + t0)
                         .map(|s| s.piece);
-                    let new: Vec<usize> = piece
-                        .and_then(|p| route.pieces.get(p))
-                        .map(|p| p.corners.clone())
-                        .unwrap_or_default()
-                        .into_iter()
-                        .filter(|c| !sharp.contains(c))
-                        .collect();
-                    if new.is_empty() {
+                    if !sharpen(&route, piece, &mut sharp) {
                         break;
                     }
-                    sharp.extend(new);
                 }
             }
         }
@@ -1680,6 +1663,24 @@ fn hold_until(motion: &BodyMotion, t: f64) -> Result<BodyMotion, String> {
     segs.push(Segment::constant(end, t, a.end_position()));
     m.axes[0] = AxisMotion::new(segs).map_err(|e| e.to_string())?;
     Ok(m)
+}
+
+/// Adds the corners of route piece `piece` to the sharp ones; false when that adds none (the
+/// smoothing loop then gives up).
+fn sharpen(
+    route: &gantry_spline::SmoothedRoute,
+    piece: Option<usize>,
+    sharp: &mut Vec<usize>,
+) -> bool {
+    let new: Vec<usize> = piece
+        .and_then(|p| route.pieces.get(p))
+        .map(|p| p.corners.clone())
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|c| !sharp.contains(c))
+        .collect();
+    sharp.extend(&new);
+    !new.is_empty()
 }
 
 /// A cheap, certain test of a smoothing attempt: the moving bodies (those whose box does not change
