@@ -570,6 +570,8 @@ pub(crate) struct Oracle<'p, 'a> {
     pub rest_from: std::cell::OnceCell<Vec<f64>>,
     /// See [`Oracle::certainly_free`]; filled by the first leg check.
     broad_phase: std::cell::OnceCell<BroadPhase>,
+    /// The deck once every committed motion has ended, when the caller has it.
+    settled: Option<&'p State>,
 }
 
 /// Per body, when the committed motions of its whole chain have ended, or `+∞` when a box of the
@@ -896,7 +898,10 @@ impl Oracle<'_, '_> {
         }
         let bp = self.broad_phase.get_or_init(|| {
             let disabled = scene.body_ids().any(|b| self.tl.own(b).dimension.is_some());
-            let settled = self.tl.state_at(self.tl.makespan());
+            let settled = match self.settled {
+                Some(s) => s.clone(),
+                None => self.tl.state_at(self.tl.makespan()),
+            };
             let volumes = scene
                 .body_ids()
                 .map(|b| scene.volume(b, &settled))
@@ -1453,6 +1458,8 @@ pub(crate) fn plan_move(
             pending: RefCell::new(BTreeMap::new()),
             rest_from: std::cell::OnceCell::new(),
             broad_phase: std::cell::OnceCell::new(),
+            // The deck at rest, already known unless a blocker was moved aside since.
+            settled: (blocker_moves == 0).then_some(&settled),
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
