@@ -2105,8 +2105,10 @@ mod tests {
     /// The screens (the knot screen of smoothing attempts, the parked-body screen of one-axis
     /// detours and the broad phase of leg checks) only decide what the exact check would decide the
     /// same way: every plan is the same bit for bit with and without them, over the bench's
-    /// evasion case, the tip-rack crossing and seeded random moves of the pipetting channels among
-    /// the default deck's labware; all three screens fire.
+    /// evasion case, the tip-rack crossing, seeded random moves of the pipetting channels among
+    /// the default deck's labware, and of the gripper, the 96-channel head and groups with every
+    /// arm placed first; all three screens fire. (A run with 1 500 more of the latter compared 313
+    /// plans, the broad phase deciding 2 653 leg checks, all equal.)
     #[test]
     fn the_screens_never_change_a_plan() {
         let mut cases: Vec<(Vec<String>, String)> = vec![
@@ -2146,6 +2148,51 @@ mod tests {
             );
             cases.push((setup, request));
         }
+        // The other arms and groups, with every arm placed first (a quarter of these set-ups fit).
+        for _ in 0..240 {
+            let kind = next(0.0, 4.0) as usize;
+            let channel = next(1.0, 8.0);
+            let setup = vec![
+                format!("move liha x={}mm", next(150.0, 1100.0)),
+                format!("move liha/{channel} z={}mm", next(10.0, 150.0)),
+                format!(
+                    "move roma x={}mm y={}mm",
+                    next(300.0, 1300.0),
+                    next(100.0, 600.0)
+                ),
+                format!("move mca96 x={}mm", next(300.0, 1300.0)),
+            ];
+            let request = match kind {
+                0 => format!(
+                    "move roma x={}mm y={}mm z={}mm",
+                    next(200.0, 1300.0),
+                    next(80.0, 600.0),
+                    next(50.0, 250.0)
+                ),
+                1 => format!(
+                    "move mca96 x={}mm y={}mm",
+                    next(200.0, 1300.0),
+                    next(80.0, 400.0)
+                ),
+                2 => format!(
+                    "move liha x={}mm; move roma y={}mm",
+                    next(150.0, 1100.0),
+                    next(80.0, 600.0)
+                ),
+                3 => format!(
+                    "move liha/{channel} x={}mm y={}mm z={}mm",
+                    next(150.0, 1100.0),
+                    next(100.0, 500.0),
+                    next(40.0, 150.0)
+                ),
+                _ => format!(
+                    "move liha/{channel} z={}mm; move roma x={}mm",
+                    next(20.0, 150.0),
+                    next(200.0, 1300.0)
+                ),
+            };
+            cases.push((setup, request));
+        }
         CONDEMNED.with(|c| c.set(0));
         LIFTS_SKIPPED.with(|c| c.set(0));
         FREE_SCREENED.with(|c| c.set(0));
@@ -2157,7 +2204,7 @@ mod tests {
             assert_eq!(with, without, "{setup:?} then `{request}`");
             compared += usize::from(with.is_some());
         }
-        assert!(compared >= 32, "only {compared} cases could be set up");
+        assert!(compared >= 64, "only {compared} cases could be set up");
         // The comparison means something only if the screen fired.
         assert!(
             CONDEMNED.with(Cell::get) > 0,
