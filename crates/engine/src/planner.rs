@@ -882,9 +882,10 @@ impl Oracle<'_, '_> {
     /// nothing — a broad phase in front of the exact query. Every rest-to-rest axis of a leg moves
     /// monotonically, so each moving body stays inside the box spanned by its boxes at the two
     /// ends; another body stays inside the range of its committed motion over the window; objects
-    /// stay put. When none of these boxes overlap (strictly, as detection counts contact) and no
-    /// two moving bodies that move relative to each other come near, detection cannot find a
-    /// collision, and the query is skipped. Only for moving chains at rest apart from the leg, and
+    /// stay put. When none of these boxes overlap (with `SLACK` against objects and other bodies)
+    /// and no two moving bodies whose relative position the leg changes overlap (strictly, as
+    /// detection counts contact: neighbours on a beam touch), detection cannot find a collision,
+    /// and the query is skipped. Only for moving chains at rest apart from the leg, and
     /// never while an object is carried or a box changes size (the exact query covers those).
     fn certainly_free(&self, from: [f64; 3], to: [f64; 3], t: f64, end: f64) -> bool {
         #[cfg(test)]
@@ -1691,8 +1692,8 @@ fn sharpen(
 }
 
 /// A cheap, certain test of a smoothing attempt: the moving bodies (those whose box does not change
-/// size and whose chain has no committed motion left) at their place at the move's start, and the objects that stay where they are, shrunk by
-/// 1 µm so that only clear overlaps count. Moving the addressed body to a knot moves each of these
+/// size and whose chain has no committed motion left) at their place at the move's start, and the
+/// objects that stay where they are, shrunk by 1 µm so that only clear overlaps count. Moving the addressed body to a knot moves each of these
 /// bodies by the same amount on the axes it rides; a clear overlap there is a collision the exact
 /// check would find too, so the attempt can be given up at once (like `same_blocker` for detours).
 struct KnotScreen {
