@@ -1693,9 +1693,10 @@ fn sharpen(
 
 /// A cheap, certain test of a smoothing attempt: the moving bodies (those whose box does not change
 /// size and whose chain has no committed motion left) at their place at the move's start, and the
-/// objects that stay where they are, shrunk by 1 µm so that only clear overlaps count. Moving the addressed body to a knot moves each of these
-/// bodies by the same amount on the axes it rides; a clear overlap there is a collision the exact
-/// check would find too, so the attempt can be given up at once (like `same_blocker` for detours).
+/// objects that stay where they are, shrunk by 1 µm so that only clear overlaps count. Moving the
+/// addressed body to a knot moves each of these bodies by the same amount on the axes it rides; a
+/// clear overlap there is a collision the exact check would find too, so the attempt can be given
+/// up at once (like `same_blocker` for detours).
 struct KnotScreen {
     /// Where the addressed body starts (knots are absolute positions of it).
     start: [f64; 3],
