@@ -99,7 +99,7 @@ const STACK_INTERVALS: usize = 16;
 
 /// True when `q` overlaps the probe's volume (grown by the margin) on the two axes other than `a`.
 #[inline]
-fn overlaps_across(probe: &Probe, a: usize, q: &Aabb) -> bool {
+pub(crate) fn overlaps_across(probe: &Probe, a: usize, q: &Aabb) -> bool {
     let v = &probe.volume;
     let m = probe.margin;
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);

@@ -201,18 +201,26 @@ impl Ctx<'_, '_> {
         &self.moment.state
     }
 
-    /// Obstacle volumes around `around`, except the ones `skip` rejects, into `out` (cleared first).
-    fn surroundings(&self, around: BodyId, skip: impl Fn(BodyId) -> bool, out: &mut Vec<Aabb>) {
+    /// Obstacle volumes around `around` that `relevant` keeps, except the bodies `skip` rejects,
+    /// into `out` (cleared first).
+    fn surroundings(
+        &self,
+        around: BodyId,
+        relevant: impl Fn(&Aabb) -> bool,
+        skip: impl Fn(BodyId) -> bool,
+        out: &mut Vec<Aabb>,
+    ) {
         let scene = self.scene();
         out.clear();
-        out.reserve(scene.objects.len() + scene.bodies.len());
         out.extend(
             scene
                 .objects
                 .iter()
                 .enumerate()
-                .filter(|(i, _)| {
-                    self.moment.obstacle != Obstacle::Object(gantry_geometry::ObjectId(*i as u32))
+                .filter(|(i, o)| {
+                    relevant(&o.aabb)
+                        && self.moment.obstacle
+                            != Obstacle::Object(gantry_geometry::ObjectId(*i as u32))
                 })
                 .map(|(_, o)| o.aabb),
         );
@@ -222,6 +230,9 @@ impl Ctx<'_, '_> {
             chain_of_around[c.index()] = true;
         }
         for (b, volume) in scene.body_ids().zip(self.volumes()) {
+            if !relevant(volume) {
+                continue;
+            }
             let related = chain_of_around[b.index()] || scene.chain(b).any(|c| c == around);
             if related || self.moment.obstacle == Obstacle::Body(b) || skip(b) {
                 continue;
@@ -432,12 +443,6 @@ impl Ctx<'_, '_> {
         for b in owners.iter().map(|o| o.body).chain(members.iter().copied()) {
             roots[b.index()] = true;
         }
-        let mut surroundings = self.surroundings_buffer.take();
-        self.surroundings(
-            body,
-            |b| skip(b) || scene.chain(b).any(|c| roots[c.index()]),
-            &mut surroundings,
-        );
         let probe = Probe {
             volume,
             origin,
@@ -445,6 +450,15 @@ impl Ctx<'_, '_> {
             axes: AxisSet::EMPTY.with(axis),
             margin: self.config.margin,
         };
+        let mut surroundings = self.surroundings_buffer.take();
+        // Only boxes that meet the probe across the axis can forbid anything on it (the test
+        // `evade_axis` makes first), so the others are not collected.
+        self.surroundings(
+            body,
+            |q| crate::evade::overlaps_across(&probe, a, q),
+            |b| skip(b) || scene.chain(b).any(|c| roots[c.index()]),
+            &mut surroundings,
+        );
         let evasion = evade_axis(&probe, axis, obstacle, &surroundings);
         self.surroundings_buffer.replace(surroundings);
         evasion
