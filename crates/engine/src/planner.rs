@@ -875,6 +875,10 @@ struct BroadPhase {
     settled: State,
     /// Every body's volume in `settled`.
     volumes: Vec<gantry_geometry::Aabb>,
+    /// Every object's box, grown by `SLACK` (copied at the search's second leg check).
+    objects: std::cell::OnceCell<Vec<gantry_geometry::Aabb>>,
+    /// Leg checks so far.
+    checks: std::cell::Cell<u32>,
 }
 
 impl Oracle<'_, '_> {
@@ -911,6 +915,8 @@ impl Oracle<'_, '_> {
                 disabled,
                 settled,
                 volumes,
+                objects: std::cell::OnceCell::new(),
+                checks: std::cell::Cell::new(0),
             }
         });
         if bp.disabled {
@@ -959,13 +965,27 @@ impl Oracle<'_, '_> {
             all.overlaps(&o) && movers.iter().any(|(m, h)| h.overlaps(&o) && !skip(*m))
         };
         // Objects are not carried here (checked above), so each stays where the detector keeps it
-        // (outside updates included); read in place, as most searches check one leg or two.
-        let detector = &self.tl.detector;
-        if (0..scene.objects.len()).any(|i| {
-            detector
+        // (outside updates included): read in place by a search's first leg check (most searches
+        // check one), copied once for the others.
+        let grown = |i: usize| {
+            self.tl
+                .detector
                 .object_box_at(ObjectId(i as u32), t)
-                .is_some_and(|o| hits(&o, &|_| false))
-        }) {
+                .map(|o| o.inflated(SLACK))
+        };
+        let hits_grown = |o: &gantry_geometry::Aabb| {
+            all.overlaps(o) && movers.iter().any(|(_, h)| h.overlaps(o))
+        };
+        let first = bp.checks.replace(bp.checks.get() + 1) == 0;
+        let object_hit = if first {
+            (0..scene.objects.len()).any(|i| grown(i).is_some_and(|o| hits_grown(&o)))
+        } else {
+            bp.objects
+                .get_or_init(|| (0..scene.objects.len()).filter_map(grown).collect())
+                .iter()
+                .any(hits_grown)
+        };
+        if object_hit {
             return false;
         }
         // Moving bodies among themselves: only pairs whose relative position changes during the leg
