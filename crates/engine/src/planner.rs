@@ -1003,7 +1003,8 @@ impl Oracle<'_, '_> {
         }
         // The other bodies: their box at rest, or the range their committed motion covers.
         for b in scene.body_ids() {
-            if p.rides[b.index()] != [false; 3] || p.moving.contains(&b) {
+            // A body that rides a driver is one of the movers.
+            if p.rides[b.index()] != [false; 3] {
                 continue;
             }
             let swept = if rest[b.index()] <= t {
