@@ -363,12 +363,7 @@ impl<'a> MovePlanner<'a> {
                 .shape
                 .translated(self.scene.absolute_origin(b, state));
             match groups.iter_mut().find(|(r, _)| r == rides) {
-                Some((_, union)) => {
-                    for a in 0..3 {
-                        union.min[a] = union.min[a].min(placed.min[a]);
-                        union.max[a] = union.max[a].max(placed.max[a]);
-                    }
-                }
+                Some((_, union)) => *union = union.union(&placed),
                 None => groups.push((*rides, placed)),
             }
         }
@@ -782,12 +777,7 @@ impl Oracle<'_, '_> {
             };
             for &(b, v, rides) in bodies {
                 if rides[a] {
-                    sets.union = Some(sets.union.map_or(v, |u: gantry_geometry::Aabb| {
-                        gantry_geometry::Aabb {
-                            min: std::array::from_fn(|k| u.min[k].min(v.min[k])),
-                            max: std::array::from_fn(|k| u.max[k].max(v.max[k])),
-                        }
-                    }));
+                    sets.union = Some(sets.union.map_or(v, |u| u.union(&v)));
                     sets.movers.push((b, v));
                 } else {
                     sets.fixed.push((b, v.inflated(-1e-3)));
@@ -948,14 +938,7 @@ impl Oracle<'_, '_> {
         };
         let movers: Vec<(BodyId, gantry_geometry::Aabb)> =
             p.moving.iter().map(|&m| (m, hull(m))).collect();
-        let Some(all) = movers
-            .iter()
-            .map(|(_, h)| *h)
-            .reduce(|a, b| gantry_geometry::Aabb {
-                min: std::array::from_fn(|k| a.min[k].min(b.min[k])),
-                max: std::array::from_fn(|k| a.max[k].max(b.max[k])),
-            })
-        else {
+        let Some(all) = movers.iter().map(|(_, h)| *h).reduce(|a, b| a.union(&b)) else {
             return true;
         };
         // Against objects and other bodies with `SLACK`, so that rounding (these boxes are sums in
@@ -1430,14 +1413,7 @@ pub(crate) fn plan_move(
             held.translated(shift).inflated(planner.config.min_distance),
         ));
     }
-    if let Some(all) = volumes
-        .iter()
-        .map(|(_, v)| *v)
-        .reduce(|a, v| gantry_geometry::Aabb {
-            min: std::array::from_fn(|k| a.min[k].min(v.min[k])),
-            max: std::array::from_fn(|k| a.max[k].max(v.max[k])),
-        })
-    {
+    if let Some(all) = volumes.iter().map(|(_, v)| *v).reduce(|a, b| a.union(&b)) {
         let near: Vec<(usize, gantry_geometry::Aabb)> = (0..scene.objects.len())
             .filter_map(|i| {
                 let id = ObjectId(i as u32);
@@ -1804,13 +1780,7 @@ impl KnotScreen {
             .iter()
             .map(|(v, rides)| moved(v, rides, lo, hi))
             .collect();
-        let all = sweeps
-            .iter()
-            .copied()
-            .reduce(|a, b| gantry_geometry::Aabb {
-                min: std::array::from_fn(|k| a.min[k].min(b.min[k])),
-                max: std::array::from_fn(|k| a.max[k].max(b.max[k])),
-            })?;
+        let all = sweeps.iter().copied().reduce(|a, b| a.union(&b))?;
         let mut near: Vec<(usize, usize)> = Vec::new();
         for (j, o) in self.objects.iter().enumerate() {
             if all.overlaps(o) {

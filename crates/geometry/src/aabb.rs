@@ -45,6 +45,22 @@ impl Aabb {
         b
     }
 
+    /// The smallest box containing this one and `other` (e.g. the box around several bodies, to
+    /// cull before testing each).
+    ///
+    /// ```
+    /// use gantry_geometry::Aabb;
+    /// let a = Aabb::from_corners([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]);
+    /// let b = Aabb::from_corners([2.0, -1.0, 0.5], [3.0, 0.5, 0.7]);
+    /// assert_eq!(a.union(&b), Aabb::from_corners([0.0, -1.0, 0.0], [3.0, 1.0, 1.0]));
+    /// ```
+    pub fn union(&self, other: &Aabb) -> Aabb {
+        Aabb {
+            min: std::array::from_fn(|i| self.min[i].min(other.min[i])),
+            max: std::array::from_fn(|i| self.max[i].max(other.max[i])),
+        }
+    }
+
     /// Extent `[min, max]` on one axis.
     pub fn interval(&self, axis: Axis) -> [f64; 2] {
         [self.min[axis.index()], self.max[axis.index()]]
