@@ -117,8 +117,6 @@ enum Misfit {
 struct FitCheck<'p, 'a> {
     planner: &'p MovePlanner<'a>,
     state: &'p State,
-    /// The drivers' own values at the state.
-    own: [f64; 3],
     /// Per set of driven axes ridden: the union of those moving bodies' boxes. The deck is a box,
     /// so a union stays inside it exactly when every member does.
     groups: Vec<([bool; 3], gantry_geometry::Aabb)>,
@@ -128,7 +126,6 @@ impl FitCheck<'_, '_> {
     /// Why the addressed body at absolute `pos` does not fit, or `None` when it does.
     fn misfit(&self, pos: [f64; 3]) -> Option<Misfit> {
         let p = self.planner;
-        let mut shift = [0.0; 3];
         for axis in Axis::ALL {
             let a = axis.index();
             if let Some(d) = p.drivers[a] {
@@ -141,19 +138,10 @@ impl FitCheck<'_, '_> {
                         own,
                     });
                 }
-                shift[a] = own - self.own[a];
             }
         }
-        let moved = |b: gantry_geometry::Aabb, rides: &[bool; 3]| {
-            let mut b = b;
-            for a in 0..3 {
-                if rides[a] {
-                    b.min[a] += shift[a];
-                    b.max[a] += shift[a];
-                }
-            }
-            b
-        };
+        let shift = p.driver_shift(self.state, pos);
+        let moved = |b: gantry_geometry::Aabb, rides: &[bool; 3]| ride(b, *rides, shift, shift);
         if self
             .groups
             .iter()
@@ -354,6 +342,17 @@ impl<'a> MovePlanner<'a> {
 
     /// [`fits`](Self::fits) for many positions against one `state` (detours test many candidate
     /// corners): the moving bodies' boxes at `state`, merged per set of driven axes they ride.
+    /// How far each driver's own value moves from `state` when the addressed body goes to absolute
+    /// `pos` (0 on axes without a driver): every body riding that driver moves as far on its axis
+    /// (absolute origins are sums along the chain).
+    fn driver_shift(&self, state: &State, pos: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| {
+            self.drivers[k].map_or(0.0, |d| {
+                pos[k] - d.offset - state.axis_values[d.body.index()][k]
+            })
+        })
+    }
+
     fn fit_check<'p>(&'p self, state: &'p State) -> FitCheck<'p, 'a> {
         let mut groups: Vec<([bool; 3], gantry_geometry::Aabb)> = Vec::new();
         for (b, rides) in self.moving.iter().map(|&b| (b, &self.rides[b.index()])) {
@@ -370,9 +369,6 @@ impl<'a> MovePlanner<'a> {
         FitCheck {
             planner: self,
             state,
-            own: std::array::from_fn(|a| {
-                self.drivers[a].map_or(0.0, |d| state.axis_values[d.body.index()][a])
-            }),
             groups,
         }
     }
@@ -789,14 +785,9 @@ impl Oracle<'_, '_> {
             return false;
         };
         let delta = to[a] - here[a];
-        let stretch = |mut v: gantry_geometry::Aabb| {
-            if delta > 0.0 {
-                v.max[a] += delta;
-            } else {
-                v.min[a] += delta;
-            }
-            v
-        };
+        let along: [bool; 3] = std::array::from_fn(|k| k == a);
+        let (lo, hi) = ([delta.min(0.0); 3], [delta.max(0.0); 3]);
+        let stretch = |v: gantry_geometry::Aabb| ride(v, along, lo, hi);
         let all = stretch(union);
         let hit = sets.fixed.iter().any(|&(f, fv)| {
             fv.is_valid()
@@ -831,25 +822,15 @@ impl Oracle<'_, '_> {
         let p = self.planner;
         cache.get_or_init(|| {
             // Where the drivers put everything riding them with the addressed body at `here`.
-            let shift: [f64; 3] = std::array::from_fn(|k| {
-                p.drivers[k].map_or(0.0, |d| {
-                    here[k] - d.offset - state_here.axis_values[d.body.index()][k]
-                })
-            });
+            let shift = p.driver_shift(state_here, here);
             p.scene
                 .body_ids()
                 .filter(|&b| {
                     self.rest_from.get_or_init(|| rest_from(p.scene, self.tl))[b.index()] <= t
                 })
                 .map(|b| {
-                    let mut v = p.scene.volume(b, state_here);
                     let rides = p.rides[b.index()];
-                    for k in 0..3 {
-                        if rides[k] {
-                            v.min[k] += shift[k];
-                            v.max[k] += shift[k];
-                        }
-                    }
+                    let v = ride(p.scene.volume(b, state_here), rides, shift, shift);
                     (b, v, rides)
                 })
                 .collect()
@@ -917,25 +898,15 @@ impl Oracle<'_, '_> {
             return false;
         }
         // Each moving body's box over the leg: its settled box moved to the leg's two ends.
-        let shift = |pos: [f64; 3]| -> [f64; 3] {
-            std::array::from_fn(|k| {
-                p.drivers[k].map_or(0.0, |d| {
-                    pos[k] - d.offset - bp.settled.axis_values[d.body.index()][k]
-                })
-            })
-        };
-        let (s0, s1) = (shift(from), shift(to));
-        let hull = |b: BodyId| {
-            let (v, rides) = (bp.volumes[b.index()], p.rides[b.index()]);
-            let mut h = v;
-            for k in 0..3 {
-                if rides[k] {
-                    h.min[k] += s0[k].min(s1[k]);
-                    h.max[k] += s0[k].max(s1[k]);
-                }
-            }
-            h
-        };
+        let (s0, s1) = (
+            p.driver_shift(&bp.settled, from),
+            p.driver_shift(&bp.settled, to),
+        );
+        let (lo, hi): ([f64; 3], [f64; 3]) = (
+            std::array::from_fn(|k| s0[k].min(s1[k])),
+            std::array::from_fn(|k| s0[k].max(s1[k])),
+        );
+        let hull = |b: BodyId| ride(bp.volumes[b.index()], p.rides[b.index()], lo, hi);
         let movers: Vec<(BodyId, gantry_geometry::Aabb)> =
             p.moving.iter().map(|&m| (m, hull(m))).collect();
         let Some(all) = movers.iter().map(|(_, h)| *h).reduce(|a, b| a.union(&b)) else {
@@ -1670,6 +1641,24 @@ fn hold_until(motion: &BodyMotion, t: f64) -> Result<BodyMotion, String> {
     Ok(m)
 }
 
+/// `v` moved on the axes it `rides` by any amount between `lo` and `hi` (per axis): the box it
+/// covers over all those places (one place when `lo == hi`).
+fn ride(
+    v: gantry_geometry::Aabb,
+    rides: [bool; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
+) -> gantry_geometry::Aabb {
+    let mut b = v;
+    for k in 0..3 {
+        if rides[k] {
+            b.min[k] += lo[k];
+            b.max[k] += hi[k];
+        }
+    }
+    b
+}
+
 /// Adds the corners of route piece `piece` to the sharp ones; false when that adds none (the
 /// smoothing loop then gives up).
 fn sharpen(
@@ -1706,17 +1695,14 @@ struct KnotScreen {
 impl KnotScreen {
     fn new(planner: &MovePlanner<'_>, tl: &Timeline, state0: &State, t0: f64) -> KnotScreen {
         let scene = planner.scene;
+        let rest = rest_from(scene, tl);
         let bodies = planner
             .moving
             .iter()
             .map(|b| (b, &planner.rides[b.index()]))
             // Only bodies whose whole chain is at rest from `t0` on apart from the drivers' new
             // motion: their volume then follows the knots exactly.
-            .filter(|(b, _)| {
-                scene
-                    .chain(**b)
-                    .all(|c| tl.own(c).dimension.is_none() && tl.end_time(c) <= t0)
-            })
+            .filter(|(b, _)| rest[b.index()] <= t0)
             .map(|(&b, rides)| (scene.volume(b, state0), *rides))
             .collect();
         let objects = (0..scene.objects.len())
@@ -1754,14 +1740,7 @@ impl KnotScreen {
         let shift =
             |k: &TimeKnot| -> [f64; 3] { std::array::from_fn(|a| k.position[a] - self.start[a]) };
         let moved = |v: &gantry_geometry::Aabb, rides: &[bool; 3], lo: [f64; 3], hi: [f64; 3]| {
-            let mut b = *v;
-            for a in 0..3 {
-                if rides[a] {
-                    b.min[a] += lo[a];
-                    b.max[a] += hi[a];
-                }
-            }
-            b
+            ride(*v, *rides, lo, hi)
         };
         // Per body, the objects its box meets anywhere between the knots' extremes: the only ones
         // worth testing knot by knot.
