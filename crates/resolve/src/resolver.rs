@@ -390,28 +390,9 @@ impl Ctx<'_, '_> {
 
     /// Bodies pushed instead of avoided when `owners` move along `axis`: their row components.
     fn row_members(&self, owners: &[Owner], axis: Axis) -> Vec<BodyId> {
-        // One breadth-first walk over the rows from all owners at once.
-        let mut out: Vec<BodyId> = Vec::new();
-        let mut seen = vec![false; self.scene().bodies.len()];
-        let mut mark = |b: BodyId, out: &mut Vec<BodyId>| {
-            if b.index() >= seen.len() {
-                seen.resize(b.index() + 1, false);
-            }
-            if !std::mem::replace(&mut seen[b.index()], true) {
-                out.push(b);
-            }
-        };
-        for o in owners {
-            mark(o.body, &mut out);
-        }
-        let mut i = 0;
-        while i < out.len() {
-            for &q in self.deck.rows.neighbours(out[i], axis) {
-                mark(q, &mut out);
-            }
-            i += 1;
-        }
-        out
+        self.deck
+            .rows
+            .components_of(owners.iter().map(|o| o.body), axis)
     }
 
     /// Function resolution for `body` (volume and origin at the moment) on one axis: reach from its

@@ -193,18 +193,33 @@ impl Rows {
 
     /// Every body connected to `body` through rows on `axis`, `body` included.
     pub fn component(&self, body: BodyId, axis: Axis) -> Vec<BodyId> {
-        let mut out = vec![body];
-        let mut seen = vec![false; self.body_count().max(body.index() + 1)];
-        seen[body.index()] = true;
+        self.components_of([body], axis)
+    }
+
+    /// Every body connected to any of `bodies` through rows on `axis`, those included, each once
+    /// (in the order a breadth-first walk from them meets them).
+    pub fn components_of(
+        &self,
+        bodies: impl IntoIterator<Item = BodyId>,
+        axis: Axis,
+    ) -> Vec<BodyId> {
+        let mut out: Vec<BodyId> = Vec::new();
+        let mut seen = vec![false; self.body_count()];
+        let mut mark = |b: BodyId, out: &mut Vec<BodyId>| {
+            if b.index() >= seen.len() {
+                seen.resize(b.index() + 1, false);
+            }
+            if !std::mem::replace(&mut seen[b.index()], true) {
+                out.push(b);
+            }
+        };
+        for b in bodies {
+            mark(b, &mut out);
+        }
         let mut i = 0;
         while i < out.len() {
             for &q in self.neighbours(out[i], axis) {
-                if q.index() >= seen.len() {
-                    seen.resize(q.index() + 1, false);
-                }
-                if !std::mem::replace(&mut seen[q.index()], true) {
-                    out.push(q);
-                }
+                mark(q, &mut out);
             }
             i += 1;
         }

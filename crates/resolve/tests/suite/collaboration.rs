@@ -96,6 +96,31 @@ fn rows_derived_from_geometry() {
         .is_err());
 }
 
+#[test]
+fn row_components_reach_every_connected_body_once() {
+    let e = evo();
+    let rows = Rows::derive(&e.scene);
+    let ch = |i: usize| e.scene.body_id(&format!("liha/{i}")).unwrap();
+    // One channel's component on the beam is all eight channels, itself first.
+    let one = rows.component(ch(3), Axis::Y);
+    assert_eq!(one[0], ch(3));
+    let mut sorted = one.clone();
+    sorted.sort();
+    assert_eq!(sorted, (1..=8).map(ch).collect::<Vec<_>>());
+    // From two seeds on the same beam: the seeds first, every channel once.
+    let two = rows.components_of([ch(5), ch(1)], Axis::Y);
+    assert_eq!(&two[..2], &[ch(5), ch(1)]);
+    assert_eq!(two.len(), 8);
+    // Channels pass each other in z: alone there. On the rail, LiHa reaches both other arms, and
+    // RoMa (ordered only with LiHa by geometry) reaches MCA96 through it.
+    assert_eq!(rows.component(ch(2), Axis::Z), vec![ch(2)]);
+    let mut rail = rows.component(e.roma, Axis::X);
+    rail.sort();
+    let mut arms = vec![e.liha, e.roma, e.mca96];
+    arms.sort();
+    assert_eq!(rail, arms);
+}
+
 /// LiHa heading from its contact position (touching RoMa) to x = `goal`; RoMa idle at 600.
 /// Contact: liha's volume reaches roma's at 600 − 74.1 − 74.1 = 451.8.
 fn liha_meets_roma(e: &Evo, goal: f64, mca96_x: f64) -> (CollisionMoment, Request) {
