@@ -22,8 +22,9 @@
 
 use std::collections::BTreeMap;
 
-use gantry_geometry::{Aabb, BodyId, ObjectId};
+use gantry_geometry::{Aabb, Axis, BodyId, ObjectId};
 
+use crate::error::{GripperUnfit, InternalError, LeftInTheAir, Reach, Rejection};
 use crate::report::MoveJson;
 use crate::timeline::{Carry, Timeline};
 use crate::{Engine, EngineError, MoveSummary};
@@ -67,47 +68,43 @@ impl Engine {
 
     /// Where the object is at `t`, or an internal error naming it.
     fn box_at(&self, tl: &Timeline, o: ObjectId, t: f64, stmt: &str) -> Result<Aabb, EngineError> {
-        tl.detector
-            .object_box_at(o, t)
-            .ok_or_else(|| EngineError::Internal {
-                request: stmt.to_owned(),
-                detail: format!(
-                    "object `{}` is not known to the detector",
-                    self.object_name(o)
-                ),
-            })
+        tl.detector.object_box_at(o, t).ok_or_else(|| {
+            InternalError::UnknownObject {
+                object: self.object_name(o).to_owned(),
+            }
+            .for_request(stmt)
+        })
     }
 
     /// The gripper origin that grips `b` (centre of its footprint, mid-height), if `g` reaches it.
-    fn grip_pose(&self, g: BodyId, b: &Aabb) -> Result<[f64; 3], String> {
+    fn grip_pose(&self, g: BodyId, b: &Aabb) -> Result<[f64; 3], Reach> {
         let reach = self.scene.body(g).merged_range;
         let mut pose: [f64; 3] = std::array::from_fn(|a| 0.5 * (b.min[a] + b.max[a]));
         // Below the object's mid-height the hand may not reach down so far: grip higher, but never
         // at or above the object's top.
         pose[2] = pose[2].max(reach[2][0]);
         if pose[2] >= b.max[2] {
-            return Err(format!(
-                "`{}` reaches down only to z = {} and cannot grip an object whose top is at z = {}",
-                self.body_name(g),
-                reach[2][0],
-                b.max[2]
-            ));
+            return Err(Reach::TooLow {
+                gripper: self.body_name(g).to_owned(),
+                lowest: reach[2][0],
+                top: b.max[2],
+            });
         }
         self.check_reach(g, pose)?;
         Ok(pose)
     }
 
-    fn check_reach(&self, g: BodyId, pose: [f64; 3]) -> Result<(), String> {
+    fn check_reach(&self, g: BodyId, pose: [f64; 3]) -> Result<(), Reach> {
         let reach = self.scene.body(g).merged_range;
-        for (a, name) in ["x", "y", "z"].into_iter().enumerate() {
+        for axis in Axis::ALL {
+            let a = axis.index();
             if pose[a] < reach[a][0] - SAME || pose[a] > reach[a][1] + SAME {
-                return Err(format!(
-                    "`{}` would need {name} = {:.3}, outside its reach [{}, {}]",
-                    self.body_name(g),
-                    pose[a],
-                    reach[a][0],
-                    reach[a][1]
-                ));
+                return Err(Reach::Outside {
+                    gripper: self.body_name(g).to_owned(),
+                    axis,
+                    value: pose[a],
+                    reach: reach[a],
+                });
             }
         }
         Ok(())
@@ -219,43 +216,34 @@ impl Engine {
         priority: i32,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
-        let refuse = |reason: String| EngineError::Unsupported {
-            request: stmt.to_owned(),
-            reason,
-        };
+        let refuse = |reason: Rejection| EngineError::refused(stmt.to_owned(), reason);
         if let Some(c) = tl.holding(g) {
-            return Err(refuse(format!(
-                "`{}` already holds `{}`; free it first (`free {}`)",
-                self.body_name(g),
-                self.object_name(c.object),
-                self.body_name(g)
-            )));
+            return Err(refuse(Rejection::AlreadyHolds {
+                gripper: self.body_name(g).to_owned(),
+                object: self.object_name(c.object).to_owned(),
+            }));
         }
         if let Some(c) = tl.held(o) {
-            return Err(refuse(format!(
-                "`{}` is held by `{}`",
-                self.object_name(o),
-                self.body_name(c.gripper)
-            )));
+            return Err(refuse(Rejection::HeldBy {
+                object: self.object_name(o).to_owned(),
+                gripper: self.body_name(c.gripper).to_owned(),
+            }));
         }
         let t = tl.chain_free(&self.scene, g, t0);
         let b = self.box_at(tl, o, t, stmt)?;
-        let grip = self.grip_pose(g, &b).map_err(|r| {
-            refuse(format!(
-                "cannot grip `{}` with `{}`: {r}",
-                self.object_name(o),
-                self.body_name(g)
-            ))
+        let grip = self.grip_pose(g, &b).map_err(|reach| {
+            refuse(Rejection::CannotGrip {
+                object: self.object_name(o).to_owned(),
+                gripper: self.body_name(g).to_owned(),
+                reach,
+            })
         })?;
         let mut out = Vec::new();
         let exempt_from = self.approach(tl, stmt, g, o, grip, priority, t, &mut out)?;
         let t_grip = tl.chain_free(&self.scene, g, t);
         tl.detector_mut()
             .attach_object(o, g, t_grip)
-            .map_err(|e| EngineError::Internal {
-                request: stmt.to_owned(),
-                detail: e.to_string(),
-            })?;
+            .map_err(|e| InternalError::from(e).for_request(stmt))?;
         tl.carries.push(Carry {
             object: o,
             gripper: g,
@@ -338,39 +326,27 @@ impl Engine {
         priority: i32,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
-        let refuse = |reason: String| EngineError::Unsupported {
-            request: stmt.to_owned(),
-            reason,
-        };
+        let refuse = |reason: Rejection| EngineError::refused(stmt.to_owned(), reason);
         let Some(held) = tl.holding(g).cloned() else {
-            return Err(refuse(format!(
-                "`{}` holds nothing to free",
-                self.body_name(g)
-            )));
+            return Err(refuse(Rejection::HoldsNothing {
+                gripper: self.body_name(g).to_owned(),
+            }));
         };
         if let Some(o) = named.filter(|o| *o != held.object) {
-            return Err(refuse(format!(
-                "`{}` holds `{}`, not `{}`",
-                self.body_name(g),
-                self.object_name(held.object),
-                self.object_name(o)
-            )));
+            return Err(refuse(Rejection::HoldsOther {
+                gripper: self.body_name(g).to_owned(),
+                held: self.object_name(held.object).to_owned(),
+                named: self.object_name(o).to_owned(),
+            }));
         }
         let o = held.object;
         let t = tl.chain_free(&self.scene, g, t0);
         let b = self.box_at(tl, o, t, stmt)?;
-        self.check_support(tl, o, &b, t).map_err(|r| {
-            refuse(format!(
-                "{r}, or bring it somewhere with `move {}, <destination>`",
-                self.object_name(o)
-            ))
-        })?;
+        self.check_support(tl, o, &b, t)
+            .map_err(|r| refuse(Rejection::NoSupport(r)))?;
         tl.detector_mut()
             .detach_object(o, t)
-            .map_err(|e| EngineError::Internal {
-                request: stmt.to_owned(),
-                detail: e.to_string(),
-            })?;
+            .map_err(|e| InternalError::from(e).for_request(stmt))?;
         let k = tl
             .carries
             .iter()
@@ -399,7 +375,13 @@ impl Engine {
 
     /// An object let go at `b` must rest on the deck floor or on the top of another object whose
     /// footprint it overlaps.
-    fn check_support(&self, tl: &Timeline, o: ObjectId, b: &Aabb, t: f64) -> Result<(), String> {
+    fn check_support(
+        &self,
+        tl: &Timeline,
+        o: ObjectId,
+        b: &Aabb,
+        t: f64,
+    ) -> Result<(), LeftInTheAir> {
         let tol = self.config.placement_tolerance;
         let bottom = b.min[2];
         if (bottom - self.scene.deck.min[2]).abs() <= tol {
@@ -425,15 +407,16 @@ impl Engine {
                 below = Some((kb.max[2], &obj.id));
             }
         }
-        let (z, what) = match below {
-            Some((z, id)) => (z, format!("`{id}`")),
-            None => (self.scene.deck.min[2], "the deck floor".to_owned()),
+        let (top, below) = match below {
+            Some((z, id)) => (z, Some(id.to_owned())),
+            None => (self.scene.deck.min[2], None),
         };
-        Err(format!(
-            "`{}` would be left in the air: its bottom is at z = {bottom:.3}, {:.3} above {what} (top z = {z}); lower it onto {what} first",
-            self.object_name(o),
-            bottom - z
-        ))
+        Err(LeftInTheAir {
+            object: self.object_name(o).to_owned(),
+            bottom,
+            below,
+            top,
+        })
     }
 
     /// `move o, dest` (§3.1.16): take `o` with a gripper that reaches it and the destination, carry
@@ -447,22 +430,17 @@ impl Engine {
         priority: i32,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
-        let refuse = |reason: String| EngineError::Unsupported {
-            request: stmt.to_owned(),
-            reason,
-        };
+        let refuse = |reason: Rejection| EngineError::refused(stmt.to_owned(), reason);
         if o == dest {
-            return Err(refuse(format!(
-                "`{}` cannot be put on itself; name another object as the destination",
-                self.object_name(o)
-            )));
+            return Err(refuse(Rejection::OntoItself {
+                object: self.object_name(o).to_owned(),
+            }));
         }
         if let Some(c) = tl.held(dest) {
-            return Err(refuse(format!(
-                "the destination `{}` is held by `{}`; free it first",
-                self.object_name(dest),
-                self.body_name(c.gripper)
-            )));
+            return Err(refuse(Rejection::DestinationHeld {
+                destination: self.object_name(dest).to_owned(),
+                gripper: self.body_name(c.gripper).to_owned(),
+            }));
         }
         let g = self.choose_gripper(tl, stmt, o, dest, t0)?;
         let mut out = Vec::new();
@@ -474,12 +452,12 @@ impl Engine {
         let b = self.box_at(tl, o, t, stmt)?;
         let d = self.box_at(tl, dest, t, stmt)?;
         let place = place_pose(&b, &d, self.origin_at(tl, g, t));
-        self.check_reach(g, place).map_err(|r| {
-            refuse(format!(
-                "cannot set `{}` down on `{}`: {r}",
-                self.object_name(o),
-                self.object_name(dest)
-            ))
+        self.check_reach(g, place).map_err(|reach| {
+            refuse(Rejection::CannotPlace {
+                object: self.object_name(o).to_owned(),
+                destination: self.object_name(dest).to_owned(),
+                reach,
+            })
         })?;
         self.check_place_free(tl, stmt, o, dest, &placed_box(&b, &d), t)?;
         let here = self.origin_at(tl, g, t);
@@ -542,11 +520,10 @@ impl Engine {
             .filter(|b| self.scene.body(*b).gripper)
         {
             if let Some(c) = tl.holding(g) {
-                why.push(format!(
-                    "`{}` holds `{}`",
-                    self.body_name(g),
-                    self.object_name(c.object)
-                ));
+                why.push(GripperUnfit::Holds {
+                    gripper: self.body_name(g).to_owned(),
+                    object: self.object_name(c.object).to_owned(),
+                });
                 continue;
             }
             let t = tl.chain_free(&self.scene, g, t0);
@@ -558,22 +535,21 @@ impl Engine {
             });
             match reach {
                 Ok(()) => return Ok(g),
-                Err(r) => why.push(r),
+                Err(r) => why.push(GripperUnfit::Reach(r)),
             }
         }
-        Err(EngineError::Unsupported {
-            request: stmt.to_owned(),
-            reason: if why.is_empty() {
-                "the scene has no gripper (a body with `gripper = true`)".to_owned()
+        Err(EngineError::refused(
+            stmt,
+            if why.is_empty() {
+                Rejection::NoGripper
             } else {
-                format!(
-                    "no gripper can bring `{}` to `{}`: {}",
-                    self.object_name(o),
-                    self.object_name(dest),
-                    why.join("; ")
-                )
+                Rejection::NoGripperCan {
+                    object: self.object_name(o).to_owned(),
+                    destination: self.object_name(dest).to_owned(),
+                    why,
+                }
             },
-        })
+        ))
     }
 
     /// The place must be free: no other object may take up the volume the object will fill.
@@ -595,15 +571,14 @@ impl Engine {
                 continue;
             };
             if (0..3).all(|a| kb.min[a] < placed.max[a] && placed.min[a] < kb.max[a]) {
-                return Err(EngineError::Unsupported {
-                    request: stmt.to_owned(),
-                    reason: format!(
-                        "the place for `{}` on `{}` is taken by `{}`; move it away first",
-                        self.object_name(o),
-                        self.object_name(dest),
-                        other.id
-                    ),
-                });
+                return Err(EngineError::refused(
+                    stmt,
+                    Rejection::PlaceTaken {
+                        object: self.object_name(o).to_owned(),
+                        destination: self.object_name(dest).to_owned(),
+                        by: other.id.clone(),
+                    },
+                ));
             }
         }
         Ok(())

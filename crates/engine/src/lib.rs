@@ -41,7 +41,10 @@ use gantry_resolve::Rows;
 
 pub use catalogue::{parse_request, SceneCatalogue};
 pub use config::{Config, Screens, TimeScaling};
-pub use error::EngineError;
+pub use error::{
+    Blockage, Blocker, BrakingFailure, Collision, ControlHint, ControllerMismatch, EngineError,
+    GripperUnfit, InternalError, LeftInTheAir, Reach, Rejection, Touched,
+};
 pub use live::script;
 pub use live::{
     LiveConfig, LiveEngine, MoveDone, MoveFailure, MoveHandle, MoveState, MoveStatus, StatementId,
@@ -152,7 +155,7 @@ impl Plan {
     }
 
     /// The timeline with the pending motions committed.
-    fn settled(&self) -> Result<std::borrow::Cow<'_, Timeline>, String> {
+    fn settled(&self) -> Result<std::borrow::Cow<'_, Timeline>, gantry_detect::DetectError> {
         if self.pending.is_empty() {
             return Ok(std::borrow::Cow::Borrowed(&self.timeline));
         }
@@ -244,10 +247,37 @@ pub struct Engine {
 pub struct Conflict {
     /// The body that would hit the changed object.
     pub body: String,
-    /// When it would first touch it (s).
+    /// The changed object.
+    pub object: String,
+    /// When it would first touch it, or when it stopped (s; see `kind`).
     pub at: f64,
-    /// Why it had to stop, for the move's result.
-    pub reason: String,
+    /// What became of the motion.
+    pub kind: ConflictKind,
+}
+
+/// What became of a motion that an outside change of an object made collide.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConflictKind {
+    /// It would hit the object at `at`; it holds still where it is from the change on.
+    WouldHit,
+    /// It was braked on the controllers and came to rest at `at`.
+    Stopped,
+}
+
+impl std::fmt::Display for Conflict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (object, body, at) = (&self.object, &self.body, self.at);
+        match self.kind {
+            ConflictKind::WouldHit => write!(
+                f,
+                "object `{object}` was changed by an outside actor; `{body}` would hit it at t = {at:.3} s"
+            ),
+            ConflictKind::Stopped => write!(
+                f,
+                "object `{object}` was changed by an outside actor; `{body}` stopped at t = {at:.3} s"
+            ),
+        }
+    }
 }
 
 impl Engine {
@@ -265,12 +295,8 @@ impl Engine {
         config: Config,
         strategies: Strategies,
     ) -> Result<Engine, EngineError> {
-        let timeline = Timeline::new(&scene, &strategies.detector).map_err(|detail| {
-            EngineError::Internal {
-                request: String::new(),
-                detail,
-            }
-        })?;
+        let timeline = Timeline::new(&scene, &strategies.detector)
+            .map_err(|e| InternalError::from(e).for_request(""))?;
         let mut rows = Rows::derive(&scene);
         if let Some(axis) = config.rail_axis {
             let rail: Vec<BodyId> = scene
@@ -280,10 +306,7 @@ impl Engine {
             if rail.len() > 1 {
                 rows = rows
                     .with_row(&scene, axis, &rail)
-                    .map_err(|e| EngineError::Internal {
-                        request: String::new(),
-                        detail: e.to_string(),
-                    })?;
+                    .map_err(|e| InternalError::from(e).for_request(""))?;
             }
         }
         Ok(Engine {
@@ -362,17 +385,13 @@ impl Engine {
     pub fn commit(&self, plan: &Plan) -> Result<(), EngineError> {
         let mut g = self.lock();
         if g.1 != plan.version {
-            return Err(EngineError::Unsupported {
+            return Err(EngineError::StalePlan {
                 request: plan.request_text(),
-                reason: "the timeline changed after this plan was made; plan it again".into(),
             });
         }
         let tl = plan
             .settled()
-            .map_err(|detail| EngineError::Internal {
-                request: plan.request_text(),
-                detail,
-            })?
+            .map_err(|e| InternalError::from(e).for_request(plan.request_text()))?
             .into_owned();
         g.0 = tl;
         g.1 += 1;
@@ -524,7 +543,7 @@ impl Engine {
         let request = leg.statement.to_owned();
         let (summary, motions) = self.plan_leg_uncommitted(tl, leg)?;
         tl.commit_all(motions, priority)
-            .map_err(|detail| EngineError::Internal { request, detail })?;
+            .map_err(|e| InternalError::from(e).for_request(request))?;
         Ok(summary)
     }
 
@@ -549,16 +568,9 @@ impl Engine {
             leg.t0,
             leg.targets,
         )
-        .map_err(|reason| EngineError::Unsupported {
-            request: stmt.clone(),
-            reason,
-        })?;
+        .map_err(|reason| EngineError::refused(stmt.clone(), reason))?;
         planner.exempt = leg.exempt;
-        let planned =
-            plan_move(&planner, tl, t_start).map_err(|reason| EngineError::Unreachable {
-                request: stmt.clone(),
-                reason,
-            })?;
+        let planned = plan_move(&planner, tl, t_start).map_err(|f| f.for_request(stmt.clone()))?;
         let motions = planned.motions;
         let record = MoveJson {
             request: stmt,
@@ -621,40 +633,12 @@ impl Engine {
         aabb: gantry_geometry::Aabb,
         now: f64,
     ) -> Result<Vec<Conflict>, EngineError> {
-        let bad = |reason: String| EngineError::Unsupported {
-            request: format!("update {name}"),
-            reason,
-        };
-        let Some(object) = self.scene.object_id(name) else {
-            let names: Vec<&str> = self.objects();
-            let hint = gantry_units::suggest::did_you_mean(name, names)
-                .map(|s| format!("; did you mean `{s}`?"))
-                .unwrap_or_default();
-            return Err(bad(format!("unknown object `{name}`{hint}")));
-        };
-        if !aabb.is_valid() {
-            return Err(bad(
-                "the new box must be finite with min <= max on every axis".into(),
-            ));
-        }
         let mut g = self.lock();
         let mut tl = g.0.clone();
-        if let Some(c) = tl.held(object) {
-            return Err(bad(format!(
-                "`{name}` is held by `{}`; free it before changing it",
-                self.scene.body(c.gripper).id
-            )));
-        }
-        // Its track so far (where grippers took it) would be lost with a new static box, and the
-        // committed motions planned around that track with it.
-        if tl.carries.iter().any(|c| c.object == object) {
-            return Err(bad(format!(
-                "`{name}` has been moved by a gripper in this timeline; changing it from outside is not supported (move it with `move {name}, <destination>`)"
-            )));
-        }
-        tl.detector_mut()
-            .update_object(object, aabb)
-            .map_err(|e| bad(e.to_string()))?;
+        let object = change_object(&self.scene, &mut tl, name, aabb)?;
+        let internal = |e: gantry_detect::DetectError| {
+            InternalError::from(e).for_request(format!("update {name}"))
+        };
         let mut conflicts = Vec::new();
         for b in self.scene.body_ids() {
             let own = tl.own(b).clone();
@@ -665,7 +649,7 @@ impl Engine {
                     &[gantry_detect::OwnMotion::new(b, own)],
                     gantry_detect::Window::from(now),
                 )
-                .map_err(|e| bad(e.to_string()))?;
+                .map_err(internal)?;
             if let Some(m) = moments
                 .iter()
                 .find(|m| m.obstacle == gantry_detect::Obstacle::Object(object))
@@ -676,11 +660,9 @@ impl Engine {
                 }
                 conflicts.push(Conflict {
                     body: who.clone(),
+                    object: name.to_owned(),
                     at: m.contact,
-                    reason: format!(
-                        "object `{name}` was changed by an outside actor; `{who}` would hit it at t = {:.3} s",
-                        m.contact
-                    ),
+                    kind: ConflictKind::WouldHit,
                 });
             }
         }
@@ -693,8 +675,8 @@ impl Engine {
                 if tl.end_time(a) > now {
                     let stop =
                         gantry_geometry::motion::BodyMotion::stationary(tl.own(a).position(now));
-                    tl.commit(a, truncate(tl.own(a), now, &stop), tl.priority[a.index()])
-                        .map_err(bad)?;
+                    tl.commit(a, tl.own(a).cut_at(now, &stop), tl.priority[a.index()])
+                        .map_err(internal)?;
                 }
             }
         }
@@ -705,37 +687,42 @@ impl Engine {
     }
 }
 
-/// `motion` up to `t`, then holding where it is at `t` (`stop` is that hold).
-fn truncate(
-    motion: &gantry_geometry::motion::BodyMotion,
-    t: f64,
-    stop: &gantry_geometry::motion::BodyMotion,
-) -> gantry_geometry::motion::BodyMotion {
-    use gantry_geometry::motion::{AxisMotion, Segment};
-    let axes = std::array::from_fn(|a| {
-        let m = &motion.axes[a];
-        let mut segs: Vec<Segment> = m
-            .segments()
-            .iter()
-            .filter(|s| s.t0 < t)
-            .map(|s| {
-                if s.t1 > t {
-                    Segment::new(s.t0, t, s.c)
-                } else {
-                    *s
-                }
-            })
-            .collect();
-        if segs.is_empty() {
-            return stop.axes[a].clone();
-        }
-        let end = segs.last().map_or(t, |s| s.t1);
-        if end < t {
-            segs.push(Segment::constant(end, t, m.position(end)));
-        }
-        AxisMotion::new(segs).unwrap_or_else(|_| stop.axes[a].clone())
-    });
-    gantry_geometry::motion::BodyMotion::from_axes(axes)
+/// Applies an outside change of object `name` to `aabb` in `tl` (§2.1), after checking that the
+/// change is one the engine can follow: a known object, a valid box, not held and never carried
+/// in this timeline (its track — where grippers took it — would be lost with a new static box,
+/// and the motions planned around that track with it).
+pub(crate) fn change_object(
+    scene: &Scene,
+    tl: &mut Timeline,
+    name: &str,
+    aabb: gantry_geometry::Aabb,
+) -> Result<gantry_geometry::ObjectId, EngineError> {
+    let refuse = |reason: Rejection| EngineError::refused(format!("update {name}"), reason);
+    let Some(object) = scene.object_id(name) else {
+        let names = scene.objects.iter().map(|o| o.id.as_str());
+        return Err(refuse(Rejection::UnknownObject {
+            name: name.to_owned(),
+            suggestion: gantry_units::suggest::did_you_mean(name, names).map(str::to_owned),
+        }));
+    };
+    if !aabb.is_valid() {
+        return Err(refuse(Rejection::InvalidBox));
+    }
+    if let Some(c) = tl.held(object) {
+        return Err(refuse(Rejection::ChangeWhileHeld {
+            object: name.to_owned(),
+            gripper: scene.body(c.gripper).id.clone(),
+        }));
+    }
+    if tl.carries.iter().any(|c| c.object == object) {
+        return Err(refuse(Rejection::MovedByGripper {
+            object: name.to_owned(),
+        }));
+    }
+    tl.detector_mut()
+        .update_object(object, aabb)
+        .map_err(|e| InternalError::from(e).for_request(format!("update {name}")))?;
+    Ok(object)
 }
 
 /// One line of a script (see [`plan_script`]).

@@ -5,8 +5,8 @@
 
 use std::sync::Arc;
 
-use gantry_detect::{DeckDetector, OwnMotion};
-use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
+use gantry_detect::{DeckDetector, DetectError, OwnMotion};
+use gantry_geometry::motion::{AxisMotion, BodyMotion};
 use gantry_geometry::{BodyId, ObjectId, Scene, State};
 use gantry_resolve::{BodyStatus, Priority};
 
@@ -58,7 +58,7 @@ pub(crate) struct Carry {
 }
 
 impl Timeline {
-    pub fn new(scene: &Scene, make_detector: &DetectorFactory) -> Result<Timeline, String> {
+    pub fn new(scene: &Scene, make_detector: &DetectorFactory) -> Result<Timeline, DetectError> {
         let home = scene.home_state();
         Ok(Timeline {
             priority: vec![0; scene.bodies.len()],
@@ -68,11 +68,7 @@ impl Timeline {
                     .map(|v| BodyMotion::stationary(*v))
                     .collect(),
             ),
-            detector: Arc::new(
-                make_detector
-                    .build(scene, &home)
-                    .map_err(|e| e.to_string())?,
-            ),
+            detector: Arc::new(make_detector.build(scene, &home)?),
             make_detector: make_detector.clone(),
             moves: Vec::new(),
             carries: Vec::new(),
@@ -160,18 +156,19 @@ impl Timeline {
     /// The same committed motions and carries with the detector built again from scratch: for
     /// taking back grips or releases that will not happen (the detector only adds holds). Objects
     /// keep the boxes outside actors gave them.
-    pub fn rebuilt(&self, scene: &Scene) -> Result<Timeline, String> {
+    pub fn rebuilt(&self, scene: &Scene) -> Result<Timeline, DetectError> {
         let owns = self.bodies().map(|b| self.own(b).clone()).collect();
         self.with_motions(scene, owns)
     }
 
     /// This timeline's objects and carries with other own motions (one per body, by index): a
     /// report of what ran uses the controllers' motion with the engine's holds.
-    pub fn with_motions(&self, scene: &Scene, owns: Vec<BodyMotion>) -> Result<Timeline, String> {
-        let mut detector = self
-            .make_detector
-            .build(scene, &scene.home_state())
-            .map_err(|e| e.to_string())?;
+    pub fn with_motions(
+        &self,
+        scene: &Scene,
+        owns: Vec<BodyMotion>,
+    ) -> Result<Timeline, DetectError> {
+        let mut detector = self.make_detector.build(scene, &scene.home_state())?;
         for (i, o) in scene.objects.iter().enumerate() {
             let id = ObjectId(i as u32);
             // An object changed from outside is never carried (the engine refuses that), so a
@@ -180,7 +177,7 @@ impl Timeline {
                 continue;
             }
             if let Some(b) = self.detector.object_box(id).filter(|b| *b != o.aabb) {
-                detector.update_object(id, b).map_err(|e| e.to_string())?;
+                detector.update_object(id, b)?;
             }
         }
         let motions: Vec<OwnMotion> = owns
@@ -188,15 +185,11 @@ impl Timeline {
             .enumerate()
             .map(|(i, m)| OwnMotion::new(BodyId(i as u32), m.clone()))
             .collect();
-        detector.commit_all(&motions).map_err(|e| e.to_string())?;
+        detector.commit_all(&motions)?;
         for c in &self.carries {
-            detector
-                .attach_object(c.object, c.gripper, c.from)
-                .map_err(|e| e.to_string())?;
+            detector.attach_object(c.object, c.gripper, c.from)?;
             if let Some(u) = c.until {
-                detector
-                    .detach_object(c.object, u)
-                    .map_err(|e| e.to_string())?;
+                detector.detach_object(c.object, u)?;
             }
         }
         Ok(Timeline {
@@ -210,10 +203,12 @@ impl Timeline {
     }
 
     /// Commits several bodies' full new own motions at once (one recomputation in the detector).
-    pub fn commit_all(&mut self, motions: Vec<OwnMotion>, priority: i32) -> Result<(), String> {
-        self.detector_mut()
-            .commit_all(&motions)
-            .map_err(|e| e.to_string())?;
+    pub fn commit_all(
+        &mut self,
+        motions: Vec<OwnMotion>,
+        priority: i32,
+    ) -> Result<(), DetectError> {
+        self.detector_mut().commit_all(&motions)?;
         let owns = Arc::make_mut(&mut self.owns);
         for m in motions {
             self.priority[m.body.index()] = priority;
@@ -223,119 +218,16 @@ impl Timeline {
     }
 
     /// Commits a body's full new own motion.
-    pub fn commit(&mut self, b: BodyId, motion: BodyMotion, priority: i32) -> Result<(), String> {
+    pub fn commit(
+        &mut self,
+        b: BodyId,
+        motion: BodyMotion,
+        priority: i32,
+    ) -> Result<(), DetectError> {
         self.detector_mut()
-            .commit_all(&[OwnMotion::new(b, motion.clone())])
-            .map_err(|e| e.to_string())?;
+            .commit_all(&[OwnMotion::new(b, motion.clone())])?;
         Arc::make_mut(&mut self.owns)[b.index()] = motion;
         self.priority[b.index()] = priority;
         Ok(())
     }
-}
-
-/// `committed` until it ends (held at its end value until `not_before`), then a straight line to
-/// where `leg` is at `start`, reached at `start`, then `leg` (a constant `leg` holds its value from
-/// `start` on). For checking a leg in the middle of a route that is not committed yet: the detector
-/// derives a carried object's track from its carrier's whole, continuous motion, and the bridge keeps
-/// it continuous without knowing the route's earlier legs. The bridge lies before the checked window
-/// (which starts at `start`), so what it does there is never judged — but it must not move the
-/// carrier before the last take or free of its chain (`not_before`): the object taken would then
-/// lag behind by the part of the bridge before the take, and the one left would be moved.
-pub(crate) fn bridged(
-    committed: &AxisMotion,
-    start: f64,
-    leg: &AxisMotion,
-    not_before: f64,
-) -> Result<AxisMotion, String> {
-    let to = leg.position(start);
-    let from = committed.end_position();
-    let mut segs: Vec<Segment> = if committed.is_constant() {
-        Vec::new()
-    } else {
-        committed.segments().to_vec()
-    };
-    let end = segs.last().map_or(not_before.min(start), |s| s.t1);
-    let begin = end.max(not_before).min(start);
-    if (to - from).abs() > 1e-12 {
-        if begin >= start - 1e-9 {
-            return Err(format!(
-                "a leg starting at {start} s at {to} cannot follow a committed motion ending at {end} s at {from}"
-            ));
-        }
-        if begin > end && !segs.is_empty() {
-            segs.push(Segment::constant(end, begin, from));
-        }
-        segs.push(Segment {
-            t0: begin,
-            t1: start,
-            c: [from, (to - from) / (start - begin), 0.0, 0.0],
-        });
-    }
-    let t = segs.last().map_or(start, |s| s.t1);
-    let rest: Vec<Segment> = leg
-        .segments()
-        .iter()
-        .filter(|s| s.t1 > t)
-        .copied()
-        .collect();
-    if rest.is_empty() {
-        segs.push(Segment::constant(t, t, to));
-    } else {
-        let first = rest[0];
-        if first.t0 > t {
-            segs.push(Segment::constant(t, first.t0, first.start_position()));
-        }
-        segs.extend(
-            rest.iter()
-                .map(|s| if s.t0 < t { s.rebased(t, s.t1) } else { *s }),
-        );
-    }
-    AxisMotion::new(segs).map_err(|e| e.to_string())
-}
-
-/// `committed` followed by `leg` (which starts at or after the committed motion's end): the
-/// committed segments, a hold until the leg starts, then the leg's segments. Axes on which the leg
-/// does not move keep the committed motion.
-pub(crate) fn append(committed: &BodyMotion, leg: &BodyMotion) -> Result<BodyMotion, String> {
-    let mut axes = committed.axes.clone();
-    for (i, l) in leg.axes.iter().enumerate() {
-        let moving = l
-            .segments()
-            .iter()
-            .any(|s| s.c[1] != 0.0 || s.c[2] != 0.0 || s.c[3] != 0.0);
-        if !moving {
-            continue;
-        }
-        let c = &committed.axes[i];
-        // A constant committed axis contributes nothing but its value, which the leg starts from.
-        let mut segs: Vec<Segment> = if c.is_constant() {
-            Vec::new()
-        } else {
-            c.segments().to_vec()
-        };
-        let end = if segs.is_empty() {
-            l.start_time()
-        } else {
-            c.end_time()
-        };
-        // Map times are integer nanoseconds: a leg may start up to a nanosecond before the exact end
-        // it was planned from. Such a leg starts at the end instead.
-        let l = if l.start_time() < end && end - l.start_time() <= 1e-6 {
-            l.shifted(end - l.start_time())
-        } else {
-            l.clone()
-        };
-        let start = l.start_time();
-        if end > start + 1e-12 {
-            return Err(format!(
-                "a new motion starts at {start} s before the committed one ends at {end} s"
-            ));
-        }
-        if !segs.is_empty() && start > end {
-            segs.push(Segment::constant(end, start, c.end_position()));
-        }
-        segs.extend(l.segments().iter().copied());
-        axes[i] = AxisMotion::new(segs).map_err(|e| e.to_string())?;
-    }
-    Ok(BodyMotion::from_axes(axes))
 }

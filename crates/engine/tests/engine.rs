@@ -129,7 +129,7 @@ fn later_requests_are_planned_against_committed_motion() {
     e.commit(&second).unwrap();
     assert!(matches!(
         e.commit(&stale),
-        Err(EngineError::Unsupported { .. })
+        Err(EngineError::StalePlan { .. })
     ));
     // liha's own move was queued at t = 0 and roma (moved aside) is still where the plan put it.
     assert!(e.makespan() >= first.makespan());
@@ -227,7 +227,10 @@ fn an_object_moved_into_a_committed_path_is_reported_and_the_arm_stops() {
         conflicts.iter().all(|c| c.body.starts_with("liha")),
         "{conflicts:?}"
     );
-    assert!(conflicts[0].reason.contains("plate_1"));
+    assert_eq!(conflicts[0].object, "plate_1");
+    assert!(conflicts[0]
+        .to_string()
+        .contains("`plate_1` was changed by an outside actor"));
     // liha holds where it was at t = 0.1: a triangular profile over 495.5 mm at 1600 mm/s²,
     // x(0.1) = 104.5 + 1600 · 0.1² / 2 = 112.5.
     let r = e.report();
@@ -259,7 +262,7 @@ fn a_live_object_change_stops_the_arm_and_replans_its_move() {
     assert!(
         conflicts
             .iter()
-            .any(|c| c.body == "liha" && c.reason.contains("plate_1")),
+            .any(|c| c.body == "liha" && c.object == "plate_1"),
         "{conflicts:?}"
     );
     time.run_until_idle();

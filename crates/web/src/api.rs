@@ -275,7 +275,7 @@ async fn update_object(
         })?;
     let conflicts: Vec<Value> = conflicts
         .into_iter()
-        .map(|c| json!({"body": c.body, "at": c.at, "reason": c.reason}))
+        .map(|c| json!({"body": c.body, "at": c.at, "reason": c.to_string()}))
         .collect();
     let answer = json!({ "conflicts": conflicts });
     service.hub().touch();

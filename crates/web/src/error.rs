@@ -157,13 +157,17 @@ impl From<EngineError> for ApiError {
                 "unreachable",
                 e.to_string(),
             ),
-            EngineError::Unsupported { .. } => ApiError::new(
+            // The kind keeps its first name, which clients know.
+            EngineError::Refused { .. } => ApiError::new(
                 StatusCode::UNPROCESSABLE_ENTITY,
                 "unsupported",
                 e.to_string(),
             ),
-            EngineError::Control { .. } => {
+            EngineError::Control { .. } | EngineError::StalePlan { .. } => {
                 ApiError::new(StatusCode::CONFLICT, "conflict", e.to_string())
+            }
+            EngineError::TooSlow { .. } => {
+                ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "too_slow", e.to_string())
             }
             _ => ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()),
         }

@@ -14,15 +14,13 @@ use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::Axis;
 
 use super::{LiveState, Phase, Shared};
+use crate::error::InternalError;
 use crate::execute::own_axes;
 use crate::report::{MoveJson, Outcome, TrajectoryReport};
 use crate::{Action, EngineError};
 
-fn internal(detail: impl std::fmt::Display) -> EngineError {
-    EngineError::Internal {
-        request: String::new(),
-        detail: format!("executed report: {detail}"),
-    }
+fn internal(detail: impl Into<InternalError>) -> EngineError {
+    detail.into().for_request("")
 }
 
 /// One own axis as it ran, from its log entries (time order), starting at `home` at t = 0.
@@ -35,10 +33,11 @@ fn axis_as_run(entries: &[&ExecutedSegment], home: f64) -> Result<AxisMotion, En
             continue;
         }
         if e.start_time < t - 1e-9 {
-            return Err(internal(format!(
-                "axis {} has a segment starting at {} s before the previous one ended at {t} s",
-                e.axis, e.start_time
-            )));
+            return Err(internal(InternalError::LogOverlap {
+                axis: e.axis,
+                start: e.start_time,
+                previous_end: t,
+            }));
         }
         if e.start_time > t {
             segments.push(Segment::constant(t, e.start_time, p));

@@ -38,6 +38,7 @@ use gantry_dispatch::{
 };
 use gantry_geometry::{Aabb, BodyId, ObjectId};
 
+use crate::error::{ControlHint, ControllerMismatch, InternalError};
 use crate::execute::own_axes;
 use crate::report::{MoveJson, Outcome, TrajectoryReport};
 use crate::timeline::Timeline;
@@ -213,7 +214,7 @@ impl LiveEngine {
         clock: Clock,
         config: LiveConfig,
     ) -> Result<LiveEngine, EngineError> {
-        let dispatcher = Dispatcher::new(clock.clone()).map_err(|e| internal(e.to_string()))?;
+        let dispatcher = Dispatcher::new(clock.clone()).map_err(|source| dispatch(None, source))?;
         let mut sims = Vec::new();
         for b in engine.scene.body_ids() {
             let axes = own_axes(&engine.scene, b.index());
@@ -231,10 +232,10 @@ impl LiveEngine {
                     fault: None,
                 },
             )
-            .map_err(|e| internal(e.to_string()))?;
+            .map_err(|e| InternalError::from(e).for_request(""))?;
             dispatcher
                 .add_device(body.id.clone(), sim.clone())
-                .map_err(|e| internal(e.to_string()))?;
+                .map_err(|source| dispatch(Some(&body.id), source))?;
             sims.push((b, sim));
         }
         Self::build(engine, dispatcher, sims, config)
@@ -253,36 +254,38 @@ impl LiveEngine {
                 continue;
             }
             let body = scene.body(b);
-            let kinematics = dispatcher.kinematics(&body.id).map_err(|e| {
-                internal(format!(
-                    "the dispatcher has no device for `{}`: {e}",
-                    body.id
-                ))
-            })?;
+            let no_device = |source| ControllerMismatch::NoDevice {
+                device: body.id.clone(),
+                source,
+            };
+            let kinematics = dispatcher.kinematics(&body.id).map_err(no_device)?;
             let names: Vec<&str> = kinematics.axes.iter().map(|a| a.name.as_str()).collect();
             let want: Vec<&str> = axes.iter().map(|a| a.name()).collect();
             if names != want {
-                return Err(internal(format!(
-                    "device `{}` has axes {names:?}; the scene gives it {want:?}",
-                    body.id
-                )));
+                return Err(ControllerMismatch::Axes {
+                    device: body.id.clone(),
+                    device_axes: names.iter().map(|n| n.to_string()).collect(),
+                    scene_axes: want.iter().map(|n| n.to_string()).collect(),
+                }
+                .into());
             }
-            let at = dispatcher
-                .position(&body.id)
-                .map_err(|e| internal(e.to_string()))?;
+            let at = dispatcher.position(&body.id).map_err(no_device)?;
             for (k, a) in axes.iter().enumerate() {
                 let home = body.home[a.index()];
                 if at.get(k).is_none_or(|p| (p - home).abs() > 1e-6) {
-                    return Err(internal(format!(
-                        "device `{}` stands at {at:?}; the engine starts from the scene's home ({} = {home})",
-                        body.id,
-                        a.name()
-                    )));
+                    return Err(ControllerMismatch::NotHome {
+                        device: body.id.clone(),
+                        position: at,
+                        axis: *a,
+                        home,
+                    }
+                    .into());
                 }
             }
         }
         let n = scene.bodies.len();
-        let tl = Timeline::new(scene, &engine.strategies.detector).map_err(internal)?;
+        let tl = Timeline::new(scene, &engine.strategies.detector)
+            .map_err(|e| InternalError::from(e).for_request(""))?;
         // The lead is wall time (how long planning may take); a sped-up clock covers more.
         let lead = dispatcher
             .clock()
@@ -459,10 +462,7 @@ impl LiveEngine {
     pub fn executed_report(&self) -> Result<TrajectoryReport, EngineError> {
         let shared = &self.shared;
         if shared.sims.is_empty() {
-            return Err(EngineError::Unsupported {
-                request: String::new(),
-                reason: "the executed report is built from simulated controllers' logs; this engine runs on other controllers".into(),
-            });
+            return Err(EngineError::NotSimulated);
         }
         shared.with_state(|st| executed::report(shared, st))
     }
@@ -475,11 +475,12 @@ impl LiveEngine {
     }
 }
 
-fn internal(detail: String) -> EngineError {
-    EngineError::Internal {
-        request: String::new(),
-        detail,
+fn dispatch(device: Option<&str>, source: gantry_dispatch::DispatchError) -> EngineError {
+    InternalError::Dispatch {
+        device: device.map(str::to_owned),
+        source,
     }
+    .for_request("")
 }
 
 fn status_of(s: &Stmt, now: f64) -> MoveStatus {
@@ -731,19 +732,19 @@ impl Shared {
         })
     }
 
-    fn control_error(&self, st: &LiveState, id: StatementId, hint: &str) -> EngineError {
+    fn control_error(&self, st: &LiveState, id: StatementId, hint: ControlHint) -> EngineError {
         match st.stmts.get(id.0 as usize) {
             Some(s) => EngineError::Control {
                 id,
                 request: s.statement.text.clone(),
                 state: status_of(s, self.now()).state,
-                hint: hint.to_owned(),
+                hint,
             },
             None => EngineError::Control {
                 id,
                 request: String::new(),
                 state: MoveState::Failed,
-                hint: "no statement has this id".to_owned(),
+                hint: ControlHint::UnknownId,
             },
         }
     }
@@ -752,13 +753,11 @@ impl Shared {
         self.with_state(|st| {
             let k = id.0 as usize;
             let Some(s) = st.stmts.get(k) else {
-                return Err(self.control_error(st, id, "nothing to pause"));
+                return Err(self.control_error(st, id, ControlHint::UnknownId));
             };
             match s.phase {
                 Phase::Paused { .. } => Ok(()),
-                Phase::Ended(_) => {
-                    Err(self.control_error(st, id, "it has ended; nothing to pause"))
-                }
+                Phase::Ended(_) => Err(self.control_error(st, id, ControlHint::PauseEnded)),
                 Phase::Held { .. } | Phase::Lost => {
                     let now = self.now();
                     st.stmts[k].phase = Phase::Paused { at: now, rest: now };
@@ -780,20 +779,14 @@ impl Shared {
         self.with_state(|st| {
             let k = id.0 as usize;
             let Some(s) = st.stmts.get(k) else {
-                return Err(self.control_error(st, id, "nothing to resume"));
+                return Err(self.control_error(st, id, ControlHint::UnknownId));
             };
             let Phase::Paused { rest, .. } = s.phase else {
-                return Err(self.control_error(st, id, "only a paused move can be resumed"));
+                return Err(self.control_error(st, id, ControlHint::NotPaused));
             };
             let now = self.now();
             if now + SAME_TIME < rest {
-                return Err(self.control_error(
-                    st,
-                    id,
-                    &format!(
-                        "its bodies are still braking until t = {rest:.3} s; resume after that"
-                    ),
-                ));
+                return Err(self.control_error(st, id, ControlHint::StillBraking { rest }));
             }
             st.stmts[k].phase = Phase::Lost;
             self.replay_and_hand_over(st)
@@ -804,13 +797,11 @@ impl Shared {
         self.with_state(|st| {
             let k = id.0 as usize;
             let Some(s) = st.stmts.get(k) else {
-                return Err(self.control_error(st, id, "nothing to abort"));
+                return Err(self.control_error(st, id, ControlHint::UnknownId));
             };
             let now = self.now();
             match s.phase {
-                Phase::Ended(_) => {
-                    Err(self.control_error(st, id, "it has ended; nothing to abort"))
-                }
+                Phase::Ended(_) => Err(self.control_error(st, id, ControlHint::AbortEnded)),
                 Phase::Planned => {
                     let reason = format!("{id} `{}` was aborted", st.stmts[k].statement.text);
                     st.stmts[k].phase = Phase::Paused { at: now, rest: now };
@@ -929,12 +920,10 @@ impl Shared {
             self.settle(st, self.now());
             return Ok(out);
         }
-        Err(EngineError::Unsupported {
+        Err(EngineError::TooSlow {
             request: text.to_owned(),
-            reason: format!(
-                "planning took longer than its lead {ATTEMPTS} times (the last lead was {:.0} ms of clock time); the machine is too slow or too busy for this clock",
-                self.lead_of(ATTEMPTS - 1) * 1e3
-            ),
+            attempts: ATTEMPTS,
+            last_lead_ms: self.lead_of(ATTEMPTS - 1) * 1e3,
         })
     }
 
@@ -944,32 +933,8 @@ impl Shared {
         name: &str,
         aabb: Aabb,
     ) -> Result<Vec<Conflict>, EngineError> {
-        let bad = |reason: String| EngineError::Unsupported {
-            request: format!("update {name}"),
-            reason,
-        };
         let scene = &self.engine.scene;
-        let Some(object) = scene.object_id(name) else {
-            let names: Vec<&str> = scene.objects.iter().map(|o| o.id.as_str()).collect();
-            let hint = gantry_units::suggest::did_you_mean(name, names)
-                .map(|s| format!("; did you mean `{s}`?"))
-                .unwrap_or_default();
-            return Err(bad(format!("unknown object `{name}`{hint}")));
-        };
-        if !aabb.is_valid() {
-            return Err(bad(
-                "the new box must be finite with min <= max on every axis".into(),
-            ));
-        }
-        if st.tl.carries.iter().any(|c| c.object == object) {
-            return Err(bad(format!(
-                "`{name}` is or has been held by a gripper in this run; changing it from outside is not supported (move it with `move {name}, <destination>`)"
-            )));
-        }
-        st.tl
-            .detector_mut()
-            .update_object(object, aabb)
-            .map_err(|e| bad(e.to_string()))?;
+        crate::change_object(scene, &mut st.tl, name, aabb)?;
         let reason = format!("object `{name}` was changed by an outside actor");
         let stopped = self.react(st, Vec::new(), &reason)?;
         self.replay_and_hand_over(st)?;
@@ -977,8 +942,9 @@ impl Shared {
             .into_iter()
             .map(|(b, te)| Conflict {
                 body: scene.body(b).id.clone(),
+                object: name.to_owned(),
                 at: te,
-                reason: format!("{reason}; `{}` stopped at t = {te:.3} s", scene.body(b).id),
+                kind: crate::ConflictKind::Stopped,
             })
             .collect();
         conflicts.sort_by(|a, b| a.at.total_cmp(&b.at));

@@ -27,24 +27,14 @@ use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{BodyId, ObjectId, Scene};
 
 use super::{LiveState, Phase, Shared, Span, Stmt, Stream, SAME_TIME};
+use crate::error::{BrakingFailure, InternalError};
 use crate::execute::own_axes;
 use crate::timeline::{motion_end, Timeline};
 use crate::{Action, EngineError, MoveSummary, Outcome};
 
-/// Whether a segment moves (a hold has only a constant term).
-fn moving(s: &Segment) -> bool {
-    s.duration() > 0.0 && s.c[1..].iter().any(|&c| c != 0.0)
-}
-
 /// The first instant at or after `from` at which `motion` moves on any axis.
 fn first_motion_after(motion: &BodyMotion, from: f64) -> Option<f64> {
-    motion
-        .axes
-        .iter()
-        .flat_map(|a| a.segments())
-        .filter(|s| s.t1 > from + SAME_TIME * 1e-3 && moving(s))
-        .map(|s| s.t0.max(from))
-        .reduce(f64::min)
+    motion.first_motion_after(from, SAME_TIME * 1e-3)
 }
 
 /// Whether `motion` moves after `t`.
@@ -166,11 +156,8 @@ pub(crate) fn earliest_new_start(st: &LiveState, tl: &Timeline) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn internal(detail: impl std::fmt::Display) -> EngineError {
-    EngineError::Internal {
-        request: String::new(),
-        detail: detail.to_string(),
-    }
+fn internal(detail: impl Into<InternalError>) -> EngineError {
+    detail.into().for_request("")
 }
 
 impl Shared {
@@ -268,7 +255,7 @@ impl Shared {
             let braked = self.stop_bodies(st, &brake, reason);
             pending.extend(braked);
         }
-        Err(internal("a reaction did not settle"))
+        Err(internal(InternalError::Unsettled))
     }
 
     /// Every body that still has committed motion it must lose, with the instant from which: the
@@ -344,7 +331,13 @@ impl Shared {
             .iter()
             .map(|a| body.axes[a.index()].map_or(f64::INFINITY, |l| l.a_max))
             .collect();
-        let stop = coordinated_stop(&velocity, &a_max).map_err(internal)?;
+        let braking = |source: BrakingFailure| {
+            internal(InternalError::Braking {
+                body: body.id.clone(),
+                source,
+            })
+        };
+        let stop = coordinated_stop(&velocity, &a_max).map_err(|e| braking(e.into()))?;
         let mut new = own.axes.clone();
         for (k, a) in axes.iter().enumerate() {
             let i = a.index();
@@ -352,8 +345,7 @@ impl Shared {
             if let Some(seg) = stop.segments.get(k).copied().flatten() {
                 let p = m.position(te);
                 let s = Segment::new(te, te + seg.duration(), [p, seg.b, seg.c, seg.d]);
-                m.push(s)
-                    .map_err(|e| internal(format!("braking of `{}`: {e}", body.id)))?;
+                m.push(s).map_err(|e| braking(e.into()))?;
             }
             new[i] = m;
         }
@@ -522,11 +514,10 @@ impl Shared {
             self.settle(st, self.now());
             return Ok(());
         }
-        Err(internal(format!(
-            "replanning took longer than its lead {} times (the last lead was {:.0} ms of clock time)",
-            super::ATTEMPTS,
-            self.lead_of(super::ATTEMPTS - 1) * 1e3
-        )))
+        Err(internal(InternalError::Late {
+            attempts: super::ATTEMPTS,
+            last_lead_ms: self.lead_of(super::ATTEMPTS - 1) * 1e3,
+        }))
     }
 
     /// Plans the lost and held statements again from the present, in submission order; one that
@@ -670,10 +661,11 @@ impl Shared {
                     Err(UpdateError::Finished { .. } | UpdateError::Late { .. }) => {
                         st.streams[i] = None
                     }
-                    Err(e) => {
-                        return Err(internal(format!(
-                            "the controllers of `{device}` refused the motion planned for them: {e}"
-                        )))
+                    Err(source) => {
+                        return Err(internal(InternalError::Refused {
+                            device: device.clone(),
+                            source,
+                        }))
                     }
                 }
             }
@@ -685,15 +677,16 @@ impl Shared {
                 let result = self
                     .dispatcher
                     .submit_group(vec![MoveOrder::new(plan)], Start::Exactly(first))
-                    .map_err(|e| {
-                        internal(format!(
-                            "the dispatcher refused the motion planned for `{device}`: {e}"
-                        ))
+                    .map_err(|source| {
+                        internal(InternalError::Dispatch {
+                            device: Some(device.clone()),
+                            source,
+                        })
                     })?;
                 let id = result
                     .first()
                     .map(|r| r.id())
-                    .ok_or_else(|| internal("the dispatcher returned no move"))?;
+                    .ok_or_else(|| internal(InternalError::NoMove))?;
                 st.streams[i] = Some(Stream {
                     id,
                     start: first,
@@ -738,7 +731,7 @@ fn axis_pieces(
         let k = segments.partition_point(|s| s.t1 <= mid);
         let piece = segments
             .get(k)
-            .filter(|s| s.t0 <= mid && moving(s))
+            .filter(|s| s.t0 <= mid && s.moves())
             .map(|s| gantry_geometry::motion::poly_rebased(&s.c, t - s.t0));
         let segment = match piece {
             Some(c) => InterpolationSegment {

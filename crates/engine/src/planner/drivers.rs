@@ -75,7 +75,7 @@ pub(super) fn choose_drivers(
     state: &State,
     goal: [f64; 3],
     t_start: f64,
-) -> Result<[Option<Driver>; 3], String> {
+) -> Result<[Option<Driver>; 3], Rejection> {
     let start = scene.absolute_origin(body, state);
     let mut drivers = [None; 3];
     for axis in Axis::ALL {
@@ -95,10 +95,10 @@ pub(super) fn choose_drivers(
                 });
             }
             None if targets[a].is_some() && need.abs() > 1e-9 => {
-                return Err(format!(
-                    "reaching {axis} = {} needs several bodies of the chain to move on {axis} together, which the engine does not split yet; address the ancestor directly",
-                    goal[a]
-                ))
+                return Err(Rejection::SeveralDrivers {
+                    axis,
+                    goal: goal[a],
+                })
             }
             None => {}
         }

@@ -67,22 +67,21 @@ impl FitCheck<'_, '_> {
 impl<'a> MovePlanner<'a> {
     /// Whether the addressed body at absolute `pos` (drivers moved accordingly, everything else as
     /// in `state`) keeps every driver inside its own range and every moving body inside the deck.
-    pub fn fits(&self, state: &State, pos: [f64; 3]) -> Result<(), String> {
+    pub fn fits(&self, state: &State, pos: [f64; 3]) -> Result<(), Blockage> {
         match self.misfit(state, pos) {
             None => Ok(()),
             Some(Misfit::Range { body, axis, own }) => {
                 let r = self.scene.body(body).axes[axis.index()].map_or([own, own], |l| l.range);
-                Err(format!(
-                    "`{}` would need own {axis} = {own}, outside its range [{}, {}]",
-                    self.scene.body(body).id,
-                    r[0],
-                    r[1]
-                ))
+                Err(Blockage::OutOfRange {
+                    body: self.scene.body(body).id.clone(),
+                    axis,
+                    own,
+                    range: r,
+                })
             }
-            Some(Misfit::Deck { body }) => Err(format!(
-                "`{}` would leave the deck",
-                self.scene.body(body).id
-            )),
+            Some(Misfit::Deck { body }) => Err(Blockage::LeavesDeck {
+                body: self.scene.body(body).id.clone(),
+            }),
         }
     }
 

@@ -1,11 +1,11 @@
-//! How the planner says why a move cannot be made: who would hit what, when, on which axes, and
-//! the search's "unreachable" summary. Texts are written only when shown: the search meets many
-//! blockers and reports at most one.
+//! How the planner says why a move cannot be made: the detector's collision moments (ids) turned
+//! into [`Collision`]s (names), and the search's "unreachable" summary as a [`Blockage`]. Names are
+//! looked up only when a reason is given: the search meets many blockers and reports at most one.
 
 use super::*;
+use crate::error::{Blockage, Collision, Touched};
 
-/// What blocks a move, for the map's "unreachable" reason. The text of a collision is written
-/// only when shown: the search meets many blockers and reports at most one.
+/// What blocks a move, for the map's "unreachable" reason, kept with ids until it is reported.
 #[derive(Clone, Debug)]
 pub(crate) struct Blocker<'s> {
     pub scene: &'s Scene,
@@ -20,7 +20,7 @@ pub(crate) enum BlockReason {
     /// The collision.
     Collision(CollisionMoment),
     /// No straight move could even be formed (e.g. a profile error).
-    NoMove(String),
+    NoMove(InternalError),
 }
 
 impl Blocker<'_> {
@@ -30,70 +30,63 @@ impl Blocker<'_> {
             BlockReason::NoMove(_) => None,
         }
     }
+
+    /// The blocker as the engine reports it.
+    pub(super) fn named(&self) -> crate::error::Blocker {
+        match &self.reason {
+            BlockReason::Collision(m) => {
+                crate::error::Blocker::Collision(Box::new(collision(self.scene, m)))
+            }
+            BlockReason::NoMove(e) => crate::error::Blocker::NoStraightMove(Box::new(e.clone())),
+        }
+    }
 }
 
 impl fmt::Display for Blocker<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.reason {
-            BlockReason::Collision(m) => f.write_str(&describe(self.scene, m)),
-            BlockReason::NoMove(e) => write!(f, "no straight move possible: {e}"),
-        }
+        self.named().fmt(f)
     }
 }
 
-/// A collision in words: who would hit what, when, on which axes.
-pub(super) fn describe(scene: &Scene, m: &CollisionMoment) -> String {
-    let who = hitter(scene, m);
-    let what = obstacle_name(scene, m.obstacle);
-    let axes: Vec<&str> = m.axes.iter().map(Axis::name).collect();
-    format!(
-        "{who} would hit {what} at t = {:.3} s (contact on {})",
-        m.contact,
-        if axes.is_empty() {
-            "-".to_string()
-        } else {
-            axes.join(", ")
-        }
-    )
+/// A collision moment by name: who would hit what, when, on which axes.
+pub(crate) fn collision(scene: &Scene, m: &CollisionMoment) -> Collision {
+    Collision {
+        body: scene.body(m.body).id.clone(),
+        holding: m
+            .carried
+            .and_then(|o| scene.objects.get(o.index()))
+            .map(|o| o.id.clone()),
+        obstacle: touched(scene, m.obstacle),
+        contact: m.contact,
+        axes: m.axes.iter().collect(),
+    }
 }
 
-/// How an obstacle is named in messages: "object `tips200_1`" or "`roma`".
-pub(super) fn obstacle_name(scene: &Scene, obstacle: Obstacle) -> String {
+/// An obstacle by name.
+pub(crate) fn touched(scene: &Scene, obstacle: Obstacle) -> Touched {
     match obstacle {
-        Obstacle::Object(o) => scene
-            .objects
-            .get(o.index())
-            .map_or("an unknown object".into(), |x| format!("object `{}`", x.id)),
-        Obstacle::Body(b) => scene
-            .bodies
-            .get(b.index())
-            .map_or("an unknown body".into(), |x| format!("`{}`", x.id)),
+        Obstacle::Object(o) => Touched::Object(
+            scene
+                .objects
+                .get(o.index())
+                .map_or("?".into(), |x| x.id.clone()),
+        ),
+        Obstacle::Body(b) => Touched::Body(
+            scene
+                .bodies
+                .get(b.index())
+                .map_or("?".into(), |x| x.id.clone()),
+        ),
     }
 }
 
-/// Who touches in a collision moment: the body, or the object it carries.
-pub(super) fn hitter(scene: &Scene, m: &CollisionMoment) -> String {
-    let carrier = &scene.body(m.body).id;
-    match m.carried.and_then(|o| scene.objects.get(o.index())) {
-        Some(o) => format!("`{}` (held by `{carrier}`)", o.id),
-        None => format!("`{carrier}`"),
-    }
-}
-
-pub(super) fn unreachable_text(
-    scene: &Scene,
-    why: &gantry_pathfind::Unreachable<Pos, Blocker<'_>>,
-) -> String {
-    let _ = scene;
-    match why.obstructions.first() {
-        Some(o) if o.evasions == 0 => format!(
-            "target unreachable: {}, and no evading point, wait or blocker move avoids it",
-            o.blocker
-        ),
-        Some(o) => format!(
-            "target unreachable: {}; the {} ways around it lead only to dead ends ({} blocked moves, {} waypoints tried)",
-            o.blocker, o.evasions, why.blocked_moves, why.expanded
-        ),
-        None => "target unreachable".into(),
+/// The search's "unreachable" as a blockage: the first obstruction and how hard the search tried.
+pub(super) fn no_route(why: &gantry_pathfind::Unreachable<Pos, Blocker<'_>>) -> Blockage {
+    let first = why.obstructions.first();
+    Blockage::NoRoute {
+        blocker: first.map(|o| o.blocker.named()),
+        evasions: first.map_or(0, |o| o.evasions),
+        blocked_moves: why.blocked_moves,
+        expanded: why.expanded,
     }
 }

@@ -31,8 +31,9 @@ use gantry_spline::{
 };
 
 use crate::config::{Config, Screens};
+use crate::error::{Blockage, Failure, InternalError, Rejection};
 use crate::strategies::Strategies;
-use crate::timeline::{append, bridged, Timeline};
+use crate::timeline::Timeline;
 
 /// Positions on the waypoint map: the addressed body's absolute origin in integer micrometres, so
 /// equal places compare equal.
@@ -140,7 +141,7 @@ impl<'a> MovePlanner<'a> {
         tl: &Timeline,
         t0: f64,
         targets: [Option<f64>; 3],
-    ) -> Result<(MovePlanner<'a>, f64), String> {
+    ) -> Result<(MovePlanner<'a>, f64), Rejection> {
         let (t_start, state) = drivers::start_when_free(scene, tl, body, targets, t0);
         let start = scene.absolute_origin(body, &state);
         let goal: [f64; 3] = std::array::from_fn(|i| targets[i].unwrap_or(start[i]));
@@ -212,9 +213,13 @@ impl<'a> MovePlanner<'a> {
     }
 
     /// The straight leg between two absolute positions of the addressed body, starting at `t`.
-    pub fn leg(&self, from: [f64; 3], to: [f64; 3], t: f64) -> Result<MultiAxisMove, String> {
+    pub fn leg(
+        &self,
+        from: [f64; 3],
+        to: [f64; 3],
+        t: f64,
+    ) -> Result<MultiAxisMove, gantry_geometry::profile::ProfileError> {
         MultiAxisMove::plan(from, to, self.limits(), self.config.coordination, t)
-            .map_err(|e| e.to_string())
     }
 
     /// Own motions of the drivers for an absolute motion of the addressed body. With `history` the
@@ -226,7 +231,7 @@ impl<'a> MovePlanner<'a> {
         abs: &BodyMotion,
         tl: &Timeline,
         history: bool,
-    ) -> Result<Vec<OwnMotion>, String> {
+    ) -> Result<Vec<OwnMotion>, InternalError> {
         let t_start = abs.start_time();
         let mut out: Vec<OwnMotion> = Vec::new();
         for axis in Axis::ALL {
@@ -259,20 +264,17 @@ impl<'a> MovePlanner<'a> {
             if history {
                 let mut leg = BodyMotion::stationary([0.0; 3]);
                 leg.axes[a] = own_axis;
-                entry.motion = append(&entry.motion, &leg).map_err(|e| {
-                    format!(
-                        "{e} ({} {axis}, first segment {:?})",
-                        self.scene.body(d.body).id,
-                        leg.axes[a].segments().first()
-                    )
-                })?;
+                entry.motion = entry
+                    .motion
+                    .then(&leg)
+                    .map_err(|source| InternalError::Append {
+                        body: self.scene.body(d.body).id.clone(),
+                        axis,
+                        source,
+                    })?;
             } else if self.full_history() {
-                entry.motion.axes[a] = bridged(
-                    &tl.own(d.body).axes[a],
-                    t_start,
-                    &own_axis,
-                    self.carry_settled,
-                )?;
+                entry.motion.axes[a] =
+                    tl.own(d.body).axes[a].bridged_into(t_start, &own_axis, self.carry_settled)?;
             } else {
                 entry.motion.axes[a] = own_axis;
             }
@@ -287,19 +289,15 @@ impl<'a> MovePlanner<'a> {
         tl: &Timeline,
         motions: &[OwnMotion],
         window: Window,
-    ) -> Result<Option<CollisionMoment>, String> {
+    ) -> Result<Option<CollisionMoment>, gantry_detect::DetectError> {
         // One query covers every body that moves: detection moves the descendants of the drivers
         // (all on the addressed body's chain) with them and checks each of them (§2.4.3).
         let Some(exempt) = self.exempt else {
-            return tl
-                .detector
-                .first_collision(self.body, motions, window)
-                .map_err(|e| e.to_string());
+            return tl.detector.first_collision(self.body, motions, window);
         };
         Ok(tl
             .detector
-            .sorted_collision_moments(self.body, motions, window)
-            .map_err(|e| e.to_string())?
+            .sorted_collision_moments(self.body, motions, window)?
             .into_iter()
             .find(|m| m.obstacle != Obstacle::Object(exempt)))
     }
@@ -394,7 +392,7 @@ pub(crate) fn plan_move(
     planner: &MovePlanner<'_>,
     tl: &mut Timeline,
     t0: f64,
-) -> Result<Planned, String> {
+) -> Result<Planned, Failure> {
     let mut pushed = Vec::new();
     let (t0, settled) = push::push_rows(planner, tl, t0, &mut pushed)?;
     target::check_target(planner, tl, t0, &settled)?;

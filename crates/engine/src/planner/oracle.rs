@@ -10,7 +10,7 @@ impl Oracle<'_, '_> {
         from: [f64; 3],
         to: [f64; 3],
         t: f64,
-    ) -> Result<(f64, Option<CollisionMoment>), String> {
+    ) -> Result<(f64, Option<CollisionMoment>), InternalError> {
         let leg = self.planner.leg(from, to, t)?;
         // The leg into the goal is checked with the rest that follows it: the arm stays there, and
         // a committed motion of another body may come by later.
@@ -33,7 +33,12 @@ impl Oracle<'_, '_> {
 
     /// A stationary hold of the drivers from `t` on is also a motion that may collide (something
     /// moving into a waiting arm); checked up to `until`.
-    pub(super) fn wait_check(&self, at: [f64; 3], t: f64, until: f64) -> Result<bool, String> {
+    pub(super) fn wait_check(
+        &self,
+        at: [f64; 3],
+        t: f64,
+        until: f64,
+    ) -> Result<bool, InternalError> {
         let p = self.planner;
         let mut motions: Vec<OwnMotion> = Vec::new();
         for axis in Axis::ALL {
@@ -53,7 +58,7 @@ impl Oracle<'_, '_> {
             };
             let hold = gantry_geometry::motion::AxisMotion::constant(at[a] - d.offset);
             motions[i].motion.axes[a] = if p.full_history() {
-                bridged(&self.tl.own(d.body).axes[a], t, &hold, p.carry_settled)?
+                self.tl.own(d.body).axes[a].bridged_into(t, &hold, p.carry_settled)?
             } else {
                 hold
             };

@@ -2,7 +2,7 @@
 //! rows on a rail or beam): neighbours pushed along on one synchronised profile, idle blockers
 //! moved aside on their own axis, each checked by detection before it is committed.
 
-use super::messages::{hitter, obstacle_name};
+use super::messages::collision;
 use super::*;
 
 /// Commits several rest-to-rest own-axis moves that start at `start` and share one normalised
@@ -14,7 +14,7 @@ pub(super) fn apply_synchronised(
     moves: &[gantry_resolve::AxisMove],
     start: f64,
     priority: i32,
-) -> Result<f64, String> {
+) -> Result<f64, Failure> {
     // A push that would run into a body still on its way (its committed motion) waits until that
     // body has passed, a few times at most.
     let mut start = start;
@@ -26,10 +26,10 @@ pub(super) fn apply_synchronised(
                 return Ok(end);
             }
             Err((_, Some(later))) if later.is_finite() && later > start => start = later,
-            Err((reason, _)) => return Err(reason),
+            Err((reason, _)) => return Err(reason.into()),
         }
     }
-    Err("pushing the neighbours aside keeps running into bodies on their way".into())
+    Err(Blockage::PushesKeepColliding.into())
 }
 
 /// One attempt of [`apply_synchronised`] at `start`: `Ok(Ok(end))`, or `Ok(Err((reason, retry)))`
@@ -41,7 +41,7 @@ pub(super) fn try_synchronised(
     moves: &[gantry_resolve::AxisMove],
     start: f64,
     priority: i32,
-) -> Result<Result<f64, (String, Option<f64>)>, String> {
+) -> Result<Result<f64, (Blockage, Option<f64>)>, InternalError> {
     let Some(s) = common_profile(scene, moves, start)? else {
         return Ok(Ok(start));
     };
@@ -60,7 +60,7 @@ pub(super) fn try_synchronised(
         };
         let mut leg = BodyMotion::stationary([0.0; 3]);
         leg.axes[m.axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-        let motion = append(tl.own(m.body), &leg)?;
+        let motion = tl.own(m.body).then(&leg)?;
         new.push((m.body, motion));
     }
     tl.commit_all(
@@ -81,17 +81,16 @@ fn common_profile(
     scene: &Scene,
     moves: &[gantry_resolve::AxisMove],
     start: f64,
-) -> Result<Option<Trapezoid>, String> {
+) -> Result<Option<Trapezoid>, InternalError> {
     let mut v = f64::INFINITY;
     let mut acc = f64::INFINITY;
     for m in moves {
         let d = (m.to - m.from).abs();
         let Some(l) = scene.body(m.body).axis(m.axis) else {
-            return Err(format!(
-                "`{}` has no own {} axis to be moved on",
-                scene.body(m.body).id,
-                m.axis
-            ));
+            return Err(InternalError::NoOwnAxis {
+                body: scene.body(m.body).id.clone(),
+                axis: m.axis,
+            });
         };
         if d > 0.0 {
             v = v.min(l.v_max / d);
@@ -111,7 +110,7 @@ fn common_profile(
         start,
     )
     .map(Some)
-    .map_err(|e| e.to_string())
+    .map_err(Into::into)
 }
 
 /// The first collision of the pushed bodies' new motions (committed in `tl`), checked together:
@@ -124,36 +123,26 @@ fn first_push_hit(
     new: &[(BodyId, BodyMotion)],
     start: f64,
     end: f64,
-) -> Result<Option<(String, Option<f64>)>, String> {
+) -> Result<Option<(Blockage, Option<f64>)>, InternalError> {
     for (b, motion) in new {
-        let hits = tl
-            .detector
-            .sorted_collision_moments(
-                *b,
-                &[OwnMotion::new(*b, motion.clone())],
-                Window::from(start),
-            )
-            .map_err(|e| e.to_string())?;
+        let hits = tl.detector.sorted_collision_moments(
+            *b,
+            &[OwnMotion::new(*b, motion.clone())],
+            Window::from(start),
+        )?;
         if let Some(hit) = hits.into_iter().find(|m| {
             overlap_depth(scene, tl, m, m.separation.min(m.contact.max(end) + 1.0)) > 1e-6
         }) {
-            let what = obstacle_name(scene, hit.obstacle);
             let retry = match hit.obstacle {
                 Obstacle::Object(_) => None,
                 // Starting later by the overlap's length lets a passing body clear first.
                 Obstacle::Body(_) => Some(start + (hit.separation - hit.contact).max(0.0) + 1e-3),
             };
             return Ok(Some((
-                format!(
-                    "`{}` would have to be pushed aside but {} would then hit {what} at t = {:.3} s",
-                    scene.body(*b).id,
-                    if hit.carried.is_some() {
-                        hitter(scene, &hit)
-                    } else {
-                        "it".to_owned()
-                    },
-                    hit.contact
-                ),
+                Blockage::PushAsideBlocked {
+                    body: scene.body(*b).id.clone(),
+                    collision: Box::new(collision(scene, &hit)),
+                },
                 retry,
             )));
         }
@@ -204,56 +193,34 @@ pub(super) fn apply_axis_move(
     to: f64,
     t: f64,
     priority: i32,
-) -> Result<(), String> {
+) -> Result<(), Failure> {
     let Some(l) = scene.body(body).axis(axis) else {
-        return Err(format!(
-            "`{}` has no own {axis} axis to be moved on",
-            scene.body(body).id
-        ));
+        return Err(InternalError::NoOwnAxis {
+            body: scene.body(body).id.clone(),
+            axis,
+        }
+        .into());
     };
     let start = t.max(tl.end_time(body));
-    let tr =
-        Trapezoid::time_optimal(from, to, Kinematics::from(l), start).map_err(|e| e.to_string())?;
+    let tr = Trapezoid::time_optimal(from, to, Kinematics::from(l), start)?;
     let mut leg = BodyMotion::stationary([0.0; 3]);
     leg.axes[axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-    let m = append(tl.own(body), &leg)?;
+    let m = tl.own(body).then(&leg)?;
     // A pushed or moved-aside body must not run into anything itself.
     let window = Window::new(start, gantry_geometry::profile::AxisProfile::end_time(&tr));
-    if let Some(hit) = tl
-        .detector
-        .first_collision(body, &[OwnMotion::new(body, m.clone())], window)
-        .map_err(|e| e.to_string())?
+    if let Some(hit) =
+        tl.detector
+            .first_collision(body, &[OwnMotion::new(body, m.clone())], window)?
     {
-        let what = obstacle_name(scene, hit.obstacle);
-        return Err(format!(
-            "`{}` would have to move aside to {axis} = {to}, but {} would then hit {what} at t = {:.3} s",
-            scene.body(body).id,
-            if hit.carried.is_some() {
-                hitter(scene, &hit)
-            } else {
-                "it".to_owned()
-            },
-            hit.contact
-        ));
+        return Err(Blockage::MoveAsideBlocked {
+            body: scene.body(body).id.clone(),
+            axis,
+            to,
+            collision: Box::new(collision(scene, &hit)),
+        }
+        .into());
     }
-    tl.commit(body, m, priority)
-}
-
-/// `motion` followed by a hold at its end position until `t` (on its first axis), so that its end
-/// time is `t`.
-pub(super) fn hold_until(motion: &BodyMotion, t: f64) -> Result<BodyMotion, String> {
-    use gantry_geometry::motion::{AxisMotion, Segment};
-    let mut m = motion.clone();
-    let a = &m.axes[0];
-    let mut segs: Vec<Segment> = if a.is_constant() {
-        Vec::new()
-    } else {
-        a.segments().to_vec()
-    };
-    let end = segs.last().map_or(0.0, |s| s.t1);
-    segs.push(Segment::constant(end, t, a.end_position()));
-    m.axes[0] = AxisMotion::new(segs).map_err(|e| e.to_string())?;
-    Ok(m)
+    Ok(tl.commit(body, m, priority)?)
 }
 
 /// Rows first: a target past a neighbour on a rail or beam pushes the neighbours along, on one
@@ -266,7 +233,7 @@ pub(crate) fn push_rows(
     tl: &mut Timeline,
     t0: f64,
     pushed: &mut Vec<BodyId>,
-) -> Result<(f64, State), String> {
+) -> Result<(f64, State), Failure> {
     let mut t0 = t0;
     // The deck once every committed motion has ended, kept while nothing new is committed.
     let mut settled_state: Option<(f64, State)> = None;
@@ -313,7 +280,7 @@ pub(super) fn push_row_of(
     mut state: State,
     settled: f64,
     pushed: &mut Vec<BodyId>,
-) -> Result<Option<f64>, String> {
+) -> Result<Option<f64>, Failure> {
     let scene = planner.scene;
     // The driver itself is idle from t0 on: its value then is its value for good.
     state.axis_values[d.body.index()] = tl.own(d.body).position(t0);
@@ -337,7 +304,7 @@ pub(super) fn push_row_of(
     };
     let push = ask(planner.config.min_distance + 1e-6)
         .or_else(|_| ask(planner.config.min_distance))
-        .map_err(|r| r.to_string())?;
+        .map_err(Blockage::Push)?;
     let moves: Vec<_> = push
         .moves
         .iter()

@@ -3,8 +3,8 @@
 //! it aside is committed and the map searched again. Then the plain route: straight legs between
 //! the stops, waits as holds.
 
-use super::messages::unreachable_text;
-use super::push::{apply_axis_move, hold_until};
+use super::messages::no_route;
+use super::push::apply_axis_move;
 use super::*;
 
 /// The fastest route the search finds from the planner's start at `t0`; moving idle blockers aside
@@ -15,7 +15,7 @@ pub(crate) fn find_route(
     t0: f64,
     settled: &State,
     pushed: &mut Vec<BodyId>,
-) -> Result<Route<Pos>, String> {
+) -> Result<Route<Pos>, Failure> {
     let scene = planner.scene;
     let mut blocker_moves = 0;
     loop {
@@ -69,10 +69,20 @@ pub(crate) fn find_route(
                             pushed.push(mv.body);
                         }
                     }
-                    _ => return Err(unreachable_text(scene, &why)),
+                    _ => return Err(no_route(&why).into()),
                 }
             }
-            Err(e) => return Err(e.to_string()),
+            Err(PlanError::Search(e)) => return Err(Blockage::SearchStopped(e).into()),
+            // (PlanError is non-exhaustive; a future kind of failure is at least a failed search.)
+            Err(_) => {
+                return Err(Blockage::NoRoute {
+                    blocker: None,
+                    evasions: 0,
+                    blocked_moves: 0,
+                    expanded: 0,
+                }
+                .into())
+            }
         }
     }
 }
@@ -91,7 +101,7 @@ pub(crate) fn plain_route(
     tl: &Timeline,
     t0: f64,
     route: &Route<Pos>,
-) -> Result<PlainRoute, String> {
+) -> Result<PlainRoute, InternalError> {
     let stops = &route.stops;
     let mut abs = BodyMotion::stationary(planner.start);
     let mut waits = 0;
@@ -115,7 +125,7 @@ pub(crate) fn plain_route(
         legs.push(leg.body_motion());
     }
     for l in &legs {
-        abs = append(&abs, l)?;
+        abs = abs.then(l)?;
     }
     let end = at_time(t0, stops.last().map_or(ns(t0), |s| s.waypoint.time));
     let mut motions = planner.own_motions(&abs, tl, true)?;
@@ -129,7 +139,7 @@ pub(crate) fn plain_route(
             }
             seen.push(d.body);
             if tl.end_time(d.body) < t0 {
-                motions.push(OwnMotion::new(d.body, hold_until(tl.own(d.body), t0)?));
+                motions.push(OwnMotion::new(d.body, tl.own(d.body).held_until(t0)?));
             }
         }
     }

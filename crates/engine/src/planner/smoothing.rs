@@ -54,7 +54,7 @@ pub(crate) fn smooth(
     t0: f64,
     route: &Route<Pos>,
     plain: &PlainRoute,
-) -> Result<Option<(Vec<OwnMotion>, f64)>, String> {
+) -> Result<Option<(Vec<OwnMotion>, f64)>, InternalError> {
     let stops = &route.stops;
     let Some(smoother) = &planner.strategies.smoother else {
         return Ok(None);
@@ -132,7 +132,10 @@ pub(super) enum Tried {
 }
 
 impl Attempt<'_, '_> {
-    pub(super) fn try_curve(&self, curve: &gantry_spline::SmoothedRoute) -> Result<Tried, String> {
+    pub(super) fn try_curve(
+        &self,
+        curve: &gantry_spline::SmoothedRoute,
+    ) -> Result<Tried, InternalError> {
         let (planner, tl, t0) = (self.planner, self.tl, self.t0);
         let effort = planner.config.time_scaling;
         // The time-scaled motion passes through every knot exactly, whatever its timing: a knot

@@ -11,7 +11,7 @@ pub(crate) fn check_target(
     tl: &Timeline,
     t0: f64,
     settled: &State,
-) -> Result<(), String> {
+) -> Result<(), Blockage> {
     let scene = planner.scene;
     let t_settled = tl.makespan().max(t0);
     planner.fits(settled, planner.goal)?;
@@ -40,18 +40,11 @@ pub(crate) fn check_target(
         .collect();
     for ((b, held), vol) in &volumes {
         if let Some((i, _)) = near.iter().find(|(_, aabb)| vol.overlaps(aabb)) {
-            let who = match held {
-                Some(o) => format!(
-                    "`{}` (held by `{}`)",
-                    scene.objects[o.index()].id,
-                    scene.body(*b).id
-                ),
-                None => format!("`{}`", scene.body(*b).id),
-            };
-            return Err(format!(
-                "the target puts {who} inside object `{}` (clearances included); choose a target outside it",
-                scene.objects[*i].id
-            ));
+            return Err(Blockage::TargetInsideObject {
+                body: scene.body(*b).id.clone(),
+                holding: held.map(|o| scene.objects[o.index()].id.clone()),
+                object: scene.objects[*i].id.clone(),
+            });
         }
     }
     Ok(())

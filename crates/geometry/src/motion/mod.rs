@@ -23,6 +23,9 @@ use thiserror::Error;
 
 use crate::{Aabb, Scene};
 
+mod algebra;
+pub use algebra::JOIN_TOLERANCE;
+
 /// Relative tolerance for position continuity between consecutive segments: the jump allowed is
 /// `CONTINUITY_TOLERANCE * (1 + |left| + |right|)` length units. Segment ends computed by different
 /// formulas differ by rounding; real jumps (teleports) are far larger.
@@ -74,6 +77,27 @@ pub enum MotionError {
         from: f64,
         /// Position at the start of this segment.
         to: f64,
+    },
+    /// [`AxisMotion::then`]: the leg starts before the motion it follows has ended.
+    #[error("the appended motion starts at {start} s, before the motion it follows ends at {end} s; start it at or after the end")]
+    StartsBeforeEnd {
+        /// Start of the appended leg.
+        start: f64,
+        /// End of the motion it follows.
+        end: f64,
+    },
+    /// [`AxisMotion::bridged_into`]: the positions differ and there is no time to move between
+    /// them.
+    #[error("a leg starting at {start} s at {to} cannot follow a motion ending at {end} s at {from}: no time is left to move between them")]
+    NoRoomToBridge {
+        /// When the leg takes over.
+        start: f64,
+        /// Where the leg is then.
+        to: f64,
+        /// When the motion before it ends (or may first move).
+        end: f64,
+        /// Where that motion ends.
+        from: f64,
     },
     /// [`absolute_motions`] got a different number of own motions than the scene has bodies.
     #[error("got {got} own motions for a scene with {bodies} bodies; give one per body (index = BodyId)")]
