@@ -69,7 +69,9 @@ impl Hub {
         let (tx, _) = broadcast::channel(BACKLOG);
         let feed = live.dispatcher().subscribe();
         let forward = tx.clone();
-        let spawned = std::thread::Builder::new()
+        // If the thread cannot be started, watchers miss only the dispatcher's raw events; moves,
+        // states and paths come from the ticker.
+        let _forwarder = std::thread::Builder::new()
             .name("gantry-web-dispatch".into())
             .spawn(move || {
                 // Ends when the dispatcher goes away (the sender side is dropped).
@@ -85,9 +87,6 @@ impl Hub {
                     }
                 }
             });
-        // Without the thread watchers miss only the dispatcher's raw events; moves, states and
-        // paths come from the ticker.
-        drop(spawned);
         Hub {
             tx,
             started: AtomicBool::new(false),
@@ -130,8 +129,12 @@ impl Hub {
         }
     }
 
-    /// One look at the engine: broadcasts what changed since the last look.
+    /// One look at the engine: broadcasts what changed since the last look. Nobody watching,
+    /// nothing to do (a watcher that connects gets the full picture in its `hello`).
     fn tick(&self, live: &LiveEngine) {
+        if self.tx.receiver_count() == 0 {
+            return;
+        }
         let moves = json::moves(live);
         let mut seen = self.last.lock().unwrap_or_else(PoisonError::into_inner);
         let changed: Vec<&Move> = moves

@@ -97,8 +97,9 @@ pub(crate) struct Ended {
     pub started: Option<f64>,
     /// Clock time it ended.
     pub time: f64,
-    /// The device's absolute origin where it came to rest (mm).
-    pub position: [f64; 3],
+    /// The device's absolute origin where it came to rest (mm); `None` when no device stood
+    /// anywhere for it (a transfer aborted before a gripper was chosen).
+    pub position: Option<[f64; 3]>,
 }
 
 impl Move {
@@ -112,7 +113,7 @@ impl Move {
                     device: d.device,
                     started: Some(d.started),
                     time: d.finished,
-                    position: d.position,
+                    position: finite(d.position),
                 }),
                 Err(MoveFailure::Aborted {
                     device,
@@ -129,17 +130,9 @@ impl Move {
                     device,
                     started: None,
                     time,
-                    position,
+                    position: finite(position),
                 }),
                 Err(_) => None,
-            })
-            .map(|mut e| {
-                // A device that never stood anywhere (a transfer aborted before a gripper was
-                // chosen) has NaN coordinates, which JSON cannot carry.
-                if e.position.iter().any(|p| !p.is_finite()) {
-                    e.position = [0.0; 3];
-                }
-                e
             });
         Move {
             id: id.0,
@@ -150,6 +143,12 @@ impl Move {
             result,
         }
     }
+}
+
+/// A position JSON can carry: the engine reports NaN coordinates for a device that never stood
+/// anywhere.
+fn finite(p: [f64; 3]) -> Option<[f64; 3]> {
+    p.iter().all(|v| v.is_finite()).then_some(p)
 }
 
 /// Every move of `live`, in submission order.

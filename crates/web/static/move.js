@@ -204,6 +204,7 @@ const ENDED = new Set(["done", "aborted", "failed"]);
 
 function timeCell(m) {
   if (m.result) {
+    if (!m.result.position) return num(m.result.time, 2);
     const p = m.result.position.map((v) => num(v, 1)).join(", ");
     return `${num(m.result.time, 2)} · at (${p})`;
   }
