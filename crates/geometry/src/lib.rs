@@ -32,7 +32,10 @@ mod scene;
 
 pub use aabb::Aabb;
 pub use gantry_units::Axis;
-pub use load::{default_scene, load_scene, load_scene_str, SceneError, DEFAULT_SCENE_TOML};
+pub use load::{
+    default_scene, load_scene, load_scene_str, SceneError, DEFAULT_SCENE_TOML, MAX_COORDINATE,
+    MAX_TRAVERSE_SECONDS,
+};
 pub use scene::{AxisLimits, Body, BodyId, Object, ObjectId, Scene, State};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;

@@ -186,6 +186,29 @@ struct RawAxis {
     a_max: Spanned<f64>,
 }
 
+/// The largest coordinate, range end or clearance a scene may give (1e9 scene units, 1000 km in mm):
+/// far beyond any deck, and small enough that `f64` keeps sub-nanometre resolution (an ulp at 1e9 is
+/// 1.2e-7) and every difference of two coordinates is exact to well under the checkers' 1e-6.
+pub const MAX_COORDINATE: f64 = 1e9;
+
+/// The longest time an axis may take to cross its whole range at its limits (1e6 s, 11.6 days): a
+/// limit so small that a move takes longer would put the timeline where `f64` seconds no longer
+/// resolve the nanoseconds the planner counts in.
+pub const MAX_TRAVERSE_SECONDS: f64 = 1e6;
+
+fn too_large(v: f64) -> bool {
+    v.abs() > MAX_COORDINATE
+}
+
+/// Time to cross `d` from rest to rest under `v_max`, `a_max` (trapezoid or triangle profile).
+fn traverse_seconds(d: f64, v_max: f64, a_max: f64) -> f64 {
+    if d >= v_max * v_max / a_max {
+        d / v_max + v_max / a_max
+    } else {
+        2.0 * (d / a_max).sqrt()
+    }
+}
+
 fn check_box(ctx: &Ctx, b: &Spanned<RawBox>, key: &str) -> Result<Aabb, SceneError> {
     let raw = b.get_ref();
     let aabb = Aabb {
@@ -194,6 +217,13 @@ fn check_box(ctx: &Ctx, b: &Spanned<RawBox>, key: &str) -> Result<Aabb, SceneErr
     };
     if !aabb.min.iter().chain(&aabb.max).all(|v| v.is_finite()) {
         return Err(ctx.err(b.span(), key, "every coordinate must be a finite number"));
+    }
+    if aabb.min.iter().chain(&aabb.max).any(|v| too_large(*v)) {
+        return Err(ctx.err(
+            b.span(),
+            key,
+            format!("every coordinate must lie within ±{MAX_COORDINATE:e}"),
+        ));
     }
     if let Some(a) = Axis::ALL
         .into_iter()
@@ -345,16 +375,23 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
                 "every coordinate must be a finite number",
             ));
         }
+        if rd.mount.iter().any(|v| too_large(*v)) {
+            return Err(ctx.err(
+                d.span(),
+                format!("{key}.mount"),
+                format!("every coordinate must lie within ±{MAX_COORDINATE:e}"),
+            ));
+        }
         let shape = check_box(ctx, &rd.shape, &format!("{key}.box"))?;
         let clearance = match &rd.clearance {
             None => 0.0,
             Some(c) => {
                 let v = *c.get_ref();
-                if !(v.is_finite() && v >= 0.0) {
+                if !(v.is_finite() && v >= 0.0 && !too_large(v)) {
                     return Err(ctx.err(
                         c.span(),
                         format!("{key}.clearance"),
-                        format!("clearance {v} must be a finite number >= 0"),
+                        format!("clearance {v} must be a number in [0, {MAX_COORDINATE:e}]"),
                     ));
                 }
                 v
@@ -376,6 +413,13 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
                     "range ends must be finite numbers",
                 ));
             }
+            if too_large(lo) || too_large(hi) {
+                return Err(ctx.err(
+                    ra.range.span(),
+                    format!("{akey}.range"),
+                    format!("range ends must lie within ±{MAX_COORDINATE:e}"),
+                ));
+            }
             if lo > hi {
                 return Err(ctx.err(
                     ra.range.span(),
@@ -395,6 +439,15 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
                         format!("{what} = {x} must be a finite number > 0"),
                     ));
                 }
+            }
+            let (v_max, a_max) = (*ra.v_max.get_ref(), *ra.a_max.get_ref());
+            let crossing = traverse_seconds(hi - lo, v_max, a_max);
+            if !(crossing <= MAX_TRAVERSE_SECONDS) {
+                return Err(ctx.err(
+                    ax.span(),
+                    &akey,
+                    format!("crossing the range [{lo}, {hi}] at v_max = {v_max}, a_max = {a_max} takes {crossing:e} s, more than {MAX_TRAVERSE_SECONDS:e} s; raise v_max or a_max"),
+                ));
             }
             axes[axis.index()] = Some(AxisLimits {
                 range: [lo, hi],

@@ -164,6 +164,67 @@ fn non_positive_limits() {
     }
 }
 
+/// Numbers at the edges (issue 16): magnitudes beyond `MAX_COORDINATE` and limits so small that
+/// crossing the range takes longer than `MAX_TRAVERSE_SECONDS` are refused with the key; the bounds
+/// themselves load.
+#[test]
+fn huge_coordinates_and_endless_crossings_are_refused() {
+    let big = "deck = { min = [0.0, 0.0, 0.0], max = [1e308, 1000.0, 1000.0] }\n";
+    let (_, msg) = err(&format!("{big}{}", dev("a", "")));
+    assert!(msg.contains("`deck`") && msg.contains("within"), "{msg}");
+    let (_, msg) = err(&format!("{DECK}{}", dev("a", "mount = [-1e10, 0.0, 0.0]")));
+    assert!(
+        msg.contains("device[0].mount") && msg.contains("within"),
+        "{msg}"
+    );
+    let (_, msg) = err(&format!("{DECK}{}", dev("a", "clearance = 1e300")));
+    assert!(msg.contains("device[0].clearance"), "{msg}");
+    let (_, msg) = err(&format!(
+        "{DECK}{}",
+        dev(
+            "a",
+            "axes.x = { range = [0.0, 1e308], v_max = 1.0, a_max = 1.0 }"
+        )
+    ));
+    assert!(
+        msg.contains("device[0].axes.x.range") && msg.contains("within"),
+        "{msg}"
+    );
+    // 1000 mm at 1e-3 mm/s: 1e6 s plus the ramp, just over the limit.
+    let (_, msg) = err(&format!(
+        "{DECK}{}",
+        dev(
+            "a",
+            "axes.x = { range = [0.0, 1000.0], v_max = 1e-3, a_max = 1.0 }"
+        )
+    ));
+    assert!(
+        msg.contains("device[0].axes.x") && msg.contains("takes"),
+        "{msg}"
+    );
+    // A triangle profile: 2·sqrt(1000 / 1e-9) = 2e6 s.
+    let (_, msg) = err(&format!(
+        "{DECK}{}",
+        dev(
+            "a",
+            "axes.x = { range = [0.0, 1000.0], v_max = 1.0, a_max = 1e-9 }"
+        )
+    ));
+    assert!(msg.contains("takes"), "{msg}");
+    // At the bounds: a deck of ±1e9 and a crossing of 1000 s load.
+    let edge = "deck = { min = [-1e9, 0.0, 0.0], max = [1e9, 1000.0, 1000.0] }\n";
+    let ok = format!(
+        "{edge}{}",
+        dev(
+            "a",
+            "axes.x = { range = [0.0, 990.0], v_max = 1.0, a_max = 1e308 }"
+        )
+    );
+    if let Err(e) = load_scene_str(&ok, "ok.toml") {
+        panic!("a scene at the bounds is refused: {e}");
+    }
+}
+
 #[test]
 fn home_outside_range_or_on_missing_axis() {
     let (_, msg) = err(&format!(
