@@ -195,6 +195,9 @@ fn run_checks_the_whole_script_first() {
         ),
         ("move liha x=600mm\n@1 fault liha melt\n", "stall"),
         ("@soon move liha x=600mm\n", "is not a clock time"),
+        // Past 1e6 s the clock no longer resolves nanoseconds (fuzz finding seed-far).
+        ("@1e308 move liha x=600mm\n", "is not a clock time"),
+        ("@1000001 move liha x=600mm\n", "from 0 to 1e6"),
         ("@1 pause lihaa\n", "did you mean `liha`"),
     ] {
         let file = script("bad.gantry", body);

@@ -28,7 +28,7 @@ use gantry_geometry::{Axis, Scene};
 use gantry_units::InternalUnits;
 
 use super::{executed, LiveEngine, StatementId};
-use crate::report::{MoveJson, TrajectoryReport};
+use crate::report::{MoveJson, SegmentJson, TrajectoryReport};
 use crate::{EngineError, SceneCatalogue};
 
 /// What a script line does.
@@ -198,7 +198,12 @@ fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<(), 
     Ok(())
 }
 
-/// Parses a clock time: seconds (`1.5`, `1.5s`) or milliseconds (`1500ms`).
+/// The latest clock time a script may name (1e6 s, 11.6 days): beyond it `f64` seconds no longer
+/// resolve the nanoseconds the planner counts in, and a move planned there would shrink to nothing.
+pub const MAX_SCRIPT_TIME: f64 = 1e6;
+
+/// Parses a clock time: seconds (`1.5`, `1.5s`) or milliseconds (`1500ms`), at most
+/// [`MAX_SCRIPT_TIME`].
 fn parse_time(word: &str) -> Option<f64> {
     let (number, scale) = if let Some(n) = word.strip_suffix("ms") {
         (n, 1e-3)
@@ -209,7 +214,7 @@ fn parse_time(word: &str) -> Option<f64> {
     };
     let v: f64 = number.parse().ok()?;
     let t = v * scale;
-    (t.is_finite() && t >= 0.0).then_some(t)
+    (t.is_finite() && (0.0..=MAX_SCRIPT_TIME).contains(&t)).then_some(t)
 }
 
 /// Reads and checks a whole script against `scene` (see the module documentation).
@@ -234,7 +239,7 @@ pub fn parse(text: &str, scene: &Scene, units: InternalUnits) -> Result<Script, 
                         number,
                         raw,
                         span,
-                        format!("`@{word}` is not a clock time; write seconds such as `@1.5` or `@1500ms`"),
+                        format!("`@{word}` is not a clock time; write seconds from 0 to {MAX_SCRIPT_TIME:e} such as `@1.5` or `@1500ms`"),
                     ));
                 };
                 if let Some((prev, prev_line)) = last_at {
@@ -522,11 +527,12 @@ impl LiveEngine {
         pace.wait(self);
         let mut report = self.executed_report()?;
         report.moves.extend(refused);
-        report.makespan = report
+        let makespan = report
             .moves
             .iter()
             .map(|m| m.end)
             .fold(report.makespan, f64::max);
+        extend_to(&mut report, makespan);
         Ok(ScriptRun { lines, report })
     }
 
@@ -575,4 +581,36 @@ impl LiveEngine {
 fn addressed(text: &str) -> Option<String> {
     let group = parse_request(text).ok()?;
     group.statements.first().map(|s| s.target.name.to_owned())
+}
+
+/// Raises `report`'s makespan to `makespan` (a refused line later than everything that ran), holding
+/// every body and object at its last position until then, so each track still covers
+/// `[0, makespan]` (fuzz finding `script/regression-late-refusal`).
+fn extend_to(report: &mut TrajectoryReport, makespan: f64) {
+    if makespan <= report.makespan {
+        return;
+    }
+    report.makespan = makespan;
+    let extend = |track: &mut Vec<SegmentJson>| {
+        if let Some(last) = track.last() {
+            if last.t1 < makespan {
+                let (tau, c) = (last.t1 - last.t0, last.c);
+                let p = ((c[3] * tau + c[2]) * tau + c[1]) * tau + c[0];
+                let t0 = last.t1;
+                track.push(SegmentJson {
+                    t0,
+                    t1: makespan,
+                    c: [p, 0.0, 0.0, 0.0],
+                });
+            }
+        }
+    };
+    for body in &mut report.bodies {
+        body.origin.values_mut().for_each(extend);
+    }
+    for object in &mut report.objects {
+        if let Some(origin) = &mut object.origin {
+            origin.values_mut().for_each(extend);
+        }
+    }
 }
