@@ -100,7 +100,7 @@ pub use gantry_spline::controller::InterpolationSegment;
 pub use order::{DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
 pub use plan::{AxisPlan, DevicePlan, TimedSegment};
 pub use result::{MoveReport, MoveResult, MoveState, MoveStatus};
-pub use sim::{ExecutedSegment, InjectedFault, SimConfig, SimulatedController};
+pub use sim::{ExecutedSegment, InjectedFault, InjectedRejection, SimConfig, SimulatedController};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;
 // this item exists only under `cargo test --doc` and does not change the rendered crate docs.

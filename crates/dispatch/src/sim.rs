@@ -50,6 +50,19 @@ pub struct InjectedFault {
     pub reason: String,
 }
 
+/// A segment the simulated controller refuses, to test how a refusal in the middle of a move is
+/// handled: the first segment queued at or after `time` (on `axis`, or on any axis) is refused
+/// with [`ControllerError::Device`]; the device keeps running what it had queued.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InjectedRejection {
+    /// Clock time from which the next segment is refused.
+    pub time: f64,
+    /// The axis whose next segment is refused (any axis when `None`).
+    pub axis: Option<usize>,
+    /// Free text carried into the refusal.
+    pub reason: String,
+}
+
 /// Settings of a [`SimulatedController`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
@@ -189,6 +202,7 @@ struct SimState {
     /// The instant from which the device brakes because of the latched fault.
     fault_braking_from: f64,
     injected: Option<InjectedFault>,
+    rejection: Option<InjectedRejection>,
     log: Vec<ExecutedSegment>,
 }
 
@@ -268,6 +282,7 @@ impl SimulatedController {
                 fault: None,
                 fault_braking_from: 0.0,
                 injected: config.fault,
+                rejection: None,
                 log: Vec::new(),
             })),
         })
@@ -324,6 +339,15 @@ impl SimulatedController {
         st.update(now);
         fault.time = fault.time.max(now);
         st.injected = Some(fault);
+    }
+
+    /// Schedules a refusal of the next segment queued at or after `rejection.time` (replacing an
+    /// earlier scheduled one that has not happened yet); a NaN time schedules nothing.
+    pub fn inject_rejection(&self, rejection: InjectedRejection) {
+        if rejection.time.is_nan() {
+            return;
+        }
+        self.lock().rejection = Some(rejection);
     }
 }
 
@@ -593,6 +617,17 @@ impl MotionController for SimulatedController {
         if ax.queue.len() >= capacity {
             return Err(ControllerError::QueueFull { axis, capacity });
         }
+        let refuse = st
+            .rejection
+            .as_ref()
+            .is_some_and(|r| r.time <= now && r.axis.is_none_or(|a| a == axis));
+        if refuse {
+            let reason = st.rejection.take().map(|r| r.reason).unwrap_or_default();
+            return Err(ControllerError::Device {
+                message: format!("axis {axis} refused the segment: {reason}"),
+            });
+        }
+        let ax = &mut st.axes[axis];
         let start_position = ax.tail_position();
         ax.queue.push_back(Queued {
             motion: SegmentMotion {

@@ -5,8 +5,8 @@
 
 use gantry_dispatch::{
     AxisKinematics, DeviceKinematics, DevicePlan, DispatchEvent, Dispatcher, FaultKind,
-    InjectedFault, InjectedKind, InterpolationSegment, MoveError, SimConfig, SimulatedController,
-    VirtualClock,
+    InjectedFault, InjectedKind, InjectedRejection, InterpolationSegment, MoveError, SimConfig,
+    SimulatedController, VirtualClock,
 };
 
 use crate::common::{close, offset_after, rig, seg_t};
@@ -269,4 +269,57 @@ fn injected_fault_resolves_with_device_and_time() {
         300.0,
         1e-9
     ));
+}
+
+/// A controller that refuses a segment in the middle of a move (issue 16, "rejected segment"): the
+/// dispatcher feeds a queue of two, so the refusal comes on a refill while the device runs; the move
+/// resolves once with the refusal, the device brakes from the instant the dispatcher saw it, and the
+/// refusal is spent (the next move runs).
+#[test]
+fn a_segment_refused_in_the_middle_of_a_move_fails_the_move_and_brakes() {
+    let r = rig(&[("arm", 2)]);
+    r.devices[0].inject_rejection(InjectedRejection {
+        time: 1.2,
+        axis: Some(0),
+        reason: "queue checksum".into(),
+    });
+    // Six segments of 0.5 s at 10 mm/s on x from 100: refills at 0.5, 1.0, 1.5 (refused), ….
+    let segments = vec![seg_t(10.0, 0.0, 0.0, 0.5, 1.0); 6];
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &segments))
+        .expect("submit");
+    r.time.run_until_idle();
+    match result.wait() {
+        Err(MoveError::ControllerRejected { device, source }) => {
+            assert_eq!(device, "arm");
+            let text = source.to_string();
+            assert!(
+                text.contains("axis 0") && text.contains("queue checksum"),
+                "{text}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // Resolved once: waiting again gives the same refusal.
+    assert!(matches!(
+        result.wait(),
+        Err(MoveError::ControllerRejected { .. })
+    ));
+    // Refused at the refill of t = 1.5, at x = 100 + 10·1.5 = 115 and 10 mm/s; braking at x's
+    // a_max 2000 mm/s² takes 10²/(2·2000) = 0.025 mm: at rest at 115.025.
+    let log = r.devices[0].log();
+    let cut = log
+        .iter()
+        .find(|e| e.axis == 0 && !e.completed && !e.braking)
+        .expect("a segment cut at the refusal");
+    assert!(close(cut.end_time, 1.5, 1e-9), "{cut:?}");
+    assert!(close(r.devices[0].position()[0], 115.025, 1e-9));
+    // The refusal is spent: the next move runs to its end.
+    let back = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(-10.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    r.time.run_until_idle();
+    assert!(close(back.wait().expect("runs").position[0], 105.025, 1e-9));
 }
