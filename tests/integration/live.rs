@@ -15,6 +15,7 @@ use gantry_engine::{
 use gantry_geometry::{default_scene, load_scene_str, Scene};
 use serde_json::Value;
 
+pub use crate::checker::assert_same_motion;
 use crate::checker::{assert_valid, position};
 
 fn live(scene: Scene) -> (VirtualClock, LiveEngine) {
@@ -42,65 +43,6 @@ pub fn finish_and_check(time: &VirtualClock, live: &LiveEngine) -> Value {
     assert_valid(&ran);
     assert_same_motion(&planned, &ran);
     ran
-}
-
-/// A body's absolute origin on one axis as `(t0, t1, c)` pieces, read once from a report.
-fn pieces(report: &Value, body: usize, axis: &str) -> Vec<(f64, f64, [f64; 4])> {
-    report["bodies"][body]["origin"][axis]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| {
-            let c: Vec<f64> = s["c"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect();
-            let mut k = [0.0; 4];
-            k[..c.len()].copy_from_slice(&c);
-            (s["t0"].as_f64().unwrap(), s["t1"].as_f64().unwrap(), k)
-        })
-        .collect()
-}
-
-fn at(pieces: &[(f64, f64, [f64; 4])], t: f64) -> f64 {
-    let i = pieces.partition_point(|p| p.0 <= t).saturating_sub(1);
-    let (t0, t1, c) = pieces[i];
-    let tau = t.clamp(t0, t1) - t0;
-    ((c[3] * tau + c[2]) * tau + c[1]) * tau + c[0]
-}
-
-/// Every body's absolute origin in `a` and `b` agrees (1 nm) at every segment boundary of either and
-/// halfway between.
-#[track_caller]
-pub fn assert_same_motion(a: &Value, b: &Value) {
-    let end = b["makespan"].as_f64().unwrap();
-    let bodies = b["bodies"].as_array().unwrap().len();
-    assert_eq!(a["bodies"].as_array().unwrap().len(), bodies);
-    for body in 0..bodies {
-        let id = b["bodies"][body]["id"].as_str().unwrap();
-        for axis in ["x", "y", "z"] {
-            let (pa, pb) = (pieces(a, body, axis), pieces(b, body, axis));
-            let mut ts: Vec<f64> = pa
-                .iter()
-                .chain(&pb)
-                .flat_map(|p| [p.0, p.1])
-                .map(|t| t.clamp(0.0, end))
-                .collect();
-            ts.sort_by(f64::total_cmp);
-            ts.dedup();
-            let mids: Vec<f64> = ts.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-            ts.extend(mids);
-            for t in ts {
-                let (p, q) = (at(&pa, t), at(&pb, t));
-                assert!(
-                    (p - q).abs() < 1e-6,
-                    "`{id}` {axis} at t = {t}: the engine's timeline says {p}, the controllers ran {q}"
-                );
-            }
-        }
-    }
 }
 
 fn outcome(ran: &Value, k: usize) -> &str {

@@ -11,12 +11,21 @@
 //!   executed.
 //! * `random_scenes` — property tests of random small scenes and requests, and of random requests on
 //!   the default deck.
+//! * `clients` — many server clients at once over loopback: every request answered, memory bounded.
+//! * `faults` — every fault kind of the simulated controller mid-move, mid-push and mid-transfer.
+//! * `fuzz` — the fuzz targets of `fuzz/` on their committed corpus plus seeded generated inputs.
+//! * `soak` — the bounded soak (`gantry-soak`): random decks and streams with pauses, aborts and
+//!   faults, planned and executed, every report judged by the checker.
 
 mod carrying;
 mod checker;
 mod checker_self;
+mod clients;
+mod faults;
+mod fuzz;
 mod live;
 mod matrix;
 mod random_scenes;
 mod scenarios;
+mod soak;
 mod twin;

@@ -2,10 +2,12 @@
 //! plan (chapter 9) together with every other test and writes a report shaped like the thesis'
 //! chapter 10 to `target/test-plan/report.md`. `cargo xtask package [--verify]` checks that every
 //! library crate is ready for `cargo add` (README with a doc-tested example, manifest metadata,
-//! `cargo package`).
+//! `cargo package`). `cargo xtask soak [--cases N] [--seed S]` runs the long soak (random decks,
+//! streams and faults through the live path, every plan and execution checked).
 
 mod package;
 mod plan;
+mod soak;
 
 use std::process::ExitCode;
 
@@ -14,12 +16,15 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test-plan") => plan::run(&args[1..]),
         Some("package") => package::run_task(&args[1..]),
+        Some("soak") => soak::run(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask test-plan [--skip-benches] | package [--verify]\n\n  \
+                "usage: cargo xtask test-plan [--skip-benches] | package [--verify] | soak [--cases N] [--seed S]\n\n  \
                  test-plan   run the thesis test plan and all tests, write target/test-plan/report.md\n  \
                  package     check that every library crate is ready for `cargo add` (README, \
-                 metadata, `cargo package --no-verify`; --verify also builds each package)"
+                 metadata, `cargo package --no-verify`; --verify also builds each package)\n  \
+                 soak        random decks and request streams with faults, every plan and execution \
+                 checked (release build; --only K reruns one case)"
             );
             return ExitCode::SUCCESS;
         }

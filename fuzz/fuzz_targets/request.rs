@@ -1,0 +1,12 @@
+//! Fuzz target `request`: [`gantry_fuzz::request`]. Under `cargo fuzz run request` (nightly) libFuzzer drives
+//! it; built on stable it is a plain program that runs the committed corpus (`fuzz/corpus/request/`),
+//! the files given as arguments, and `--generate N [--seed S]` generated inputs.
+#![cfg_attr(fuzzing, no_main)]
+
+#[cfg(fuzzing)]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| gantry_fuzz::request(data));
+
+#[cfg(not(fuzzing))]
+fn main() -> std::process::ExitCode {
+    gantry_fuzz::drive::main(gantry_fuzz::Target::Request)
+}

@@ -1,0 +1,53 @@
+//! The bounded soak inside the test command (issue 16): the same cases as `cargo xtask soak`, fewer of
+//! them and on smaller decks, so it stays well within a minute on two cores. A finding fails the
+//! test with the case, the command that reproduces it, the deck and the transcript.
+
+use gantry_soak::{run, Settings};
+
+/// Seed of the bounded soak (`cargo xtask soak --seed 16` runs more of the same stream).
+const SEED: u64 = 16;
+
+#[test]
+fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
+    let settings = Settings {
+        cases: 24,
+        seed: SEED,
+        max_arms: 6,
+        max_boxes: 120,
+        max_requests: 6,
+        ..Settings::default()
+    };
+    let tally = run(&settings, |_, _| {});
+    let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
+    assert!(findings.is_empty(), "{}", findings.join("\n\n"));
+    assert_eq!(tally.collisions, 0, "{tally}");
+    assert_eq!(tally.violations, 0, "{tally}");
+    // The run must have exercised what it claims to: plans and executions checked, every kind of
+    // fault injected, pauses and refusals taken — a soak that checks nothing would pass by itself.
+    assert_eq!(tally.cases, 24);
+    assert_eq!(tally.executions, 24, "{tally}");
+    assert!(tally.plans > 24, "{tally}");
+    for kind in ["stall", "encoder", "drive", "rejected segment"] {
+        assert!(
+            tally.faults.get(kind).copied().unwrap_or(0) > 0,
+            "no {kind} fault: {tally}"
+        );
+    }
+    assert!(
+        tally.controls.get("pause").copied().unwrap_or(0) > 0,
+        "{tally}"
+    );
+    assert!(
+        tally.outcomes.get("done").copied().unwrap_or(0) > 0,
+        "{tally}"
+    );
+    assert!(
+        tally.outcomes.get("failed").copied().unwrap_or(0) > 0,
+        "{tally}"
+    );
+    assert!(
+        tally.refusals.keys().any(|k| k.starts_with("request/")),
+        "{tally}"
+    );
+    assert!(!tally.refusals.contains_key("internal"), "{tally}");
+}

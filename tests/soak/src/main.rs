@@ -1,0 +1,90 @@
+//! `gantry-soak [--cases N] [--seed S] [--only K] [--max-arms A] [--max-boxes B] [--max-requests R]`
+//! — the long soak behind `cargo xtask soak` (which runs this binary in a release build): prints a
+//! progress bar on a terminal, then the tally, and exits 1 when anything was found.
+
+use std::io::IsTerminal;
+use std::process::ExitCode;
+
+use gantry_soak::{run, Settings};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+const USAGE: &str = "usage: gantry-soak [--cases N] [--seed S] [--only K] [--max-arms A] \
+                     [--max-boxes B] [--max-requests R] [--max-expansions E]";
+
+fn parse(args: &[String]) -> Result<Settings, String> {
+    let mut s = Settings::default();
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        if flag == "--help" || flag == "-h" {
+            return Err(USAGE.into());
+        }
+        let value = it
+            .next()
+            .ok_or_else(|| format!("{flag} needs a value\n{USAGE}"))?;
+        let number = || {
+            value
+                .parse::<u64>()
+                .map_err(|_| format!("{flag}: `{value}` is not a whole number\n{USAGE}"))
+        };
+        match flag.as_str() {
+            "--cases" => s.cases = number()?,
+            "--seed" => s.seed = number()?,
+            "--only" => s.only = Some(number()?),
+            "--max-arms" => s.max_arms = number()?.clamp(1, 10) as usize,
+            "--max-boxes" => s.max_boxes = number()?.min(500) as usize,
+            "--max-requests" => s.max_requests = number()?.max(1) as usize,
+            "--max-expansions" => s.max_expansions = number()?.max(1) as usize,
+            _ => return Err(format!("unknown option `{flag}`\n{USAGE}")),
+        }
+    }
+    Ok(s)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let settings = match parse(&args) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let total = settings.only.map_or(settings.cases, |_| 1);
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} cases, {msg} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    eprintln!(
+        "soak: {} case(s), seed {}, up to {} arms, {} boxes, {} requests per case",
+        total, settings.seed, settings.max_arms, settings.max_boxes, settings.max_requests
+    );
+    let tally = run(&settings, |_, t| {
+        bar.set_message(format!(
+            "{} plans, {} executions, {} faults, {} collisions, {} findings",
+            t.plans,
+            t.executions,
+            t.faults_injected(),
+            t.collisions,
+            t.findings.len()
+        ));
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    for f in &tally.findings {
+        println!("FINDING {f}\n");
+    }
+    println!("{tally}");
+    if tally.findings.is_empty() && tally.collisions == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
