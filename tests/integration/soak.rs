@@ -18,6 +18,7 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
         ..Settings::default()
     };
     let tally = run(&settings, |_, _| {});
+    eprintln!("bounded soak (seed {SEED}):\n{tally}");
     let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
     assert!(findings.is_empty(), "{}", findings.join("\n\n"));
     assert_eq!(tally.collisions, 0, "{tally}");
