@@ -8,9 +8,10 @@
 //! (the idle arm really moved aside on the controllers, the follower really stayed behind the
 //! paused leader, …), computed from the scene's numbers.
 
-use gantry_dispatch::{InjectedFault, InjectedKind, VirtualClock};
+use gantry_dispatch::{FaultKind, InjectedFault, InjectedKind, VirtualClock};
 use gantry_engine::{
-    Config, Engine, LiveEngine, MoveFailure, MoveHandle, MoveState, Outcome, TrajectoryReport,
+    Config, Engine, LiveEngine, MoveFailure, MoveHandle, MoveReason, MoveState, Outcome, StopCause,
+    TrajectoryReport,
 };
 use gantry_geometry::{default_scene, load_scene_str, Scene};
 use serde_json::Value;
@@ -192,7 +193,18 @@ fn live_stall_fault_during_a_plate_transfer() {
         });
     time.advance_to(at + 2.0);
     match moves[0].wait() {
-        Err(MoveFailure::Failed { reason, .. }) => assert!(reason.contains("stall"), "{reason}"),
+        Err(MoveFailure::Failed { reason, .. }) => match *reason {
+            MoveReason::Stopped {
+                body,
+                cause:
+                    StopCause::Fault(FaultKind::Injected {
+                        kind: InjectedKind::Stall,
+                        ..
+                    }),
+                ..
+            } => assert_eq!(body, "roma"),
+            other => panic!("failed for another reason: {other}"),
+        },
         other => panic!("expected the transfer to fail with the stall, got {other:?}"),
     }
     let after = live.submit("move liha x=300mm").unwrap();
@@ -239,7 +251,25 @@ fn live_pause_resume_of_one_arm_with_a_queued_second_move() {
     a[0].pause().unwrap();
     assert_eq!(a[0].status().state, MoveState::Paused);
     time.advance_to(1.0);
-    assert_eq!(b[0].status().state, MoveState::Held, "{:?}", b[0].status());
+    let held = b[0].status();
+    assert_eq!(held.state, MoveState::Held, "{held:?}");
+    // Held because liha's paused statement blocks it, named by id and text.
+    match held.reason {
+        Some(MoveReason::WaitsFor {
+            device,
+            blocker,
+            request,
+            paused: true,
+            moved: false,
+        }) => {
+            assert_eq!(
+                (device.as_str(), request.as_str()),
+                ("liha", "move liha x=600mm")
+            );
+            assert_eq!(blocker, a[0].id());
+        }
+        other => panic!("held for another reason: {other:?}"),
+    }
     assert!(a[0].resume().is_ok());
     let ran = finish_and_check(&time, &live);
     let (da, db) = (a[0].wait().unwrap(), b[0].wait().unwrap());

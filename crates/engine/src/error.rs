@@ -12,7 +12,7 @@ use gantry_units::Axis;
 /// An engine failure: bad request text, an unreachable target or a refused request (with the
 /// reason), a stale plan, a control call that does not apply, or an internal inconsistency
 /// reported instead of a panic.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum EngineError {
     /// The request text is invalid (caret message).

@@ -47,7 +47,8 @@ pub use error::{
 };
 pub use live::script;
 pub use live::{
-    LiveConfig, LiveEngine, MoveDone, MoveFailure, MoveHandle, MoveState, MoveStatus, StatementId,
+    LiveConfig, LiveEngine, MoveDone, MoveFailure, MoveHandle, MoveReason, MoveState, MoveStatus,
+    StatementId, StopCause,
 };
 pub use planner::ScreenCounts;
 pub use report::{

@@ -139,7 +139,7 @@ impl Move {
             request,
             state: status.state,
             window: status.window,
-            reason: status.reason,
+            reason: status.reason.map(|r| r.to_string()),
             result,
         }
     }

@@ -101,7 +101,9 @@ pub(super) fn entry(shared: &Shared, s: &super::Stmt) -> MoveJson {
             .unwrap_or_default(),
     };
     let (outcome, end, position, reason) = match (&s.phase, &s.end) {
-        (Phase::Ended(o), Some((t, p, r))) => (Some(*o), *t, Some(*p), r.clone()),
+        (Phase::Ended(o), Some((t, p, r))) => {
+            (Some(*o), *t, Some(*p), r.as_ref().map(|r| r.to_string()))
+        }
         _ => (None, s.window[1], None, None),
     };
     let start = s.started.unwrap_or(s.window[0]).min(end);

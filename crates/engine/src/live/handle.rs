@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Shared;
 use crate::report::Outcome;
+use crate::EngineError;
 
 /// Identifies one statement submitted to a [`LiveEngine`](super::LiveEngine), for its life.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -44,8 +45,80 @@ pub struct MoveDone {
     pub position: [f64; 3],
 }
 
+/// Why a statement is held, failed, or was aborted by someone other than its caller: as data
+/// (the bodies, statements and engine errors involved), with a text for people.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MoveReason {
+    /// A body moving for it stopped on its controllers.
+    #[error("`{body}` stopped at t = {time:.3} s: {cause}")]
+    Stopped {
+        /// The body.
+        body: String,
+        /// Clock time from which it brakes (s).
+        time: f64,
+        /// What stopped it.
+        cause: StopCause,
+    },
+    /// A device it addresses (or would move) is blocked by another statement that is paused or
+    /// held; it goes on by itself when that one does.
+    #[error("{}`{device}` waits for {blocker} `{request}`, which is {}", if *.moved { "it would move " } else { "" }, if *.paused { "paused" } else { "held" })]
+    WaitsFor {
+        /// The blocked device.
+        device: String,
+        /// The statement it waits for.
+        blocker: StatementId,
+        /// That statement's text.
+        request: String,
+        /// Whether that statement is paused (or else held).
+        paused: bool,
+        /// Whether the device is one this statement would move rather than the one it addresses.
+        moved: bool,
+    },
+    /// It cannot be planned (now, for a held statement; at all, for a failed one): the engine's
+    /// error, without the statement's text.
+    #[error("{}", .0.reason_text())]
+    Planning(Box<EngineError>),
+    /// The engine could not react to a stop elsewhere, so it gave up on every open statement
+    /// rather than lose one silently (a defect; please report it).
+    #[error("the engine could not react to a stop: {0}")]
+    Reaction(Box<EngineError>),
+    /// [`LiveEngine::abort_all`](super::LiveEngine::abort_all) with its caller's words, and why
+    /// the statement was held when it was.
+    #[error("{why}{}", .held.as_ref().map(|h| format!("; it was held: {h}")).unwrap_or_default())]
+    AbortedAll {
+        /// The caller's reason.
+        why: String,
+        /// Why it was held, when it was.
+        held: Option<Box<MoveReason>>,
+    },
+    /// The id names no statement of this engine.
+    #[error("{0} is unknown to this engine")]
+    UnknownId(StatementId),
+}
+
+/// What stopped a body on its controllers.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StopCause {
+    /// Its controller faulted.
+    #[error("{0}")]
+    Fault(gantry_dispatch::FaultKind),
+    /// The dispatcher failed its move: the structured cause and the dispatcher's message.
+    #[error("{message}")]
+    Failed {
+        /// Why, as the dispatcher reports it.
+        cause: gantry_dispatch::FailCause,
+        /// The dispatcher's message.
+        message: String,
+    },
+    /// Its controller move was paused by someone other than the engine.
+    #[error("its controller move was paused outside the engine")]
+    PausedOutside,
+}
+
 /// How a statement ended when it did not reach its target.
-#[derive(Clone, Debug, PartialEq, thiserror::Error, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum MoveFailure {
     /// Aborted (by its caller, or at the end of a script while paused or held: the reason says
@@ -62,8 +135,8 @@ pub enum MoveFailure {
         time: f64,
         /// Where the device came to rest.
         position: [f64; 3],
-        /// Why, when not by its caller's abort.
-        reason: Option<String>,
+        /// Why, when not by its caller's abort (boxed: a result stays small).
+        reason: Option<Box<MoveReason>>,
     },
     /// Failed on the controllers (a fault) or ended for a reason the engine gives.
     #[error("{id} `{request}` failed at t = {time:.3} s: {reason}")]
@@ -78,8 +151,8 @@ pub enum MoveFailure {
         time: f64,
         /// Where the device came to rest.
         position: [f64; 3],
-        /// Why.
-        reason: String,
+        /// Why (boxed: a result stays small).
+        reason: Box<MoveReason>,
     },
 }
 
@@ -115,15 +188,15 @@ pub enum MoveState {
 }
 
 /// A progress snapshot of a statement, from [`MoveHandle::status`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MoveStatus {
     /// Where it is in its life.
     pub state: MoveState,
     /// Planned start and end of its motion as the engine knows it now (s); both `None` while
     /// paused or held.
     pub window: Option<[f64; 2]>,
-    /// Why it is held, paused by the engine, or why it failed.
-    pub reason: Option<String>,
+    /// Why it is held, or why it failed or was aborted by someone other than its caller.
+    pub reason: Option<MoveReason>,
 }
 
 type Resolved = Result<MoveDone, MoveFailure>;

@@ -44,7 +44,9 @@ use crate::report::{MoveJson, Outcome, TrajectoryReport};
 use crate::timeline::Timeline;
 use crate::{Conflict, Engine, EngineError, Statement};
 
-pub use handle::{MoveDone, MoveFailure, MoveHandle, MoveState, MoveStatus, StatementId};
+pub use handle::{
+    MoveDone, MoveFailure, MoveHandle, MoveReason, MoveState, MoveStatus, StatementId, StopCause,
+};
 
 /// How often a request or a replan is planned again with a doubled lead before it is refused.
 const ATTEMPTS: u32 = 8;
@@ -147,11 +149,39 @@ pub(crate) enum Phase {
     /// It lost its motion in this reaction and is to be planned again.
     Lost,
     /// It cannot be planned now; tried again on every change.
-    Held { reason: String },
+    Held { reason: MoveReason },
     /// Paused by its caller at `at`; its bodies come to rest by `rest`.
     Paused { at: f64, rest: f64 },
     /// Resolved.
     Ended(Outcome),
+}
+
+/// How a statement ends, with the reason where there is one.
+#[derive(Clone, Debug)]
+pub(crate) enum Ending {
+    /// It reached its target.
+    Done,
+    /// Aborted: by its caller (`None`) or for the reason given.
+    Aborted(Option<MoveReason>),
+    /// Failed, for the reason given.
+    Failed(MoveReason),
+}
+
+impl Ending {
+    fn outcome(&self) -> Outcome {
+        match self {
+            Ending::Done => Outcome::Done,
+            Ending::Aborted(_) => Outcome::Aborted,
+            Ending::Failed(_) => Outcome::Failed,
+        }
+    }
+
+    fn reason(&self) -> Option<MoveReason> {
+        match self {
+            Ending::Done | Ending::Aborted(None) => None,
+            Ending::Aborted(Some(r)) | Ending::Failed(r) => Some(r.clone()),
+        }
+    }
 }
 
 /// A submitted statement and what the engine knows of it.
@@ -177,7 +207,7 @@ pub(crate) struct Stmt {
     /// When its motion first began.
     started: Option<f64>,
     /// How it ended: time, device position, reason.
-    end: Option<(f64, [f64; 3], Option<String>)>,
+    end: Option<(f64, [f64; 3], Option<MoveReason>)>,
     cell: Arc<handle::Cell>,
 }
 
@@ -599,15 +629,24 @@ impl Shared {
                 }
                 return self.settle(st, *time);
             }
-            DispatchEvent::Faulted { id, fault, .. } => (*id, fault.time, fault.kind.to_string()),
+            DispatchEvent::Faulted { id, fault, .. } => {
+                (*id, fault.time, StopCause::Fault(fault.kind.clone()))
+            }
             DispatchEvent::Failed {
-                id, time, reason, ..
-            } => (*id, *time, reason.clone()),
-            DispatchEvent::Paused { id, time, .. } => (
+                id,
+                time,
+                reason,
+                cause,
+                ..
+            } => (
                 *id,
                 *time,
-                "its controller move was paused outside the engine".to_owned(),
+                StopCause::Failed {
+                    cause: cause.clone(),
+                    message: reason.clone(),
+                },
             ),
+            DispatchEvent::Paused { id, time, .. } => (*id, *time, StopCause::PausedOutside),
             _ => return,
         };
         let Some(b) = Self::body_of_stream(st, id) else {
@@ -637,7 +676,11 @@ impl Shared {
             }
             return;
         }
-        let reason = format!("`{}` stopped at t = {te:.3} s: {why}", scene.body(b).id);
+        let reason = MoveReason::Stopped {
+            body: scene.body(b).id.clone(),
+            time: te,
+            cause: why,
+        };
         self.settle(st, te);
         if let Err(e) = self.on_stopped(st, b, te, &reason) {
             self.note_internal(st, &e);
@@ -647,13 +690,13 @@ impl Shared {
     /// A failure inside a reaction cannot be returned to anyone: every statement still planned
     /// learns it, so nothing is lost silently.
     fn note_internal(&self, st: &mut LiveState, e: &EngineError) {
-        let reason = format!("the engine could not react to a stop: {e}");
+        let reason = MoveReason::Reaction(Box::new(e.clone()));
         let now = self.now();
         let ids: Vec<usize> = (0..st.stmts.len())
             .filter(|&k| !matches!(st.stmts[k].phase, Phase::Ended(_)))
             .collect();
         for k in ids {
-            self.end_stmt(st, k, Outcome::Failed, now, now, Some(reason.clone()));
+            self.end_stmt(st, k, Ending::Failed(reason.clone()), now, now);
         }
     }
 
@@ -663,7 +706,7 @@ impl Shared {
             let s = &st.stmts[k];
             if s.phase == Phase::Planned && s.window[1] <= t + SAME_TIME {
                 let end = s.window[1];
-                self.end_stmt(st, k, Outcome::Done, end, end, None);
+                self.end_stmt(st, k, Ending::Done, end, end);
             }
         }
     }
@@ -674,23 +717,24 @@ impl Shared {
         &self,
         st: &mut LiveState,
         k: usize,
-        outcome: Outcome,
+        ending: Ending,
         time: f64,
         at: f64,
-        reason: Option<String>,
     ) {
+        let outcome = ending.outcome();
         let scene = &self.engine.scene;
         let position = st.stmts[k].device.map_or([f64::NAN; 3], |d| {
             scene.absolute_origin(d, &st.tl.state_at(at))
         });
         let s = &mut st.stmts[k];
         s.phase = Phase::Ended(outcome);
+        let reason = ending.reason();
         s.end = Some((time, position, reason.clone()));
         let device = s
             .device
             .map_or_else(|| "-".to_owned(), |d| scene.body(d).id.clone());
-        let resolved = match outcome {
-            Outcome::Done => Ok(MoveDone {
+        let resolved = match ending {
+            Ending::Done => Ok(MoveDone {
                 id: s.id,
                 request: s.statement.text.clone(),
                 device,
@@ -698,21 +742,21 @@ impl Shared {
                 finished: time,
                 position,
             }),
-            Outcome::Aborted => Err(MoveFailure::Aborted {
+            Ending::Aborted(reason) => Err(MoveFailure::Aborted {
                 id: s.id,
                 request: s.statement.text.clone(),
                 device,
                 time,
                 position,
-                reason,
+                reason: reason.map(Box::new),
             }),
-            Outcome::Failed | Outcome::Refused => Err(MoveFailure::Failed {
+            Ending::Failed(reason) => Err(MoveFailure::Failed {
                 id: s.id,
                 request: s.statement.text.clone(),
                 device,
                 time,
                 position,
-                reason: reason.unwrap_or_default(),
+                reason: Box::new(reason),
             }),
         };
         s.cell.resolve(resolved);
@@ -725,7 +769,7 @@ impl Shared {
                 MoveStatus {
                     state: MoveState::Failed,
                     window: None,
-                    reason: Some(format!("{id} is unknown to this engine")),
+                    reason: Some(MoveReason::UnknownId(id)),
                 },
                 |s| status_of(s, now),
             )
@@ -806,15 +850,15 @@ impl Shared {
                     let reason = format!("{id} `{}` was aborted", st.stmts[k].statement.text);
                     st.stmts[k].phase = Phase::Paused { at: now, rest: now };
                     let rest = self.stop_statement(st, k, &reason)?;
-                    self.end_stmt(st, k, Outcome::Aborted, now, rest, None);
+                    self.end_stmt(st, k, Ending::Aborted(None), now, rest);
                     self.replay_and_hand_over(st)
                 }
                 Phase::Paused { rest, .. } => {
-                    self.end_stmt(st, k, Outcome::Aborted, now, rest, None);
+                    self.end_stmt(st, k, Ending::Aborted(None), now, rest);
                     self.replay_and_hand_over(st)
                 }
                 Phase::Held { .. } | Phase::Lost => {
-                    self.end_stmt(st, k, Outcome::Aborted, now, now, None);
+                    self.end_stmt(st, k, Ending::Aborted(None), now, now);
                     self.replay_and_hand_over(st)
                 }
             }
@@ -840,10 +884,16 @@ impl Shared {
         for k in open {
             let why = match &st.stmts[k].phase {
                 Phase::Ended(_) => continue,
-                Phase::Held { reason: held } => format!("{reason}; it was held: {held}"),
-                _ => reason.to_owned(),
+                Phase::Held { reason: held } => MoveReason::AbortedAll {
+                    why: reason.to_owned(),
+                    held: Some(Box::new(held.clone())),
+                },
+                _ => MoveReason::AbortedAll {
+                    why: reason.to_owned(),
+                    held: None,
+                },
             };
-            self.end_stmt(st, k, Outcome::Aborted, now, rest[k], Some(why));
+            self.end_stmt(st, k, Ending::Aborted(Some(why)), now, rest[k]);
         }
         Ok(())
     }
@@ -863,7 +913,13 @@ impl Shared {
                 let device = statement.addressed();
                 if let Some(reason) = self.blocking_reason(&blocked, device) {
                     if let Some(d) = device {
-                        blocked.push((d, format!("waits for `{}`, which is held", statement.text)));
+                        blocked.push((
+                            d,
+                            react::Blocking::held(
+                                StatementId((st.stmts.len() + planned.len()) as u64),
+                                &statement.text,
+                            ),
+                        ));
                     }
                     planned.push((statement, Err(reason)));
                     continue;
@@ -874,7 +930,13 @@ impl Shared {
                 let done = react::Planned::since(&self.engine.scene, &next, &before, summaries, t0);
                 if let Some(reason) = self.moves_blocked(&blocked, &done) {
                     if let Some(d) = device {
-                        blocked.push((d, format!("waits for `{}`, which is held", statement.text)));
+                        blocked.push((
+                            d,
+                            react::Blocking::held(
+                                StatementId((st.stmts.len() + planned.len()) as u64),
+                                &statement.text,
+                            ),
+                        ));
                     }
                     planned.push((statement, Err(reason)));
                     continue;
@@ -978,7 +1040,7 @@ impl Shared {
         st: &mut LiveState,
         b: BodyId,
         te: f64,
-        reason: &str,
+        reason: &MoveReason,
     ) -> Result<(), EngineError> {
         let scene = &self.engine.scene;
         let failing: Vec<usize> = (0..st.stmts.len())
@@ -995,10 +1057,10 @@ impl Shared {
             // Out of the replanning; resolved once the braking is in the timeline.
             st.stmts[k].phase = Phase::Paused { at: te, rest: te };
         }
-        self.react(st, vec![(b, te)], reason)?;
+        self.react(st, vec![(b, te)], &reason.to_string())?;
         let rest = crate::timeline::motion_end(st.tl.own(b)).max(te);
         for k in failing {
-            self.end_stmt(st, k, Outcome::Failed, te, rest, Some(reason.to_owned()));
+            self.end_stmt(st, k, Ending::Failed(reason.clone()), te, rest);
         }
         self.replay_and_hand_over(st)
     }

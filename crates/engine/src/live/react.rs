@@ -26,7 +26,9 @@ use gantry_dispatch::{
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{BodyId, ObjectId, Scene};
 
-use super::{LiveState, Phase, Shared, Span, Stmt, Stream, SAME_TIME};
+use super::{
+    Ending, LiveState, MoveReason, Phase, Shared, Span, StatementId, Stmt, Stream, SAME_TIME,
+};
 use crate::error::{BrakingFailure, InternalError};
 use crate::execute::own_axes;
 use crate::timeline::{motion_end, Timeline};
@@ -458,7 +460,7 @@ impl Shared {
     }
 
     /// The devices statements must not move now, with why: those of paused statements.
-    pub(crate) fn blocked(&self, st: &LiveState) -> Vec<(BodyId, String)> {
+    pub(crate) fn blocked(&self, st: &LiveState) -> Vec<(BodyId, Blocking)> {
         st.stmts
             .iter()
             .filter(|s| matches!(s.phase, Phase::Paused { .. }))
@@ -466,7 +468,11 @@ impl Shared {
                 s.device.map(|d| {
                     (
                         d,
-                        format!("waits for {} `{}`, which is paused", s.id, s.statement.text),
+                        Blocking {
+                            blocker: s.id,
+                            request: s.statement.text.clone(),
+                            paused: true,
+                        },
                     )
                 })
             })
@@ -476,28 +482,37 @@ impl Shared {
     /// Why a statement addressed to `device` must wait, if it must.
     pub(crate) fn blocking_reason(
         &self,
-        blocked: &[(BodyId, String)],
+        blocked: &[(BodyId, Blocking)],
         device: Option<BodyId>,
-    ) -> Option<String> {
+    ) -> Option<MoveReason> {
         let scene = self.scene();
         let d = device?;
         blocked
             .iter()
             .find(|(b, _)| *b == d || scene.related(*b, d))
-            .map(|(b, why)| format!("`{}` {why}", scene.body(*b).id))
+            .map(|(b, why)| MoveReason::WaitsFor {
+                device: scene.body(*b).id.clone(),
+                blocker: why.blocker,
+                request: why.request.clone(),
+                paused: why.paused,
+                moved: false,
+            })
     }
 
     /// Why a planned statement may not run now: it would move a blocked device.
     pub(crate) fn moves_blocked(
         &self,
-        blocked: &[(BodyId, String)],
+        blocked: &[(BodyId, Blocking)],
         planned: &Planned,
-    ) -> Option<String> {
-        planned
+    ) -> Option<MoveReason> {
+        let mut reason = planned
             .spans
             .iter()
-            .find_map(|sp| self.blocking_reason(blocked, Some(sp.body)))
-            .map(|r| format!("it would move {r}"))
+            .find_map(|sp| self.blocking_reason(blocked, Some(sp.body)))?;
+        if let MoveReason::WaitsFor { moved, .. } = &mut reason {
+            *moved = true;
+        }
+        Some(reason)
     }
 
     /// Plans every lost and held statement again (in submission order) and hands the new motion
@@ -562,13 +577,19 @@ impl Shared {
                     }
                     // Blocked by something that may move away: hold and try again later.
                     Err(e @ EngineError::Unreachable { .. }) => {
-                        self.hold(st, k, e.to_string(), &mut blocked)
+                        self.hold(st, k, MoveReason::Planning(Box::new(e)), &mut blocked)
                     }
                     // Impossible whatever moves (nothing to free, a gripper already holding): it
                     // fails now rather than waiting forever; what queued behind it goes on.
                     Err(e) => {
                         let now = self.now();
-                        self.end_stmt(st, k, crate::Outcome::Failed, now, now, Some(e.to_string()));
+                        self.end_stmt(
+                            st,
+                            k,
+                            Ending::Failed(MoveReason::Planning(Box::new(e))),
+                            now,
+                            now,
+                        );
                     }
                 }
             }
@@ -580,15 +601,12 @@ impl Shared {
         &self,
         st: &mut LiveState,
         k: usize,
-        reason: String,
-        blocked: &mut Vec<(BodyId, String)>,
+        reason: MoveReason,
+        blocked: &mut Vec<(BodyId, Blocking)>,
     ) {
         let s = &mut st.stmts[k];
         if let Some(d) = s.device {
-            blocked.push((
-                d,
-                format!("waits for {} `{}`, which is held", s.id, s.statement.text),
-            ));
+            blocked.push((d, Blocking::held(s.id, &s.statement.text)));
         }
         s.phase = Phase::Held { reason };
         s.spans.clear();
@@ -756,4 +774,24 @@ fn axis_pieces(
         t = p;
     }
     out
+}
+
+/// A statement that blocks a device: while it is paused or held, nothing else may move the device
+/// (or a related one).
+#[derive(Clone, Debug)]
+pub(crate) struct Blocking {
+    blocker: StatementId,
+    request: String,
+    paused: bool,
+}
+
+impl Blocking {
+    /// Statement `blocker` (text `request`), held.
+    pub(crate) fn held(blocker: StatementId, request: &str) -> Blocking {
+        Blocking {
+            blocker,
+            request: request.to_owned(),
+            paused: false,
+        }
+    }
 }
