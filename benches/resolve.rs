@@ -17,7 +17,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gantry_geometry::{default_scene, Aabb, Axis};
 use gantry_resolve::{
-    evading_points, AxisSet, BodyStatus, CollisionMoment, Deck, FunctionResolver, Obstacle, Probe,
+    evading_points, AxisSet, BodyStatus, CollisionCase, Deck, FunctionResolver, Obstacle, Probe,
     Request, Resolver, Rows,
 };
 use std::hint::black_box;
@@ -136,7 +136,7 @@ fn resolve(c: &mut Criterion) {
     let rows = Rows::derive(&scene);
     let status = vec![BodyStatus::idle(); scene.bodies.len()];
     let deck = Deck::new(&scene, &rows, &status);
-    let moment = CollisionMoment {
+    let moment = CollisionCase {
         body: liha,
         obstacle: Obstacle::Body(roma),
         contact: 0.5,

@@ -9,7 +9,7 @@
 use criterion::{criterion_main, BenchmarkId, Criterion, Throughput};
 use gantry_spline::axes::duration_lower_bound;
 use gantry_spline::{
-    apply_to_axes, AxisKinematics, CubicSpline, NaturalSpline, SharpCorners, SinusEdges, Smoother,
+    apply_to_axes, CubicSpline, Kinematics, NaturalSpline, SharpCorners, SinusEdges, Smoother,
     TimeScalingConfig, Waypoint3,
 };
 use std::hint::black_box;
@@ -91,16 +91,16 @@ fn natural_spline(c: &mut Criterion) {
 }
 
 /// Limits of a typical 3-axis gantry (mm/s, mm/s²): fast x, medium y, slow z.
-const AXES: [AxisKinematics; 3] = [
-    AxisKinematics {
+const AXES: [Kinematics; 3] = [
+    Kinematics {
         v_max: 500.0,
         a_max: 2000.0,
     },
-    AxisKinematics {
+    Kinematics {
         v_max: 400.0,
         a_max: 1500.0,
     },
-    AxisKinematics {
+    Kinematics {
         v_max: 200.0,
         a_max: 1000.0,
     },

@@ -7,8 +7,8 @@
 use gantry_dispatch::VirtualClock;
 use gantry_engine::{Config, Engine, LiveEngine};
 use gantry_geometry::{default_scene, load_scene_str, Scene};
-use gantry_pathfind::Strategy as Search;
-use gantry_spline::{SmoothingConfig, Strategy as Smoothing};
+use gantry_pathfind::SearchStrategy as Search;
+use gantry_spline::{SmoothingConfig, SmoothingStrategy as Smoothing};
 
 use crate::checker::assert_valid;
 use crate::live::finish_and_check;

@@ -146,8 +146,8 @@ enum Smoothing {
 
 impl StrategyArgs {
     fn config(self) -> gantry_engine::Config {
-        use gantry_pathfind::Strategy;
-        use gantry_spline::{SmoothingConfig, Strategy as Smoother};
+        use gantry_pathfind::SearchStrategy as Strategy;
+        use gantry_spline::{SmoothingConfig, SmoothingStrategy as Smoother};
         let traversal = match self.search {
             Search::Dijkstra => Strategy::Dijkstra,
             Search::Astar => Strategy::AStar,

@@ -16,29 +16,28 @@ use std::fmt;
 use std::str::FromStr;
 
 use gantry_spline::controller::InterpolationSegment;
+use gantry_units::Kinematics;
 use serde::{Deserialize, Serialize};
 
-/// Physical limits of one axis, in the engine's internal units (lengths, seconds).
+/// One axis of a controller: its name, its range and its speed and acceleration limits, in the
+/// engine's internal units (lengths, seconds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct AxisKinematics {
+pub struct ControllerAxis {
     /// Axis name as the engine and the request language use it (`x`, `y`, `z`, …).
     pub name: String,
     /// Reachable positions `[min, max]`.
     pub range: [f64; 2],
-    /// Maximal speed (absolute value).
-    pub v_max: f64,
-    /// Maximal acceleration (absolute value).
-    pub a_max: f64,
+    /// Its speed and acceleration limits (the workspace's one limits type).
+    pub limits: Kinematics,
 }
 
-impl AxisKinematics {
+impl ControllerAxis {
     /// An axis named `name` with the given range and limits.
     pub fn new(name: impl Into<String>, range: [f64; 2], v_max: f64, a_max: f64) -> Self {
         Self {
             name: name.into(),
             range,
-            v_max,
-            a_max,
+            limits: Kinematics { v_max, a_max },
         }
     }
 
@@ -48,13 +47,7 @@ impl AxisKinematics {
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
             return Some(format!("range [{lo}, {hi}] must be finite with min <= max"));
         }
-        if !(self.v_max.is_finite() && self.v_max > 0.0) {
-            return Some(format!("v_max {} must be finite and > 0", self.v_max));
-        }
-        if !(self.a_max.is_finite() && self.a_max > 0.0) {
-            return Some(format!("a_max {} must be finite and > 0", self.a_max));
-        }
-        None
+        self.limits.problem()
     }
 }
 
@@ -62,12 +55,12 @@ impl AxisKinematics {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DeviceKinematics {
     /// One entry per axis; the index is the axis number used in plans and controller calls.
-    pub axes: Vec<AxisKinematics>,
+    pub axes: Vec<ControllerAxis>,
 }
 
 impl DeviceKinematics {
     /// Kinematics from a list of axes.
-    pub fn new(axes: Vec<AxisKinematics>) -> Self {
+    pub fn new(axes: Vec<ControllerAxis>) -> Self {
         Self { axes }
     }
 

@@ -12,7 +12,9 @@
 //! This is private to dispatch on purpose: it is the controller's side of the segment contract
 //! (`gantry_spline::controller`), not a planning tool.
 
-use crate::controller::{AxisKinematics, FaultKind};
+use gantry_units::poly::derivative_roots;
+
+use crate::controller::{ControllerAxis, FaultKind};
 use gantry_spline::controller::InterpolationSegment;
 
 /// Relative slack on `v_max`/`a_max` and the range, so that a profile planned exactly at a limit
@@ -24,33 +26,13 @@ fn eval(p: &[f64; 4], x: f64) -> f64 {
     ((p[3] * x + p[2]) * x + p[1]) * x + p[0]
 }
 
-/// Real roots of `a0 + a1·x + a2·x²` (degree may drop), unsorted.
-fn quadratic_roots(a0: f64, a1: f64, a2: f64) -> Vec<f64> {
-    if a2 == 0.0 {
-        return if a1 == 0.0 {
-            Vec::new()
-        } else {
-            vec![-a0 / a1]
-        };
-    }
-    let disc = a1 * a1 - 4.0 * a2 * a0;
-    if disc < 0.0 {
-        return Vec::new();
-    }
-    // Numerically stable form: q = −(a1 + sign(a1)·√disc)/2, roots q/a2 and a0/q.
-    let q = -0.5 * (a1 + a1.signum() * disc.sqrt());
-    if q == 0.0 {
-        return vec![0.0];
-    }
-    vec![q / a2, a0 / q]
-}
-
 /// Real roots of the cubic `p` in `[lo, hi]`, ascending. The turning points come in closed form;
 /// between them `p` is monotone, so a sign change brackets exactly one root, found by bisection
 /// down to adjacent floating-point numbers.
 fn roots_in(p: &[f64; 4], lo: f64, hi: f64) -> Vec<f64> {
-    let mut cuts: Vec<f64> = quadratic_roots(p[1], 2.0 * p[2], 3.0 * p[3])
+    let mut cuts: Vec<f64> = derivative_roots(p)
         .into_iter()
+        .flatten()
         .filter(|&x| x > lo && x < hi)
         .collect();
     cuts.push(lo);
@@ -157,7 +139,7 @@ impl SegmentMotion {
     ///
     /// A segment that starts outside the range (where a braking after a fault at the range edge
     /// left the axis) may move back in, but not further out: the range is widened to its start.
-    pub(crate) fn first_violation(&self, axis: &AxisKinematics) -> Option<(f64, FaultKind)> {
+    pub(crate) fn first_violation(&self, axis: &ControllerAxis) -> Option<(f64, FaultKind)> {
         let s = self.segment;
         let end = s.domain_end;
         let w = s.step_width;
@@ -178,8 +160,9 @@ impl SegmentMotion {
             }
         };
         consider(first_exit(&position, lo - slack, hi + slack, end), &|| {
-            let mut xs: Vec<f64> = quadratic_roots(s.b, 2.0 * s.c, 3.0 * s.d)
+            let mut xs: Vec<f64> = derivative_roots(&[0.0, s.b, s.c, s.d])
                 .into_iter()
+                .flatten()
                 .filter(|&x| x > 0.0 && x < end)
                 .collect();
             xs.extend([0.0, end]);
@@ -197,18 +180,18 @@ impl SegmentMotion {
             }
         });
         if end > 0.0 {
-            let v_lim = axis.v_max * (1.0 + LIMIT_SLACK);
+            let v_lim = axis.limits.v_max * (1.0 + LIMIT_SLACK);
             consider(first_exit(&velocity, -v_lim, v_lim, end), &|| {
                 FaultKind::VelocityLimit {
                     peak: peak_abs(&velocity, end),
-                    limit: axis.v_max,
+                    limit: axis.limits.v_max,
                 }
             });
-            let a_lim = axis.a_max * (1.0 + LIMIT_SLACK);
+            let a_lim = axis.limits.a_max * (1.0 + LIMIT_SLACK);
             consider(first_exit(&acceleration, -a_lim, a_lim, end), &|| {
                 FaultKind::AccelerationLimit {
                     peak: peak_abs(&acceleration, end),
-                    limit: axis.a_max,
+                    limit: axis.limits.a_max,
                 }
             });
         }
@@ -220,8 +203,8 @@ impl SegmentMotion {
 mod tests {
     use super::*;
 
-    fn axis() -> AxisKinematics {
-        AxisKinematics::new("x", [0.0, 100.0], 10.0, 5.0)
+    fn axis() -> ControllerAxis {
+        ControllerAxis::new("x", [0.0, 100.0], 10.0, 5.0)
     }
 
     #[test]
@@ -232,14 +215,6 @@ mod tests {
         for (got, want) in r.iter().zip([1.0, 2.0, 4.0]) {
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");
         }
-    }
-
-    #[test]
-    fn quadratic_roots_are_stable_for_tiny_products() {
-        // x² − 1e8·x + 1 has roots ≈ 1e8 and 1e−8; the naive formula loses the small one.
-        let mut r = quadratic_roots(1.0, -1e8, 1.0);
-        r.sort_by(f64::total_cmp);
-        assert!((r[0] - 1e-8).abs() < 1e-20);
     }
 
     #[test]

@@ -43,7 +43,7 @@
 //!
 //! ```
 //! use gantry_dispatch::{
-//!     AxisKinematics, DeviceKinematics, DevicePlan, Dispatcher, SimConfig, SimulatedController,
+//!     ControllerAxis, DeviceKinematics, DevicePlan, Dispatcher, SimConfig, SimulatedController,
 //!     VirtualClock,
 //! };
 //! use gantry_spline::controller::InterpolationSegment;
@@ -51,7 +51,7 @@
 //! let time = VirtualClock::new();
 //! let dispatcher = Dispatcher::new(time.clock())?;
 //! let arm = SimulatedController::new(
-//!     DeviceKinematics::new(vec![AxisKinematics::new("x", [0.0, 1000.0], 400.0, 2000.0)]),
+//!     DeviceKinematics::new(vec![ControllerAxis::new("x", [0.0, 1000.0], 400.0, 2000.0)]),
 //!     time.clock(),
 //!     SimConfig { queue_capacity: 2, ..SimConfig::default() },
 //! )?;
@@ -90,7 +90,7 @@ mod state;
 pub use braking::{coordinated_stop, BrakingError, CoordinatedStop};
 pub use clock::{Clock, ClockError, VirtualClock};
 pub use controller::{
-    segment_problem, AxisKinematics, ControllerError, ControllerFault, ControllerStatus,
+    segment_problem, ControllerAxis, ControllerError, ControllerFault, ControllerStatus,
     DeviceKinematics, FaultKind, InjectedKind, MotionController, ParseInjectedKindError,
 };
 pub use dispatcher::Dispatcher;

@@ -463,7 +463,12 @@ impl SimState {
     fn brake(&mut self, t: f64) {
         let braking = self.braking;
         let velocity: Vec<f64> = self.axes.iter().map(|a| a.velocity_at(t)).collect();
-        let a_max: Vec<f64> = self.kinematics.axes.iter().map(|a| a.a_max).collect();
+        let a_max: Vec<f64> = self
+            .kinematics
+            .axes
+            .iter()
+            .map(|a| a.limits.a_max)
+            .collect();
         // Velocities come from checked segments and limits from checked kinematics, so this
         // cannot fail; if it did, an instant halt is the only stop left.
         let stop = coordinated_stop(&velocity, &a_max).ok();

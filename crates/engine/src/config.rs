@@ -4,7 +4,7 @@
 
 use gantry_geometry::profile::Coordination;
 use gantry_geometry::Axis;
-use gantry_pathfind::{Budget, Strategy};
+use gantry_pathfind::{Budget, SearchStrategy};
 use gantry_resolve::Division;
 use gantry_spline::SmoothingConfig;
 use gantry_units::InternalUnits;
@@ -19,7 +19,7 @@ pub struct Config {
     /// Path search strategy over the lazy waypoint map. A* by default: the engine has an admissible
     /// heuristic (the obstacle-free time-optimal move), so it expands fewer waypoints than Dijkstra
     /// for the same, fastest route.
-    pub traversal: Strategy,
+    pub traversal: SearchStrategy,
     /// Work limit of one search (20,000 waypoint expansions by default: a deck move needs tens).
     pub budget: Budget,
     /// Route smoothing (natural cubic spline by default); `None` drives every corner with a stop.
@@ -99,7 +99,7 @@ impl Default for Config {
         Config {
             units: InternalUnits::default(),
             min_distance: 0.0,
-            traversal: Strategy::AStar,
+            traversal: SearchStrategy::AStar,
             budget: Budget {
                 max_expansions: 20_000,
                 max_time: None,

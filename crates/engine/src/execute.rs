@@ -3,7 +3,7 @@
 //! own-axis segments become controller segments with the parameter as time (§2.4.7 Interpolation
 //! Formula, step width 1). The live engine (`crate::live`) streams them.
 
-use gantry_dispatch::{AxisKinematics, DeviceKinematics};
+use gantry_dispatch::{ControllerAxis, DeviceKinematics};
 use gantry_geometry::{Axis, Scene};
 
 /// The own axes of a body, in the order its controller lists them.
@@ -21,7 +21,7 @@ pub(crate) fn kinematics(scene: &Scene, body: usize) -> DeviceKinematics {
         own_axes(scene, body)
             .into_iter()
             .filter_map(|a| {
-                b.axes[a.index()].map(|l| AxisKinematics::new(a.name(), l.range, l.v_max, l.a_max))
+                b.axes[a.index()].map(|l| ControllerAxis::new(a.name(), l.range, l.v_max, l.a_max))
             })
             .collect(),
     )

@@ -102,12 +102,12 @@ impl fmt::Debug for DetectorFactory {
 /// use std::sync::Arc;
 /// use gantry_engine::{Config, Engine, Strategies};
 /// use gantry_geometry::default_scene;
-/// use gantry_resolve::{CollisionMoment, Deck, FunctionResolver, Request, Resolution, ResolveError, Resolver};
+/// use gantry_resolve::{CollisionCase, Deck, FunctionResolver, Request, Resolution, ResolveError, Resolver};
 ///
 /// /// Counts the collisions the planner asks about, then lets the function resolver answer.
 /// struct Counting(FunctionResolver, AtomicUsize);
 /// impl Resolver for Counting {
-///     fn resolve(&self, deck: &Deck<'_>, request: &Request, moment: &CollisionMoment)
+///     fn resolve(&self, deck: &Deck<'_>, request: &Request, moment: &CollisionCase)
 ///         -> Result<Resolution, ResolveError> {
 ///         self.1.fetch_add(1, Ordering::Relaxed);
 ///         self.0.resolve(deck, request, moment)

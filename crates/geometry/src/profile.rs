@@ -64,26 +64,17 @@ pub enum ProfileError {
     Motion(#[from] MotionError),
 }
 
-/// Speed and acceleration limits of one axis.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Kinematics {
-    /// Maximum speed (length per second), > 0.
-    pub v_max: f64,
-    /// Maximum acceleration and deceleration (length per second²), > 0.
-    pub a_max: f64,
-}
+/// Speed and acceleration limits of one axis (the workspace's one limits type, from gantry-units).
+pub use gantry_units::Kinematics;
 
-impl Kinematics {
-    fn check(&self) -> Result<(), ProfileError> {
-        let ok = |x: f64| x.is_finite() && x > 0.0;
-        if ok(self.v_max) && ok(self.a_max) {
-            Ok(())
-        } else {
-            Err(ProfileError::InvalidLimits {
-                v_max: self.v_max,
-                a_max: self.a_max,
-            })
-        }
+/// The limits, unless they cannot describe a real axis.
+fn check(k: &Kinematics) -> Result<(), ProfileError> {
+    match k.problem() {
+        None => Ok(()),
+        Some(_) => Err(ProfileError::InvalidLimits {
+            v_max: k.v_max,
+            a_max: k.a_max,
+        }),
     }
 }
 
@@ -172,7 +163,7 @@ impl Trapezoid {
         kin: Kinematics,
         start_time: f64,
     ) -> Result<Trapezoid, ProfileError> {
-        kin.check()?;
+        check(&kin)?;
         let (from, to) = (finite("start position", from)?, finite("end position", to)?);
         let start_time = finite("start time", start_time)?;
         let d = (to - from).abs();
@@ -357,7 +348,7 @@ impl MultiAxisMove {
             finite("end position", to[i])?;
             dist[i] = (to[i] - from[i]).abs();
             match limits[i] {
-                Some(k) => k.check()?,
+                Some(k) => check(&k)?,
                 None if dist[i] != 0.0 => {
                     return Err(ProfileError::NoMotor {
                         axis,

@@ -22,7 +22,7 @@ use std::fmt;
 use std::hash::Hash;
 
 use crate::space::{Budget, Nanos, SearchError, SearchSpace};
-use crate::traversal::{Strategy, Traversal};
+use crate::traversal::{SearchStrategy, Traversal};
 
 /// A position of the moving arm together with the time it is there (§3.1.12: "the state of an
 /// object at a given moment").
@@ -268,7 +268,7 @@ impl<P> Route<P> {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PlanConfig {
     /// The traversal strategy.
-    pub strategy: Strategy,
+    pub strategy: SearchStrategy,
     /// The work allowed for the search.
     pub budget: Budget,
 }

@@ -25,7 +25,7 @@
 //!
 //! ```
 //! use gantry_pathfind::{
-//!     plan, Blocked, Detour, Leg, MapOracle, Nanos, PlanConfig, Straight, Strategy, Waypoint,
+//!     plan, Blocked, Detour, Leg, MapOracle, Nanos, PlanConfig, Straight, SearchStrategy, Waypoint,
 //! };
 //!
 //! const MS: Nanos = 1_000_000;
@@ -64,7 +64,7 @@
 //! assert_eq!(legs, [Leg::Start, Leg::Wait, Leg::Straight]);
 //!
 //! // Every strategy finds the same travel time.
-//! for strategy in Strategy::ALL {
+//! for strategy in SearchStrategy::ALL {
 //!     let config = PlanConfig { strategy, ..PlanConfig::default() };
 //!     assert_eq!(plan(&BoxUntil100ms, start, 100, &config).unwrap().travel, 160 * MS);
 //! }
@@ -89,7 +89,7 @@ pub use lazy::{
 };
 pub use random::RandomGraph;
 pub use space::{Budget, Found, Nanos, SearchError, SearchSpace};
-pub use traversal::{AStar, Dijkstra, FringeSearch, IdaStar, Strategy, Traversal};
+pub use traversal::{AStar, Dijkstra, FringeSearch, IdaStar, SearchStrategy, Traversal};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;
 // this item exists only under `cargo test --doc` and does not change the rendered crate docs.

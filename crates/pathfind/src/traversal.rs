@@ -1,7 +1,7 @@
 //! The exchangeable traversal strategy (§3.1.4: "in order to keep the traversal implementation
 //! exchangeable ... the path selection strategy can be changed easier like this").
 //!
-//! Four strategies from chapter 4 implement [`Traversal`]; [`Strategy`] names them for
+//! Four strategies from chapter 4 implement [`Traversal`]; [`SearchStrategy`] names them for
 //! configuration files and runtime choice. All four return a cheapest path; they differ in
 //! memory and in how much work they repeat, which the bench measures.
 
@@ -67,11 +67,11 @@ strategy!(AStar, "astar", adapter::astar);
 strategy!(IdaStar, "ida_star", ida_star::search);
 strategy!(FringeSearch, "fringe", adapter::fringe);
 
-/// The strategies by name, for configuration; [`Strategy::Dijkstra`] is the default, as in the
+/// The strategies by name, for configuration; [`SearchStrategy::Dijkstra`] is the default, as in the
 /// thesis' implementation (§9.1.1).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 #[non_exhaustive]
-pub enum Strategy {
+pub enum SearchStrategy {
     /// [`Dijkstra`].
     #[default]
     Dijkstra,
@@ -83,23 +83,23 @@ pub enum Strategy {
     Fringe,
 }
 
-impl Strategy {
+impl SearchStrategy {
     /// Every strategy, default first.
-    pub const ALL: [Strategy; 4] = [
-        Strategy::Dijkstra,
-        Strategy::AStar,
-        Strategy::IdaStar,
-        Strategy::Fringe,
+    pub const ALL: [SearchStrategy; 4] = [
+        SearchStrategy::Dijkstra,
+        SearchStrategy::AStar,
+        SearchStrategy::IdaStar,
+        SearchStrategy::Fringe,
     ];
 }
 
-impl Traversal for Strategy {
+impl Traversal for SearchStrategy {
     fn name(&self) -> &'static str {
         match self {
-            Strategy::Dijkstra => Dijkstra.name(),
-            Strategy::AStar => AStar.name(),
-            Strategy::IdaStar => IdaStar.name(),
-            Strategy::Fringe => FringeSearch.name(),
+            SearchStrategy::Dijkstra => Dijkstra.name(),
+            SearchStrategy::AStar => AStar.name(),
+            SearchStrategy::IdaStar => IdaStar.name(),
+            SearchStrategy::Fringe => FringeSearch.name(),
         }
     }
     fn search<S: SearchSpace>(
@@ -109,10 +109,10 @@ impl Traversal for Strategy {
         budget: &Budget,
     ) -> Result<Found<S::Node>, SearchError> {
         match self {
-            Strategy::Dijkstra => Dijkstra.search(space, start, budget),
-            Strategy::AStar => AStar.search(space, start, budget),
-            Strategy::IdaStar => IdaStar.search(space, start, budget),
-            Strategy::Fringe => FringeSearch.search(space, start, budget),
+            SearchStrategy::Dijkstra => Dijkstra.search(space, start, budget),
+            SearchStrategy::AStar => AStar.search(space, start, budget),
+            SearchStrategy::IdaStar => IdaStar.search(space, start, budget),
+            SearchStrategy::Fringe => FringeSearch.search(space, start, budget),
         }
     }
 }

@@ -2,25 +2,25 @@
 //! area: the LMT graphs of §9.1.1, the LMT-P-T10 random graphs, the lazy waypoint map with a fake
 //! collision oracle, and bounded work.
 
-/// Defines one `#[test]` per strategy for a case `fn(Strategy)`, with the names given, so every
+/// Defines one `#[test]` per strategy for a case `fn(SearchStrategy)`, with the names given, so every
 /// strategy runs every case and the test-plan report shows each.
 macro_rules! every_strategy {
     ($($case:ident => [$d:ident, $a:ident, $i:ident, $f:ident];)*) => {$(
         #[test]
         fn $d() {
-            $case(gantry_pathfind::Strategy::Dijkstra)
+            $case(gantry_pathfind::SearchStrategy::Dijkstra)
         }
         #[test]
         fn $a() {
-            $case(gantry_pathfind::Strategy::AStar)
+            $case(gantry_pathfind::SearchStrategy::AStar)
         }
         #[test]
         fn $i() {
-            $case(gantry_pathfind::Strategy::IdaStar)
+            $case(gantry_pathfind::SearchStrategy::IdaStar)
         }
         #[test]
         fn $f() {
-            $case(gantry_pathfind::Strategy::Fringe)
+            $case(gantry_pathfind::SearchStrategy::Fringe)
         }
     )*};
 }

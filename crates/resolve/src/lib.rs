@@ -21,8 +21,8 @@
 //!   one pushes its neighbours along or says why the target is unreachable.
 //! * **Evading axis alternation** (§2.4.5): axes in [`Request::evaded`] are not resolved on again.
 //!
-//! Input: a [`CollisionMoment`] — detection's moment ([`gantry_detect::CollisionMoment`], turned into
-//! ours by [`CollisionMoment::from_detected`] together with the deck's state at the contact time, which
+//! Input: a [`CollisionCase`] — detection's moment ([`gantry_detect::CollisionMoment`]) turned into
+//! a case by [`CollisionCase::from_detected`] together with the deck's state at the contact time, which
 //! resolution needs for owners, rows and surrounding obstacles) — the [`Request`] being planned
 //! (priority, goal, axes already evaded) and the [`Deck`] (scene, rows, every body's status).
 //!
@@ -34,7 +34,7 @@
 //! ```
 //! use gantry_geometry::{load_scene_str, Axis, ObjectId};
 //! use gantry_resolve::{
-//!     BodyStatus, Candidate, CollisionMoment, Deck, Direction, FunctionResolver, Obstacle, Request,
+//!     BodyStatus, Candidate, CollisionCase, Deck, Direction, FunctionResolver, Obstacle, Request,
 //!     Resolver, Rows,
 //! };
 //!
@@ -60,7 +60,7 @@
 //! let rows = Rows::derive(&scene);
 //! let status = vec![BodyStatus::idle(); scene.bodies.len()];
 //! let deck = Deck::new(&scene, &rows, &status);
-//! let moment = CollisionMoment {
+//! let moment = CollisionCase {
 //!     body: device,
 //!     obstacle: Obstacle::Object(ObjectId(0)),
 //!     contact: 0.0,
@@ -96,9 +96,7 @@ pub use error::ResolveError;
 pub use evade::{
     evade_axis, evading_points, forbidden_interval, AxisEvasion, EvadingPoints, Probe, Side,
 };
-pub use moment::{
-    Activity, AxisSet, BodyStatus, CollisionMoment, Deck, Obstacle, Priority, Request,
-};
+pub use moment::{Activity, AxisSet, BodyStatus, CollisionCase, Deck, Obstacle, Priority, Request};
 pub use resolver::{FunctionResolver, Resolution, ResolveConfig, Resolver};
 pub use rows::{push_row, Push, PushError, RowError, RowMove, Rows};
 pub use split::{divide, Capability, Division, Split};

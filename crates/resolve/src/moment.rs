@@ -1,10 +1,10 @@
-//! What the resolver is asked about: the collision moment detection reported (thesis §3.1.5
-//! `CollisionMoment`), the move being planned (its priority, goal and the axes already evaded, §3.1.6's
+//! What the resolver is asked about: a [`CollisionCase`] — the collision moment detection reported
+//! (thesis §3.1.5 `CollisionMoment`) with the deck's state at its contact — the move being planned (its priority, goal and the axes already evaded, §3.1.6's
 //! third parameter) and the deck around it (who is idle, who is moving, with which priority).
 //!
 //! Detection's moment ([`gantry_detect::CollisionMoment`]) describes the two parties only; resolution
 //! also needs where every other body is at that instant (owners along the chain, row neighbours,
-//! surrounding obstacles). [`CollisionMoment::from_detected`] pairs detect's moment with that state;
+//! surrounding obstacles). [`CollisionCase::from_detected`] pairs detect's moment with that state;
 //! [`Obstacle`] and [`AxisSet`] are detect's own types.
 
 use gantry_geometry::{Aabb, BodyId, Scene, State};
@@ -52,10 +52,10 @@ impl BodyStatus {
     }
 }
 
-/// A collision found by detection: the moving body, what it hits, when, and the positional state of
-/// the deck at that instant (thesis §2.4.2: "fetches all relevant `state_a` at `tΔ`").
+/// A collision as resolution sees it: detection's collision moment (the moving body, what it hits,
+/// when) with the positional state of the deck at that instant (thesis §2.4.2: "fetches all relevant `state_a` at `tΔ`").
 #[derive(Clone, Debug, PartialEq)]
-pub struct CollisionMoment {
+pub struct CollisionCase {
     /// The body whose move collides.
     pub body: BodyId,
     /// What it hits.
@@ -72,12 +72,12 @@ pub struct CollisionMoment {
     pub volumes: Option<(Aabb, Aabb)>,
 }
 
-impl CollisionMoment {
+impl CollisionCase {
     /// Resolution's view of a moment detection reported, with the deck's state at its contact time
     /// (e.g. every committed own motion evaluated at `m.contact`). Detection's volumes are kept; a
     /// separation at `+∞` (never) becomes `None`.
-    pub fn from_detected(m: &gantry_detect::CollisionMoment, state: State) -> CollisionMoment {
-        CollisionMoment {
+    pub fn from_detected(m: &gantry_detect::CollisionMoment, state: State) -> CollisionCase {
+        CollisionCase {
             body: m.body,
             obstacle: m.obstacle,
             contact: m.contact,

@@ -23,7 +23,7 @@ use crate::candidate::{AxisMove, Candidate, Direction, Refusal};
 use crate::evade::{evade_axis, AxisEvasion, Probe};
 use crate::rows::{push_ahead, Pusher};
 use crate::split::{divide, Capability, Division};
-use crate::{Activity, AxisSet, CollisionMoment, Deck, Obstacle, Request, ResolveError};
+use crate::{Activity, AxisSet, CollisionCase, Deck, Obstacle, Request, ResolveError};
 
 /// Distances up to this (length units) are no evasion: the body already stands on that side, as it
 /// does at the instant of first contact.
@@ -58,7 +58,7 @@ pub trait Resolver {
         &self,
         deck: &Deck<'_>,
         request: &Request,
-        moment: &CollisionMoment,
+        moment: &CollisionCase,
     ) -> Result<Resolution, ResolveError>;
 }
 
@@ -67,7 +67,7 @@ impl<R: Resolver + ?Sized> Resolver for &R {
         &self,
         deck: &Deck<'_>,
         request: &Request,
-        moment: &CollisionMoment,
+        moment: &CollisionCase,
     ) -> Result<Resolution, ResolveError> {
         (**self).resolve(deck, request, moment)
     }
@@ -78,7 +78,7 @@ impl<R: Resolver + ?Sized> Resolver for Box<R> {
         &self,
         deck: &Deck<'_>,
         request: &Request,
-        moment: &CollisionMoment,
+        moment: &CollisionCase,
     ) -> Result<Resolution, ResolveError> {
         (**self).resolve(deck, request, moment)
     }
@@ -91,7 +91,7 @@ impl Resolver for () {
         &self,
         _deck: &Deck<'_>,
         _request: &Request,
-        _moment: &CollisionMoment,
+        _moment: &CollisionCase,
     ) -> Result<Resolution, ResolveError> {
         Ok(Resolution::default())
     }
@@ -184,7 +184,7 @@ struct Placed {
 struct Ctx<'a, 'd> {
     deck: &'a Deck<'d>,
     request: &'a Request,
-    moment: &'a CollisionMoment,
+    moment: &'a CollisionCase,
     config: &'a ResolveConfig,
     /// Every body's volume at the moment (see [`Ctx::volumes`]).
     volumes: std::cell::OnceCell<Vec<Aabb>>,
@@ -718,7 +718,7 @@ fn finite(what: &'static str, value: f64) -> Result<(), ResolveError> {
 fn validate(
     deck: &Deck<'_>,
     request: &Request,
-    moment: &CollisionMoment,
+    moment: &CollisionCase,
     config: &ResolveConfig,
 ) -> Result<(), ResolveError> {
     let scene = deck.scene;
@@ -796,7 +796,7 @@ impl Resolver for FunctionResolver {
         &self,
         deck: &Deck<'_>,
         request: &Request,
-        moment: &CollisionMoment,
+        moment: &CollisionCase,
     ) -> Result<Resolution, ResolveError> {
         validate(deck, request, moment, &self.config)?;
         let ctx = Ctx {

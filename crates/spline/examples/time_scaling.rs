@@ -1,7 +1,7 @@
 //! Profiling aid: how long `apply_to_axes` takes on a short evading route (the engine bench's
 //! case: up, across, down) and what duration it reaches, for several scaling settings.
 use gantry_spline::{
-    apply_to_axes, AxisKinematics, NaturalSpline, Smoother, TimeScalingConfig, Waypoint3,
+    apply_to_axes, Kinematics, NaturalSpline, Smoother, TimeScalingConfig, Waypoint3,
 };
 
 fn main() {
@@ -12,7 +12,7 @@ fn main() {
         p(482.8, 336.19, 104.502),
         p(500.0, 336.19, 80.0),
     ];
-    let k = |v_max, a_max| AxisKinematics { v_max, a_max };
+    let k = |v_max, a_max| Kinematics { v_max, a_max };
     let axes = [k(1000.0, 1600.0), k(350.0, 2400.0), k(400.0, 2000.0)];
     let route = NaturalSpline.smooth(&points).unwrap();
     for (knots, balance, iters) in [

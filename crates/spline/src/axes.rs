@@ -21,13 +21,13 @@
 //!    largest remaining `f`. A spline through the same values at knot times scaled by λ is exactly
 //!    `x(t/λ)` (the clamped system is homogeneous in time), so velocities shrink by λ and
 //!    accelerations by λ²: afterwards every ratio is at most 1. The final check is analytic, never
-//!    sampled, and [`AxisMotion::limit_ratio`] exposes it.
+//!    sampled, and [`SplineMotion::limit_ratio`] exposes it.
 //!
 //! The driven curve is the time spline through the knots, not the [`SmoothedRoute`] itself: it
 //! passes every knot exactly and follows the smoothed shape between them (for sinus edges it
 //! approximates the sine blends, which a cubic-only controller cannot run); on the test routes it
 //! stays within 0.6 mm of the smoothed route for legs of 100 mm and more. Collision re-checks
-//! therefore belong on the [`AxisMotion`] ([`MotionSegment::bounding_box`] is exact); a segment's
+//! therefore belong on the [`SplineMotion`] ([`MotionSegment::bounding_box`] is exact); a segment's
 //! `piece` names the route piece, whose `corners` are what to make sharp.
 //!
 //! How far from time-optimal: [`duration_lower_bound`] is a bound no motion through the same knots
@@ -42,23 +42,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::route::{norm, quadratic_roots, sub};
+use gantry_units::poly::derivative_roots;
+
+use crate::route::{norm, sub};
 use crate::{AccelerationTable, InterpolationSegment, SmoothedRoute, SplineError};
 
-/// Limits of one axis, in internal length units per second (squared).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct AxisKinematics {
-    /// Maximum speed.
-    pub v_max: f64,
-    /// Maximum acceleration (and deceleration).
-    pub a_max: f64,
-}
+/// Limits of one axis, in internal length units per second (squared): gantry-units' one limits
+/// type, re-exported so this crate can be used alone.
+pub use gantry_units::Kinematics;
 
 /// Settings of [`apply_to_axes`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimeScalingConfig {
     /// Limits of the x, y and z axis.
-    pub axes: [AxisKinematics; 3],
+    pub axes: [Kinematics; 3],
     /// Extra knots sampled inside every route piece (more knots follow the smoothed shape more
     /// closely and let the axes hold speed on long legs).
     pub knots_per_piece: usize,
@@ -73,7 +70,7 @@ pub struct TimeScalingConfig {
 
 impl TimeScalingConfig {
     /// Defaults for the given axes: 6 knots per piece, 64 rounds.
-    pub fn new(axes: [AxisKinematics; 3]) -> Self {
+    pub fn new(axes: [Kinematics; 3]) -> Self {
         Self {
             axes,
             knots_per_piece: 6,
@@ -243,7 +240,7 @@ impl MotionSegment {
             let p = self.axis(a);
             let c = p.c;
             let mut values = vec![p.position(self.t0), p.position(self.t1)];
-            for root in quadratic_roots(3.0 * c[3], 2.0 * c[2], c[1]) {
+            for root in derivative_roots(&c).into_iter().flatten() {
                 if root > 0.0 && root < h {
                     values.push(p.position(self.t0 + root));
                 }
@@ -257,7 +254,7 @@ impl MotionSegment {
 
 /// The driven motion: synchronised per-axis time polynomials.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct AxisMotion {
+pub struct SplineMotion {
     /// Segments in time order, contiguous from `t = 0`.
     pub segments: Vec<MotionSegment>,
     /// The knots the motion passes through, in order (segment `i` runs from knot `i` to a later one).
@@ -266,7 +263,7 @@ pub struct AxisMotion {
     pub uniformly_stretched_chunks: usize,
 }
 
-impl AxisMotion {
+impl SplineMotion {
     /// Total duration.
     pub fn duration(&self) -> f64 {
         self.segments.last().map_or(0.0, |s| s.t1)
@@ -323,7 +320,7 @@ impl AxisMotion {
 
     /// The largest `max(|v|/v_max, sqrt(|a|/a_max))` over all segments and axes, computed exactly;
     /// at most 1 means every limit is obeyed.
-    pub fn limit_ratio(&self, axes: &[AxisKinematics; 3]) -> f64 {
+    pub fn limit_ratio(&self, axes: &[Kinematics; 3]) -> f64 {
         self.segments
             .iter()
             .map(|s| segment_ratio(s, axes))
@@ -331,7 +328,7 @@ impl AxisMotion {
     }
 }
 
-fn segment_ratio(segment: &MotionSegment, axes: &[AxisKinematics; 3]) -> f64 {
+fn segment_ratio(segment: &MotionSegment, axes: &[Kinematics; 3]) -> f64 {
     // max_a sqrt(x_a) = sqrt(max_a x_a): one square root per segment.
     let (mut speed, mut accel) = (0.0_f64, 0.0_f64);
     for (a, limits) in axes.iter().enumerate() {
@@ -350,7 +347,7 @@ fn segment_ratio(segment: &MotionSegment, axes: &[AxisKinematics; 3]) -> f64 {
 pub fn apply_to_axes(
     route: &SmoothedRoute,
     config: &TimeScalingConfig,
-) -> Result<AxisMotion, SplineError> {
+) -> Result<SplineMotion, SplineError> {
     config.validate()?;
     let knots = time_knots(route, config.knots_per_piece);
     let mut segments = Vec::with_capacity(knots.len());
@@ -366,7 +363,7 @@ pub fn apply_to_axes(
             ..*s
         }));
     }
-    Ok(AxisMotion {
+    Ok(SplineMotion {
         segments,
         knots,
         uniformly_stretched_chunks,
@@ -415,7 +412,7 @@ const SAFE_RATIO: f64 = 1.0 - 1e-9;
 
 /// Limit ratios of `scratch.segments` into `scratch.ratios`; returns the largest, or an error for
 /// any non-finite one (which `max` would hide).
-fn fill_ratios(scratch: &mut Scratch, axes: &[AxisKinematics; 3]) -> Result<f64, SplineError> {
+fn fill_ratios(scratch: &mut Scratch, axes: &[Kinematics; 3]) -> Result<f64, SplineError> {
     scratch.ratios.clear();
     let mut worst: f64 = 0.0;
     for s in &scratch.segments {
@@ -430,7 +427,7 @@ fn fill_ratios(scratch: &mut Scratch, axes: &[AxisKinematics; 3]) -> Result<f64,
 }
 
 /// The normalised step times `max_a |Δx_a| / v_max_a`: no step can be faster.
-fn normalised_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
+fn normalised_times(chunk: &[TimeKnot], axes: &[Kinematics; 3]) -> Vec<f64> {
     chunk
         .windows(2)
         .map(|w| {
@@ -485,7 +482,7 @@ fn stretch_until_feasible(
 /// the two half steps keeps every axis' acceleration within its limit; forward and backward passes make
 /// the knot speeds reachable; each step then takes its trapezoidal time between its end speeds.
 /// Never shorter than `max_a |Δx_a| / v_max_a`, the normalised step time.
-fn initial_times(chunk: &[TimeKnot], axes: &[AxisKinematics; 3]) -> Vec<f64> {
+fn initial_times(chunk: &[TimeKnot], axes: &[Kinematics; 3]) -> Vec<f64> {
     let steps: Vec<([f64; 3], f64)> = chunk
         .windows(2)
         .map(|w| {
@@ -675,7 +672,7 @@ pub fn trapezoid_time(distance: f64, v_max: f64, a_max: f64) -> f64 {
 
 /// A duration no motion through the same knots (with the same stops) can undercut under `axes`;
 /// see the module documentation.
-pub fn duration_lower_bound(knots: &[TimeKnot], axes: &[AxisKinematics; 3]) -> f64 {
+pub fn duration_lower_bound(knots: &[TimeKnot], axes: &[Kinematics; 3]) -> f64 {
     let mut total = 0.0;
     for chunk in chunks(knots) {
         let steps: f64 = normalised_times(chunk, axes).iter().sum();
@@ -711,7 +708,7 @@ fn chunks(knots: &[TimeKnot]) -> impl Iterator<Item = &[TimeKnot]> {
 /// Time to drive `waypoints` corner to corner on straight legs, stopping at every corner, with the
 /// fastest synchronised trapezoidal profile per leg (all axes follow the leg's line, so the leg's
 /// limits are `min_a v_max_a / |u_a|` and `min_a a_max_a / |u_a|` for its unit direction `u`).
-pub fn stop_and_go_time(waypoints: &[[f64; 3]], axes: &[AxisKinematics; 3]) -> f64 {
+pub fn stop_and_go_time(waypoints: &[[f64; 3]], axes: &[Kinematics; 3]) -> f64 {
     waypoints
         .windows(2)
         .map(|w| {

@@ -22,7 +22,7 @@
 //!
 //! ```
 //! use gantry_spline::{
-//!     apply_to_axes, AxisKinematics, CubicSpline, NaturalSpline, Smoother, TimeScalingConfig,
+//!     apply_to_axes, Kinematics, CubicSpline, NaturalSpline, Smoother, TimeScalingConfig,
 //!     Waypoint3,
 //! };
 //!
@@ -44,9 +44,9 @@
 //! ];
 //! let smoothed = NaturalSpline.smooth(&route)?;
 //! let axes = [
-//!     AxisKinematics { v_max: 500., a_max: 2000. },
-//!     AxisKinematics { v_max: 400., a_max: 1500. },
-//!     AxisKinematics { v_max: 200., a_max: 1000. },
+//!     Kinematics { v_max: 500., a_max: 2000. },
+//!     Kinematics { v_max: 400., a_max: 1500. },
+//!     Kinematics { v_max: 200., a_max: 1000. },
 //! ];
 //! let motion = apply_to_axes(&smoothed, &TimeScalingConfig::new(axes))?;
 //! assert!(motion.limit_ratio(&axes) <= 1.0); // every |v| ≤ v_max and |a| ≤ a_max, exactly
@@ -62,7 +62,7 @@ mod error;
 pub mod route;
 
 pub use axes::{
-    apply_to_axes, time_knots, AxisKinematics, AxisMotion, AxisPolynomial, MotionSegment, TimeKnot,
+    apply_to_axes, time_knots, AxisPolynomial, Kinematics, MotionSegment, SplineMotion, TimeKnot,
     TimeScalingConfig,
 };
 pub use controller::{
@@ -72,7 +72,7 @@ pub use cubic::{parse_points, Boundary, CubicSegment, CubicSpline};
 pub use error::SplineError;
 pub use route::{
     MinimumDistance, NaturalSpline, PieceShape, RoutePiece, SharpAt, SharpCorners, SinusEdges,
-    SmoothedRoute, Smoother, SmoothingConfig, Strategy, Waypoint3,
+    SmoothedRoute, Smoother, SmoothingConfig, SmoothingStrategy, Waypoint3,
 };
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;

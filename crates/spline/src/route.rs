@@ -22,6 +22,7 @@
 //! `SharpAt` with [`RoutePiece::corners`] — corner by corner until the route is clear; with every
 //! corner sharp the route is the original, collision-free polyline.
 
+use gantry_units::poly::derivative_roots;
 use serde::{Deserialize, Serialize};
 
 use crate::{CubicSpline, SplineError};
@@ -185,7 +186,7 @@ impl RoutePiece {
         match self.shape {
             PieceShape::Cubic { coefficients } => {
                 for (axis, c) in coefficients.iter().enumerate() {
-                    for root in quadratic_roots(3.0 * c[3], 2.0 * c[2], c[1]) {
+                    for root in derivative_roots(c).into_iter().flatten() {
                         if root > 0.0 && root < length {
                             found.push((axis, root));
                         }
@@ -212,23 +213,6 @@ impl RoutePiece {
         }
         found
     }
-}
-
-/// Real roots of `a·x² + b·x + c` (any of them may be degenerate).
-pub(crate) fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
-    if a == 0.0 {
-        return if b == 0.0 { Vec::new() } else { vec![-c / b] };
-    }
-    let disc = b * b - 4.0 * a * c;
-    if disc < 0.0 {
-        return Vec::new();
-    }
-    // Numerically stable form: q = −(b + sign(b)·√disc)/2, roots q/a and c/q.
-    let q = -0.5 * (b + b.signum() * disc.sqrt());
-    if q == 0.0 {
-        return vec![0.0];
-    }
-    vec![q / a, c / q]
 }
 
 /// A smoothed route: pieces in order, with the waypoints it was made from.
@@ -702,7 +686,7 @@ fn smooth_runs<'a>(
 /// Which strategy [`SmoothingConfig`] builds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[non_exhaustive]
-pub enum Strategy {
+pub enum SmoothingStrategy {
     /// [`NaturalSpline`].
     #[default]
     NaturalSpline,
@@ -716,11 +700,11 @@ pub enum Strategy {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SmoothingConfig {
     /// The main strategy.
-    pub strategy: Strategy,
+    pub strategy: SmoothingStrategy,
     /// Legs shorter than this go to `fallback` (thesis Fig. 2.21); `None` applies no rule.
     pub min_distance: Option<f64>,
-    /// Strategy for legs shorter than `min_distance`.
-    pub fallback: Strategy,
+    /// SmoothingStrategy for legs shorter than `min_distance`.
+    pub fallback: SmoothingStrategy,
     /// [`SinusEdges::move_fraction`] for whichever strategy uses sinus edges.
     pub move_fraction: f64,
 }
@@ -728,9 +712,9 @@ pub struct SmoothingConfig {
 impl Default for SmoothingConfig {
     fn default() -> Self {
         Self {
-            strategy: Strategy::NaturalSpline,
+            strategy: SmoothingStrategy::NaturalSpline,
             min_distance: None,
-            fallback: Strategy::SinusEdges,
+            fallback: SmoothingStrategy::SinusEdges,
             move_fraction: 0.5,
         }
     }
@@ -741,11 +725,11 @@ impl SmoothingConfig {
     pub fn smoother(&self) -> Box<dyn Smoother + Send + Sync> {
         let build = |strategy| -> Box<dyn Smoother + Send + Sync> {
             match strategy {
-                Strategy::NaturalSpline => Box::new(NaturalSpline),
-                Strategy::SinusEdges => Box::new(SinusEdges {
+                SmoothingStrategy::NaturalSpline => Box::new(NaturalSpline),
+                SmoothingStrategy::SinusEdges => Box::new(SinusEdges {
                     move_fraction: self.move_fraction,
                 }),
-                Strategy::SharpCorners => Box::new(SharpCorners),
+                SmoothingStrategy::SharpCorners => Box::new(SharpCorners),
             }
         };
         match self.min_distance {

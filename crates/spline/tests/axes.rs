@@ -4,22 +4,22 @@
 use crate::route::{route, sample_routes};
 use gantry_spline::axes::{duration_lower_bound, stop_and_go_time, trapezoid_time};
 use gantry_spline::{
-    apply_to_axes, AxisKinematics, AxisMotion, CubicSpline, NaturalSpline, SinusEdges, Smoother,
-    SplineError, TimeScalingConfig, Waypoint3,
+    apply_to_axes, CubicSpline, Kinematics, NaturalSpline, SinusEdges, Smoother, SplineError,
+    SplineMotion, TimeScalingConfig, Waypoint3,
 };
 use proptest::prelude::*;
 
-pub fn gantry_axes() -> [AxisKinematics; 3] {
+pub fn gantry_axes() -> [Kinematics; 3] {
     [
-        AxisKinematics {
+        Kinematics {
             v_max: 500.0,
             a_max: 2000.0,
         },
-        AxisKinematics {
+        Kinematics {
             v_max: 400.0,
             a_max: 1500.0,
         },
-        AxisKinematics {
+        Kinematics {
             v_max: 200.0,
             a_max: 1000.0,
         },
@@ -27,7 +27,7 @@ pub fn gantry_axes() -> [AxisKinematics; 3] {
 }
 
 /// Samples every segment densely and checks |v| ≤ v_max and |a| ≤ a_max per axis.
-fn assert_limits_by_sampling(motion: &AxisMotion, axes: &[AxisKinematics; 3]) {
+fn assert_limits_by_sampling(motion: &SplineMotion, axes: &[Kinematics; 3]) {
     for segment in &motion.segments {
         for a in 0..3 {
             let p = segment.axis(a);
@@ -46,7 +46,7 @@ fn assert_limits_by_sampling(motion: &AxisMotion, axes: &[AxisKinematics; 3]) {
     }
 }
 
-fn assert_continuous_through_knots(motion: &AxisMotion) {
+fn assert_continuous_through_knots(motion: &SplineMotion) {
     let segments = &motion.segments;
     assert_eq!(segments[0].t0, 0.0);
     for (i, s) in segments.iter().enumerate() {

@@ -7,7 +7,7 @@ use gantry_spline::{
     Smoother, SplineError, TimeScalingConfig,
 };
 
-fn motion() -> gantry_spline::AxisMotion {
+fn motion() -> gantry_spline::SplineMotion {
     let smoothed = NaturalSpline.smooth(&sample_routes()[0]).unwrap();
     apply_to_axes(&smoothed, &TimeScalingConfig::new(gantry_axes())).unwrap()
 }

@@ -2,7 +2,7 @@
 
 use gantry_spline::{
     MinimumDistance, NaturalSpline, PieceShape, SharpAt, SharpCorners, SinusEdges, SmoothedRoute,
-    Smoother, SmoothingConfig, SplineError, Strategy, Waypoint3,
+    Smoother, SmoothingConfig, SmoothingStrategy, SplineError, Waypoint3,
 };
 
 pub fn route(points: &[[f64; 3]]) -> Vec<Waypoint3> {
@@ -362,7 +362,7 @@ fn strategies_are_selected_through_the_config() {
             .count()
     };
     let sinus = SmoothingConfig {
-        strategy: Strategy::SinusEdges,
+        strategy: SmoothingStrategy::SinusEdges,
         ..SmoothingConfig::default()
     };
     assert_eq!(count_blends(sinus), 3);

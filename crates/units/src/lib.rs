@@ -18,11 +18,14 @@
 //! ```
 
 mod axis;
+mod kinematics;
+pub mod poly;
 mod quantity;
 pub mod suggest;
 mod unit;
 
 pub use axis::{Axis, ParseAxisError};
+pub use kinematics::Kinematics;
 pub use quantity::{Acceleration, Length, Quantity, Speed, Volume};
 pub use unit::{Dimension, InternalUnits, LengthUnit, UnitSpec, VolumeUnit};
 

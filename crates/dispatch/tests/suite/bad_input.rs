@@ -1,7 +1,7 @@
 //! Bad input is refused with a typed error before anything reaches a device; nothing panics.
 
 use gantry_dispatch::{
-    AxisKinematics, AxisPlan, Clock, ClockError, ControllerError, DeviceKinematics, DevicePlan,
+    AxisPlan, Clock, ClockError, ControllerAxis, ControllerError, DeviceKinematics, DevicePlan,
     DispatchError, InterpolationSegment, MotionController, MoveOrder, SimConfig,
     SimulatedController, Start, TimedSegment,
 };
@@ -127,10 +127,10 @@ fn invalid_devices_and_clocks_are_refused() {
         SimulatedController::new(kin, clock.clone(), config)
     };
     for axis in [
-        AxisKinematics::new("x", [10.0, 0.0], 1.0, 1.0),
-        AxisKinematics::new("x", [0.0, f64::NAN], 1.0, 1.0),
-        AxisKinematics::new("x", [0.0, 1.0], 0.0, 1.0),
-        AxisKinematics::new("x", [0.0, 1.0], 1.0, f64::INFINITY),
+        ControllerAxis::new("x", [10.0, 0.0], 1.0, 1.0),
+        ControllerAxis::new("x", [0.0, f64::NAN], 1.0, 1.0),
+        ControllerAxis::new("x", [0.0, 1.0], 0.0, 1.0),
+        ControllerAxis::new("x", [0.0, 1.0], 1.0, f64::INFINITY),
     ] {
         assert!(matches!(
             sim(DeviceKinematics::new(vec![axis]), SimConfig::default()),

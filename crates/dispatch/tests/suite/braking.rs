@@ -3,7 +3,7 @@
 //! travels v_i·T/2 and all axes rest together at ts + T. Faults of every kind brake the same way.
 
 use gantry_dispatch::{
-    coordinated_stop, AxisKinematics, ControllerError, DeviceKinematics, FaultKind, InjectedFault,
+    coordinated_stop, ControllerAxis, ControllerError, DeviceKinematics, FaultKind, InjectedFault,
     InjectedKind, MotionController, SimConfig, SimulatedController, VirtualClock,
 };
 
@@ -282,8 +282,8 @@ fn braking_at_the_limits_never_faults_on_rounding() {
     ] {
         let time = VirtualClock::new();
         let kinematics = DeviceKinematics::new(vec![
-            AxisKinematics::new("x", [-1e6, 1e6], 1e3, a_max),
-            AxisKinematics::new("y", [-1e6, 1e6], 1e3, a_max / 3.0),
+            ControllerAxis::new("x", [-1e6, 1e6], 1e3, a_max),
+            ControllerAxis::new("y", [-1e6, 1e6], 1e3, a_max / 3.0),
         ]);
         let mut arm = SimulatedController::new(
             kinematics,

@@ -3,16 +3,16 @@
 #![allow(dead_code)]
 
 use gantry_dispatch::{
-    AxisKinematics, DeviceKinematics, Dispatcher, InterpolationSegment, SimConfig,
+    ControllerAxis, DeviceKinematics, Dispatcher, InterpolationSegment, SimConfig,
     SimulatedController, VirtualClock,
 };
 
 /// A gantry-like device: x on a long rail, y and z shorter.
 pub fn xyz() -> DeviceKinematics {
     DeviceKinematics::new(vec![
-        AxisKinematics::new("x", [0.0, 1000.0], 400.0, 2000.0),
-        AxisKinematics::new("y", [0.0, 300.0], 200.0, 1000.0),
-        AxisKinematics::new("z", [0.0, 200.0], 150.0, 1000.0),
+        ControllerAxis::new("x", [0.0, 1000.0], 400.0, 2000.0),
+        ControllerAxis::new("y", [0.0, 300.0], 200.0, 1000.0),
+        ControllerAxis::new("z", [0.0, 200.0], 150.0, 1000.0),
     ])
 }
 

@@ -274,7 +274,7 @@ fn a_move_launched_ahead_cut_and_extended_keeps_its_start_instant() {
     let time = VirtualClock::new();
     let dispatcher = Dispatcher::new(time.clock()).unwrap();
     let sim = SimulatedController::new(
-        gantry_dispatch::DeviceKinematics::new(vec![gantry_dispatch::AxisKinematics::new(
+        gantry_dispatch::DeviceKinematics::new(vec![gantry_dispatch::ControllerAxis::new(
             "x",
             [0.0, 1000.0],
             500.0,

@@ -4,7 +4,7 @@
 //! device is usable again once it is at rest.
 
 use gantry_dispatch::{
-    AxisKinematics, DeviceKinematics, DevicePlan, DispatchEvent, Dispatcher, FaultKind,
+    ControllerAxis, DeviceKinematics, DevicePlan, DispatchEvent, Dispatcher, FaultKind,
     InjectedFault, InjectedKind, InjectedRejection, InterpolationSegment, MoveError, SimConfig,
     SimulatedController, VirtualClock,
 };
@@ -46,7 +46,7 @@ fn fast_rail() -> (VirtualClock, Dispatcher, SimulatedController) {
     let time = VirtualClock::new();
     let dispatcher = Dispatcher::new(time.clock()).expect("dispatcher");
     let sim = SimulatedController::new(
-        DeviceKinematics::new(vec![AxisKinematics::new(
+        DeviceKinematics::new(vec![ControllerAxis::new(
             "x",
             [0.0, 10_000.0],
             10_000.0,
@@ -139,7 +139,7 @@ fn velocity_fault_matches_algorithm1() {
     let time = VirtualClock::new();
     let dispatcher = Dispatcher::new(time.clock()).expect("dispatcher");
     let sim = SimulatedController::new(
-        DeviceKinematics::new(vec![AxisKinematics::new(
+        DeviceKinematics::new(vec![ControllerAxis::new(
             "x",
             [0.0, 10_000.0],
             300.0,

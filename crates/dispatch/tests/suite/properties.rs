@@ -4,7 +4,7 @@
 //! rest position worked out here from the plan's velocities.
 
 use gantry_dispatch::{
-    AxisKinematics, DeviceKinematics, DevicePlan, Dispatcher, MoveError, SimConfig,
+    ControllerAxis, DeviceKinematics, DevicePlan, Dispatcher, MoveError, SimConfig,
     SimulatedController, TimedSegment, VirtualClock,
 };
 use proptest::prelude::*;
@@ -14,7 +14,7 @@ use crate::common::{close, end_offset, is_hold, offset_after, seg_t};
 const START: [f64; 3] = [10.0, -20.0, 30.0];
 
 fn kinematics() -> DeviceKinematics {
-    let axis = |n: &str| AxisKinematics::new(n, [-1e6, 1e6], 1000.0, 10_000.0);
+    let axis = |n: &str| ControllerAxis::new(n, [-1e6, 1e6], 1000.0, 10_000.0);
     DeviceKinematics::new(vec![axis("x"), axis("y"), axis("z")])
 }
 

@@ -99,7 +99,7 @@ impl<'a> Oracle<'_, 'a> {
             goal: Some(p.goal),
             evaded: Default::default(),
         };
-        let moment = gantry_resolve::CollisionMoment::from_detected(m, state);
+        let moment = gantry_resolve::CollisionCase::from_detected(m, state);
         self.resolver
             .resolve(&deck, &request, &moment)
             .unwrap_or_default()

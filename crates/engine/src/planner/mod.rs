@@ -26,8 +26,7 @@ use gantry_pathfind::{
 };
 use gantry_resolve::{push_row, Candidate, Deck, Priority, Request, Resolver, RowMove, Rows};
 use gantry_spline::{
-    apply_to_axes, time_knots, AxisKinematics, SharpAt, Smoother, TimeKnot, TimeScalingConfig,
-    Waypoint3,
+    apply_to_axes, time_knots, SharpAt, Smoother, TimeKnot, TimeScalingConfig, Waypoint3,
 };
 
 use crate::config::{Config, Screens};

@@ -26,7 +26,7 @@ pub(super) fn sharpen(
 
 /// The time-scaled smoothed route as an absolute motion of the addressed body starting at `t0`.
 pub(super) fn smoothed_motion(
-    driven: &gantry_spline::AxisMotion,
+    driven: &gantry_spline::SplineMotion,
     t0: f64,
     planner: &MovePlanner<'_>,
 ) -> Option<BodyMotion> {
@@ -68,11 +68,11 @@ pub(crate) fn smooth(
         .collect();
     let axes = planner.drivers.map(|d| {
         d.map_or(
-            AxisKinematics {
+            Kinematics {
                 v_max: 1e9,
                 a_max: 1e9,
             },
-            |d| AxisKinematics {
+            |d| Kinematics {
                 v_max: d.kinematics.v_max,
                 a_max: d.kinematics.a_max,
             },
@@ -117,7 +117,7 @@ pub(super) struct Attempt<'p, 'a> {
     t0: f64,
     knot_screen: KnotScreen,
     state0: &'p State,
-    axes: [AxisKinematics; 3],
+    axes: [Kinematics; 3],
     plain_end: f64,
 }
 

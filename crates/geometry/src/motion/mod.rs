@@ -238,41 +238,7 @@ impl Segment {
     }
 }
 
-/// Real roots of the derivative `c1 + 2 c2 τ + 3 c3 τ²` in ascending order (closed form, the
-/// cancellation-free variant of the quadratic formula). Both `None` when the derivative has no root or
-/// is identically zero.
-pub fn derivative_roots(c: &[f64; 4]) -> [Option<f64>; 2] {
-    quadratic_roots(3.0 * c[3], 2.0 * c[2], c[1])
-}
-
-/// Real roots of `a τ² + b τ + c` in ascending order (closed form without cancellation). A double root
-/// is reported once; a degenerate linear equation gives one root; an identically zero one none.
-pub fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
-    if a == 0.0 {
-        if b == 0.0 {
-            return [None, None];
-        }
-        return [Some(-c / b), None];
-    }
-    let disc = b * b - 4.0 * a * c;
-    if disc < 0.0 {
-        return [None, None];
-    }
-    if disc == 0.0 {
-        return [Some(-b / (2.0 * a)), None];
-    }
-    let q = -0.5 * (b + b.signum() * disc.sqrt());
-    if q == 0.0 {
-        // b == 0 and c == 0: double root at 0 (disc would be 0), handled above; keep safe anyway.
-        return [Some(0.0), None];
-    }
-    let (r0, r1) = (q / a, c / q);
-    if r0 <= r1 {
-        [Some(r0), Some(r1)]
-    } else {
-        [Some(r1), Some(r0)]
-    }
-}
+pub use gantry_units::poly::{derivative_roots, quadratic_roots};
 
 /// Where an instant falls relative to an axis motion's segments.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

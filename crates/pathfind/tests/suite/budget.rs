@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use gantry_pathfind::{
     plan, Blocked, Budget, Detour, Graph, GraphError, MapOracle, Nanos, PlanConfig, PlanError,
-    RandomGraph, SearchError, SearchSpace, Straight, Strategy, Traversal, Waypoint,
+    RandomGraph, SearchError, SearchSpace, SearchStrategy, Straight, Traversal, Waypoint,
 };
 
 #[test]
@@ -16,7 +16,7 @@ fn expansion_budget_stops_a_large_search() {
         max_expansions: 100,
         max_time: None,
     };
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         assert_eq!(
             graph.shortest_path(&s, 0, spec.goal(), &budget),
             Err(SearchError::ExpansionBudget { limit: 100 }),
@@ -48,7 +48,7 @@ impl MapOracle<u8> for Slow {
 #[test]
 fn time_budget_stops_a_slow_search() {
     let limit = Duration::from_millis(5);
-    for strategy in Strategy::ALL {
+    for strategy in SearchStrategy::ALL {
         let config = PlanConfig {
             strategy,
             budget: Budget {
@@ -78,7 +78,7 @@ fn time_budget_stops_a_slow_search() {
 fn zero_cost_loop_without_goal_terminates() {
     // 0 -> 1 -> 2 -> 0 at no cost; the goal 3 has no way in.
     let graph = Graph::from_edges(4, &[(0, 1, 0), (1, 2, 0), (2, 0, 0), (3, 0, 1)]).unwrap();
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         assert!(
             matches!(
                 graph.shortest_path(&s, 0, 3, &Budget::default()),
@@ -93,7 +93,7 @@ fn zero_cost_loop_without_goal_terminates() {
 fn huge_costs_saturate_instead_of_overflowing() {
     let big = Nanos::MAX / 2 + 1;
     let graph = Graph::from_edges(3, &[(0, 1, big), (1, 2, big)]).unwrap();
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let found = graph
             .shortest_path(&s, 0, 2, &Budget::default())
             .unwrap_or_else(|e| panic!("{s:?}: {e}"));
@@ -113,7 +113,7 @@ fn bad_graph_inputs_are_errors() {
         })
     );
     let graph = Graph::from_edges(2, &[(0, 1, 1)]).unwrap();
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         assert_eq!(
             graph.shortest_path(&s, 9, 1, &Budget::default()),
             Err(SearchError::UnknownStart { start: 9, nodes: 2 })
@@ -148,7 +148,7 @@ impl SearchSpace for Liar {
 #[test]
 fn dense_index_out_of_range_is_an_error() {
     // Dijkstra and IDA* use the dense hint; A* and Fringe Search hash states and ignore it.
-    for s in [Strategy::Dijkstra, Strategy::IdaStar] {
+    for s in [SearchStrategy::Dijkstra, SearchStrategy::IdaStar] {
         assert_eq!(
             s.search(&Liar, 0, &Budget::default()),
             Err(SearchError::DenseIndexOutOfRange { index: 5, len: 2 }),

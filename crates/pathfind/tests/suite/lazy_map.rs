@@ -11,7 +11,7 @@ use std::cell::RefCell;
 
 use gantry_pathfind::{
     plan, Blocked, Budget, Detour, Leg, MapOracle, Nanos, PlanConfig, PlanError, Route,
-    SearchError, Straight, Strategy, Waypoint,
+    SearchError, SearchStrategy, Straight, Waypoint,
 };
 
 const MS: Nanos = 1_000_000;
@@ -29,7 +29,7 @@ fn at(position: P, time_ms: u64) -> Waypoint<P> {
     }
 }
 
-fn config(strategy: Strategy) -> PlanConfig {
+fn config(strategy: SearchStrategy) -> PlanConfig {
     PlanConfig {
         strategy,
         budget: Budget {
@@ -149,7 +149,7 @@ fn map_state_1_no_connected_nodes_is_unreachable() {
             Vec::new()
         }
     }
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let err = plan(&Wall, at((0, 0), 0), (10, 0), &config(s)).unwrap_err();
         let PlanError::Unreachable(why) = &err else {
             panic!("{s:?}: {err:?}")
@@ -171,7 +171,7 @@ fn map_state_1_no_connected_nodes_is_unreachable() {
 
 #[test]
 fn map_state_2_start_is_goal_needs_no_move() {
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let oracle = Boxes::new(vec![("box", (-5, -5), (5, 5))]);
         let start = at((20, 30), 7);
         let route = plan(&oracle, start, (20, 30), &config(s)).unwrap();
@@ -188,7 +188,7 @@ fn map_state_2_start_is_goal_needs_no_move() {
 
 #[test]
 fn map_state_3_free_straight_move_is_one_edge() {
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let oracle = Boxes::new(vec![("box", (40, 40), (60, 60))]);
         let route = plan(&oracle, at((0, 0), 3), (100, 30), &config(s)).unwrap();
         // max(100, 30) mm at 1 mm/ms.
@@ -206,7 +206,7 @@ fn map_state_4_detour_around_one_box_takes_the_cheapest() {
     // 39 + 22 + 39 = 100 ms (lateral moves of 6 mm are hidden in the x travel). Above: 151 mm up
     // first, at least 151 + 22 + 151 ms. Neither (39,-6) nor (61,-6) sees the goal or the start
     // past the box, so the route needs both corners.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let oracle = Boxes::new(vec![("box", (40, -5), (60, 150))]);
         let route = plan(&oracle, at((0, 0), 0), (100, 0), &config(s)).unwrap();
         assert_eq!(route.travel, 100 * MS, "{s:?}");
@@ -226,7 +226,7 @@ fn map_state_4_detour_around_one_box_takes_the_cheapest() {
 fn map_state_5_start_and_goal_not_connected_names_the_blockers() {
     // The goal (100, 0) sits inside a ring of boxes: every corner of the ring leads only to
     // further blocked moves, never to the goal.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let oracle = Boxes::new(vec![
             ("west wall", (80, -20), (85, 20)),
             ("east wall", (115, -20), (120, 20)),
@@ -296,7 +296,7 @@ impl MapOracle<P> for Corridor {
 fn lazy_map_short_wait_beats_long_free_detour() {
     // The corridor is free at 80 ms: reaching x = 50 at 50 ms means waiting 30 ms first, then
     // 100 ms straight: 130 ms, against 100 + 100 ms over the bypass.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let route = plan(
             &Corridor { free_at: 80 * MS },
             at((0, 0), 0),
@@ -325,7 +325,7 @@ fn lazy_map_short_wait_beats_long_free_detour() {
 #[test]
 fn lazy_map_long_free_detour_beats_long_wait() {
     // Free only at 400 ms: waiting costs 350 + 100 ms, the bypass 100 + 100 ms.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let route = plan(
             &Corridor { free_at: 400 * MS },
             at((0, 0), 0),
@@ -342,7 +342,7 @@ fn lazy_map_long_free_detour_beats_long_wait() {
 #[test]
 fn lazy_map_arrival_time_changes_the_answer() {
     // The same start position later in time: the corridor is already free, one straight edge.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let route = plan(
             &Corridor { free_at: 80 * MS },
             at((0, 0), 40),
@@ -402,7 +402,7 @@ impl MapOracle<P> for DeadEnd {
 #[test]
 fn lazy_map_dead_end_needs_backtracking() {
     // Via (10, 5): 10 ms, then stuck. Via (0, 60): 60 + 100 = 160 ms.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let oracle = DeadEnd {
             asked: RefCell::new(Vec::new()),
         };
@@ -455,7 +455,7 @@ impl MapOracle<P> for PingPong {
 fn lazy_map_loop_is_detected_by_dominance() {
     // A@0 -> B@10 -> A@20: A@20 arrives later than the expanded A@0 and is dropped, so the
     // search ends with "unreachable" after the two real states.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let err = plan(
             &PingPong { dominance: true },
             at((0, 0), 0),
@@ -475,7 +475,7 @@ fn lazy_map_loop_is_detected_by_dominance() {
 #[test]
 fn lazy_map_loop_without_dominance_ends_at_the_budget() {
     // Every arrival time is a new state, so the loop is endless; the budget ends it.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let err = plan(
             &PingPong { dominance: false },
             at((0, 0), 0),
@@ -536,7 +536,7 @@ fn lazy_map_later_arrival_at_same_place_is_dominated() {
     // E = (20, 20) is reached at 30 ms via (10, 0) and at 50 ms via (0, 10); from E the goal
     // (100, 0) is 80 ms away: 110 ms in all. Dijkstra settles E@50 before the goal (50 < 110)
     // and must drop it as dominated by E@30.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let route = plan(&TwoWays, at((0, 0), 0), (100, 0), &config(s)).unwrap();
         assert_eq!(route.travel, 110 * MS, "{s:?}");
         assert_eq!(
@@ -544,7 +544,7 @@ fn lazy_map_later_arrival_at_same_place_is_dominated() {
             [(0, 0), (10, 0), (20, 20), (100, 0)],
             "{s:?}"
         );
-        if s == Strategy::Dijkstra {
+        if s == SearchStrategy::Dijkstra {
             assert_eq!(route.dominated, 1);
         }
     }
@@ -582,7 +582,7 @@ impl MapOracle<P> for TwoWaysLazy {
 fn lazy_map_invalid_arrival_does_not_dominate_a_valid_later_one() {
     // E@30 (via (10, 0)) is invalid, E@50 (via (0, 10)) is valid: the route goes the slow way,
     // 50 + 80 = 130 ms, for every strategy; with dominance E@30 must not shadow E@50.
-    for s in Strategy::ALL {
+    for s in SearchStrategy::ALL {
         let oracle = TwoWaysLazy {
             checks: std::cell::Cell::new(0),
         };
@@ -595,7 +595,7 @@ fn lazy_map_invalid_arrival_does_not_dominate_a_valid_later_one() {
         );
         // Only expanded evading arrivals are checked: (10, 0), (0, 10), E@30, E@50 at most.
         assert!(
-            oracle.checks.get() <= 4 || s == Strategy::IdaStar,
+            oracle.checks.get() <= 4 || s == SearchStrategy::IdaStar,
             "{s:?}: {}",
             oracle.checks.get()
         );
@@ -738,7 +738,7 @@ fn lazy_map_random_time_dependent_oracles_match_exhaustive_search() {
         // of a cheapest route.
         let horizon = oracle.calm + 40;
         let expected = exhaustive(&oracle, start, goal, horizon).expect("calm makes it reachable");
-        for s in Strategy::ALL {
+        for s in SearchStrategy::ALL {
             let config = PlanConfig {
                 strategy: s,
                 budget: Budget {

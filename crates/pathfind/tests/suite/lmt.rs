@@ -7,7 +7,7 @@
 //! thesis lists, and the edge costs along the returned path, looked up in the graph, add up to
 //! the returned cost.
 
-use gantry_pathfind::{Budget, Graph, NodeId, SearchError, Strategy};
+use gantry_pathfind::{Budget, Graph, NodeId, SearchError, SearchStrategy};
 
 /// Node id of a letter: 'A' is 0.
 fn id(name: char) -> NodeId {
@@ -29,7 +29,7 @@ fn letters(path: &[NodeId]) -> String {
 /// Runs `strategy` from `start` to `goal` and checks distance and path as described above.
 fn expect_path(
     g: &Graph,
-    strategy: Strategy,
+    strategy: SearchStrategy,
     start: char,
     goal: char,
     distance: u64,
@@ -52,7 +52,7 @@ fn expect_path(
     assert_eq!(walked, found.cost, "{strategy:?}: edge costs along {got}");
 }
 
-fn expect_no_path(g: &Graph, strategy: Strategy, start: char, goal: char) {
+fn expect_no_path(g: &Graph, strategy: SearchStrategy, start: char, goal: char) {
     let result = g.shortest_path(&strategy, id(start), id(goal), &Budget::default());
     assert!(
         matches!(result, Err(SearchError::NoPath { .. })),
@@ -84,7 +84,7 @@ fn t05_graph() -> Graph {
     )
 }
 
-fn t01(s: Strategy) {
+fn t01(s: SearchStrategy) {
     let empty = Graph::from_edges(0, &[]).expect("empty graph");
     assert_eq!(
         empty.shortest_path(&s, 0, 0, &Budget::default()),
@@ -92,40 +92,40 @@ fn t01(s: Strategy) {
     );
 }
 
-fn t02(s: Strategy) {
+fn t02(s: SearchStrategy) {
     // One waypoint A; the goal B is not part of the map.
     expect_no_path(&graph('A', &[]), s, 'A', 'B');
 }
 
-fn t03(s: Strategy) {
+fn t03(s: SearchStrategy) {
     expect_path(&graph('A', &[]), s, 'A', 'A', 0, &["A"]);
 }
 
-fn t04(s: Strategy) {
+fn t04(s: SearchStrategy) {
     // The goal H is not one of A..G.
     expect_no_path(&t05_graph(), s, 'A', 'H');
 }
 
-fn t05_b(s: Strategy) {
+fn t05_b(s: SearchStrategy) {
     expect_path(&t05_graph(), s, 'A', 'B', 18, &["ACGB"]);
 }
-fn t05_c(s: Strategy) {
+fn t05_c(s: SearchStrategy) {
     expect_path(&t05_graph(), s, 'A', 'C', 3, &["AC"]);
 }
-fn t05_d(s: Strategy) {
+fn t05_d(s: SearchStrategy) {
     expect_path(&t05_graph(), s, 'A', 'D', 7, &["AD"]);
 }
-fn t05_e(s: Strategy) {
+fn t05_e(s: SearchStrategy) {
     expect_path(&t05_graph(), s, 'A', 'E', 19, &["ADE"]);
 }
-fn t05_f(s: Strategy) {
+fn t05_f(s: SearchStrategy) {
     expect_path(&t05_graph(), s, 'A', 'F', 30, &["ADEF"]);
 }
-fn t05_g(s: Strategy) {
+fn t05_g(s: SearchStrategy) {
     expect_path(&t05_graph(), s, 'A', 'G', 9, &["ACG"]);
 }
 
-fn t06(s: Strategy) {
+fn t06(s: SearchStrategy) {
     // C is only entered from A; F reaches D and E, and F-E-D-F is a loop.
     let g = graph(
         'F',
@@ -144,7 +144,7 @@ fn t06(s: Strategy) {
     expect_path(&g, s, 'A', 'C', 4, &["AC"]);
 }
 
-fn t07(s: Strategy) {
+fn t07(s: SearchStrategy) {
     let g = graph(
         'D',
         &[
@@ -159,7 +159,7 @@ fn t07(s: Strategy) {
     expect_path(&g, s, 'A', 'D', 5, &["ABD", "ACD"]);
 }
 
-fn t08(s: Strategy) {
+fn t08(s: SearchStrategy) {
     // Five routes of 9 to J; decoys A-J 10, B-H 3 (10), G-I 1 (10).
     let g = graph(
         'J',
@@ -215,13 +215,13 @@ fn t09_graph(cheap: usize) -> Graph {
     graph('Q', &edges)
 }
 
-fn t09_1(s: Strategy) {
+fn t09_1(s: SearchStrategy) {
     expect_path(&t09_graph(2), s, 'A', 'Q', 7, &["ADINQ"]);
 }
-fn t09_2(s: Strategy) {
+fn t09_2(s: SearchStrategy) {
     expect_path(&t09_graph(1), s, 'A', 'Q', 7, &["ACHMQ"]);
 }
-fn t09_3(s: Strategy) {
+fn t09_3(s: SearchStrategy) {
     expect_path(&t09_graph(3), s, 'A', 'Q', 7, &["AEJOQ"]);
 }
 

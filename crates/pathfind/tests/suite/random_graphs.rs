@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use gantry_pathfind::{Budget, Graph, RandomGraph, SearchError, Strategy, Traversal};
+use gantry_pathfind::{Budget, Graph, RandomGraph, SearchError, SearchStrategy, Traversal};
 use petgraph::graph::{DiGraph, NodeIndex};
 
 /// Graph sizes and how many seeds each gets.
@@ -37,7 +37,7 @@ fn petgraph_distance(spec: &RandomGraph) -> Option<u64> {
         .copied()
 }
 
-fn check(strategy: Strategy, max_nodes: usize) {
+fn check(strategy: SearchStrategy, max_nodes: usize) {
     for (nodes, seeds) in SIZES {
         if nodes > max_nodes {
             continue;
@@ -68,7 +68,7 @@ fn check(strategy: Strategy, max_nodes: usize) {
 }
 
 /// Dijkstra, A* and Fringe Search keep their frontier, so every size up to 100,000 nodes.
-fn all_sizes(s: Strategy) {
+fn all_sizes(s: SearchStrategy) {
     check(s, usize::MAX);
 }
 
@@ -76,7 +76,7 @@ fn all_sizes(s: Strategy) {
 /// many times"): it is checked on every graph up to 1,000 nodes. On 10,000 nodes it needs about
 /// 10^8 expansions (measured), so under the default budget it must stop with the budget error
 /// instead of searching on.
-fn ida_star_sizes(s: Strategy) {
+fn ida_star_sizes(s: SearchStrategy) {
     check(s, 1_000);
     let spec = RandomGraph::new(10_000, 0x5eed_0000);
     let graph = spec.build().expect("random graph");
@@ -91,22 +91,22 @@ fn ida_star_sizes(s: Strategy) {
 
 #[test]
 fn lmt_p_t10_random_graphs_dijkstra() {
-    all_sizes(Strategy::Dijkstra);
+    all_sizes(SearchStrategy::Dijkstra);
 }
 
 #[test]
 fn lmt_p_t10_random_graphs_astar() {
-    all_sizes(Strategy::AStar);
+    all_sizes(SearchStrategy::AStar);
 }
 
 #[test]
 fn lmt_p_t10_random_graphs_ida_star() {
-    ida_star_sizes(Strategy::IdaStar);
+    ida_star_sizes(SearchStrategy::IdaStar);
 }
 
 #[test]
 fn lmt_p_t10_random_graphs_fringe() {
-    all_sizes(Strategy::Fringe);
+    all_sizes(SearchStrategy::Fringe);
 }
 
 /// A graph seen through less of the seam: `dense` keeps dense indices but not `dense_node` (the
@@ -146,8 +146,8 @@ fn lmt_p_t10_random_graphs_stored_and_hashed_states() {
                 query: graph.to_goal(spec.goal()),
                 dense,
             };
-            for s in Strategy::ALL {
-                if s == Strategy::IdaStar && nodes > 1_000 {
+            for s in SearchStrategy::ALL {
+                if s == SearchStrategy::IdaStar && nodes > 1_000 {
                     continue;
                 }
                 let found = s.search(&space, 0, &Budget::default());

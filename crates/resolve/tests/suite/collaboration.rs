@@ -13,7 +13,7 @@
 
 use gantry_geometry::{default_scene, Axis, BodyId, ObjectId, Scene, State};
 use gantry_resolve::{
-    push_row, Activity, BodyStatus, Candidate, CollisionMoment, Deck, Direction, FunctionResolver,
+    push_row, Activity, BodyStatus, Candidate, CollisionCase, Deck, Direction, FunctionResolver,
     Obstacle, Priority, PushError, Refusal, Request, Resolution, Resolver, RowMove, Rows,
 };
 
@@ -42,7 +42,7 @@ fn resolve(
     rows: &Rows,
     status: &[BodyStatus],
     request: Request,
-    moment: &CollisionMoment,
+    moment: &CollisionCase,
 ) -> Resolution {
     let deck = Deck::new(scene, rows, status);
     FunctionResolver::default()
@@ -123,8 +123,8 @@ fn row_components_reach_every_connected_body_once() {
 
 /// LiHa heading from its contact position (touching RoMa) to x = `goal`; RoMa idle at 600.
 /// Contact: liha's volume reaches roma's at 600 − 74.1 − 74.1 = 451.8.
-fn liha_meets_roma(e: &Evo, goal: f64, mca96_x: f64) -> (CollisionMoment, Request) {
-    let moment = CollisionMoment {
+fn liha_meets_roma(e: &Evo, goal: f64, mca96_x: f64) -> (CollisionCase, Request) {
+    let moment = CollisionCase {
         body: e.liha,
         obstacle: Obstacle::Body(e.roma),
         contact: 0.5,
@@ -398,7 +398,7 @@ fn channel_evading_pushes_its_neighbours() {
     e.scene.objects.push(post);
     let post = ObjectId(e.scene.objects.len() as u32 - 1);
     let ch8 = e.scene.body_id("liha/8").unwrap();
-    let moment = CollisionMoment {
+    let moment = CollisionCase {
         body: ch8,
         obstacle: Obstacle::Object(post),
         contact: 0.2,
@@ -450,8 +450,8 @@ fn channel_evading_pushes_its_neighbours() {
 
 /// RoMa at 800 and MCA96 at 900, both moving, overlapping on x by 67 + 87 − 100 = 54 mm
 /// (roma 725.9..867, mca96 813..987), both at y = 200. Contact at 1.0 s, separation at `sep`.
-fn arms_crossing(e: &Evo, body: BodyId, obstacle: BodyId, sep: f64) -> CollisionMoment {
-    CollisionMoment {
+fn arms_crossing(e: &Evo, body: BodyId, obstacle: BodyId, sep: f64) -> CollisionCase {
+    CollisionCase {
         body,
         obstacle: Obstacle::Body(obstacle),
         contact: 1.0,
@@ -622,7 +622,7 @@ fn detected_moment_maps_onto_the_resolver_input() {
     let mut state = start.clone();
     state.axis_values[e.liha.index()] = motion.position(first.contact);
     close(state.axis_values[e.liha.index()][0], 451.8);
-    let moment = CollisionMoment::from_detected(&first, state);
+    let moment = CollisionCase::from_detected(&first, state);
     assert_eq!(
         moment.separation, None,
         "RoMa is parked: they never separate"
@@ -676,7 +676,7 @@ fn arms_on_one_rail_correct_only_away_from_each_other() {
     let mut status = vec![BodyStatus::idle(); e.scene.bodies.len()];
     status[e.liha.index()] = BodyStatus::moving(Priority(0));
     status[e.roma.index()] = BodyStatus::moving(Priority(0));
-    let moment = CollisionMoment {
+    let moment = CollisionCase {
         body: e.liha,
         obstacle: Obstacle::Body(e.roma),
         contact: 0.0,

@@ -19,7 +19,7 @@
 
 use gantry_geometry::{load_scene_str, Axis, BodyId, ObjectId, Scene};
 use gantry_resolve::{
-    BodyStatus, Candidate, CollisionMoment, Deck, Direction, FunctionResolver, Obstacle, Request,
+    BodyStatus, Candidate, CollisionCase, Deck, Direction, FunctionResolver, Obstacle, Request,
     Resolver, Rows,
 };
 
@@ -75,7 +75,7 @@ fn check(x: f64, y: f64, expected: &[(Axis, Direction)]) {
     let rows = Rows::derive(&scene);
     let status = vec![BodyStatus::idle(); 1];
     let deck = Deck::new(&scene, &rows, &status);
-    let moment = CollisionMoment {
+    let moment = CollisionCase {
         body: device,
         obstacle: Obstacle::Object(ObjectId(0)),
         contact: 0.0,

@@ -4,17 +4,17 @@
 
 use gantry_geometry::{load_scene_str, Axis, BodyId, ObjectId, State};
 use gantry_resolve::{
-    AxisSet, BodyStatus, Candidate, CollisionMoment, Deck, Direction, Division, FunctionResolver,
+    AxisSet, BodyStatus, Candidate, CollisionCase, Deck, Direction, Division, FunctionResolver,
     Obstacle, Refusal, Request, ResolveConfig, ResolveError, Resolver, Rows,
 };
 
 use crate::{close, cr, trapezoid_time};
 
-fn moment_at(x: f64, y: f64) -> CollisionMoment {
+fn moment_at(x: f64, y: f64) -> CollisionCase {
     let scene = cr::scene();
     let mut state = scene.home_state();
     state.axis_values[0] = [x, y, 0.0];
-    CollisionMoment {
+    CollisionCase {
         body: BodyId(0),
         obstacle: Obstacle::Object(ObjectId(0)),
         contact: 0.0,
@@ -179,7 +179,7 @@ axes.z = {{ range = [50.0, 60.0], v_max = 100.0, a_max = 1000.0 }}
     .unwrap()
 }
 
-fn composed_moment(scene: &gantry_geometry::Scene) -> CollisionMoment {
+fn composed_moment(scene: &gantry_geometry::Scene) -> CollisionCase {
     let red = scene.body_id("main/green/red").unwrap();
     let mut state = scene.home_state();
     // main at 505, green at 0: the red head (x 500..510, z 50..250) is inside the post (x 480..520,
@@ -187,7 +187,7 @@ fn composed_moment(scene: &gantry_geometry::Scene) -> CollisionMoment {
     state.axis_values[0][0] = 505.0;
     state.axis_values[1][0] = 0.0;
     state.axis_values[red.index()][2] = 50.0;
-    CollisionMoment {
+    CollisionCase {
         body: red,
         obstacle: Obstacle::Object(ObjectId(0)),
         contact: 0.0,
