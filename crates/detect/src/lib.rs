@@ -79,6 +79,7 @@
 mod deck;
 mod error;
 mod moment;
+pub mod screen;
 mod solve;
 mod sweep;
 

@@ -3,6 +3,7 @@
 //! corners a detour round offers.
 
 use super::*;
+use gantry_detect::screen::swept_box;
 
 /// Why a position of the addressed body does not fit (see [`MovePlanner::fits`]).
 pub(super) enum Misfit {
@@ -41,7 +42,8 @@ impl FitCheck<'_, '_> {
             }
         }
         let shift = p.driver_shift(self.state, pos);
-        let moved = |b: gantry_geometry::Aabb, rides: &[bool; 3]| ride(b, *rides, shift, shift);
+        let moved =
+            |b: gantry_geometry::Aabb, rides: &[bool; 3]| swept_box(b, *rides, shift, shift);
         if self
             .groups
             .iter()
@@ -122,22 +124,4 @@ impl<'a> MovePlanner<'a> {
             groups,
         }
     }
-}
-
-/// `v` moved on the axes it `rides` by any amount between `lo` and `hi` (per axis): the box it
-/// covers over all those places (one place when `lo == hi`).
-pub(super) fn ride(
-    v: gantry_geometry::Aabb,
-    rides: [bool; 3],
-    lo: [f64; 3],
-    hi: [f64; 3],
-) -> gantry_geometry::Aabb {
-    let mut b = v;
-    for k in 0..3 {
-        if rides[k] {
-            b.min[k] += lo[k];
-            b.max[k] += hi[k];
-        }
-    }
-    b
 }

@@ -4,8 +4,8 @@
 //! attempt whose knot puts a moving body into a fixed object. A unit test plans a seeded sample
 //! with and without them and compares the reports bit for bit.
 
-use super::fit::ride;
 use super::*;
+use gantry_detect::screen::swept_box;
 
 /// Per body, when the committed motions of its whole chain have ended, or `+∞` when a box of the
 /// chain changes size over time (such bodies are left to detection by the screens).
@@ -73,27 +73,8 @@ impl Oracle<'_, '_> {
         }
         let o = m.obstacle_state.volume.inflated(-1e-3);
         Some(move |to: [f64; 3]| {
-            let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-            for a in 0..3 {
-                let d = if rides[a] { to[a] - here[a] } else { 0.0 };
-                // v.min + s d < o.max and o.min < v.max + s d, for some s in [lo, hi].
-                let (x, y) = (o.max[a] - v.min[a], o.min[a] - v.max[a]);
-                if d == 0.0 {
-                    if !(x > 0.0 && y < 0.0) {
-                        return false;
-                    }
-                } else if d > 0.0 {
-                    hi = hi.min(x / d);
-                    lo = lo.max(y / d);
-                } else {
-                    hi = hi.min(y / d);
-                    lo = lo.max(x / d);
-                }
-                if lo >= hi {
-                    return false;
-                }
-            }
-            true
+            let d = std::array::from_fn(|a| if rides[a] { to[a] - here[a] } else { 0.0 });
+            gantry_detect::screen::translation_meets(&v, d, &o)
         })
     }
 }
@@ -150,7 +131,7 @@ impl Oracle<'_, '_> {
         let delta = to[a] - here[a];
         let along: [bool; 3] = std::array::from_fn(|k| k == a);
         let (lo, hi) = ([delta.min(0.0); 3], [delta.max(0.0); 3]);
-        let stretch = |v: gantry_geometry::Aabb| ride(v, along, lo, hi);
+        let stretch = |v: gantry_geometry::Aabb| swept_box(v, along, lo, hi);
         let all = stretch(union);
         let hit = sets.fixed.iter().any(|&(f, fv)| {
             fv.is_valid()
@@ -192,7 +173,7 @@ impl Oracle<'_, '_> {
                 })
                 .map(|b| {
                     let rides = p.rides[b.index()];
-                    let v = ride(p.scene.volume(b, state_here), rides, shift, shift);
+                    let v = swept_box(p.scene.volume(b, state_here), rides, shift, shift);
                     (b, v, rides)
                 })
                 .collect()
@@ -291,7 +272,12 @@ impl Oracle<'_, '_> {
         );
         p.moving
             .iter()
-            .map(|&m| (m, ride(bp.volumes[m.index()], p.rides[m.index()], lo, hi)))
+            .map(|&m| {
+                (
+                    m,
+                    swept_box(bp.volumes[m.index()], p.rides[m.index()], lo, hi),
+                )
+            })
             .collect()
     }
 
@@ -487,7 +473,7 @@ impl KnotScreen {
         let shift =
             |k: &TimeKnot| -> [f64; 3] { std::array::from_fn(|a| k.position[a] - self.start[a]) };
         let moved = |v: &gantry_geometry::Aabb, rides: &[bool; 3], lo: [f64; 3], hi: [f64; 3]| {
-            ride(*v, *rides, lo, hi)
+            swept_box(*v, *rides, lo, hi)
         };
         // Per body, the objects its box meets anywhere between the knots' extremes: the only ones
         // worth testing knot by knot.
