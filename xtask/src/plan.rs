@@ -7,6 +7,10 @@
 //! them). An id whose tests were all ignored is "Skipped" with the reason the test binary printed
 //! (the browser tests, BC-T01 … BC-T13, say so and name the install command where Chromium is
 //! missing). Notes come from the `[notes]` table of each crate's `test-plan.toml`.
+//!
+//! Workspace checks that are no tests run first and get a row each under "Workspace checks":
+//! `TIDY` is `cargo xtask tidy` (crate graph and duplicated public names, no compile); a failing
+//! check fails the test plan like a failing test.
 
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Write};
@@ -226,9 +230,28 @@ pub fn run(args: &[String]) -> Result<bool> {
         bail!("unknown option `{a}`; test-plan takes only --skip-benches");
     }
     let started = std::time::Instant::now();
+    // The tidy check first: it compiles nothing and answers in a fraction of a second.
+    eprintln!("test-plan: cargo xtask tidy (crate graph, duplicated public names)");
+    let tidy = crate::tidy::check()?;
+    for v in &tidy.violations {
+        eprintln!("    {v}");
+    }
+    let checks = vec![Check {
+        id: "TIDY",
+        note: format!(
+            "`cargo xtask tidy`: the crate dependency rules of docs/ARCHITECTURE.md and one \
+             public name per concept ({} pending renames)",
+            tidy.pending.len()
+        ),
+        problems: tidy.violations.len(),
+    }];
     let bins = build_tests()?;
     let mut runs: Vec<TestRun> = Vec::new();
-    let mut failures: Vec<String> = Vec::new();
+    let mut failures: Vec<String> = checks
+        .iter()
+        .filter(|c| c.problems > 0)
+        .map(|c| format!("{} ({} problems)", c.id, c.problems))
+        .collect();
     let total = bins.len();
     for (i, b) in bins.iter().enumerate() {
         let mut cmd = Command::new(&b.executable);
@@ -344,7 +367,7 @@ pub fn run(args: &[String]) -> Result<bool> {
     };
 
     let notes = read_notes()?;
-    let report = render(&runs, &notes, &failures, benches_ok)?;
+    let report = render(&runs, &checks, &notes, &failures, benches_ok)?;
     let dir = root().join("target").join("test-plan");
     std::fs::create_dir_all(&dir)?;
     let path = dir.join("report.md");
@@ -402,6 +425,14 @@ fn read_notes() -> Result<BTreeMap<String, String>> {
     Ok(notes)
 }
 
+/// A workspace check that is no test binary (`cargo xtask tidy`), one row of the report.
+struct Check {
+    id: &'static str,
+    note: String,
+    /// How many problems it found (0: success).
+    problems: usize,
+}
+
 struct Report {
     text: String,
     /// Per thesis group: title, successes, failures, not implemented, skipped.
@@ -423,6 +454,7 @@ fn git(args: &[&str]) -> Option<String> {
 
 fn render(
     runs: &[TestRun],
+    checks: &[Check],
     notes: &BTreeMap<String, String>,
     failures: &[String],
     benches_ok: Option<bool>,
@@ -506,6 +538,20 @@ fn render(
             t.push_str(&format!(
                 "| {id} | {note} | {} |\n",
                 if ok { "Success" } else { "Failure" }
+            ));
+        }
+    }
+    if !checks.is_empty() {
+        t.push_str("\n## Workspace checks\n\n| Check | Notes | Result |\n|---|---|---|\n");
+        for c in checks {
+            let result = match c.problems {
+                0 => "Success".to_string(),
+                n => format!("Failure ({n} problems)"),
+            };
+            t.push_str(&format!(
+                "| {} | {} | {result} |\n",
+                c.id,
+                c.note.replace('|', "\\|")
             ));
         }
     }
@@ -622,7 +668,7 @@ mod tests {
             run("bc_t03_storage", Outcome::Ignored, None),
             run("bc_t02_sample", Outcome::Ok, None),
         ];
-        let report = render(&runs, &BTreeMap::new(), &[], None).expect("report");
+        let report = render(&runs, &[], &BTreeMap::new(), &[], None).expect("report");
         assert!(report
             .text
             .contains(&format!("| BC-T01 |  | Skipped: {why} |")));
@@ -638,6 +684,29 @@ mod tests {
         // 13 ids: BC-T02 passed, BC-T01 and BC-T03 skipped, the other ten have no test here.
         assert_eq!((bc.1, bc.2, bc.3, bc.4), (1, 0, 10, 2));
         assert_eq!(report.skipped.len(), 2);
+    }
+
+    #[test]
+    fn workspace_checks_are_rows_of_the_report() {
+        let checks = [
+            Check {
+                id: "TIDY",
+                note: "crate graph | names".into(),
+                problems: 0,
+            },
+            Check {
+                id: "OTHER",
+                note: "n".into(),
+                problems: 2,
+            },
+        ];
+        let report = render(&[], &checks, &BTreeMap::new(), &[], None).expect("report");
+        assert!(report
+            .text
+            .contains("| TIDY | crate graph \\| names | Success |\n"));
+        assert!(report
+            .text
+            .contains("| OTHER | n | Failure (2 problems) |\n"));
     }
 
     #[test]
