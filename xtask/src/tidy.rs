@@ -31,9 +31,9 @@ use serde_json::Value;
 /// lowest first: a crate may depend only on crates of lower layers. The test
 /// `layers_match_the_architecture_doc` keeps this table and the doc's table equal.
 pub const LAYERS: &[&[&str]] = &[
-    &["gantry-units", "gantry-pathfind", "gantry-spline"],
-    &["gantry-dsl", "gantry-geometry", "gantry-dispatch"],
-    &["gantry-detect"],
+    &["gantry-units"],
+    &["gantry-pathfind", "gantry-spline", "gantry-dsl", "gantry-geometry"],
+    &["gantry-detect", "gantry-dispatch"],
     &["gantry-resolve"],
     &["gantry-engine"],
     &["gantry-web"],
@@ -94,19 +94,9 @@ pub const APPLICATIONS: &[&str] = &["gantry-cli", "gantry-web"];
 /// duplicated the check fails until it is taken off this list, so the list cannot go stale.
 pub const PENDING_RENAMES: &[(&str, &str)] = &[
     (
-        "AxisKinematics",
-        "issue 13 item 4: one kinematics type (spline, dispatch)",
-    ),
-    (
-        "AxisMotion",
-        "issue 13 item 4: one axis in geometry, three in spline",
-    ),
-    ("CollisionMoment", "issue 13 item 4: detect and resolve"),
-    (
         "ResolveConfig",
         "issue 13 item 4: dsl's name binding, resolve's settings",
     ),
-    ("Strategy", "issue 13 item 4: pathfind and spline"),
     (
         "Command",
         "found by this check: dsl::ast::Command and engine::script::Command",
@@ -946,11 +936,11 @@ mod tests {
             )
         );
         assert_eq!(
-            violations_with(("gantry-units", true, true, &[("gantry-spline", "")])),
+            violations_with(("gantry-spline", true, true, &[("gantry-pathfind", "")])),
             one(
-                "gantry-units",
+                "gantry-spline",
                 "crates of one layer are independent of each other",
-                "depends on gantry-spline"
+                "depends on gantry-pathfind"
             )
         );
     }
@@ -1134,15 +1124,15 @@ mod tests {
             (
                 "gantry-pathfind".to_string(),
                 vec![
-                    item("Strategy", "gantry_pathfind::Strategy", "p.rs:3"),
+                    item("ResolveConfig", "gantry_pathfind::ResolveConfig", "p.rs:3"),
                     item("Route", "gantry_pathfind::Route", "p.rs:9"),
                 ],
             ),
             (
                 "gantry-spline".to_string(),
                 vec![
-                    item("Strategy", "gantry_spline::route::Strategy", "s.rs:5"),
-                    item("Strategy", "gantry_spline::other::Strategy", "s.rs:50"),
+                    item("ResolveConfig", "gantry_spline::route::ResolveConfig", "s.rs:5"),
+                    item("ResolveConfig", "gantry_spline::other::ResolveConfig", "s.rs:50"),
                 ],
             ),
             (
@@ -1152,13 +1142,13 @@ mod tests {
         ];
         let found = duplicates(&items);
         assert_eq!(found.len(), 1);
-        assert_eq!(found[0].name, "Strategy");
+        assert_eq!(found[0].name, "ResolveConfig");
         let v = found[0].violation();
         assert_eq!(v.krate, "gantry-pathfind, gantry-spline");
         assert_eq!(
             v.what,
-            "`Strategy` is defined in each: enum gantry_pathfind::Strategy (p.rs:3); \
-             enum gantry_spline::route::Strategy (s.rs:5)"
+            "`ResolveConfig` is defined in each: enum gantry_pathfind::ResolveConfig (p.rs:3); \
+             enum gantry_spline::route::ResolveConfig (s.rs:5)"
         );
 
         // On PENDING_RENAMES it is pending, not a violation; every other entry is then stale.
