@@ -16,7 +16,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use gantry_spline::controller::InterpolationSegment;
-use gantry_units::Kinematics;
+use gantry_units::{Kinematics, LimitProblem};
 use serde::{Deserialize, Serialize};
 
 /// One axis of a controller: its name, its range and its speed and acceleration limits, in the
@@ -41,14 +41,25 @@ impl ControllerAxis {
         }
     }
 
-    /// Why these limits cannot describe a real axis, if they cannot.
-    pub fn problem(&self) -> Option<String> {
+    /// Why this axis cannot be a real one, if it cannot.
+    pub fn problem(&self) -> Option<AxisProblem> {
         let [lo, hi] = self.range;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return Some(format!("range [{lo}, {hi}] must be finite with min <= max"));
+            return Some(AxisProblem::Range(self.range));
         }
-        self.limits.problem()
+        self.limits.problem().map(AxisProblem::Limit)
     }
+}
+
+/// Why a [`ControllerAxis`] cannot describe a real axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, thiserror::Error)]
+pub enum AxisProblem {
+    /// The range is not finite with min <= max.
+    #[error("range [{}, {}] must be finite with min <= max", .0[0], .0[1])]
+    Range([f64; 2]),
+    /// A speed or acceleration limit is unusable.
+    #[error("{0}")]
+    Limit(LimitProblem),
 }
 
 /// The axes of one device, in the order the controller numbers them.
@@ -70,7 +81,7 @@ impl DeviceKinematics {
     }
 
     /// The first axis whose limits are unusable, with the reason.
-    pub fn problem(&self) -> Option<(usize, String)> {
+    pub fn problem(&self) -> Option<(usize, AxisProblem)> {
         self.axes
             .iter()
             .enumerate()
@@ -220,7 +231,7 @@ pub enum ControllerError {
         /// The axis.
         axis: usize,
         /// What is wrong with the segment.
-        reason: String,
+        reason: SegmentProblem,
     },
     /// An invalid argument other than a segment (a non-finite start instant, …).
     #[error("invalid controller argument: {reason}")]
@@ -351,7 +362,7 @@ impl<C: MotionController + ?Sized> MotionController for Box<C> {
 
 /// Why a segment cannot be executed by any controller, if it cannot (Algorithm 1 requires
 /// `x_inc > 0`; NaN or infinite coefficients would move the axis nowhere sensible).
-pub fn segment_problem(segment: &InterpolationSegment) -> Option<String> {
+pub fn segment_problem(segment: &InterpolationSegment) -> Option<SegmentProblem> {
     let InterpolationSegment {
         b,
         c,
@@ -360,24 +371,48 @@ pub fn segment_problem(segment: &InterpolationSegment) -> Option<String> {
         step_width,
     } = *segment;
     if !(b.is_finite() && c.is_finite() && d.is_finite()) {
-        return Some(format!(
-            "coefficients b = {b}, c = {c}, d = {d} must be finite"
-        ));
+        return Some(SegmentProblem::Coefficients { b, c, d });
     }
     if !(domain_end.is_finite() && domain_end >= 0.0) {
-        return Some(format!("domain end {domain_end} must be finite and >= 0"));
+        return Some(SegmentProblem::DomainEnd(domain_end));
     }
     if !(step_width.is_finite() && step_width > 0.0) {
-        return Some(format!("step width {step_width} must be finite and > 0"));
+        return Some(SegmentProblem::StepWidth(step_width));
     }
     let duration = segment.duration();
     if !duration.is_finite() {
-        return Some(format!(
-            "duration domain_end / step_width = {duration} s must be finite"
-        ));
+        return Some(SegmentProblem::Duration(duration));
     }
     if !segment.offset_at(domain_end).is_finite() {
-        return Some("end offset overflows".to_string());
+        return Some(SegmentProblem::EndOverflows);
     }
     None
+}
+
+/// What makes a segment unexecutable ([`segment_problem`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[non_exhaustive]
+pub enum SegmentProblem {
+    /// A coefficient is NaN or infinite.
+    #[error("coefficients b = {b}, c = {c}, d = {d} must be finite")]
+    Coefficients {
+        /// Linear coefficient.
+        b: f64,
+        /// Quadratic coefficient.
+        c: f64,
+        /// Cubic coefficient.
+        d: f64,
+    },
+    /// The domain end is negative or not finite.
+    #[error("domain end {0} must be finite and >= 0")]
+    DomainEnd(f64),
+    /// The step width is not positive or not finite.
+    #[error("step width {0} must be finite and > 0")]
+    StepWidth(f64),
+    /// `domain_end / step_width` overflows.
+    #[error("duration domain_end / step_width = {0} s must be finite")]
+    Duration(f64),
+    /// The position at the domain end overflows.
+    #[error("end offset overflows")]
+    EndOverflows,
 }

@@ -6,7 +6,7 @@
 //! `UpdateError` from `pause`/`resume`/`abort`/`extend`/`truncate` (the move carries on as
 //! before).
 
-use crate::controller::{ControllerError, ControllerFault};
+use crate::controller::{AxisProblem, ControllerError, ControllerFault, SegmentProblem};
 
 /// A dispatcher call was refused; nothing was sent to any device.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -32,7 +32,7 @@ pub enum DispatchError {
         /// The axis number.
         axis: usize,
         /// What is wrong.
-        reason: String,
+        reason: AxisProblem,
     },
     /// A plan without any segment (nothing to dispatch).
     #[error("plan for `{device}` has no segments; a move needs at least one")]
@@ -77,7 +77,7 @@ pub enum DispatchError {
         /// Index of the segment in the axis list.
         index: usize,
         /// What is wrong.
-        reason: String,
+        reason: SegmentProblem,
     },
     /// A segment start time that is negative or not finite.
     #[error(

@@ -90,8 +90,9 @@ mod state;
 pub use braking::{coordinated_stop, BrakingError, CoordinatedStop};
 pub use clock::{Clock, ClockError, VirtualClock};
 pub use controller::{
-    segment_problem, ControllerAxis, ControllerError, ControllerFault, ControllerStatus,
-    DeviceKinematics, FaultKind, InjectedKind, MotionController, ParseInjectedKindError,
+    segment_problem, AxisProblem, ControllerAxis, ControllerError, ControllerFault,
+    ControllerStatus, DeviceKinematics, FaultKind, InjectedKind, MotionController,
+    ParseInjectedKindError, SegmentProblem,
 };
 pub use dispatcher::Dispatcher;
 pub use error::{DispatchError, MoveError, UpdateError};

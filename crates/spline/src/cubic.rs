@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::SplineError;
+use crate::{PointProblem, SplineError};
 
 /// One polynomial piece `S_i(x) = a + b(x − x0) + c(x − x0)² + d(x − x0)³` for `x ∈ [x0; x1]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -366,16 +366,16 @@ pub fn parse_points(text: &str) -> Result<Vec<(f64, f64)>, SplineError> {
     text.split_whitespace()
         .enumerate()
         .map(|(index, pair)| {
-            let invalid = |reason: &str| SplineError::InvalidPoint {
+            let invalid = |reason: PointProblem| SplineError::InvalidPoint {
                 index,
                 text: pair.to_owned(),
-                reason: reason.to_owned(),
+                reason,
             };
             let (x, y) = pair
                 .split_once(',')
-                .ok_or_else(|| invalid("expected one comma between x and y"))?;
-            let x: f64 = x.trim().parse().map_err(|_| invalid("x is not a number"))?;
-            let y: f64 = y.trim().parse().map_err(|_| invalid("y is not a number"))?;
+                .ok_or_else(|| invalid(PointProblem::NoComma))?;
+            let x: f64 = x.trim().parse().map_err(|_| invalid(PointProblem::X))?;
+            let y: f64 = y.trim().parse().map_err(|_| invalid(PointProblem::Y))?;
             Ok((x, y))
         })
         .collect()

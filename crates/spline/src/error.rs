@@ -64,7 +64,7 @@ pub enum SplineError {
         /// The offending text.
         text: String,
         /// What is wrong with it.
-        reason: String,
+        reason: PointProblem,
     },
     /// A route needs at least two waypoints.
     #[error("a route needs at least 2 waypoints, got {given}; add a start and a goal")]
@@ -139,4 +139,19 @@ pub enum SplineError {
         /// The configured limit.
         limit: f64,
     },
+}
+
+/// What is wrong with one `x,y` point of a text ([`SplineError::InvalidPoint`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PointProblem {
+    /// Not exactly one comma separates x and y.
+    #[error("expected one comma between x and y")]
+    NoComma,
+    /// The part before the comma is not a number.
+    #[error("x is not a number")]
+    X,
+    /// The part after the comma is not a number.
+    #[error("y is not a number")]
+    Y,
 }

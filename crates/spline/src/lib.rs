@@ -69,7 +69,7 @@ pub use controller::{
     run_algorithm1, AccelerationChange, AccelerationTable, ControllerStep, InterpolationSegment,
 };
 pub use cubic::{parse_points, Boundary, CubicSegment, CubicSpline};
-pub use error::SplineError;
+pub use error::{PointProblem, SplineError};
 pub use route::{
     MinimumDistance, NaturalSpline, PieceShape, RoutePiece, SharpAt, SharpCorners, SinusEdges,
     SmoothedRoute, Smoother, SmoothingConfig, SmoothingStrategy, Waypoint3,

@@ -4,7 +4,7 @@
 #[path = "../../cli/src/cmd_spline.rs"]
 mod cmd_spline;
 
-use gantry_spline::{CubicSpline, SplineError};
+use gantry_spline::{CubicSpline, PointProblem, SplineError};
 
 #[test]
 fn prints_thesis_notation() {
@@ -67,14 +67,25 @@ fn json_keeps_full_precision() {
 #[test]
 fn bad_input_says_what_and_how() {
     let err = cmd_spline::run("1,5 2;3", false).unwrap_err();
-    assert!(matches!(err, SplineError::InvalidPoint { index: 1, .. }));
+    assert!(matches!(
+        err,
+        SplineError::InvalidPoint {
+            index: 1,
+            reason: PointProblem::NoComma,
+            ..
+        }
+    ));
     assert!(
         err.to_string().contains("write points as x,y pairs"),
         "{err}"
     );
     assert!(matches!(
         cmd_spline::run("1,a", false),
-        Err(SplineError::InvalidPoint { index: 0, .. })
+        Err(SplineError::InvalidPoint {
+            index: 0,
+            reason: PointProblem::Y,
+            ..
+        })
     ));
     assert_eq!(
         cmd_spline::run("", false),

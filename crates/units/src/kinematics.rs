@@ -2,6 +2,8 @@
 //! scaling and dispatch's controllers share, so the limits a plan was made under are the limits it
 //! is checked against.
 
+use std::fmt;
+
 use serde::{Deserialize, Serialize};
 
 /// Limits of one axis, in the internal length unit per second (squared); both absolute values.
@@ -25,13 +27,33 @@ pub struct Kinematics {
 
 impl Kinematics {
     /// Why these limits cannot describe a real axis, if they cannot: both must be finite and > 0.
-    pub fn problem(&self) -> Option<String> {
+    pub fn problem(&self) -> Option<LimitProblem> {
         if !(self.v_max.is_finite() && self.v_max > 0.0) {
-            return Some(format!("v_max {} must be finite and > 0", self.v_max));
+            return Some(LimitProblem::Speed(self.v_max));
         }
         if !(self.a_max.is_finite() && self.a_max > 0.0) {
-            return Some(format!("a_max {} must be finite and > 0", self.a_max));
+            return Some(LimitProblem::Acceleration(self.a_max));
         }
         None
     }
 }
+
+/// Which limit of a [`Kinematics`] is unusable, with its value.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum LimitProblem {
+    /// `v_max` is not finite and > 0.
+    Speed(f64),
+    /// `a_max` is not finite and > 0.
+    Acceleration(f64),
+}
+
+impl fmt::Display for LimitProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LimitProblem::Speed(v) => write!(f, "v_max {v} must be finite and > 0"),
+            LimitProblem::Acceleration(a) => write!(f, "a_max {a} must be finite and > 0"),
+        }
+    }
+}
+
+impl std::error::Error for LimitProblem {}

@@ -25,7 +25,7 @@ pub mod suggest;
 mod unit;
 
 pub use axis::{Axis, ParseAxisError};
-pub use kinematics::Kinematics;
+pub use kinematics::{Kinematics, LimitProblem};
 pub use quantity::{Acceleration, Length, Quantity, Speed, Volume};
 pub use unit::{Dimension, InternalUnits, LengthUnit, UnitSpec, VolumeUnit};
 

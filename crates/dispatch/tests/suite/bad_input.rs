@@ -2,7 +2,7 @@
 
 use gantry_dispatch::{
     AxisPlan, Clock, ClockError, ControllerAxis, ControllerError, DeviceKinematics, DevicePlan,
-    DispatchError, InterpolationSegment, MotionController, MoveOrder, SimConfig,
+    DispatchError, InterpolationSegment, MotionController, MoveOrder, SegmentProblem, SimConfig,
     SimulatedController, Start, TimedSegment,
 };
 
@@ -186,7 +186,17 @@ fn controllers_refuse_bad_calls_without_panicking() {
     ));
     assert!(matches!(
         sim.queue(0, InterpolationSegment { c: f64::NAN, ..ok }),
-        Err(ControllerError::InvalidSegment { .. })
+        Err(ControllerError::InvalidSegment {
+            axis: 0,
+            reason: SegmentProblem::Coefficients { .. }
+        })
+    ));
+    assert!(matches!(
+        sim.queue(0, InterpolationSegment { step_width: 0.0, ..ok }),
+        Err(ControllerError::InvalidSegment {
+            axis: 0,
+            reason: SegmentProblem::StepWidth(w)
+        }) if w == 0.0
     ));
     sim.queue(0, ok).expect("first");
     assert!(matches!(
