@@ -32,7 +32,12 @@ use serde_json::Value;
 /// `layers_match_the_architecture_doc` keeps this table and the doc's table equal.
 pub const LAYERS: &[&[&str]] = &[
     &["gantry-units"],
-    &["gantry-pathfind", "gantry-spline", "gantry-dsl", "gantry-geometry"],
+    &[
+        "gantry-pathfind",
+        "gantry-spline",
+        "gantry-dsl",
+        "gantry-geometry",
+    ],
     &["gantry-detect", "gantry-dispatch"],
     &["gantry-resolve"],
     &["gantry-engine"],
@@ -100,14 +105,6 @@ pub const PENDING_RENAMES: &[(&str, &str)] = &[
     (
         "Command",
         "found by this check: dsl::ast::Command and engine::script::Command",
-    ),
-    (
-        "MoveState",
-        "found by this check: dispatch's and the engine's move handles",
-    ),
-    (
-        "MoveStatus",
-        "found by this check: dispatch's and the engine's move handles",
     ),
     (
         "parse",
@@ -1131,8 +1128,16 @@ mod tests {
             (
                 "gantry-spline".to_string(),
                 vec![
-                    item("ResolveConfig", "gantry_spline::route::ResolveConfig", "s.rs:5"),
-                    item("ResolveConfig", "gantry_spline::other::ResolveConfig", "s.rs:50"),
+                    item(
+                        "ResolveConfig",
+                        "gantry_spline::route::ResolveConfig",
+                        "s.rs:5",
+                    ),
+                    item(
+                        "ResolveConfig",
+                        "gantry_spline::other::ResolveConfig",
+                        "s.rs:50",
+                    ),
                 ],
             ),
             (

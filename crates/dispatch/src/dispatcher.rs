@@ -47,7 +47,7 @@ use crate::error::{DispatchError, UpdateError};
 use crate::event::{DispatchEvent, DispatchObserver, MoveId};
 use crate::order::{DispatcherConfig, MoveOrder, Start};
 use crate::plan::AxisPlan;
-use crate::result::{MoveResult, MoveStatus};
+use crate::result::{DispatchStatus, MoveResult};
 use crate::state::State;
 
 /// The state lock; on release it wakes the futures resolved while it was held and delivers the
@@ -155,7 +155,7 @@ impl Shared {
         (st, now)
     }
 
-    pub(crate) fn status_of(&self, id: MoveId) -> Option<MoveStatus> {
+    pub(crate) fn status_of(&self, id: MoveId) -> Option<DispatchStatus> {
         let (mut st, now) = self.lock_now();
         st.status_of(id, now)
     }
@@ -484,7 +484,7 @@ impl Dispatcher {
     /// crosses `at` and has not begun is shortened to end there, and any other segment that
     /// crosses it (one that has begun, or one that moves the axis) refuses the cut with
     /// [`UpdateError::CutInside`]. Then the move is exactly as if it had been submitted that short:
-    /// its duration is `at` minus its route's start, [`MoveStatus::total_time`] follows, it
+    /// its duration is `at` minus its route's start, [`DispatchStatus::total_time`] follows, it
     /// finishes when the clock reaches `at` (the device is then free for a move
     /// [`Start::Exactly`]`(at)`), and [`extend`](Self::extend) appends from the new end.
     ///
@@ -512,7 +512,7 @@ impl Dispatcher {
     /// [`UpdateError::InvalidInstant`]. Every refusal leaves the move unchanged; only a
     /// controller that fails during the cut ends the move ([`UpdateError::Controller`]).
     ///
-    /// [`MoveStatus::total_time`]: crate::MoveStatus::total_time
+    /// [`DispatchStatus::total_time`]: crate::DispatchStatus::total_time
     /// [`ControllerError::Unsupported`]: crate::ControllerError::Unsupported
     pub fn truncate(&self, id: MoveId, at: f64) -> Result<(), UpdateError> {
         self.shared.truncate(id, at)

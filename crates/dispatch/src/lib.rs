@@ -100,7 +100,7 @@ pub use event::{DispatchEvent, DispatchObserver, FailCause, MoveId};
 pub use gantry_spline::controller::InterpolationSegment;
 pub use order::{DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
 pub use plan::{AxisPlan, DevicePlan, TimedSegment};
-pub use result::{MoveReport, MoveResult, MoveState, MoveStatus};
+pub use result::{DispatchState, DispatchStatus, MoveReport, MoveResult};
 pub use sim::{ExecutedSegment, InjectedFault, InjectedRejection, SimConfig, SimulatedController};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;

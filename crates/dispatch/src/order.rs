@@ -104,7 +104,7 @@ pub enum Start {
     /// exactly then even on a real-time clock. If at launch the present is already past the
     /// instant (by more than 1 ns), or a member device brakes past it, the whole group fails
     /// with [`MoveError::MissedStart`](crate::MoveError::MissedStart): it never starts late.
-    /// The moves report [`MoveState::Waiting`](crate::MoveState::Waiting) and `Started` only
+    /// The moves report [`DispatchState::Waiting`](crate::DispatchState::Waiting) and `Started` only
     /// when the instant comes.
     Exactly(f64),
 }

@@ -38,7 +38,7 @@ pub struct MoveReport {
 
 /// Where a move is in its life.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum MoveState {
+pub enum DispatchState {
     /// Submitted; waiting for its device, its group or its start instant (also once launched
     /// ahead of an exact start that has not come yet).
     Waiting,
@@ -54,9 +54,9 @@ pub enum MoveState {
 
 /// A progress snapshot, from [`MoveResult::status`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MoveStatus {
+pub struct DispatchStatus {
     /// Where the move is in its life.
-    pub state: MoveState,
+    pub state: DispatchState,
     /// Current position of the device per axis.
     pub position: Vec<f64>,
     /// Seconds of motion done (time spent paused does not count).
@@ -65,10 +65,10 @@ pub struct MoveStatus {
     pub total_time: f64,
 }
 
-impl MoveStatus {
+impl DispatchStatus {
     /// Share of the motion done, in `[0, 1]`.
     pub fn fraction(&self) -> f64 {
-        if self.state == MoveState::Finished {
+        if self.state == DispatchState::Finished {
             1.0
         } else if self.total_time > 0.0 {
             (self.time_done / self.total_time).clamp(0.0, 1.0)
@@ -83,7 +83,7 @@ type Outcome = Result<MoveReport, MoveError>;
 #[derive(Default)]
 struct Resolution {
     outcome: Option<Outcome>,
-    status: Option<MoveStatus>,
+    status: Option<DispatchStatus>,
     waker: Option<Waker>,
 }
 
@@ -114,7 +114,11 @@ impl MoveShared {
     /// Sets the outcome unless one is set already and wakes blocked waiters. Returns `None` if it
     /// was set before, else the future's waker, which the caller wakes once it holds no lock (a
     /// waker may poll inline and call back into the dispatcher).
-    pub(crate) fn resolve(&self, outcome: Outcome, status: MoveStatus) -> Option<Option<Waker>> {
+    pub(crate) fn resolve(
+        &self,
+        outcome: Outcome,
+        status: DispatchStatus,
+    ) -> Option<Option<Waker>> {
         let waker = {
             let mut r = self.lock();
             if r.outcome.is_some() {
@@ -132,7 +136,7 @@ impl MoveShared {
         self.lock().outcome.clone()
     }
 
-    fn final_status(&self) -> Option<MoveStatus> {
+    fn final_status(&self) -> Option<DispatchStatus> {
         self.lock().status.clone()
     }
 }
@@ -216,7 +220,7 @@ impl MoveResult {
     }
 
     /// Progress now: state, position, time done.
-    pub fn status(&self) -> MoveStatus {
+    pub fn status(&self) -> DispatchStatus {
         if let Some(status) = self.shared.final_status() {
             return status;
         }
@@ -224,8 +228,8 @@ impl MoveResult {
             return status;
         }
         // Resolved while we looked.
-        self.shared.final_status().unwrap_or(MoveStatus {
-            state: MoveState::Failed,
+        self.shared.final_status().unwrap_or(DispatchStatus {
+            state: DispatchState::Failed,
             position: Vec::new(),
             time_done: 0.0,
             total_time: 0.0,

@@ -20,7 +20,7 @@ use crate::plan::{
     expand, extend_tracks, joint_tolerance, plan_cut, AppendError, AxisPlan, CutInside, CutNeed,
     DevicePlan, Expanded, Track, START_TOLERANCE,
 };
-use crate::result::{MoveReport, MoveShared, MoveState, MoveStatus};
+use crate::result::{DispatchState, DispatchStatus, MoveReport, MoveShared};
 
 pub(crate) struct Device {
     controller: Box<dyn MotionController>,
@@ -239,8 +239,8 @@ impl State {
             if missed {
                 for member in group.members {
                     let device = member.shared.device.clone();
-                    let status = MoveStatus {
-                        state: MoveState::Failed,
+                    let status = DispatchStatus {
+                        state: DispatchState::Failed,
                         position: self.device_position(&device),
                         time_done: 0.0,
                         total_time: member.expanded.duration,
@@ -311,8 +311,8 @@ impl State {
                         failed_device: failed_device.clone(),
                     }
                 };
-                let status = MoveStatus {
-                    state: MoveState::Failed,
+                let status = DispatchStatus {
+                    state: DispatchState::Failed,
                     position,
                     time_done: 0.0,
                     total_time: member.duration,
@@ -350,7 +350,7 @@ impl State {
         &mut self,
         shared: &MoveShared,
         error: MoveError,
-        status: MoveStatus,
+        status: DispatchStatus,
         time: f64,
     ) {
         let event = match &error {
@@ -392,8 +392,8 @@ impl State {
             }
             None => (Vec::new(), now),
         };
-        let status = MoveStatus {
-            state: MoveState::Failed,
+        let status = DispatchStatus {
+            state: DispatchState::Failed,
             position: position.clone(),
             time_done,
             total_time,
@@ -531,8 +531,8 @@ impl State {
             finished: now,
             position: position.clone(),
         };
-        let status = MoveStatus {
-            state: MoveState::Finished,
+        let status = DispatchStatus {
+            state: DispatchState::Finished,
             position: position.clone(),
             time_done: total,
             total_time: total,
@@ -590,17 +590,17 @@ impl State {
         best
     }
 
-    pub(crate) fn status_of(&mut self, id: MoveId, now: f64) -> Option<MoveStatus> {
+    pub(crate) fn status_of(&mut self, id: MoveId, now: f64) -> Option<DispatchStatus> {
         if let Some(active) = self.active.get(&id) {
             let state = match active.phase {
-                Phase::Running if now < active.run_start => MoveState::Waiting,
-                Phase::Running => MoveState::Running,
-                Phase::Paused { .. } | Phase::Replanning => MoveState::Paused,
+                Phase::Running if now < active.run_start => DispatchState::Waiting,
+                Phase::Running => DispatchState::Running,
+                Phase::Paused { .. } | Phase::Replanning => DispatchState::Paused,
             };
             let time_done = active.time_done(now);
             let total_time = active.total_time();
             let device = active.shared.device.clone();
-            return Some(MoveStatus {
+            return Some(DispatchStatus {
                 state,
                 position: self.device_position(&device),
                 time_done,
@@ -610,8 +610,8 @@ impl State {
         let (device, total_time) = self.waiting.iter().flat_map(|g| &g.members).find_map(|m| {
             (m.shared.id == id).then(|| (m.shared.device.clone(), m.expanded.duration))
         })?;
-        Some(MoveStatus {
-            state: MoveState::Waiting,
+        Some(DispatchStatus {
+            state: DispatchState::Waiting,
             position: self.device_position(&device),
             time_done: 0.0,
             total_time,
@@ -654,8 +654,8 @@ impl State {
                     self.waiting.remove(gi);
                 }
                 let position = self.device_position(device);
-                let status = MoveStatus {
-                    state: MoveState::Failed,
+                let status = DispatchStatus {
+                    state: DispatchState::Failed,
                     position: position.clone(),
                     time_done: 0.0,
                     total_time: member.expanded.duration,
@@ -1303,8 +1303,8 @@ impl State {
         let waiting = std::mem::take(&mut self.waiting);
         for member in waiting.into_iter().flat_map(|g| g.members) {
             let device = member.shared.device.clone();
-            let status = MoveStatus {
-                state: MoveState::Failed,
+            let status = DispatchStatus {
+                state: DispatchState::Failed,
                 position: self.device_position(&device),
                 time_done: 0.0,
                 total_time: member.expanded.duration,

@@ -5,9 +5,9 @@
 use std::time::Duration;
 
 use gantry_dispatch::{
-    Clock, DevicePlan, DispatchEvent, Dispatcher, FailCause, InterpolationSegment,
-    MotionController, MoveError, MoveOrder, MoveState, SimConfig, SimulatedController, Start,
-    UpdateError, VirtualClock,
+    Clock, DevicePlan, DispatchEvent, DispatchState, Dispatcher, FailCause, InterpolationSegment,
+    MotionController, MoveError, MoveOrder, SimConfig, SimulatedController, Start, UpdateError,
+    VirtualClock,
 };
 
 use crate::common::{close, is_hold, rig, seg_t, xyz};
@@ -30,13 +30,13 @@ fn exact_start_is_launched_ahead_and_moves_off_at_the_instant() {
     // Launched at once: the controller holds its first segments, nothing moves yet.
     let mut probe = r.devices[0].clone();
     assert_eq!(probe.status().unfinished[0], 1);
-    assert_eq!(m.status().state, MoveState::Waiting);
+    assert_eq!(m.status().state, DispatchState::Waiting);
     assert!(matches!(m.pause(), Err(UpdateError::NotStarted { .. })));
     r.time.advance_to(1.0);
-    assert_eq!(m.status().state, MoveState::Waiting);
+    assert_eq!(m.status().state, DispatchState::Waiting);
     assert_eq!(r.devices[0].position(), vec![100.0, 50.0, 20.0]);
     r.time.advance_to(2.5);
-    assert_eq!(m.status().state, MoveState::Running);
+    assert_eq!(m.status().state, DispatchState::Running);
     assert!(close(m.status().time_done, 0.5, 1e-12));
     r.time.run_until_idle();
     let report = m.wait().expect("ok");

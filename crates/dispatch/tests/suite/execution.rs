@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use gantry_dispatch::{DevicePlan, DispatchEvent, MotionController, MoveState, TimedSegment};
+use gantry_dispatch::{DevicePlan, DispatchEvent, DispatchState, MotionController, TimedSegment};
 
 use crate::common::{close, end_offset, is_hold, offset_after, rig, seg_t, trapezoid};
 
@@ -221,7 +221,7 @@ fn moves_for_a_busy_device_wait_in_submit_order() {
         )
         .expect("second");
     r.time.advance_to(1.0);
-    assert_eq!(second.status().state, MoveState::Waiting);
+    assert_eq!(second.status().state, DispatchState::Waiting);
     r.time.run_until_idle();
     let a = first.wait().expect("first ok");
     let b = second.wait().expect("second ok");
@@ -239,14 +239,14 @@ fn status_reports_progress_and_position() {
         .expect("submit");
     r.time.advance(Duration::from_millis(500));
     let s = result.status();
-    assert_eq!(s.state, MoveState::Running);
+    assert_eq!(s.state, DispatchState::Running);
     assert!(close(s.time_done, 0.5, 1e-12));
     assert!(close(s.total_time, 2.0, 1e-12));
     assert!(close(s.fraction(), 0.25, 1e-12));
     assert!(close(s.position[0], 140.0, 1e-9));
     r.time.run_until_idle();
     let s = result.status();
-    assert_eq!(s.state, MoveState::Finished);
+    assert_eq!(s.state, DispatchState::Finished);
     assert_eq!(s.fraction(), 1.0);
     assert!(close(s.position[0], 260.0, 1e-9));
 }

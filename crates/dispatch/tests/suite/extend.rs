@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use gantry_dispatch::{
-    AxisPlan, Clock, DevicePlan, DispatchError, DispatchEvent, Dispatcher, InterpolationSegment,
-    MoveState, SimConfig, SimulatedController, Start, TimedSegment, UpdateError,
+    AxisPlan, Clock, DevicePlan, DispatchError, DispatchEvent, DispatchState, Dispatcher,
+    InterpolationSegment, SimConfig, SimulatedController, Start, TimedSegment, UpdateError,
 };
 
 use crate::common::{close, is_hold, rig, seg_t, xyz};
@@ -35,7 +35,7 @@ fn extend_a_running_move_appends_at_the_exact_instants() {
         )
         .expect("extend");
     let s = result.status();
-    assert_eq!(s.state, MoveState::Running);
+    assert_eq!(s.state, DispatchState::Running);
     assert!(close(s.total_time, 2.5, 1e-12));
     r.time.run_until_idle();
     let report = result.wait().expect("ok");
@@ -165,7 +165,7 @@ fn extend_a_waiting_move() {
         at(2, 0.0, seg_t(30.0, 0.0, 0.0, 1.0, 1.0)),
     ])
     .expect("extend waiting");
-    assert_eq!(next.status().state, MoveState::Waiting);
+    assert_eq!(next.status().state, DispatchState::Waiting);
     assert!(close(next.status().total_time, 1.0, 1e-12));
     r.time.run_until_idle();
     assert!(busy.wait().is_ok());

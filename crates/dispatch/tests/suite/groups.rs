@@ -2,9 +2,9 @@
 //! instant, once every device is free and has accepted its first segments.
 
 use gantry_dispatch::{
-    ControllerError, ControllerStatus, DeviceKinematics, DevicePlan, DispatchEvent,
-    InterpolationSegment, MotionController, MoveError, MoveOrder, MoveState, SimConfig,
-    SimulatedController, Start,
+    ControllerError, ControllerStatus, DeviceKinematics, DevicePlan, DispatchEvent, DispatchState,
+    InterpolationSegment, MotionController, MoveError, MoveOrder, SimConfig, SimulatedController,
+    Start,
 };
 
 use crate::common::{close, is_hold, rig, seg_t, xyz};
@@ -35,7 +35,7 @@ fn group_starts_all_devices_at_one_instant_once_every_device_is_free() {
         .expect("group");
     r.time.advance_to(1.5);
     for m in &group {
-        assert_eq!(m.status().state, MoveState::Waiting, "{}", m.device());
+        assert_eq!(m.status().state, DispatchState::Waiting, "{}", m.device());
     }
     assert_eq!(
         r.devices[0].position()[0],
@@ -105,7 +105,9 @@ fn start_at_delays_the_group_to_that_instant() {
         )
         .expect("group");
     r.time.advance_to(1.0);
-    assert!(group.iter().all(|m| m.status().state == MoveState::Waiting));
+    assert!(group
+        .iter()
+        .all(|m| m.status().state == DispatchState::Waiting));
     r.time.run_until_idle();
     for m in &group {
         assert_eq!(m.wait().expect("ok").started, 1.25);

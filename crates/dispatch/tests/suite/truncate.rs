@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use gantry_dispatch::{
     AxisPlan, Clock, ControllerError, ControllerStatus, DeviceKinematics, DevicePlan,
-    DispatchError, DispatchEvent, Dispatcher, ExecutedSegment, InterpolationSegment,
-    MotionController, MoveState, SimConfig, SimulatedController, Start, TimedSegment, UpdateError,
+    DispatchError, DispatchEvent, DispatchState, Dispatcher, ExecutedSegment, InterpolationSegment,
+    MotionController, SimConfig, SimulatedController, Start, TimedSegment, UpdateError,
     VirtualClock,
 };
 
@@ -137,7 +137,7 @@ fn cut_a_running_move_at_a_boundary(capacity: usize, clearable: bool) {
     time.advance_to(1.5);
     result.truncate(2.0).expect("truncate");
     let status = result.status();
-    assert_eq!(status.state, MoveState::Running);
+    assert_eq!(status.state, DispatchState::Running);
     assert!(close(status.total_time, 2.0, 1e-12));
     // Submitted now, for the instant the cut move ends: it waits for the device.
     let next = dispatcher
@@ -351,7 +351,7 @@ fn a_segment_that_crosses_the_cut_and_cannot_be_shortened_refuses_it() {
     let r = rig(&[("arm", 16)]);
     let check_unchanged = |result: &gantry_dispatch::MoveResult, total: f64| {
         let s = result.status();
-        assert_eq!(s.state, MoveState::Running);
+        assert_eq!(s.state, DispatchState::Running);
         assert!(close(s.total_time, total, 1e-12));
     };
     // A motion segment that has begun: x +50 mm/s 0..2 (y, z hold to 1 s, then on to 2 s).
@@ -542,11 +542,11 @@ fn a_waiting_exact_start_move_is_cut_on_its_route() {
         .expect("group");
     let m = &group[0];
     r.time.advance_to(0.5);
-    assert_eq!(m.status().state, MoveState::Waiting);
+    assert_eq!(m.status().state, DispatchState::Waiting);
     assert!(matches!(m.truncate(0.25), Err(UpdateError::Late { .. })));
     m.truncate(2.0).expect("truncate");
     let s = m.status();
-    assert_eq!(s.state, MoveState::Waiting);
+    assert_eq!(s.state, DispatchState::Waiting);
     assert!(close(s.total_time, 1.0, 1e-12));
     r.time.run_until_idle();
     let report = m.wait().expect("ok");
@@ -613,7 +613,7 @@ fn a_waiting_exact_start_move_is_cut_on_its_route() {
         .expect("group");
     r.time.advance_to(6.5);
     assert!(busy.try_outcome().is_none());
-    assert_eq!(group[0].status().state, MoveState::Waiting);
+    assert_eq!(group[0].status().state, DispatchState::Waiting);
     // 7.5 s would cut x's first segment (7..8 s) inside.
     assert!(matches!(
         group[0].truncate(7.5),

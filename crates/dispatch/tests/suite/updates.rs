@@ -6,8 +6,8 @@
 use std::sync::{Arc, Mutex};
 
 use gantry_dispatch::{
-    AxisPlan, DevicePlan, DispatchEvent, FailCause, MoveError, MoveOrder, MoveState, ReplanRequest,
-    UpdateError,
+    AxisPlan, DevicePlan, DispatchEvent, DispatchState, FailCause, MoveError, MoveOrder,
+    ReplanRequest, UpdateError,
 };
 
 use crate::common::{close, end_offset, is_hold, offset_after, rig, seg_t, trapezoid};
@@ -102,7 +102,7 @@ fn a_move_for_a_braking_device_starts_once_it_is_at_rest() {
     first.abort().expect("abort");
     // Braking from 100 mm/s lasts 0.05 s; the next move waits for it, then starts.
     r.time.advance_to(1.04);
-    assert_eq!(next.status().state, MoveState::Waiting);
+    assert_eq!(next.status().state, DispatchState::Waiting);
     r.time.run_until_idle();
     let report = next.wait().expect("ok");
     assert!(close(report.started, 1.05, 1e-12), "{}", report.started);
@@ -162,7 +162,7 @@ fn pause_brakes_then_resume_replans_from_the_rest_position() {
     result.pause().expect("pause");
     result.pause().expect("pausing twice is harmless");
     let s = result.status();
-    assert_eq!(s.state, MoveState::Paused);
+    assert_eq!(s.state, DispatchState::Paused);
     assert!(close(s.position[0], stop, 1e-9));
     assert!(close(s.time_done, 1.0, 1e-12));
     // Resuming while the device still brakes is refused with the instant it will be at rest.
