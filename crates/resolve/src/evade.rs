@@ -117,10 +117,32 @@ pub fn forbidden_interval(probe: &Probe, axis: Axis, q: &Aabb) -> Option<[f64; 2
     if !overlaps_across(probe, a, q) {
         return None;
     }
-    let m = probe.margin;
-    let r_min = probe.volume.min[a] - probe.origin[a];
-    let r_max = probe.volume.max[a] - probe.origin[a];
-    Some([q.min[a] - m - r_max, q.max[a] + m - r_min])
+    Some(clearing_interval(
+        &probe.volume,
+        probe.origin[a],
+        q,
+        axis,
+        probe.margin,
+    ))
+}
+
+/// The open interval of origin values on `axis` at which `volume` (of a body whose origin is at
+/// `origin` on that axis) overlaps `q` on that axis, widened by `margin` on both sides: the
+/// body's origin must be at or below the first value, or at or above the second, for the volume
+/// to keep `margin` from `q` along `axis`. The two values are the evading values of a colliding
+/// pair on that axis (§2.4.3); unlike [`forbidden_interval`] the other two axes are not looked at.
+#[inline]
+pub fn clearing_interval(
+    volume: &Aabb,
+    origin: f64,
+    q: &Aabb,
+    axis: Axis,
+    margin: f64,
+) -> [f64; 2] {
+    let a = axis.index();
+    let r_min = volume.min[a] - origin;
+    let r_max = volume.max[a] - origin;
+    [q.min[a] - r_max - margin, q.max[a] - r_min + margin]
 }
 
 /// Function resolution on one axis: the obstacle's forbidden interval, widened through every
@@ -286,6 +308,32 @@ mod tests {
 
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig { cases: 128, failure_persistence: None, ..Default::default() })]
+
+        /// The clearing values against the geometry: with the origin moved to either value the
+        /// volume keeps exactly `margin` from `q` along the axis (its gap, measured on the shifted
+        /// box, equals the margin), and with the origin anywhere strictly between them (sampled)
+        /// the gap is smaller than the margin.
+        #[test]
+        fn clearing_values_keep_the_margin(
+            vmin in -200.0f64..200.0, vsize in 1.0f64..80.0, dorigin in -40.0f64..40.0,
+            qmin in -200.0f64..200.0, qsize in 1.0f64..80.0, margin in 0.0f64..10.0,
+        ) {
+            let mk = |lo: f64, size: f64| Aabb::from_corners([lo, 0.0, 0.0], [lo + size, 1.0, 1.0]);
+            let (v, q) = (mk(vmin, vsize), mk(qmin, qsize));
+            let origin = vmin + dorigin;
+            let [below, above] = clearing_interval(&v, origin, &q, Axis::X, margin);
+            // The gap between the two boxes along x when the origin stands at x.
+            let gap = |x: f64| {
+                let (lo, hi) = (v.min[0] + (x - origin), v.max[0] + (x - origin));
+                (q.min[0] - hi).max(lo - q.max[0])
+            };
+            proptest::prop_assert!((gap(below) - margin).abs() < 1e-9, "{} vs {margin}", gap(below));
+            proptest::prop_assert!((gap(above) - margin).abs() < 1e-9, "{} vs {margin}", gap(above));
+            for k in 1..200 {
+                let x = below + (above - below) * f64::from(k) / 200.0;
+                proptest::prop_assert!(gap(x) < margin + 1e-9);
+            }
+        }
 
         /// Against dense sampling with `Aabb::overlaps` directly: the evading points are free, and
         /// every sample between the obstacle's border and the point collides with something.

@@ -94,7 +94,8 @@ mod split;
 pub use candidate::{AxisMove, Candidate, Direction, Refusal};
 pub use error::ResolveError;
 pub use evade::{
-    evade_axis, evading_points, forbidden_interval, AxisEvasion, EvadingPoints, Probe, Side,
+    clearing_interval, evade_axis, evading_points, forbidden_interval, AxisEvasion, EvadingPoints,
+    Probe, Side,
 };
 pub use moment::{Activity, AxisSet, BodyStatus, CollisionCase, Deck, Obstacle, Priority, Request};
 pub use resolver::{FunctionResolver, Resolution, ResolveConfig, Resolver};

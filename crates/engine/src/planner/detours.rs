@@ -257,11 +257,12 @@ impl<F: Fn([f64; 3]) -> bool> Offers<'_, '_, '_, '_, F> {
             let range = p.scene.body(d.body).axes[a]
                 .map(|l| l.range)
                 .unwrap_or([0.0, 0.0]);
-            // The colliding body rides rigidly with the addressed one during the leg.
+            // The colliding body rides rigidly with the addressed one during the leg, so its
+            // clearing values shift with the addressed body's coordinate at the contact.
             let rel = b_contact[a] - m.body_state.origin[a];
-            let origin = m.body_state.origin[a];
-            let below = o.min[a] - (v.max[a] - origin) - margin + rel;
-            let above = o.max[a] - (v.min[a] - origin) + margin + rel;
+            let [below, above] =
+                gantry_resolve::clearing_interval(&v, m.body_state.origin[a], &o, axis, margin)
+                    .map(|x| x + rel);
             // 1 µm outward, rounded outward to the map's µm grid, so the point really clears.
             for value in [
                 ((below - 1e-3) * 1000.0).floor() / 1000.0,
