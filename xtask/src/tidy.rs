@@ -46,7 +46,14 @@ pub const LAYERS: &[&[&str]] = &[
 ];
 
 /// Unpublished workspace members above every layer: they may depend on any crate, none on them.
-pub const TOOLS: &[&str] = &["xtask", "gantry-tests", "gantry-benches"];
+pub const TOOLS: &[&str] = &[
+    "xtask",
+    "gantry-tests",
+    "gantry-benches",
+    "gantry-checker",
+    "gantry-soak",
+    "gantry-fuzz",
+];
 
 /// The crates that make up a scene (the deck model, detection, resolution, the engine).
 const SCENE: &[&str] = &[

@@ -442,7 +442,7 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
             }
             let (v_max, a_max) = (*ra.v_max.get_ref(), *ra.a_max.get_ref());
             let crossing = traverse_seconds(hi - lo, v_max, a_max);
-            if !(crossing <= MAX_TRAVERSE_SECONDS) {
+            if crossing.is_nan() || crossing > MAX_TRAVERSE_SECONDS {
                 return Err(ctx.err(
                     ax.span(),
                     &akey,
