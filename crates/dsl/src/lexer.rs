@@ -1,8 +1,7 @@
 //! Tokens of the request language. The lexer never fails: characters it does not know become
 //! [`Tok::Other`] and the parser reports them with their span.
 //!
-//! [`Lexer`] is an iterator over the tokens; the parser collects them in one tight loop into a
-//! buffer on its stack. ASCII bytes are classified by one table look-up; the few non-ASCII
+//! [`Lexer`] is an iterator over the tokens; the parser pulls them one at a time as it parses. ASCII bytes are classified by one table look-up; the few non-ASCII
 //! characters the language knows (`µ`, `μ`, `²`, and Unicode whitespace) are decoded only where
 //! such a byte occurs.
 
@@ -257,10 +256,36 @@ impl<'a> Lexer<'a> {
     }
 }
 
+impl Lexer<'_> {
+    /// Whether the next token is `=`, `+=` or `-=`, decided from the bytes where that is plain
+    /// (ASCII whitespace, then an ASCII byte) and by lexing the token on a copy otherwise, so the
+    /// answer is always the next token's: the parser asks this after every unit.
+    #[inline]
+    pub fn operator_follows(&self) -> bool {
+        let b = self.text.as_bytes();
+        let mut i = self.pos;
+        while b
+            .get(i)
+            .is_some_and(|&c| START[usize::from(c)] == Start::Space)
+        {
+            i += 1;
+        }
+        match b.get(i) {
+            Some(b'=') => true,
+            Some(b'+' | b'-') => b.get(i + 1) == Some(&b'='),
+            Some(&c) if c >= 0x80 => self
+                .clone()
+                .next()
+                .is_some_and(|t| matches!(t.tok, Tok::Eq | Tok::PlusEq | Tok::MinusEq)),
+            _ => false,
+        }
+    }
+}
+
 impl Iterator for Lexer<'_> {
     type Item = Token;
 
-    // Always inlined into the one loop that collects the tokens, so a token costs no call.
+    // Inlined into the parser, so a token costs no call.
     #[inline(always)]
     fn next(&mut self) -> Option<Token> {
         let text = self.text;
@@ -315,6 +340,23 @@ impl Iterator for Lexer<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// `operator_follows` is "the next token is `=`, `+=` or `-=`" at every step of a text.
+        #[test]
+        fn operator_follows_is_the_next_tokens_kind(s in "[a=+\\-;. \t\u{a0}\u{2003}µ²0-9]{0,16}") {
+            let mut lexer = Lexer::new(&s);
+            loop {
+                let next = lexer.clone().next();
+                let is_op = next.is_some_and(|t| matches!(t.tok, Tok::Eq | Tok::PlusEq | Tok::MinusEq));
+                prop_assert_eq!(lexer.operator_follows(), is_op, "{:?} at {}", s, lexer.pos);
+                if lexer.next().is_none() {
+                    break;
+                }
+            }
+        }
+    }
 
     #[test]
     fn byte_tables_match_char_predicates() {

@@ -11,35 +11,25 @@
 //! param     := word ('=' | '+=' | '-=') ('+' | '-')? number unit?
 //! ```
 //!
-//! The lexer runs once, in a tight loop, into a token buffer on the stack ([`Tokens`]: up to
-//! [`INLINE_TOKENS`] tokens inline, enough for a few statements; longer texts spill to the heap).
+//! The parser pulls its tokens from the [`Lexer`] as it goes and holds only the current one: no
+//! token buffer is filled and read back (holding a window of the next tokens too was slower — each
+//! step shifted it through memory). Where the grammar looks further ahead, it asks the lexer:
+//! whether an operator follows (is the word after a number a unit or the next parameter's name,
+//! [`Lexer::operator_follows`]), or, for `ID=name` only, lexes ahead on a copy of the lexer.
 
 use gantry_units::suggest::did_you_mean;
 use gantry_units::UnitSpec;
-use smallvec::SmallVec;
 
 use crate::ast::{Command, Group, Ident, Op, Param, Params, Span, Statement};
 use crate::error::{ErrorKind, RequestError};
 use crate::lexer::{Lexer, Tok, Token};
 
-/// How many tokens the parser keeps on the stack (`move liha/1 x=30cm y+=-0.03m` has 14).
-const INLINE_TOKENS: usize = 32;
-
-/// The tokens of one text.
-type Tokens = SmallVec<[Token; INLINE_TOKENS]>;
-
 /// Parses a request text into its statements. Does not look at any device.
 pub fn parse(text: &str) -> Result<Group<'_>, RequestError> {
-    let mut toks = Tokens::new();
-    toks.extend(Lexer::new(text));
-    if toks.is_empty() {
+    let mut p = Parser::new(text);
+    if p.peek().is_none() {
         return Err(RequestError::new(ErrorKind::Empty, 0..text.len(), text));
     }
-    let mut p = Parser {
-        text,
-        toks: &toks,
-        pos: 0,
-    };
     let mut statements = Vec::with_capacity(1);
     loop {
         p.statement(&mut statements)?;
@@ -62,47 +52,59 @@ pub fn parse(text: &str) -> Result<Group<'_>, RequestError> {
     Ok(Group { statements })
 }
 
-struct Parser<'a, 't> {
+struct Parser<'a> {
     text: &'a str,
-    toks: &'t [Token],
-    /// Index of the current token.
-    pos: usize,
+    /// The tokens after [`Parser::cur`].
+    lexer: Lexer<'a>,
+    /// The current token (`None`: end of text).
+    cur: Option<Token>,
+    /// End of the last token consumed (0 before the first).
+    prev_end: usize,
 }
 
-impl<'a> Parser<'a, '_> {
+impl<'a> Parser<'a> {
+    fn new(text: &'a str) -> Self {
+        let mut lexer = Lexer::new(text);
+        let cur = lexer.next();
+        Parser {
+            text,
+            lexer,
+            cur,
+            prev_end: 0,
+        }
+    }
+
     #[inline]
     fn peek(&self) -> Option<Token> {
-        self.toks.get(self.pos).copied()
+        self.cur
     }
 
-    /// The token after the current one.
+    /// The token after the current one, lexed ahead on a copy of the lexer.
     #[inline]
     fn peek_next(&self) -> Option<Token> {
-        self.toks.get(self.pos + 1).copied()
+        self.lexer.clone().next()
     }
 
-    /// The second token after the current one.
-    #[inline]
+    /// The second token after the current one (only the `ID=name` form asks for it).
     fn peek_after_next(&self) -> Option<Token> {
-        self.toks.get(self.pos + 2).copied()
+        let mut ahead = self.lexer.clone();
+        ahead.next();
+        ahead.next()
     }
 
     /// Consumes the current token.
     #[inline]
     fn bump(&mut self) {
-        self.pos += 1;
+        if let Some(t) = self.cur {
+            self.prev_end = t.end;
+        }
+        self.cur = self.lexer.next();
     }
 
-    /// End of the last token consumed (callers have consumed one).
+    /// End of the last token consumed.
     #[inline]
     fn prev_end(&self) -> usize {
-        self.toks[self.pos.saturating_sub(1)].end
-    }
-
-    /// The current token, which the caller knows exists.
-    #[inline]
-    fn cur_token(&self) -> Token {
-        self.toks[self.pos]
+        self.prev_end
     }
 
     #[inline]
@@ -170,7 +172,7 @@ impl<'a> Parser<'a, '_> {
         };
         self.bump();
         let target = match self.peek() {
-            Some(t) if t.tok == Tok::Word => self.target()?,
+            Some(t) if t.tok == Tok::Word => self.target(t)?,
             Some(t) if t.tok != Tok::Semi => {
                 return Err(self.expected("a device identifier such as `liha/1`", Some(t)));
             }
@@ -187,7 +189,7 @@ impl<'a> Parser<'a, '_> {
                 if self.peek().is_some_and(|t| t.tok == Tok::Comma) {
                     self.bump();
                     match self.peek() {
-                        Some(t) if t.tok == Tok::Word => second = Some(self.ident()?),
+                        Some(t) if t.tok == Tok::Word => second = Some(self.ident(t)?),
                         t => {
                             return Err(self.expected("a destination object after `,`", t));
                         }
@@ -196,10 +198,10 @@ impl<'a> Parser<'a, '_> {
                 }
             }
             Command::Take | Command::Free => {
-                let is_ident = self.peek().is_some_and(|t| t.tok == Tok::Word)
-                    && !self.peek_next().is_some_and(|t| is_op(t.tok));
-                if is_ident {
-                    second = Some(self.ident()?);
+                let word = self.peek().filter(|t| t.tok == Tok::Word);
+                let is_ident = word.is_some() && !self.lexer.operator_follows();
+                if let Some(t) = word.filter(|_| is_ident) {
+                    second = Some(self.ident(t)?);
                 } else if command == Command::Take {
                     return Err(self.expected(
                         "the object to take, e.g. `take roma/1 plate_1`",
@@ -224,29 +226,32 @@ impl<'a> Parser<'a, '_> {
             if t.tok != Tok::Word {
                 break;
             }
-            self.param(&mut statement.params)?;
+            self.param(t, &mut statement.params)?;
         }
         statement.span.end = self.prev_end();
         Ok(())
     }
 
-    fn target(&mut self) -> Result<Ident<'a>, RequestError> {
-        let t = self.cur_token();
-        let id_form = matches!(self.s(t), "ID" | "id")
-            && self.peek_next().is_some_and(|n| n.tok == Tok::Eq)
-            && self.peek_after_next().is_some_and(|n| n.tok == Tok::Word);
-        if id_form {
+    /// The target identifier starting at the current token `t` (a word).
+    fn target(&mut self, t: Token) -> Result<Ident<'a>, RequestError> {
+        let id_form =
+            matches!(self.s(t), "ID" | "id") && self.peek_next().is_some_and(|n| n.tok == Tok::Eq);
+        let name = id_form
+            .then(|| self.peek_after_next())
+            .flatten()
+            .filter(|n| n.tok == Tok::Word);
+        if let Some(name) = name {
             self.bump();
             self.bump();
-            let mut ident = self.ident()?;
+            let mut ident = self.ident(name)?;
             ident.span.start = t.start;
             return Ok(ident);
         }
-        self.ident()
+        self.ident(t)
     }
 
-    fn ident(&mut self) -> Result<Ident<'a>, RequestError> {
-        let t = self.cur_token();
+    /// The identifier at the current token `t` (a word).
+    fn ident(&mut self, t: Token) -> Result<Ident<'a>, RequestError> {
         let s = self.s(t);
         if !t.simple {
             if let Some(reason) = ident_problem(s) {
@@ -264,9 +269,8 @@ impl<'a> Parser<'a, '_> {
         })
     }
 
-    /// Parses one parameter and appends it to `out`.
-    fn param(&mut self, out: &mut Params<'a>) -> Result<(), RequestError> {
-        let name_tok = self.cur_token();
+    /// Parses one parameter, whose name is the current token, and appends it to `out`.
+    fn param(&mut self, name_tok: Token, out: &mut Params<'a>) -> Result<(), RequestError> {
         self.bump();
         let op = match self.peek() {
             Some(t) if t.tok == Tok::Eq => Op::Set,
@@ -310,7 +314,7 @@ impl<'a> Parser<'a, '_> {
         // A following word is a unit unless it is the next parameter's name (followed by an operator).
         let mut unit = None;
         if let Some(u) = self.peek().filter(|t| t.tok == Tok::Word) {
-            if !self.peek_next().is_some_and(|t| is_op(t.tok)) {
+            if !self.lexer.operator_follows() {
                 let us = self.s(u);
                 match UnitSpec::parse(us) {
                     Some(spec) => unit = Some((spec, u.span())),
@@ -352,10 +356,6 @@ fn ident_problem(s: &str) -> Option<&'static str> {
         return Some("it must start with a letter");
     }
     None
-}
-
-fn is_op(t: Tok) -> bool {
-    matches!(t, Tok::Eq | Tok::PlusEq | Tok::MinusEq)
 }
 
 /// Exact powers of ten up to 10^22, the largest that an `f64` holds exactly.

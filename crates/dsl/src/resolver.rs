@@ -6,6 +6,7 @@ use std::ops::Range;
 use gantry_units::suggest::did_you_mean;
 use gantry_units::{Acceleration, Axis, Dimension, InternalUnits, Length, Speed, UnitSpec};
 use serde::{Deserialize, Serialize};
+use smallvec::SmallVec;
 
 use crate::ast::{Command, Group, Ident, Op, Param, Statement};
 use crate::catalogue::{BodyHandle, Catalogue, ObjectHandle};
@@ -68,19 +69,29 @@ pub struct MoveRequest {
     pub span: Range<usize>,
 }
 
+/// How many resolved statements [`MoveRequests`] keeps inline, without an allocation: one, the
+/// common request.
+pub const INLINE_REQUESTS: usize = 1;
+
+/// The resolved statements of a group, in text order: a vector that holds up to
+/// [`INLINE_REQUESTS`] of them inline (a group of more spills to the heap, one allocation as a `Vec`
+/// would). It dereferences to `[MoveRequest]` and iterates by value with `into_iter()`;
+/// `into_vec()` gives a `Vec`.
+pub type MoveRequests = SmallVec<[MoveRequest; INLINE_REQUESTS]>;
+
 /// Resolves every statement of a group; `text` is the request text the spans refer to.
 pub fn resolve(
     group: &Group<'_>,
     text: &str,
     catalogue: &impl Catalogue,
     config: &ResolveConfig,
-) -> Result<Vec<MoveRequest>, RequestError> {
+) -> Result<MoveRequests, RequestError> {
     let resolver = Resolver {
         text,
         catalogue,
         config,
     };
-    let mut out = Vec::with_capacity(group.statements.len());
+    let mut out = MoveRequests::with_capacity(group.statements.len());
     for s in &group.statements {
         out.push(resolver.statement(s)?);
     }

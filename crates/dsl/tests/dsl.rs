@@ -2,7 +2,7 @@
 //! Validation (each with its span), and a no-panic property over arbitrary strings.
 
 use gantry_dsl::{
-    parse, resolve, Action, BodyHandle, Catalogue, ErrorKind, MoveRequest, ObjectHandle,
+    parse, resolve, Action, BodyHandle, Catalogue, ErrorKind, MoveRequests, ObjectHandle,
     RequestError, ResolveConfig,
 };
 use gantry_units::{Axis, InternalUnits, LengthUnit};
@@ -61,7 +61,7 @@ impl Catalogue for Deck {
     }
 }
 
-fn run(text: &str) -> Result<Vec<MoveRequest>, RequestError> {
+fn run(text: &str) -> Result<MoveRequests, RequestError> {
     resolve(&parse(text)?, text, &Deck, &ResolveConfig::default())
 }
 

@@ -1,7 +1,7 @@
 //! The scene seen through the request language's [`Catalogue`] seam.
 
 use gantry_dsl::{
-    parse, resolve, BodyHandle, Catalogue, MoveRequest, ObjectHandle, RequestError, ResolveConfig,
+    parse, resolve, BodyHandle, Catalogue, MoveRequests, ObjectHandle, RequestError, ResolveConfig,
 };
 use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
 
@@ -30,12 +30,16 @@ impl<'a> SceneCatalogue<'a> {
         ObjectId(handle.0)
     }
 
+    #[inline]
     fn valid_body(&self, b: BodyHandle) -> Option<BodyId> {
         ((b.0 as usize) < self.scene.bodies.len()).then_some(BodyId(b.0))
     }
 }
 
+// `#[inline]` on the look-ups a resolve makes every time: the resolver is generic over its
+// catalogue, so they can be inlined into it across the crate boundary.
 impl Catalogue for SceneCatalogue<'_> {
+    #[inline]
     fn body(&self, name: &str) -> Option<BodyHandle> {
         self.scene.body_id(name).map(|b| BodyHandle(b.0))
     }
@@ -44,6 +48,7 @@ impl Catalogue for SceneCatalogue<'_> {
         self.scene.bodies.iter().map(|b| b.id.clone()).collect()
     }
 
+    #[inline]
     fn object(&self, name: &str) -> Option<ObjectHandle> {
         self.scene.object_id(name).map(|o| ObjectHandle(o.0))
     }
@@ -52,34 +57,43 @@ impl Catalogue for SceneCatalogue<'_> {
         self.scene.objects.iter().map(|o| o.id.clone()).collect()
     }
 
+    #[inline]
     fn movable_axes(&self, body: BodyHandle) -> [bool; 3] {
         let Some(b) = self.valid_body(body) else {
             return [false; 3];
         };
-        // Movable = the body or one of its ancestors owns the axis (§2.4.3).
-        Axis::ALL.map(|a| {
-            self.scene
-                .chain(b)
-                .any(|c| self.scene.body(c).axis(a).is_some())
-        })
+        // Movable = the body or one of its ancestors owns the axis (§2.4.3); one walk up the
+        // chain answers all three axes.
+        let mut movable = [false; 3];
+        for c in self.scene.chain(b) {
+            let owner = self.scene.body(c);
+            for a in Axis::ALL {
+                movable[a.index()] |= owner.axis(a).is_some();
+            }
+        }
+        movable
     }
 
+    #[inline]
     fn position(&self, body: BodyHandle) -> [f64; 3] {
         self.valid_body(body)
             .map_or([f64::NAN; 3], |b| self.scene.absolute_origin(b, self.state))
     }
 
+    #[inline]
     fn reach(&self, body: BodyHandle, axis: Axis) -> [f64; 2] {
         self.valid_body(body).map_or([f64::NAN; 2], |b| {
             self.scene.body(b).merged_range[axis.index()]
         })
     }
 
+    #[inline]
     fn is_gripper(&self, body: BodyHandle) -> bool {
         self.valid_body(body)
             .is_some_and(|b| self.scene.body(b).gripper)
     }
 
+    #[inline]
     fn is_movable(&self, object: ObjectHandle) -> bool {
         self.scene
             .objects
@@ -93,6 +107,6 @@ pub fn parse_request(
     text: &str,
     catalogue: &SceneCatalogue<'_>,
     config: &ResolveConfig,
-) -> Result<Vec<MoveRequest>, RequestError> {
+) -> Result<MoveRequests, RequestError> {
     resolve(&parse(text)?, text, catalogue, config)
 }
