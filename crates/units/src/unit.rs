@@ -83,6 +83,7 @@ impl LengthUnit {
     }
 
     /// Parses a length symbol; both `um` and `µm` (micro sign or Greek mu) are micrometres.
+    #[inline]
     pub fn parse(s: &str) -> Option<LengthUnit> {
         Some(match s {
             "km" => LengthUnit::Km,
@@ -169,7 +170,9 @@ pub enum UnitSpec {
 }
 
 impl UnitSpec {
-    /// Parses a unit symbol; `None` if the text is no unit this language knows.
+    /// Parses a unit symbol; `None` if the text is no unit this language knows. Inlined (the
+    /// request parser calls it for every unit it reads): a plain length unit is one match.
+    #[inline]
     pub fn parse(s: &str) -> Option<UnitSpec> {
         if let Some(u) = LengthUnit::parse(s) {
             return Some(UnitSpec::Length(u));
