@@ -3,7 +3,7 @@
 #![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
 
 use criterion::{criterion_group, Criterion};
-use gantry_dsl::{parse, resolve, ResolveConfig};
+use gantry_dsl::{parse, resolve, RequestConfig};
 use gantry_engine::SceneCatalogue;
 use gantry_geometry::default_scene;
 use std::hint::black_box;
@@ -19,7 +19,7 @@ fn bench(c: &mut Criterion) {
     let scene = default_scene();
     let state = scene.home_state();
     let catalogue = SceneCatalogue::new(&scene, &state);
-    let cfg = ResolveConfig::default();
+    let cfg = RequestConfig::default();
     let (ok, out_of_reach) = (OK, OUT_OF_REACH);
     assert!(resolve(&parse(ok).unwrap(), ok, &catalogue, &cfg).is_ok());
     assert!(resolve(
@@ -69,7 +69,7 @@ fn profile(case: &str) {
     let scene = default_scene();
     let state = scene.home_state();
     let catalogue = SceneCatalogue::new(&scene, &state);
-    let cfg = ResolveConfig::default();
+    let cfg = RequestConfig::default();
     let run = |f: &mut dyn FnMut()| {
         let t = Instant::now();
         for _ in 0..calls {

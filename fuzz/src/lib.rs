@@ -143,7 +143,7 @@ pub fn request(data: &[u8]) {
     let engine = deck_engine();
     let state = engine.scene().home_state();
     let catalogue = SceneCatalogue::new(engine.scene(), &state);
-    let resolve = gantry_dsl::ResolveConfig {
+    let resolve = gantry_dsl::RequestConfig {
         units: config().units,
         default_priority: 0,
     };
@@ -235,7 +235,7 @@ const MAX_LINES: usize = 12;
 pub fn script(data: &[u8]) {
     let input = text(data);
     let engine = deck_engine();
-    let parsed = match script::parse(&input, engine.scene(), config().units) {
+    let parsed = match script::Script::parse(&input, engine.scene(), config().units) {
         Ok(s) => s,
         Err(e) => {
             if e.to_string().is_empty() {

@@ -101,23 +101,11 @@ pub const APART: &[(&str, &[&str], &str)] = &[
 /// The programs at the top of the graph: no library depends on them.
 pub const APPLICATIONS: &[&str] = &["gantry-cli", "gantry-web"];
 
-/// Names defined publicly in two library crates today, reported but not failing the check. The
-/// lead's rename (issue 13 item 4, "one name per concept") removes them; once a name is no longer
-/// duplicated the check fails until it is taken off this list, so the list cannot go stale.
-pub const PENDING_RENAMES: &[(&str, &str)] = &[
-    (
-        "ResolveConfig",
-        "issue 13 item 4: dsl's name binding, resolve's settings",
-    ),
-    (
-        "Command",
-        "found by this check: dsl::ast::Command and engine::script::Command",
-    ),
-    (
-        "parse",
-        "found by this check: dsl::parse (a request) and engine::script::parse (a script)",
-    ),
-];
+/// Names defined publicly in two library crates that are allowed for now (with why), reported but
+/// not failing the check; once a name is no longer duplicated the check fails until it is taken
+/// off this list, so the list cannot go stale. Empty since issue 13's renames: every name means
+/// one thing.
+pub const PENDING_RENAMES: &[(&str, &str)] = &[];
 
 /// Which section of a manifest a dependency is declared in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -618,8 +606,8 @@ pub struct Tidy {
 
 /// Splits the duplicates into violations and pending renames, and reports [`PENDING_RENAMES`]
 /// entries that are no longer duplicated.
-pub fn judge_duplicates(found: Vec<Duplicate>, tidy: &mut Tidy) {
-    for (name, _) in PENDING_RENAMES {
+pub fn judge_duplicates(found: Vec<Duplicate>, pending: &[(&str, &str)], tidy: &mut Tidy) {
+    for (name, _) in pending {
         if !found.iter().any(|d| d.name == *name) {
             tidy.violations.push(Violation {
                 krate: "xtask".into(),
@@ -630,7 +618,7 @@ pub fn judge_duplicates(found: Vec<Duplicate>, tidy: &mut Tidy) {
         }
     }
     for d in found {
-        if PENDING_RENAMES.iter().any(|(n, _)| *n == d.name) {
+        if pending.iter().any(|(n, _)| *n == d.name) {
             tidy.pending.push(d);
         } else {
             tidy.violations.push(d.violation());
@@ -698,7 +686,7 @@ pub fn check() -> Result<Tidy> {
             public_items(&p.name, &rel.display().to_string(), &files),
         ));
     }
-    judge_duplicates(duplicates(&items), &mut tidy);
+    judge_duplicates(duplicates(&items), PENDING_RENAMES, &mut tidy);
     Ok(tidy)
 }
 
@@ -724,10 +712,12 @@ pub fn run(args: &[String]) -> Result<bool> {
         eprintln!("tidy: {v}");
     }
     if tidy.violations.is_empty() {
+        let pending = match tidy.pending.len() {
+            0 => String::new(),
+            n => format!(" beyond the {n} pending renames"),
+        };
         println!(
-            "tidy: the crate graph follows docs/ARCHITECTURE.md; no duplicated public names \
-             beyond the {} pending renames",
-            tidy.pending.len()
+            "tidy: the crate graph follows docs/ARCHITECTURE.md; no duplicated public names{pending}"
         );
     } else {
         eprintln!("tidy: {} problems", tidy.violations.len());
@@ -1163,11 +1153,16 @@ mod tests {
              enum gantry_spline::route::ResolveConfig (s.rs:5)"
         );
 
-        // On PENDING_RENAMES it is pending, not a violation; every other entry is then stale.
+        // On a pending list it is pending, not a violation; another entry that is no longer
+        // duplicated is stale.
+        let pending = [
+            ("ResolveConfig", "a rename under way"),
+            ("Gone", "renamed already"),
+        ];
         let mut tidy = Tidy::default();
-        judge_duplicates(found, &mut tidy);
+        judge_duplicates(found, &pending, &mut tidy);
         assert_eq!(tidy.pending.len(), 1);
-        assert_eq!(tidy.violations.len(), PENDING_RENAMES.len() - 1);
+        assert_eq!(tidy.violations.len(), 1);
         assert!(tidy
             .violations
             .iter()
@@ -1187,7 +1182,7 @@ mod tests {
             ("b".to_string(), vec![item("b")]),
         ];
         let mut tidy = Tidy::default();
-        judge_duplicates(duplicates(&items), &mut tidy);
+        judge_duplicates(duplicates(&items), PENDING_RENAMES, &mut tidy);
         assert!(tidy.pending.is_empty());
         assert!(tidy
             .violations

@@ -266,7 +266,7 @@ pub fn run(
     as_json: bool,
     speed: Option<f64>,
 ) -> Result<String, Failure> {
-    let parsed = gantry_engine::script::parse(script, &scene, config.units)
+    let parsed = gantry_engine::script::Script::parse(script, &scene, config.units)
         .map_err(|e| bad(format!("{file}:{e}")))?;
     let engine = Engine::new(scene, config).map_err(engine_error)?;
     let virtual_time = gantry_dispatch::VirtualClock::new();
@@ -360,7 +360,7 @@ pub const DEMO: &str = include_str!("demo.gantry");
 pub fn demo(scene: Scene, speed: f64) -> Result<String, Failure> {
     use std::io::Write;
     let config = Config::default();
-    let parsed = gantry_engine::script::parse(DEMO, &scene, config.units)
+    let parsed = gantry_engine::script::Script::parse(DEMO, &scene, config.units)
         .map_err(|e| Failure::Other(anyhow::anyhow!("demo script: {e}")))?;
     let engine = Engine::new(scene, config).map_err(engine_error)?;
     let clock =

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use gantry_dsl::{Action, MoveRequest, ResolveConfig};
+use gantry_dsl::{Action, MoveRequest, RequestConfig};
 use gantry_engine::{parse_request, SceneCatalogue};
 use gantry_geometry::{default_scene, load_scene, Axis, Scene};
 
@@ -230,7 +230,7 @@ fn run(cli: Cli) -> Result<String, Failure> {
             let state = scene.home_state();
             let catalogue = SceneCatalogue::new(&scene, &state);
             let requests =
-                parse_request(&request, &catalogue, &ResolveConfig::default()).map_err(bad)?;
+                parse_request(&request, &catalogue, &RequestConfig::default()).map_err(bad)?;
             Ok(render_requests(&scene, &request, &requests, json)?)
         }
         Command::Scene { file, json } => {

@@ -16,7 +16,7 @@ pub struct ObjectHandle(pub u32);
 
 /// Known bodies and objects, their axes, current positions and reachable ranges.
 ///
-/// All numbers are in the internal length unit (see [`crate::ResolveConfig::units`]).
+/// All numbers are in the internal length unit (see [`crate::RequestConfig::units`]).
 pub trait Catalogue {
     /// The body with exactly this identifier.
     fn body(&self, name: &str) -> Option<BodyHandle>;

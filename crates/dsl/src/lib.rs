@@ -11,7 +11,7 @@
 //! offending token. No input makes either stage panic.
 //!
 //! ```
-//! use gantry_dsl::{parse, resolve, Action, Catalogue, BodyHandle, ObjectHandle, ResolveConfig};
+//! use gantry_dsl::{parse, resolve, Action, Catalogue, BodyHandle, ObjectHandle, RequestConfig};
 //! use gantry_units::Axis;
 //!
 //! /// One arm that moves on x and y between 0 and 1000 mm, at the origin.
@@ -28,7 +28,7 @@
 //!
 //! let text = "move arm x=30cm y+=2cm";
 //! let group = parse(text).unwrap();
-//! let requests = resolve(&group, text, &OneArm, &ResolveConfig::default()).unwrap();
+//! let requests = resolve(&group, text, &OneArm, &RequestConfig::default()).unwrap();
 //! match &requests[0].action {
 //!     Action::Move { targets, .. } => assert_eq!(*targets, [Some(300.0), Some(20.0), None]),
 //!     other => panic!("{other:?}"),
@@ -36,7 +36,7 @@
 //!
 //! // A volume where a length belongs: the error points at `5ml` with a caret.
 //! let bad = "move arm x=5ml";
-//! let err = resolve(&parse(bad).unwrap(), bad, &OneArm, &ResolveConfig::default()).unwrap_err();
+//! let err = resolve(&parse(bad).unwrap(), bad, &OneArm, &RequestConfig::default()).unwrap_err();
 //! assert!(err.to_string().contains("x=5ml"));
 //! ```
 
@@ -50,7 +50,7 @@ mod resolver;
 pub use catalogue::{BodyHandle, Catalogue, ObjectHandle};
 pub use error::{ErrorKind, RequestError};
 pub use parser::parse;
-pub use resolver::{resolve, Action, MoveRequest, MoveRequests, ResolveConfig, INLINE_REQUESTS};
+pub use resolver::{resolve, Action, MoveRequest, MoveRequests, RequestConfig, INLINE_REQUESTS};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;
 // this item exists only under `cargo test --doc` and does not change the rendered crate docs.

@@ -14,7 +14,7 @@ use crate::error::{ErrorKind, RequestError};
 
 /// How requests are resolved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ResolveConfig {
+pub struct RequestConfig {
     /// The internal calculation unit: numbers without a unit are in it, and so are all outputs.
     pub units: InternalUnits,
     /// Priority of a request that gives none (§2.4.4: bigger = higher; default 0).
@@ -84,7 +84,7 @@ pub fn resolve(
     group: &Group<'_>,
     text: &str,
     catalogue: &impl Catalogue,
-    config: &ResolveConfig,
+    config: &RequestConfig,
 ) -> Result<MoveRequests, RequestError> {
     let resolver = Resolver {
         text,
@@ -112,7 +112,7 @@ fn axis_of(name: &str) -> Option<Axis> {
 struct Resolver<'a, C> {
     text: &'a str,
     catalogue: &'a C,
-    config: &'a ResolveConfig,
+    config: &'a RequestConfig,
 }
 
 /// `name_index` and `name/index` name the same thing (`dev_3` = `dev/3`).

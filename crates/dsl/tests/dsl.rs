@@ -3,7 +3,7 @@
 
 use gantry_dsl::{
     parse, resolve, Action, BodyHandle, Catalogue, ErrorKind, MoveRequests, ObjectHandle,
-    RequestError, ResolveConfig,
+    RequestConfig, RequestError,
 };
 use gantry_units::{Axis, InternalUnits, LengthUnit};
 
@@ -62,7 +62,7 @@ impl Catalogue for Deck {
 }
 
 fn run(text: &str) -> Result<MoveRequests, RequestError> {
-    resolve(&parse(text)?, text, &Deck, &ResolveConfig::default())
+    resolve(&parse(text)?, text, &Deck, &RequestConfig::default())
 }
 
 fn targets(text: &str) -> [Option<f64>; 3] {
@@ -114,11 +114,11 @@ fn units_with_and_without_space_and_negative_decimals() {
 #[test]
 fn internal_unit_is_configurable() {
     let text = "move dev/1 x=1mm";
-    let cfg = ResolveConfig {
+    let cfg = RequestConfig {
         units: InternalUnits {
             length: LengthUnit::Um,
         },
-        ..ResolveConfig::default()
+        ..RequestConfig::default()
     };
     let r = resolve(&parse(text).unwrap(), text, &Deck, &cfg).unwrap();
     assert!(

@@ -1,5 +1,5 @@
 //! Profiling aid: parse + resolve of one request many times (run under `perf record`).
-use gantry_dsl::{parse, resolve, ResolveConfig};
+use gantry_dsl::{parse, resolve, RequestConfig};
 use gantry_engine::SceneCatalogue;
 use gantry_geometry::default_scene;
 
@@ -7,7 +7,7 @@ fn main() {
     let scene = default_scene();
     let state = scene.home_state();
     let catalogue = SceneCatalogue::new(&scene, &state);
-    let cfg = ResolveConfig::default();
+    let cfg = RequestConfig::default();
     let text = "move liha/1 x=30cm y+=-0.03m";
     let n: usize = std::env::args()
         .nth(1)

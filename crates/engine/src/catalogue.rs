@@ -1,7 +1,7 @@
 //! The scene seen through the request language's [`Catalogue`] seam.
 
 use gantry_dsl::{
-    parse, resolve, BodyHandle, Catalogue, MoveRequests, ObjectHandle, RequestError, ResolveConfig,
+    parse, resolve, BodyHandle, Catalogue, MoveRequests, ObjectHandle, RequestConfig, RequestError,
 };
 use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
 
@@ -106,7 +106,7 @@ impl Catalogue for SceneCatalogue<'_> {
 pub fn parse_request(
     text: &str,
     catalogue: &SceneCatalogue<'_>,
-    config: &ResolveConfig,
+    config: &RequestConfig,
 ) -> Result<MoveRequests, RequestError> {
     resolve(&parse(text)?, text, catalogue, config)
 }

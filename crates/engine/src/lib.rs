@@ -35,7 +35,7 @@ mod timeline;
 use std::sync::Mutex;
 
 use gantry_detect::CollisionDetector;
-use gantry_dsl::{parse, resolve, Action, ResolveConfig};
+use gantry_dsl::{parse, resolve, Action, RequestConfig};
 use gantry_geometry::{Axis, BodyId, ObjectId, Scene};
 use gantry_resolve::Rows;
 
@@ -418,9 +418,9 @@ impl Engine {
         let t0 = self.group_start(tl, addressed, now);
         let state = tl.state_at(t0);
         let catalogue = SceneCatalogue::new(scene, &state);
-        let cfg = ResolveConfig {
+        let cfg = RequestConfig {
             units: self.config.units,
-            ..ResolveConfig::default()
+            ..RequestConfig::default()
         };
         let statements = resolve(&group, text, &catalogue, &cfg)?
             .into_iter()

@@ -23,7 +23,7 @@ use std::str::FromStr;
 use std::time::Duration;
 
 use gantry_dispatch::{InjectedFault, InjectedKind, VirtualClock};
-use gantry_dsl::{ast, parse as parse_request, resolve, Catalogue, RequestError, ResolveConfig};
+use gantry_dsl::{ast, parse as parse_request, resolve, Catalogue, RequestConfig, RequestError};
 use gantry_geometry::{Axis, Scene};
 use gantry_units::InternalUnits;
 
@@ -33,9 +33,15 @@ use crate::{EngineError, SceneCatalogue};
 
 /// What a script line does.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Command {
+pub enum LineAction {
     /// A request (one `;` group) in the request language.
-    Request(String),
+    Request {
+        /// Its text.
+        text: String,
+        /// The device its first statement addresses, read when the script was checked (it names
+        /// the line in a report when the request is refused at run time).
+        device: String,
+    },
     /// Wait until everything before has ended, is paused or held.
     Wait,
     /// Pause the device's current move.
@@ -63,7 +69,7 @@ pub struct Line {
     /// The command's text (without the `@` time and the comment).
     pub text: String,
     /// What it does.
-    pub command: Command,
+    pub action: LineAction,
 }
 
 /// A checked script.
@@ -71,6 +77,30 @@ pub struct Line {
 pub struct Script {
     /// Its lines with a command, in file order.
     pub lines: Vec<Line>,
+}
+
+/// Why a line could not be carried out when its time came (the run goes on).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LineRefusal {
+    /// The engine refused the request or the event.
+    #[error("{0}")]
+    Engine(Box<EngineError>),
+    /// A `resume` for a device with no paused move.
+    #[error("`{0}` has no paused move to resume")]
+    NoPausedMove(String),
+    /// A `pause`, `abort` or `fault` for a device with no current move.
+    #[error("`{0}` has no current move")]
+    NoCurrentMove(String),
+    /// A `fault` for a device not on a simulated controller.
+    #[error("`{0}` has no simulated controller to fault")]
+    NotSimulated(String),
+}
+
+impl From<EngineError> for LineRefusal {
+    fn from(e: EngineError) -> LineRefusal {
+        LineRefusal::Engine(Box::new(e))
+    }
 }
 
 /// A mistake in a script, found before anything moves.
@@ -172,14 +202,15 @@ impl Catalogue for AnyReach<'_> {
 }
 
 /// Checks a request as far as it can be checked before the run: everything but the reach of
-/// relative targets (which depends on where the device will be).
-fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<(), RequestError> {
+/// relative targets (which depends on where the device will be). Returns the device its first
+/// statement addresses.
+fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<String, RequestError> {
     let group = parse_request(text)?;
     let home = scene.home_state();
     let catalogue = SceneCatalogue::new(scene, &home);
-    let cfg = ResolveConfig {
+    let cfg = RequestConfig {
         units,
-        ..ResolveConfig::default()
+        ..RequestConfig::default()
     };
     resolve(&group, text, &AnyReach(catalogue), &cfg)?;
     // Statements with absolute targets only do not depend on the state: check their reach too.
@@ -195,7 +226,11 @@ fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<(), 
         };
         resolve(&sub, text, &catalogue, &cfg)?;
     }
-    Ok(())
+    Ok(group
+        .statements
+        .first()
+        .map(|s| s.target.name.to_owned())
+        .unwrap_or_default())
 }
 
 /// The latest clock time a script may name (1e6 s, 11.6 days): beyond it `f64` seconds no longer
@@ -217,8 +252,14 @@ fn parse_time(word: &str) -> Option<f64> {
     (t.is_finite() && (0.0..=MAX_SCRIPT_TIME).contains(&t)).then_some(t)
 }
 
-/// Reads and checks a whole script against `scene` (see the module documentation).
-pub fn parse(text: &str, scene: &Scene, units: InternalUnits) -> Result<Script, ScriptError> {
+impl Script {
+    /// Reads and checks a whole script against `scene` (see the module documentation).
+    pub fn parse(text: &str, scene: &Scene, units: InternalUnits) -> Result<Script, ScriptError> {
+        read_lines(text, scene, units)
+    }
+}
+
+fn read_lines(text: &str, scene: &Scene, units: InternalUnits) -> Result<Script, ScriptError> {
     let mut lines = Vec::new();
     let mut last_at: Option<(f64, usize)> = None;
     for (i, raw) in text.lines().enumerate() {
@@ -270,25 +311,25 @@ pub fn parse(text: &str, scene: &Scene, units: InternalUnits) -> Result<Script, 
             }
             None => (None, trimmed, lead),
         };
-        let command = command(scene, units, number, raw, rest, rest_offset)?;
+        let action = action(scene, units, number, raw, rest, rest_offset)?;
         lines.push(Line {
             number,
             at,
             text: rest.to_owned(),
-            command,
+            action,
         });
     }
     Ok(Script { lines })
 }
 
-fn command(
+fn action(
     scene: &Scene,
     units: InternalUnits,
     number: usize,
     raw: &str,
     rest: &str,
     offset: usize,
-) -> Result<Command, ScriptError> {
+) -> Result<LineAction, ScriptError> {
     let words: Vec<&str> = rest.split_whitespace().collect();
     let first = words.first().copied().unwrap_or("");
     let word_span = |k: usize| -> Range<usize> {
@@ -340,15 +381,15 @@ fn command(
     match first {
         "wait" => {
             extra(1)?;
-            Ok(Command::Wait)
+            Ok(LineAction::Wait)
         }
         "pause" | "resume" | "abort" => {
             let d = device(1)?;
             extra(2)?;
             Ok(match first {
-                "pause" => Command::Pause(d),
-                "resume" => Command::Resume(d),
-                _ => Command::Abort(d),
+                "pause" => LineAction::Pause(d),
+                "resume" => LineAction::Resume(d),
+                _ => LineAction::Abort(d),
             })
         }
         "fault" => {
@@ -365,14 +406,17 @@ fn command(
             let kind = InjectedKind::from_str(word)
                 .map_err(|e| line_error(number, raw, word_span(2), e.to_string()))?;
             extra(3)?;
-            Ok(Command::Fault { device: d, kind })
+            Ok(LineAction::Fault { device: d, kind })
         }
         _ => {
-            check_request(scene, units, rest).map_err(|e| ScriptError {
+            let device = check_request(scene, units, rest).map_err(|e| ScriptError {
                 line: number,
                 kind: ScriptErrorKind::Request(Box::new(e)),
             })?;
-            Ok(Command::Request(rest.to_owned()))
+            Ok(LineAction::Request {
+                text: rest.to_owned(),
+                device,
+            })
         }
     }
 }
@@ -387,7 +431,7 @@ pub enum LineResult {
     /// A `wait` line.
     Waited,
     /// It could not be carried out; the run went on.
-    Refused(String),
+    Refused(LineRefusal),
 }
 
 /// One line as executed.
@@ -484,35 +528,37 @@ impl LiveEngine {
                 pace.advance_to(self, t);
             }
             let time = self.dispatcher().clock().now();
-            let result = match &line.command {
-                Command::Wait => {
+            let result = match &line.action {
+                LineAction::Wait => {
                     pace.wait(self);
                     LineResult::Waited
                 }
-                Command::Request(text) => match self.submit(text) {
+                LineAction::Request { text, .. } => match self.submit(text) {
                     Ok(handles) => LineResult::Submitted(handles.iter().map(|h| h.id()).collect()),
-                    Err(e) => LineResult::Refused(e.to_string()),
+                    Err(e) => LineResult::Refused(e.into()),
                 },
-                Command::Pause(d) => self.event(d, |id| self.pause(id), false),
-                Command::Resume(d) => match self.paused_move(d) {
+                LineAction::Pause(d) => self.event(d, |id| self.pause(id), false),
+                LineAction::Resume(d) => match self.paused_move(d) {
                     Some(id) => match self.resume(id) {
                         Ok(()) => LineResult::Acted(Some(id)),
-                        Err(e) => LineResult::Refused(e.to_string()),
+                        Err(e) => LineResult::Refused(e.into()),
                     },
-                    None => LineResult::Refused(format!("`{d}` has no paused move to resume")),
+                    None => LineResult::Refused(LineRefusal::NoPausedMove(d.clone())),
                 },
-                Command::Abort(d) => self.event(d, |id| self.abort(id), true),
-                Command::Fault { device, kind } => self.fault(device, *kind, line, time),
+                LineAction::Abort(d) => self.event(d, |id| self.abort(id), true),
+                LineAction::Fault { device, kind } => self.fault(device, *kind, line, time),
             };
             if let LineResult::Refused(reason) = &result {
-                let device = match &line.command {
-                    Command::Pause(d)
-                    | Command::Resume(d)
-                    | Command::Abort(d)
-                    | Command::Fault { device: d, .. } => d.clone(),
-                    _ => addressed(&line.text).unwrap_or_default(),
+                let device = match &line.action {
+                    LineAction::Pause(d)
+                    | LineAction::Resume(d)
+                    | LineAction::Abort(d)
+                    | LineAction::Fault { device: d, .. }
+                    | LineAction::Request { device: d, .. } => d.clone(),
+                    LineAction::Wait => String::new(),
                 };
-                refused.push(executed::refused_entry(&line.text, &device, time, reason));
+                let reason = reason.to_string();
+                refused.push(executed::refused_entry(&line.text, &device, time, &reason));
             }
             let run = LineRun {
                 line: line.clone(),
@@ -551,18 +597,18 @@ impl LiveEngine {
         match current {
             Some(id) => match act(id) {
                 Ok(()) => LineResult::Acted(Some(id)),
-                Err(e) => LineResult::Refused(e.to_string()),
+                Err(e) => LineResult::Refused(e.into()),
             },
-            None => LineResult::Refused(format!("`{device}` has no current move")),
+            None => LineResult::Refused(LineRefusal::NoCurrentMove(device.to_owned())),
         }
     }
 
     fn fault(&self, device: &str, kind: InjectedKind, line: &Line, now: f64) -> LineResult {
         if self.current_move(device).is_none() {
-            return LineResult::Refused(format!("`{device}` has no current move"));
+            return LineResult::Refused(LineRefusal::NoCurrentMove(device.to_owned()));
         }
         let Some(sim) = self.simulated_controller(device) else {
-            return LineResult::Refused(format!("`{device}` has no simulated controller to fault"));
+            return LineResult::Refused(LineRefusal::NotSimulated(device.to_owned()));
         };
         sim.inject_fault(InjectedFault {
             time: now,
@@ -575,12 +621,6 @@ impl LiveEngine {
         self.shared.with_state(|_| ());
         LineResult::Acted(self.current_move(device))
     }
-}
-
-/// The device a request line addresses (its first statement's target), for a refused entry.
-fn addressed(text: &str) -> Option<String> {
-    let group = parse_request(text).ok()?;
-    group.statements.first().map(|s| s.target.name.to_owned())
 }
 
 /// Raises `report`'s makespan to `makespan` (a refused line later than everything that ran), holding
