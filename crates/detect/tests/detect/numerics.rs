@@ -197,6 +197,9 @@ proptest! {
         depth in depth(),
         inside in any::<bool>(),
     ) {
+        // A dip, not a start inside: the motion begins (x0 = peak − v²/2a) at least as far outside
+        // the face as its vertex is inside (v² > 2·a·depth), so entry and exit lie in the segment.
+        prop_assume!(v * v > 2.0 * accel * depth);
         let d = arm_and_rack(0.0);
         // The arm's right face is x + 100; the rack's left face 500. Vertex at t* = v / a.
         let t_star = v / accel;
