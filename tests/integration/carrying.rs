@@ -173,6 +173,72 @@ fn take_and_free_mistakes_are_refused_with_reasons() {
     refused(e.plan("take liha/1 plate_1"), &["liha/1"]);
 }
 
+/// A plate moved onto the site it stands on, by a gripper whose carry needs no lift: it is set down
+/// 1 nm above where it was gripped, a move shorter than the route map's µm grid that must still be
+/// made (soak finding, seed 1 case 14: the plan ended 1 nm short of its reported target and the
+/// checker saw the target missed).
+#[test]
+fn transfer_onto_the_site_it_stands_on_reaches_its_pose() {
+    let scene = gantry_geometry::load_scene_str(SET_DOWN_DECK, "set-down.toml").unwrap();
+    let e = Twin::new(scene);
+    let plan = e.plan("move plate, site").unwrap();
+    let report = report_json(&plan);
+    // The checker holds every move's end to its reported target (1e-6 mm).
+    assert_valid(&report);
+    let lower = report["moves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["step"] == "lower")
+        .expect("a lower step");
+    // Gripped at mid-height 7.5 of the 15 mm plate on the site's top z = 0; set down 1e-6 above.
+    assert!((lower["target"]["z"].as_f64().unwrap() - 7.500001).abs() < 1e-12);
+    let end = corner_at(&report, "plate", makespan(&report));
+    assert!((end[2] - 1e-6).abs() < 1e-9, "bottom {}", end[2]);
+}
+
+/// One arm with a gripper, a plate on its site; the gripper's travel needs no lift to reach it.
+const SET_DOWN_DECK: &str = r#"
+name = "set-down"
+deck = { min = [0.0, 0.0, 0.0], max = [2080.0, 600.0, 500.0] }
+
+[[device]]
+id = "arm"
+mount = [0.0, 0.0, 420.0]
+box = { min = [-39.0, 0.0, 0.0], max = [39.0, 600.0, 40.0] }
+axes.x = { range = [854.0, 1466.0], v_max = 952.0, a_max = 2426.0 }
+home = { x = 1160.0 }
+
+[[device]]
+id = "arm/g"
+parent = "arm"
+mount = [0.0, 0.0, -40.0]
+box = { min = [-30.0, -30.0, 0.0], max = [30.0, 30.0, 40.0] }
+axes.y = { range = [60.0, 540.0], v_max = 258.0, a_max = 1363.0 }
+home = { y = 300.0 }
+
+[[device]]
+id = "arm/g/1"
+parent = "arm/g"
+mount = [0.0, 0.0, -380.0]
+box = { min = [-15.0, -45.0, 0.0], max = [15.0, 45.0, 180.0] }
+clearance = 0.5
+gripper = true
+axes.z = { range = [0.0, 200.0], v_max = 258.0, a_max = 1363.0 }
+home = { z = 200.0 }
+
+[[object]]
+id = "site"
+min = [1204.2, 398.0, 0.0]
+max = [1294.2, 488.0, 0.0]
+
+[[object]]
+id = "plate"
+min = [1209.2, 403.0, 0.0]
+max = [1289.2, 483.0, 15.0]
+movable = true
+"#;
+
 #[test]
 fn transfer_onto_an_occupied_place_is_refused() {
     // The MP 4Pos carrier's centre falls between its sites 2 and 3, where plate_5 stands.

@@ -52,6 +52,21 @@ fn to_pos(p: [f64; 3]) -> Pos {
     p.map(|v| (v * 1000.0).round() as i64)
 }
 
+/// The goal's key on the map's µm grid. A move shorter than the grid (a plate set down 1 nm above
+/// the site it was taken from) would round onto the start's key, and the search would return the
+/// start as the goal: the body would stay 1 nm from its target (soak finding, seed 1 case 14). Its
+/// key is then one grid step from the start's toward the goal; [`MovePlanner::exact`] maps it back
+/// to the exact goal, so the route is the straight sub-µm move, checked like any other leg.
+fn grid_goal(start: [f64; 3], goal: [f64; 3]) -> Pos {
+    let (from, mut to) = (to_pos(start), to_pos(goal));
+    if to == from && goal != start {
+        let d = |a: usize| (goal[a] - start[a]).abs();
+        let a = (0..3).fold(0, |best, a| if d(a) > d(best) { a } else { best });
+        to[a] += if goal[a] > start[a] { 1 } else { -1 };
+    }
+    to
+}
+
 fn ns(seconds: f64) -> Nanos {
     if seconds.is_finite() && seconds > 0.0 {
         (seconds * 1e9).round() as Nanos
@@ -167,7 +182,7 @@ impl<'a> MovePlanner<'a> {
                 start,
                 suggestions: RefCell::new(Vec::new()),
                 exempt: None,
-                goal_pos: to_pos(goal),
+                goal_pos: grid_goal(start, goal),
                 start_pos: to_pos(start),
                 rides: drivers::rides(scene, &drivers),
                 moving,

@@ -32,7 +32,7 @@ pub(crate) fn find_route(
         };
         planner.suggestions.borrow_mut().clear();
         let start = Waypoint {
-            position: to_pos(planner.start),
+            position: planner.start_pos,
             time: ns(t0),
         };
         let traversal = &*planner.strategies.traversal;
@@ -40,7 +40,7 @@ pub(crate) fn find_route(
             traversal,
             &oracle,
             start,
-            to_pos(planner.goal),
+            planner.goal_pos,
             &planner.config.budget,
         ) {
             Ok(route) => return Ok(route),
