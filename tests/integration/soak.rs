@@ -52,3 +52,27 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
     );
     assert!(!tally.refusals.contains_key("internal"), "{tally}");
 }
+
+/// Soak findings that were fixed, rerun as they were found (`cargo xtask soak --seed 1 --only K`):
+/// case 14, a plate set down 1 nm above where it was gripped, which ended 1 nm short of its target;
+/// case 1276, a take of a plate another gripper's transfer still carried, an internal error.
+#[test]
+fn soak_findings_once_fixed_stay_fixed() {
+    for case in [14, 1276] {
+        let settings = Settings {
+            cases: 2000,
+            seed: 1,
+            only: Some(case),
+            ..Settings::default()
+        };
+        let tally = run(&settings, |_, _| {});
+        let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
+        assert!(
+            findings.is_empty(),
+            "case {case}: {}",
+            findings.join("\n\n")
+        );
+        assert_eq!(tally.cases, 1, "case {case}: {tally}");
+        assert!(tally.plans > 0, "case {case}: {tally}");
+    }
+}

@@ -229,7 +229,10 @@ impl Engine {
                 gripper: self.body_name(c.gripper).to_owned(),
             }));
         }
-        let t = tl.chain_free(&self.scene, g, t0);
+        // An object a transfer still carries is taken once it is set down (soak finding, seed 1
+        // case 1276: the take was planned from its box in mid-air and its grip fell inside the
+        // transfer's hold).
+        let t = tl.chain_free(&self.scene, g, t0).max(tl.released_at(o));
         let b = self.box_at(tl, o, t, stmt)?;
         let grip = self.grip_pose(g, &b).map_err(|reach| {
             refuse(Rejection::CannotGrip {

@@ -136,6 +136,17 @@ impl Timeline {
             .find(|c| c.gripper == gripper && c.until.is_none())
     }
 
+    /// When `object` is set down by the last of its holds that ends (its release instant), or −∞
+    /// when no hold of it has an end. A later take waits for it: before then the object is on its
+    /// way, in a gripper.
+    pub fn released_at(&self, object: ObjectId) -> f64 {
+        self.carries
+            .iter()
+            .filter(|c| c.object == object)
+            .filter_map(|c| c.until)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// The hold of `object` that has not ended yet.
     pub fn held(&self, object: ObjectId) -> Option<&Carry> {
         self.carries
