@@ -163,18 +163,7 @@ impl AxisMotion {
     /// This motion up to `t`, then holding where it is until `t` when it ends earlier; `None` when
     /// it has no segment before `t` (it has not begun: the caller decides where it rests).
     pub fn cut_at(&self, t: f64) -> Option<AxisMotion> {
-        let mut segments: Vec<Segment> = self
-            .segments()
-            .iter()
-            .filter(|s| s.t0 < t)
-            .map(|s| {
-                if s.t1 > t {
-                    Segment::new(s.t0, t, s.c)
-                } else {
-                    *s
-                }
-            })
-            .collect();
+        let mut segments = self.segments_before(t);
         let end = segments.last()?.t1;
         if end < t {
             segments.push(Segment::constant(end, t, self.position(end)));

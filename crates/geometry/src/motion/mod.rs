@@ -540,8 +540,19 @@ impl AxisMotion {
     /// assert_eq!(m.until(0.5).end_position(), 0.0);
     /// ```
     pub fn until(&self, t: f64) -> AxisMotion {
-        let segments: Vec<Segment> = self
-            .segments
+        let segments = self.segments_before(t);
+        if segments.is_empty() {
+            return AxisMotion {
+                segments: vec![Segment::constant(t, t, self.start_position())],
+            };
+        }
+        AxisMotion { segments }
+    }
+
+    /// The segments that begin before `t`, the one running at `t` ended there (shared by
+    /// [`until`](Self::until) and [`cut_at`](Self::cut_at), which differ in what follows).
+    pub(crate) fn segments_before(&self, t: f64) -> Vec<Segment> {
+        self.segments
             .iter()
             .filter(|s| s.t0 < t)
             .map(|s| {
@@ -551,13 +562,7 @@ impl AxisMotion {
                     *s
                 }
             })
-            .collect();
-        if segments.is_empty() {
-            return AxisMotion {
-                segments: vec![Segment::constant(t, t, self.start_position())],
-            };
-        }
-        AxisMotion { segments }
+            .collect()
     }
 
     /// The same motion `dt` seconds later.
