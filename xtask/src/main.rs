@@ -12,7 +12,16 @@ mod plan;
 mod soak;
 mod tidy;
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// The workspace root (xtask lives one level below it).
+pub(crate) fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives one level below the workspace root")
+        .to_path_buf()
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

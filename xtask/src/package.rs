@@ -26,6 +26,7 @@
 //! `library_crates_are_ready_for_cargo_add` runs the quick form, so `cargo xtask test-plan` fails
 //! when a crate stops being publishable.
 
+use crate::root;
 use std::path::{Component, Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -50,13 +51,6 @@ struct Library {
     repository: Option<String>,
     keywords: Vec<String>,
     categories: Vec<String>,
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one level below the workspace root")
-        .to_path_buf()
 }
 
 fn cargo() -> Command {

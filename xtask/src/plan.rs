@@ -12,6 +12,7 @@
 //! `TIDY` is `cargo xtask tidy` (crate graph and duplicated public names, no compile); a failing
 //! check fails the test plan like a failing test.
 
+use crate::root;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -90,13 +91,6 @@ struct TestRun {
     outcome: Outcome,
     /// Why it was ignored, when the binary said (`test x ... ignored, <reason>`).
     reason: Option<String>,
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one level below the workspace root")
-        .to_path_buf()
 }
 
 fn cargo() -> Command {

@@ -11,10 +11,7 @@ use anyhow::{Context, Result};
 
 /// Runs the soak; `Ok(false)` when it found anything.
 pub fn run(args: &[String]) -> Result<bool> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .context("xtask lives one level below the workspace root")?
-        .to_path_buf();
+    let root = crate::root();
     let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
         .current_dir(&root)
         .args([

@@ -19,6 +19,7 @@
 //!
 //! Every problem is printed as the crate, the rule it breaks and how to fix it.
 
+use crate::root;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -624,13 +625,6 @@ pub fn judge_duplicates(found: Vec<Duplicate>, pending: &[(&str, &str)], tidy: &
             tidy.violations.push(d.violation());
         }
     }
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one level below the workspace root")
-        .to_path_buf()
 }
 
 fn metadata() -> Result<Value> {
