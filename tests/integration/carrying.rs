@@ -182,6 +182,9 @@ fn transfer_onto_the_site_it_stands_on_reaches_its_pose() {
     let scene = gantry_geometry::load_scene_str(SET_DOWN_DECK, "set-down.toml").unwrap();
     let e = Twin::new(scene);
     let plan = e.plan("move plate, site").unwrap();
+    // Committed, so the twin also runs it on simulated controllers when the test ends and judges
+    // what they executed.
+    e.commit(&plan).unwrap();
     let report = report_json(&plan);
     // The checker holds every move's end to its reported target (1e-6 mm).
     assert_valid(&report);
