@@ -101,6 +101,16 @@ pub enum Candidate {
         /// How long (s).
         duration: f64,
     },
+    /// The moving body waits until the blocking body's committed motion has ended
+    /// ([`crate::CollisionCase::obstacle_rests_from`]): from then on the blocker stays where it is,
+    /// so one wait replaces a creep of small waits behind it. Measured on the planner clock, so a
+    /// planner can wait from wherever its search stands, not only from the contact.
+    WaitUntilRest {
+        /// When the blocker's committed motion ends (s, planner clock).
+        until: f64,
+        /// Time from the contact until then (s, ≥ 0).
+        cost: f64,
+    },
     /// Passive evading (§2.4.4): an idle blocker is moved out of the way first, as a prefixed waypoint
     /// of its own (and pushes its row neighbours ahead of it).
     MoveBlocker {
@@ -140,7 +150,8 @@ impl Candidate {
         match self {
             Candidate::Evade { cost, .. }
             | Candidate::MoveBlocker { cost, .. }
-            | Candidate::Collaborate { cost, .. } => *cost,
+            | Candidate::Collaborate { cost, .. }
+            | Candidate::WaitUntilRest { cost, .. } => *cost,
             Candidate::Wait { duration } => *duration,
         }
     }
@@ -161,7 +172,7 @@ impl Candidate {
             Candidate::Evade { moves, .. }
             | Candidate::MoveBlocker { moves, .. }
             | Candidate::Collaborate { moves, .. } => moves,
-            Candidate::Wait { .. } => &[],
+            Candidate::Wait { .. } | Candidate::WaitUntilRest { .. } => &[],
         }
     }
 
@@ -185,7 +196,7 @@ impl Candidate {
             | Candidate::Collaborate {
                 axis, direction, ..
             } => Some((*axis, *direction)),
-            Candidate::Wait { .. } => None,
+            Candidate::Wait { .. } | Candidate::WaitUntilRest { .. } => None,
         }
     }
 }

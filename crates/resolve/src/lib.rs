@@ -11,12 +11,17 @@
 //!   [`gantry_geometry::profile::minimum_duration`], the profile generator the planner uses.
 //! * **Sub-devices and division of cost** ([`divide`]; §2.4.3, §2.4.4, Fig. A.10): an offset is split
 //!   between every body that can move along the axis — with equal acceleration factors half each.
-//! * **Change speed**: a [`Candidate::Wait`] until a moving blocker has passed.
+//! * **Change speed**: a [`Candidate::Wait`] until a moving blocker has passed, and, where the caller
+//!   says when the blocker's committed motion ends, a [`Candidate::WaitUntilRest`] until then (after
+//!   it the blocker stays put). A blocker at rest before the contact, or an object, is never waited
+//!   for.
 //! * **Device collaboration** (§2.4.4): an idle blocker moved aside first ([`Candidate::MoveBlocker`],
 //!   passive evading); a moving blocker and the requester correcting together
 //!   ([`Candidate::Collaborate`], active evading), or waiting, whichever costs less.
 //! * **Priorities**: a blocker is moved only if its priority is at most the requester's; a higher
-//!   priority is never delayed by a lower one.
+//!   priority is not asked to wait for a lower one to pass. Only the wait until rest is offered
+//!   whatever the priorities: the blocker's committed motion can no longer give way, so waiting it
+//!   out is the requester's choice beside its evasions.
 //! * **Rows** ([`Rows`], [`push_row`]): arms on one rail, channels on one beam keep their order; moving
 //!   one pushes its neighbours along or says why the target is unreachable.
 //! * **Evading axis alternation** (§2.4.5): axes in [`Request::evaded`] are not resolved on again.
@@ -65,6 +70,7 @@
 //!     obstacle: Obstacle::Object(ObjectId(0)),
 //!     contact: 0.0,
 //!     separation: None,
+//!     obstacle_rests_from: None,
 //!     state,
 //!     volumes: None,
 //! };

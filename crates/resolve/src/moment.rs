@@ -65,6 +65,12 @@ pub struct CollisionCase {
     /// When the two stop overlapping along their planned motions (s); `None` when they never do (a
     /// parked obstacle). Waiting this long lets a moving blocker pass.
     pub separation: Option<f64>,
+    /// When the obstacle body's committed motion ends (s, planner clock), where the caller knows it:
+    /// after it the body stays where it is. A blocker moving after the contact is offered a
+    /// [`crate::Candidate::Wait`] by the separation and a [`crate::Candidate::WaitUntilRest`]; one at
+    /// rest from before the contact cannot be waited out. `None`: not known (waits by the
+    /// separation alone). Objects never move by themselves: they get no waits whatever this says.
+    pub obstacle_rests_from: Option<f64>,
     /// Own-axis values of every body at `contact`.
     pub state: State,
     /// The moving body's and the obstacle's collision volumes at `contact` as detection saw them
@@ -75,15 +81,26 @@ pub struct CollisionCase {
 impl CollisionCase {
     /// Resolution's view of a moment detection reported, with the deck's state at its contact time
     /// (e.g. every committed own motion evaluated at `m.contact`). Detection's volumes are kept; a
-    /// separation at `+∞` (never) becomes `None`.
+    /// separation at `+∞` (never) becomes `None`; when the obstacle's motion ends is not known
+    /// ([`CollisionCase::with_obstacle_rest`] says it).
     pub fn from_detected(m: &gantry_detect::CollisionMoment, state: State) -> CollisionCase {
         CollisionCase {
             body: m.body,
             obstacle: m.obstacle,
             contact: m.contact,
             separation: m.separation.is_finite().then_some(m.separation),
+            obstacle_rests_from: None,
             state,
             volumes: Some((m.body_state.volume, m.obstacle_state.volume)),
+        }
+    }
+
+    /// The case with the time the obstacle body's committed motion ends
+    /// ([`CollisionCase::obstacle_rests_from`]).
+    pub fn with_obstacle_rest(self, rests_from: f64) -> CollisionCase {
+        CollisionCase {
+            obstacle_rests_from: Some(rests_from),
+            ..self
         }
     }
 }

@@ -546,11 +546,31 @@ impl Ctx<'_, '_> {
                 self.deck.name(b)
             }
         };
+        let contact = self.moment.contact;
+        // A blocker known to be at rest from before the contact stays where it is: waiting for
+        // the separation only meets it again later (the body would pass through it).
+        // An object never moves by itself.
+        let moves_after_contact = matches!(self.moment.obstacle, Obstacle::Body(_))
+            && self.moment.obstacle_rests_from.is_none_or(|t| t > contact);
         match self.moment.separation {
-            Some(t) if t > self.moment.contact => out.candidates.push(Candidate::Wait {
-                duration: t - self.moment.contact + self.config.wait_slack,
+            Some(t) if t > contact && moves_after_contact => out.candidates.push(Candidate::Wait {
+                duration: t - contact + self.config.wait_slack,
             }),
             _ => out.refusals.push(Refusal::NeverSeparates { what }),
+        }
+    }
+
+    /// One wait until the blocking body's committed motion has ended, whatever the priorities (it
+    /// only delays the requester): after it the blocker stays put, so the search need not creep
+    /// forward behind it in small waits. Only for a body whose rest time is known.
+    fn wait_until_rest(&self, out: &mut Resolution) {
+        if let (Obstacle::Body(_), Some(until)) =
+            (self.moment.obstacle, self.moment.obstacle_rests_from)
+        {
+            out.candidates.push(Candidate::WaitUntilRest {
+                until,
+                cost: (until - self.moment.contact).max(0.0),
+            });
         }
     }
 
@@ -744,6 +764,14 @@ fn validate(
             });
         }
     }
+    if let Some(t) = moment.obstacle_rests_from {
+        if t.is_nan() || t == f64::INFINITY {
+            return Err(ResolveError::NotFinite {
+                what: "the obstacle's rest time (finite, or -inf for a body that never moved)",
+                value: t,
+            });
+        }
+    }
     if let Some((a, b)) = moment.volumes {
         if !(a.is_valid() && b.is_valid()) {
             return Err(ResolveError::NotFinite {
@@ -820,6 +848,7 @@ impl Resolver for FunctionResolver {
         });
         let mut out = Resolution::default();
         ctx.evade(&mut out, &volume, origin, &obstacle);
+        ctx.wait_until_rest(&mut out);
         ctx.wait(&mut out);
         if let Obstacle::Body(b) = moment.obstacle {
             let st = deck.status(b);

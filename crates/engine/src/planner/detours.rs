@@ -42,20 +42,15 @@ impl<'a> Oracle<'_, 'a> {
             out: Vec::new(),
         };
         offers.volume_evasions(m, b_contact);
-        // Besides the resolver's guess, one wait until the blocker's committed motion has ended:
-        // after that it stays put, so the map need not creep forward in small waits.
-        if let Obstacle::Body(b) = m.obstacle {
-            let until = self.tl.end_time(b);
-            if until > t {
-                offers.wait(until - t + p.config.wait_slack);
+        // The wait until the blocker is at rest first (the resolver sorts by cost; the map is
+        // offered it before the other detours), then the rest in the resolver's order.
+        for c in &resolution.candidates {
+            if let Candidate::WaitUntilRest { until, .. } = *c {
+                if until > t {
+                    offers.wait(until - t + p.config.wait_slack);
+                }
             }
         }
-        // Waiting helps against a body with committed motion still to come (moving now, or parked
-        // until a later move); an object or a body parked for good stays where it is.
-        let blocker_moving = match m.obstacle {
-            Obstacle::Body(b) => self.tl.end_time(b) > m.contact,
-            Obstacle::Object(_) => false,
-        };
         for c in &resolution.candidates {
             match c {
                 // The resolver's evading points as corners of the map: the evaded coordinate taken
@@ -65,9 +60,7 @@ impl<'a> Oracle<'_, 'a> {
                 Candidate::Evade { axis, waypoint, .. } => {
                     offers.lift_and_hop(axis.index(), waypoint[axis.index()])
                 }
-                Candidate::Wait { duration } if blocker_moving => {
-                    offers.wait(duration + p.config.wait_slack)
-                }
+                Candidate::Wait { duration } => offers.wait(duration + p.config.wait_slack),
                 Candidate::MoveBlocker { .. } => p.suggestions.borrow_mut().push(c.clone()),
                 _ => {}
             }
@@ -99,7 +92,10 @@ impl<'a> Oracle<'_, 'a> {
             goal: Some(p.goal),
             evaded: Default::default(),
         };
-        let moment = gantry_resolve::CollisionCase::from_detected(m, state);
+        let mut moment = gantry_resolve::CollisionCase::from_detected(m, state);
+        if let Obstacle::Body(b) = m.obstacle {
+            moment = moment.with_obstacle_rest(self.tl.end_time(b));
+        }
         self.resolver
             .resolve(&deck, &request, &moment)
             .unwrap_or_default()

@@ -14,7 +14,8 @@
 use gantry_geometry::{default_scene, Axis, BodyId, ObjectId, Scene, State};
 use gantry_resolve::{
     push_row, Activity, BodyStatus, Candidate, CollisionCase, Deck, Direction, FunctionResolver,
-    Obstacle, Priority, PushError, Refusal, Request, Resolution, Resolver, RowMove, Rows,
+    Obstacle, Priority, PushError, Refusal, Request, Resolution, ResolveError, Resolver, RowMove,
+    Rows,
 };
 
 use crate::{close, trapezoid_time};
@@ -129,6 +130,7 @@ fn liha_meets_roma(e: &Evo, goal: f64, mca96_x: f64) -> (CollisionCase, Request)
         obstacle: Obstacle::Body(e.roma),
         contact: 0.5,
         separation: None,
+        obstacle_rests_from: None,
         state: arms_at(e, 451.8, 600.0, mca96_x),
         volumes: None,
     };
@@ -403,6 +405,7 @@ fn channel_evading_pushes_its_neighbours() {
         obstacle: Obstacle::Object(post),
         contact: 0.2,
         separation: None,
+        obstacle_rests_from: None,
         state: e.scene.home_state(),
         volumes: None,
     };
@@ -456,6 +459,7 @@ fn arms_crossing(e: &Evo, body: BodyId, obstacle: BodyId, sep: f64) -> Collision
         obstacle: Obstacle::Body(obstacle),
         contact: 1.0,
         separation: Some(sep),
+        obstacle_rests_from: None,
         state: arms_at(e, 104.5, 800.0, 900.0),
         volumes: None,
     }
@@ -592,6 +596,117 @@ fn active_evading_chooses_between_waiting_and_collaborating_by_cost() {
 }
 
 #[test]
+fn waits_follow_when_the_blocker_comes_to_rest() {
+    // MCA96 (priority 0) runs into the moving RoMa (priority 5) at 1.0 s; they separate at 1.8 s.
+    let e = evo();
+    let mut status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    status[e.roma.index()] = BodyStatus::moving(Priority(5));
+    status[e.mca96.index()] = BodyStatus::moving(Priority(0));
+    let rows = Rows::derive(&e.scene);
+    let waits = |case: &CollisionCase, request: Request| {
+        let found = resolve(&e.scene, &rows, &status, request, case);
+        let plain: Vec<f64> = found
+            .candidates
+            .iter()
+            .filter_map(|c| match c {
+                Candidate::Wait { duration } => Some(*duration),
+                _ => None,
+            })
+            .collect();
+        let until_rest: Vec<(f64, f64)> = found
+            .candidates
+            .iter()
+            .filter_map(|c| match c {
+                Candidate::WaitUntilRest { until, cost } => Some((*until, *cost)),
+                _ => None,
+            })
+            .collect();
+        (plain, until_rest)
+    };
+    let crossing = arms_crossing(&e, e.mca96, e.roma, 1.8);
+
+    // RoMa's committed motion ends at 3.5 s: both waits, the one until rest 3.5 − 1.0 = 2.5 s.
+    let (plain, until_rest) = waits(
+        &crossing.clone().with_obstacle_rest(3.5),
+        Request::default(),
+    );
+    assert_eq!(plain.len(), 1);
+    close(plain[0], 0.8);
+    assert_eq!(until_rest.len(), 1);
+    close(until_rest[0].0, 3.5);
+    close(until_rest[0].1, 2.5);
+
+    // RoMa at rest from 0.6 s, before the contact: it stays where it is, so waiting for the
+    // separation cannot help (no `Wait`). The wait until rest is still named, at no cost: a planner
+    // standing before 0.6 s may use it.
+    let (plain, until_rest) = waits(
+        &crossing.clone().with_obstacle_rest(0.6),
+        Request::default(),
+    );
+    assert!(plain.is_empty(), "{plain:?}");
+    assert_eq!(until_rest, vec![(0.6, 0.0)]);
+
+    // Not known: the separation alone decides, as before.
+    let (plain, until_rest) = waits(&crossing, Request::default());
+    assert_eq!(plain.len(), 1);
+    assert!(until_rest.is_empty());
+
+    // The requester outranks the blocker: it is not asked to wait for the separation, but the wait
+    // until rest is offered all the same (it only delays the requester).
+    let reverse = arms_crossing(&e, e.roma, e.mca96, 1.8).with_obstacle_rest(2.0);
+    let (plain, until_rest) = waits(
+        &reverse,
+        Request {
+            priority: Priority(5),
+            ..Request::default()
+        },
+    );
+    assert!(plain.is_empty());
+    assert_eq!(until_rest.len(), 1);
+    close(until_rest[0].1, 1.0);
+}
+
+#[test]
+fn an_object_is_never_waited_for() {
+    // A body passing through a plate separates from it on paper; waiting never moves the plate.
+    let e = evo();
+    let status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    let rows = Rows::derive(&e.scene);
+    let mut case = arms_crossing(&e, e.mca96, e.roma, 1.8);
+    case.obstacle = Obstacle::Object(ObjectId(0));
+    case.obstacle_rests_from = Some(3.0);
+    let found = resolve(&e.scene, &rows, &status, Request::default(), &case);
+    assert!(found
+        .candidates
+        .iter()
+        .all(|c| !matches!(c, Candidate::Wait { .. } | Candidate::WaitUntilRest { .. })));
+    assert!(found
+        .refusals
+        .iter()
+        .any(|r| matches!(r, Refusal::NeverSeparates { .. })));
+}
+
+#[test]
+fn a_rest_time_that_is_not_a_time_is_refused() {
+    let e = evo();
+    let status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    let rows = Rows::derive(&e.scene);
+    let deck = Deck::new(&e.scene, &rows, &status);
+    for bad in [f64::NAN, f64::INFINITY] {
+        let case = arms_crossing(&e, e.mca96, e.roma, 1.8).with_obstacle_rest(bad);
+        let err = FunctionResolver::default()
+            .resolve(&deck, &Request::default(), &case)
+            .unwrap_err();
+        assert!(matches!(err, ResolveError::NotFinite { .. }), "{err:?}");
+    }
+    // A body that never moved rests from −∞: accepted.
+    let case = arms_crossing(&e, e.mca96, e.roma, 1.8).with_obstacle_rest(f64::NEG_INFINITY);
+    assert!(FunctionResolver::default()
+        .resolve(&deck, &Request::default(), &case)
+        .is_ok());
+}
+
+#[test]
 fn detected_moment_maps_onto_the_resolver_input() {
     // Detection finds LiHa (300 → 700) touching the idle RoMa (600); resolution moves RoMa aside to
     // the same 848.2 as computed by hand in idle_arm_pushed_aside_so_another_can_pass.
@@ -681,6 +796,7 @@ fn arms_on_one_rail_correct_only_away_from_each_other() {
         obstacle: Obstacle::Body(e.roma),
         contact: 0.0,
         separation: Some(5.0),
+        obstacle_rests_from: None,
         state: arms_at(&e, 500.0, 600.0, 1200.0),
         volumes: None,
     };

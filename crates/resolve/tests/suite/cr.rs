@@ -80,6 +80,7 @@ fn check(x: f64, y: f64, expected: &[(Axis, Direction)]) {
         obstacle: Obstacle::Object(ObjectId(0)),
         contact: 0.0,
         separation: None,
+        obstacle_rests_from: None,
         state,
         volumes: None,
     };

@@ -19,6 +19,7 @@ fn moment_at(x: f64, y: f64) -> CollisionCase {
         obstacle: Obstacle::Object(ObjectId(0)),
         contact: 0.0,
         separation: None,
+        obstacle_rests_from: None,
         state,
         volumes: None,
     }
@@ -192,6 +193,7 @@ fn composed_moment(scene: &gantry_geometry::Scene) -> CollisionCase {
         obstacle: Obstacle::Object(ObjectId(0)),
         contact: 0.0,
         separation: None,
+        obstacle_rests_from: None,
         state,
         volumes: None,
     }
