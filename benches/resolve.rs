@@ -141,6 +141,7 @@ fn resolve(c: &mut Criterion) {
         obstacle: Obstacle::Body(roma),
         contact: 0.5,
         separation: None,
+        obstacle_rests_from: None,
         state,
         volumes: None,
     };

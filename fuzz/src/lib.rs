@@ -124,7 +124,7 @@ fn assert_clean(what: &str, input: &str, e: &EngineError) {
 
 /// A request error's span lies inside the text on character boundaries and its caret renders.
 fn assert_request_error(input: &str, e: &gantry_dsl::RequestError) {
-    let (s, t) = (e.span.start, e.span.end);
+    let (s, t) = (e.span.start(), e.span.end());
     if s > t || t > input.len() || !input.is_char_boundary(s) || !input.is_char_boundary(t) {
         panic!("request error span {s}..{t} is not inside the text ({} bytes) on character boundaries: {e:?}\ninput: {input:?}", input.len());
     }

@@ -314,7 +314,7 @@ fn render_requests(
                 v["speed"] = r.speed.into();
                 v["accel"] = r.accel.into();
                 v["priority"] = r.priority.into();
-                v["text"] = text[r.span.clone()].into();
+                v["text"] = text[r.span].into();
                 v
             })
             .collect();

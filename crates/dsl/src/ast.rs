@@ -12,14 +12,125 @@ use gantry_units::UnitSpec;
 /// dereferences to a slice).
 pub use smallvec::SmallVec;
 
-/// Byte range into the request text.
-pub type Span = Range<usize>;
+/// Byte range into the request text: `start..end` as two `u32` offsets. A request is at most
+/// [`MAX_REQUEST_BYTES`] long; half-size offsets keep a statement small, and parsing writes every
+/// span once (a parameter has four). `&text[span]` slices the text; [`Span::range`] gives the
+/// `Range<usize>`. Serialized as `{"start": …, "end": …}`, as a `Range` is.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub struct Span {
+    start: u32,
+    end: u32,
+}
+
+/// The longest request text [`crate::parse`] takes (bytes): 4 GiB − 1, so that every offset fits
+/// a [`Span`].
+pub const MAX_REQUEST_BYTES: usize = u32::MAX as usize;
+
+impl Span {
+    /// `start..end`. Offsets above [`MAX_REQUEST_BYTES`] saturate there (the parser refuses longer
+    /// texts before it builds a span).
+    #[inline]
+    pub fn new(start: usize, end: usize) -> Span {
+        let clamp = |i: usize| u32::try_from(i).unwrap_or(u32::MAX);
+        Span {
+            start: clamp(start),
+            end: clamp(end),
+        }
+    }
+
+    /// `start..end` from offsets the caller knows to be at most [`MAX_REQUEST_BYTES`] (the parser,
+    /// after checking the text's length): no clamping on the hot path.
+    #[inline]
+    pub(crate) fn within_limit(start: usize, end: usize) -> Span {
+        debug_assert!(start <= MAX_REQUEST_BYTES && end <= MAX_REQUEST_BYTES);
+        Span {
+            start: start as u32,
+            end: end as u32,
+        }
+    }
+
+    /// The empty span at `at` (e.g. the end of the text).
+    #[inline]
+    pub fn at(at: usize) -> Span {
+        Span::new(at, at)
+    }
+
+    /// First byte.
+    #[inline]
+    pub fn start(self) -> usize {
+        self.start as usize
+    }
+
+    /// One past the last byte.
+    #[inline]
+    pub fn end(self) -> usize {
+        self.end as usize
+    }
+
+    /// `start..end`.
+    #[inline]
+    pub fn range(self) -> Range<usize> {
+        self.start()..self.end()
+    }
+
+    /// From this span's start to `other`'s end.
+    #[inline]
+    pub fn to(self, other: Span) -> Span {
+        Span {
+            start: self.start,
+            end: other.end,
+        }
+    }
+
+    /// Length in bytes.
+    #[inline]
+    pub fn len(self) -> usize {
+        self.end.saturating_sub(self.start) as usize
+    }
+
+    /// True for an empty span.
+    #[inline]
+    pub fn is_empty(self) -> bool {
+        self.end <= self.start
+    }
+}
+
+impl From<Range<usize>> for Span {
+    fn from(r: Range<usize>) -> Span {
+        Span::new(r.start, r.end)
+    }
+}
+
+impl From<Span> for Range<usize> {
+    fn from(s: Span) -> Range<usize> {
+        s.range()
+    }
+}
+
+/// `&text[span]`, as for a `Range<usize>` (panics like it on a span outside the text or not on
+/// character boundaries; spans from the parser of that text never are).
+impl std::ops::Index<Span> for str {
+    type Output = str;
+    #[inline]
+    fn index(&self, span: Span) -> &str {
+        &self[span.range()]
+    }
+}
+
+/// How many statements a group keeps inline, without an allocation: one, the common request.
+pub const INLINE_STATEMENTS: usize = 1;
+
+/// The statements of a group, in text order: a vector that keeps [`INLINE_STATEMENTS`] inline and
+/// dereferences to `[Statement]` (`Statements::from_vec(v)` builds one from a `Vec`).
+pub type Statements<'a> = SmallVec<[Statement<'a>; INLINE_STATEMENTS]>;
 
 /// A whole request: statements separated by `;`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Group<'a> {
-    /// The statements, in text order.
-    pub statements: Vec<Statement<'a>>,
+    /// The statements, in text order ([`INLINE_STATEMENTS`] of them inline, more on the heap).
+    pub statements: Statements<'a>,
 }
 
 /// The command word of a statement (grammar `C → move | take | free`).
@@ -98,4 +209,39 @@ pub struct Statement<'a> {
     pub params: Params<'a>,
     /// Span of the whole statement.
     pub span: Span,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Span, MAX_REQUEST_BYTES};
+
+    #[test]
+    fn span_reads_as_the_range_it_was_built_from() {
+        let text = "move liha/1 x=30cm";
+        for (a, b) in [(0, 4), (5, 11), (12, 18), (18, 18), (0, 0)] {
+            let s = Span::new(a, b);
+            assert_eq!((s.start(), s.end(), s.range()), (a, b, a..b));
+            assert_eq!(&text[s], &text[a..b]);
+            assert_eq!((s.len(), s.is_empty()), (b - a, a == b));
+            assert_eq!(Span::from(a..b), s);
+            assert_eq!(std::ops::Range::from(s), a..b);
+        }
+        assert_eq!(Span::new(5, 11).to(Span::new(14, 18)).range(), 5..18);
+        assert_eq!(Span::at(7).range(), 7..7);
+    }
+
+    #[test]
+    #[cfg(target_pointer_width = "64")]
+    fn offsets_beyond_the_limit_saturate() {
+        let s = Span::new(MAX_REQUEST_BYTES + 10, usize::MAX);
+        assert_eq!(s.range(), MAX_REQUEST_BYTES..MAX_REQUEST_BYTES);
+    }
+
+    #[test]
+    fn span_serializes_as_a_range_does() {
+        let span = serde_json::to_value(Span::new(3, 7)).unwrap();
+        assert_eq!(span, serde_json::to_value(3usize..7).unwrap());
+        let back: Span = serde_json::from_value(serde_json::to_value(3usize..7).unwrap()).unwrap();
+        assert_eq!(back, Span::new(3, 7));
+    }
 }

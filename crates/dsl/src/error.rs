@@ -13,6 +13,12 @@ pub enum ErrorKind {
     /// Nothing but whitespace.
     #[error("empty request; write e.g. `move liha/1 x=100mm`")]
     Empty,
+    /// A request text longer than [`crate::ast::MAX_REQUEST_BYTES`].
+    #[error("the request is {bytes} bytes long; at most 4 GiB − 1 are taken: split it into several requests")]
+    TooLong {
+        /// Its length.
+        bytes: usize,
+    },
     /// A statement between two `;` is empty.
     #[error("empty statement between `;`; remove the extra `;`")]
     EmptyStatement,
@@ -206,8 +212,8 @@ impl fmt::Display for RequestError {
     /// ```
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "{}", self.kind)?;
-        let start = floor_boundary(&self.text, self.span.start);
-        let end = floor_boundary(&self.text, self.span.end.max(start));
+        let start = floor_boundary(&self.text, self.span.start());
+        let end = floor_boundary(&self.text, self.span.end().max(start));
         let line_start = self.text[..start].rfind('\n').map_or(0, |i| i + 1);
         let line_end = self.text[start..]
             .find('\n')

@@ -46,6 +46,12 @@ pub(crate) struct Token {
 
 impl Token {
     pub fn span(&self) -> Span {
+        Span::within_limit(self.start, self.end)
+    }
+
+    /// The byte range, for slicing.
+    #[inline]
+    pub fn range(&self) -> std::ops::Range<usize> {
         self.start..self.end
     }
 }
@@ -381,7 +387,9 @@ mod tests {
     #[test]
     fn tokens_of_a_request() {
         let text = "move µarm\u{a0}x+=-.5e3mm/s² y=10em;,?";
-        let toks: Vec<(Tok, &str)> = Lexer::new(text).map(|t| (t.tok, &text[t.span()])).collect();
+        let toks: Vec<(Tok, &str)> = Lexer::new(text)
+            .map(|t| (t.tok, &text[t.range()]))
+            .collect();
         let simple: Vec<bool> = Lexer::new(text).map(|t| t.simple).collect();
         assert_eq!(
             toks,

@@ -20,17 +20,28 @@
 use gantry_units::suggest::did_you_mean;
 use gantry_units::UnitSpec;
 
-use crate::ast::{Command, Group, Ident, Op, Param, Params, Span, Statement};
+use std::ops::Range;
+
+use crate::ast::{
+    Command, Group, Ident, Op, Param, Params, Span, Statement, Statements, MAX_REQUEST_BYTES,
+};
 use crate::error::{ErrorKind, RequestError};
 use crate::lexer::{Lexer, Tok, Token};
 
 /// Parses a request text into its statements. Does not look at any device.
 pub fn parse(text: &str) -> Result<Group<'_>, RequestError> {
+    if text.len() > MAX_REQUEST_BYTES {
+        return Err(too_long(text));
+    }
     let mut p = Parser::new(text);
     if p.peek().is_none() {
-        return Err(RequestError::new(ErrorKind::Empty, 0..text.len(), text));
+        return Err(RequestError::new(
+            ErrorKind::Empty,
+            Span::new(0, text.len()),
+            text,
+        ));
     }
-    let mut statements = Vec::with_capacity(1);
+    let mut statements = Statements::new();
     loop {
         p.statement(&mut statements)?;
         match p.peek() {
@@ -44,12 +55,23 @@ pub fn parse(text: &str) -> Result<Group<'_>, RequestError> {
             Some(t) => {
                 return Err(p.fail(t.span(), || ErrorKind::Expected {
                     expected: "`;` or a parameter such as `x=100mm`",
-                    found: format!("`{}`", &text[t.span()]),
+                    found: format!("`{}`", &text[t.range()]),
                 }))
             }
         }
     }
     Ok(Group { statements })
+}
+
+/// The error for a text longer than [`MAX_REQUEST_BYTES`], built out of line.
+#[cold]
+#[inline(never)]
+fn too_long(text: &str) -> RequestError {
+    RequestError::new(
+        ErrorKind::TooLong { bytes: text.len() },
+        Span::new(MAX_REQUEST_BYTES, MAX_REQUEST_BYTES),
+        text,
+    )
 }
 
 struct Parser<'a> {
@@ -109,7 +131,7 @@ impl<'a> Parser<'a> {
 
     #[inline]
     fn s(&self, t: Token) -> &'a str {
-        &self.text[t.span()]
+        &self.text[t.range()]
     }
 
     // Errors are built out of line, so that the parsing code stays small.
@@ -135,7 +157,7 @@ impl<'a> Parser<'a> {
     }
 
     fn eof_span(&self) -> Span {
-        self.text.len()..self.text.len()
+        Span::at(self.text.len())
     }
 
     fn found(&self, t: Option<Token>) -> (String, Span) {
@@ -148,7 +170,7 @@ impl<'a> Parser<'a> {
     /// Parses one statement and appends it to `out`. The statement goes into `out` before its
     /// parameters are parsed, and each parameter goes straight into its list, so neither is moved
     /// again after it is built.
-    fn statement(&mut self, out: &mut Vec<Statement<'a>>) -> Result<(), RequestError> {
+    fn statement(&mut self, out: &mut Statements<'a>) -> Result<(), RequestError> {
         let Some(first) = self.peek() else {
             return Err(self.err(ErrorKind::EmptyStatement, self.eof_span()));
         };
@@ -156,19 +178,15 @@ impl<'a> Parser<'a> {
             return Err(self.err(ErrorKind::EmptyStatement, first.span()));
         }
         let word = self.s(first);
-        let is = |k: &str| first.tok == Tok::Word && word.eq_ignore_ascii_case(k);
-        let command = if is("move") {
-            Command::Move
-        } else if is("take") {
-            Command::Take
-        } else if is("free") {
-            Command::Free
-        } else {
-            return Err(self.fail(first.span(), || ErrorKind::UnknownCommand {
-                found: word.to_owned(),
-                suggestion: did_you_mean(&word.to_ascii_lowercase(), ["move", "take", "free"])
-                    .map(str::to_owned),
-            }));
+        let command = match command_word(first.tok, word) {
+            Some(c) => c,
+            None => {
+                return Err(self.fail(first.span(), || ErrorKind::UnknownCommand {
+                    found: word.to_owned(),
+                    suggestion: did_you_mean(&word.to_ascii_lowercase(), ["move", "take", "free"])
+                        .map(str::to_owned),
+                }));
+            }
         };
         self.bump();
         let target = match self.peek() {
@@ -217,7 +235,7 @@ impl<'a> Parser<'a> {
             second,
             transfer,
             params: Params::new(),
-            span: first.start..self.prev_end(),
+            span: Span::within_limit(first.start, self.prev_end()),
         });
         let Some(statement) = out.last_mut() else {
             return Ok(()); // not reached: it was just pushed
@@ -228,7 +246,7 @@ impl<'a> Parser<'a> {
             }
             self.param(t, &mut statement.params)?;
         }
-        statement.span.end = self.prev_end();
+        statement.span = Span::within_limit(first.start, self.prev_end());
         Ok(())
     }
 
@@ -244,7 +262,7 @@ impl<'a> Parser<'a> {
             self.bump();
             self.bump();
             let mut ident = self.ident(name)?;
-            ident.span.start = t.start;
+            ident.span = Span::within_limit(t.start, ident.span.end());
             return Ok(ident);
         }
         self.ident(t)
@@ -300,15 +318,13 @@ impl<'a> Parser<'a> {
             }
         };
         self.bump();
-        let value_span = value_start.unwrap_or(num.start)..num.end;
-        let value = match number(self.text, num.span()) {
+        let value_span = Span::within_limit(value_start.unwrap_or(num.start), num.end);
+        let value = match number(self.text, num.range()) {
             Some(v) => sign * v,
             None => {
-                return Err(
-                    self.fail(value_span.clone(), || ErrorKind::NumberOutOfRange {
-                        text: self.text[value_span].to_owned(),
-                    }),
-                )
+                return Err(self.fail(value_span, || ErrorKind::NumberOutOfRange {
+                    text: self.text[value_span].to_owned(),
+                }))
             }
         };
         // A following word is a unit unless it is the next parameter's name (followed by an operator).
@@ -335,9 +351,33 @@ impl<'a> Parser<'a> {
             value,
             value_span,
             unit,
-            span: name_tok.start..end,
+            span: Span::within_limit(name_tok.start, end),
         });
         Ok(())
+    }
+}
+
+/// The command a word names (`move`, `take`, `free`, in any case), if it names one.
+///
+/// All three are four ASCII letters, so the word is compared as one `u32` with the case bit of
+/// every byte set: `c | 0x20` equals a lowercase letter exactly when `c` is that letter in either
+/// case (the only two bytes that map onto `0x61..=0x7a` are the letter's two cases), so the compare
+/// is `eq_ignore_ascii_case` without the byte loop.
+#[inline]
+fn command_word(tok: Tok, word: &str) -> Option<Command> {
+    let b: [u8; 4] = word
+        .as_bytes()
+        .try_into()
+        .ok()
+        .filter(|_| tok == Tok::Word)?;
+    const fn key(k: &[u8; 4]) -> u32 {
+        u32::from_le_bytes(*k)
+    }
+    match u32::from_le_bytes(b) | 0x2020_2020 {
+        k if k == key(b"move") => Some(Command::Move),
+        k if k == key(b"take") => Some(Command::Take),
+        k if k == key(b"free") => Some(Command::Free),
+        _ => None,
     }
 }
 
@@ -370,7 +410,7 @@ const POW10: [f64; 23] = [
 /// Clinger's fast path: the digits as an integer below 2^53 and the power of ten are both exact
 /// `f64`s, so their one correctly rounded division is the correctly rounded value of the decimal —
 /// the same `f64` that `str::parse` returns. Everything else goes to `str::parse`.
-fn number(text: &str, span: Span) -> Option<f64> {
+fn number(text: &str, span: Range<usize>) -> Option<f64> {
     let b = text.as_bytes().get(span.clone()).unwrap_or_default();
     // At most 15 bytes: at most 15 digits, so the integer stays below 10^15 < 2^53.
     if b.len() > 15 {
@@ -394,7 +434,7 @@ fn number(text: &str, span: Span) -> Option<f64> {
 
 /// `str::parse` of `text[span]`, finite values only.
 #[cold]
-fn parse_std(text: &str, span: Span) -> Option<f64> {
+fn parse_std(text: &str, span: Range<usize>) -> Option<f64> {
     text.get(span)?
         .parse::<f64>()
         .ok()
@@ -403,7 +443,8 @@ fn parse_std(text: &str, span: Span) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::{ident_problem, number};
+    use super::{command_word, ident_problem, number};
+    use crate::ast::Command;
     use crate::lexer::{Lexer, Tok};
     use proptest::prelude::*;
 
@@ -442,14 +483,59 @@ mod tests {
         }
     }
 
+    /// The reference: what the parser did before the packed compare.
+    fn command_by_loop(word: &str) -> Option<Command> {
+        [
+            ("move", Command::Move),
+            ("take", Command::Take),
+            ("free", Command::Free),
+        ]
+        .into_iter()
+        .find(|(k, _)| word.eq_ignore_ascii_case(k))
+        .map(|(_, c)| c)
+    }
+
+    #[test]
+    fn command_word_every_case_and_near_miss() {
+        // Every case mix of the three commands, and each byte replaced by its neighbours in the
+        // ASCII table and by the byte that differs only in bit 5 (`M`/`m`, `@`/`` ` ``, `-`/`\r`…).
+        for k in ["move", "take", "free"] {
+            for mask in 0u8..16 {
+                let w: String = k
+                    .bytes()
+                    .enumerate()
+                    .map(|(i, c)| if mask >> i & 1 == 1 { c.to_ascii_uppercase() } else { c } as char)
+                    .collect();
+                assert_eq!(command_word(Tok::Word, &w), command_by_loop(&w), "{w}");
+                assert!(command_word(Tok::Word, &w).is_some());
+            }
+            for i in 0..4 {
+                for c in 0u8..128 {
+                    let mut b = k.as_bytes().to_vec();
+                    b[i] = c;
+                    let w = String::from_utf8(b).unwrap();
+                    assert_eq!(command_word(Tok::Word, &w), command_by_loop(&w), "{w:?}");
+                }
+            }
+        }
+        assert_eq!(command_word(Tok::Other, "move"), None);
+        assert_eq!(command_word(Tok::Word, "moves"), None);
+        assert_eq!(command_word(Tok::Word, "mov"), None);
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(4096))]
+        #[test]
+        fn command_word_is_eq_ignore_ascii_case(w in "[a-zA-Z@`\\[\\]{}^_~ -]{3,5}|[mMtTfF][oOaArR][vVkKeE][eE]") {
+            prop_assert_eq!(command_word(Tok::Word, &w), command_by_loop(&w));
+        }
+
         /// Every number token the lexer can produce parses to the same `f64` as `str::parse`.
         /// The lexer marks a word simple exactly when the full identifier check accepts it.
         #[test]
         fn simple_words_are_the_identifiers(s in "[a-c_0-9/^²µμ ]{1,12}") {
             for t in Lexer::new(&s).filter(|t| t.tok == Tok::Word) {
-                let word = &s[t.span()];
+                let word = &s[t.range()];
                 prop_assert_eq!(t.simple, ident_problem(word).is_none(), "{:?}", word);
             }
         }

@@ -1,14 +1,12 @@
 //! AST → [`MoveRequest`]s: names looked up in a [`Catalogue`], units converted into the internal
 //! unit, relative targets applied to the current position, and every target checked against reach.
 
-use std::ops::Range;
-
 use gantry_units::suggest::did_you_mean;
 use gantry_units::{Acceleration, Axis, Dimension, InternalUnits, Length, Speed, UnitSpec};
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 
-use crate::ast::{Command, Group, Ident, Op, Param, Statement};
+use crate::ast::{Command, Group, Ident, Op, Param, Span, Statement};
 use crate::catalogue::{BodyHandle, Catalogue, ObjectHandle};
 use crate::error::{ErrorKind, RequestError};
 
@@ -66,7 +64,7 @@ pub struct MoveRequest {
     /// Move priority (§2.4.4).
     pub priority: i32,
     /// Byte span of the statement in the request text.
-    pub span: Range<usize>,
+    pub span: Span,
 }
 
 /// How many resolved statements [`MoveRequests`] keeps inline, without an allocation: one, the
@@ -132,7 +130,7 @@ impl<C: Catalogue> Resolver<'_, C> {
     /// stays small.
     #[cold]
     #[inline(never)]
-    fn fail(&self, span: Range<usize>, kind: impl FnOnce() -> ErrorKind) -> RequestError {
+    fn fail(&self, span: Span, kind: impl FnOnce() -> ErrorKind) -> RequestError {
         RequestError::new(kind(), span, self.text)
     }
 
@@ -145,7 +143,7 @@ impl<C: Catalogue> Resolver<'_, C> {
         }
         let names = self.catalogue.body_names();
         let suggestion = did_you_mean(id.name, names.iter().map(String::as_str)).map(str::to_owned);
-        Err(self.fail(id.span.clone(), || ErrorKind::UnknownBody {
+        Err(self.fail(id.span, || ErrorKind::UnknownBody {
             name: id.name.to_owned(),
             suggestion,
         }))
@@ -160,7 +158,7 @@ impl<C: Catalogue> Resolver<'_, C> {
         }
         let names = self.catalogue.object_names();
         let suggestion = did_you_mean(id.name, names.iter().map(String::as_str)).map(str::to_owned);
-        Err(self.fail(id.span.clone(), || ErrorKind::UnknownObject {
+        Err(self.fail(id.span, || ErrorKind::UnknownObject {
             name: id.name.to_owned(),
             suggestion,
         }))
@@ -176,13 +174,13 @@ impl<C: Catalogue> Resolver<'_, C> {
         let mut n_axis = 0;
         for p in &s.params {
             let dup = || {
-                self.fail(p.name_span.clone(), || ErrorKind::Duplicate {
+                self.fail(p.name_span, || ErrorKind::Duplicate {
                     name: p.name.to_owned(),
                 })
             };
             match p.name {
                 "speed" | "accel" | "priority" if p.op != Op::Set => {
-                    return Err(self.fail(p.span.clone(), || ErrorKind::RelativeKeyword {
+                    return Err(self.fail(p.span, || ErrorKind::RelativeKeyword {
                         name: p.name.to_owned(),
                     }))
                 }
@@ -206,9 +204,9 @@ impl<C: Catalogue> Resolver<'_, C> {
                     }
                     let fits = p.value.fract() == 0.0 && p.value.abs() <= i32::MAX as f64;
                     if !fits || p.unit.is_some() {
-                        return Err(self.fail(p.value_span.start..p.span.end, || {
+                        return Err(self.fail(p.value_span.to(p.span), || {
                             ErrorKind::BadPriority {
-                                text: self.text[p.value_span.start..p.span.end].to_owned(),
+                                text: self.text[p.value_span.to(p.span)].to_owned(),
                             }
                         }));
                     }
@@ -241,16 +239,16 @@ impl<C: Catalogue> Resolver<'_, C> {
             Command::Move if s.transfer => {
                 let object = self.object(&s.target)?;
                 let second = s.second.as_ref().ok_or_else(|| {
-                    self.fail(s.span.end..s.span.end, || ErrorKind::Expected {
+                    self.fail(Span::at(s.span.end()), || ErrorKind::Expected {
                         expected: "a destination object after `,`",
                         found: "end of input".into(),
                     })
                 })?;
                 let destination = self.object(second)?;
                 if let Some((_, p)) = axis_params[0] {
-                    return Err(self.fail(p.span.clone(), || ErrorKind::Expected {
+                    return Err(self.fail(p.span, || ErrorKind::Expected {
                         expected: "`;` or end of input after a transfer",
-                        found: format!("`{}`", &self.text[p.span.clone()]),
+                        found: format!("`{}`", &self.text[p.span]),
                     }));
                 }
                 Action::Transfer {
@@ -261,7 +259,7 @@ impl<C: Catalogue> Resolver<'_, C> {
             Command::Move => {
                 let body = self.body(&s.target)?;
                 if n_axis == 0 {
-                    return Err(self.fail(s.span.clone(), || ErrorKind::NoParameters {
+                    return Err(self.fail(s.span, || ErrorKind::NoParameters {
                         body: s.target.name.to_owned(),
                     }));
                 }
@@ -273,26 +271,26 @@ impl<C: Catalogue> Resolver<'_, C> {
             Command::Take | Command::Free => {
                 let body = self.body(&s.target)?;
                 if !self.catalogue.is_gripper(body) {
-                    return Err(self.fail(s.target.span.clone(), || ErrorKind::NotAGripper {
+                    return Err(self.fail(s.target.span, || ErrorKind::NotAGripper {
                         body: s.target.name.to_owned(),
                     }));
                 }
                 if let Some((_, p)) = axis_params[0] {
-                    return Err(self.fail(p.span.clone(), || ErrorKind::Expected {
+                    return Err(self.fail(p.span, || ErrorKind::Expected {
                         expected: "only speed=, accel= or priority= after take/free",
-                        found: format!("`{}`", &self.text[p.span.clone()]),
+                        found: format!("`{}`", &self.text[p.span]),
                     }));
                 }
                 let object = s.second.as_ref().map(|o| self.object(o)).transpose()?;
                 if s.command == Command::Take {
                     let (Some(object), Some(id)) = (object, s.second.as_ref()) else {
-                        return Err(self.fail(s.span.end..s.span.end, || ErrorKind::Expected {
+                        return Err(self.fail(Span::at(s.span.end()), || ErrorKind::Expected {
                             expected: "the object to take",
                             found: "end of input".into(),
                         }));
                     };
                     if !self.catalogue.is_movable(object) {
-                        return Err(self.fail(id.span.clone(), || ErrorKind::NotMovable {
+                        return Err(self.fail(id.span, || ErrorKind::NotMovable {
                             object: id.name.to_owned(),
                         }));
                     }
@@ -307,7 +305,7 @@ impl<C: Catalogue> Resolver<'_, C> {
             speed,
             accel,
             priority,
-            span: s.span.clone(),
+            span: s.span,
         })
     }
 
@@ -328,7 +326,7 @@ impl<C: Catalogue> Resolver<'_, C> {
                     .filter(|a| movable[a.index()])
                     .map(Axis::name)
                     .collect();
-                return Err(self.fail(p.name_span.clone(), || ErrorKind::UnknownAxis {
+                return Err(self.fail(p.name_span, || ErrorKind::UnknownAxis {
                     axis: p.name.to_owned(),
                     body: name.to_owned(),
                     movable: if list.is_empty() {
@@ -349,7 +347,7 @@ impl<C: Catalogue> Resolver<'_, C> {
             // A tolerance of a few ulps keeps round-trips like `x=1cm` on a reach end of 10 mm valid.
             let tol = 1e-9 * (1.0 + min.abs().max(max.abs()));
             if !target.is_finite() || target < min - tol || target > max + tol {
-                return Err(self.fail(p.span.clone(), || ErrorKind::OutOfReach {
+                return Err(self.fail(p.span, || ErrorKind::OutOfReach {
                     body: name.to_owned(),
                     axis: axis.name().to_owned(),
                     value: target,
@@ -377,11 +375,11 @@ impl<C: Catalogue> Resolver<'_, C> {
             }
             _ => {
                 return Err(
-                    self.fail(p.value_span.start..span.end, || ErrorKind::WrongDimension {
+                    self.fail(p.value_span.to(*span), || ErrorKind::WrongDimension {
                         param: p.name.to_owned(),
                         expected,
                         found: unit.dimension(),
-                        unit: self.text[span.clone()].to_owned(),
+                        unit: self.text[*span].to_owned(),
                     }),
                 )
             }
@@ -389,11 +387,11 @@ impl<C: Catalogue> Resolver<'_, C> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.fail(p.value_span.start..span.end, || {
-                ErrorKind::NumberOutOfRange {
-                    text: self.text[p.value_span.start..span.end].to_owned(),
-                }
-            }))
+            Err(
+                self.fail(p.value_span.to(*span), || ErrorKind::NumberOutOfRange {
+                    text: self.text[p.value_span.to(*span)].to_owned(),
+                }),
+            )
         }
     }
 
@@ -401,7 +399,7 @@ impl<C: Catalogue> Resolver<'_, C> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(p.span.clone(), || ErrorKind::NotPositive {
+            Err(self.fail(p.span, || ErrorKind::NotPositive {
                 name: p.name.to_owned(),
             }))
         }

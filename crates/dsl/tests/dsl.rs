@@ -177,7 +177,7 @@ fn bad(text: &str) -> (ErrorKind, String) {
     let e = run(text).expect_err(text);
     let shown = e.to_string();
     assert!(shown.contains('^'), "caret missing: {shown}");
-    (e.kind.clone(), text[e.span.clone()].to_owned())
+    (e.kind.clone(), text[e.span].to_owned())
 }
 
 #[test]

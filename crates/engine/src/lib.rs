@@ -425,7 +425,7 @@ impl Engine {
         let statements = resolve(&group, text, &catalogue, &cfg)?
             .into_iter()
             .map(|r| Statement {
-                text: text[r.span.clone()].to_owned(),
+                text: text[r.span].to_owned(),
                 action: r.action,
                 priority: r.priority,
             })

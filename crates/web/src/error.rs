@@ -111,8 +111,8 @@ impl ApiError {
     /// A request-language error: 400 with the caret.
     pub fn from_request(e: &RequestError) -> ApiError {
         let text = e.text();
-        let start = floor_boundary(text, e.span.start);
-        let end = floor_boundary(text, e.span.end.max(start));
+        let start = floor_boundary(text, e.span.start());
+        let end = floor_boundary(text, e.span.end().max(start));
         let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
         let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
         ApiError {

@@ -214,7 +214,7 @@ fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<Stri
     };
     resolve(&group, text, &AnyReach(catalogue), &cfg)?;
     // Statements with absolute targets only do not depend on the state: check their reach too.
-    let absolute: Vec<ast::Statement<'_>> = group
+    let absolute: ast::Statements<'_> = group
         .statements
         .iter()
         .filter(|s| s.params.iter().all(|p| p.op == ast::Op::Set))
