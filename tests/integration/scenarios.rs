@@ -718,3 +718,96 @@ fn invalid_requests_are_errors() {
     let err = e.plan("move lihaa x=300mm").unwrap_err().to_string();
     assert!(err.contains("lihaa"), "{err}");
 }
+
+/// Issue 14 item 5: a group's makespan does not depend on the order its statements were written in.
+/// The issue's `move liha x=700mm; move roma x=1000mm` plans alike in both orders from the home
+/// state by now; `move roma x=1050mm; move mca96 x=800mm` did not: planned as written, the statement
+/// planned first is fitted first and the other waits or evades around it (2.50 s one way, 4.02 s the
+/// other, found by scanning pairs of arm moves from home). Now both orders plan the faster one, which
+/// is the lower of the two written-order plans (each computed with `GroupOrder::AsWritten`).
+#[test]
+fn group_makespan_does_not_depend_on_the_written_order() {
+    use gantry_engine::{Engine, GroupOrder};
+    let one = "move roma x=1050mm; move mca96 x=800mm";
+    let other = "move mca96 x=800mm; move roma x=1050mm";
+    let as_written = |request: &str| {
+        let cfg = Config {
+            group_order: GroupOrder::AsWritten,
+            ..Config::default()
+        };
+        let e = Engine::new(default_scene(), cfg).unwrap();
+        let plan = e.plan(request).unwrap();
+        assert_valid(&report_json(&plan));
+        plan.makespan()
+    };
+    let (written_one, written_other) = (as_written(one), as_written(other));
+    assert!(
+        (written_one - written_other).abs() > 1.0,
+        "the written orders differ: {written_one} s vs {written_other} s"
+    );
+    let best = written_one.min(written_other);
+    for request in [one, other] {
+        let e = engine(default_scene());
+        let (plan, _) = plan_commit(&e, request);
+        assert!(
+            (plan.makespan() - best).abs() < 1e-9,
+            "`{request}`: {} s, the faster order takes {best} s",
+            plan.makespan()
+        );
+        // The moves are reported in the written order, whatever order planned them.
+        let devices: Vec<&str> = plan
+            .moves()
+            .iter()
+            .map(|m| m.record.device.as_str())
+            .collect();
+        let written: Vec<&str> = request
+            .split(';')
+            .map(|s| s.split_whitespace().nth(1).unwrap())
+            .collect();
+        assert_eq!(devices, written, "`{request}`");
+    }
+}
+
+/// Three statements: the order search tries all six orders; the plan is never slower than the
+/// written order and does not depend on which of the six was written.
+#[test]
+fn three_statement_groups_plan_alike_in_every_written_order() {
+    use gantry_engine::{Engine, GroupOrder};
+    let parts = [
+        "move liha x=600mm",
+        "move roma x=1050mm",
+        "move mca96 x=800mm",
+    ];
+    let orders = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
+    let text = |o: &[usize; 3]| o.map(|k| parts[k]).join("; ");
+    let mut written = Vec::new();
+    for o in &orders {
+        let cfg = Config {
+            group_order: GroupOrder::AsWritten,
+            ..Config::default()
+        };
+        let e = Engine::new(default_scene(), cfg).unwrap();
+        if let Ok(plan) = e.plan(&text(o)) {
+            written.push(plan.makespan());
+        }
+    }
+    let best = written.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(best.is_finite(), "some written order plans");
+    for o in &orders {
+        let e = engine(default_scene());
+        let (plan, _) = plan_commit(&e, &text(o));
+        assert!(
+            (plan.makespan() - best).abs() < 1e-9,
+            "`{}`: {} s, the fastest written order takes {best} s",
+            text(o),
+            plan.makespan()
+        );
+    }
+}

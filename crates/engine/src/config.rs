@@ -52,6 +52,33 @@ pub struct Config {
     /// decide what the query would decide the same way; [`Screens::Off`] plans without them
     /// (slower, the same plans — a unit test compares both bit for bit).
     pub screens: Screens,
+    /// The order a group's statements are planned in (`move liha x=700mm; move roma x=1000mm`):
+    /// the fastest of several orders by default, so the makespan does not depend on how the group
+    /// was written (see [`GroupOrder`]).
+    pub group_order: GroupOrder,
+}
+
+/// How the statements of one group are ordered for planning (see [`Config::group_order`]). Each
+/// statement is fitted around the ones planned before it, so the order decides who waits or
+/// evades.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GroupOrder {
+    /// In the written order.
+    AsWritten,
+    /// The order whose group ends first, among at most `max_orders` tried on a scratch timeline:
+    /// every order while there are at most that many (all orders of up to 4 statements with 24),
+    /// else the written order, each statement first, and the reverse. The written order wins ties
+    /// (within 1 µs). Each order tried costs one plan of the group.
+    Fastest {
+        /// How many orders at most (≥ 1; 1 is [`GroupOrder::AsWritten`]).
+        max_orders: usize,
+    },
+}
+
+impl Default for GroupOrder {
+    fn default() -> Self {
+        GroupOrder::Fastest { max_orders: 24 }
+    }
 }
 
 /// Whether the planner uses its screens (see [`Config::screens`]).
@@ -114,6 +141,7 @@ impl Default for Config {
             placement_tolerance: 0.5,
             time_scaling: TimeScaling::default(),
             screens: Screens::On,
+            group_order: GroupOrder::default(),
         }
     }
 }

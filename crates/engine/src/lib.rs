@@ -27,6 +27,7 @@ mod error;
 mod execute;
 mod handling;
 mod live;
+mod order;
 mod planner;
 mod report;
 mod strategies;
@@ -40,7 +41,7 @@ use gantry_geometry::{Axis, BodyId, ObjectId, Scene};
 use gantry_resolve::Rows;
 
 pub use catalogue::{parse_request, SceneCatalogue};
-pub use config::{Config, Screens, TimeScaling};
+pub use config::{Config, GroupOrder, Screens, TimeScaling};
 pub use error::{
     Blockage, Blocker, BrakingFailure, Collision, ControlHint, ControllerMismatch, EngineError,
     GripperUnfit, InternalError, LeftInTheAir, Reach, Rejection, Touched,
@@ -451,8 +452,10 @@ impl Engine {
         t0
     }
 
-    /// Plans `text` into `tl`. With `defer`, a last statement that is a plain move leaves its
-    /// motions uncommitted in `defer` (for [`Plan`]); everything else is committed into `tl`.
+    /// Plans `text` into `tl`, its statements in the order [`Engine::group_order`] picks. With
+    /// `defer`, the statement planned last, if it is a plain move, leaves its motions uncommitted
+    /// in `defer` (for [`Plan`]); everything else is committed into `tl`. The summaries come in
+    /// the written order.
     fn plan_into(
         &self,
         tl: &mut Timeline,
@@ -461,9 +464,13 @@ impl Engine {
         mut defer: Option<(&mut Vec<gantry_detect::OwnMotion>, &mut i32)>,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let (statements, t0) = self.resolve_at(tl, text, now)?;
-        let mut out = Vec::with_capacity(statements.len());
-        for (k, st) in statements.iter().enumerate() {
-            let last = k + 1 == statements.len();
+        let order = self.group_order(tl, &statements, t0);
+        // Summaries per statement, reported in the written order whatever order planned them.
+        let mut by_statement: Vec<Vec<MoveSummary>> = vec![Vec::new(); statements.len()];
+        for (n, &k) in order.iter().enumerate() {
+            let st = &statements[k];
+            let out = &mut by_statement[k];
+            let last = n + 1 == order.len();
             match (&st.action, defer.as_mut().filter(|_| last)) {
                 (Action::Move { body, targets }, Some((motions, priority))) => {
                     let leg = Leg {
@@ -483,7 +490,7 @@ impl Engine {
                 _ => out.extend(self.plan_statement(tl, st, t0)?),
             }
         }
-        Ok(out)
+        Ok(by_statement.into_iter().flatten().collect())
     }
 
     /// Plans and commits one statement into `tl`, starting no earlier than `t0`: its summaries (one

@@ -907,21 +907,22 @@ impl Shared {
             let now = self.planning_now(attempt);
             let mut tl = st.tl.clone();
             let (statements, t0) = self.engine.resolve_at(&tl, text, now)?;
+            let order = self.engine.group_order(&tl, &statements, t0);
             let mut blocked = self.blocked(st);
+            // Planned in `order`; kept by written position, which gives each its StatementId.
             let mut planned = Vec::with_capacity(statements.len());
-            for statement in statements {
+            let mut statements: Vec<Option<Statement>> = statements.into_iter().map(Some).collect();
+            for k in order {
+                let Some(statement) = statements.get_mut(k).and_then(Option::take) else {
+                    continue; // not reached: `order` names each statement once
+                };
+                let id = StatementId((st.stmts.len() + k) as u64);
                 let device = statement.addressed();
                 if let Some(reason) = self.blocking_reason(&blocked, device) {
                     if let Some(d) = device {
-                        blocked.push((
-                            d,
-                            react::Blocking::held(
-                                StatementId((st.stmts.len() + planned.len()) as u64),
-                                &statement.text,
-                            ),
-                        ));
+                        blocked.push((d, react::Blocking::held(id, &statement.text)));
                     }
-                    planned.push((statement, Err(reason)));
+                    planned.push((k, statement, Err(reason)));
                     continue;
                 }
                 let mut next = tl.clone();
@@ -930,20 +931,15 @@ impl Shared {
                 let done = react::Planned::since(&self.engine.scene, &next, &before, summaries, t0);
                 if let Some(reason) = self.moves_blocked(&blocked, &done) {
                     if let Some(d) = device {
-                        blocked.push((
-                            d,
-                            react::Blocking::held(
-                                StatementId((st.stmts.len() + planned.len()) as u64),
-                                &statement.text,
-                            ),
-                        ));
+                        blocked.push((d, react::Blocking::held(id, &statement.text)));
                     }
-                    planned.push((statement, Err(reason)));
+                    planned.push((k, statement, Err(reason)));
                     continue;
                 }
                 tl = next;
-                planned.push((statement, Ok(done)));
+                planned.push((k, statement, Ok(done)));
             }
+            planned.sort_by_key(|(k, ..)| *k);
             if self.late(attempt, react::earliest_new_start(st, &tl)) {
                 continue;
             }
@@ -952,7 +948,7 @@ impl Shared {
             let request = st.next_request;
             st.next_request += 1;
             let mut out = Vec::with_capacity(planned.len());
-            for (statement, result) in planned {
+            for (_, statement, result) in planned {
                 let id = StatementId(st.stmts.len() as u64);
                 let cell = Arc::new(handle::Cell::default());
                 out.push((id, statement.text.clone(), Arc::clone(&cell)));
