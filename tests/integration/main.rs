@@ -16,6 +16,8 @@
 //! * `fuzz` — the fuzz targets of `fuzz/` on their committed corpus plus seeded generated inputs.
 //! * `soak` — the bounded soak (`gantry-soak`): random decks and streams with pauses, aborts and
 //!   faults, planned and executed, every report judged by the checker.
+//! * `throughput` — the decks of `scenes/` and shortened protocols of `protocols/`, planned and
+//!   executed, judged by the checker.
 
 mod carrying;
 mod checker;
@@ -28,4 +30,5 @@ mod matrix;
 mod random_scenes;
 mod scenarios;
 mod soak;
+mod throughput;
 mod twin;

@@ -3,13 +3,15 @@
 //! chapter 10 to `target/test-plan/report.md`. `cargo xtask package [--verify]` checks that every
 //! library crate is ready for `cargo add` (README with a doc-tested example, manifest metadata,
 //! `cargo package`). `cargo xtask soak [--cases N] [--seed S]` runs the long soak (random decks,
-//! streams and faults through the live path, every plan and execution checked). `cargo xtask tidy`
+//! streams and faults through the live path, every plan and execution checked). `cargo xtask
+//! throughput` prints the throughput table of docs/throughput.md. `cargo xtask tidy`
 //! checks the crate dependency rules of docs/ARCHITECTURE.md and that no name is defined publicly
 //! in two library crates.
 
 mod package;
 mod plan;
 mod soak;
+mod throughput;
 mod tidy;
 
 use std::path::{Path, PathBuf};
@@ -29,15 +31,18 @@ fn main() -> ExitCode {
         Some("test-plan") => plan::run(&args[1..]),
         Some("package") => package::run_task(&args[1..]),
         Some("soak") => soak::run(&args[1..]),
+        Some("throughput") => throughput::run(&args[1..]),
         Some("tidy") => tidy::run(&args[1..]),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!(
-                "usage: cargo xtask test-plan [--skip-benches] | package [--verify] | soak [--cases N] [--seed S] | tidy\n\n  \
+                "usage: cargo xtask test-plan [--skip-benches] | package [--verify] | soak [--cases N] [--seed S] | throughput [--short] [--baseline FILE] [--docs] | tidy\n\n  \
                  test-plan   run the thesis test plan and all tests, write target/test-plan/report.md\n  \
                  package     check that every library crate is ready for `cargo add` (README, \
                  metadata, `cargo package --no-verify`; --verify also builds each package)\n  \
                  soak        random decks and request streams with faults, every plan and execution \
                  checked (release build; --only K reruns one case)\n  \
+                 throughput  every protocol of protocols/ against one-at-a-time, a zone lock and the \
+                 lower bound, plan times (release build; docs/throughput.md)\n  \
                  tidy        check the crate dependency rules (docs/ARCHITECTURE.md) and that \
                  no name is public in two library crates"
             );

@@ -53,6 +53,7 @@ pub const TOOLS: &[&str] = &[
     "gantry-benches",
     "gantry-checker",
     "gantry-soak",
+    "gantry-throughput",
     "gantry-fuzz",
 ];
 
