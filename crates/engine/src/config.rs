@@ -65,10 +65,11 @@ pub struct Config {
 pub enum GroupOrder {
     /// In the written order.
     AsWritten,
-    /// The order whose group ends first, among at most `max_orders` tried on a scratch timeline:
-    /// every order while there are at most that many (all orders of up to 4 statements with 24),
-    /// else the written order, each statement first, and the reverse. The written order wins ties
-    /// (within 1 µs). Each order tried costs one plan of the group.
+    /// The order whose group ends first, among at most `max_orders` tried on a scratch timeline.
+    /// Statements on one arm (and its channels) keep their written order as a block; the blocks
+    /// are permuted: every order while there are at most `max_orders` (all orders of up to 4 arms
+    /// with 24), else the written order, each block first, and the reverse. The written order wins
+    /// ties (within 1 µs). Each order tried costs one plan of the group.
     Fastest {
         /// How many orders at most (≥ 1; 1 is [`GroupOrder::AsWritten`]).
         max_orders: usize,

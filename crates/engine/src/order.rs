@@ -5,13 +5,16 @@
 //! makespan (`move liha x=700mm; move roma x=1000mm` took 2.86 s, the other order 2.3 s). The engine
 //! now tries orders on a scratch copy of the timeline and plans in the one whose group ends first.
 //!
-//! How it searches ([`GroupOrder::Fastest`]): every order when there are at most `max_orders` of
-//! them (all of them for groups up to 4 statements with the default 24), otherwise the written
-//! order, then each statement moved to the front, then the reverse, up to `max_orders`. An order in
-//! which a statement cannot be planned is skipped; when no order plans, the written one is used, so
-//! the error is the one the written order meets. Another order replaces the written one only when
-//! it ends more than [`MIN_GAIN`] earlier, so equal requests keep giving equal plans. Plan time
-//! grows with the number of orders tried (each plans the whole group once) plus the final plan.
+//! How it searches ([`GroupOrder::Fastest`]): the statements are taken in blocks, one per root arm
+//! (the statements on one arm and its channels keep their written order: eight channels of one
+//! LiHa step are one block, so such a group costs no search), and transfers one block each. Then
+//! every order of the blocks when there are at most `max_orders` of them (all orders of up to 4
+//! arms with the default 24), otherwise the written order, then each block moved to the front,
+//! then the reverse, up to `max_orders`. An order in which a statement cannot be planned is
+//! skipped; when no order plans, the written one is used, so the error is the one the written
+//! order meets. Another order replaces the written one only when it ends more than [`MIN_GAIN`]
+//! earlier, so equal requests keep giving equal plans. Plan time grows with the number of orders
+//! tried (each plans the whole group once) plus the final plan.
 
 use crate::timeline::Timeline;
 use crate::{Engine, GroupOrder, Statement};
@@ -33,11 +36,16 @@ impl Engine {
             GroupOrder::AsWritten => return written,
             GroupOrder::Fastest { max_orders } => max_orders,
         };
-        if statements.len() < 2 || max_orders < 2 {
+        let blocks = self.arm_blocks(statements);
+        if blocks.len() < 2 || max_orders < 2 {
             return written;
         }
         let mut best: Option<(f64, Vec<usize>)> = None;
-        for order in candidate_orders(statements.len(), max_orders) {
+        for block_order in candidate_orders(blocks.len(), max_orders) {
+            let order: Vec<usize> = block_order
+                .iter()
+                .flat_map(|&b| blocks[b].iter().copied())
+                .collect();
             let Some(end) = self.group_end(tl, statements, &order, t0) else {
                 continue;
             };
@@ -50,6 +58,24 @@ impl Engine {
             }
         }
         best.map_or(written, |(_, order)| order)
+    }
+
+    /// The statements by root arm, blocks in the order of their first statement, statements in
+    /// written order within each; a transfer (no addressed body) is a block of its own.
+    fn arm_blocks(&self, statements: &[Statement]) -> Vec<Vec<usize>> {
+        let mut roots: Vec<Option<gantry_geometry::BodyId>> = Vec::new();
+        let mut blocks: Vec<Vec<usize>> = Vec::new();
+        for (k, st) in statements.iter().enumerate() {
+            let root = st.addressed().and_then(|b| self.scene.chain(b).last());
+            match roots.iter().position(|r| root.is_some() && *r == root) {
+                Some(i) => blocks[i].push(k),
+                None => {
+                    roots.push(root);
+                    blocks.push(vec![k]);
+                }
+            }
+        }
+        blocks
     }
 
     /// When the group ends planned in `order` on a copy of `tl`: the latest end of its statements'
@@ -73,7 +99,7 @@ impl Engine {
     }
 }
 
-/// The orders tried for a group of `n`, the written order first, at most `max_orders` of them
+/// The orders tried for `n` blocks, the written order first, at most `max_orders` of them
 /// (module doc).
 pub(crate) fn candidate_orders(n: usize, max_orders: usize) -> Vec<Vec<usize>> {
     let written: Vec<usize> = (0..n).collect();
@@ -126,6 +152,20 @@ fn next_permutation(p: &mut [usize]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::candidate_orders;
+    use crate::{Config, Engine};
+
+    #[test]
+    fn blocks_are_root_arms_in_first_mention_order() {
+        let e = Engine::new(gantry_geometry::default_scene(), Config::default()).unwrap();
+        let tl = e.lock().0.clone();
+        let text = "move liha/2 z=100mm; move roma x=900mm; move liha/1 z=100mm; move liha x=300mm; \
+                    move plate_1, site_g23_2; move mca96 x=1200mm; move roma y=100mm";
+        let (statements, _) = e.resolve_at(&tl, text, 0.0).unwrap();
+        assert_eq!(
+            e.arm_blocks(&statements),
+            vec![vec![0, 2, 3], vec![1, 6], vec![4], vec![5]]
+        );
+    }
 
     #[test]
     fn small_groups_try_every_order_written_first() {
