@@ -158,7 +158,8 @@ mod tests {
     fn blocks_are_root_arms_in_first_mention_order() {
         let e = Engine::new(gantry_geometry::default_scene(), Config::default()).unwrap();
         let tl = e.lock().0.clone();
-        let text = "move liha/2 z=100mm; move roma x=900mm; move liha/1 z=100mm; move liha x=300mm; \
+        let text =
+            "move liha/2 z=100mm; move roma x=900mm; move liha/1 z=100mm; move liha x=300mm; \
                     move plate_1, site_g23_2; move mca96 x=1200mm; move roma y=100mm";
         let (statements, _) = e.resolve_at(&tl, text, 0.0).unwrap();
         assert_eq!(
