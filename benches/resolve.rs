@@ -142,6 +142,7 @@ fn resolve(c: &mut Criterion) {
         contact: 0.5,
         separation: None,
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state,
         volumes: None,
     };

@@ -811,3 +811,31 @@ fn three_statement_groups_plan_alike_in_every_written_order() {
         );
     }
 }
+
+/// Issue 14 item 2: a channel lowered while its arm still carries it past the tip racks waits for
+/// the arm. `move liha x=530mm; move liha/1 z=90mm` was refused as unreachable (the channel would
+/// come down onto `tips200_1` while the LiHa passes it); the same target in one statement
+/// (`move liha/1 x=530mm z=90mm`) always planned. Now the group plans: the channel ends at z = 90
+/// over x = 530 and the checker passes the report (no box inside a rack at any time).
+#[test]
+fn a_channel_waits_for_its_arm_to_pass_the_racks() {
+    let e = engine(default_scene());
+    let (plan, report) = plan_commit(&e, "move liha x=530mm; move liha/1 z=90mm");
+    close_to(end_position(&report, "liha", "x"), 530.0);
+    close_to(end_position(&report, "liha/1", "z"), 90.0);
+    // Not slower than the one statement that asks for the same end by more than the settling of
+    // one extra stop (the wait's slack and the corner before the last lowering).
+    let single = engine(default_scene());
+    let (one, _) = plan_commit(&single, "move liha/1 x=530mm z=90mm");
+    assert!(
+        plan.makespan() <= one.makespan() + 0.05,
+        "{} s against {} s in one statement",
+        plan.makespan(),
+        one.makespan()
+    );
+}
+
+#[track_caller]
+fn close_to(a: f64, b: f64) {
+    assert!((a - b).abs() < 1e-6, "{a} != {b}");
+}

@@ -111,6 +111,16 @@ pub enum Candidate {
         /// Time from the contact until then (s, ≥ 0).
         cost: f64,
     },
+    /// The moving body waits until the bodies carrying it have ended their committed motion
+    /// ([`crate::CollisionCase::carriers_rest_from`]): a channel that would be lowered into a rack
+    /// while its arm still carries it past waits for the arm, then moves alone (issue 14: waits on
+    /// a parent's motion, for parked and moving obstacles alike).
+    WaitForCarrier {
+        /// When the carriers' committed motion ends (s, planner clock).
+        until: f64,
+        /// Time from the contact until then (s, ≥ 0).
+        cost: f64,
+    },
     /// Passive evading (§2.4.4): an idle blocker is moved out of the way first, as a prefixed waypoint
     /// of its own (and pushes its row neighbours ahead of it).
     MoveBlocker {
@@ -151,7 +161,8 @@ impl Candidate {
             Candidate::Evade { cost, .. }
             | Candidate::MoveBlocker { cost, .. }
             | Candidate::Collaborate { cost, .. }
-            | Candidate::WaitUntilRest { cost, .. } => *cost,
+            | Candidate::WaitUntilRest { cost, .. }
+            | Candidate::WaitForCarrier { cost, .. } => *cost,
             Candidate::Wait { duration } => *duration,
         }
     }
@@ -172,7 +183,9 @@ impl Candidate {
             Candidate::Evade { moves, .. }
             | Candidate::MoveBlocker { moves, .. }
             | Candidate::Collaborate { moves, .. } => moves,
-            Candidate::Wait { .. } | Candidate::WaitUntilRest { .. } => &[],
+            Candidate::Wait { .. }
+            | Candidate::WaitUntilRest { .. }
+            | Candidate::WaitForCarrier { .. } => &[],
         }
     }
 
@@ -196,7 +209,9 @@ impl Candidate {
             | Candidate::Collaborate {
                 axis, direction, ..
             } => Some((*axis, *direction)),
-            Candidate::Wait { .. } | Candidate::WaitUntilRest { .. } => None,
+            Candidate::Wait { .. }
+            | Candidate::WaitUntilRest { .. }
+            | Candidate::WaitForCarrier { .. } => None,
         }
     }
 }

@@ -14,7 +14,8 @@
 //! * **Change speed**: a [`Candidate::Wait`] until a moving blocker has passed, and, where the caller
 //!   says when the blocker's committed motion ends, a [`Candidate::WaitUntilRest`] until then (after
 //!   it the blocker stays put). A blocker at rest before the contact, or an object, is never waited
-//!   for.
+//!   for — unless the bodies carrying the moving one bring it there: then a
+//!   [`Candidate::WaitForCarrier`] until they rest (a channel waits for its arm to pass a rack).
 //! * **Device collaboration** (§2.4.4): an idle blocker moved aside first ([`Candidate::MoveBlocker`],
 //!   passive evading); a moving blocker and the requester correcting together
 //!   ([`Candidate::Collaborate`], active evading), or waiting, whichever costs less.
@@ -71,6 +72,7 @@
 //!     contact: 0.0,
 //!     separation: None,
 //!     obstacle_rests_from: None,
+//!     carriers_rest_from: None,
 //!     state,
 //!     volumes: None,
 //! };

@@ -71,6 +71,12 @@ pub struct CollisionCase {
     /// rest from before the contact cannot be waited out. `None`: not known (waits by the
     /// separation alone). Objects never move by themselves: they get no waits whatever this says.
     pub obstacle_rests_from: Option<f64>,
+    /// When the committed motion of the bodies carrying the moving one ends (s, planner clock),
+    /// where the caller knows it: a channel lowered while its arm still travels meets what the arm
+    /// carries it past. A [`crate::Candidate::WaitForCarrier`] until then is offered for any
+    /// obstacle, parked or moving, when the carriers still move after the contact. `None`: not
+    /// known, or nothing carries it.
+    pub carriers_rest_from: Option<f64>,
     /// Own-axis values of every body at `contact`.
     pub state: State,
     /// The moving body's and the obstacle's collision volumes at `contact` as detection saw them
@@ -90,8 +96,18 @@ impl CollisionCase {
             contact: m.contact,
             separation: m.separation.is_finite().then_some(m.separation),
             obstacle_rests_from: None,
+            carriers_rest_from: None,
             state,
             volumes: Some((m.body_state.volume, m.obstacle_state.volume)),
+        }
+    }
+
+    /// The case with the time the committed motion of the bodies carrying the moving one ends
+    /// ([`CollisionCase::carriers_rest_from`]).
+    pub fn with_carrier_rest(self, rests_from: f64) -> CollisionCase {
+        CollisionCase {
+            carriers_rest_from: Some(rests_from),
+            ..self
         }
     }
 

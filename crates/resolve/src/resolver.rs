@@ -560,6 +560,20 @@ impl Ctx<'_, '_> {
         }
     }
 
+    /// One wait until the bodies carrying the moving one have ended their committed motion, when
+    /// they still move after the contact: whatever the obstacle, the carriers may be what brings
+    /// the body to it.
+    fn wait_for_carrier(&self, out: &mut Resolution) {
+        if let Some(until) = self.moment.carriers_rest_from {
+            if until > self.moment.contact {
+                out.candidates.push(Candidate::WaitForCarrier {
+                    until,
+                    cost: until - self.moment.contact,
+                });
+            }
+        }
+    }
+
     /// One wait until the blocking body's committed motion has ended, whatever the priorities (it
     /// only delays the requester): after it the blocker stays put, so the search need not creep
     /// forward behind it in small waits. Only for a body whose rest time is known.
@@ -772,6 +786,14 @@ fn validate(
             });
         }
     }
+    if let Some(t) = moment.carriers_rest_from {
+        if t.is_nan() || t == f64::INFINITY {
+            return Err(ResolveError::NotFinite {
+                what: "the carriers' rest time (finite, or -inf when they never moved)",
+                value: t,
+            });
+        }
+    }
     if let Some((a, b)) = moment.volumes {
         if !(a.is_valid() && b.is_valid()) {
             return Err(ResolveError::NotFinite {
@@ -849,6 +871,7 @@ impl Resolver for FunctionResolver {
         let mut out = Resolution::default();
         ctx.evade(&mut out, &volume, origin, &obstacle);
         ctx.wait_until_rest(&mut out);
+        ctx.wait_for_carrier(&mut out);
         ctx.wait(&mut out);
         if let Obstacle::Body(b) = moment.obstacle {
             let st = deck.status(b);

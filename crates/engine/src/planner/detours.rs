@@ -65,6 +65,15 @@ impl<'a> Oracle<'_, 'a> {
                 _ => {}
             }
         }
+        // The wait for the carriers last: the other detours keep their order, so plans that do
+        // not need it are the plans they were.
+        for c in &resolution.candidates {
+            if let Candidate::WaitForCarrier { until, .. } = *c {
+                if until > t {
+                    offers.wait(until - t + p.config.wait_slack);
+                }
+            }
+        }
         offers.out
     }
 
@@ -95,6 +104,17 @@ impl<'a> Oracle<'_, 'a> {
         let mut moment = gantry_resolve::CollisionCase::from_detected(m, state);
         if let Obstacle::Body(b) = m.obstacle {
             moment = moment.with_obstacle_rest(self.tl.end_time(b));
+        }
+        // The bodies carrying the addressed one (its arm, for a channel) and when their committed
+        // motion ends: a collision met while they carry it past may be waited out.
+        let carriers_end = p
+            .scene
+            .chain(p.body)
+            .skip(1)
+            .map(|a| self.tl.end_time(a))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if carriers_end > f64::NEG_INFINITY {
+            moment = moment.with_carrier_rest(carriers_end);
         }
         self.resolver
             .resolve(&deck, &request, &moment)

@@ -131,6 +131,7 @@ fn liha_meets_roma(e: &Evo, goal: f64, mca96_x: f64) -> (CollisionCase, Request)
         contact: 0.5,
         separation: None,
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state: arms_at(e, 451.8, 600.0, mca96_x),
         volumes: None,
     };
@@ -406,6 +407,7 @@ fn channel_evading_pushes_its_neighbours() {
         contact: 0.2,
         separation: None,
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state: e.scene.home_state(),
         volumes: None,
     };
@@ -460,6 +462,7 @@ fn arms_crossing(e: &Evo, body: BodyId, obstacle: BodyId, sep: f64) -> Collision
         contact: 1.0,
         separation: Some(sep),
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state: arms_at(e, 104.5, 800.0, 900.0),
         volumes: None,
     }
@@ -667,6 +670,48 @@ fn waits_follow_when_the_blocker_comes_to_rest() {
 }
 
 #[test]
+fn a_body_carried_past_an_obstacle_may_wait_for_its_carrier() {
+    // A channel meets a plate (a parked object, never waited for) at 1.0 s while its arm, which
+    // carries it there, moves on until 2.5 s: waiting for the arm (1.5 s) is offered; once the arm
+    // rests before the contact, or when nothing is known of it, it is not.
+    let e = evo();
+    let status = vec![BodyStatus::idle(); e.scene.bodies.len()];
+    let rows = Rows::derive(&e.scene);
+    let mut case = arms_crossing(&e, e.mca96, e.roma, 1.8);
+    case.obstacle = Obstacle::Object(ObjectId(0));
+    let carrier_waits = |case: &CollisionCase| -> Vec<(f64, f64)> {
+        resolve(&e.scene, &rows, &status, Request::default(), case)
+            .candidates
+            .iter()
+            .filter_map(|c| match c {
+                Candidate::WaitForCarrier { until, cost } => Some((*until, *cost)),
+                _ => None,
+            })
+            .collect()
+    };
+    let waits = carrier_waits(&case.clone().with_carrier_rest(2.5));
+    assert_eq!(waits.len(), 1);
+    close(waits[0].0, 2.5);
+    close(waits[0].1, 1.5);
+    assert!(carrier_waits(&case.clone().with_carrier_rest(0.7)).is_empty());
+    assert!(carrier_waits(&case.clone().with_carrier_rest(1.0)).is_empty());
+    assert!(carrier_waits(&case).is_empty());
+    // A moving body as the obstacle gets it alike.
+    let moving = arms_crossing(&e, e.mca96, e.roma, 1.8).with_carrier_rest(3.0);
+    assert_eq!(carrier_waits(&moving).len(), 1);
+    // Not a time: refused.
+    let deck = Deck::new(&e.scene, &rows, &status);
+    let err = FunctionResolver::default()
+        .resolve(
+            &deck,
+            &Request::default(),
+            &case.clone().with_carrier_rest(f64::NAN),
+        )
+        .unwrap_err();
+    assert!(matches!(err, ResolveError::NotFinite { .. }), "{err:?}");
+}
+
+#[test]
 fn an_object_is_never_waited_for() {
     // A body passing through a plate separates from it on paper; waiting never moves the plate.
     let e = evo();
@@ -797,6 +842,7 @@ fn arms_on_one_rail_correct_only_away_from_each_other() {
         contact: 0.0,
         separation: Some(5.0),
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state: arms_at(&e, 500.0, 600.0, 1200.0),
         volumes: None,
     };

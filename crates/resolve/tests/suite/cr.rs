@@ -81,6 +81,7 @@ fn check(x: f64, y: f64, expected: &[(Axis, Direction)]) {
         contact: 0.0,
         separation: None,
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state,
         volumes: None,
     };

@@ -20,6 +20,7 @@ fn moment_at(x: f64, y: f64) -> CollisionCase {
         contact: 0.0,
         separation: None,
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state,
         volumes: None,
     }
@@ -194,6 +195,7 @@ fn composed_moment(scene: &gantry_geometry::Scene) -> CollisionCase {
         contact: 0.0,
         separation: None,
         obstacle_rests_from: None,
+        carriers_rest_from: None,
         state,
         volumes: None,
     }
