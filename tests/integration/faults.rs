@@ -15,10 +15,13 @@
 
 use std::time::Duration;
 
-use gantry_dispatch::{InjectedFault, InjectedKind, InjectedRejection, VirtualClock};
-use gantry_engine::{Config, Engine, LiveEngine, MoveFailure, MoveHandle, MoveState};
+use gantry_dispatch::{FailCause, InjectedFault, InjectedKind, InjectedRejection, VirtualClock};
+use gantry_engine::{
+    Config, Engine, LiveEngine, MoveFailure, MoveHandle, MoveReason, MoveState, StopCause,
+};
 use gantry_geometry::default_scene;
 
+use crate::checker::position;
 use crate::live::finish_and_check;
 
 /// What is injected.
@@ -260,5 +263,107 @@ fn every_fault_kind_mid_move_mid_push_and_mid_transfer_resolves_once_and_never_c
         Ok(Ok(())) => {}
         Ok(Err(panic)) => std::panic::resume_unwind(panic),
         Err(_) => panic!("the fault matrix did not finish within 300 s: a deadlock"),
+    }
+}
+
+/// A segment refused while the engine extends a running move (soak seed 1, cases 578, 848, 998,
+/// 1594, 1793: `submit` returned an internal error although the request was in the timeline).
+/// roma runs from x = 600 to 1000 with liha following it to 700 (liha may only pass 700 once roma
+/// is at ≥ 848.2, 148.2 mm of clearance); mid-way a request appends `move roma x=1050mm` to roma's
+/// running move, and roma's controller refuses the appended segment. Then:
+///
+/// * `submit` succeeds; the dispatcher stopped roma at the present, so both of roma's statements
+///   lose their motion and fail, once, with the refusal as the typed reason (`Stopped` at that
+///   instant, `ControllerRejected`), reporting where roma's controller says it came to rest;
+/// * liha's statement, which depended on roma's move, is planned again (or held) and never comes
+///   within 148.2 mm of roma on the controllers;
+/// * the engine's timeline and what the controllers ran are one motion, braking included.
+#[test]
+fn a_refused_extension_in_the_middle_of_a_live_run_stops_the_device_and_fails_its_statements() {
+    let (time, live) = live();
+    let setup = live.submit("move roma x=600mm").expect("setup plans");
+    time.run_until_idle();
+    setup[0].wait().expect("setup runs");
+    let t0 = time.now();
+    let moves = live
+        .submit("move roma x=1000mm; move liha x=700mm")
+        .expect("the request plans");
+    let t1 = t0 + 0.2;
+    time.advance_to(t1);
+    let sim = live
+        .simulated_controller("roma")
+        .expect("roma is simulated");
+    // roma is under way (its queue has room: the refusal comes on the extension itself).
+    let x1 = sim.position()[0];
+    assert!(x1 > 600.0 + 1.0 && x1 < 1000.0 - 1.0, "roma at {x1}");
+    sim.inject_rejection(InjectedRejection {
+        time: t1,
+        axis: None,
+        reason: "issue 16 refused extension".into(),
+    });
+    let more = live
+        .submit("move roma x=1050mm")
+        .expect("a refused extension is a stop, not an error of the request");
+    let handles: Vec<&MoveHandle> = moves.iter().chain(&more).collect();
+    time.advance_to(t1 + 0.5);
+    // roma's controller log: the braking it ran from the refusal (the simulator's own record).
+    let log = sim.log();
+    let braking = log
+        .iter()
+        .find(|e| e.axis == 0 && e.braking)
+        .expect("roma braked");
+    assert!((braking.start_time - t1).abs() < 1e-9, "{braking:?}");
+    for h in [&moves[0], &more[0]] {
+        match h.try_outcome() {
+            Some(Err(MoveFailure::Failed {
+                reason, position, ..
+            })) => {
+                match *reason {
+                    MoveReason::Stopped {
+                        ref body,
+                        time,
+                        cause:
+                            StopCause::Failed {
+                                cause: FailCause::ControllerRejected { ref message },
+                                ..
+                            },
+                    } => {
+                        assert_eq!(body, "roma");
+                        assert!((time - t1).abs() < 1e-9, "stopped at {time}");
+                        assert!(message.contains("issue 16 refused extension"), "{message}");
+                    }
+                    ref other => panic!("{}: failed for another reason: {other}", h.id()),
+                }
+                assert!(
+                    (position[0] - braking.end_position).abs() < 1e-6,
+                    "{} reports roma at {position:?}, its controller braked to {}",
+                    h.id(),
+                    braking.end_position
+                );
+            }
+            other => panic!("{}: expected the refusal, got {other:?}", h.id()),
+        }
+    }
+    let ran = finish_and_check(&time, &live);
+    // Exactly once: the failures stand, and liha's statement has resolved too.
+    for h in [&moves[0], &more[0]] {
+        assert!(matches!(
+            h.try_outcome(),
+            Some(Err(MoveFailure::Failed { .. }))
+        ));
+    }
+    for h in &handles {
+        assert!(h.try_outcome().is_some(), "{} never resolved", h.id());
+    }
+    let end = ran["makespan"].as_f64().expect("makespan");
+    let steps = 4000;
+    for i in 0..=steps {
+        let t = end * i as f64 / steps as f64;
+        let gap = position(&ran, "roma", "x", t).expect("roma x")
+            - position(&ran, "liha", "x", t).expect("liha x");
+        assert!(
+            gap >= 148.2 - 1e-6,
+            "liha came within {gap} mm of roma at t = {t}"
+        );
     }
 }

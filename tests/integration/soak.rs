@@ -55,10 +55,12 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 
 /// Soak findings that were fixed, rerun as they were found (`cargo xtask soak --seed 1 --only K`):
 /// case 14, a plate set down 1 nm above where it was gripped, which ended 1 nm short of its target;
-/// case 1276, a take of a plate another gripper's transfer still carried, an internal error.
+/// case 1276, a take of a plate another gripper's transfer still carried, an internal error;
+/// cases 578, 848, 998, 1594 and 1793, a controller refusing a segment of an extension of a running
+/// move, which `submit` returned as an internal error.
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
-    for case in [14, 1276] {
+    for case in [14, 1276, 578, 848, 998, 1594, 1793] {
         let settings = Settings {
             cases: 2000,
             seed: 1,

@@ -325,7 +325,10 @@ pub enum UpdateError {
         at: f64,
     },
     /// The controller refused a call of the update (stop, start, queue, or a clear other than
-    /// [`Unsupported`](Self::Unsupported)); the move resolved with a [`MoveError`].
+    /// [`Unsupported`](Self::Unsupported)); the move resolved with a [`MoveError`] and its
+    /// device was stopped: it brakes to rest from `time` by the coordinated stop, as for an
+    /// interrupt, so the caller can model what the device does without waiting for the move's
+    /// [`DispatchEvent::Failed`](crate::DispatchEvent::Failed).
     #[error("controller of `{device}` refused the update")]
     Controller {
         /// The device.
@@ -333,5 +336,8 @@ pub enum UpdateError {
         /// The controller's answer.
         #[source]
         source: ControllerError,
+        /// Clock time from which the device brakes (what its controller's stop returned; the
+        /// present if it could not be stopped) — the `time` of the move's `Failed` event.
+        time: f64,
     },
 }

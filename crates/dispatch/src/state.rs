@@ -411,11 +411,17 @@ impl State {
         source: ControllerError,
     ) -> UpdateError {
         let (d, s) = (device.clone(), source.clone());
-        self.fail_active(id, now, |_, _| MoveError::ControllerRejected {
-            device: d,
-            source: s,
-        });
-        UpdateError::Controller { device, source }
+        let time = self
+            .fail_active(id, now, |_, _| MoveError::ControllerRejected {
+                device: d,
+                source: s,
+            })
+            .unwrap_or(now);
+        UpdateError::Controller {
+            device,
+            source,
+            time,
+        }
     }
 
     /// Feeds running moves and resolves those that ended; whether any ended.

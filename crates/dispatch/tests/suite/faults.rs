@@ -323,3 +323,60 @@ fn a_segment_refused_in_the_middle_of_a_move_fails_the_move_and_brakes() {
     r.time.run_until_idle();
     assert!(close(back.wait().expect("runs").position[0], 105.025, 1e-9));
 }
+
+/// A controller that refuses a segment appended by `extend` (the engine streams a device's motion
+/// this way): `extend` returns `UpdateError::Controller` with the instant from which the device
+/// brakes — the instant of the call, the `time` of the move's `Failed` event — so the caller can
+/// model the braking at once instead of waiting for the event.
+#[test]
+fn a_refused_extension_reports_the_instant_the_device_brakes_from() {
+    let r = rig(&[("arm", 4)]);
+    let events = r.dispatcher.subscribe();
+    r.devices[0].inject_rejection(InjectedRejection {
+        time: 0.3,
+        axis: Some(0),
+        reason: "queue checksum".into(),
+    });
+    // One segment of 1 s at 100 mm/s on x from 100, then an extension at t = 0.5.
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(100.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    r.time.advance_to(0.5);
+    let more = gantry_dispatch::AxisPlan {
+        axis: 0,
+        segments: vec![gantry_dispatch::TimedSegment {
+            start: 1.0,
+            segment: seg_t(-10.0, 0.0, 0.0, 1.0, 1.0),
+        }],
+    };
+    match r.dispatcher.extend(result.id(), vec![more]) {
+        Err(gantry_dispatch::UpdateError::Controller {
+            device,
+            source,
+            time,
+        }) => {
+            assert_eq!(device, "arm");
+            assert!(source.to_string().contains("queue checksum"), "{source}");
+            assert!(close(time, 0.5, 1e-12), "{time}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        result.wait(),
+        Err(MoveError::ControllerRejected { .. })
+    ));
+    let failed: Vec<f64> = events
+        .try_iter()
+        .filter_map(|e| match e {
+            DispatchEvent::Failed { time, .. } => Some(time),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert!(close(failed[0], 0.5, 1e-12));
+    // At 0.5 s x is at 100 + 100·0.5 = 150 mm and 100 mm/s; braking at a_max 2000 mm/s² takes
+    // 100²/(2·2000) = 2.5 mm: at rest at 152.5.
+    r.time.run_until_idle();
+    assert!(close(r.devices[0].position()[0], 152.5, 1e-9));
+}

@@ -27,7 +27,8 @@ use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{BodyId, ObjectId, Scene};
 
 use super::{
-    Ending, LiveState, MoveReason, Phase, Shared, Span, StatementId, Stmt, Stream, SAME_TIME,
+    Ending, LiveState, MoveReason, Phase, Shared, Span, StatementId, Stmt, StopCause, Stream,
+    SAME_TIME,
 };
 use crate::error::{BrakingFailure, InternalError};
 use crate::execute::own_axes;
@@ -247,6 +248,12 @@ impl Shared {
                     Some(s) if t > now + margin && at_rest => {
                         match self.dispatcher.truncate(s.id, t) {
                             Ok(()) => pending.push((b, t)),
+                            // The controller failed during the cut: the dispatcher stopped the
+                            // device, which brakes from `time`.
+                            Err(UpdateError::Controller { time, .. }) => {
+                                st.streams[b.index()] = None;
+                                pending.push((b, time));
+                            }
                             Err(_) => brake.push(b),
                         }
                     }
@@ -635,9 +642,29 @@ impl Shared {
     /// Every axis is handed over gap-free (holds where it stands still), cut at the body's
     /// statement boundaries, so that a later statement can be cut off exactly where it begins
     /// (`Dispatcher::truncate`) without touching the one before it.
+    ///
+    /// A controller may refuse an extension ([`UpdateError::Controller`]): the dispatcher has then
+    /// ended that body's move and its device brakes from the instant it reports. That is a stop
+    /// like a fault: once every other body is handed over, [`Shared::on_stopped`] writes the
+    /// braking into the timeline, fails the statements addressed to the body that lose motion
+    /// (with the refusal as their reason) and plans the others again.
     pub(crate) fn hand_over(&self, st: &mut LiveState) -> Result<(), EngineError> {
+        let refused = self.hand_over_streams(st)?;
+        for (b, te, reason) in refused {
+            self.on_stopped(st, b, te, &reason)?;
+        }
+        Ok(())
+    }
+
+    /// [`Shared::hand_over`] without the reaction to refusals: returns each body whose extension
+    /// its controller refused, with the instant its device brakes from and the reason.
+    fn hand_over_streams(
+        &self,
+        st: &mut LiveState,
+    ) -> Result<Vec<(BodyId, f64, MoveReason)>, EngineError> {
         let scene = self.scene();
         let now = self.now();
+        let mut refused = Vec::new();
         for b in scene.body_ids() {
             let i = b.index();
             let axes = own_axes(scene, i);
@@ -679,6 +706,26 @@ impl Shared {
                     Err(UpdateError::Finished { .. } | UpdateError::Late { .. }) => {
                         st.streams[i] = None
                     }
+                    Err(UpdateError::Controller { source, time, .. }) => {
+                        // The move has ended (its `Failed` event finds no stream and is
+                        // ignored); its braking is modelled by the caller.
+                        st.streams[i] = None;
+                        let error = gantry_dispatch::MoveError::ControllerRejected {
+                            device: device.clone(),
+                            source,
+                        };
+                        let cause = StopCause::Failed {
+                            cause: gantry_dispatch::FailCause::from(&error),
+                            message: error.to_string(),
+                        };
+                        let reason = MoveReason::Stopped {
+                            body: device.clone(),
+                            time,
+                            cause,
+                        };
+                        refused.push((b, time, reason));
+                        continue;
+                    }
                     Err(source) => {
                         return Err(internal(InternalError::Refused {
                             device: device.clone(),
@@ -713,7 +760,7 @@ impl Shared {
             }
             st.handed[i] = end;
         }
-        Ok(())
+        Ok(refused)
     }
 }
 
