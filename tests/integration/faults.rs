@@ -367,3 +367,59 @@ fn a_refused_extension_in_the_middle_of_a_live_run_stops_the_device_and_fails_it
         );
     }
 }
+
+/// A statement of a channel that counts on an earlier statement moving its arm (soak seed 1, cases
+/// 1473, 1668: after a stop they ended "done" short of their target). `move liha x=600mm` runs;
+/// `move liha/1 x=600mm z=150mm` is planned behind it and only lowers the channel, since liha will
+/// already stand at x = 600 (liha/1 sits at liha's x). liha is stopped half way — by an abort, or
+/// by a stall — so liha/1's statement no longer reaches x = 600 as planned: it is planned again (it
+/// moves liha itself) and ends done, with liha/1 at x = 600, z = 150 on the controllers.
+#[test]
+fn a_channel_statement_whose_arm_move_is_stopped_is_planned_again_and_reaches_its_target() {
+    for stop in ["abort", "stall"] {
+        let (time, live) = live();
+        let arm = live
+            .submit("move liha x=600mm")
+            .expect("the arm move plans");
+        let channel = live
+            .submit("move liha/1 x=600mm z=150mm")
+            .expect("the channel move plans");
+        let t = 0.2;
+        match stop {
+            "abort" => {
+                time.advance_to(t);
+                arm[0].abort().expect("abort the arm move");
+            }
+            _ => {
+                live.simulated_controller("liha")
+                    .expect("liha is simulated")
+                    .inject_fault(InjectedFault {
+                        time: t,
+                        axis: Some(0),
+                        kind: InjectedKind::Stall,
+                        reason: "issue 16 channel".into(),
+                    });
+                time.advance_to(t + 0.01);
+            }
+        }
+        // liha was stopped short of 600 (it runs at most 1000 mm/s from x = 104.5).
+        let ran = finish_and_check(&time, &live);
+        assert!(
+            matches!(arm[0].try_outcome(), Some(Err(_))),
+            "{stop}: the arm move did not end short: {:?}",
+            arm[0].status()
+        );
+        match channel[0].try_outcome() {
+            Some(Ok(done)) => {
+                assert!((done.position[0] - 600.0).abs() < 1e-6, "{stop}: {done:?}");
+                assert!((done.position[2] - 150.0).abs() < 1e-6, "{stop}: {done:?}");
+            }
+            other => panic!("{stop}: the channel move ended {other:?}"),
+        }
+        let end = ran["makespan"].as_f64().expect("makespan");
+        let x = position(&ran, "liha/1", "x", end).expect("liha/1 x");
+        let z = position(&ran, "liha/1", "z", end).expect("liha/1 z");
+        assert!((x - 600.0).abs() < 1e-6, "{stop}: liha/1 ran to x = {x}");
+        assert!((z - 150.0).abs() < 1e-6, "{stop}: liha/1 ran to z = {z}");
+    }
+}

@@ -57,10 +57,12 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// case 14, a plate set down 1 nm above where it was gripped, which ended 1 nm short of its target;
 /// case 1276, a take of a plate another gripper's transfer still carried, an internal error;
 /// cases 578, 848, 998, 1594 and 1793, a controller refusing a segment of an extension of a running
-/// move, which `submit` returned as an internal error.
+/// move, which `submit` returned as an internal error; cases 1473 and 1668, a channel's statement
+/// that counted on an earlier statement moving its arm, which a stop cut short, and that then ended
+/// "done" short of its target; case 1989, listed with them, which no longer reproduced at e6dba2b.
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
-    for case in [14, 1276, 578, 848, 998, 1594, 1793] {
+    for case in [14, 1276, 578, 848, 998, 1594, 1793, 1473, 1668, 1989] {
         let settings = Settings {
             cases: 2000,
             seed: 1,

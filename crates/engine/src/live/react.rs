@@ -366,12 +366,22 @@ impl Shared {
         // the event that reported the stop); one cut off in the future runs on to the cut, and
         // what is planned next extends it from there.
         st.handed[b.index()] = motion_end(st.tl.own(b));
+        let after = st.tl.own(b);
         for s in &mut st.stmts {
-            if s.phase == Phase::Planned
-                && s.spans
-                    .iter()
-                    .any(|sp| sp.body == b && sp.to > te + SAME_TIME)
-            {
+            if s.phase != Phase::Planned {
+                continue;
+            }
+            let moves_b = s
+                .spans
+                .iter()
+                .any(|sp| sp.body == b && sp.to > te + SAME_TIME);
+            // A statement of a device riding on `b` (an arm's channel) counts on where `b` stands
+            // at its end — an earlier statement's motion of `b` put it there, and that is what the
+            // cut may have taken away: then its target no longer holds, and it is planned again.
+            let rides_on_b = s.window[1] > te + SAME_TIME
+                && s.device.is_some_and(|d| scene.chain(d).any(|x| x == b))
+                && moved_elsewhere(&own, after, s.window[1]);
+            if moves_b || rides_on_b {
                 s.phase = Phase::Lost;
             }
         }
@@ -762,6 +772,12 @@ impl Shared {
         }
         Ok(refused)
     }
+}
+
+/// Whether `after` puts a body somewhere else at `t` than `before` did (beyond rounding).
+fn moved_elsewhere(before: &BodyMotion, after: &BodyMotion, t: f64) -> bool {
+    let (p, q) = (before.position(t), after.position(t));
+    p.iter().zip(&q).any(|(a, b)| (a - b).abs() > 1e-9)
 }
 
 /// One axis of a body's own motion over `[from, end]` as contiguous controller segments (holds
