@@ -125,6 +125,16 @@ pub enum FaultKind {
         /// Why the test or demo injected it.
         reason: String,
     },
+    /// The axis ran off its commanded position by more than the controller's following-error
+    /// limit (a slow drift the controller tolerated until then, see
+    /// [`InjectedDrift`](crate::InjectedDrift)).
+    #[error("following error {error} mm reached the limit {limit} mm")]
+    FollowingError {
+        /// Real minus commanded position when the limit was crossed (mm).
+        error: f64,
+        /// The controller's following-error limit (mm).
+        limit: f64,
+    },
     /// A fault reported by device hardware.
     #[error("device fault: {message}")]
     Device {

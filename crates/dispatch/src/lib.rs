@@ -101,7 +101,10 @@ pub use gantry_spline::controller::InterpolationSegment;
 pub use order::{DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
 pub use plan::{AxisPlan, DevicePlan, TimedSegment};
 pub use result::{DispatchState, DispatchStatus, MoveReport, MoveResult};
-pub use sim::{ExecutedSegment, InjectedFault, InjectedRejection, SimConfig, SimulatedController};
+pub use sim::{
+    ExecutedSegment, InjectedDrift, InjectedFault, InjectedRejection, SimConfig,
+    SimulatedController, DEFAULT_FOLLOWING_ERROR_LIMIT,
+};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;
 // this item exists only under `cargo test --doc` and does not change the rendered crate docs.

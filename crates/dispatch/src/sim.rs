@@ -21,6 +21,11 @@
 //! the edge of its range overshoots it by the braking distance, and a segment may then start
 //! outside the range as long as it does not go further out). While it brakes the device counts as
 //! stopped: it accepts segments, which wait for `start` and begin no earlier than the braking end.
+//!
+//! A drift ([`InjectedDrift`]) makes an axis run slowly off its command while a move runs, until
+//! the error reaches the following-error limit (a latched [`FaultKind::FollowingError`]) or the
+//! move ends; positions, status and log then say where the axis really is. The drift is linear in
+//! time, so its onset and its end are steps in velocity of the drift rate.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -61,6 +66,46 @@ pub struct InjectedRejection {
     pub axis: Option<usize>,
     /// Free text carried into the refusal.
     pub reason: String,
+}
+
+/// A slow drift of one axis off its commanded position (issue 16, "drift"), below the controller's
+/// following-error limit at first: from `time`, while the device executes a move (its segments and
+/// the holds between them), the axis runs off its command at `rate` mm/s. Either the error reaches
+/// the limit ([`SimulatedController::set_following_error_limit`], default
+/// [`DEFAULT_FOLLOWING_ERROR_LIMIT`]) — the controller then latches
+/// [`FaultKind::FollowingError`] and brakes from where the axis really is, as for a stall — or the
+/// move ends first (the dispatcher stops the device at the end of every move): the drift stops
+/// growing and the axis stays off by what it drifted. Either way the controller's position and its
+/// log say where the axis really is; nothing else tells the caller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InjectedDrift {
+    /// Clock time from which the axis drifts.
+    pub time: f64,
+    /// The axis that drifts.
+    pub axis: usize,
+    /// Drift speed, signed (mm/s); 0 drifts nothing.
+    pub rate: f64,
+}
+
+/// The following-error limit of a simulated controller unless set otherwise (mm): half a
+/// millimetre, the smallest clearance the soak's decks give a body.
+pub const DEFAULT_FOLLOWING_ERROR_LIMIT: f64 = 0.5;
+
+/// A drift in progress.
+#[derive(Clone, Debug)]
+struct Drift {
+    axis: usize,
+    from: f64,
+    rate: f64,
+    /// Drift accumulated over the segments retired since `from` (mm).
+    acc: f64,
+}
+
+impl Drift {
+    /// Drift the axis accumulates while it executes a segment over `[start, end]`.
+    fn over(&self, start: f64, end: f64) -> f64 {
+        self.rate * (end - start.max(self.from)).max(0.0)
+    }
 }
 
 /// Settings of a [`SimulatedController`].
@@ -147,8 +192,11 @@ struct Braking {
 #[derive(Clone, Debug)]
 struct SimAxis {
     /// Position while no segment executes: the end of the last retired one (while braking: the
-    /// rest position the braking ends at).
+    /// rest position the braking ends at). Positions here are commanded ones: the axis really is
+    /// `offset` (plus a drift in progress) beyond them.
     rest: f64,
+    /// Real minus commanded position, from drifts that have ended or been retired (mm).
+    offset: f64,
     queue: VecDeque<Queued>,
     /// This axis' braking segment while the device brakes (`None` for an axis at rest).
     brake: Option<SegmentMotion>,
@@ -203,6 +251,9 @@ struct SimState {
     fault_braking_from: f64,
     injected: Option<InjectedFault>,
     rejection: Option<InjectedRejection>,
+    /// A drift waiting for its instant or in progress.
+    drift: Option<Drift>,
+    following_limit: f64,
     log: Vec<ExecutedSegment>,
 }
 
@@ -266,6 +317,7 @@ impl SimulatedController {
             .into_iter()
             .map(|rest| SimAxis {
                 rest,
+                offset: 0.0,
                 queue: VecDeque::new(),
                 brake: None,
             })
@@ -283,6 +335,8 @@ impl SimulatedController {
                 fault_braking_from: 0.0,
                 injected: config.fault,
                 rejection: None,
+                drift: None,
+                following_limit: DEFAULT_FOLLOWING_ERROR_LIMIT,
                 log: Vec::new(),
             })),
         })
@@ -307,16 +361,12 @@ impl SimulatedController {
         log
     }
 
-    /// Position of every axis now.
+    /// Position of every axis now (where it really is, drift included).
     pub fn position(&self) -> Vec<f64> {
         let mut st = self.lock();
         let now = st.clock.now();
         st.update(now);
-        let braking = st.braking;
-        st.axes
-            .iter()
-            .map(|a| a.position_at(now, braking))
-            .collect()
+        st.real_positions(now)
     }
 
     /// The latched fault, if any.
@@ -341,6 +391,27 @@ impl SimulatedController {
         st.injected = Some(fault);
     }
 
+    /// Schedules a drift (replacing one in progress, whose error so far stays); one from an
+    /// instant that has passed starts now. A non-finite time or rate, or an unknown axis,
+    /// schedules nothing.
+    pub fn inject_drift(&self, drift: InjectedDrift) {
+        let mut st = self.lock();
+        if !(drift.time.is_finite() && drift.rate.is_finite()) || drift.axis >= st.axes.len() {
+            return;
+        }
+        let now = st.clock.now();
+        st.update(now);
+        st.start_drift(drift, now);
+    }
+
+    /// Sets the following-error limit (mm, finite and positive; anything else is ignored): a drift
+    /// that reaches it latches [`FaultKind::FollowingError`].
+    pub fn set_following_error_limit(&self, limit: f64) {
+        if limit.is_finite() && limit > 0.0 {
+            self.lock().following_limit = limit;
+        }
+    }
+
     /// Schedules a refusal of the next segment queued at or after `rejection.time` (replacing an
     /// earlier scheduled one that has not happened yet); a NaN time schedules nothing.
     pub fn inject_rejection(&self, rejection: InjectedRejection) {
@@ -352,6 +423,83 @@ impl SimulatedController {
 }
 
 impl SimState {
+    fn start_drift(&mut self, drift: InjectedDrift, now: f64) {
+        self.fold_drift(now);
+        self.drift = Some(Drift {
+            axis: drift.axis,
+            from: drift.time.max(now),
+            rate: drift.rate,
+            acc: 0.0,
+        });
+    }
+
+    /// Drift of axis `i` at `t` beyond its offset: what the executing segment has drifted so far.
+    fn drift_part(&self, i: usize, t: f64) -> f64 {
+        let Some(d) = self.drift.as_ref().filter(|d| d.axis == i) else {
+            return 0.0;
+        };
+        match self.axes[i].queue.front() {
+            Some(Queued {
+                timing: Some(timing),
+                ..
+            }) if timing.start <= t && self.braking.is_none() => d.over(timing.start, t),
+            _ => 0.0,
+        }
+    }
+
+    /// Where every axis really is at `t`.
+    fn real_positions(&self, t: f64) -> Vec<f64> {
+        let braking = self.braking;
+        self.axes
+            .iter()
+            .enumerate()
+            .map(|(i, a)| a.position_at(t, braking) + a.offset + self.drift_part(i, t))
+            .collect()
+    }
+
+    /// Ends a drift in progress at `t`: what it drifted stays as the axis' offset.
+    fn fold_drift(&mut self, t: f64) {
+        if let Some(d) = self.drift.take() {
+            let part = self.drift_part_of(&d, t);
+            self.axes[d.axis].offset += part;
+        }
+    }
+
+    fn drift_part_of(&self, d: &Drift, t: f64) -> f64 {
+        match self.axes[d.axis].queue.front() {
+            Some(Queued {
+                timing: Some(timing),
+                ..
+            }) if timing.start <= t => d.over(timing.start, t),
+            _ => 0.0,
+        }
+    }
+
+    /// When the drift's error reaches the following-error limit on the executing segment, if it
+    /// does, with the error then.
+    fn following_error(&self) -> Option<(f64, usize, FaultKind)> {
+        let d = self.drift.as_ref().filter(|d| d.rate != 0.0)?;
+        let Some(Queued {
+            timing: Some(timing),
+            ..
+        }) = self.axes[d.axis].queue.front()
+        else {
+            return None;
+        };
+        let left = (self.following_limit - d.acc.abs()).max(0.0);
+        let t = timing.start.max(d.from) + left / d.rate.abs();
+        (t <= timing.end).then(|| {
+            (
+                t,
+                d.axis,
+                FaultKind::FollowingError {
+                    error: d.acc + d.rate.signum() * left,
+                    limit: self.following_limit,
+                },
+            )
+        })
+    }
+
     /// Brings the closed-form state to `now`: retires finished segments, raises due faults (and
     /// brakes for them), retires a finished braking.
     fn update(&mut self, now: f64) {
@@ -377,6 +525,34 @@ impl SimState {
                     if let Some((t, kind)) = q.timing.as_ref().and_then(|t| t.violation.as_ref()) {
                         offer(*t, Some(i), kind);
                     }
+                }
+            }
+            // A drift's error grows segment by segment: retire the drifting axis' segments that
+            // end before any other fault until one crosses the limit (or none is left by now).
+            let mut following = None;
+            loop {
+                let next_end = self.drift.as_ref().and_then(|d| {
+                    self.axes[d.axis]
+                        .queue
+                        .front()
+                        .and_then(|q| q.timing.as_ref())
+                        .map(|t| t.end)
+                });
+                match (self.following_error(), next_end) {
+                    (Some(f), _) => {
+                        following = Some(f);
+                        break;
+                    }
+                    (None, Some(end)) if end <= now && first.as_ref().is_none_or(|x| end < x.0) => {
+                        self.retire_braking(end);
+                        self.retire_segments(end);
+                    }
+                    _ => break,
+                }
+            }
+            if let Some((t, axis, kind)) = following {
+                if t <= now && first.as_ref().is_none_or(|x| t < x.0) {
+                    first = Some((t, Some(axis), kind));
                 }
             }
             let horizon = first.as_ref().map_or(now, |(t, _, _)| *t);
@@ -415,18 +591,22 @@ impl SimState {
                 if timing.end > horizon {
                     break;
                 }
-                let end_position = motion.end_position();
-                self.log.push(ExecutedSegment {
-                    axis: i,
-                    segment: motion.segment,
-                    start_time: timing.start,
-                    end_time: timing.end,
-                    start_position: motion.start_position,
-                    end_position,
-                    completed: true,
-                    braking: false,
-                });
-                axis.rest = end_position;
+                let drift = self.drift.as_mut().filter(|d| d.axis == i);
+                log_executed(
+                    &mut self.log,
+                    drift.as_deref(),
+                    i,
+                    motion,
+                    [timing.start, timing.end],
+                    axis.offset,
+                    true,
+                );
+                if let Some(d) = drift {
+                    let part = d.over(timing.start, timing.end);
+                    d.acc += part;
+                    axis.offset += part;
+                }
+                axis.rest = motion.end_position();
                 axis.queue.pop_front();
             }
         }
@@ -447,8 +627,8 @@ impl SimState {
                     segment: m.segment,
                     start_time: b.start,
                     end_time: b.end,
-                    start_position: m.start_position,
-                    end_position: m.end_position(),
+                    start_position: m.start_position + axis.offset,
+                    end_position: m.end_position() + axis.offset,
                     completed: true,
                     braking: true,
                 });
@@ -461,6 +641,29 @@ impl SimState {
     /// one and brakes from `t` by the coordinated stop. Requires no braking in progress and every
     /// segment that ended by `t` retired.
     fn brake(&mut self, t: f64) {
+        // The executing segments are logged as they ran (drift included), then the drift ends.
+        for i in 0..self.axes.len() {
+            if let Some(Queued {
+                motion,
+                timing: Some(timing),
+            }) = self.axes[i].queue.front()
+            {
+                if timing.start <= t {
+                    let drift = self.drift.as_ref().filter(|d| d.axis == i);
+                    let offset = self.axes[i].offset;
+                    log_executed(
+                        &mut self.log,
+                        drift,
+                        i,
+                        motion,
+                        [timing.start, t],
+                        offset,
+                        false,
+                    );
+                }
+            }
+        }
+        self.fold_drift(t);
         let braking = self.braking;
         let velocity: Vec<f64> = self.axes.iter().map(|a| a.velocity_at(t)).collect();
         let a_max: Vec<f64> = self
@@ -474,24 +677,6 @@ impl SimState {
         let stop = coordinated_stop(&velocity, &a_max).ok();
         for (i, axis) in self.axes.iter_mut().enumerate() {
             let position = axis.position_at(t, braking);
-            if let Some(Queued {
-                motion,
-                timing: Some(timing),
-            }) = axis.queue.front()
-            {
-                if timing.start <= t {
-                    self.log.push(ExecutedSegment {
-                        axis: i,
-                        segment: motion.segment,
-                        start_time: timing.start,
-                        end_time: t,
-                        start_position: motion.start_position,
-                        end_position: position,
-                        completed: false,
-                        braking: false,
-                    });
-                }
-            }
             axis.queue.clear();
             axis.brake = stop
                 .as_ref()
@@ -591,13 +776,12 @@ impl MotionController for SimulatedController {
                 }
             }
         }
+        if let Some((t, _, _)) = st.following_error() {
+            offer(t);
+        }
         let braking = st.braking;
         ControllerStatus {
-            position: st
-                .axes
-                .iter()
-                .map(|a| a.position_at(now, braking))
-                .collect(),
+            position: st.real_positions(now),
             unfinished: st.axes.iter().map(|a| a.queue.len()).collect(),
             fault: st.fault.clone(),
             next_change: next,
@@ -678,6 +862,7 @@ impl MotionController for SimulatedController {
             // Still braking from an earlier stop: that braking goes on unchanged.
             b.start
         } else {
+            // Ends a drift in progress too: the axis stays off by what it drifted.
             st.brake(now);
             now
         };
@@ -704,5 +889,54 @@ impl MotionController for SimulatedController {
             axis.queue.truncate(keep);
         }
         Ok(dropped)
+    }
+}
+
+/// Logs the piece `[start, end]` of `motion` as axis `axis` really ran it: `offset` beyond its
+/// command, plus `drift` from the drift's instant on (two entries when the drift begins inside).
+fn log_executed(
+    log: &mut Vec<ExecutedSegment>,
+    drift: Option<&Drift>,
+    axis: usize,
+    motion: &SegmentMotion,
+    [start, end]: [f64; 2],
+    offset: f64,
+    completed: bool,
+) {
+    let from = drift.map_or(f64::INFINITY, |d| d.from.max(start));
+    let plain_end = from.min(end);
+    if plain_end > start || from >= end {
+        log.push(ExecutedSegment {
+            axis,
+            segment: motion.segment,
+            start_time: start,
+            end_time: plain_end.max(start),
+            start_position: motion.start_position + offset,
+            end_position: motion.position_after(plain_end.max(start) - start) + offset,
+            completed: completed && from >= end,
+            braking: false,
+        });
+    }
+    if let Some(d) = drift.filter(|_| from < end) {
+        let s = motion.segment;
+        let w = s.step_width;
+        let x0 = (from - start) * w;
+        let segment = InterpolationSegment {
+            b: s.b + 2.0 * s.c * x0 + 3.0 * s.d * x0 * x0 + d.rate / w,
+            c: s.c + 3.0 * s.d * x0,
+            d: s.d,
+            domain_end: (s.domain_end - x0).max(0.0),
+            step_width: w,
+        };
+        log.push(ExecutedSegment {
+            axis,
+            segment,
+            start_time: from,
+            end_time: end,
+            start_position: motion.position_after(from - start) + offset,
+            end_position: motion.position_after(end - start) + offset + d.over(from, end),
+            completed,
+            braking: false,
+        });
     }
 }

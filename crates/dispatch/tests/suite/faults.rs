@@ -380,3 +380,104 @@ fn a_refused_extension_reports_the_instant_the_device_brakes_from() {
     r.time.run_until_idle();
     assert!(close(r.devices[0].position()[0], 152.5, 1e-9));
 }
+
+/// A slow drift that stays below the following-error limit (issue 16, "drift"): from t = 0.25 the x
+/// axis runs off its command at 0.2 mm/s while the move runs. The move of 1 s at 100 mm/s from 100
+/// ends at the commanded 200 plus 0.2 · 0.75 = 0.15 mm: the controller, the move's report and the
+/// log say 200.15; the drift stops with the move, and the next move of +10 mm ends at 210.15.
+#[test]
+fn a_drift_below_the_following_error_limit_ends_with_the_move_and_is_reported() {
+    let r = rig(&[("arm", 4)]);
+    r.devices[0].inject_drift(gantry_dispatch::InjectedDrift {
+        time: 0.25,
+        axis: 0,
+        rate: 0.2,
+    });
+    let plan = |v: f64, s: f64| {
+        DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(v, 0.0, 0.0, s, 1.0)])
+    };
+    let first = r.dispatcher.submit(plan(100.0, 1.0)).expect("submit");
+    r.time.advance_to(0.5);
+    // 100 + 100·0.5 commanded, 0.2·0.25 drifted.
+    assert!(close(r.devices[0].position()[0], 150.05, 1e-9));
+    r.time.run_until_idle();
+    let report = first
+        .wait()
+        .expect("below the limit the move ends normally");
+    assert!(close(report.position[0], 200.15, 1e-9), "{report:?}");
+    let log = r.devices[0].log();
+    let last = log.iter().rfind(|e| e.axis == 0).expect("x ran");
+    assert!(close(last.end_position, 200.15, 1e-9), "{last:?}");
+    // The log's polynomials are what ran: at 0.5 s, 150.05.
+    let at_half = log
+        .iter()
+        .find(|e| e.axis == 0 && e.start_time <= 0.5 && e.end_time >= 0.5)
+        .expect("a piece over 0.5 s");
+    let c = at_half.time_polynomial();
+    let tau = 0.5 - at_half.start_time;
+    assert!(close(
+        c[0] + c[1] * tau + c[2] * tau * tau + c[3] * tau.powi(3),
+        150.05,
+        1e-9
+    ));
+    let second = r.dispatcher.submit(plan(10.0, 1.0)).expect("submit");
+    r.time.run_until_idle();
+    assert!(close(
+        second.wait().expect("runs").position[0],
+        210.15,
+        1e-9
+    ));
+}
+
+/// A drift that reaches the following-error limit: 1 mm/s from t = 0.25 against the default limit
+/// of 0.5 mm crosses it at 0.75 s; the controller latches `FollowingError` there and brakes from
+/// where x really is: 100 + 100·0.75 + 0.5 = 175.5 at 100 mm/s, 100²/(2·2000) = 2.5 mm of braking,
+/// at rest at 178.
+#[test]
+fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_real_position() {
+    let r = rig(&[("arm", 4)]);
+    assert_eq!(gantry_dispatch::DEFAULT_FOLLOWING_ERROR_LIMIT, 0.5);
+    r.devices[0].inject_drift(gantry_dispatch::InjectedDrift {
+        time: 0.25,
+        axis: 0,
+        rate: 1.0,
+    });
+    let result = r
+        .dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(100.0, 0.0, 0.0, 1.0, 1.0)]))
+        .expect("submit");
+    r.time.run_until_idle();
+    match result.wait() {
+        Err(MoveError::ControllerFault {
+            time,
+            position,
+            fault,
+            ..
+        }) => {
+            assert!(close(time, 0.75, 1e-9), "{time}");
+            assert!(close(position[0], 175.5, 1e-9), "{position:?}");
+            match fault.kind {
+                FaultKind::FollowingError { error, limit, .. } => {
+                    assert!(close(error, 0.5, 1e-12) && limit == 0.5);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(close(r.devices[0].position()[0], 178.0, 1e-9));
+    // The log is continuous: from 100 at 0 s, 125 at 0.25 s (the drift begins), the segment cut at
+    // 0.75 s at 175.5, the braking from there.
+    let log = r.devices[0].log();
+    let x: Vec<_> = log.iter().filter(|e| e.axis == 0).collect();
+    assert_eq!(x.len(), 3, "{x:?}");
+    assert!(close(x[0].start_position, 100.0, 1e-9) && close(x[0].end_position, 125.0, 1e-9));
+    assert!(close(x[1].start_position, 125.0, 1e-9) && close(x[1].end_position, 175.5, 1e-9));
+    assert!(close(x[1].end_time, 0.75, 1e-9) && !x[1].completed);
+    let braking = r.devices[0]
+        .log()
+        .into_iter()
+        .find(|e| e.axis == 0 && e.braking)
+        .expect("braked");
+    assert!(close(braking.start_position, 175.5, 1e-9) && close(braking.end_position, 178.0, 1e-9));
+}
