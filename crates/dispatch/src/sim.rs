@@ -87,8 +87,9 @@ pub struct InjectedDrift {
     pub rate: f64,
 }
 
-/// The following-error limit of a simulated controller unless set otherwise (mm): half a
-/// millimetre, the smallest clearance the soak's decks give a body.
+/// The following-error limit of a simulated controller unless set otherwise (mm). A device's
+/// limit must not exceed its body's clearance for a drift below it never to bring two bodies'
+/// boxes together (docs/reliability.md, "Faults").
 pub const DEFAULT_FOLLOWING_ERROR_LIMIT: f64 = 0.5;
 
 /// A drift in progress.
