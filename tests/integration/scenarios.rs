@@ -839,3 +839,51 @@ fn a_channel_waits_for_its_arm_to_pass_the_racks() {
 fn close_to(a: f64, b: f64) {
     assert!((a - b).abs() < 1e-6, "{a} != {b}");
 }
+
+/// Issue 14 item 3: arms on one x axis whose boxes can never meet (one rides above z = 520, the other
+/// below z = 252; see the extents by hand in gantry-resolve's `the_rail_orders_only_arms_whose_boxes_can_meet`)
+/// are no rail row: `high` passes over `low` without pushing it. Before, every root owning x was one
+/// row and the move was refused: `low` would have had to be pushed ahead to x = 900 + 84 (both half
+/// widths 40 and clearances 2), beyond its range end 950.
+#[test]
+fn arms_that_cannot_meet_pass_each_other_on_the_rail() {
+    let e = engine(scene(
+        r#"
+name = "two heights"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 800.0] }
+[[device]]
+id = "high"
+mount = [0.0, 0.0, 600.0]
+box = { min = [-40.0, 0.0, 0.0], max = [40.0, 400.0, 100.0] }
+clearance = 2.0
+axes.x = { range = [50.0, 950.0], v_max = 500.0, a_max = 1000.0 }
+home = { x = 100.0 }
+[[device]]
+id = "high/1"
+parent = "high"
+mount = [0.0, 100.0, -80.0]
+box = { min = [-5.0, -5.0, 0.0], max = [5.0, 5.0, 80.0] }
+axes.z = { range = [0.0, 20.0], v_max = 100.0, a_max = 1000.0 }
+[[device]]
+id = "low"
+mount = [0.0, 0.0, 100.0]
+box = { min = [-40.0, 0.0, 0.0], max = [40.0, 400.0, 150.0] }
+clearance = 2.0
+axes.x = { range = [50.0, 950.0], v_max = 500.0, a_max = 1000.0 }
+home = { x = 500.0 }
+"#,
+    ));
+    let (plan, report) = plan_commit(&e, "move high x=900mm");
+    close_to(end_position(&report, "high", "x"), 900.0);
+    close_to(end_position(&report, "low", "x"), 500.0);
+    assert!(
+        plan.moves().iter().all(|m| m.pushed.is_empty()),
+        "nothing pushed"
+    );
+    // 800 mm at v = 500, a = 1000: 800/500 + 500/1000 = 2.1 s, as if `low` were not there.
+    assert!(
+        (plan.makespan() - 2.1).abs() < 1e-9,
+        "{} s",
+        plan.makespan()
+    );
+}

@@ -38,9 +38,11 @@ pub struct Config {
     pub wait_slack: f64,
     /// How many blockers may be moved aside (passive evading) for one statement.
     pub max_blocker_moves: usize,
-    /// The shared rail: bodies without a parent that own this axis ride one rail and never pass each
-    /// other (thesis §2.1 "objects do collide when mounted on the same track"), whatever their other
-    /// axes do. `None` leaves row detection to geometry alone.
+    /// The shared rail: bodies without a parent that own this axis ride one rail (thesis §2.1
+    /// "objects do collide when mounted on the same track") and never pass each other where their
+    /// boxes can meet, whatever their other axes do; arms that can never meet (other depths or
+    /// heights) pass each other ([`gantry_resolve::Rows::with_rail`]). `None` leaves row detection
+    /// to geometry alone.
     pub rail_axis: Option<Axis>,
     /// How far (mm) the bottom of an object may be from the top it is set down on when a gripper
     /// lets go of it (`free`): closer counts as resting on it, farther is refused as "left in the

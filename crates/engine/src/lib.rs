@@ -301,15 +301,7 @@ impl Engine {
             .map_err(|e| InternalError::from(e).for_request(""))?;
         let mut rows = Rows::derive(&scene);
         if let Some(axis) = config.rail_axis {
-            let rail: Vec<BodyId> = scene
-                .body_ids()
-                .filter(|b| scene.body(*b).parent.is_none() && scene.body(*b).axis(axis).is_some())
-                .collect();
-            if rail.len() > 1 {
-                rows = rows
-                    .with_row(&scene, axis, &rail)
-                    .map_err(|e| InternalError::from(e).for_request(""))?;
-            }
+            rows = rows.with_rail(&scene, axis);
         }
         Ok(Engine {
             scene: std::sync::Arc::new(scene),

@@ -10,7 +10,8 @@
 //! is one body at its lowest and the other at its highest own value. On the default EVO 150 deck this
 //! finds the eight channels on the LiHa's y beam and LiHa–RoMa, LiHa–MCA96 on the x rail; RoMa and
 //! MCA96 can stand at different depths in the scene model, so geometry alone does not order them.
-//! Where the hardware does (one physical rail), declare the row explicitly with [`Rows::with_row`].
+//! Where the hardware does (one physical rail), [`Rows::with_rail`] orders the arms on it whose boxes
+//! can meet (the engine's `Config::rail_axis`), and [`Rows::with_row`] declares any row explicitly.
 
 use gantry_geometry::{Axis, BodyId, Scene, State};
 
@@ -78,6 +79,23 @@ fn always_overlap(scene: &Scene, p: BodyId, q: BodyId, axis: usize) -> bool {
         // p lowest vs q highest, and q lowest vs p highest: strict overlap both ways.
         extent(scene, p, b, rp[0])[1] > extent(scene, q, b, rq[1])[0]
             && extent(scene, q, b, rq[0])[1] > extent(scene, p, b, rp[1])[0]
+    })
+}
+
+/// Whether `u` and `w` can overlap on both axes other than `axis` in some reachable states: their
+/// reachable extents there (absolute origin range plus shape and clearance) overlap strictly.
+fn can_meet_across(scene: &Scene, u: BodyId, w: BodyId, axis: usize) -> bool {
+    let reach = |b: BodyId, k: usize| {
+        let body = scene.body(b);
+        let m = body.merged_range[k];
+        [
+            m[0] + body.shape.min[k] - body.clearance,
+            m[1] + body.shape.max[k] + body.clearance,
+        ]
+    };
+    (0..3).filter(|&k| k != axis).all(|k| {
+        let (ru, rw) = (reach(u, k), reach(w, k));
+        ru[0] < rw[1] && rw[0] < ru[1]
     })
 }
 
@@ -151,6 +169,40 @@ impl Rows {
             }
         }
         Ok(self)
+    }
+
+    /// These rows plus a rail on `axis`: the root bodies that own `axis` ride one rail (thesis §2.1
+    /// "objects do collide when mounted on the same track") and keep their order against each
+    /// other root on it whose boxes can meet — when some body riding on the one and some body
+    /// riding on the other (the roots included) can overlap on both other axes in reachable states
+    /// (their [`gantry_geometry::Body::merged_range`]s widened by shape and clearance overlap
+    /// strictly). Roots that can never meet, at other depths or heights, pass each other freely.
+    /// On EVO-style decks every arm can reach every other's depth and height, so the rail is all of
+    /// them.
+    pub fn with_rail(mut self, scene: &Scene, axis: Axis) -> Rows {
+        let n = scene.bodies.len();
+        if self.neighbours[0].len() != n {
+            for list in &mut self.neighbours {
+                list.resize(n, Vec::new());
+            }
+        }
+        let roots: Vec<BodyId> = scene
+            .body_ids()
+            .filter(|b| scene.body(*b).parent.is_none() && scene.body(*b).axis(axis).is_some())
+            .collect();
+        // Every body by the root it rides on.
+        let root_of = |b: BodyId| scene.chain(b).last().unwrap_or(b);
+        let riders = |r: BodyId| scene.body_ids().filter(move |b| root_of(*b) == r);
+        for (i, &p) in roots.iter().enumerate() {
+            for &q in &roots[i + 1..] {
+                let meet = riders(p)
+                    .any(|u| riders(q).any(|w| can_meet_across(scene, u, w, axis.index())));
+                if meet {
+                    self.link(axis, p, q);
+                }
+            }
+        }
+        self
     }
 
     fn link(&mut self, axis: Axis, p: BodyId, q: BodyId) {

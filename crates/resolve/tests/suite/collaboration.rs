@@ -883,3 +883,65 @@ fn arms_on_one_rail_correct_only_away_from_each_other() {
         2
     );
 }
+
+/// Two arms on one x axis whose boxes can never meet: `high` and what hangs from it stay above
+/// z = 500 and `low` below z = 300 (extents by hand from the mounts, ranges and boxes below).
+const TWO_HEIGHTS: &str = r#"
+name = "two heights"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 400.0, 800.0] }
+[[device]]
+id = "high"
+mount = [0.0, 0.0, 600.0]
+box = { min = [-40.0, 0.0, 0.0], max = [40.0, 400.0, 100.0] }
+clearance = 2.0
+axes.x = { range = [50.0, 950.0], v_max = 500.0, a_max = 1000.0 }
+home = { x = 100.0 }
+[[device]]
+id = "high/1"
+parent = "high"
+mount = [0.0, 100.0, -80.0]
+box = { min = [-5.0, -5.0, 0.0], max = [5.0, 5.0, 80.0] }
+axes.z = { range = [0.0, 20.0], v_max = 100.0, a_max = 1000.0 }
+[[device]]
+id = "low"
+mount = [0.0, 0.0, 100.0]
+box = { min = [-40.0, 0.0, 0.0], max = [40.0, 400.0, 150.0] }
+clearance = 2.0
+axes.x = { range = [50.0, 950.0], v_max = 500.0, a_max = 1000.0 }
+home = { x = 500.0 }
+"#;
+
+#[test]
+fn the_rail_orders_only_arms_whose_boxes_can_meet() {
+    // high/1 reaches down to 600 − 80 + 0 = 520 (minus nothing: no clearance); low reaches up to
+    // 100 + 150 + 2 = 252. They never meet: no rail row between high and low.
+    let scene = gantry_geometry::load_scene_str(TWO_HEIGHTS, "two-heights.toml").unwrap();
+    let (high, low) = (
+        scene.body_id("high").unwrap(),
+        scene.body_id("low").unwrap(),
+    );
+    let rows = Rows::none(&scene).with_rail(&scene, Axis::X);
+    assert!(rows.neighbours(high, Axis::X).is_empty());
+    assert!(rows.neighbours(low, Axis::X).is_empty());
+
+    // Raise `low` by 300 mm (its top from 252 to 552): now it reaches above 520 and the two can meet.
+    let overlapping = TWO_HEIGHTS.replace("mount = [0.0, 0.0, 100.0]", "mount = [0.0, 0.0, 400.0]");
+    let scene = gantry_geometry::load_scene_str(&overlapping, "two-heights.toml").unwrap();
+    let rows = Rows::none(&scene).with_rail(&scene, Axis::X);
+    assert_eq!(rows.neighbours(high, Axis::X), &[low]);
+
+    // The default EVO 150 deck: every arm can reach every other's depth and height, so the rail is
+    // all three, as an explicit row of them says.
+    let e = evo();
+    let rail = Rows::none(&e.scene).with_rail(&e.scene, Axis::X);
+    let explicit = Rows::none(&e.scene)
+        .with_row(&e.scene, Axis::X, &[e.liha, e.roma, e.mca96])
+        .unwrap();
+    for b in [e.liha, e.roma, e.mca96] {
+        let mut got = rail.neighbours(b, Axis::X).to_vec();
+        let mut want = explicit.neighbours(b, Axis::X).to_vec();
+        got.sort();
+        want.sort();
+        assert_eq!(got, want, "{}", e.scene.body(b).id);
+    }
+}
