@@ -588,6 +588,42 @@ impl SweepPrune {
         self.recompute_carried(from)
     }
 
+    /// Recomputes the committed absolute motions of the bodies in `changed` and of every body
+    /// riding on one of them (their absolute motion is the only one that depends on a changed own
+    /// motion; the others keep theirs), and the tracks of the objects they carry. Same outcome as
+    /// [`SweepPrune::recompute_from`] from the first changed body, without recomposing the bodies
+    /// of other chains (their motion histories grow with every statement).
+    fn recompute_changed(&mut self, changed: &[usize]) -> Result<(), DetectError> {
+        let n = self.bodies.len();
+        if self.absolute.len() != n {
+            return self.recompute_from(0);
+        }
+        let mut dirty = vec![false; n];
+        for &i in changed {
+            if let Some(d) = dirty.get_mut(i) {
+                *d = true;
+            }
+        }
+        // Parents come first, so one pass marks every rider of a changed body.
+        for i in 0..n {
+            if let Some(p) = self.bodies[i].parent {
+                if dirty[p.index()] {
+                    dirty[i] = true;
+                }
+            }
+        }
+        for i in 0..n {
+            if !dirty[i] {
+                continue;
+            }
+            let info = &self.bodies[i];
+            let parent = info.parent.map(|p| &self.absolute[p.index()].motion);
+            let m = BodyMotion::compose(parent, info.mount, &self.own[i]);
+            self.absolute[i] = tracked(m, &info.extent);
+        }
+        self.recompute_carried_of(&dirty)
+    }
+
     /// After a refused [`SweepPrune::recompute_from`] and with the old own motions put back:
     /// derives the absolute motions and tracks from them again, so that the detector is exactly as
     /// it was before the refused update.
@@ -627,7 +663,7 @@ impl SweepPrune {
         self.check_body(body)?;
         check_motion(body, &own)?;
         let old = std::mem::replace(&mut self.own[body.index()], own);
-        if let Err(e) = self.recompute_from(body.index()) {
+        if let Err(e) = self.recompute_changed(&[body.index()]) {
             // Refused (a carried object's track): the detector stays as it was.
             self.own[body.index()] = old;
             self.restore_from(body.index());
@@ -645,12 +681,14 @@ impl SweepPrune {
         }
         let mut first = self.bodies.len();
         let mut old = Vec::with_capacity(motions.len());
+        let mut changed = Vec::with_capacity(motions.len());
         for m in motions {
             let i = m.body.index();
             old.push((i, std::mem::replace(&mut self.own[i], m.motion.clone())));
             first = first.min(i);
+            changed.push(i);
         }
-        if let Err(e) = self.recompute_from(first) {
+        if let Err(e) = self.recompute_changed(&changed) {
             // Refused (a carried object's track): the detector stays as it was; in reverse, so a
             // body named twice gets its first motion back.
             for (i, m) in old.into_iter().rev() {

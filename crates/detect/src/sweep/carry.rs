@@ -372,6 +372,22 @@ impl SweepPrune {
     /// Derives the time functions of the carried objects again whose carriers' absolute motions were
     /// recomputed (bodies `from..`; the others are unchanged). Stops at the first track that cannot
     /// be built (see [`SweepPrune::recompute_from`] for how the caller undoes the update).
+    /// [`SweepPrune::recompute_carried`] for the objects with a carrier marked in `dirty` (by body
+    /// index).
+    pub(super) fn recompute_carried_of(&mut self, dirty: &[bool]) -> Result<(), DetectError> {
+        for k in 0..self.carried.len() {
+            let c = &self.carried[k];
+            let moved = |carry: &Carry| dirty.get(carry.carrier.index()).copied().unwrap_or(true);
+            if !c.carries.iter().any(moved) {
+                continue;
+            }
+            let motions = self.carrier_motions(&c.carries);
+            let track = track_of(c.object, (&c.rest, &c.extent), &c.carries, &motions)?;
+            self.carried[k].set_track(track);
+        }
+        Ok(())
+    }
+
     pub(super) fn recompute_carried(&mut self, from: usize) -> Result<(), DetectError> {
         for k in 0..self.carried.len() {
             let c = &self.carried[k];
