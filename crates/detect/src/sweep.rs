@@ -588,39 +588,51 @@ impl SweepPrune {
         self.recompute_carried(from)
     }
 
-    /// Recomputes the committed absolute motions of the bodies in `changed` and of every body
-    /// riding on one of them (their absolute motion is the only one that depends on a changed own
-    /// motion; the others keep theirs), and the tracks of the objects they carry. Same outcome as
-    /// [`SweepPrune::recompute_from`] from the first changed body, without recomposing the bodies
-    /// of other chains (their motion histories grow with every statement).
-    fn recompute_changed(&mut self, changed: &[usize]) -> Result<(), DetectError> {
+    /// Recomputes the committed absolute motions of the bodies in `changed` (index and when its
+    /// own motion first changed, [`BodyMotion::first_difference`]) and of every body riding on one
+    /// of them (their absolute motion is the only one that depends on a changed own motion; the
+    /// others keep theirs), and the tracks of the objects they carry. A rider's motion before the
+    /// change is kept and only the rest composed ([`BodyMotion::compose_from`]), so a commit costs
+    /// the new motion, not the whole history; the result is what [`SweepPrune::recompute_from`]
+    /// gives, segment for segment.
+    fn recompute_changed(&mut self, changed: &[(usize, [f64; 3])]) -> Result<(), DetectError> {
         let n = self.bodies.len();
         if self.absolute.len() != n {
             return self.recompute_from(0);
         }
-        let mut dirty = vec![false; n];
-        for &i in changed {
-            if let Some(d) = dirty.get_mut(i) {
-                *d = true;
+        // Per body and axis, from when its absolute motion changes (+∞: not at all).
+        let mut since = vec![[f64::INFINITY; 3]; n];
+        for &(i, t) in changed {
+            if let Some(s) = since.get_mut(i) {
+                *s = std::array::from_fn(|a| s[a].min(t[a]));
             }
         }
-        // Parents come first, so one pass marks every rider of a changed body.
+        // Parents come first, so one pass carries a change down to every rider.
         for i in 0..n {
             if let Some(p) = self.bodies[i].parent {
-                if dirty[p.index()] {
-                    dirty[i] = true;
-                }
+                let from_parent = since[p.index()];
+                since[i] = std::array::from_fn(|a| since[i][a].min(from_parent[a]));
             }
         }
         for i in 0..n {
-            if !dirty[i] {
+            let t = since[i];
+            if t == [f64::INFINITY; 3] {
                 continue;
             }
             let info = &self.bodies[i];
             let parent = info.parent.map(|p| &self.absolute[p.index()].motion);
-            let m = BodyMotion::compose(parent, info.mount, &self.own[i]);
+            let incremental = parent.and_then(|p| {
+                BodyMotion::compose_from(&self.absolute[i].motion, p, info.mount, &self.own[i], t)
+            });
+            // Debug builds (every test) check the shortcut against the full composition.
+            debug_assert!(incremental
+                .as_ref()
+                .is_none_or(|m| *m == BodyMotion::compose(parent, info.mount, &self.own[i])));
+            let m = incremental
+                .unwrap_or_else(|| BodyMotion::compose(parent, info.mount, &self.own[i]));
             self.absolute[i] = tracked(m, &info.extent);
         }
+        let dirty: Vec<bool> = since.iter().map(|t| *t != [f64::INFINITY; 3]).collect();
         self.recompute_carried_of(&dirty)
     }
 
@@ -663,7 +675,8 @@ impl SweepPrune {
         self.check_body(body)?;
         check_motion(body, &own)?;
         let old = std::mem::replace(&mut self.own[body.index()], own);
-        if let Err(e) = self.recompute_changed(&[body.index()]) {
+        let since = old.first_difference(&self.own[body.index()]);
+        if let Err(e) = self.recompute_changed(&[(body.index(), since)]) {
             // Refused (a carried object's track): the detector stays as it was.
             self.own[body.index()] = old;
             self.restore_from(body.index());
@@ -684,9 +697,11 @@ impl SweepPrune {
         let mut changed = Vec::with_capacity(motions.len());
         for m in motions {
             let i = m.body.index();
-            old.push((i, std::mem::replace(&mut self.own[i], m.motion.clone())));
+            let before = std::mem::replace(&mut self.own[i], m.motion.clone());
+            let since = before.first_difference(&m.motion);
+            old.push((i, before));
             first = first.min(i);
-            changed.push(i);
+            changed.push((i, since));
         }
         if let Err(e) = self.recompute_changed(&changed) {
             // Refused (a carried object's track): the detector stays as it was; in reverse, so a

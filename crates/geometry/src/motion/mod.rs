@@ -614,6 +614,53 @@ impl AxisMotion {
         self.combine(other, -1.0)
     }
 
+    /// The segments of `self + sign·other` that begin at or after `t`, as [`AxisMotion::plus`] /
+    /// [`AxisMotion::minus`] build them — the same pieces, computed from the same polynomials —
+    /// when `t` is one of its breakpoints; `None` when it is not (or nothing begins there).
+    fn combine_from(&self, other: &AxisMotion, sign: f64, t: f64) -> Option<Vec<Segment>> {
+        let tail = |m: &AxisMotion| {
+            let i = m.segments.partition_point(|s| s.t1 < t);
+            m.segments[i..].to_vec()
+        };
+        let mut cuts: Vec<f64> = tail(self)
+            .iter()
+            .chain(tail(other).iter())
+            .filter(|s| s.t1 > s.t0)
+            .flat_map(|s| [s.t0, s.t1])
+            .filter(|c| *c >= t)
+            .collect();
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        if cuts.first() != Some(&t) || cuts.len() < 2 {
+            return None;
+        }
+        Some(
+            cuts.windows(2)
+                .map(|w| {
+                    let (t0, t1) = (w[0], w[1]);
+                    let a = self.piece_at(t0).0.rebased(t0, t1);
+                    let b = other.piece_at(t0).0.rebased(t0, t1);
+                    Segment::new(t0, t1, std::array::from_fn(|k| a.c[k] + sign * b.c[k]))
+                })
+                .collect(),
+        )
+    }
+
+    /// When `other` first differs from `self`: the start of the first segment in which they differ
+    /// (`None` when they are equal).
+    pub fn first_difference(&self, other: &AxisMotion) -> Option<f64> {
+        let (a, b) = (&self.segments, &other.segments);
+        let k = a.iter().zip(b).position(|(x, y)| x != y);
+        match k {
+            Some(k) => Some(a[k].t0.min(b[k].t0)),
+            None if a.len() == b.len() => None,
+            None => {
+                let k = a.len().min(b.len());
+                Some(a.get(k).or(b.get(k)).map_or(f64::NEG_INFINITY, |s| s.t0))
+            }
+        }
+    }
+
     fn combine(&self, other: &AxisMotion, sign: f64) -> AxisMotion {
         let mut cuts: Vec<f64> = self
             .segments
@@ -813,6 +860,85 @@ impl BodyMotion {
             axes: std::array::from_fn(|i| self.axes[i].offset(offset[i])),
             dimension: self.dimension.clone(),
         }
+    }
+
+    /// Per axis, when `other` first differs from `self` (`+∞`: not at all; every axis `−∞` when
+    /// their box changes differ, which callers treat as a change from the start).
+    pub fn first_difference(&self, other: &BodyMotion) -> [f64; 3] {
+        if self.dimension != other.dimension {
+            return [f64::NEG_INFINITY; 3];
+        }
+        std::array::from_fn(|i| {
+            self.axes[i]
+                .first_difference(&other.axes[i])
+                .unwrap_or(f64::INFINITY)
+        })
+    }
+
+    /// [`BodyMotion::compose`] of a child whose own and parent motions changed, on axis `i`, only
+    /// from `since[i]` on (`+∞`: not at all): `before` is the child's absolute motion composed
+    /// from the earlier ones; on each axis its segments up to `since[i]` are kept and only the rest
+    /// is composed — segment for segment what `compose` gives (same pieces from the same
+    /// polynomials) when the motions agree before `since[i]` and it is a breakpoint of both
+    /// `before` and the new composition. `None` when that cannot be seen to hold (then compose in
+    /// full). A commit that replaces the end of a motion is this case: the history before it is
+    /// not composed again.
+    pub fn compose_from(
+        before: &BodyMotion,
+        parent: &BodyMotion,
+        mount: [f64; 3],
+        own: &BodyMotion,
+        since: [f64; 3],
+    ) -> Option<BodyMotion> {
+        let mut axes: [Option<AxisMotion>; 3] = [None, None, None];
+        for i in 0..3 {
+            let t = since[i];
+            // Nothing on this axis changed, or nothing reaches past `t`, before or now: it is
+            // what it was (an axis that never moves, the common case for most of a body's axes).
+            let ends_by = |m: &AxisMotion| m.segments.iter().all(|s| s.t1 <= t);
+            if t == f64::INFINITY
+                || (ends_by(&before.axes[i]) && ends_by(&parent.axes[i]) && ends_by(&own.axes[i]))
+            {
+                axes[i] = Some(before.axes[i].clone());
+                continue;
+            }
+            if !t.is_finite() {
+                return None;
+            }
+            // Nothing of positive length before `t` now: the composition begins at `t`, all of it
+            // composed anew (a first move from rest).
+            let starts_by =
+                |m: &AxisMotion| m.segments.iter().filter(|s| s.t1 > s.t0).all(|s| s.t0 >= t);
+            let kept: Vec<Segment> = if starts_by(&parent.axes[i]) && starts_by(&own.axes[i]) {
+                Vec::new()
+            } else {
+                let kept: Vec<Segment> = before.axes[i]
+                    .segments
+                    .iter()
+                    .take_while(|s| s.t1 <= t)
+                    .copied()
+                    .collect();
+                if kept.last().is_none_or(|s| s.t1 != t) || kept.iter().any(|s| s.t1 <= s.t0) {
+                    return None;
+                }
+                kept
+            };
+            let rest = parent.axes[i].combine_from(&own.axes[i], 1.0, t)?;
+            let mut segments = kept;
+            segments.extend(rest.into_iter().map(|s| {
+                let mut c = s.c;
+                c[0] += mount[i];
+                Segment::new(s.t0, s.t1, c)
+            }));
+            axes[i] = Some(AxisMotion { segments });
+        }
+        let [Some(x), Some(y), Some(z)] = axes else {
+            return None;
+        };
+        Some(BodyMotion {
+            axes: [x, y, z],
+            dimension: own.dimension.clone(),
+        })
     }
 
     /// A child's absolute motion from its parent's absolute motion (`None` = the deck frame), its
