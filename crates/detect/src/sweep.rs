@@ -22,6 +22,7 @@ use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion, Segment};
 use gantry_geometry::{Aabb, BodyId, ObjectId, Scene, State};
 use serde::{Deserialize, Serialize};
 use std::cell::OnceCell;
+use std::sync::Arc;
 
 use self::carry::Carried;
 use self::straight::{axis_over, known_separation, resting, slab, Slab, Straight};
@@ -398,8 +399,11 @@ impl<'a> PlanBuf<'a> {
 #[derive(Clone, Debug)]
 pub struct SweepPrune {
     bodies: Vec<BodyInfo>,
-    own: Vec<BodyMotion>,
-    absolute: Vec<Tracked>,
+    /// Committed own motions, each shared with the copies of this detector that plans make (a
+    /// copy is a list of pointers; a commit replaces the motions it changes, not the others').
+    own: Vec<Arc<BodyMotion>>,
+    /// Committed absolute motions with their tracks, shared the same way.
+    absolute: Vec<Arc<Tracked>>,
     objects: StaticIndex,
     /// Objects that are or were carried (not in `objects`' lists), in the order they were taken.
     carried: Vec<Carried>,
@@ -559,7 +563,7 @@ impl SweepPrune {
         let own = state
             .axis_values
             .iter()
-            .map(|v| BodyMotion::stationary(*v))
+            .map(|v| Arc::new(BodyMotion::stationary(*v)))
             .collect();
         let mut d = SweepPrune {
             bodies,
@@ -583,7 +587,7 @@ impl SweepPrune {
             let parent = info.parent.map(|p| &self.absolute[p.index()].motion);
             let m = BodyMotion::compose(parent, info.mount, &self.own[i]);
             let t = tracked(m, &info.extent);
-            self.absolute.push(t);
+            self.absolute.push(Arc::new(t));
         }
         self.recompute_carried(from)
     }
@@ -630,7 +634,7 @@ impl SweepPrune {
                 .is_none_or(|m| *m == BodyMotion::compose(parent, info.mount, &self.own[i])));
             let m = incremental
                 .unwrap_or_else(|| BodyMotion::compose(parent, info.mount, &self.own[i]));
-            self.absolute[i] = tracked(m, &info.extent);
+            self.absolute[i] = Arc::new(tracked(m, &info.extent));
         }
         let dirty: Vec<bool> = since.iter().map(|t| *t != [f64::INFINITY; 3]).collect();
         self.recompute_carried_of(&dirty)
@@ -674,7 +678,7 @@ impl SweepPrune {
     pub fn commit(&mut self, body: BodyId, own: BodyMotion) -> Result<(), DetectError> {
         self.check_body(body)?;
         check_motion(body, &own)?;
-        let old = std::mem::replace(&mut self.own[body.index()], own);
+        let old = std::mem::replace(&mut self.own[body.index()], Arc::new(own));
         let since = old.first_difference(&self.own[body.index()]);
         if let Err(e) = self.recompute_changed(&[(body.index(), since)]) {
             // Refused (a carried object's track): the detector stays as it was.
@@ -697,7 +701,7 @@ impl SweepPrune {
         let mut changed = Vec::with_capacity(motions.len());
         for m in motions {
             let i = m.body.index();
-            let before = std::mem::replace(&mut self.own[i], m.motion.clone());
+            let before = std::mem::replace(&mut self.own[i], Arc::new(m.motion.clone()));
             let since = before.first_difference(&m.motion);
             old.push((i, before));
             first = first.min(i);
@@ -728,7 +732,7 @@ impl SweepPrune {
         let parked = state
             .axis_values
             .iter()
-            .map(|v| BodyMotion::stationary(*v))
+            .map(|v| Arc::new(BodyMotion::stationary(*v)))
             .collect();
         let old = std::mem::replace(&mut self.own, parked);
         if let Err(e) = self.recompute_from(0) {
@@ -747,7 +751,7 @@ impl SweepPrune {
 
     /// The committed own-axis motion of `body`.
     pub fn own_motion(&self, body: BodyId) -> Option<&BodyMotion> {
-        self.own.get(body.index())
+        self.own.get(body.index()).map(|m| &**m)
     }
 
     /// Moves or resizes passive object `object` (§2.1: outside actors may change passive objects),
@@ -862,7 +866,7 @@ impl SweepPrune {
             if proposed.is_none() && moved_parent.is_none() {
                 continue;
             }
-            let own = proposed.map_or(&self.own[i], |m| &m.motion);
+            let own = proposed.map_or(&*self.own[i], |m| &m.motion);
             slots[i] = Some(self.moved(i, own, moved_parent, arena));
         }
         Ok(first..slots.len())

@@ -51,6 +51,7 @@ proptest! {
         p_old in parts(), p_hold in 0.0f64..1.0, p_new in parts(), parent_moves in any::<bool>(),
         c_old in parts(), c_hold in 0.0f64..1.0, c_new in parts(), child_moves in any::<bool>(),
         mount in (-50.0f64..50.0, -50.0f64..50.0, -50.0f64..50.0),
+        parked_elsewhere in any::<bool>(),
     ) {
         let mount = [mount.0, mount.1, mount.2];
         // The parent moves on x, the child on x and z; y never moves.
@@ -59,10 +60,13 @@ proptest! {
         let (cz_old, cz_new) = before_after(&c_new, c_hold, &c_old);
         let still = || AxisMotion::constant(0.0);
         let parent_old = BodyMotion::from_axes([px_old.clone(), still(), still()]);
+        // Parked elsewhere: the parent's y stands at another value from the start (a constant
+        // motion that changed its value, as after setting a body's state).
+        let py_new = if parked_elsewhere { AxisMotion::constant(5.0) } else { still() };
         let parent_new = if parent_moves {
-            BodyMotion::from_axes([px_new, still(), still()])
+            BodyMotion::from_axes([px_new, py_new, still()])
         } else {
-            parent_old.clone()
+            BodyMotion::from_axes([px_old.clone(), py_new, still()])
         };
         let own_old = BodyMotion::from_axes([cx_old.clone(), still(), cz_old.clone()]);
         let own_new = if child_moves {
@@ -85,9 +89,14 @@ proptest! {
         let full = BodyMotion::compose(Some(&parent_new), mount, &own_new);
         let fast = BodyMotion::compose_from(&before, &parent_new, mount, &own_new, t);
         // Appending after the end of both motions is the case a commit makes: the fast path must
-        // take it.
-        prop_assert!(fast.is_some(), "since = {t:?}");
-        prop_assert_eq!(fast.unwrap(), full);
+        // take it. A changed constant it may leave to the full composition, but what it gives is
+        // the full composition.
+        if !parked_elsewhere {
+            prop_assert!(fast.is_some(), "since = {t:?}");
+        }
+        if let Some(fast) = fast {
+            prop_assert_eq!(fast, full);
+        }
     }
 }
 

@@ -893,12 +893,9 @@ impl BodyMotion {
         let mut axes: [Option<AxisMotion>; 3] = [None, None, None];
         for i in 0..3 {
             let t = since[i];
-            // Nothing on this axis changed, or nothing reaches past `t`, before or now: it is
-            // what it was (an axis that never moves, the common case for most of a body's axes).
-            let ends_by = |m: &AxisMotion| m.segments.iter().all(|s| s.t1 <= t);
-            if t == f64::INFINITY
-                || (ends_by(&before.axes[i]) && ends_by(&parent.axes[i]) && ends_by(&own.axes[i]))
-            {
+            // Nothing on this axis changed: it is what it was (an axis that never moves, the
+            // common case for most of a body's axes).
+            if t == f64::INFINITY {
                 axes[i] = Some(before.axes[i].clone());
                 continue;
             }
