@@ -22,10 +22,12 @@
 //! outside the range as long as it does not go further out). While it brakes the device counts as
 //! stopped: it accepts segments, which wait for `start` and begin no earlier than the braking end.
 //!
-//! A drift ([`InjectedDrift`]) makes an axis run slowly off its command while a move runs, until
-//! the error reaches the following-error limit (a latched [`FaultKind::FollowingError`]) or the
-//! move ends; positions, status and log then say where the axis really is. The drift is linear in
-//! time, so its onset and its end are steps in velocity of the drift rate.
+//! A drift ([`InjectedDrift`]) makes an axis fall short of its command by a fraction of the distance
+//! it is commanded to travel, from an instant at which it stands still until it stands still after
+//! the move (or its braking) ends, or until the error reaches the following-error limit (a latched
+//! [`FaultKind::FollowingError`]); positions, status and log then say where the axis really is. The
+//! real motion is the command scaled about where the drift began, so it is continuous in position
+//! and velocity and stays within `v_max` and `a_max`: what the log says ran is a possible motion.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -68,23 +70,30 @@ pub struct InjectedRejection {
     pub reason: String,
 }
 
-/// A slow drift of one axis off its commanded position (issue 16, "drift"), below the controller's
-/// following-error limit at first: from `time`, while the device executes a move (its segments and
-/// the holds between them), the axis runs off its command at `rate` mm/s. Either the error reaches
-/// the limit ([`SimulatedController::set_following_error_limit`], default
-/// [`DEFAULT_FOLLOWING_ERROR_LIMIT`]) — the controller then latches
-/// [`FaultKind::FollowingError`] and brakes from where the axis really is, as for a stall — or the
-/// move ends first (the dispatcher stops the device at the end of every move): the drift stops
-/// growing and the axis stays off by what it drifted. Either way the controller's position and its
-/// log say where the axis really is; nothing else tells the caller.
+/// A drift of one axis off its commanded position (issue 16, "drift"): the axis falls short of its
+/// command by `fraction` of the distance it is commanded to travel. It begins at the first instant
+/// at or after `time` at which the axis is commanded to stand still — `time` itself when the axis
+/// rests then (idle, or on a hold), else the start of its next queued segment that begins at rest
+/// (a move's start, the end of a leg) — at the commanded position `c₀` there; from then the axis
+/// really is at `c₀ + (1 − fraction)·(c − c₀)` while commanded to `c`, braking included. So its
+/// velocity and acceleration are the command's scaled by `1 − fraction` (continuous, within the
+/// limits), and the error `fraction·(c − c₀)` grows only while the axis moves.
+///
+/// Either the error reaches the following-error limit
+/// ([`SimulatedController::set_following_error_limit`], default [`DEFAULT_FOLLOWING_ERROR_LIMIT`]) —
+/// the controller then latches [`FaultKind::FollowingError`] and brakes, the braking scaled as
+/// well (so the error grows by `fraction` times the braking distance while it brakes) — or the
+/// device comes to rest after its move or braking (the dispatcher stops the device at the end of
+/// every move) and the drift ends there: the axis stays off by the error then. Either way the
+/// controller's position and its log say where the axis really is; nothing else tells the caller.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InjectedDrift {
-    /// Clock time from which the axis drifts.
+    /// Clock time from which the axis may begin to drift (at its next standstill).
     pub time: f64,
     /// The axis that drifts.
     pub axis: usize,
-    /// Drift speed, signed (mm/s); 0 drifts nothing.
-    pub rate: f64,
+    /// How much of the commanded travel the axis falls short by, in `[0, 1)`; 0 drifts nothing.
+    pub fraction: f64,
 }
 
 /// The following-error limit of a simulated controller unless set otherwise (mm). A device's
@@ -92,22 +101,34 @@ pub struct InjectedDrift {
 /// boxes together (docs/reliability.md, "Faults").
 pub const DEFAULT_FOLLOWING_ERROR_LIMIT: f64 = 0.5;
 
-/// A drift in progress.
+/// A drift waiting for its standstill or in progress.
 #[derive(Clone, Debug)]
 struct Drift {
     axis: usize,
     from: f64,
-    rate: f64,
-    /// Drift accumulated over the segments retired since `from` (mm).
-    acc: f64,
+    fraction: f64,
+    /// Where it began: the instant and the commanded position then (`None` while it waits).
+    onset: Option<(f64, f64)>,
+    /// The axis was moving at `from`: it begins at the start of a segment that begins at rest.
+    waits_for_rest: bool,
 }
 
 impl Drift {
-    /// Drift the axis accumulates while it executes a segment over `[start, end]`.
-    fn over(&self, start: f64, end: f64) -> f64 {
-        self.rate * (end - start.max(self.from)).max(0.0)
+    /// The error (real minus commanded) at an instant the axis is commanded to `command`, once
+    /// the drift has begun.
+    fn error(&self, command: f64) -> f64 {
+        self.onset
+            .map_or(0.0, |(_, c0)| -self.fraction * (command - c0))
+    }
+
+    /// Whether the drift has begun by `t`.
+    fn active_at(&self, t: f64) -> bool {
+        self.onset.is_some_and(|(t0, _)| t0 <= t)
     }
 }
+
+/// A commanded velocity below this (mm/s) counts as standing still for a drift's onset.
+const STANDSTILL: f64 = 1e-9;
 
 /// Settings of a [`SimulatedController`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -392,17 +413,27 @@ impl SimulatedController {
         st.injected = Some(fault);
     }
 
-    /// Schedules a drift (replacing one in progress, whose error so far stays); one from an
-    /// instant that has passed starts now. A non-finite time or rate, or an unknown axis,
-    /// schedules nothing.
+    /// Schedules a drift (replacing one that has not begun; one in progress goes on unchanged);
+    /// one from an instant that has passed waits from now. A non-finite time, a fraction outside
+    /// `[0, 1)`, or an unknown axis schedules nothing.
     pub fn inject_drift(&self, drift: InjectedDrift) {
         let mut st = self.lock();
-        if !(drift.time.is_finite() && drift.rate.is_finite()) || drift.axis >= st.axes.len() {
+        let valid = drift.time.is_finite() && (0.0..1.0).contains(&drift.fraction);
+        if !valid || drift.axis >= st.axes.len() {
             return;
         }
         let now = st.clock.now();
         st.update(now);
-        st.start_drift(drift, now);
+        if st.drift.as_ref().is_some_and(|d| d.onset.is_some()) {
+            return;
+        }
+        st.drift = Some(Drift {
+            axis: drift.axis,
+            from: drift.time.max(now),
+            fraction: drift.fraction,
+            onset: None,
+            waits_for_rest: false,
+        });
     }
 
     /// Sets the following-error limit (mm, finite and positive; anything else is ignored): a drift
@@ -424,28 +455,54 @@ impl SimulatedController {
 }
 
 impl SimState {
-    fn start_drift(&mut self, drift: InjectedDrift, now: f64) {
-        self.fold_drift(now);
-        self.drift = Some(Drift {
-            axis: drift.axis,
-            from: drift.time.max(now),
-            rate: drift.rate,
-            acc: 0.0,
-        });
+    /// Fixes where a waiting drift begins once its instant has come (called before anything
+    /// that ran after that instant is retired, so the queue still shows the axis then).
+    fn fix_onset(&mut self, now: f64) {
+        let Some(d) = self
+            .drift
+            .as_ref()
+            .filter(|d| d.onset.is_none() && d.from <= now)
+        else {
+            return;
+        };
+        let (i, from) = (d.axis, d.from);
+        let axis = &self.axes[i];
+        let moving_then = d.waits_for_rest
+            || match (self.braking, axis.queue.front()) {
+                (Some(b), _) if b.start <= from && from < b.end && axis.brake.is_some() => true,
+                (
+                    _,
+                    Some(Queued {
+                        motion,
+                        timing: Some(t),
+                    }),
+                ) if t.start <= from && from < t.end => {
+                    motion.velocity_after(from - t.start).abs() > STANDSTILL
+                }
+                _ => false,
+            };
+        let onset = if moving_then {
+            // The next queued segment that begins at rest.
+            axis.queue.iter().find_map(|q| {
+                let t = q.timing.as_ref()?;
+                (t.start >= from && q.motion.velocity_after(0.0).abs() <= STANDSTILL)
+                    .then_some((t.start, q.motion.start_position))
+            })
+        } else {
+            Some((from, axis.position_at(from, self.braking)))
+        };
+        if let Some(d) = self.drift.as_mut() {
+            d.onset = onset;
+            d.waits_for_rest = moving_then;
+        }
     }
 
-    /// Drift of axis `i` at `t` beyond its offset: what the executing segment has drifted so far.
-    fn drift_part(&self, i: usize, t: f64) -> f64 {
-        let Some(d) = self.drift.as_ref().filter(|d| d.axis == i) else {
-            return 0.0;
-        };
-        match self.axes[i].queue.front() {
-            Some(Queued {
-                timing: Some(timing),
-                ..
-            }) if timing.start <= t && self.braking.is_none() => d.over(timing.start, t),
-            _ => 0.0,
-        }
+    /// The drift's error on axis `i` at `t`, commanded to `command` then.
+    fn drift_error(&self, i: usize, t: f64, command: f64) -> f64 {
+        self.drift
+            .as_ref()
+            .filter(|d| d.axis == i && d.active_at(t))
+            .map_or(0.0, |d| d.error(command))
     }
 
     /// Where every axis really is at `t`.
@@ -454,56 +511,57 @@ impl SimState {
         self.axes
             .iter()
             .enumerate()
-            .map(|(i, a)| a.position_at(t, braking) + a.offset + self.drift_part(i, t))
+            .map(|(i, a)| {
+                let c = a.position_at(t, braking);
+                c + a.offset + self.drift_error(i, t, c)
+            })
             .collect()
     }
 
-    /// Ends a drift in progress at `t`: what it drifted stays as the axis' offset.
+    /// Ends a drift at `t`, when its axis stands still: the error then stays as the axis' offset.
     fn fold_drift(&mut self, t: f64) {
         if let Some(d) = self.drift.take() {
-            let part = self.drift_part_of(&d, t);
-            self.axes[d.axis].offset += part;
+            if d.active_at(t) {
+                let a = &mut self.axes[d.axis];
+                a.offset += d.error(a.position_at(t, None));
+            } else if d.onset.is_none() {
+                // Still waiting for a standstill: it waits on.
+                self.drift = Some(d);
+            }
         }
     }
 
-    fn drift_part_of(&self, d: &Drift, t: f64) -> f64 {
-        match self.axes[d.axis].queue.front() {
-            Some(Queued {
-                timing: Some(timing),
-                ..
-            }) if timing.start <= t => d.over(timing.start, t),
-            _ => 0.0,
-        }
-    }
-
-    /// When the drift's error reaches the following-error limit on the executing segment, if it
-    /// does, with the error then.
+    /// When the drift's error first reaches the following-error limit on the queued segments, if
+    /// it does, with the error then.
     fn following_error(&self) -> Option<(f64, usize, FaultKind)> {
-        let d = self.drift.as_ref().filter(|d| d.rate != 0.0)?;
-        let Some(Queued {
-            timing: Some(timing),
-            ..
-        }) = self.axes[d.axis].queue.front()
-        else {
-            return None;
-        };
-        let left = (self.following_limit - d.acc.abs()).max(0.0);
-        let t = timing.start.max(d.from) + left / d.rate.abs();
-        (t <= timing.end).then(|| {
-            (
-                t,
-                d.axis,
-                FaultKind::FollowingError {
-                    error: d.acc + d.rate.signum() * left,
-                    limit: self.following_limit,
-                },
-            )
-        })
+        let d = self.drift.as_ref().filter(|d| d.fraction > 0.0)?;
+        let (t0, c0) = d.onset?;
+        let reach = self.following_limit / d.fraction;
+        for q in &self.axes[d.axis].queue {
+            let Some(timing) = &q.timing else { break };
+            if timing.end < t0 {
+                continue;
+            }
+            let from = timing.start.max(t0);
+            if let Some(t) = first_reach(&q.motion, timing.start, [from, timing.end], c0, reach) {
+                let error = d.error(q.motion.position_after(t - timing.start));
+                return Some((
+                    t,
+                    d.axis,
+                    FaultKind::FollowingError {
+                        error,
+                        limit: self.following_limit,
+                    },
+                ));
+            }
+        }
+        None
     }
 
     /// Brings the closed-form state to `now`: retires finished segments, raises due faults (and
     /// brakes for them), retires a finished braking.
     fn update(&mut self, now: f64) {
+        self.fix_onset(now);
         if self.fault.is_none() {
             let mut first: Option<(f64, Option<usize>, FaultKind)> = None;
             let mut offer = |t: f64, axis: Option<usize>, kind: &FaultKind| {
@@ -528,30 +586,7 @@ impl SimState {
                     }
                 }
             }
-            // A drift's error grows segment by segment: retire the drifting axis' segments that
-            // end before any other fault until one crosses the limit (or none is left by now).
-            let mut following = None;
-            loop {
-                let next_end = self.drift.as_ref().and_then(|d| {
-                    self.axes[d.axis]
-                        .queue
-                        .front()
-                        .and_then(|q| q.timing.as_ref())
-                        .map(|t| t.end)
-                });
-                match (self.following_error(), next_end) {
-                    (Some(f), _) => {
-                        following = Some(f);
-                        break;
-                    }
-                    (None, Some(end)) if end <= now && first.as_ref().is_none_or(|x| end < x.0) => {
-                        self.retire_braking(end);
-                        self.retire_segments(end);
-                    }
-                    _ => break,
-                }
-            }
-            if let Some((t, axis, kind)) = following {
+            if let Some((t, axis, kind)) = self.following_error() {
                 if t <= now && first.as_ref().is_none_or(|x| t < x.0) {
                     first = Some((t, Some(axis), kind));
                 }
@@ -592,21 +627,16 @@ impl SimState {
                 if timing.end > horizon {
                     break;
                 }
-                let drift = self.drift.as_mut().filter(|d| d.axis == i);
+                let drift = self.drift.as_ref().filter(|d| d.axis == i);
                 log_executed(
                     &mut self.log,
-                    drift.as_deref(),
+                    drift,
                     i,
                     motion,
                     [timing.start, timing.end],
                     axis.offset,
-                    true,
+                    [true, false],
                 );
-                if let Some(d) = drift {
-                    let part = d.over(timing.start, timing.end);
-                    d.acc += part;
-                    axis.offset += part;
-                }
                 axis.rest = motion.end_position();
                 axis.queue.pop_front();
             }
@@ -623,19 +653,21 @@ impl SimState {
         }
         for (i, axis) in self.axes.iter_mut().enumerate() {
             if let Some(m) = axis.brake.take() {
-                self.log.push(ExecutedSegment {
-                    axis: i,
-                    segment: m.segment,
-                    start_time: b.start,
-                    end_time: b.end,
-                    start_position: m.start_position + axis.offset,
-                    end_position: m.end_position() + axis.offset,
-                    completed: true,
-                    braking: true,
-                });
+                let drift = self.drift.as_ref().filter(|d| d.axis == i);
+                log_executed(
+                    &mut self.log,
+                    drift,
+                    i,
+                    &m,
+                    [b.start, b.end],
+                    axis.offset,
+                    [true, true],
+                );
             }
         }
         self.braking = None;
+        // At rest: a drift in progress ends here.
+        self.fold_drift(b.end);
     }
 
     /// Cuts the executing segments at `t` (logging them as not completed), drops every queued
@@ -659,12 +691,11 @@ impl SimState {
                         motion,
                         [timing.start, t],
                         offset,
-                        false,
+                        [false, false],
                     );
                 }
             }
         }
-        self.fold_drift(t);
         let braking = self.braking;
         let velocity: Vec<f64> = self.axes.iter().map(|a| a.velocity_at(t)).collect();
         let a_max: Vec<f64> = self
@@ -695,6 +726,10 @@ impl SimState {
             }),
             _ => None,
         };
+        if self.braking.is_none() {
+            // At rest already: a drift in progress ends here (a braking ends it at its end).
+            self.fold_drift(t);
+        }
         self.running = false;
     }
 
@@ -863,7 +898,7 @@ impl MotionController for SimulatedController {
             // Still braking from an earlier stop: that braking goes on unchanged.
             b.start
         } else {
-            // Ends a drift in progress too: the axis stays off by what it drifted.
+            // Ends a drift in progress too once at rest: the axis stays off by the error then.
             st.brake(now);
             now
         };
@@ -894,7 +929,8 @@ impl MotionController for SimulatedController {
 }
 
 /// Logs the piece `[start, end]` of `motion` as axis `axis` really ran it: `offset` beyond its
-/// command, plus `drift` from the drift's instant on (two entries when the drift begins inside).
+/// command and, from the drift's onset on, scaled about where the drift began (two entries when the
+/// drift begins inside). `[completed, braking]` as [`ExecutedSegment`] has them.
 fn log_executed(
     log: &mut Vec<ExecutedSegment>,
     drift: Option<&Drift>,
@@ -902,9 +938,10 @@ fn log_executed(
     motion: &SegmentMotion,
     [start, end]: [f64; 2],
     offset: f64,
-    completed: bool,
+    [completed, braking]: [bool; 2],
 ) {
-    let from = drift.map_or(f64::INFINITY, |d| d.from.max(start));
+    let onset = drift.and_then(|d| d.onset).map(|(t0, _)| t0);
+    let from = onset.map_or(f64::INFINITY, |t0| t0.max(start));
     let plain_end = from.min(end);
     if plain_end > start || from >= end {
         log.push(ExecutedSegment {
@@ -915,29 +952,84 @@ fn log_executed(
             start_position: motion.start_position + offset,
             end_position: motion.position_after(plain_end.max(start) - start) + offset,
             completed: completed && from >= end,
-            braking: false,
+            braking,
         });
     }
     if let Some(d) = drift.filter(|_| from < end) {
         let s = motion.segment;
         let w = s.step_width;
         let x0 = (from - start) * w;
+        let k = 1.0 - d.fraction;
         let segment = InterpolationSegment {
-            b: s.b + 2.0 * s.c * x0 + 3.0 * s.d * x0 * x0 + d.rate / w,
-            c: s.c + 3.0 * s.d * x0,
-            d: s.d,
+            b: k * (s.b + 2.0 * s.c * x0 + 3.0 * s.d * x0 * x0),
+            c: k * (s.c + 3.0 * s.d * x0),
+            d: k * s.d,
             domain_end: (s.domain_end - x0).max(0.0),
             step_width: w,
+        };
+        let real = |t: f64| {
+            let c = motion.position_after(t - start);
+            c + offset + d.error(c)
         };
         log.push(ExecutedSegment {
             axis,
             segment,
             start_time: from,
             end_time: end,
-            start_position: motion.position_after(from - start) + offset,
-            end_position: motion.position_after(end - start) + offset + d.over(from, end),
+            start_position: real(from),
+            end_position: real(end),
             completed,
-            braking: false,
+            braking,
         });
     }
+}
+
+/// The first instant in `[from, to]` at which `motion` (begun at `start`) is `reach` or more away
+/// from `c0`, if it is: the cubic is monotone between its turning points, so each such piece holds
+/// at most one crossing of each bound, found by bisection.
+fn first_reach(
+    motion: &SegmentMotion,
+    start: f64,
+    [from, to]: [f64; 2],
+    c0: f64,
+    reach: f64,
+) -> Option<f64> {
+    let u = |t: f64| (motion.position_after(t - start) - c0).abs();
+    if to < from {
+        return None;
+    }
+    if u(from) >= reach {
+        return Some(from);
+    }
+    let s = motion.segment;
+    let w = s.step_width;
+    let poly = [0.0, s.b * w, s.c * w * w, s.d * w * w * w];
+    let mut cuts: Vec<f64> = gantry_units::poly::derivative_roots(&poly)
+        .into_iter()
+        .flatten()
+        .map(|tau| start + tau)
+        .filter(|&t| t > from && t < to)
+        .collect();
+    cuts.push(to);
+    let mut a = from;
+    for b in cuts {
+        if u(b) >= reach {
+            // |u| is below `reach` at `a` and at least `reach` at `b`, monotone in between.
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if u(mid) >= reach {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            return Some(hi);
+        }
+        a = b;
+    }
+    None
 }

@@ -381,34 +381,75 @@ fn a_refused_extension_reports_the_instant_the_device_brakes_from() {
     assert!(close(r.devices[0].position()[0], 152.5, 1e-9));
 }
 
-/// A slow drift that stays below the following-error limit (issue 16, "drift"): from t = 0.25 the x
-/// axis runs off its command at 0.2 mm/s while the move runs. The move of 1 s at 100 mm/s from 100
-/// ends at the commanded 200 plus 0.2 · 0.75 = 0.15 mm: the controller, the move's report and the
-/// log say 200.15; the drift stops with the move, and the next move of +10 mm ends at 210.15.
+/// A move of x from rest at 100 to rest at 200 in 2 s: accelerating at 100 mm/s² for 1 s
+/// (p = 100 + 50·t², to 150 at 100 mm/s), then decelerating for 1 s (150 + 100·τ − 50·τ²).
+fn accel_decel(distance_scale: f64) -> DevicePlan {
+    let k = distance_scale;
+    DevicePlan::new("arm").with_contiguous_axis(
+        0,
+        &[
+            seg_t(0.0, 50.0 * k, 0.0, 1.0, 1.0),
+            seg_t(100.0 * k, -50.0 * k, 0.0, 1.0, 1.0),
+        ],
+    )
+}
+
+/// Every logged piece of axis 0 meets the next in position and velocity, and none exceeds
+/// `v_max` or `a_max` (what a checker of the executed motion asks of it).
+fn assert_log_is_a_possible_motion(log: &[gantry_dispatch::ExecutedSegment]) {
+    let x: Vec<_> = log.iter().filter(|e| e.axis == 0).collect();
+    let at = |c: &[f64; 4], tau: f64| {
+        [
+            c[0] + c[1] * tau + c[2] * tau * tau + c[3] * tau.powi(3),
+            c[1] + 2.0 * c[2] * tau + 3.0 * c[3] * tau * tau,
+        ]
+    };
+    for w in x.windows(2) {
+        let (c0, c1) = (w[0].time_polynomial(), w[1].time_polynomial());
+        let end = at(&c0, w[0].end_time - w[0].start_time);
+        let start = at(&c1, 0.0);
+        assert!(close(end[0], start[0], 1e-9), "position jumps: {w:?}");
+        assert!(close(end[1], start[1], 1e-9), "velocity jumps: {w:?}");
+    }
+    let limits = crate::common::xyz().axes[0].limits;
+    for e in &x {
+        let c = e.time_polynomial();
+        let tau = e.end_time - e.start_time;
+        for k in 0..=20 {
+            let t = tau * f64::from(k) / 20.0;
+            let v = c[1] + 2.0 * c[2] * t + 3.0 * c[3] * t * t;
+            let a = 2.0 * c[2] + 6.0 * c[3] * t;
+            assert!(v.abs() <= limits.v_max * (1.0 + 1e-9), "{e:?}");
+            assert!(a.abs() <= limits.a_max * (1.0 + 1e-9), "{e:?}");
+        }
+    }
+}
+
+/// A drift that stays below the following-error limit (issue 16, "drift"): injected while the axis
+/// rests at 100, it falls short of its command by 0.2 % of the commanded travel from there. The
+/// move to 200 ends at 100 + 0.998·100 = 199.8: the controller, the move's report and the log say
+/// so; at 0.5 s (commanded 112.5) it is at 100 + 0.998·12.5 = 112.475. The drift ends with the
+/// move, so the next move of +10 mm ends at 209.8. What the log says ran is continuous in position
+/// and velocity and within the limits.
 #[test]
 fn a_drift_below_the_following_error_limit_ends_with_the_move_and_is_reported() {
     let r = rig(&[("arm", 4)]);
     r.devices[0].inject_drift(gantry_dispatch::InjectedDrift {
-        time: 0.25,
+        time: 0.0,
         axis: 0,
-        rate: 0.2,
+        fraction: 0.002,
     });
-    let plan = |v: f64, s: f64| {
-        DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(v, 0.0, 0.0, s, 1.0)])
-    };
-    let first = r.dispatcher.submit(plan(100.0, 1.0)).expect("submit");
+    let first = r.dispatcher.submit(accel_decel(1.0)).expect("submit");
     r.time.advance_to(0.5);
-    // 100 + 100·0.5 commanded, 0.2·0.25 drifted.
-    assert!(close(r.devices[0].position()[0], 150.05, 1e-9));
+    assert!(close(r.devices[0].position()[0], 112.475, 1e-9));
     r.time.run_until_idle();
     let report = first
         .wait()
         .expect("below the limit the move ends normally");
-    assert!(close(report.position[0], 200.15, 1e-9), "{report:?}");
+    assert!(close(report.position[0], 199.8, 1e-9), "{report:?}");
     let log = r.devices[0].log();
     let last = log.iter().rfind(|e| e.axis == 0).expect("x ran");
-    assert!(close(last.end_position, 200.15, 1e-9), "{last:?}");
-    // The log's polynomials are what ran: at 0.5 s, 150.05.
+    assert!(close(last.end_position, 199.8, 1e-9), "{last:?}");
     let at_half = log
         .iter()
         .find(|e| e.axis == 0 && e.start_time <= 0.5 && e.end_time >= 0.5)
@@ -417,36 +458,63 @@ fn a_drift_below_the_following_error_limit_ends_with_the_move_and_is_reported() 
     let tau = 0.5 - at_half.start_time;
     assert!(close(
         c[0] + c[1] * tau + c[2] * tau * tau + c[3] * tau.powi(3),
-        150.05,
+        112.475,
         1e-9
     ));
-    let second = r.dispatcher.submit(plan(10.0, 1.0)).expect("submit");
+    let second = r.dispatcher.submit(accel_decel(0.1)).expect("submit");
     r.time.run_until_idle();
-    assert!(close(
-        second.wait().expect("runs").position[0],
-        210.15,
-        1e-9
-    ));
+    assert!(close(second.wait().expect("runs").position[0], 209.8, 1e-9));
+    assert_log_is_a_possible_motion(&r.devices[0].log());
 }
 
-/// A drift that reaches the following-error limit: 1 mm/s from t = 0.25 against the default limit
-/// of 0.5 mm crosses it at 0.75 s; the controller latches `FollowingError` there and brakes from
-/// where x really is: 100 + 100·0.75 + 0.5 = 175.5 at 100 mm/s, 100²/(2·2000) = 2.5 mm of braking,
-/// at rest at 178.
+/// A drift injected while the axis moves begins where it next starts from rest: during the first
+/// leg of two (100 → 200, then 200 → 210) it waits, and from 200 the axis falls short by 1 % of the
+/// second leg's 10 mm: at rest at 209.9.
+#[test]
+fn a_drift_injected_while_the_axis_moves_begins_at_its_next_standstill() {
+    let r = rig(&[("arm", 8)]);
+    let plan = DevicePlan::new("arm").with_contiguous_axis(
+        0,
+        &[
+            seg_t(0.0, 50.0, 0.0, 1.0, 1.0),
+            seg_t(100.0, -50.0, 0.0, 1.0, 1.0),
+            seg_t(0.0, 5.0, 0.0, 1.0, 1.0),
+            seg_t(10.0, -5.0, 0.0, 1.0, 1.0),
+        ],
+    );
+    let result = r.dispatcher.submit(plan).expect("submit");
+    r.time.advance_to(0.5);
+    r.devices[0].inject_drift(gantry_dispatch::InjectedDrift {
+        time: 0.5,
+        axis: 0,
+        fraction: 0.01,
+    });
+    r.time.advance_to(1.9);
+    // Still the first leg: no drift yet (commanded 150 + 90 − 40.5 = 199.5).
+    assert!(close(r.devices[0].position()[0], 199.5, 1e-9));
+    r.time.run_until_idle();
+    assert!(close(result.wait().expect("runs").position[0], 209.9, 1e-9));
+    assert_log_is_a_possible_motion(&r.devices[0].log());
+}
+
+/// A drift that reaches the following-error limit: 0.8 % of the travel from 100 reaches the default
+/// limit of 0.5 mm after 62.5 mm of command, at 162.5 on the decelerating segment: 150 + 100·τ −
+/// 50·τ² = 162.5 at τ = 1 − √0.75, where the command runs at 100·√0.75 mm/s. The controller
+/// latches `FollowingError` there (error −0.5, x really at 162) and brakes; the braking is the
+/// command's (v²/(2·2000) = 1.875 mm) scaled like the rest, so x comes to rest at
+/// 100 + 0.992·(62.5 + 1.875) = 163.859.
 #[test]
 fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_real_position() {
     let r = rig(&[("arm", 4)]);
     assert_eq!(gantry_dispatch::DEFAULT_FOLLOWING_ERROR_LIMIT, 0.5);
     r.devices[0].inject_drift(gantry_dispatch::InjectedDrift {
-        time: 0.25,
+        time: 0.0,
         axis: 0,
-        rate: 1.0,
+        fraction: 0.008,
     });
-    let result = r
-        .dispatcher
-        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &[seg_t(100.0, 0.0, 0.0, 1.0, 1.0)]))
-        .expect("submit");
+    let result = r.dispatcher.submit(accel_decel(1.0)).expect("submit");
     r.time.run_until_idle();
+    let latch = 2.0 - 0.75f64.sqrt();
     match result.wait() {
         Err(MoveError::ControllerFault {
             time,
@@ -454,30 +522,25 @@ fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_re
             fault,
             ..
         }) => {
-            assert!(close(time, 0.75, 1e-9), "{time}");
-            assert!(close(position[0], 175.5, 1e-9), "{position:?}");
+            assert!(close(time, latch, 1e-9), "{time}");
+            assert!(close(position[0], 162.0, 1e-9), "{position:?}");
             match fault.kind {
                 FaultKind::FollowingError { error, limit, .. } => {
-                    assert!(close(error, 0.5, 1e-12) && limit == 0.5);
+                    assert!(close(error, -0.5, 1e-9) && limit == 0.5, "{error}");
                 }
                 other => panic!("{other:?}"),
             }
         }
         other => panic!("{other:?}"),
     }
-    assert!(close(r.devices[0].position()[0], 178.0, 1e-9));
-    // The log is continuous: from 100 at 0 s, 125 at 0.25 s (the drift begins), the segment cut at
-    // 0.75 s at 175.5, the braking from there.
+    let rest = 100.0 + 0.992 * (62.5 + 7500.0 / 4000.0);
+    assert!(close(r.devices[0].position()[0], rest, 1e-9));
     let log = r.devices[0].log();
-    let x: Vec<_> = log.iter().filter(|e| e.axis == 0).collect();
-    assert_eq!(x.len(), 3, "{x:?}");
-    assert!(close(x[0].start_position, 100.0, 1e-9) && close(x[0].end_position, 125.0, 1e-9));
-    assert!(close(x[1].start_position, 125.0, 1e-9) && close(x[1].end_position, 175.5, 1e-9));
-    assert!(close(x[1].end_time, 0.75, 1e-9) && !x[1].completed);
-    let braking = r.devices[0]
-        .log()
-        .into_iter()
+    let braking = log
+        .iter()
         .find(|e| e.axis == 0 && e.braking)
         .expect("braked");
-    assert!(close(braking.start_position, 175.5, 1e-9) && close(braking.end_position, 178.0, 1e-9));
+    assert!(close(braking.start_position, 162.0, 1e-9), "{braking:?}");
+    assert!(close(braking.end_position, rest, 1e-9), "{braking:?}");
+    assert_log_is_a_possible_motion(&log);
 }
