@@ -23,11 +23,12 @@
 //! stopped: it accepts segments, which wait for `start` and begin no earlier than the braking end.
 //!
 //! A drift ([`InjectedDrift`]) makes an axis fall short of its command by a fraction of the distance
-//! it is commanded to travel, from an instant at which it stands still until it stands still after
-//! the move (or its braking) ends, or until the error reaches the following-error limit (a latched
-//! [`FaultKind::FollowingError`]); positions, status and log then say where the axis really is. The
-//! real motion is the command scaled about where the drift began, so it is continuous in position
-//! and velocity and stays within `v_max` and `a_max`: what the log says ran is a possible motion.
+//! it is commanded to travel, from an instant at which it stands still until the device is stopped
+//! (at the end of its move, or braking from its real position and velocity), or until the error
+//! reaches the following-error limit (a latched [`FaultKind::FollowingError`]); positions, status
+//! and log then say where the axis really is. The real motion is the command scaled about where the
+//! drift began, so it is continuous in position and velocity and stays within `v_max` and `a_max`:
+//! what the log says ran is a possible motion.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -81,10 +82,11 @@ pub struct InjectedRejection {
 ///
 /// Either the error reaches the following-error limit
 /// ([`SimulatedController::set_following_error_limit`], default [`DEFAULT_FOLLOWING_ERROR_LIMIT`]) —
-/// the controller then latches [`FaultKind::FollowingError`] and brakes, the braking scaled as
-/// well (so the error grows by `fraction` times the braking distance while it brakes) — or the
-/// device comes to rest after its move or braking (the dispatcher stops the device at the end of
-/// every move) and the drift ends there: the axis stays off by the error then. Either way the
+/// the controller then latches [`FaultKind::FollowingError`] — or the device is stopped (the
+/// dispatcher stops it at the end of every move, at rest; a fault or an interrupt stops it on the
+/// way). The drift ends at the stop and the axis stays off by the error then: a braking runs by the
+/// coordinated stop from the axis' real position and velocity (the command's scaled by
+/// `1 − fraction`), at the full `a_max`. Either way the
 /// controller's position and its log say where the axis really is; nothing else tells the caller.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InjectedDrift {
@@ -518,12 +520,14 @@ impl SimState {
             .collect()
     }
 
-    /// Ends a drift at `t`, when its axis stands still: the error then stays as the axis' offset.
+    /// Ends a drift at a stop at `t`: the error then stays as the axis' offset (a drift still
+    /// waiting for a standstill waits on).
     fn fold_drift(&mut self, t: f64) {
+        let braking = self.braking;
         if let Some(d) = self.drift.take() {
             if d.active_at(t) {
                 let a = &mut self.axes[d.axis];
-                a.offset += d.error(a.position_at(t, None));
+                a.offset += d.error(a.position_at(t, braking));
             } else if d.onset.is_none() {
                 // Still waiting for a standstill: it waits on.
                 self.drift = Some(d);
@@ -666,8 +670,6 @@ impl SimState {
             }
         }
         self.braking = None;
-        // At rest: a drift in progress ends here.
-        self.fold_drift(b.end);
     }
 
     /// Cuts the executing segments at `t` (logging them as not completed), drops every queued
@@ -697,7 +699,22 @@ impl SimState {
             }
         }
         let braking = self.braking;
-        let velocity: Vec<f64> = self.axes.iter().map(|a| a.velocity_at(t)).collect();
+        // The drive brakes from where and how fast the axis really moves: a drift in progress ends
+        // at the cut (its error stays as the offset) and scales the drifting axis' velocity.
+        let velocity: Vec<f64> = self
+            .axes
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let k = self
+                    .drift
+                    .as_ref()
+                    .filter(|d| d.axis == i && d.active_at(t))
+                    .map_or(1.0, |d| 1.0 - d.fraction);
+                k * a.velocity_at(t)
+            })
+            .collect();
+        self.fold_drift(t);
         let a_max: Vec<f64> = self
             .kinematics
             .axes
@@ -726,10 +743,6 @@ impl SimState {
             }),
             _ => None,
         };
-        if self.braking.is_none() {
-            // At rest already: a drift in progress ends here (a braking ends it at its end).
-            self.fold_drift(t);
-        }
         self.running = false;
     }
 

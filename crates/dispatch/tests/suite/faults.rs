@@ -500,9 +500,8 @@ fn a_drift_injected_while_the_axis_moves_begins_at_its_next_standstill() {
 /// A drift that reaches the following-error limit: 0.8 % of the travel from 100 reaches the default
 /// limit of 0.5 mm after 62.5 mm of command, at 162.5 on the decelerating segment: 150 + 100·τ −
 /// 50·τ² = 162.5 at τ = 1 − √0.75, where the command runs at 100·√0.75 mm/s. The controller
-/// latches `FollowingError` there (error −0.5, x really at 162) and brakes; the braking is the
-/// command's (v²/(2·2000) = 1.875 mm) scaled like the rest, so x comes to rest at
-/// 100 + 0.992·(62.5 + 1.875) = 163.859.
+/// latches `FollowingError` there (error −0.5, x really at 162) and brakes from there at its real
+/// speed, 0.992·100·√0.75 mm/s, at a_max 2000 mm/s²: (0.992²·7500)/4000 mm further.
 #[test]
 fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_real_position() {
     let r = rig(&[("arm", 4)]);
@@ -533,7 +532,7 @@ fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_re
         }
         other => panic!("{other:?}"),
     }
-    let rest = 100.0 + 0.992 * (62.5 + 7500.0 / 4000.0);
+    let rest = 162.0 + 0.992 * 0.992 * 7500.0 / 4000.0;
     assert!(close(r.devices[0].position()[0], rest, 1e-9));
     let log = r.devices[0].log();
     let braking = log
