@@ -423,3 +423,307 @@ fn a_channel_statement_whose_arm_move_is_stopped_is_planned_again_and_reaches_it
         assert!((z - 150.0).abs() < 1e-6, "{stop}: liha/1 ran to z = {z}");
     }
 }
+
+/// A drift (issue 16, "drift"): where it is injected, which axis drifts, and the two runs of
+/// statements it is injected between (the drift begins at the axis' next standstill, so it is
+/// injected in the middle of the first and runs on the second).
+struct DriftContext {
+    name: &'static str,
+    requests: [&'static str; 2],
+    device: &'static str,
+    /// The drifting axis: its name and its index on the device's controller.
+    axis: (&'static str, usize),
+    /// The step of the first request in whose middle the drift is injected (the whole request
+    /// when `None`); the axis stands still at its end and moves from there to the end of the step
+    /// `drifts_in` of the second request (the whole request when `None`).
+    inject_in: Option<&'static str>,
+    drifts_in: Option<&'static str>,
+    /// Whether the drifting device is the one the second request addresses.
+    device_addressed: bool,
+}
+
+const DRIFTS: [DriftContext; 3] = [
+    // liha out to x = 600 and back to 300: injected on the way out, it drifts on the way back.
+    DriftContext {
+        name: "mid-move",
+        requests: ["move liha x=600mm", "move liha x=300mm"],
+        device: "liha",
+        axis: ("x", 0),
+        inject_in: None,
+        drifts_in: None,
+        device_addressed: true,
+    },
+    // liha pushes roma along the rail to make room for x = 880, then for 895 (roma alone: mca96 stays clear): injected while roma
+    // is pushed the first time, it drifts on the second push.
+    DriftContext {
+        name: "mid-push",
+        requests: ["move liha x=880mm", "move liha x=895mm"],
+        device: "roma",
+        axis: ("x", 0),
+        inject_in: None,
+        drifts_in: None,
+        device_addressed: false,
+    },
+    // The plate transfer: injected on roma's x while the gripper lowers onto the plate (x stands
+    // still), it drifts while roma carries the plate.
+    DriftContext {
+        name: "mid-transfer",
+        requests: ["move plate_1, site_g23_2", ""],
+        device: "roma",
+        axis: ("x", 0),
+        inject_in: Some("approach"),
+        drifts_in: Some("carry"),
+        device_addressed: true,
+    },
+];
+
+/// The following-error limit the drift tests give the drifting controller (mm).
+const DRIFT_LIMIT: f64 = 0.5;
+
+/// `[start, end]` of the moves of `report` whose request is `request` (and whose step is `step`).
+fn window(report: &serde_json::Value, request: &str, step: Option<&str>) -> [f64; 2] {
+    let mut w = [f64::INFINITY, f64::NEG_INFINITY];
+    for m in report["moves"].as_array().expect("moves") {
+        if m["request"] == request && step.is_none_or(|s| m["step"] == s) {
+            w = [
+                w[0].min(m["start"].as_f64().expect("start")),
+                w[1].max(m["end"].as_f64().expect("end")),
+            ];
+        }
+    }
+    assert!(w[0] <= w[1], "no move `{request}` {step:?} in the plan");
+    w
+}
+
+/// The first instant in `[from, to]` at which the planned `body.axis` is `reach` away from where
+/// it was at `from` (it moves monotonically there), by bisection on the plan.
+fn reaches(
+    plan: &serde_json::Value,
+    body: &str,
+    axis: &str,
+    [from, to]: [f64; 2],
+    reach: f64,
+) -> Option<f64> {
+    let at = |t: f64| position(plan, body, axis, t).expect("planned position");
+    let c0 = at(from);
+    if (at(to) - c0).abs() < reach {
+        return None;
+    }
+    let (mut lo, mut hi) = (from, to);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (at(mid) - c0).abs() >= reach {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(hi)
+}
+
+/// One drift case: `fraction` of the commanded travel, below the limit over the whole stretch
+/// (`latched == false`: the statements end done, the body where the drift put it) or past it
+/// (the controller latches a following error mid-stretch and brakes).
+fn one_drift_case(c: &DriftContext, fraction: f64, latched: bool) {
+    let what = format!("drift {fraction} {}", c.name);
+    let (time, live) = live();
+    let sim = live
+        .simulated_controller(c.device)
+        .expect("a simulated device");
+    sim.set_following_error_limit(DRIFT_LIMIT);
+    let mut handles = Vec::new();
+    for r in c.requests.iter().filter(|r| !r.is_empty()) {
+        handles.extend(live.submit(r).expect("the request plans"));
+    }
+    let plan = serde_json::to_value(live.report()).expect("json");
+    let (first, second) = (c.requests[0], c.requests[1]);
+    let second = if second.is_empty() { first } else { second };
+    let inject = window(&plan, first, c.inject_in);
+    let stretch = [inject[1], window(&plan, second, c.drifts_in)[1]];
+    let (axis, index) = c.axis;
+    let at = |t: f64| position(&plan, c.device, axis, t).expect("planned position");
+    // Where the axis stands still when the drift begins, and where the plan ends the stretch.
+    let (c0, planned_end) = (at(stretch[0]), at(stretch[1]));
+    sim.inject_drift(gantry_dispatch::InjectedDrift {
+        time: 0.5 * (inject[0] + inject[1]),
+        axis: index,
+        fraction,
+    });
+    let reach = DRIFT_LIMIT / fraction;
+    let latch = reaches(&plan, c.device, axis, stretch, reach);
+    assert_eq!(
+        latch.is_some(),
+        latched,
+        "{what}: the case does not test what it says"
+    );
+    time.run_until_idle();
+    // Where the controller really is, from the drift's parameters and the plan alone.
+    let expected = match latch {
+        None => c0 + (1.0 - fraction) * (planned_end - c0),
+        Some(t) => {
+            // The axis falls short by the limit at the latch and brakes from its real velocity,
+            // the command's scaled by 1 − fraction, by the coordinated stop of the device's axes.
+            // The velocity just before `t`, from backward differences of the plan (Richardson:
+            // exact for the plan's pieces of degree ≤ 2, whatever piece follows `t`).
+            let v = |body: &str, axis: &str| {
+                let p = |dt: f64| position(&plan, body, axis, t - dt).expect("planned");
+                let back = |h: f64| (p(0.0) - p(h)) / h;
+                2.0 * back(5e-4) - back(1e-3)
+            };
+            let sign = (planned_end - c0).signum();
+            let real = c0 + sign * (reach - DRIFT_LIMIT);
+            let scene = default_scene();
+            let body = scene
+                .body(scene.body_id(c.device).expect("the device"))
+                .clone();
+            let vx = (1.0 - fraction) * v(c.device, axis);
+            let mut duration = 0.0f64;
+            for (name, a) in [
+                ("x", gantry_geometry::Axis::X),
+                ("y", gantry_geometry::Axis::Y),
+                ("z", gantry_geometry::Axis::Z),
+            ] {
+                if let Some(l) = body.axis(a) {
+                    let vel = if name == axis { vx } else { v(c.device, name) };
+                    duration = duration.max(vel.abs() / l.a_max);
+                }
+            }
+            real + 0.5 * vx * duration
+        }
+    };
+    let ran = finish_and_check_within(&time, &live, 2.0 * DRIFT_LIMIT);
+    let real = sim.position()[index];
+    let engine_end = position(
+        &serde_json::to_value(live.report()).expect("json"),
+        c.device,
+        axis,
+        ran["makespan"].as_f64().expect("makespan"),
+    )
+    .expect("the engine's position");
+    assert!(
+        (engine_end - real).abs() < 1e-6,
+        "{what}: the engine has {} at {engine_end}, its controller at {real}",
+        c.device
+    );
+    // Where the drift put it: at the end of the braking (the end of the run; a failed statement is
+    // not planned again), or, when it stayed below the limit, where the plan has it arrive (what
+    // counted on the planned position may move it on afterwards: a transfer carries the plate on
+    // to its site, a push pushes the body that fell short again), in what ran.
+    let found = match latch {
+        Some(_) => real,
+        None => {
+            let arrives = reaches(
+                &plan,
+                c.device,
+                axis,
+                stretch,
+                (planned_end - c0).abs() - 1e-9,
+            )
+            .expect("the plan arrives");
+            position(&ran, c.device, axis, arrives).expect("what ran")
+        }
+    };
+    if c.device_addressed || latch.is_none() {
+        assert!(
+            (found - expected).abs() < 1e-6,
+            "{what}: {} is at {found}, the drift puts it at {expected}",
+            c.device
+        );
+    }
+    // Every statement resolved once; the addressed one as the drift says.
+    for h in &handles {
+        assert!(
+            h.try_outcome().is_some(),
+            "{what}: {} never resolved",
+            h.id()
+        );
+    }
+    let last = handles.last().expect("statements");
+    match (latch, last.try_outcome()) {
+        (None, Some(Ok(done))) if c.device_addressed => {
+            let p = done.position[match axis {
+                "x" => 0,
+                "y" => 1,
+                _ => 2,
+            }];
+            assert!(
+                (p - real).abs() < 1e-6,
+                "{what}: done at {p}, really at {real}"
+            );
+        }
+        (Some(_), Some(Err(MoveFailure::Failed { reason, .. }))) if c.device_addressed => {
+            assert!(
+                reason.to_string().contains("following error"),
+                "{what}: {reason}"
+            );
+        }
+        (_, outcome) if !c.device_addressed => assert!(outcome.is_some()),
+        (_, outcome) => panic!("{what}: the last statement ended {outcome:?}"),
+    }
+}
+
+/// Runs everything to its end, checks the plan and what ran with the checker, and that they are
+/// one motion within `tol` (a drift: the engine reconciles at the instants its controllers report
+/// and cannot know the shape of the drift before); returns what ran.
+fn finish_and_check_within(time: &VirtualClock, live: &LiveEngine, tol: f64) -> serde_json::Value {
+    time.run_until_idle();
+    live.abort_all("the test ended while it was paused or held")
+        .expect("abort at the end");
+    time.run_until_idle();
+    let planned = serde_json::to_value(live.report()).expect("json");
+    let ran = serde_json::to_value(live.executed_report().expect("executed report")).expect("json");
+    crate::checker::assert_valid(&planned);
+    crate::checker::assert_valid(&ran);
+    let differ = crate::checker::same_motion_within(&planned, &ran, tol);
+    assert!(
+        differ.is_empty(),
+        "not one motion within {tol} mm: {differ:?}"
+    );
+    ran
+}
+
+/// Drift in the middle of a move, of a push and of a transfer, below the following-error limit
+/// and past it: each statement resolves exactly once (the one on the drifting device done where
+/// the drift put it, or failed with the following error); the engine's timeline ends with the
+/// body where its controller really is, which is where the drift's parameters put it (computed
+/// here from the plan and the fraction alone); both reports pass the checker (the clearance absorbs
+/// the drift) and are one motion within twice the limit; no deadlock.
+#[test]
+fn a_drift_mid_move_mid_push_and_mid_transfer_is_taken_as_truth_and_resolves_once() {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let run = std::panic::catch_unwind(|| {
+            for c in &DRIFTS {
+                // Shares that stay below the limit over the stretch, and that pass it half way.
+                let plan = {
+                    let (_t, live) = live();
+                    for r in c.requests.iter().filter(|r| !r.is_empty()) {
+                        live.submit(r).expect("plans");
+                    }
+                    serde_json::to_value(live.report()).expect("json")
+                };
+                let second = if c.requests[1].is_empty() {
+                    c.requests[0]
+                } else {
+                    c.requests[1]
+                };
+                let w = [
+                    window(&plan, c.requests[0], c.inject_in)[1],
+                    window(&plan, second, c.drifts_in)[1],
+                ];
+                let travel = (position(&plan, c.device, c.axis.0, w[1]).expect("planned")
+                    - position(&plan, c.device, c.axis.0, w[0]).expect("planned"))
+                .abs();
+                assert!(travel > 10.0, "{}: the stretch moves {travel} mm", c.name);
+                one_drift_case(c, 0.5 * DRIFT_LIMIT / travel, false);
+                one_drift_case(c, 1.5 * DRIFT_LIMIT / travel, true);
+            }
+        });
+        let _ = tx.send(run);
+    });
+    match rx.recv_timeout(Duration::from_secs(300)) {
+        Ok(Ok(())) => {}
+        Ok(Err(panic)) => std::panic::resume_unwind(panic),
+        Err(_) => panic!("the drift matrix did not finish within 300 s: a deadlock"),
+    }
+}

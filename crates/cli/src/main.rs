@@ -58,8 +58,9 @@ enum Command {
     },
     /// Execute a script on simulated controllers through the live path and print what ran: one
     /// request per line, `@1.5` runs a line at clock time 1.5 s, `pause|resume|abort DEVICE` and
-    /// `fault DEVICE stall|encoder|drive` act on the device's current move, `wait` waits for
-    /// everything before it, `#` starts a comment. Exit code 3 when a line could not be carried
+    /// `fault DEVICE stall|encoder|drive` act on the device's current move, `fault DEVICE drift
+    /// [AXIS] [SHARE%]` makes an axis fall short of its command from its next standstill, `wait`
+    /// waits for everything before it, `#` starts a comment. Exit code 3 when a line could not be carried
     /// out when its time came (the run goes on).
     Run {
         /// Scene file (TOML); the embedded EVO 150 deck when absent.

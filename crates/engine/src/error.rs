@@ -620,6 +620,21 @@ pub enum InternalError {
     /// A reaction to a stop did not come to an end.
     #[error("a reaction did not settle")]
     Unsettled,
+    /// A controller reported a body off its planned position in a way no drift explains (it
+    /// would have had to overshoot, or to move where the plan stood still).
+    #[error("the controller of `{body}` reports {axis} at {real} at {time} s, planned {planned}, and no shortfall since it last stood still explains it")]
+    Drift {
+        /// The body.
+        body: String,
+        /// The axis.
+        axis: Axis,
+        /// Where the timeline has it.
+        planned: f64,
+        /// Where the controller reports it.
+        real: f64,
+        /// When.
+        time: f64,
+    },
     /// Replanning after a stop took longer than its lead every time.
     #[error("replanning took longer than its lead {attempts} times (the last lead was {last_lead_ms:.0} ms of clock time)")]
     Late {

@@ -128,6 +128,7 @@ impl Engine {
             outcome: None,
             reason: None,
             position: None,
+            tolerance: None,
         };
         tl.moves.push(std::sync::Arc::new(record.clone()));
         MoveSummary {

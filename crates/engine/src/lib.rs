@@ -585,6 +585,7 @@ impl Engine {
             outcome: None,
             reason: None,
             position: None,
+            tolerance: None,
         };
         tl.moves.push(std::sync::Arc::new(record.clone()));
         let mut pushed: Vec<String> = planned

@@ -92,6 +92,11 @@ pub struct BodyJson {
     pub axes: BTreeMap<String, AxisJson>,
     /// Absolute origin per axis name, contiguous segments over `[0, makespan]`.
     pub origin: BTreeMap<String, Vec<SegmentJson>>,
+    /// In a live engine's reports, when a controller on the body's chain drifted and the engine
+    /// took the real position as truth: how far (mm) the body may stand off where the plan put
+    /// it, which its clearance absorbs (a checker grows its box by `clearance − drift`, at least 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drift: Option<f64>,
 }
 
 /// One resolved statement.
@@ -121,6 +126,10 @@ pub struct MoveJson {
     /// In a report of what ran: the device's absolute origin where the statement ended.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position: Option<[f64; 3]>,
+    /// In a report of what ran: how far (mm) the device's end is off its target because its
+    /// controller reported a drift the engine took as truth; the target holds within this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
 }
 
 /// How a statement ended, in a report of what ran (`moves[].outcome`).
@@ -220,6 +229,7 @@ pub(crate) fn body_jsons(scene: &Scene, absolute: &[BodyMotion], makespan: f64) 
                 max: b.shape.max,
             },
             clearance: b.clearance,
+            drift: None,
             axes: Axis::ALL
                 .into_iter()
                 .filter_map(|a| {

@@ -156,6 +156,13 @@ pub fn assert_valid(report: &Value) {
 /// the makespan of `b`). Returns the first disagreement per body and axis; a malformed report or a
 /// different set of bodies is one [`Kind::Malformed`] / [`Kind::NotSameMotion`] violation.
 pub fn same_motion(a: &Value, b: &Value) -> Vec<Violation> {
+    same_motion_within(a, b, SAME_MOTION_TOL)
+}
+
+/// [`same_motion`] with the origins allowed to differ by less than `tol` (mm): for a report of what
+/// ran and the engine's timeline when a controller drifted, which agree at the instants the engine
+/// read the controller and differ by less than the drift (plus the following-error limit) between.
+pub fn same_motion_within(a: &Value, b: &Value, tol: f64) -> Vec<Violation> {
     let (ra, rb) = match (Report::parse(a), Report::parse(b)) {
         (Ok(ra), Ok(rb)) => (ra, rb),
         (Err(detail), _) | (_, Err(detail)) => {
@@ -190,7 +197,7 @@ pub fn same_motion(a: &Value, b: &Value) -> Vec<Violation> {
             ts.sort_by(f64::total_cmp);
             for t in ts {
                 let (p, q) = (position_at(&ba.origin[a], t), position_at(&bb.origin[a], t));
-                if (p - q).abs() >= SAME_MOTION_TOL || p.is_nan() != q.is_nan() {
+                if (p - q).abs() >= tol || p.is_nan() != q.is_nan() {
                     out.push(Violation {
                         kind: Kind::NotSameMotion,
                         time: Some(t),
@@ -458,6 +465,9 @@ struct Move {
     end: f64,
     /// In a report of what ran: `done`, `aborted`, `failed` or `refused`; `None` in a plan.
     outcome: Option<String>,
+    /// In a report of what ran: how far the end may be off the target (a drift the controller
+    /// reported; 0 when absent).
+    tolerance: f64,
 }
 
 #[derive(Debug)]
@@ -599,6 +609,18 @@ impl Report {
             if clearance < 0.0 {
                 return Err(format!("{at}.clearance: {clearance} is negative"));
             }
+            // A drift the engine took as truth uses up that much of the clearance.
+            let drift = match b.get("drift") {
+                None | Some(Value::Null) => 0.0,
+                Some(x) => {
+                    let d = num(x, &format!("{at}.drift"))?;
+                    if d.is_nan() || d < 0.0 {
+                        return Err(format!("{at}.drift: expected a length ≥ 0, found {d}"));
+                    }
+                    d
+                }
+            };
+            let clearance = (clearance - drift).max(0.0);
             let mut axes = [None; 3];
             let raw_axes = get(b, "axes", &at)?
                 .as_object()
@@ -720,6 +742,18 @@ impl Report {
                 Err(_) if outcome.as_deref().is_some_and(|o| o != "done") => None,
                 Err(e) => return Err(e),
             };
+            let tolerance = match m.get("tolerance") {
+                None | Some(Value::Null) => 0.0,
+                Some(x) => {
+                    let tol = num(x, &format!("{at}.tolerance"))?;
+                    if tol.is_nan() || tol < 0.0 {
+                        return Err(format!(
+                            "{at}.tolerance: expected a length ≥ 0, found {tol}"
+                        ));
+                    }
+                    tol
+                }
+            };
             moves.push(Move {
                 request: string(m, "request", &at)?,
                 device,
@@ -727,6 +761,7 @@ impl Report {
                 start: num_at(m, "start", &at)?,
                 end: num_at(m, "end", &at)?,
                 outcome,
+                tolerance,
             });
         }
         Ok(Report {
@@ -1023,7 +1058,7 @@ impl Report {
             for a in 0..3 {
                 let Some(target) = m.target[a] else { continue };
                 let at = position_at(&body.origin[a], m.end);
-                if (at - target).abs() > LENGTH_TOL {
+                if (at - target).abs() > LENGTH_TOL + m.tolerance {
                     out.push(Violation {
                         kind: Kind::TargetMissed,
                         time: Some(m.end),

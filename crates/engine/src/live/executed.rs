@@ -117,6 +117,7 @@ pub(super) fn entry(shared: &Shared, s: &super::Stmt) -> MoveJson {
         outcome,
         reason,
         position: position.filter(|p| p.iter().all(|v| v.is_finite())),
+        tolerance: (s.tolerance > 0.0).then_some(s.tolerance),
     }
 }
 
@@ -132,5 +133,6 @@ pub(crate) fn refused_entry(request: &str, device: &str, at: f64, reason: &str) 
         outcome: Some(Outcome::Refused),
         reason: Some(reason.to_owned()),
         position: None,
+        tolerance: None,
     }
 }

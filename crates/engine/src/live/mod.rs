@@ -34,7 +34,8 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError, TryLockError, Weak};
 use std::time::Duration;
 
 use gantry_dispatch::{
-    Clock, DispatchEvent, DispatchObserver, Dispatcher, MoveId, SimConfig, SimulatedController,
+    Clock, DispatchEvent, DispatchObserver, Dispatcher, FaultKind, MoveId, SimConfig,
+    SimulatedController,
 };
 use gantry_geometry::{Aabb, BodyId, ObjectId};
 
@@ -208,6 +209,9 @@ pub(crate) struct Stmt {
     started: Option<f64>,
     /// How it ended: time, device position, reason.
     end: Option<(f64, [f64; 3], Option<MoveReason>)>,
+    /// How far its device's end moved when the engine took a drifted position as truth (mm):
+    /// its target holds within this.
+    tolerance: f64,
     cell: Arc<handle::Cell>,
 }
 
@@ -218,7 +222,35 @@ pub(crate) struct LiveState {
     streams: Vec<Option<Stream>>,
     /// Per body index: its committed motion up to this instant is with the dispatcher (or has run).
     handed: Vec<f64>,
+    /// Per body index: the last instant from which it stood still after a move or a stop (where
+    /// a drift the controller reports can have begun at the earliest).
+    rested: Vec<f64>,
+    /// Per body index: the largest difference between its controller's position and the plan
+    /// that the engine took as truth (mm).
+    drifts: Vec<f64>,
     next_request: u64,
+}
+
+/// The following-error limit of `b`'s simulated controller (docs/reliability.md, "Faults"): the
+/// planner keeps clearance-inflated boxes apart, so a body's box may be off its plan by its own
+/// clearance without meeting anything. A body is off by the errors of every driven body on its
+/// chain together, so each of them gets at most the smallest clearance below it (itself
+/// included) shared by the number of driven bodies on that chain. A body without clearance
+/// (below it) has no budget: its controller faults on the least following error.
+pub(crate) fn following_error_limit(scene: &gantry_geometry::Scene, b: BodyId) -> f64 {
+    let driven = |x: BodyId| {
+        scene
+            .chain(x)
+            .filter(|c| !own_axes(scene, c.index()).is_empty())
+            .count()
+            .max(1)
+    };
+    scene
+        .body_ids()
+        .filter(|&x| scene.chain(x).any(|c| c == b))
+        .map(|x| scene.body(x).clearance / driven(x) as f64)
+        .fold(f64::INFINITY, f64::min)
+        .max(f64::MIN_POSITIVE)
 }
 
 impl LiveEngine {
@@ -263,6 +295,7 @@ impl LiveEngine {
                 },
             )
             .map_err(|e| InternalError::from(e).for_request(""))?;
+            sim.set_following_error_limit(following_error_limit(&engine.scene, b));
             dispatcher
                 .add_device(body.id.clone(), sim.clone())
                 .map_err(|source| dispatch(Some(&body.id), source))?;
@@ -331,6 +364,8 @@ impl LiveEngine {
                 stmts: Vec::new(),
                 streams: vec![None; n],
                 handed: vec![0.0; n],
+                rested: vec![0.0; n],
+                drifts: vec![0.0; n],
                 next_request: 0,
             }),
             inbox: Mutex::new(VecDeque::new()),
@@ -476,13 +511,19 @@ impl LiveEngine {
             for s in &st.stmts {
                 match s.phase {
                     Phase::Planned | Phase::Ended(Outcome::Done) => {
-                        moves.extend(s.records.iter().cloned())
+                        let tolerance = (s.tolerance > 0.0).then_some(s.tolerance);
+                        moves.extend(s.records.iter().map(|r| MoveJson {
+                            tolerance,
+                            ..r.clone()
+                        }))
                     }
                     Phase::Ended(_) => moves.push(executed::entry(shared, s)),
                     Phase::Lost | Phase::Held { .. } | Phase::Paused { .. } => {}
                 }
             }
-            crate::report_with_moves(&shared.engine.scene, &st.tl, moves)
+            let mut report = crate::report_with_moves(&shared.engine.scene, &st.tl, moves);
+            shared.note_drifts(st, &mut report);
+            report
         })
     }
 
@@ -494,7 +535,11 @@ impl LiveEngine {
         if shared.sims.is_empty() {
             return Err(EngineError::NotSimulated);
         }
-        shared.with_state(|st| executed::report(shared, st))
+        shared.with_state(|st| {
+            let mut report = executed::report(shared, st)?;
+            shared.note_drifts(st, &mut report);
+            Ok(report)
+        })
     }
 
     /// Ends every statement that has not ended (paused, held, or still to run) with
@@ -623,13 +668,29 @@ impl Shared {
         let scene = &self.engine.scene;
         let (id, te, why) = match event {
             DispatchEvent::SegmentDone { time, .. } => return self.settle(st, *time),
-            DispatchEvent::Finished { id, time, .. } => {
+            DispatchEvent::Finished {
+                id, time, position, ..
+            } => {
                 if let Some(b) = Self::body_of_stream(st, *id) {
                     st.streams[b.index()] = None;
+                    return self.on_finished(st, b, *time, position);
                 }
                 return self.settle(st, *time);
             }
             DispatchEvent::Faulted { id, fault, .. } => {
+                if let (FaultKind::FollowingError { error, .. }, Some(k), Some(b)) =
+                    (&fault.kind, fault.axis, Self::body_of_stream(st, *id))
+                {
+                    // The controller says where the axis really is: the timeline's position plus
+                    // the error. The braking the stop path writes then starts from there.
+                    let mut real = self.planned_position(st, b, fault.time);
+                    if let Some(p) = real.get_mut(k) {
+                        *p += error;
+                    }
+                    if let Err(e) = self.reconcile(st, b, fault.time, &real) {
+                        self.note_internal(st, &e);
+                    }
+                }
                 (*id, fault.time, StopCause::Fault(fault.kind.clone()))
             }
             DispatchEvent::Failed {
@@ -687,6 +748,56 @@ impl Shared {
         }
     }
 
+    /// Writes into `report` how far each body may stand off its plan after the drifts the engine
+    /// took as truth (its own and its carriers').
+    fn note_drifts(&self, st: &LiveState, report: &mut TrajectoryReport) {
+        let scene = &self.engine.scene;
+        for (b, body) in scene.body_ids().zip(report.bodies.iter_mut()) {
+            let d: f64 = scene.chain(b).map(|c| st.drifts[c.index()]).sum();
+            if d > 0.0 {
+                body.drift = Some(d);
+            }
+        }
+    }
+
+    /// `b`'s own axes in the timeline at `t`, in its controller's order.
+    fn planned_position(&self, st: &LiveState, b: BodyId, t: f64) -> Vec<f64> {
+        let own = st.tl.own(b);
+        own_axes(&self.engine.scene, b.index())
+            .iter()
+            .map(|a| own.axes[a.index()].position(t))
+            .collect()
+    }
+
+    /// `b`'s move ended at `t` with its controller at `position`: where that is not where the
+    /// timeline has it (a drift), the engine takes the controller's word (`reconcile`), resolves
+    /// what ended and cuts `b` there through the stop path, so what counted on the planned position
+    /// is planned again from the real one.
+    fn on_finished(&self, st: &mut LiveState, b: BodyId, t: f64, position: &[f64]) {
+        match self.reconcile(st, b, t, position) {
+            Ok(true) => {
+                self.settle(st, t);
+                self.lose_riders(st, b, t);
+                let reason = format!(
+                    "`{}` ended its move off its planned position",
+                    self.engine.scene.body(b).id
+                );
+                let replanned = self
+                    .react(st, vec![(b, t)], &reason)
+                    .and_then(|_| self.replay_and_hand_over(st));
+                if let Err(e) = replanned {
+                    self.note_internal(st, &e);
+                }
+            }
+            Ok(false) => self.settle(st, t),
+            Err(e) => {
+                self.settle(st, t);
+                self.note_internal(st, &e);
+            }
+        }
+        st.rested[b.index()] = st.rested[b.index()].max(t);
+    }
+
     /// A failure inside a reaction cannot be returned to anyone: every statement still planned
     /// learns it, so nothing is lost silently.
     fn note_internal(&self, st: &mut LiveState, e: &EngineError) {
@@ -700,11 +811,17 @@ impl Shared {
         }
     }
 
-    /// Resolves every planned statement whose motion has run to its end by `t`.
+    /// Resolves every planned statement whose motion has run to its end by `t`. One that ends
+    /// where a live dispatcher move of one of its bodies ends waits for that move's `Finished`
+    /// (which says where the controller really is, `on_finished`).
     fn settle(&self, st: &mut LiveState, t: f64) {
         for k in 0..st.stmts.len() {
             let s = &st.stmts[k];
-            if s.phase == Phase::Planned && s.window[1] <= t + SAME_TIME {
+            let awaits_finish = s.spans.iter().any(|sp| {
+                st.streams[sp.body.index()].is_some_and(|x| !x.stopping)
+                    && st.handed[sp.body.index()] <= s.window[1] + SAME_TIME
+            });
+            if s.phase == Phase::Planned && s.window[1] <= t + SAME_TIME && !awaits_finish {
                 let end = s.window[1];
                 self.end_stmt(st, k, Ending::Done, end, end);
             }
@@ -966,6 +1083,7 @@ impl Shared {
                     release: None,
                     started: None,
                     end: None,
+                    tolerance: 0.0,
                     cell,
                 };
                 match result {

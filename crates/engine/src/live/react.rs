@@ -45,6 +45,71 @@ fn moves_after(motion: &BodyMotion, t: f64) -> bool {
     first_motion_after(motion, t).is_some()
 }
 
+/// Below this (mm) a controller's position and the timeline's count as the same (the checker's
+/// `SAME_MOTION_TOL`).
+pub(crate) const SAME_POSITION: f64 = 1e-6;
+
+/// `motion` rewritten so that it ends at `real` at `t` instead of where it was planned, as the
+/// controllers' drift model has it: from an instant `ta ≥ from` at which the axis stood still (at
+/// `cₐ`), `cₐ + λ·(p − cₐ)` instead of `p`, with `λ = (real − cₐ)/(planned − cₐ)` in `(0, 1]` (the
+/// axis fell short, so velocities and accelerations only shrink and stay within the limits).
+/// The latest such instant is taken whose stretch never goes further from `cₐ` than it ends (so
+/// the rewritten motion is nowhere further than `|real − planned|` from the plan): the drift is
+/// put on the last stretch from a standstill that explains it. `None` if there is none (a drift
+/// the model does not explain).
+fn drifted(motion: &AxisMotion, from: f64, t: f64, real: f64) -> Option<AxisMotion> {
+    let planned = motion.position(t);
+    let mut candidates = vec![from];
+    candidates.extend(
+        motion
+            .segments()
+            .iter()
+            .map(|s| s.t0)
+            .filter(|&t0| t0 > from && t0 < t),
+    );
+    let ta_lambda = candidates.into_iter().rev().find_map(|ta| {
+        if motion.velocity(ta).abs() > 1e-6 {
+            return None;
+        }
+        let ca = motion.position(ta);
+        let span = planned - ca;
+        if span.abs() < SAME_POSITION {
+            return None;
+        }
+        let lambda = (real - ca) / span;
+        let [lo, hi] = motion.range_on(ta, t);
+        let reach = (lo - ca).abs().max((hi - ca).abs());
+        (lambda > 0.0 && lambda <= 1.0 && reach <= span.abs() * (1.0 + 1e-9) + 1e-9)
+            .then_some((ta, ca, lambda))
+    });
+    let (ta, ca, lambda) = ta_lambda?;
+    let mut out: Vec<Segment> = Vec::new();
+    for seg in motion.segments() {
+        if seg.t1 <= ta {
+            out.push(*seg);
+            continue;
+        }
+        let (head, tail) = if seg.t0 < ta {
+            (Some(seg.rebased(seg.t0, ta)), seg.rebased(ta, seg.t1))
+        } else {
+            (None, *seg)
+        };
+        out.extend(head);
+        let c = tail.c;
+        out.push(Segment::new(
+            tail.t0,
+            tail.t1,
+            [
+                ca + lambda * (c[0] - ca),
+                lambda * c[1],
+                lambda * c[2],
+                lambda * c[3],
+            ],
+        ));
+    }
+    AxisMotion::new(out).ok()
+}
+
 /// The timeline before a statement is planned, to see afterwards what planning it did.
 pub(crate) struct Marks {
     ends: Vec<f64>,
@@ -366,6 +431,8 @@ impl Shared {
         // the event that reported the stop); one cut off in the future runs on to the cut, and
         // what is planned next extends it from there.
         st.handed[b.index()] = motion_end(st.tl.own(b));
+        // It stands still from the end of its braking (or the cut) on.
+        st.rested[b.index()] = st.rested[b.index()].max(motion_end(st.tl.own(b)));
         let after = st.tl.own(b);
         for s in &mut st.stmts {
             if s.phase != Phase::Planned {
@@ -386,6 +453,99 @@ impl Shared {
             }
         }
         Ok(())
+    }
+
+    /// The controllers report `b`'s own axes at `real` at `t` — at rest at the end of its move, or
+    /// where a following error latched — and the engine takes that as truth: every axis that is
+    /// off the timeline by more than [`SAME_POSITION`] gets its motion since `b` last stood still
+    /// rewritten to end there ([`drifted`]); carried objects follow (their tracks derive from the
+    /// carrier). Statements that ended on that stretch record how far their end moved (the
+    /// tolerance of their target in the report). The caller then cuts `b` at `t` through the stop
+    /// path (`react`, after `lose_riders` for a body at rest, or braking for a following error),
+    /// which takes the motion of `b`'s later statements away, re-checks every other body against
+    /// where `b` really is and plans the lost statements again. Returns whether anything was off.
+    pub(crate) fn reconcile(
+        &self,
+        st: &mut LiveState,
+        b: BodyId,
+        t: f64,
+        real: &[f64],
+    ) -> Result<bool, EngineError> {
+        let scene = self.scene();
+        let own = st.tl.own(b).clone();
+        let from = st.rested[b.index()].min(t);
+        let mut axes = own.axes.clone();
+        let mut changed = false;
+        for (k, a) in own_axes(scene, b.index()).iter().enumerate() {
+            let Some(&r) = real.get(k) else { continue };
+            let m = &own.axes[a.index()];
+            let planned = m.position(t);
+            if (r - planned).abs() <= SAME_POSITION {
+                continue;
+            }
+            st.drifts[b.index()] = st.drifts[b.index()].max((r - planned).abs());
+            axes[a.index()] = drifted(m, from, t, r).ok_or_else(|| {
+                internal(InternalError::Drift {
+                    body: scene.body(b).id.clone(),
+                    axis: *a,
+                    planned,
+                    real: r,
+                    time: t,
+                })
+            })?;
+            changed = true;
+        }
+        if !changed {
+            return Ok(false);
+        }
+        let rides = |d: Option<BodyId>| d.is_some_and(|d| scene.chain(d).any(|x| x == b));
+        // The instants at which statements riding on `b` end (a step, or the whole statement) on
+        // the rewritten stretch, with where their device stood there as planned.
+        let ends_on_it: Vec<(usize, f64, [f64; 3])> = (0..st.stmts.len())
+            .filter(|&k| rides(st.stmts[k].device))
+            .flat_map(|k| {
+                let s = &st.stmts[k];
+                let ends = s.records.iter().map(|r| r.end).chain([s.window[1]]);
+                ends.filter(|&e| e > from - SAME_TIME && e <= t + SAME_TIME)
+                    .map(move |e| (k, e))
+                    .collect::<Vec<_>>()
+            })
+            .filter_map(|(k, e)| {
+                let d = st.stmts[k].device?;
+                Some((k, e, scene.absolute_origin(d, &st.tl.state_at(e))))
+            })
+            .collect();
+        let priority = st.tl.priority[b.index()];
+        st.tl
+            .commit(b, BodyMotion::from_axes(axes), priority)
+            .map_err(internal)?;
+        for (k, e, before) in ends_on_it {
+            let Some(d) = st.stmts[k].device else {
+                continue;
+            };
+            let after = scene.absolute_origin(d, &st.tl.state_at(e));
+            let moved = (0..3)
+                .map(|i| (after[i] - before[i]).abs())
+                .fold(0.0, f64::max);
+            let s = &mut st.stmts[k];
+            s.tolerance = s.tolerance.max(moved);
+        }
+        Ok(true)
+    }
+
+    /// After `b` was found off its plan at `t` at rest: planned statements of devices riding on
+    /// `b` that end later counted on where `b` was to stand, and lose their motion.
+    pub(crate) fn lose_riders(&self, st: &mut LiveState, b: BodyId, t: f64) {
+        let scene = self.scene();
+        for s in &mut st.stmts {
+            if s.phase == Phase::Planned
+                && s.device != Some(b)
+                && s.device.is_some_and(|d| scene.chain(d).any(|x| x == b))
+                && s.window[1] > t + SAME_TIME
+            {
+                s.phase = Phase::Lost;
+            }
+        }
     }
 
     /// Grips and releases planned after a statement's cut will not happen: takes them back (the

@@ -8,6 +8,9 @@
 //! @2.0 resume roma
 //! @1.0 abort liha
 //! @1.2 fault roma stall           a fault on the device's simulated controller (stall, encoder, drive)
+//! @1.2 fault roma drift x 0.5%    its x axis falls short of its command by 0.5 % of the travel from
+//!                                 its next standstill on (axis: the device's first one, share: 0.2 %
+//!                                 unless given; see `gantry_dispatch::InjectedDrift`)
 //! wait                            waits until everything before it has ended (or is paused or held)
 //! ```
 //!
@@ -22,7 +25,7 @@ use std::ops::Range;
 use std::str::FromStr;
 use std::time::Duration;
 
-use gantry_dispatch::{InjectedFault, InjectedKind, VirtualClock};
+use gantry_dispatch::{InjectedDrift, InjectedFault, InjectedKind, VirtualClock};
 use gantry_dsl::{ast, parse as parse_request, resolve, Catalogue, RequestConfig, RequestError};
 use gantry_geometry::{Axis, Scene};
 use gantry_units::InternalUnits;
@@ -57,7 +60,19 @@ pub enum LineAction {
         /// Which fault.
         kind: InjectedKind,
     },
+    /// Make an axis of the device's simulated controller drift (`fault roma drift x 0.5%`).
+    Drift {
+        /// The device.
+        device: String,
+        /// Its own axis that drifts.
+        axis: Axis,
+        /// How much of the commanded travel it falls short by, in `[0, 1)`.
+        fraction: f64,
+    },
 }
+
+/// The share of the commanded travel a `fault <device> drift` line drifts by unless given.
+pub const DEFAULT_DRIFT_FRACTION: f64 = 0.002;
 
 /// One line of a script.
 #[derive(Clone, Debug, PartialEq)]
@@ -400,11 +415,17 @@ fn action(
                     number,
                     raw,
                     word_span(2),
-                    format!("`fault {d}` needs a fault kind: {}", kinds.join(", ")),
+                    format!(
+                        "`fault {d}` needs a fault kind: {}, drift",
+                        kinds.join(", ")
+                    ),
                 ));
             };
+            if word.eq_ignore_ascii_case("drift") {
+                return drift_line(scene, number, raw, &words, &word_span, d);
+            }
             let kind = InjectedKind::from_str(word)
-                .map_err(|e| line_error(number, raw, word_span(2), e.to_string()))?;
+                .map_err(|e| line_error(number, raw, word_span(2), format!("{e}, drift")))?;
             extra(3)?;
             Ok(LineAction::Fault { device: d, kind })
         }
@@ -419,6 +440,79 @@ fn action(
             })
         }
     }
+}
+
+/// The rest of `fault <device> drift [<axis>] [<share>%]`.
+fn drift_line(
+    scene: &Scene,
+    number: usize,
+    raw: &str,
+    words: &[&str],
+    word_span: &dyn Fn(usize) -> Range<usize>,
+    device: String,
+) -> Result<LineAction, ScriptError> {
+    let own = scene
+        .body_id(&device)
+        .map(|b| crate::execute::own_axes(scene, b.index()))
+        .unwrap_or_default();
+    let Some(&first_axis) = own.first() else {
+        return Err(line_error(
+            number,
+            raw,
+            word_span(1),
+            format!("`{device}` has no own axis to drift"),
+        ));
+    };
+    let mut axis = first_axis;
+    let mut fraction = DEFAULT_DRIFT_FRACTION;
+    let mut k = 3;
+    if let Some(w) = words.get(k).filter(|w| !w.ends_with('%')) {
+        axis = match own.iter().find(|a| a.name().eq_ignore_ascii_case(w)) {
+            Some(a) => *a,
+            None => {
+                let names: Vec<&str> = own.iter().map(|a| a.name()).collect();
+                return Err(line_error(
+                    number,
+                    raw,
+                    word_span(k),
+                    format!(
+                        "`{device}` has no own axis `{w}` to drift; its axes: {}",
+                        names.join(", ")
+                    ),
+                ));
+            }
+        };
+        k += 1;
+    }
+    if let Some(w) = words.get(k) {
+        let share = w
+            .strip_suffix('%')
+            .and_then(|n| n.parse::<f64>().ok())
+            .filter(|p| p.is_finite() && (0.0..100.0).contains(p));
+        let Some(share) = share else {
+            return Err(line_error(
+                number,
+                raw,
+                word_span(k),
+                format!("`{w}` is not a share of the travel: give one from 0% up to below 100%, e.g. `0.5%`"),
+            ));
+        };
+        fraction = share / 100.0;
+        k += 1;
+    }
+    if let Some(w) = words.get(k) {
+        return Err(line_error(
+            number,
+            raw,
+            word_span(k),
+            format!("unexpected `{w}` after `fault {device} drift`"),
+        ));
+    }
+    Ok(LineAction::Drift {
+        device,
+        axis,
+        fraction,
+    })
 }
 
 /// How one line went when its time came.
@@ -547,6 +641,11 @@ impl LiveEngine {
                 },
                 LineAction::Abort(d) => self.event(d, |id| self.abort(id), true),
                 LineAction::Fault { device, kind } => self.fault(device, *kind, line, time),
+                LineAction::Drift {
+                    device,
+                    axis,
+                    fraction,
+                } => self.drift(device, *axis, *fraction, time),
             };
             if let LineResult::Refused(reason) = &result {
                 let device = match &line.action {
@@ -554,6 +653,7 @@ impl LiveEngine {
                     | LineAction::Resume(d)
                     | LineAction::Abort(d)
                     | LineAction::Fault { device: d, .. }
+                    | LineAction::Drift { device: d, .. }
                     | LineAction::Request { device: d, .. } => d.clone(),
                     LineAction::Wait => String::new(),
                 };
@@ -619,6 +719,31 @@ impl LiveEngine {
         // The dispatcher sees the fault the next time it looks at the controller: now.
         let _ = self.dispatcher().position(device);
         self.shared.with_state(|_| ());
+        LineResult::Acted(self.current_move(device))
+    }
+}
+
+impl LiveEngine {
+    /// A `fault <device> drift` line: the drift waits for the axis' next standstill (it may be
+    /// idle now: then its next move drifts).
+    fn drift(&self, device: &str, axis: Axis, fraction: f64, now: f64) -> LineResult {
+        let Some(sim) = self.simulated_controller(device) else {
+            return LineResult::Refused(LineRefusal::NotSimulated(device.to_owned()));
+        };
+        let scene = &self.engine().scene;
+        let index = scene
+            .body_id(device)
+            .and_then(|b| {
+                crate::execute::own_axes(scene, b.index())
+                    .iter()
+                    .position(|a| *a == axis)
+            })
+            .unwrap_or(0);
+        sim.inject_drift(InjectedDrift {
+            time: now,
+            axis: index,
+            fraction,
+        });
         LineResult::Acted(self.current_move(device))
     }
 }
