@@ -727,3 +727,44 @@ fn a_drift_mid_move_mid_push_and_mid_transfer_is_taken_as_truth_and_resolves_onc
         Err(_) => panic!("the drift matrix did not finish within 300 s: a deadlock"),
     }
 }
+
+/// `fault DEVICE drift [AXIS] [SHARE%]` in a `gantry run` script: while roma runs from y = 200 to
+/// 300 its y axis is told to fall short by 0.1 %; the drift begins where it next stands still (at
+/// 300), so the way back to 100 ends at 300 − 0.999·200 = 100.2 (0.2 mm, below roma's limit of
+/// min(2, 1/2) = 0.5 mm from the clearances of roma and its gripper). What ran says so, the
+/// statement is done with its target held within the 0.2 mm the report states, and both reports
+/// pass the checker. A bad axis or share is refused before anything moves.
+#[test]
+fn a_script_line_makes_an_axis_drift_from_its_next_standstill() {
+    use gantry_engine::script::{Pace, Script};
+    let engine = Engine::new(default_scene(), Config::default()).expect("the default deck");
+    let units = Config::default().units;
+    let text = "move roma y=300mm\n@0.1 fault roma drift y 0.1%\nmove roma y=100mm\nwait\n";
+    let script = Script::parse(text, engine.scene(), units).expect("the script is valid");
+    let time = VirtualClock::new();
+    let live = LiveEngine::simulated(engine, time.clock()).expect("simulated deck");
+    let run = live
+        .run_script(&script, Pace::Virtual(&time), |_| {})
+        .expect("the script runs");
+    assert_eq!(run.refused().count(), 0);
+    let ran = serde_json::to_value(&run.report).expect("json");
+    crate::checker::assert_valid(&ran);
+    crate::checker::assert_valid(&serde_json::to_value(live.report()).expect("json"));
+    let end = ran["makespan"].as_f64().expect("makespan");
+    let y = position(&ran, "roma", "y", end).expect("roma ran");
+    assert!((y - 100.2).abs() < 1e-6, "roma ended at {y}");
+    let back = &ran["moves"][1];
+    assert_eq!(back["outcome"], "done", "{back}");
+    let tolerance = back["tolerance"].as_f64().expect("a tolerance");
+    assert!((tolerance - 0.2).abs() < 1e-6, "{back}");
+    for (bad, needle) in [
+        ("@0.2 fault liha drift q\n", "no own axis `q`"),
+        ("@0.2 fault liha drift x 100%\n", "is not a share"),
+        ("@0.2 fault liha drift x 1% extra\n", "unexpected `extra`"),
+        ("@0.2 fault liha melt\n", "drift"),
+    ] {
+        let engine = Engine::new(default_scene(), Config::default()).expect("the default deck");
+        let e = Script::parse(bad, engine.scene(), units).expect_err(bad);
+        assert!(e.to_string().contains(needle), "{bad:?}: {e}");
+    }
+}

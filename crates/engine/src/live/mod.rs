@@ -236,7 +236,8 @@ pub(crate) struct LiveState {
 /// clearance without meeting anything. A body is off by the errors of every driven body on its
 /// chain together, so each of them gets at most the smallest clearance below it (itself
 /// included) shared by the number of driven bodies on that chain. A body without clearance
-/// (below it) has no budget: its controller faults on the least following error.
+/// (below it) has no budget: its controller faults on the least following error
+/// ([`NO_DRIFT_BUDGET`]).
 pub(crate) fn following_error_limit(scene: &gantry_geometry::Scene, b: BodyId) -> f64 {
     let driven = |x: BodyId| {
         scene
@@ -250,8 +251,12 @@ pub(crate) fn following_error_limit(scene: &gantry_geometry::Scene, b: BodyId) -
         .filter(|&x| scene.chain(x).any(|c| c == b))
         .map(|x| scene.body(x).clearance / driven(x) as f64)
         .fold(f64::INFINITY, f64::min)
-        .max(f64::MIN_POSITIVE)
+        .max(NO_DRIFT_BUDGET)
 }
+
+/// The following-error limit of a controller whose body has no clearance to absorb a drift (mm):
+/// 1e-6 mm, what a checker calls the same position.
+const NO_DRIFT_BUDGET: f64 = 1e-6;
 
 impl LiveEngine {
     /// An engine running on `dispatcher`, which must have one device per body with own axes, named

@@ -431,8 +431,11 @@ impl Shared {
         // the event that reported the stop); one cut off in the future runs on to the cut, and
         // what is planned next extends it from there.
         st.handed[b.index()] = motion_end(st.tl.own(b));
-        // It stands still from the end of its braking (or the cut) on.
-        st.rested[b.index()] = st.rested[b.index()].max(motion_end(st.tl.own(b)));
+        // Braked from the present: it stands still from the end of its braking on (a cut still
+        // ahead leaves what runs before it as it was, drift included).
+        if te <= self.now() + SAME_TIME {
+            st.rested[b.index()] = st.rested[b.index()].max(motion_end(st.tl.own(b)));
+        }
         let after = st.tl.own(b);
         for s in &mut st.stmts {
             if s.phase != Phase::Planned {
