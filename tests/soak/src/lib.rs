@@ -28,8 +28,10 @@ use std::fmt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
-use gantry_checker::{check, same_motion, Kind, Violation};
-use gantry_dispatch::{InjectedFault, InjectedKind, InjectedRejection, VirtualClock};
+use gantry_checker::{check, same_motion_within, Kind, Violation, SAME_MOTION_TOL};
+use gantry_dispatch::{
+    InjectedDrift, InjectedFault, InjectedKind, InjectedRejection, VirtualClock,
+};
 use gantry_engine::{Config, Engine, EngineError, LiveEngine, MoveHandle, MoveState, Outcome};
 use gantry_geometry::load_scene_str;
 use serde_json::Value;
@@ -481,6 +483,16 @@ fn live_phase(
                         let time = time.now() + after;
                         let reason = format!("soak fault on {id}");
                         let word = match kinds.get(kind) {
+                            None if kind == 4 => {
+                                // 0.01 % to 3 % of the travel: below the limit and past it.
+                                let fraction = 1e-4 * 300f64.powf(after / 0.6);
+                                sim.inject_drift(InjectedDrift {
+                                    time,
+                                    axis: axis.unwrap_or(0),
+                                    fraction,
+                                });
+                                "drift"
+                            }
                             Some(&kind) => {
                                 sim.inject_fault(InjectedFault {
                                     time,
@@ -571,7 +583,16 @@ fn live_phase(
     tally.executions += 1;
     judge(tally, "the engine's timeline", check(&planned))?;
     judge(tally, "what the controllers ran", check(&ran))?;
-    let diverged = same_motion(&planned, &ran);
+    // A drift the engine took as truth: it knows where the body ended, not the shape of the drift
+    // before, so the two agree within the drift and the following-error limit it stayed under
+    // (twice the largest drift the timeline states).
+    let drift = planned["bodies"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|b| b["drift"].as_f64())
+        .fold(0.0, f64::max);
+    let diverged = same_motion_within(&planned, &ran, SAME_MOTION_TOL + 2.0 * drift);
     if !diverged.is_empty() {
         tally.violations += diverged.len() as u64;
         let list: Vec<String> = diverged.iter().map(|v| format!("  {v}")).collect();

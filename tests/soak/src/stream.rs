@@ -35,7 +35,9 @@ pub enum Event {
         device: usize,
         /// Delay (s).
         after: f64,
-        /// 0 = stall, 1 = encoder, 2 = drive (latched faults), 3 = a refused segment.
+        /// 0 = stall, 1 = encoder, 2 = drive (latched faults), 3 = a refused segment, 4 = a drift
+        /// (its share of the travel follows from `after`, so that no extra draw shifts the rest
+        /// of the stream).
         kind: usize,
         /// Axis reported, if any (modulo the device's axes).
         axis: Option<usize>,
@@ -151,7 +153,7 @@ pub fn stream(rng: &mut Rng, deck: &Deck, n: usize) -> Vec<Step> {
                 5 | 6 => Event::Fault {
                     device: rng.int(0, 64),
                     after: rng.range(0.0, 0.6),
-                    kind: rng.int(0, 3),
+                    kind: rng.int(0, 4),
                     axis: rng.chance(0.5).then(|| rng.int(0, 2)),
                 },
                 _ => Event::Advance(rng.range(0.0, 0.8)),

@@ -692,7 +692,7 @@ impl Shared {
                     if let Some(p) = real.get_mut(k) {
                         *p += error;
                     }
-                    if let Err(e) = self.reconcile(st, b, fault.time, &real) {
+                    if let Err(e) = self.reconcile(st, b, fault.time, &real, 0.0) {
                         self.note_internal(st, &e);
                     }
                 }
@@ -779,7 +779,7 @@ impl Shared {
     /// what ended and cuts `b` there through the stop path, so what counted on the planned position
     /// is planned again from the real one.
     fn on_finished(&self, st: &mut LiveState, b: BodyId, t: f64, position: &[f64]) {
-        match self.reconcile(st, b, t, position) {
+        match self.reconcile(st, b, t, position, react::SAME_POSITION) {
             Ok(true) => {
                 self.settle(st, t);
                 self.lose_riders(st, b, t);

@@ -49,15 +49,27 @@ fn moves_after(motion: &BodyMotion, t: f64) -> bool {
 /// `SAME_MOTION_TOL`).
 pub(crate) const SAME_POSITION: f64 = 1e-6;
 
+/// Below this (mm) the position a controller reports at a stop and the timeline's count as the
+/// same: rounding, not a drift. (A difference the checker would not see still matters at a stop:
+/// the braking starts from the real velocity.)
+pub(crate) const STOP_NOISE: f64 = 1e-9;
+
 /// `motion` rewritten so that it ends at `real` at `t` instead of where it was planned, as the
 /// controllers' drift model has it: from an instant `ta ≥ from` at which the axis stood still (at
-/// `cₐ`), `cₐ + λ·(p − cₐ)` instead of `p`, with `λ = (real − cₐ)/(planned − cₐ)` in `(0, 1]` (the
-/// axis fell short, so velocities and accelerations only shrink and stay within the limits).
+/// `cₐ`), `cₐ + λ·(p − cₐ)` instead of `p`, with `λ = (real − cₐ)/(planned − cₐ)` positive and
+/// the stretch's velocities and accelerations, scaled by `λ`, within `limits` (`[v_max, a_max]`;
+/// always so when the axis fell short, `λ ≤ 1`).
 /// The latest such instant is taken whose stretch never goes further from `cₐ` than it ends (so
 /// the rewritten motion is nowhere further than `|real − planned|` from the plan): the drift is
 /// put on the last stretch from a standstill that explains it. `None` if there is none (a drift
 /// the model does not explain).
-fn drifted(motion: &AxisMotion, from: f64, t: f64, real: f64) -> Option<AxisMotion> {
+fn drifted(
+    motion: &AxisMotion,
+    from: f64,
+    t: f64,
+    real: f64,
+    limits: [f64; 2],
+) -> Option<AxisMotion> {
     let planned = motion.position(t);
     let mut candidates = vec![from];
     candidates.extend(
@@ -79,7 +91,11 @@ fn drifted(motion: &AxisMotion, from: f64, t: f64, real: f64) -> Option<AxisMoti
         let lambda = (real - ca) / span;
         let [lo, hi] = motion.range_on(ta, t);
         let reach = (lo - ca).abs().max((hi - ca).abs());
-        (lambda > 0.0 && lambda <= 1.0 && reach <= span.abs() * (1.0 + 1e-9) + 1e-9)
+        let within = lambda <= 1.0 || {
+            let [v, a] = peaks(motion, ta, t);
+            lambda * v <= limits[0] && lambda * a <= limits[1]
+        };
+        (lambda > 0.0 && within && reach <= span.abs() * (1.0 + 1e-9) + 1e-9)
             .then_some((ta, ca, lambda))
     });
     let (ta, ca, lambda) = ta_lambda?;
@@ -108,6 +124,31 @@ fn drifted(motion: &AxisMotion, from: f64, t: f64, real: f64) -> Option<AxisMoti
         ));
     }
     AxisMotion::new(out).ok()
+}
+
+/// The largest speed and acceleration of `motion` over `[from, to]` (exact for its cubic pieces:
+/// the speed peaks at a piece's ends or where its acceleration vanishes, the acceleration at its
+/// ends).
+fn peaks(motion: &AxisMotion, from: f64, to: f64) -> [f64; 2] {
+    let mut out = [0.0f64; 2];
+    for s in motion.segments() {
+        let (a, b) = (s.t0.max(from), s.t1.min(to));
+        if b < a {
+            continue;
+        }
+        let mut ts = vec![a, b];
+        if s.c[3] != 0.0 {
+            let tv = s.t0 - s.c[2] / (3.0 * s.c[3]);
+            if tv > a && tv < b {
+                ts.push(tv);
+            }
+        }
+        for t in ts {
+            out[0] = out[0].max(s.velocity(t).abs());
+            out[1] = out[1].max(s.acceleration(t).abs());
+        }
+    }
+    out
 }
 
 /// The timeline before a statement is planned, to see afterwards what planning it did.
@@ -394,6 +435,13 @@ impl Shared {
     /// statement with motion on `b` after `te` has lost it.
     fn model_stop(&self, st: &mut LiveState, b: BodyId, te: f64) -> Result<(), EngineError> {
         let scene = self.scene();
+        // A stop from the present: where the controller really is then is the truth the braking
+        // starts from (a drift in progress ends at the cut, see `reconcile`).
+        if (te - self.now()).abs() <= SAME_TIME && !own_axes(scene, b.index()).is_empty() {
+            if let Ok(real) = self.dispatcher.position(&scene.body(b).id) {
+                self.reconcile(st, b, te, &real, STOP_NOISE)?;
+            }
+        }
         let own = st.tl.own(b).clone();
         let axes = own_axes(scene, b.index());
         let body = scene.body(b);
@@ -459,11 +507,12 @@ impl Shared {
     }
 
     /// The controllers report `b`'s own axes at `real` at `t` — at rest at the end of its move, or
-    /// where a following error latched — and the engine takes that as truth: every axis that is
-    /// off the timeline by more than [`SAME_POSITION`] gets its motion since `b` last stood still
+    /// where a following error latched, or a stop from the present — and the engine takes that as
+    /// truth: every axis that is off the timeline by more than `threshold` gets its motion since `b` last stood still
     /// rewritten to end there ([`drifted`]); carried objects follow (their tracks derive from the
-    /// carrier). Statements that ended on that stretch record how far their end moved (the
-    /// tolerance of their target in the report). The caller then cuts `b` at `t` through the stop
+    /// carrier). Statements that ended on that stretch record how far their end moved, or for an
+    /// end before `t` at least the controller's following-error limit (the tolerance of their
+    /// target in the report). The caller then cuts `b` at `t` through the stop
     /// path (`react`, after `lose_riders` for a body at rest, or braking for a following error),
     /// which takes the motion of `b`'s later statements away, re-checks every other body against
     /// where `b` really is and plans the lost statements again. Returns whether anything was off.
@@ -473,6 +522,7 @@ impl Shared {
         b: BodyId,
         t: f64,
         real: &[f64],
+        threshold: f64,
     ) -> Result<bool, EngineError> {
         let scene = self.scene();
         let own = st.tl.own(b).clone();
@@ -483,11 +533,15 @@ impl Shared {
             let Some(&r) = real.get(k) else { continue };
             let m = &own.axes[a.index()];
             let planned = m.position(t);
-            if (r - planned).abs() <= SAME_POSITION {
+            if (r - planned).abs() <= threshold {
                 continue;
             }
             st.drifts[b.index()] = st.drifts[b.index()].max((r - planned).abs());
-            axes[a.index()] = drifted(m, from, t, r).ok_or_else(|| {
+            let limits = scene
+                .body(b)
+                .axis(*a)
+                .map_or([f64::INFINITY; 2], |l| [l.v_max, l.a_max]);
+            axes[a.index()] = drifted(m, from, t, r, limits).ok_or_else(|| {
                 internal(InternalError::Drift {
                     body: scene.body(b).id.clone(),
                     axis: *a,
@@ -522,14 +576,20 @@ impl Shared {
         st.tl
             .commit(b, BodyMotion::from_axes(axes), priority)
             .map_err(internal)?;
+        // An end before `t` moved by what the rewrite says, but the drift may have begun before the
+        // stretch the rewrite puts it on: there the controller's following-error limit bounds it.
+        let limit = super::following_error_limit(scene, b);
         for (k, e, before) in ends_on_it {
             let Some(d) = st.stmts[k].device else {
                 continue;
             };
             let after = scene.absolute_origin(d, &st.tl.state_at(e));
-            let moved = (0..3)
+            let mut moved = (0..3)
                 .map(|i| (after[i] - before[i]).abs())
                 .fold(0.0, f64::max);
+            if e < t - SAME_TIME {
+                moved = moved.max(limit);
+            }
             let s = &mut st.stmts[k];
             s.tolerance = s.tolerance.max(moved);
         }
