@@ -395,6 +395,63 @@ fn same_device_twice_in_one_group_default_deck() {
     );
 }
 
+/// Soak seed 1, case 1067: a group of two statements for one gripper whose targets conflict on y,
+/// the first also moving x (`move arm0/g/1 y=300mm x=52.5mm; move arm0/g/1 y=540mm`). y is owned
+/// by the gripper's parent `arm0/g` and x by the arm, and y stood at 300 already: the second
+/// statement waited only for its driver `arm0/g`, which the first did not move, so it moved y to
+/// 540 while the first's x still ran, and the first ended with y at 540. Here (the case's deck, x
+/// from 347.5) the second starts when the first has ended, and each target holds at its
+/// statement's end (also the checker's target rule, in `plan_commit`).
+#[test]
+fn same_device_twice_in_one_group_with_conflicting_targets_runs_in_order() {
+    let e = engine(scene(
+        r#"
+name = "soak case 1067"
+deck = { min = [0.0, 0.0, 0.0], max = [400.0, 600.0, 500.0] }
+
+[[device]]
+id = "arm0"
+mount = [0.0, 0.0, 420.0]
+box = { min = [-51.0, 0.0, 0.0], max = [51.0, 600.0, 40.0] }
+clearance = 0.5
+axes.x = { range = [52.5, 347.5], v_max = 713.0, a_max = 1028.0 }
+home = { x = 200.0 }
+
+[[device]]
+id = "arm0/g"
+parent = "arm0"
+mount = [0.0, 0.0, -40.0]
+box = { min = [-30.0, -30.0, 0.0], max = [30.0, 30.0, 40.0] }
+axes.y = { range = [60.0, 540.0], v_max = 580.0, a_max = 1377.0 }
+home = { y = 300.0 }
+
+[[device]]
+id = "arm0/g/1"
+parent = "arm0/g"
+mount = [0.0, 0.0, -380.0]
+box = { min = [-15.0, -45.0, 0.0], max = [15.0, 45.0, 180.0] }
+clearance = 0.5
+gripper = true
+axes.z = { range = [0.0, 200.0], v_max = 580.0, a_max = 1377.0 }
+home = { z = 200.0 }
+"#,
+    ));
+    plan_commit(&e, "move arm0 x=347.5mm");
+    let (plan, report) = plan_commit(&e, "move arm0/g/1 y=300mm x=52.5mm; move arm0/g/1 y=540mm");
+    let records: Vec<_> = plan.moves().iter().map(|s| s.record.clone()).collect();
+    assert_eq!(records.len(), 2, "{records:?}");
+    assert!(
+        records[1].start >= records[0].end - 1e-9,
+        "the second starts at {} before the first ends at {}",
+        records[1].start,
+        records[0].end
+    );
+    let at = |axis: &str, t: f64| position(&report, "arm0/g/1", axis, t).expect("arm0/g/1");
+    assert!((at("y", records[0].end) - 300.0).abs() < 1e-6);
+    assert!((at("x", records[0].end) - 52.5).abs() < 1e-6);
+    assert!((at("y", records[1].end) - 540.0).abs() < 1e-6);
+}
+
 /// Found by the default-deck property test (seed 67): a group lowers roma's gripper to z = 120 and then
 /// sends roma to x = 854, y = 315, over the tall DiTi rack `tips200sbs_1` (top 136.7). The second
 /// statement must be planned with the gripper where the first leaves it: the target puts the gripper

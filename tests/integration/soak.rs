@@ -59,14 +59,18 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// cases 578, 848, 998, 1594 and 1793, a controller refusing a segment of an extension of a running
 /// move, which `submit` returned as an internal error; cases 1473 and 1668, a channel's statement
 /// that counted on an earlier statement moving its arm, which a stop cut short, and that then ended
-/// "done" short of its target; case 1989, listed with them, which no longer reproduced at e6dba2b.
+/// "done" short of its target; case 1989, listed with them, which no longer reproduced at e6dba2b;
+/// case 1067, a group of two statements for one gripper with conflicting y targets, whose first
+/// statement ended with y at the second's target. They were found before drift was a random fault
+/// and rerun with the streams of then (`drifts: false`).
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
-    for case in [14, 1276, 578, 848, 998, 1594, 1793, 1473, 1668, 1989] {
+    for case in [14, 1276, 578, 848, 998, 1594, 1793, 1473, 1668, 1989, 1067] {
         let settings = Settings {
             cases: 2000,
             seed: 1,
             only: Some(case),
+            drifts: false,
             ..Settings::default()
         };
         let tally = run(&settings, |_, _| {});

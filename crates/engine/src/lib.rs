@@ -444,6 +444,49 @@ impl Engine {
         t0
     }
 
+    /// When statement `k` of a group may start (§3.1.14: the statements of a group start together,
+    /// at `t0`): no earlier than the end of every earlier statement of the group whose target its
+    /// motion would undo — one addressed to a related body (the same, an ancestor or a descendant)
+    /// that targets an axis it targets too, or any related statement when one is a take or a free
+    /// (they move the whole gripper chain). `ends[j]` is statement `j`'s end once it is planned.
+    /// So `move g y=300mm x=52.5mm; move g y=540mm` moves y to 300 and then to 540, and each
+    /// target holds at its statement's end (soak seed 1, case 1067).
+    pub(crate) fn statement_start(
+        &self,
+        statements: &[Statement],
+        k: usize,
+        ends: &[Option<f64>],
+        t0: f64,
+    ) -> f64 {
+        let Some(me) = statements.get(k) else {
+            return t0;
+        };
+        statements
+            .iter()
+            .zip(ends)
+            .take(k)
+            .filter(|(other, _)| self.undoes(me, other))
+            .filter_map(|(_, end)| *end)
+            .fold(t0, f64::max)
+    }
+
+    /// Whether `later`'s motion would move what `earlier` targets (see
+    /// [`Engine::statement_start`]).
+    pub(crate) fn undoes(&self, later: &Statement, earlier: &Statement) -> bool {
+        let (Some(a), Some(b)) = (later.addressed(), earlier.addressed()) else {
+            return false;
+        };
+        if !self.scene.related(a, b) {
+            return false;
+        }
+        match (&later.action, &earlier.action) {
+            (Action::Move { targets: ta, .. }, Action::Move { targets: tb, .. }) => {
+                (0..3).any(|i| ta[i].is_some() && tb[i].is_some())
+            }
+            _ => true,
+        }
+    }
+
     /// Plans `text` into `tl`, its statements in the order [`Engine::group_order`] picks. With
     /// `defer`, the statement planned last, if it is a plain move, leaves its motions uncommitted
     /// in `defer` (for [`Plan`]); everything else is committed into `tl`. The summaries come in
@@ -459,8 +502,10 @@ impl Engine {
         let order = self.group_order(tl, &statements, t0);
         // Summaries per statement, reported in the written order whatever order planned them.
         let mut by_statement: Vec<Vec<MoveSummary>> = vec![Vec::new(); statements.len()];
+        let mut ends: Vec<Option<f64>> = vec![None; statements.len()];
         for (n, &k) in order.iter().enumerate() {
             let st = &statements[k];
+            let t0 = self.statement_start(&statements, k, &ends, t0);
             let out = &mut by_statement[k];
             let last = n + 1 == order.len();
             match (&st.action, defer.as_mut().filter(|_| last)) {
@@ -481,6 +526,7 @@ impl Engine {
                 }
                 _ => out.extend(self.plan_statement(tl, st, t0)?),
             }
+            ends[k] = out.iter().map(|s| s.record.end).reduce(f64::max);
         }
         Ok(by_statement.into_iter().flatten().collect())
     }

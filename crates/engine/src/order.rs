@@ -89,11 +89,16 @@ impl Engine {
     ) -> Option<f64> {
         let mut scratch = tl.clone();
         let mut end = t0;
+        let mut ends: Vec<Option<f64>> = vec![None; statements.len()];
         for &k in order {
-            let summaries = self.plan_statement(&mut scratch, &statements[k], t0).ok()?;
+            let start = self.statement_start(statements, k, &ends, t0);
+            let summaries = self
+                .plan_statement(&mut scratch, &statements[k], start)
+                .ok()?;
             for s in &summaries {
                 end = end.max(s.record.end);
             }
+            ends[k] = summaries.iter().map(|s| s.record.end).reduce(f64::max);
         }
         Some(end)
     }

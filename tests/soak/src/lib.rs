@@ -57,6 +57,10 @@ pub struct Settings {
     pub max_requests: usize,
     /// Search budget per statement (expansions): an exhausted search is a clean refusal.
     pub max_expansions: usize,
+    /// Whether drifts are among the random faults. Streams without them are those of the runs
+    /// before drift was added (the same draws, four kinds), so that findings of those runs rerun
+    /// as they were found.
+    pub drifts: bool,
 }
 
 impl Default for Settings {
@@ -69,6 +73,7 @@ impl Default for Settings {
             max_boxes: 500,
             max_requests: 10,
             max_expansions: 20_000,
+            drifts: true,
         }
     }
 }
@@ -337,7 +342,7 @@ fn case_body(
     let mut rng = Rng::for_case(settings.seed, case);
     let deck = Deck::random(&mut rng, settings.max_arms, settings.max_boxes);
     let requests = rng.int(1, settings.max_requests.max(1));
-    let steps = stream(&mut rng, &deck, requests);
+    let steps = stream(&mut rng, &deck, requests, settings.drifts);
     let scene = load_scene_str(&deck.toml, "soak.toml")
         .map_err(|e| format!("the generated deck is invalid: {e}\n{}", deck.toml))?;
     tally.arms = deck.arms.len() as u64;

@@ -135,7 +135,7 @@ fn statement(rng: &mut Rng, deck: &Deck) -> String {
 }
 
 /// A stream of `n` steps.
-pub fn stream(rng: &mut Rng, deck: &Deck, n: usize) -> Vec<Step> {
+pub fn stream(rng: &mut Rng, deck: &Deck, n: usize, drifts: bool) -> Vec<Step> {
     let mut steps = Vec::with_capacity(n);
     for _ in 0..n {
         let request = if rng.chance(0.25) {
@@ -153,7 +153,7 @@ pub fn stream(rng: &mut Rng, deck: &Deck, n: usize) -> Vec<Step> {
                 5 | 6 => Event::Fault {
                     device: rng.int(0, 64),
                     after: rng.range(0.0, 0.6),
-                    kind: rng.int(0, 4),
+                    kind: rng.int(0, if drifts { 4 } else { 3 }),
                     axis: rng.chance(0.5).then(|| rng.int(0, 2)),
                 },
                 _ => Event::Advance(rng.range(0.0, 0.8)),

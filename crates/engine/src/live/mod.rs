@@ -1033,6 +1033,8 @@ impl Shared {
             let mut blocked = self.blocked(st);
             // Planned in `order`; kept by written position, which gives each its StatementId.
             let mut planned = Vec::with_capacity(statements.len());
+            let all = statements.clone();
+            let mut ends: Vec<Option<f64>> = vec![None; all.len()];
             let mut statements: Vec<Option<Statement>> = statements.into_iter().map(Some).collect();
             for k in order {
                 let Some(statement) = statements.get_mut(k).and_then(Option::take) else {
@@ -1049,8 +1051,10 @@ impl Shared {
                 }
                 let mut next = tl.clone();
                 let before = react::Marks::of(&next);
-                let summaries = self.engine.plan_statement(&mut next, &statement, t0)?;
-                let done = react::Planned::since(&self.engine.scene, &next, &before, summaries, t0);
+                let start = self.engine.statement_start(&all, k, &ends, t0);
+                let summaries = self.engine.plan_statement(&mut next, &statement, start)?;
+                let done =
+                    react::Planned::since(&self.engine.scene, &next, &before, summaries, start);
                 if let Some(reason) = self.moves_blocked(&blocked, &done) {
                     if let Some(d) = device {
                         blocked.push((d, react::Blocking::held(id, &statement.text)));
@@ -1059,6 +1063,7 @@ impl Shared {
                     continue;
                 }
                 tl = next;
+                ends[k] = Some(done.window()[1]);
                 planned.push((k, statement, Ok(done)));
             }
             planned.sort_by_key(|(k, ..)| *k);

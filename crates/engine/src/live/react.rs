@@ -238,6 +238,11 @@ impl Planned {
         }
     }
 
+    /// Its planned start and end.
+    pub(crate) fn window(&self) -> [f64; 2] {
+        self.window
+    }
+
     /// The statement as planned now; `now` decides whether its first start is kept.
     pub(crate) fn apply(self, s: &mut Stmt, now: f64) {
         s.phase = Phase::Planned;
@@ -802,6 +807,16 @@ impl Shared {
                     self.hold(st, k, reason, &mut blocked);
                     continue;
                 }
+                // After every earlier statement of its request whose target it would undo.
+                let me = &st.stmts[k];
+                let t0 = st
+                    .stmts
+                    .iter()
+                    .filter(|s| s.request == me.request && s.id < me.id)
+                    .filter(|s| matches!(s.phase, Phase::Planned | Phase::Ended(Outcome::Done)))
+                    .filter(|s| self.engine.undoes(&me.statement, &s.statement))
+                    .map(|s| s.window[1])
+                    .fold(t0, f64::max);
                 let mut tl = st.tl.clone();
                 let before = Marks::of(&tl);
                 match self.plan_remaining(&mut tl, &st.stmts[k], t0) {
