@@ -63,6 +63,7 @@ fn body(id: &str, mount: [f64; 3], size: [f64; 3]) -> Body {
         axes: [Some(LIMITS); 3],
         home: [0.0; 3],
         gripper: false,
+        channel: false,
         merged_range: [[0.0; 2]; 3],
     }
 }
@@ -384,6 +385,7 @@ fn labware(n: usize, rng: &mut Rng) -> (Vec<Object>, [f64; 3], [f64; 3]) {
                     [i * CELL + 16.0, j * CELL + 16.0, h],
                 ),
                 movable: false,
+                openings: None,
             }
         })
         .collect();

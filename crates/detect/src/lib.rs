@@ -41,6 +41,7 @@
 //!         id: "rack".into(),
 //!         aabb: Aabb::from_corners([500.0, 0.0, 0.0], [600.0, 100.0, 100.0]),
 //!         movable: false,
+//!         openings: None,
 //!     }],
 //!     bodies: vec![Body {
 //!         id: "arm".into(),
@@ -51,6 +52,7 @@
 //!         axes: [Some(x), None, None],
 //!         home: [0.0; 3],
 //!         gripper: false,
+//!         channel: false,
 //!         merged_range: [[0.0; 2]; 3],
 //!     }],
 //! };

@@ -13,7 +13,9 @@ use gantry_units::Axis;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::{Aabb, AxisLimits, Body, BodyId, Object, Scene};
+use crate::{
+    Aabb, AxisLimits, Body, BodyId, LabwareHeights, Object, OpeningGrid, Scene, MAX_OPENING_ROWS,
+};
 
 /// The embedded default scene: a Tecan Freedom EVO 150 style deck (see the comments in the file).
 pub const DEFAULT_SCENE_TOML: &str = include_str!("../scenes/evo150.toml");
@@ -158,6 +160,21 @@ struct RawObject {
     max: [f64; 3],
     #[serde(default)]
     movable: bool,
+    openings: Option<Spanned<RawOpenings>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOpenings {
+    rows: Spanned<i64>,
+    columns: Spanned<i64>,
+    pitch: Spanned<[f64; 2]>,
+    first: Spanned<[f64; 2]>,
+    footprint: Spanned<[f64; 2]>,
+    bottom: Spanned<f64>,
+    start: Option<Spanned<f64>>,
+    dispense: Option<Spanned<f64>>,
+    travel: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -176,6 +193,8 @@ struct RawDevice {
     home: BTreeMap<Spanned<String>, Spanned<f64>>,
     #[serde(default)]
     gripper: bool,
+    #[serde(default)]
+    channel: bool,
 }
 
 #[derive(Deserialize)]
@@ -272,10 +291,15 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
             ),
             &key,
         )?;
+        let openings = match &ro.openings {
+            Some(g) => Some(check_openings(ctx, g, &aabb, &format!("{key}.openings"))?),
+            None => None,
+        };
         objects.push(Object {
             id,
             aabb,
             movable: ro.movable,
+            openings,
         });
     }
 
@@ -499,6 +523,7 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
             axes,
             home,
             gripper: rd.gripper,
+            channel: rd.channel,
             merged_range: [[0.0; 2]; 3],
         });
     }
@@ -534,6 +559,128 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
         }
     }
     Ok(scene)
+}
+
+/// Validates an object's opening grid against its box `aabb` (format: `docs/scene-format.md`).
+fn check_openings(
+    ctx: &Ctx,
+    g: &Spanned<RawOpenings>,
+    aabb: &Aabb,
+    key: &str,
+) -> Result<OpeningGrid, SceneError> {
+    let r = g.get_ref();
+    let count = |v: &Spanned<i64>, what: &str, max: i64| -> Result<u32, SceneError> {
+        let n = *v.get_ref();
+        if (1..=max).contains(&n) {
+            Ok(n as u32)
+        } else {
+            Err(ctx.err(
+                v.span(),
+                format!("{key}.{what}"),
+                format!("{what} = {n} must be a whole number in [1, {max}]"),
+            ))
+        }
+    };
+    let rows = count(&r.rows, "rows", i64::from(MAX_OPENING_ROWS))?;
+    let columns = count(&r.columns, "columns", 100_000)?;
+    let pair = |v: &Spanned<[f64; 2]>,
+                what: &str,
+                positive: bool|
+     -> Result<[f64; 2], SceneError> {
+        let p = *v.get_ref();
+        let ok = p
+            .iter()
+            .all(|x| x.is_finite() && !too_large(*x) && (!positive || *x > 0.0) && *x >= 0.0);
+        if ok {
+            Ok(p)
+        } else {
+            let want = if positive { "> 0" } else { ">= 0" };
+            Err(ctx.err(
+                v.span(),
+                format!("{key}.{what}"),
+                format!("both values must be finite numbers {want} and within ±{MAX_COORDINATE:e}"),
+            ))
+        }
+    };
+    let pitch = pair(&r.pitch, "pitch", true)?;
+    let first = pair(&r.first, "first", false)?;
+    let footprint = pair(&r.footprint, "footprint", true)?;
+    for (i, (axis, n)) in [("x", columns), ("y", rows)].into_iter().enumerate() {
+        if n > 1 && footprint[i] > pitch[i] {
+            return Err(ctx.err(
+                r.footprint.span(),
+                format!("{key}.footprint"),
+                format!(
+                    "the footprint's {axis} size {} is larger than the pitch {}; neighbouring openings would overlap",
+                    footprint[i], pitch[i]
+                ),
+            ));
+        }
+    }
+    let height = aabb.max[2] - aabb.min[2];
+    let z = |v: &Spanned<f64>, what: &str, lo: f64| -> Result<f64, SceneError> {
+        let h = *v.get_ref();
+        if h.is_finite() && !too_large(h) && h >= lo {
+            Ok(h)
+        } else {
+            Err(ctx.err(
+                v.span(),
+                format!("{key}.{what}"),
+                format!("{what} = {h} must be a finite height >= {lo} above the object's bottom (min z)"),
+            ))
+        }
+    };
+    let bottom = z(&r.bottom, "bottom", 0.0)?;
+    if bottom >= height {
+        return Err(ctx.err(
+            r.bottom.span(),
+            format!("{key}.bottom"),
+            format!("bottom = {bottom} is not below the object's top (its height is {height}); heights are measured from the object's min z"),
+        ));
+    }
+    let named = |v: &Option<Spanned<f64>>, what: &str| -> Result<Option<f64>, SceneError> {
+        v.as_ref().map(|v| z(v, what, bottom)).transpose()
+    };
+    let grid = OpeningGrid {
+        rows,
+        columns,
+        pitch,
+        first,
+        footprint,
+        bottom,
+        heights: LabwareHeights {
+            start: named(&r.start, "start")?,
+            dispense: named(&r.dispense, "dispense")?,
+            travel: named(&r.travel, "travel")?,
+        },
+    };
+    // The outermost openings' footprints stay within the object's footprint (they may touch its edge).
+    let corners = [
+        grid.opening_box(aabb, crate::OpeningIndex { row: 0, column: 0 }),
+        grid.opening_box(
+            aabb,
+            crate::OpeningIndex {
+                row: rows - 1,
+                column: columns - 1,
+            },
+        ),
+    ];
+    let eps = 1e-9 * (1.0 + aabb.max[0].abs().max(aabb.max[1].abs()));
+    for b in corners {
+        for (i, axis) in ["x", "y"].into_iter().enumerate() {
+            if b.min[i] < aabb.min[i] - eps || b.max[i] > aabb.max[i] + eps {
+                return Err(ctx.err(
+                    g.span(),
+                    key,
+                    format!(
+                        "the grid reaches {axis} = [{}, {}], outside the object's {axis} = [{}, {}]; check rows, columns, pitch, first and footprint",
+                        b.min[i], b.max[i], aabb.min[i], aabb.max[i]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(grid)
 }
 
 fn fmt_box(b: &Aabb) -> String {

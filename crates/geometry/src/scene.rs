@@ -7,7 +7,7 @@
 use gantry_units::Axis;
 use serde::{Deserialize, Serialize};
 
-use crate::Aabb;
+use crate::{Aabb, OpeningGrid};
 
 /// Index of a body in [`Scene::bodies`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -61,6 +61,10 @@ pub struct Body {
     pub home: [f64; 3],
     /// Whether it can take (grip) movable objects.
     pub gripper: bool,
+    /// Whether it is a pipetting channel: it may enter an object's openings from straight above
+    /// ([`OpeningGrid`]); every other body sees such an object as a solid box.
+    #[serde(default)]
+    pub channel: bool,
     /// Reachable range of its absolute origin per axis: mounts along the chain plus the ranges of
     /// itself and every ancestor owning that axis (§2.4.3 Subaxes). Computed once at load.
     pub merged_range: [[f64; 2]; 3],
@@ -87,6 +91,9 @@ pub struct Object {
     pub aabb: Aabb,
     /// Whether a gripper may take it (`take`, and the action-oriented `move a, b`).
     pub movable: bool,
+    /// Its openings (wells, tip spots), relative to its box; `None` = a solid box for every body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub openings: Option<OpeningGrid>,
 }
 
 /// Everything the engine knows about a deck: its bounds, passive objects and bodies.

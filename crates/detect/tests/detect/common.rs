@@ -23,6 +23,7 @@ pub fn body(id: &str, parent: Option<u32>, mount: [f64; 3], min: [f64; 3], max: 
         axes: [Some(LIMITS); 3],
         home: [0.0; 3],
         gripper: false,
+        channel: false,
         merged_range: [[0.0; 2]; 3],
     }
 }
@@ -32,6 +33,7 @@ pub fn object(id: &str, min: [f64; 3], max: [f64; 3]) -> Object {
         id: id.into(),
         aabb: Aabb::from_corners(min, max),
         movable: false,
+        openings: None,
     }
 }
 

@@ -1166,6 +1166,7 @@ mod tests {
             axes: [Some(lim), Some(lim), Some(lim)],
             home: [0.0; 3],
             gripper: false,
+            channel: false,
             merged_range: [[0.0; 2]; 3],
         };
         let scene = Scene {

@@ -344,6 +344,7 @@ mod clears {
                     id: format!("extra_{i}"),
                     aabb: gantry_geometry::Aabb::from_corners([ox, oy, 0.0], [ox + w, oy + h, 30.0]),
                     movable: false,
+                    openings: None,
                 });
             }
             let rows = Rows::derive(&scene);
