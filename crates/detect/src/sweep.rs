@@ -11,15 +11,19 @@
 //! * Sub-devices (§2.4.3): a proposal moves the addressed body and possibly its ancestors; every body
 //!   whose absolute motion changes (the addressed body, the moved ancestors and everything riding on
 //!   them) is checked on its own, never against its own ancestors or descendants.
+//! * Openings (module `openings`): a channel body meets an object with an opening grid by the rule of
+//!   `docs/scene-format.md` (inside an opening, resting on x/y, above its bottom); every other pair
+//!   sees the solid box.
 //! * Carried objects ([`SweepPrune::attach_object`], module `carry`): a passive object taken by a
 //!   gripper leaves the static lists and is seen, like a committed body, through its time function
 //!   derived from its carriers' committed motions.
 
 mod carry;
+mod openings;
 mod straight;
 
 use gantry_geometry::motion::{AxisMotion, BodyMotion, DimensionMotion, Segment};
-use gantry_geometry::{Aabb, BodyId, ObjectId, Scene, State};
+use gantry_geometry::{Aabb, BodyId, ObjectId, OpeningGrid, Scene, State};
 use serde::{Deserialize, Serialize};
 use std::cell::OnceCell;
 use std::sync::Arc;
@@ -59,6 +63,8 @@ struct BodyInfo {
     /// The first body of its chain (itself if it has no parent): bodies of different chains are
     /// never ancestor and descendant, so most pairs are told unrelated by one comparison.
     root: usize,
+    /// A pipetting channel: it may enter objects' openings (module `openings`).
+    channel: bool,
 }
 
 /// A committed absolute motion with its all-time swept box (cached for the prefilter).
@@ -99,6 +105,8 @@ fn overlap(a: &Aabb, b: &Aabb) -> bool {
 #[derive(Clone, Debug, Default)]
 struct StaticIndex {
     boxes: Vec<Option<Aabb>>,
+    /// Per object, its opening grid (relative to its box, so it follows [`SweepPrune::update_object`]).
+    grids: Vec<Option<OpeningGrid>>,
     sorted: [Vec<Entry>; 3],
     max_len: [f64; 3],
 }
@@ -535,6 +543,7 @@ impl SweepPrune {
                 extent,
                 riders: false,
                 root: b.parent.map_or(i, |p| bodies[p.index()].root),
+                channel: b.channel,
             });
             if let Some(p) = b.parent {
                 bodies[p.index()].riders = true;
@@ -544,6 +553,7 @@ impl SweepPrune {
         for o in &scene.objects {
             check_box(&o.aabb, || o.id.clone())?;
             objects.boxes.push(Some(o.aabb));
+            objects.grids.push(o.openings);
         }
         for a in 0..3 {
             let mut list: Vec<Entry> = objects
@@ -785,6 +795,7 @@ impl SweepPrune {
         check_box(&aabb, || "new object".to_string())?;
         let id = self.objects.boxes.len() as u32;
         self.objects.boxes.push(Some(aabb));
+        self.objects.grids.push(None);
         self.objects.insert_entries(id, &aabb);
         Ok(ObjectId(id))
     }
@@ -1453,8 +1464,16 @@ impl CollisionDetector for SweepPrune {
             };
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
+            let channel = self.bodies[m].channel;
             self.objects.for_candidates(&swept, |oid, aabb| {
                 let ids = (id, Obstacle::Object(oid));
+                if channel {
+                    if let Some(Some(grid)) = self.objects.grids.get(oid.index()) {
+                        let s = scratch.get_or_insert_with(Scratch::default);
+                        openings::opening_pair(side(), grid, aabb, ids, window, s, out);
+                        return;
+                    }
+                }
                 if let Some(sa) = a_fast {
                     let Slab::Overlap(iv, ..) =
                         slab(sa, extent, |_| (0.0, 0.0, false), aabb, within)

@@ -6,5 +6,6 @@ mod carry;
 mod common;
 mod named;
 mod numerics;
+mod openings;
 mod parry;
 mod props;

@@ -1,0 +1,125 @@
+//! Channels in openings (issue 17): the exact collision set of a channel body with an object that
+//! has an [`OpeningGrid`] (wells, tip spots, a trough).
+//!
+//! The object's box splits at the openings' bottom into the *floor* (below it) and the *upper part*
+//! (from the bottom to the top). The channel collides with the floor wherever their boxes overlap,
+//! as with any box. It collides with the upper part while they overlap unless, at that instant, it
+//! rests on x and y and its x/y footprint lies strictly inside one opening's footprint. So the
+//! collision set is `F ∪ (U ∩ (M ∪ S_out))`, with `F`, `U` the open overlap intervals with the floor
+//! and the upper part (the ordinary exact solve), `M` the open spans of the channel's moving x/y
+//! segments (every term of its absolute x and y, and box changes on x and y: a sum of moving terms
+//! that happens to cancel counts as moving, the one conservative case) and `S_out` the resting
+//! spans between them whose footprint is outside every opening. Between two moving spans the
+//! footprint is constant, so one look at it decides the whole span: no sampling anywhere.
+//!
+//! Moments name the object and carry its whole box as the obstacle's state, so a resolver evades
+//! the object (over its top), which is the way out of an opening.
+
+use gantry_geometry::motion::{AxisMotion, Segment};
+use gantry_geometry::{Aabb, OpeningGrid};
+
+use super::{emit_part, solve_pair, Scratch, Side};
+use crate::solve::Interval;
+use crate::{CollisionMoment, Obstacle, Window};
+use gantry_geometry::BodyId;
+
+/// Whether a segment moves (a rest has no velocity or acceleration terms).
+fn moves(s: &Segment) -> bool {
+    s.t1 > s.t0 && (s.c[1] != 0.0 || s.c[2] != 0.0 || s.c[3] != 0.0)
+}
+
+/// The channel's moving spans on x and y, sorted and merged (closed spans that touch are one).
+fn moving_spans(a: &Side<'_>) -> Vec<Interval> {
+    let mut spans = Vec::new();
+    let mut add = |m: &AxisMotion| {
+        spans.extend(
+            m.segments()
+                .iter()
+                .filter(|s| moves(s))
+                .map(|s| (s.t0, s.t1)),
+        );
+    };
+    for i in 0..2 {
+        a.axes[i].each(&mut add);
+        if let Some(d) = a.dimension {
+            add(&d.min[i]);
+            add(&d.max[i]);
+        }
+    }
+    merge(spans)
+}
+
+/// Sorts intervals and merges those that overlap or touch.
+fn merge(mut v: Vec<Interval>) -> Vec<Interval> {
+    v.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut out: Vec<Interval> = Vec::with_capacity(v.len());
+    for iv in v {
+        match out.last_mut() {
+            Some(last) if iv.0 <= last.1 => last.1 = last.1.max(iv.1),
+            _ => out.push(iv),
+        }
+    }
+    out
+}
+
+/// A finite instant inside the span `(s, e)` (`s < e`, either may be infinite).
+fn inside(s: f64, e: f64) -> f64 {
+    match (s.is_finite(), e.is_finite()) {
+        (true, true) => s + (e - s) / 2.0,
+        (true, false) => s + 1.0,
+        (false, true) => e - 1.0,
+        (false, false) => 0.0,
+    }
+}
+
+/// Appends the moments of channel `a` with object `aabb` whose openings are `grid` (the whole
+/// collision set over all time, clipped to `window`).
+pub(super) fn opening_pair(
+    a: &Side<'_>,
+    grid: &OpeningGrid,
+    aabb: &Aabb,
+    ids: (BodyId, Obstacle),
+    window: Window,
+    s: &mut Scratch,
+    out: &mut Vec<CollisionMoment>,
+) {
+    let all_time = (f64::NEG_INFINITY, f64::INFINITY);
+    let bottom = grid.bottom_z(aabb);
+    let mut hits: Vec<Interval> = Vec::new();
+    if bottom > aabb.min[2] {
+        let mut floor = *aabb;
+        floor.max[2] = bottom;
+        if solve_pair(a, &Side::fixed(floor), all_time, None, s) {
+            hits.extend_from_slice(s.cur.as_slice());
+        }
+    }
+    let mut upper = *aabb;
+    upper.min[2] = bottom;
+    if solve_pair(a, &Side::fixed(upper), all_time, None, s) {
+        let moving = moving_spans(a);
+        let fits = |t: f64| grid.containing(aabb, &a.snapshot(t).volume).is_some();
+        for &(u0, u1) in s.cur.as_slice() {
+            let mut pos = u0;
+            for &(m0, m1) in &moving {
+                if m1 <= pos || m0 >= u1 {
+                    continue;
+                }
+                if pos < m0 && !fits(inside(pos, m0)) {
+                    hits.push((pos, m0));
+                }
+                hits.push((pos.max(m0), m1.min(u1)));
+                pos = m1;
+            }
+            if pos < u1 && !fits(inside(pos, u1)) {
+                hits.push((pos, u1));
+            }
+        }
+    }
+    if hits.is_empty() {
+        return;
+    }
+    let whole = Side::fixed(*aabb);
+    for iv in merge(hits) {
+        emit_part(a, &whole, ids, window, iv, out);
+    }
+}
