@@ -386,3 +386,67 @@ fn check_report_file() {
     let report: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
     crate::checker::assert_valid(&report);
 }
+
+/// The clean report with openings in the rack (2 × 2 at pitch 50 × 100, A1's centre 25 from the
+/// left, 50 from the rear edge: centres x 325, 375 and y 250, 150; 20 × 20 each; bottom 30 above
+/// the rack's base) and `a/1` parked in A1: arm at x = 325, channel at y = 250, z = 40 (box
+/// x 320..330, y 245..255, z 40..140, inside A1's prism x 315..335, y 240..260, z 30..120).
+fn in_a1(channel: bool) -> Value {
+    let mut r = clean();
+    r["objects"][0]["openings"] = json!({"rows": 2, "columns": 2, "pitch": [50.0, 100.0],
+        "first": [25.0, 50.0], "footprint": [20.0, 20.0], "bottom": 30.0});
+    r["moves"] = json!([]);
+    body(&mut r, "a")["origin"]["x"] = hold(325.0, 1.5);
+    let ch = body(&mut r, "a/1");
+    ch["origin"]["x"] = hold(325.0, 1.5);
+    ch["origin"]["y"] = hold(250.0, 1.5);
+    ch["origin"]["z"] = hold(40.0, 1.5);
+    if channel {
+        ch["channel"] = json!(true);
+    }
+    r
+}
+
+#[test]
+fn a_channel_resting_in_an_opening_passes_and_a_plain_body_does_not() {
+    let found = check(&in_a1(true));
+    assert!(found.is_empty(), "{found:#?}");
+    let v = single(&in_a1(false), Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert_eq!(v.time, Some(0.0));
+}
+
+#[test]
+fn a_channel_below_the_bottom_or_on_a_wall_is_caught() {
+    // Box bottom at 20 < 30.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["origin"]["z"] = hold(20.0, 1.5);
+    single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    // Resting on the bottom (box bottom 30) only touches it.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["origin"]["z"] = hold(30.0, 1.5);
+    assert!(check(&r).is_empty());
+    // y = 245: box y 240..250 shares A1's front wall at 240.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["origin"]["y"] = hold(245.0, 1.5);
+    single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+}
+
+#[test]
+fn a_channel_moving_sideways_in_an_opening_is_caught() {
+    // y 250 → 251 during [0, 1] (p = 250 + 3τ² − 2τ³, at rest at both ends), inside A1 throughout.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["origin"]["y"] = json!([
+        {"t0": 0.0, "t1": 1.0, "c": [250.0, 0.0, 3.0, -2.0]},
+        {"t0": 1.0, "t1": 1.5, "c": [251.0, 0.0, 0.0, 0.0]}
+    ]);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert!(v.time.unwrap() < 1e-6, "{v}");
+    // The same motion on z (250 → 251 is 40 → 41 here) is allowed.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["origin"]["z"] = json!([
+        {"t0": 0.0, "t1": 1.0, "c": [40.0, 0.0, 3.0, -2.0]},
+        {"t0": 1.0, "t1": 1.5, "c": [41.0, 0.0, 0.0, 0.0]}
+    ]);
+    let found = check(&r);
+    assert!(found.is_empty(), "{found:#?}");
+}

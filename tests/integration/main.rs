@@ -5,6 +5,7 @@
 //! * `scenarios` — the named scenarios, planned by the engine and judged by the checker.
 //! * `live` — the live path: requests while others run, pause, resume, abort, faults; every
 //!   scenario checked as planned and as executed.
+//! * `openings` — channels going into wells (issue 17), planned, executed and checked.
 //! * `twin` — a planning engine for scenario tests that replays what it committed through the live
 //!   path when the test ends and checks what ran.
 //! * `matrix` — every search strategy × every smoothing strategy on the scenario set, planned and
@@ -27,6 +28,7 @@ mod faults;
 mod fuzz;
 mod live;
 mod matrix;
+mod openings;
 mod random_scenes;
 mod scenarios;
 mod soak;

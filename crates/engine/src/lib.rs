@@ -225,6 +225,7 @@ pub(crate) fn report_with_moves(
                     max: aabb.max,
                     origin,
                     carried,
+                    openings: o.openings,
                 }
             })
             .collect(),

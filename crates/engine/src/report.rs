@@ -35,6 +35,10 @@ pub struct ObjectJson {
     /// Every time a gripper holds it, in time order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub carried: Vec<CarryJson>,
+    /// Its opening grid (wells, tip spots), relative to its box as in the scene file; a channel may
+    /// enter it from above while the object is static (never carried). Absent for a solid box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub openings: Option<gantry_geometry::OpeningGrid>,
 }
 
 /// One hold of an object by a gripper (`take` … `free`).
@@ -97,6 +101,9 @@ pub struct BodyJson {
     /// it, which its clearance absorbs (a checker grows its box by `clearance − drift`, at least 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drift: Option<f64>,
+    /// A pipetting channel (it may enter objects' openings); absent when false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub channel: bool,
 }
 
 /// One resolved statement.
@@ -230,6 +237,7 @@ pub(crate) fn body_jsons(scene: &Scene, absolute: &[BodyMotion], makespan: f64) 
             },
             clearance: b.clearance,
             drift: None,
+            channel: b.channel,
             axes: Axis::ALL
                 .into_iter()
                 .filter_map(|a| {

@@ -16,6 +16,10 @@
 //!   derivative) keeps the pair apart on some axis over a whole piece, that piece is ruled out at once;
 //!   otherwise every sample interval is tested the same way and bisected down to [`MIN_STEP`], so even a
 //!   grazing contact between two samples is found, with the first instant to within [`MIN_STEP`].
+//!   A body with `channel: true` and a static object with `openings` (issue 17): on a piece where the
+//!   channel's x and y rest and its grown footprint lies inside one opening's footprint (every opening
+//!   tried, none looked up), the pair only has to keep apart from the object's floor (below the
+//!   openings' bottom); on every other piece the object is its whole box.
 //! * **axes** — every own-axis value (absolute origin − parent's absolute origin − mount) stays inside its
 //!   range, and its speed and acceleration (from the polynomial derivatives, exact extremes per piece)
 //!   stay within `v_max` and `a_max`; the own velocity does not jump where pieces meet (a jump would be an
@@ -434,6 +438,21 @@ struct Body {
     clearance: f64,
     axes: [Option<AxisLimits>; 3],
     origin: [Vec<Piece>; 3],
+    /// A pipetting channel (`channel: true`): it may enter objects' openings.
+    channel: bool,
+}
+
+/// An object's opening grid as the report gives it (relative to the object's box).
+#[derive(Debug, Clone, Copy)]
+struct Openings {
+    rows: u32,
+    columns: u32,
+    pitch: [f64; 2],
+    /// A1's centre from the box's left and rear edges.
+    first: [f64; 2],
+    footprint: [f64; 2],
+    /// Height of the bottom above the box's min z.
+    bottom: f64,
 }
 
 #[derive(Debug)]
@@ -444,6 +463,7 @@ struct Object {
     /// Min corner over time, for an object a gripper takes.
     track: Option<[Vec<Piece>; 3]>,
     holds: Vec<Hold>,
+    openings: Option<Openings>,
 }
 
 /// One hold of an object by a gripper.
@@ -552,6 +572,56 @@ fn track(origin_v: &Value, at: &str) -> Result<[Vec<Piece>; 3], String> {
     Ok(origin)
 }
 
+fn pair2(v: &Value, key: &str, at: &str) -> Result<[f64; 2], String> {
+    let a = array(get(v, key, at)?, &format!("{at}.{key}"))?;
+    if a.len() != 2 {
+        return Err(format!("{at}.{key}: expected 2 numbers"));
+    }
+    Ok([num(&a[0], at)?, num(&a[1], at)?])
+}
+
+fn openings(g: &Value, at: &str) -> Result<Openings, String> {
+    let count = |key: &str| -> Result<u32, String> {
+        let n = num_at(g, key, at)?;
+        if n >= 1.0 && n.fract() == 0.0 && n <= 1e6 {
+            Ok(n as u32)
+        } else {
+            Err(format!("{at}.{key}: {n} is not a count >= 1"))
+        }
+    };
+    Ok(Openings {
+        rows: count("rows")?,
+        columns: count("columns")?,
+        pitch: pair2(g, "pitch", at)?,
+        first: pair2(g, "first", at)?,
+        footprint: pair2(g, "footprint", at)?,
+        bottom: num_at(g, "bottom", at)?,
+    })
+}
+
+/// Whether the footprint `[lo, hi]` (x, y) lies inside one opening of `g` in the object `min`..`max`
+/// clear of its walls by more than [`LENGTH_TOL`] (touching a wall collides, so near-touching is not
+/// given the benefit of the doubt): every opening is tried.
+fn in_some_opening(
+    g: &Openings,
+    min: &[f64; 3],
+    max: &[f64; 3],
+    lo: [f64; 2],
+    hi: [f64; 2],
+) -> bool {
+    (0..g.rows).any(|r| {
+        (0..g.columns).any(|c| {
+            let cx = min[0] + g.first[0] + f64::from(c) * g.pitch[0];
+            let cy = max[1] - g.first[1] - f64::from(r) * g.pitch[1];
+            let (hx, hy) = (g.footprint[0] / 2.0, g.footprint[1] / 2.0);
+            lo[0] > cx - hx + LENGTH_TOL
+                && hi[0] < cx + hx - LENGTH_TOL
+                && lo[1] > cy - hy + LENGTH_TOL
+                && hi[1] < cy + hy - LENGTH_TOL
+        })
+    })
+}
+
 fn axis_index(name: &str, at: &str) -> Result<usize, String> {
     AXES.iter()
         .position(|a| *a == name)
@@ -648,6 +718,13 @@ impl Report {
                 clearance,
                 axes,
                 origin,
+                channel: match b.get("channel") {
+                    None | Some(Value::Null) => false,
+                    Some(Value::Bool(c)) => *c,
+                    Some(other) => {
+                        return Err(format!("{at}.channel: expected a boolean, found {other}"))
+                    }
+                },
             });
         }
         // Parent chains must end (no cycles), or "related" has no meaning.
@@ -698,12 +775,17 @@ impl Report {
             if !holds.is_empty() && track.is_none() {
                 return Err(format!("{at}: carried but has no origin"));
             }
+            let openings = match o.get("openings") {
+                None | Some(Value::Null) => None,
+                Some(g) => Some(openings(g, &format!("{at}.openings"))?),
+            };
             objects.push(Object {
                 id: string(o, "id", &at)?,
                 min,
                 max,
                 track,
                 holds,
+                openings,
             });
         }
 
@@ -1154,6 +1236,8 @@ impl Report {
             hi: [f64; 3],
             /// Intervals in which the pair may overlap (a gripper around the object it holds).
             exempt: Vec<(f64, f64)>,
+            /// A channel and a static object with openings: the grid, and `hi[2]` for the floor.
+            openings: Option<(Openings, f64)>,
         }
         let size = |o: &Object| -> [f64; 3] { std::array::from_fn(|a| o.max[a] - o.min[a]) };
         let mut pairs = Vec::new();
@@ -1169,6 +1253,7 @@ impl Report {
                     lo: std::array::from_fn(|a| bj.min[a] - bi.max[a] - c),
                     hi: std::array::from_fn(|a| bj.max[a] - bi.min[a] + c),
                     exempt: Vec::new(),
+                    openings: None,
                 });
             }
             for (k, o) in self.objects.iter().enumerate() {
@@ -1180,6 +1265,10 @@ impl Report {
                         lo: std::array::from_fn(|a| o.min[a] - bi.max[a] - c),
                         hi: std::array::from_fn(|a| o.max[a] - bi.min[a] + c),
                         exempt: Vec::new(),
+                        openings: o
+                            .openings
+                            .filter(|_| bi.channel)
+                            .map(|g| (g, o.min[2] + g.bottom - bi.min[2] + c)),
                     });
                     continue;
                 }
@@ -1195,6 +1284,7 @@ impl Report {
                         .filter(|h| h.by == i || self.related(i, h.by))
                         .map(|h| h.exempt)
                         .collect(),
+                    openings: None,
                 });
             }
         }
@@ -1223,6 +1313,7 @@ impl Report {
                     lo,
                     hi,
                     exempt: Vec::new(),
+                    openings: None,
                 });
             }
         }
@@ -1291,22 +1382,38 @@ impl Report {
                 }
                 let d: [[f64; 4]; 3] =
                     std::array::from_fn(|a| sub(&at(pair.first, a), &at(pair.other, a)));
-                if found[n].is_none() && apart(&d, &pair.lo, &pair.hi, 0.0, h) {
+                // A channel resting on x and y with its footprint inside an opening only has to
+                // keep off the floor on this piece.
+                let mut hi = pair.hi;
+                if let (Some((g, floor)), Party::Body(i), Party::Static(k)) =
+                    (&pair.openings, pair.first, pair.other)
+                {
+                    let rests = (0..2).all(|a| max_abs_speed(&local[i][a], h).0 <= 1e-9);
+                    if rests {
+                        let (b, o) = (&self.bodies[i], &self.objects[k]);
+                        let x = [value(&local[i][0], 0.0), value(&local[i][1], 0.0)];
+                        let lo2 = [0, 1].map(|a| x[a] + b.min[a] - b.clearance);
+                        let hi2 = [0, 1].map(|a| x[a] + b.max[a] + b.clearance);
+                        if in_some_opening(g, &o.min, &o.max, lo2, hi2) {
+                            hi[2] = *floor;
+                        }
+                    }
+                }
+                let hi = &hi;
+                if found[n].is_none() && apart(&d, &pair.lo, hi, 0.0, h) {
                     continue; // the exact ranges over the whole piece keep the pair apart
                 }
                 for k in 0..steps {
                     let (s0, s1) = (sample(k), sample(k + 1));
                     match &mut found[n] {
                         Some((_, worst, at)) => {
-                            let depth = depth_at(&d, &pair.lo, &pair.hi, s1);
+                            let depth = depth_at(&d, &pair.lo, hi, s1);
                             if depth > *worst {
                                 (*worst, *at) = (depth, u0 + s1);
                             }
                         }
                         None => {
-                            if let Some((tau, depth)) =
-                                first_overlap(&d, &pair.lo, &pair.hi, s0, s1)
-                            {
+                            if let Some((tau, depth)) = first_overlap(&d, &pair.lo, hi, s0, s1) {
                                 found[n] = Some((u0 + tau, depth, u0 + tau));
                             }
                         }

@@ -137,6 +137,10 @@ pub(crate) struct MovePlanner<'a> {
     rides: Vec<[bool; 3]>,
     /// How often the screens decided for this statement.
     screens: std::cell::Cell<ScreenCounts>,
+    /// A channel moves (issue 17): map positions keep the start's and goal's exact value on every
+    /// axis where they agree with them, so a corner straight above the start moves nothing but z
+    /// (a µm-grid remainder on x or y would be a lateral motion inside an opening).
+    exact_axes: bool,
 }
 
 impl<'a> MovePlanner<'a> {
@@ -185,6 +189,7 @@ impl<'a> MovePlanner<'a> {
                 goal_pos: grid_goal(start, goal),
                 start_pos: to_pos(start),
                 rides: drivers::rides(scene, &drivers),
+                exact_axes: moving.iter().any(|b| scene.body(*b).channel),
                 moving,
                 screens: std::cell::Cell::new(ScreenCounts::default()),
                 carry_settled: tl
@@ -217,6 +222,16 @@ impl<'a> MovePlanner<'a> {
             self.goal
         } else if *p == self.start_pos {
             self.start
+        } else if self.exact_axes {
+            std::array::from_fn(|a| {
+                if p[a] == self.start_pos[a] {
+                    self.start[a]
+                } else if p[a] == self.goal_pos[a] {
+                    self.goal[a]
+                } else {
+                    p[a] as f64 / 1000.0
+                }
+            })
         } else {
             p.map(|v| v as f64 / 1000.0)
         }

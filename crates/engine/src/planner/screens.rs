@@ -55,6 +55,18 @@ impl Oracle<'_, '_> {
             Obstacle::Object(o) => self.tl.detector.object_motion(o).is_none(),
             Obstacle::Body(b) => self.tl.end_time(b) <= t && !p.moving_bodies().any(|x| x == b),
         };
+        // A channel and an object with openings: whether a leg enters an opening or a wall is
+        // detection's question (issue 17).
+        if let Obstacle::Object(o) = m.obstacle {
+            let openings = p
+                .scene
+                .objects
+                .get(o.index())
+                .is_some_and(|x| x.openings.is_some());
+            if openings && p.scene.body(m.body).channel {
+                return None;
+            }
+        }
         // Boxes that change size over time (a gripper opening) are left to detection.
         let resizes = |b: BodyId| self.tl.own(b).dimension.is_some();
         if !fixed || resizes(m.body) || matches!(m.obstacle, Obstacle::Body(b) if resizes(b)) {
@@ -436,10 +448,15 @@ impl KnotScreen {
             .filter(|(b, _)| rest[b.index()] <= t0)
             .map(|(&b, rides)| (scene.volume(b, state0), *rides))
             .collect();
+        // A channel may stand in an object's openings, which only the exact query decides.
+        let channels = planner.moving.iter().any(|b| scene.body(*b).channel);
         let objects = (0..scene.objects.len())
             .filter_map(|i| {
                 let id = ObjectId(i as u32);
-                if planner.exempt == Some(id) || tl.detector.object_motion(id).is_some() {
+                if planner.exempt == Some(id)
+                    || tl.detector.object_motion(id).is_some()
+                    || (channels && scene.objects[i].openings.is_some())
+                {
                     return None;
                 }
                 Some(tl.detector.object_box_at(id, t0)?.inflated(-1e-3))

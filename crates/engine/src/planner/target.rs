@@ -1,5 +1,6 @@
 //! A target that puts a moving body (or the object its gripper holds) inside a passive object can
-//! never be reached: refused at once, with the object named, instead of searching.
+//! never be reached: refused at once, with the object named, instead of searching. A channel's
+//! target inside one of an object's openings is not inside the object (issue 17).
 
 use super::*;
 
@@ -38,8 +39,25 @@ pub(crate) fn check_target(
             all.overlaps(&aabb).then_some((i, aabb))
         })
         .collect();
+    // A channel may stand in an opening of an object no gripper ever takes (detection's rule,
+    // `docs/scene-format.md`): footprint strictly inside one opening, bottom not below its bottom.
+    let in_opening = |b: BodyId,
+                      held: Option<ObjectId>,
+                      i: usize,
+                      aabb: &gantry_geometry::Aabb,
+                      vol: &gantry_geometry::Aabb| {
+        held.is_none()
+            && scene.body(b).channel
+            && tl.detector.object_motion(ObjectId(i as u32)).is_none()
+            && scene.objects[i].openings.is_some_and(|g| {
+                g.containing(aabb, vol).is_some() && vol.min[2] >= g.bottom_z(aabb)
+            })
+    };
     for ((b, held), vol) in &volumes {
-        if let Some((i, _)) = near.iter().find(|(_, aabb)| vol.overlaps(aabb)) {
+        if let Some((i, _)) = near
+            .iter()
+            .find(|(i, aabb)| vol.overlaps(aabb) && !in_opening(*b, *held, *i, aabb, vol))
+        {
             return Err(Blockage::TargetInsideObject {
                 body: scene.body(*b).id.clone(),
                 holding: held.map(|o| scene.objects[o.index()].id.clone()),

@@ -1,0 +1,91 @@
+//! Channels in wells (issue 17), planned by the engine, judged by the independent checker as planned
+//! and (through the [`Twin`]) as executed.
+//!
+//! The deck: a 96-well plate (ANSI/SLAS 127.76 × 85.48 × 14.35 mm; A1 14.38 mm from the left and
+//! 11.24 mm from the rear edge, pitch 9 mm — the data file's facts; wells taken as 6 × 6 mm squares,
+//! bottom 3.9 mm above the plate's base, EVOware's z_max of the 96-well microplate) at x 400, y 100;
+//! so A1's centre is (414.38, 174.24) and H12's (513.38, 111.24). An arm on x carries one channel
+//! with a 2 × 2 mm tip box (own y and z).
+
+use gantry_geometry::{load_scene_str, Scene};
+
+use crate::checker::{assert_valid, position};
+use crate::scenarios::report_json;
+use crate::twin::Twin;
+
+fn deck(channel: bool) -> Scene {
+    let text = format!(
+        r#"
+name = "one plate, one channel"
+deck = {{ min = [0.0, 0.0, 0.0], max = [1000.0, 500.0, 400.0] }}
+[[object]]
+id = "plate"
+min = [400.0, 100.0, 0.0]
+max = [527.76, 185.48, 14.35]
+openings = {{ rows = 8, columns = 12, pitch = [9.0, 9.0], first = [14.38, 11.24], footprint = [6.0, 6.0], bottom = 3.9 }}
+[[device]]
+id = "arm"
+box = {{ min = [-20.0, 0.0, 300.0], max = [20.0, 500.0, 350.0] }}
+axes.x = {{ range = [0.0, 900.0], v_max = 800.0, a_max = 2000.0 }}
+home = {{ x = 100.0 }}
+[[device]]
+id = "arm/1"
+parent = "arm"
+box = {{ min = [-1.0, -1.0, 0.0], max = [1.0, 1.0, 100.0] }}
+channel = {channel}
+axes.y = {{ range = [20.0, 480.0], v_max = 300.0, a_max = 1500.0 }}
+axes.z = {{ range = [0.0, 200.0], v_max = 300.0, a_max = 1500.0 }}
+home = {{ y = 300.0, z = 150.0 }}
+"#
+    );
+    load_scene_str(&text, "openings.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn a_channel_goes_down_into_a1_and_then_into_h12() {
+    let e = Twin::new(deck(true));
+    let plan = e
+        .plan("move arm/1 x=414.38mm y=174.24mm z=10mm")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    for (axis, want) in [("x", 414.38), ("y", 174.24), ("z", 10.0)] {
+        let got = position(&report, "arm/1", axis, end).unwrap();
+        assert!((got - want).abs() < 1e-6, "{axis}: {got}");
+    }
+    e.commit(&plan).unwrap();
+    // From A1 to H12: up out of A1, across, down into H12 (a straight line would cut the walls).
+    let plan = e
+        .plan("move arm/1 x=513.38mm y=111.24mm z=5mm")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    let got = position(&report, "arm/1", "z", end).unwrap();
+    assert!((got - 5.0).abs() < 1e-6, "z: {got}");
+    e.commit(&plan).unwrap();
+}
+
+#[test]
+fn targets_a_plain_body_a_wall_or_below_the_bottom_cannot_take_are_refused() {
+    let plain = Twin::new(deck(false));
+    let err = plain
+        .plan("move arm/1 x=414.38mm y=174.24mm z=10mm")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("plate"), "{err}");
+    let e = Twin::new(deck(true));
+    // Between A1 and A2 (x 418.88): on the rib.
+    let err = e
+        .plan("move arm/1 x=418.88mm y=174.24mm z=10mm")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("plate"), "{err}");
+    // Below the bottom (3.9): the tip would stand in the plate's floor.
+    let err = e
+        .plan("move arm/1 x=414.38mm y=174.24mm z=2mm")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("plate"), "{err}");
+}
