@@ -192,3 +192,50 @@ fn invalid_grids_name_the_key_and_the_fix() {
         assert!(msg.contains(problem), "{problem}: {msg}");
     }
 }
+
+#[test]
+fn the_default_deck_declares_wells_from_the_data_file() {
+    let scene = gantry_geometry::default_scene();
+    let obj = |id: &str| &scene.objects[scene.object_id(id).unwrap().index()];
+    // plate_1 at min [493.12, 259.21, 62.5], max [620.88, 344.69, 76.85]: A1 at 493.12 + 14.38,
+    // 344.69 − 11.24 (ANSI/SLAS, S12); H12 11 and 7 pitches of 9 mm on; bottom 62.5 + 3.9 and
+    // travel 62.5 + 23.2 (EVOware, S5).
+    let p1 = obj("plate_1");
+    let g = p1.openings.expect("plate_1 has wells");
+    let a1 = g.centre(&p1.aabb, g.index("A1").unwrap());
+    assert!(close(a1[0], 507.5) && close(a1[1], 333.45), "{a1:?}");
+    let h12 = g.centre(&p1.aabb, g.index("H12").unwrap());
+    assert!(close(h12[0], 606.5) && close(h12[1], 270.45), "{h12:?}");
+    assert!(close(g.bottom_z(&p1.aabb), 66.4));
+    assert!(close(p1.aabb.min[2] + g.heights.travel.unwrap(), 85.7));
+    // plate384_1 at min [798.62, 115.51, 62.7], max [926.38, 200.99, 77.05]: P24 at
+    // 798.62 + 12.1 + 23 · 4.5, 200.99 − 9.0 − 15 · 4.5 (EVOware first well and pitch, S5).
+    let p384 = obj("plate384_1");
+    let g = p384.openings.unwrap();
+    assert_eq!((g.rows, g.columns), (16, 24));
+    let p24 = g.centre(&p384.aabb, g.index("P24").unwrap());
+    assert!(close(p24[0], 914.22) && close(p24[1], 124.49), "{p24:?}");
+    assert_eq!(g.index("Q1"), None);
+    // Every plate and trough has openings; no body is a channel yet, so nothing plans differently.
+    for id in [
+        "plate_2",
+        "plate_3",
+        "plate_4",
+        "plate_5",
+        "deepwell_1",
+        "pcr_1",
+        "pcr_2",
+    ] {
+        assert_eq!(obj(id).openings.map(|g| g.len()), Some(96), "{id}");
+    }
+    for id in [
+        "trough100_1",
+        "trough100_2",
+        "trough100_3",
+        "trough200_1",
+        "trough200_2",
+    ] {
+        assert_eq!(obj(id).openings.map(|g| g.len()), Some(1), "{id}");
+    }
+    assert!(scene.bodies.iter().all(|b| !b.channel));
+}
