@@ -18,9 +18,11 @@ use crate::strategies::DetectorFactory;
 pub(crate) struct Timeline {
     /// Priority of each body's latest committed move.
     pub priority: Vec<i32>,
-    /// Every body's committed own-axis motion (absolute time), by body index; shared copy on
-    /// write like the detector.
-    owns: Arc<Vec<BodyMotion>>,
+    /// Every body's committed own-axis motion (absolute time), by body index, each shared between
+    /// a timeline and the copies plans make of it: a copy is a list of pointers, and a commit
+    /// replaces only the motions it changes (a shared `Vec` of motions made every plan's first
+    /// commit copy the whole history of every body).
+    owns: Vec<Arc<BodyMotion>>,
     /// The detector with every committed motion, shared between a timeline and the copies plans
     /// make of it until one of them commits (copy on write: a plan that commits nothing, or only
     /// at the very end, never copies it).
@@ -62,12 +64,11 @@ impl Timeline {
         let home = scene.home_state();
         Ok(Timeline {
             priority: vec![0; scene.bodies.len()],
-            owns: Arc::new(
-                home.axis_values
-                    .iter()
-                    .map(|v| BodyMotion::stationary(*v))
-                    .collect(),
-            ),
+            owns: home
+                .axis_values
+                .iter()
+                .map(|v| Arc::new(BodyMotion::stationary(*v)))
+                .collect(),
             detector: Arc::new(make_detector.build(scene, &home)?),
             make_detector: make_detector.clone(),
             moves: Vec::new(),
@@ -81,7 +82,7 @@ impl Timeline {
     }
 
     /// Every body's committed own-axis motion, by body index.
-    pub fn owns(&self) -> &[BodyMotion] {
+    pub fn owns(&self) -> &[Arc<BodyMotion>] {
         &self.owns
     }
 
@@ -205,7 +206,7 @@ impl Timeline {
         }
         Ok(Timeline {
             priority: self.priority.clone(),
-            owns: Arc::new(owns),
+            owns: owns.into_iter().map(Arc::new).collect(),
             detector: Arc::new(detector),
             make_detector: self.make_detector.clone(),
             moves: self.moves.clone(),
@@ -220,10 +221,9 @@ impl Timeline {
         priority: i32,
     ) -> Result<(), DetectError> {
         self.detector_mut().commit_all(&motions)?;
-        let owns = Arc::make_mut(&mut self.owns);
         for m in motions {
             self.priority[m.body.index()] = priority;
-            owns[m.body.index()] = m.motion;
+            self.owns[m.body.index()] = Arc::new(m.motion);
         }
         Ok(())
     }
@@ -237,7 +237,7 @@ impl Timeline {
     ) -> Result<(), DetectError> {
         self.detector_mut()
             .commit_all(&[OwnMotion::new(b, motion.clone())])?;
-        Arc::make_mut(&mut self.owns)[b.index()] = motion;
+        self.owns[b.index()] = Arc::new(motion);
         self.priority[b.index()] = priority;
         Ok(())
     }

@@ -952,8 +952,12 @@ impl BodyMotion {
 }
 
 /// Absolute motions of every body of `scene` from their own axis motions (index = [`crate::BodyId`]),
-/// in one forward pass (bodies are stored parents-first).
-pub fn absolute_motions(scene: &Scene, own: &[BodyMotion]) -> Result<Vec<BodyMotion>, MotionError> {
+/// in one forward pass (bodies are stored parents-first). The own motions may be held by value or
+/// shared (`&[Arc<BodyMotion>]`, as a planner's timeline keeps them).
+pub fn absolute_motions<M: std::borrow::Borrow<BodyMotion>>(
+    scene: &Scene,
+    own: &[M],
+) -> Result<Vec<BodyMotion>, MotionError> {
     if own.len() != scene.bodies.len() {
         return Err(MotionError::BodyCount {
             bodies: scene.bodies.len(),
@@ -963,7 +967,7 @@ pub fn absolute_motions(scene: &Scene, own: &[BodyMotion]) -> Result<Vec<BodyMot
     let mut out: Vec<BodyMotion> = Vec::with_capacity(own.len());
     for (i, body) in scene.bodies.iter().enumerate() {
         let parent = body.parent.map(|p| p.index()).filter(|&p| p < i);
-        let m = BodyMotion::compose(parent.map(|p| &out[p]), body.mount, &own[i]);
+        let m = BodyMotion::compose(parent.map(|p| &out[p]), body.mount, own[i].borrow());
         out.push(m);
     }
     Ok(out)
