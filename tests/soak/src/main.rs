@@ -67,15 +67,33 @@ fn main() -> ExitCode {
         "soak: {} case(s), seed {}, up to {} arms, {} boxes, {} requests per case",
         total, settings.seed, settings.max_arms, settings.max_boxes, settings.max_requests
     );
+    // Without a terminal (CI logs, `> file`) a plain line now and then instead of the bar, so a long
+    // run is never silent: every tenth of the cases, and at least every 30 s.
+    let plain = bar.is_hidden();
+    let started = std::time::Instant::now();
+    let mut last_line = started;
+    let mut done = 0u64;
     let tally = run(&settings, |_, t| {
-        bar.set_message(format!(
+        done += 1;
+        let status = format!(
             "{} plans, {} executions, {} faults, {} collisions, {} findings",
             t.plans,
             t.executions,
             t.faults_injected(),
             t.collisions,
             t.findings.len()
-        ));
+        );
+        if plain
+            && (done.is_multiple_of((total / 10).max(1)) || last_line.elapsed().as_secs() >= 30)
+            && done < total
+        {
+            last_line = std::time::Instant::now();
+            eprintln!(
+                "soak: {done}/{total} cases after {:.0} s, {status}",
+                started.elapsed().as_secs_f64()
+            );
+        }
+        bar.set_message(status);
         bar.inc(1);
     });
     bar.finish_and_clear();
