@@ -57,6 +57,9 @@ pub struct Settings {
     pub max_requests: usize,
     /// Search budget per statement (expansions): an exhausted search is a clean refusal.
     pub max_expansions: usize,
+    /// Whether each case's transcript is also written to stderr as it happens (`--trace`): for a
+    /// case that does not end, whose transcript a finding would otherwise never show.
+    pub trace: bool,
     /// Whether drifts are among the random faults. Streams without them are those of the runs
     /// before drift was added (the same draws, four kinds), so that findings of those runs rerun
     /// as they were found.
@@ -74,6 +77,7 @@ impl Default for Settings {
             max_requests: 10,
             max_expansions: 20_000,
             drifts: true,
+            trace: false,
         }
     }
 }
@@ -271,6 +275,22 @@ pub fn reason(e: &EngineError) -> String {
     }
 }
 
+/// What a case did, line by line, for its finding; echoed to stderr as it is written when `echo`.
+pub struct Transcript {
+    text: String,
+    echo: bool,
+}
+
+impl std::fmt::Write for Transcript {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        if self.echo {
+            eprint!("{s}");
+        }
+        self.text.push_str(s);
+        Ok(())
+    }
+}
+
 /// Runs one case; a panic anywhere in it is a finding of that case.
 pub fn run_case(settings: &Settings, case: u64) -> Tally {
     let started = Instant::now();
@@ -278,7 +298,10 @@ pub fn run_case(settings: &Settings, case: u64) -> Tally {
         cases: 1,
         ..Tally::default()
     };
-    let mut transcript = String::new();
+    let mut transcript = Transcript {
+        text: String::new(),
+        echo: settings.trace,
+    };
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         case_body(settings, case, &mut tally, &mut transcript)
     }));
@@ -297,7 +320,7 @@ pub fn run_case(settings: &Settings, case: u64) -> Tally {
         tally.findings.push(Finding {
             case,
             seed: settings.seed,
-            what: format!("{what}\n{transcript}"),
+            what: format!("{what}\n{}", transcript.text),
         });
     } else {
         tally.faults_survived = tally.faults_injected();
@@ -336,7 +359,7 @@ fn case_body(
     settings: &Settings,
     case: u64,
     tally: &mut Tally,
-    transcript: &mut String,
+    transcript: &mut Transcript,
 ) -> Result<(), String> {
     use std::fmt::Write as _;
     let mut rng = Rng::for_case(settings.seed, case);
@@ -368,7 +391,7 @@ fn case_body(
         let _ = write!(transcript, "plan_at({:?}, {now}) -> ", step.request);
         match engine.plan_at(&step.request, now) {
             Ok(plan) => {
-                transcript.push_str("ok\n");
+                let _ = transcript.write_str("ok\n");
                 tally.plans += 1;
                 let report = json(&plan.report())?;
                 judge(tally, "a plan", check(&report)).map_err(|e| with_deck(e, &deck))?;
@@ -406,7 +429,7 @@ fn live_phase(
     scene: gantry_geometry::Scene,
     steps: &[Step],
     tally: &mut Tally,
-    transcript: &mut String,
+    transcript: &mut Transcript,
 ) -> Result<(), String> {
     use std::fmt::Write as _;
     let time = VirtualClock::new();

@@ -9,7 +9,7 @@ use gantry_soak::{run, Settings};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 const USAGE: &str = "usage: gantry-soak [--cases N] [--seed S] [--only K] [--max-arms A] \
-                     [--max-boxes B] [--max-requests R] [--max-expansions E] [--no-drifts]";
+                     [--max-boxes B] [--max-requests R] [--max-expansions E] [--no-drifts] [--trace]";
 
 fn parse(args: &[String]) -> Result<Settings, String> {
     let mut s = Settings::default();
@@ -17,6 +17,10 @@ fn parse(args: &[String]) -> Result<Settings, String> {
     while let Some(flag) = it.next() {
         if flag == "--help" || flag == "-h" {
             return Err(USAGE.into());
+        }
+        if flag == "--trace" {
+            s.trace = true;
+            continue;
         }
         let value = it
             .next()
