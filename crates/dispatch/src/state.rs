@@ -233,7 +233,13 @@ impl State {
             let mut missed = now > t + START_TOLERANCE;
             for m in &group.members {
                 if let Some(d) = self.devices.get_mut(&m.shared.device) {
-                    missed |= d.braking_until(now).is_some_and(|until| until > t);
+                    // The braking end comes from the controller and the start from a planner
+                    // that modelled the same braking along another path of floating-point
+                    // arithmetic: a nanosecond-scale difference is a joint, not a missed start
+                    // (treated as missed, the planner's identical retry missed again forever).
+                    missed |= d
+                        .braking_until(now)
+                        .is_some_and(|until| until > t + joint_tolerance(t));
                 }
             }
             if missed {

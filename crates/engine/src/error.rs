@@ -620,6 +620,15 @@ pub enum InternalError {
     /// A reaction to a stop did not come to an end.
     #[error("a reaction did not settle")]
     Unsettled,
+    /// The controllers refused a motion's exact start a second time at the same instant, after
+    /// the engine planned it again from that refusal: planning once more would loop.
+    #[error("the controllers of `{body}` refused the exact start at {start} s twice at the same instant")]
+    StartRefusedAgain {
+        /// The body whose move missed its start.
+        body: String,
+        /// The start instant (s).
+        start: f64,
+    },
     /// A controller reported a body off its planned position in a way no drift explains (it
     /// would have had to overshoot, or to move where the plan stood still).
     #[error("the controller of `{body}` reports {axis} at {real} at {time} s, planned {planned}, and no shortfall since it last stood still explains it")]

@@ -177,6 +177,37 @@ fn exact_start_missed_when_a_device_brakes_past_it() {
 }
 
 #[test]
+fn exact_start_a_few_ulps_before_the_braking_end_is_on_time_a_microsecond_is_not() {
+    // A planner models the same braking as the controller along another path of floating-point
+    // arithmetic (soak seed 2, case 658: 8.9e-14 s apart); an exact start at its end is on time.
+    let brake = |start: f64| {
+        let r = rig(&[("arm", 2)]);
+        let first = r
+            .dispatcher
+            .submit(cruise("arm", 100.0, 3.0))
+            .expect("first");
+        r.time.advance_to(1.0);
+        first.abort().expect("abort");
+        // 100 mm/s at 2000 mm/s²: at rest at 1.05 s.
+        let group = r
+            .dispatcher
+            .submit_group(vec![cruise("arm", -10.0, 1.0)], Start::Exactly(start))
+            .expect("group");
+        r.time.run_until_idle();
+        group[0].wait()
+    };
+    let rest_at = 1.0 + 100.0 / 2000.0;
+    let ulps_before = rest_at - 4.0 * f64::EPSILON * rest_at;
+    assert!(ulps_before < rest_at);
+    let report = brake(ulps_before).expect("a few ulps before the braking end is on time");
+    assert_eq!(report.started, ulps_before);
+    assert!(matches!(
+        brake(rest_at - 1e-6),
+        Err(MoveError::MissedStart { .. })
+    ));
+}
+
+#[test]
 fn exact_start_in_the_past_is_missed_within_a_nanosecond_it_is_not() {
     let r = rig(&[("arm", 2)]);
     r.time.advance_to(1.0);

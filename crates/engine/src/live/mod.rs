@@ -27,6 +27,8 @@ mod executed;
 mod handle;
 mod react;
 pub mod script;
+#[cfg(test)]
+mod tests;
 mod view;
 
 use std::collections::VecDeque;
@@ -228,6 +230,10 @@ pub(crate) struct LiveState {
     /// Per body index: the largest difference between its controller's position and the plan
     /// that the engine took as truth (mm).
     drifts: Vec<f64>,
+    /// Per body index: the exact start its last move missed, and when (the clock then). A second
+    /// miss of the same start at the same instant means planning again would hand over the same
+    /// motion again, and the event loop would never advance.
+    missed: Vec<Option<(f64, f64)>>,
     next_request: u64,
 }
 
@@ -371,6 +377,7 @@ impl LiveEngine {
                 handed: vec![0.0; n],
                 rested: vec![0.0; n],
                 drifts: vec![0.0; n],
+                missed: vec![None; n],
                 next_request: 0,
             }),
             inbox: Mutex::new(VecDeque::new()),
@@ -730,6 +737,21 @@ impl Shared {
         {
             // Handed over too late (the machine was slower than the lead): nothing of it ran, so
             // its motion is cut where it would have begun and planned again from the present.
+            let now = self.now();
+            let again = st.missed[b.index()]
+                .is_some_and(|(s, n)| (s - start).abs() <= SAME_TIME && n == now);
+            st.missed[b.index()] = Some((*start, now));
+            if again {
+                // The controllers refuse the very start the planner gives again: fail what is
+                // planned (each statement learns why) rather than loop without end.
+                let e = InternalError::StartRefusedAgain {
+                    body: scene.body(b).id.clone(),
+                    start: *start,
+                }
+                .for_request("");
+                self.note_internal(st, &e);
+                return;
+            }
             let reason = format!(
                 "the motion of `{}` reached its controller too late and was planned again",
                 scene.body(b).id
