@@ -89,3 +89,80 @@ fn targets_a_plain_body_a_wall_or_below_the_bottom_cannot_take_are_refused() {
         .to_string();
     assert!(err.contains("plate"), "{err}");
 }
+
+#[test]
+fn wells_addressed_by_name_plan_into_their_centres() {
+    let e = Twin::new(deck(true));
+    // A1's centre (414.38, 174.24); the channel's box starts at its origin, so `bottom+1mm` puts
+    // the origin 1 mm above the bottom: 3.9 + 1.
+    let plan = e
+        .plan("move arm/1 to plate:A1 z=bottom+1mm")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    for (axis, want) in [("x", 414.38), ("y", 174.24), ("z", 4.9)] {
+        let got = position(&report, "arm/1", axis, end).unwrap();
+        assert!((got - want).abs() < 1e-6, "{axis}: {got}");
+    }
+    e.commit(&plan).unwrap();
+    // H12, resting on its bottom: 11 columns right, 7 rows to the front.
+    let plan = e
+        .plan("move arm/1 to plate:H12 z=bottom")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    for (axis, want) in [("x", 513.38), ("y", 111.24), ("z", 3.9)] {
+        let got = position(&report, "arm/1", axis, end).unwrap();
+        assert!((got - want).abs() < 1e-6, "{axis}: {got}");
+    }
+    e.commit(&plan).unwrap();
+    // Below the bottom, an unknown well, unknown labware: errors with a caret, nothing planned.
+    for (text, under) in [
+        (
+            "move arm/1 to plate:A1 z=bottom-1mm",
+            "                       ^^^^^^^^^^^^",
+        ),
+        ("move arm/1 to plate:J1", "                    ^^"),
+        ("move arm/1 to plates:A1", "              ^^^^^^"),
+    ] {
+        let err = e.plan(text).unwrap_err().to_string();
+        assert!(err.ends_with(under), "{text}: {err}");
+    }
+}
+
+#[test]
+fn eight_channels_spread_down_a_column_of_the_default_deck() {
+    let e = Twin::new(gantry_geometry::default_scene());
+    let plan = e
+        .plan("move liha/1-8 to plate_1:A1")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    // plate_1: min x 493.12, max y 344.69; A1 14.38 from the left, 11.24 from the rear, 9 mm rows
+    // (the data file's 96 Well Microplate): x 507.5, row k at 333.45 − 9k.
+    for k in 0..8 {
+        let id = format!("liha/{}", k + 1);
+        let x = position(&report, &id, "x", end).unwrap();
+        let y = position(&report, &id, "y", end).unwrap();
+        assert!((x - 507.5).abs() < 1e-6, "{id} x {x}");
+        // Channels at exactly their 9 mm spacing touch; each later channel's move pushes the ones
+        // behind it the push margin (1e-6 mm, planner/push.rs) further back.
+        let slack = (7 - k) as f64 * 1e-6 + 1e-9;
+        assert!((y - (333.45 - 9.0 * k as f64)).abs() <= slack, "{id} y {y}");
+    }
+    e.commit(&plan).unwrap();
+    // 384 wells at 4.5 mm: the 9 mm channels cannot keep that pitch; from B1 eight rows run off.
+    let err = e
+        .plan("move liha/1-2 to plate384_1:A1")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("cannot stand 4.5 apart"), "{err}");
+    let err = e
+        .plan("move liha/1-8 to plate_1:B1")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("run off `plate_1`"), "{err}");
+}

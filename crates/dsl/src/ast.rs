@@ -164,7 +164,51 @@ pub enum Op {
     Sub,
 }
 
-/// One `name op number [unit]` parameter.
+/// A named height of a well (`z=top`, `z=bottom+2mm`, `z=dispense`): the opening's top (the
+/// object's top), its bottom, or one of the labware's heights from the scene (EVOware's Z-start,
+/// Z-dispense, Z-travel).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Height {
+    /// The top of the object (the rim of its openings).
+    Top,
+    /// The bottom of the openings: the lowest a channel may go.
+    Bottom,
+    /// The labware's `start` height (EVOware Z-start).
+    Start,
+    /// The labware's `dispense` height (EVOware Z-dispense).
+    Dispense,
+    /// The labware's `travel` height (EVOware Z-travel).
+    Travel,
+}
+
+impl Height {
+    /// Every height, in the order [`Height::name`] lists them.
+    pub const ALL: [Height; 5] = [
+        Height::Top,
+        Height::Bottom,
+        Height::Start,
+        Height::Dispense,
+        Height::Travel,
+    ];
+
+    /// The word that names it in a request.
+    pub fn name(self) -> &'static str {
+        match self {
+            Height::Top => "top",
+            Height::Bottom => "bottom",
+            Height::Start => "start",
+            Height::Dispense => "dispense",
+            Height::Travel => "travel",
+        }
+    }
+
+    /// The height a word names (lowercase, as written in requests), if it names one.
+    pub fn parse(word: &str) -> Option<Height> {
+        Height::ALL.into_iter().find(|h| h.name() == word)
+    }
+}
+
+/// One `name op number [unit]` parameter, or `name = height [(+|-) number [unit]]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Param<'a> {
     /// Parameter name: an axis (`x`) or a keyword (`speed`, `accel`, `priority`).
@@ -173,10 +217,13 @@ pub struct Param<'a> {
     pub name_span: Span,
     /// The operator.
     pub op: Op,
-    /// The number as written.
+    /// The number as written (with a [`Param::base`], the signed offset from it; 0 when none is
+    /// written).
     pub value: f64,
-    /// Span of the number.
+    /// Span of the number (with a base and no offset, the base's span).
     pub value_span: Span,
+    /// The named height the value is relative to (`z=bottom+2mm`), if one is written.
+    pub base: Option<(Height, Span)>,
     /// The unit, if one was written.
     pub unit: Option<(UnitSpec, Span)>,
     /// Span of the whole parameter.
@@ -201,8 +248,14 @@ pub struct Statement<'a> {
     pub command_span: Span,
     /// The body (or, for a transfer, the object) the command applies to.
     pub target: Ident<'a>,
-    /// Second identifier: the object for `take`/`free`, the destination for `move a, b`.
+    /// The last index of a range of bodies (`liha/1-8`: 8 and the span of `-8`): the statement
+    /// applies to `target` and the bodies of the same name up to this index.
+    pub through: Option<(u32, Span)>,
+    /// Second identifier: the object for `take`/`free`, the destination for `move a, b`, the
+    /// labware for `move liha/1 to plate_1:A1`.
     pub second: Option<Ident<'a>>,
+    /// The opening of `second` named after a `:` (`A1` in `plate_1:A1`).
+    pub well: Option<Ident<'a>>,
     /// True for the action-oriented form `move object, destination` (§3.1.16).
     pub transfer: bool,
     /// Parameters in text order.

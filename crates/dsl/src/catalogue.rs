@@ -14,6 +14,40 @@ pub struct BodyHandle(pub u32);
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct ObjectHandle(pub u32);
 
+/// The wells (openings) of a piece of labware where it is when a request is resolved, absolute and
+/// in the internal length unit: what `move liha/1 to plate_1:A1 z=bottom+2mm` is resolved against.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WellGrid {
+    /// Rows (`A` the rear-most; rows advance to −y).
+    pub rows: u32,
+    /// Columns (`1` the left-most; columns advance to +x).
+    pub columns: u32,
+    /// Centre-to-centre distance `[between columns on x, between rows on y]`.
+    pub pitch: [f64; 2],
+    /// Absolute x/y centre of well A1.
+    pub a1: [f64; 2],
+    /// Absolute z of the wells' bottom.
+    pub bottom: f64,
+    /// Absolute z of the labware's top.
+    pub top: f64,
+    /// Absolute z of the labware's `start`, `dispense` and `travel` heights, where declared.
+    pub start: Option<f64>,
+    /// See [`WellGrid::start`].
+    pub dispense: Option<f64>,
+    /// See [`WellGrid::start`].
+    pub travel: Option<f64>,
+}
+
+impl WellGrid {
+    /// Absolute x/y centre of the well in `row` and `column` (0-based).
+    pub fn centre(&self, row: u32, column: u32) -> [f64; 2] {
+        [
+            self.a1[0] + f64::from(column) * self.pitch[0],
+            self.a1[1] - f64::from(row) * self.pitch[1],
+        ]
+    }
+}
+
 /// Known bodies and objects, their axes, current positions and reachable ranges.
 ///
 /// All numbers are in the internal length unit (see [`crate::RequestConfig::units`]).
@@ -39,6 +73,22 @@ pub trait Catalogue {
     /// Whether a gripper may take this object. Default: every object can be taken.
     fn is_movable(&self, _object: ObjectHandle) -> bool {
         true
+    }
+    /// The object's wells, if it has any. Default: no object has wells.
+    fn wells(&self, _object: ObjectHandle) -> Option<WellGrid> {
+        None
+    }
+    /// How far the body's lowest point (its box grown by its clearance, a tip it carries, the
+    /// bodies riding on it) lies below its origin on z: a well height (`z=bottom+2mm`) places that
+    /// point. Default 0.
+    fn depth_below_origin(&self, _body: BodyHandle) -> f64 {
+        0.0
+    }
+    /// The least distance on y between the origins of `rear` and of `front` standing in front of
+    /// it (their boxes and clearances just touching), for spreading channels over a column
+    /// (`move liha/1-8 to plate_1:A1`). Default 0.
+    fn min_spacing(&self, _rear: BodyHandle, _front: BodyHandle) -> f64 {
+        0.0
     }
 }
 
@@ -69,5 +119,14 @@ impl<C: Catalogue + ?Sized> Catalogue for &C {
     }
     fn is_movable(&self, object: ObjectHandle) -> bool {
         (**self).is_movable(object)
+    }
+    fn wells(&self, object: ObjectHandle) -> Option<WellGrid> {
+        (**self).wells(object)
+    }
+    fn depth_below_origin(&self, body: BodyHandle) -> f64 {
+        (**self).depth_below_origin(body)
+    }
+    fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
+        (**self).min_spacing(rear, front)
     }
 }

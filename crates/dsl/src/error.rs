@@ -150,6 +150,118 @@ pub enum ErrorKind {
         /// The object.
         object: String,
     },
+    /// A word where a number or a well height belongs (`z=tpo`).
+    #[error("`{found}` is neither a number nor a well height{}; heights are top, bottom, start, dispense and travel, as in `z=bottom+2mm`", hint(.suggestion))]
+    UnknownHeight {
+        /// The word found.
+        found: String,
+        /// The closest height, if any.
+        suggestion: Option<String>,
+    },
+    /// A well named that the labware does not have.
+    #[error("`{object}` has no well `{well}`; its wells are A1 … {last}")]
+    UnknownWell {
+        /// The labware.
+        object: String,
+        /// The well as written.
+        well: String,
+        /// Its last well (e.g. `H12`).
+        last: String,
+    },
+    /// A well of an object that has none.
+    #[error("`{object}` has no wells; address labware with openings, e.g. `to plate_1:A1`")]
+    NoWells {
+        /// The object.
+        object: String,
+    },
+    /// Labware with several wells addressed without naming one.
+    #[error("`{object}` has {count} wells; name one, as in `{object}:A1`")]
+    WellNeeded {
+        /// The labware.
+        object: String,
+        /// How many wells it has.
+        count: u64,
+    },
+    /// A well height without a well to take it from.
+    #[error(
+        "`{name}={height}` needs a well: write e.g. `move liha/1 to plate_1:A1 {name}={height}`"
+    )]
+    HeightWithoutWell {
+        /// The parameter.
+        name: String,
+        /// The height.
+        height: &'static str,
+    },
+    /// A height on an axis other than z, or with `+=`/`-=`.
+    #[error("a well height sets `z=` only; write e.g. `z={height}`")]
+    HeightNotZ {
+        /// The height.
+        height: &'static str,
+    },
+    /// A named height the labware does not declare.
+    #[error("`{object}` declares no `{height}` height; use top, bottom or a number")]
+    NoSuchHeight {
+        /// The labware.
+        object: String,
+        /// The height.
+        height: &'static str,
+    },
+    /// An x or y target together with a well, which sets both.
+    #[error("`{axis}` comes from the well; drop `{axis}=` or the well")]
+    AxisFromWell {
+        /// The axis.
+        axis: String,
+    },
+    /// A target below the bottom of the well addressed.
+    #[error("this puts the lowest point of `{body}` at z = {value}, below the bottom of `{object}`'s wells at z = {bottom}")]
+    BelowBottom {
+        /// The device.
+        body: String,
+        /// The labware.
+        object: String,
+        /// Where the device's lowest point would be (internal unit).
+        value: f64,
+        /// The wells' bottom (internal unit).
+        bottom: f64,
+    },
+    /// A range of devices without a well to spread them over.
+    #[error("a range of devices (`{range}`) needs a well to spread over, as in `move liha/1-8 to plate_1:A1`")]
+    RangeWithoutWell {
+        /// The range as written.
+        range: String,
+    },
+    /// A range whose first device has no index to count from, or that counts down.
+    #[error(
+        "`{range}` is no range of devices: write the first and the last index, as in `liha/1-8`"
+    )]
+    BadRange {
+        /// The range as written.
+        range: String,
+    },
+    /// A spread of channels that runs off the labware's rows.
+    #[error("{count} channels from row {first} run off `{object}`, whose rows are A … {last}")]
+    SpreadOffGrid {
+        /// The labware.
+        object: String,
+        /// The first row addressed.
+        first: char,
+        /// How many channels.
+        count: u32,
+        /// Its last row.
+        last: char,
+    },
+    /// A spread at a pitch the channels cannot keep.
+    #[error("`{rear}` and `{front}` cannot stand {pitch} apart (the labware's row pitch): they need at least {min}")]
+    SpreadSpacing {
+        /// The rear channel.
+        rear: String,
+        /// The channel in front of it.
+        front: String,
+        /// The row pitch (internal unit).
+        pitch: f64,
+        /// Their least spacing (internal unit).
+        min: f64,
+    },
     /// Something else than the grammar allows here.
     #[error("expected {expected}, found {found}")]
     Expected {

@@ -28,6 +28,8 @@ pub(crate) enum Tok {
     Semi,
     /// `,`
     Comma,
+    /// `:` (between an object and one of its wells, `plate_1:A1`)
+    Colon,
     /// Anything else (one character).
     Other,
 }
@@ -78,6 +80,8 @@ enum Start {
     Semi,
     /// `,`
     Comma,
+    /// `:`
+    Colon,
     /// Any other ASCII byte.
     Other,
     /// The first byte of a multi-byte character.
@@ -100,6 +104,7 @@ const START: [Start; 256] = {
             b'-' => Start::Minus,
             b';' => Start::Semi,
             b',' => Start::Comma,
+            b':' => Start::Colon,
             _ => Start::Other,
         };
         b += 1;
@@ -323,6 +328,7 @@ impl Iterator for Lexer<'_> {
                 Start::Minus => (Tok::Minus, i + 1),
                 Start::Semi => (Tok::Semi, i + 1),
                 Start::Comma => (Tok::Comma, i + 1),
+                Start::Colon => (Tok::Colon, i + 1),
                 Start::Dot | Start::Other => (Tok::Other, i + 1),
                 Start::NonAscii => match non_ascii(text, i) {
                     (Some(tok), end) => (tok, end),
@@ -386,7 +392,7 @@ mod tests {
 
     #[test]
     fn tokens_of_a_request() {
-        let text = "move µarm\u{a0}x+=-.5e3mm/s² y=10em;,?";
+        let text = "move µarm\u{a0}x+=-.5e3mm/s² y=10em;,?:";
         let toks: Vec<(Tok, &str)> = Lexer::new(text)
             .map(|t| (t.tok, &text[t.range()]))
             .collect();
@@ -408,13 +414,14 @@ mod tests {
                 (Tok::Semi, ";"),
                 (Tok::Comma, ","),
                 (Tok::Other, "?"),
+                (Tok::Colon, ":"),
             ]
         );
         assert_eq!(
             simple,
             [
                 true, false, true, false, false, false, false, true, false, false, true, false,
-                false, false
+                false, false, false
             ]
         );
     }

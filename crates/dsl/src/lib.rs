@@ -47,7 +47,7 @@ mod lexer;
 mod parser;
 mod resolver;
 
-pub use catalogue::{BodyHandle, Catalogue, ObjectHandle};
+pub use catalogue::{BodyHandle, Catalogue, ObjectHandle, WellGrid};
 pub use error::{ErrorKind, RequestError};
 pub use parser::parse;
 pub use resolver::{resolve, Action, MoveRequest, MoveRequests, RequestConfig, INLINE_REQUESTS};

@@ -3,12 +3,18 @@
 //!
 //! ```text
 //! group     := statement (';' statement)* ';'?
-//! statement := 'move' target (',' ident | param+)
-//!            | 'take' target ident param*
-//!            | 'free' target ident? param*
-//! target    := ident | 'ID' '=' ident
+//! statement := 'move' target (',' ident | address param* | param+)
+//!            | 'take' target place param*
+//!            | 'free' target place? param*
+//! target    := ident range? | 'ID' '=' ident
+//! range     := '-' index                    no spaces: liha/1-8 (liha/1 … liha/8)
+//! address   := 'to' place
+//! place     := ident (':' well)?            plate_1:A1, tips200_1:H12, trough100_1
 //! ident     := name ('/' index)*            e.g. liha, liha/3, tube_1
+//! well      := letter digits                A1 … P24 (row letter, column number)
 //! param     := word ('=' | '+=' | '-=') ('+' | '-')? number unit?
+//!            | word '=' height (('+' | '-') number unit?)?
+//! height    := 'top' | 'bottom' | 'start' | 'dispense' | 'travel'
 //! ```
 //!
 //! The parser pulls its tokens from the [`Lexer`] as it goes and holds only the current one: no
@@ -23,7 +29,8 @@ use gantry_units::UnitSpec;
 use std::ops::Range;
 
 use crate::ast::{
-    Command, Group, Ident, Op, Param, Params, Span, Statement, Statements, MAX_REQUEST_BYTES,
+    Command, Group, Height, Ident, Op, Param, Params, Span, Statement, Statements,
+    MAX_REQUEST_BYTES,
 };
 use crate::error::{ErrorKind, RequestError};
 use crate::lexer::{Lexer, Tok, Token};
@@ -200,11 +207,16 @@ impl<'a> Parser<'a> {
                 }))
             }
         };
+        let through = match self.peek() {
+            Some(t) if t.tok == Tok::Minus && t.start == self.prev_end() => Some(self.range(t)?),
+            _ => None,
+        };
         let mut second = None;
+        let mut well = None;
         let mut transfer = false;
         match command {
-            Command::Move => {
-                if self.peek().is_some_and(|t| t.tok == Tok::Comma) {
+            Command::Move => match self.peek() {
+                Some(t) if t.tok == Tok::Comma => {
                     self.bump();
                     match self.peek() {
                         Some(t) if t.tok == Tok::Word => second = Some(self.ident(t)?),
@@ -214,12 +226,32 @@ impl<'a> Parser<'a> {
                     }
                     transfer = true;
                 }
-            }
+                Some(t)
+                    if t.tok == Tok::Word
+                        && self.s(t) == "to"
+                        && !self.lexer.operator_follows() =>
+                {
+                    self.bump();
+                    match self.peek() {
+                        Some(t) if t.tok == Tok::Word => {
+                            second = Some(self.ident(t)?);
+                            well = self.well()?;
+                        }
+                        t => {
+                            return Err(
+                                self.expected("labware after `to`, e.g. `to plate_1:A1`", t)
+                            );
+                        }
+                    }
+                }
+                _ => {}
+            },
             Command::Take | Command::Free => {
                 let word = self.peek().filter(|t| t.tok == Tok::Word);
                 let is_ident = word.is_some() && !self.lexer.operator_follows();
                 if let Some(t) = word.filter(|_| is_ident) {
                     second = Some(self.ident(t)?);
+                    well = self.well()?;
                 } else if command == Command::Take {
                     return Err(self.expected(
                         "the object to take, e.g. `take roma/1 plate_1`",
@@ -232,7 +264,9 @@ impl<'a> Parser<'a> {
             command,
             command_span: first.span(),
             target,
+            through,
             second,
+            well,
             transfer,
             params: Params::new(),
             span: Span::within_limit(first.start, self.prev_end()),
@@ -268,6 +302,58 @@ impl<'a> Parser<'a> {
         self.ident(t)
     }
 
+    /// The `-index` of a range of bodies (`liha/1-8`) at the current token `t`, a `-` glued to the
+    /// target: the last index and the span of `-index`.
+    #[cold]
+    #[inline(never)]
+    fn range(&mut self, t: Token) -> Result<(u32, Span), RequestError> {
+        let n = self
+            .peek_next()
+            .filter(|n| n.tok == Tok::Number && n.start == t.end);
+        let Some(n) = n else {
+            return Err(self.expected(
+                "the last index of a range after `-`, as in `liha/1-8`",
+                self.peek_next(),
+            ));
+        };
+        let span = Span::within_limit(t.start, n.end);
+        let digits = self.s(n);
+        let index = digits
+            .bytes()
+            .all(|b| b.is_ascii_digit())
+            .then(|| digits.parse::<u32>().ok())
+            .flatten();
+        let Some(index) = index else {
+            return Err(self.fail(span, || ErrorKind::MalformedIdentifier {
+                found: self.text[span].to_owned(),
+                reason: "a range ends in a whole number, as in `liha/1-8`",
+            }));
+        };
+        self.bump();
+        self.bump();
+        Ok((index, span))
+    }
+
+    /// The well after a `:` at the current token, if there is a `:` (`A1` in `plate_1:A1`).
+    fn well(&mut self) -> Result<Option<Ident<'a>>, RequestError> {
+        match self.peek() {
+            Some(c) if c.tok == Tok::Colon => {
+                self.bump();
+                match self.peek() {
+                    Some(w) if w.tok == Tok::Word => {
+                        self.bump();
+                        Ok(Some(Ident {
+                            name: self.s(w),
+                            span: w.span(),
+                        }))
+                    }
+                    t => Err(self.expected("a well such as `A1` after `:`", t)),
+                }
+            }
+            _ => Ok(None),
+        }
+    }
+
     /// The identifier at the current token `t` (a word).
     fn ident(&mut self, t: Token) -> Result<Ident<'a>, RequestError> {
         let s = self.s(t);
@@ -299,6 +385,10 @@ impl<'a> Parser<'a> {
             }
         };
         self.bump();
+        // A named height (`z=bottom+2mm`): off the plain path.
+        if let Some(w) = self.peek().filter(|t| t.tok == Tok::Word) {
+            return self.height_param(name_tok, op, w, out);
+        }
         let mut sign = 1.0;
         let mut value_start = None;
         if let Some(t) = self
@@ -350,8 +440,89 @@ impl<'a> Parser<'a> {
             op,
             value,
             value_span,
+            base: None,
             unit,
             span: Span::within_limit(name_tok.start, end),
+        });
+        Ok(())
+    }
+
+    /// The unit word at the current token, if one follows (a word not followed by an operator).
+    fn unit(&mut self) -> Result<Option<(UnitSpec, Span)>, RequestError> {
+        let Some(u) = self.peek().filter(|t| t.tok == Tok::Word) else {
+            return Ok(None);
+        };
+        if self.lexer.operator_follows() {
+            return Ok(None);
+        }
+        let us = self.s(u);
+        match UnitSpec::parse(us) {
+            Some(spec) => {
+                self.bump();
+                Ok(Some((spec, u.span())))
+            }
+            None => Err(self.fail(u.span(), || ErrorKind::UnknownUnit {
+                found: us.to_owned(),
+            })),
+        }
+    }
+
+    /// `name = height [(+|-) number [unit]]`, the operator consumed and the height word `w` current.
+    #[cold]
+    #[inline(never)]
+    fn height_param(
+        &mut self,
+        name_tok: Token,
+        op: Op,
+        w: Token,
+        out: &mut Params<'a>,
+    ) -> Result<(), RequestError> {
+        let word = self.s(w);
+        let Some(height) = Height::parse(word) else {
+            return Err(self.fail(w.span(), || ErrorKind::UnknownHeight {
+                found: word.to_owned(),
+                suggestion: did_you_mean(
+                    &word.to_ascii_lowercase(),
+                    Height::ALL.into_iter().map(Height::name),
+                )
+                .map(str::to_owned),
+            }));
+        };
+        self.bump();
+        let mut value = 0.0;
+        let mut value_span = w.span();
+        let mut unit = None;
+        if let Some(t) = self
+            .peek()
+            .filter(|t| matches!(t.tok, Tok::Plus | Tok::Minus))
+        {
+            let sign = if t.tok == Tok::Minus { -1.0 } else { 1.0 };
+            self.bump();
+            let num = match self.peek() {
+                Some(n) if n.tok == Tok::Number => n,
+                n => return Err(self.expected("a number such as `2mm` after the height", n)),
+            };
+            self.bump();
+            value_span = Span::within_limit(t.start, num.end);
+            value = match number(self.text, num.range()) {
+                Some(v) => sign * v,
+                None => {
+                    return Err(self.fail(value_span, || ErrorKind::NumberOutOfRange {
+                        text: self.text[value_span].to_owned(),
+                    }))
+                }
+            };
+            unit = self.unit()?;
+        }
+        out.push(Param {
+            name: self.s(name_tok),
+            name_span: name_tok.span(),
+            op,
+            value,
+            value_span,
+            base: Some((height, w.span())),
+            unit,
+            span: Span::within_limit(name_tok.start, self.prev_end()),
         });
         Ok(())
     }

@@ -6,8 +6,8 @@ use gantry_units::{Acceleration, Axis, Dimension, InternalUnits, Length, Speed, 
 use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 
-use crate::ast::{Command, Group, Ident, Op, Param, Span, Statement};
-use crate::catalogue::{BodyHandle, Catalogue, ObjectHandle};
+use crate::ast::{Command, Group, Height, Ident, Op, Param, Span, Statement};
+use crate::catalogue::{BodyHandle, Catalogue, ObjectHandle, WellGrid};
 use crate::error::{ErrorKind, RequestError};
 
 /// How requests are resolved.
@@ -91,9 +91,37 @@ pub fn resolve(
     };
     let mut out = MoveRequests::with_capacity(group.statements.len());
     for s in &group.statements {
-        out.push(resolver.statement(s)?);
+        resolver.statement(s, &mut out)?;
     }
     Ok(out)
+}
+
+/// Row and column (0-based) of a well name (`A1`, `h12`; no leading zeros), if it is one.
+fn well_index(name: &str) -> Option<(u32, u32)> {
+    let mut chars = name.chars();
+    let letter = chars.next()?.to_ascii_uppercase();
+    let digits = chars.as_str();
+    if !letter.is_ascii_uppercase()
+        || digits.is_empty()
+        || digits.len() > 9
+        || digits.starts_with('0')
+        || !digits.bytes().all(|b| b.is_ascii_digit())
+    {
+        return None;
+    }
+    let column: u32 = digits.parse().ok()?;
+    Some((u32::from(letter as u8 - b'A'), column - 1))
+}
+
+/// The letter of row `r` (0 = `A`).
+fn row_letter(r: u32) -> char {
+    char::from(b'A' + (r.min(25) as u8))
+}
+
+/// `name` with its trailing index replaced by `index` (`liha/1`, 3 → `liha/3`).
+fn with_index(name: &str, index: u32) -> Option<String> {
+    let head = name.trim_end_matches(|c: char| c.is_ascii_digit());
+    (head.len() < name.len() && head.ends_with(['/', '_'])).then(|| format!("{head}{index}"))
 }
 
 /// The axis a parameter name denotes (`x`, `y`, `z`, either case), as `str::parse::<Axis>` reads it.
@@ -164,7 +192,7 @@ impl<C: Catalogue> Resolver<'_, C> {
         }))
     }
 
-    fn statement(&self, s: &Statement<'_>) -> Result<MoveRequest, RequestError> {
+    fn statement(&self, s: &Statement<'_>, out: &mut MoveRequests) -> Result<(), RequestError> {
         let mut speed = None;
         let mut accel = None;
         let mut priority = None;
@@ -256,6 +284,9 @@ impl<C: Catalogue> Resolver<'_, C> {
                     destination,
                 }
             }
+            Command::Move if s.second.is_some() || s.through.is_some() => {
+                return self.addressed(s, &axis_params[..n_axis], speed, accel, priority, out);
+            }
             Command::Move => {
                 let body = self.body(&s.target)?;
                 if n_axis == 0 {
@@ -282,6 +313,12 @@ impl<C: Catalogue> Resolver<'_, C> {
                     }));
                 }
                 let object = s.second.as_ref().map(|o| self.object(o)).transpose()?;
+                if let Some(w) = &s.well {
+                    return Err(self.fail(w.span, || ErrorKind::Expected {
+                        expected: "an object without a well (tips come with issue 17, step 2)",
+                        found: format!("`{}`", w.name),
+                    }));
+                }
                 if s.command == Command::Take {
                     let (Some(object), Some(id)) = (object, s.second.as_ref()) else {
                         return Err(self.fail(Span::at(s.span.end()), || ErrorKind::Expected {
@@ -300,13 +337,230 @@ impl<C: Catalogue> Resolver<'_, C> {
                 }
             }
         };
-        Ok(MoveRequest {
+        out.push(MoveRequest {
             action,
             speed,
             accel,
             priority,
             span: s.span,
-        })
+        });
+        Ok(())
+    }
+
+    /// `move liha/1 to plate_1:A1 z=…` and `move liha/1-8 to plate_1:A1`: one move per channel,
+    /// over the wells of a column from the one named on, at the labware's row pitch.
+    #[cold]
+    #[inline(never)]
+    fn addressed(
+        &self,
+        s: &Statement<'_>,
+        params: &[Option<(Option<Axis>, &Param)>],
+        speed: Option<f64>,
+        accel: Option<f64>,
+        priority: i32,
+        out: &mut MoveRequests,
+    ) -> Result<(), RequestError> {
+        let first = self.body(&s.target)?;
+        let Some(object_id) = s.second.as_ref() else {
+            let span = s
+                .through
+                .map_or(s.target.span, |(_, r)| s.target.span.to(r));
+            return Err(self.fail(span, || ErrorKind::RangeWithoutWell {
+                range: self.text[span].to_owned(),
+            }));
+        };
+        let object = self.object(object_id)?;
+        let Some(grid) = self.catalogue.wells(object) else {
+            return Err(self.fail(object_id.span, || ErrorKind::NoWells {
+                object: object_id.name.to_owned(),
+            }));
+        };
+        let last_well = || format!("{}{}", row_letter(grid.rows - 1), grid.columns);
+        let (row, column) = match &s.well {
+            Some(w) => well_index(w.name)
+                .filter(|(r, c)| *r < grid.rows && *c < grid.columns)
+                .ok_or_else(|| {
+                    self.fail(w.span, || ErrorKind::UnknownWell {
+                        object: object_id.name.to_owned(),
+                        well: w.name.to_owned(),
+                        last: last_well(),
+                    })
+                })?,
+            None if grid.rows == 1 && grid.columns == 1 => (0, 0),
+            None => {
+                return Err(self.fail(object_id.span, || ErrorKind::WellNeeded {
+                    object: object_id.name.to_owned(),
+                    count: u64::from(grid.rows) * u64::from(grid.columns),
+                }))
+            }
+        };
+        let address_span = s
+            .well
+            .as_ref()
+            .map_or(object_id.span, |w| object_id.span.to(w.span));
+        // The channels of a range, rear-most first.
+        let mut bodies: SmallVec<[(BodyHandle, String); 8]> = SmallVec::new();
+        bodies.push((first, s.target.name.to_owned()));
+        if let Some((last, span)) = s.through {
+            let range = s.target.span.to(span);
+            let bad = || {
+                self.fail(range, || ErrorKind::BadRange {
+                    range: self.text[range].to_owned(),
+                })
+            };
+            let from = s
+                .target
+                .name
+                .rsplit(['/', '_'])
+                .next()
+                .and_then(|i| i.parse::<u32>().ok())
+                .filter(|from| *from <= last && with_index(s.target.name, *from).is_some())
+                .ok_or_else(bad)?;
+            for index in from + 1..=last {
+                let name = with_index(s.target.name, index).ok_or_else(bad)?;
+                let id = Ident { name: &name, span };
+                bodies.push((self.body(&id)?, name));
+            }
+        }
+        let count = bodies.len() as u32;
+        if row + count > grid.rows {
+            let span = s.through.map_or(address_span, |(_, r)| r);
+            return Err(self.fail(span, || ErrorKind::SpreadOffGrid {
+                object: object_id.name.to_owned(),
+                first: row_letter(row),
+                count,
+                last: row_letter(grid.rows - 1),
+            }));
+        }
+        for pair in bodies.windows(2) {
+            let min = self.catalogue.min_spacing(pair[0].0, pair[1].0);
+            if grid.pitch[1] < min - 1e-9 * (1.0 + min.abs()) {
+                return Err(self.fail(address_span, || ErrorKind::SpreadSpacing {
+                    rear: pair[0].1.clone(),
+                    front: pair[1].1.clone(),
+                    pitch: grid.pitch[1],
+                    min,
+                }));
+            }
+        }
+        for (k, (body, name)) in bodies.iter().enumerate() {
+            let [x, y] = grid.centre(row + k as u32, column);
+            let mut targets = [None; 3];
+            // The channels of a range share their arm: x goes with the first one only.
+            if k == 0 {
+                targets[0] = Some(self.within_reach(*body, name, Axis::X, x, address_span)?);
+            }
+            targets[1] = Some(self.within_reach(*body, name, Axis::Y, y, address_span)?);
+            let movable = self.catalogue.movable_axes(*body);
+            for &(named, p) in params.iter().flatten() {
+                match named {
+                    Some(Axis::Z) if movable[Axis::Z.index()] => {}
+                    Some(a) if movable[a.index()] => {
+                        return Err(self.fail(p.span, || ErrorKind::AxisFromWell {
+                            axis: p.name.to_owned(),
+                        }))
+                    }
+                    _ => {
+                        // Not an axis the body moves: the usual error.
+                        self.targets(*body, name, &[Some((named, p))])?;
+                        continue;
+                    }
+                }
+                let z = self.well_height(*body, name, p, object_id.name, &grid)?;
+                targets[2] = Some(self.within_reach(*body, name, Axis::Z, z, p.span)?);
+            }
+            out.push(MoveRequest {
+                action: Action::Move {
+                    body: *body,
+                    targets,
+                },
+                speed,
+                accel,
+                priority,
+                span: s.span,
+            });
+        }
+        Ok(())
+    }
+
+    /// The absolute z of `body`'s origin that parameter `p` (`z=bottom+2mm`, `z=80mm`, `z-=1cm`)
+    /// asks for at a well of `grid`: a named height places the body's lowest point; no target
+    /// puts that point below the wells' bottom.
+    fn well_height(
+        &self,
+        body: BodyHandle,
+        name: &str,
+        p: &Param,
+        object: &str,
+        grid: &WellGrid,
+    ) -> Result<f64, RequestError> {
+        let offset = self.quantity(p, Dimension::Length)?;
+        let depth = self.catalogue.depth_below_origin(body);
+        let lowest = match p.base {
+            Some((height, span)) => {
+                if p.op != Op::Set {
+                    return Err(self.fail(p.span, || ErrorKind::HeightNotZ {
+                        height: height.name(),
+                    }));
+                }
+                let base = match height {
+                    Height::Top => Some(grid.top),
+                    Height::Bottom => Some(grid.bottom),
+                    Height::Start => grid.start,
+                    Height::Dispense => grid.dispense,
+                    Height::Travel => grid.travel,
+                };
+                let Some(base) = base else {
+                    return Err(self.fail(span, || ErrorKind::NoSuchHeight {
+                        object: object.to_owned(),
+                        height: height.name(),
+                    }));
+                };
+                base + offset
+            }
+            None => {
+                let current = self.catalogue.position(body)[Axis::Z.index()];
+                let origin = match p.op {
+                    Op::Set => offset,
+                    Op::Add => current + offset,
+                    Op::Sub => current - offset,
+                };
+                origin - depth
+            }
+        };
+        let tol = 1e-9 * (1.0 + grid.bottom.abs());
+        if !lowest.is_finite() || lowest < grid.bottom - tol {
+            return Err(self.fail(p.span, || ErrorKind::BelowBottom {
+                body: name.to_owned(),
+                object: object.to_owned(),
+                value: lowest,
+                bottom: grid.bottom,
+            }));
+        }
+        Ok(lowest.max(grid.bottom) + depth)
+    }
+
+    /// `value` on `axis` if `body` reaches it (a few ulps of slack), else the reach error at `span`.
+    fn within_reach(
+        &self,
+        body: BodyHandle,
+        name: &str,
+        axis: Axis,
+        value: f64,
+        span: Span,
+    ) -> Result<f64, RequestError> {
+        let [min, max] = self.catalogue.reach(body, axis);
+        let tol = 1e-9 * (1.0 + min.abs().max(max.abs()));
+        if !value.is_finite() || value < min - tol || value > max + tol {
+            return Err(self.fail(span, || ErrorKind::OutOfReach {
+                body: name.to_owned(),
+                axis: axis.name().to_owned(),
+                value,
+                min,
+                max,
+            }));
+        }
+        Ok(value.clamp(min, max))
     }
 
     fn targets(
@@ -319,6 +573,14 @@ impl<C: Catalogue> Resolver<'_, C> {
         let position = self.catalogue.position(body);
         let mut targets = [None; 3];
         for &(named, p) in params.iter().flatten() {
+            if let Some((height, span)) = p.base {
+                return Err(
+                    self.fail(p.name_span.to(span), || ErrorKind::HeightWithoutWell {
+                        name: p.name.to_owned(),
+                        height: height.name(),
+                    }),
+                );
+            }
             let axis = named.unwrap_or(Axis::X);
             if named.is_none() || !movable[axis.index()] {
                 let list: Vec<&str> = Axis::ALL

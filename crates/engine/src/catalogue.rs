@@ -2,8 +2,9 @@
 
 use gantry_dsl::{
     parse, resolve, BodyHandle, Catalogue, MoveRequests, ObjectHandle, RequestConfig, RequestError,
+    WellGrid,
 };
-use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
+use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
 
 /// A scene in a given state, as a catalogue of devices and objects for [`gantry_dsl::resolve`].
 ///
@@ -12,12 +13,42 @@ use gantry_geometry::{Axis, BodyId, ObjectId, Scene, State};
 pub struct SceneCatalogue<'a> {
     scene: &'a Scene,
     state: &'a State,
+    /// Where objects are, by index, where it differs from the scene (moved by a gripper or from
+    /// outside); `None` entries and a missing list mean the scene's box.
+    boxes: Option<&'a [Option<Aabb>]>,
+    /// How far below each body's box a tip reaches (issue 17), by body index; missing = no tips.
+    tips: Option<&'a [f64]>,
 }
 
 impl<'a> SceneCatalogue<'a> {
     /// A catalogue of `scene` whose positions come from `state`.
     pub fn new(scene: &'a Scene, state: &'a State) -> Self {
-        SceneCatalogue { scene, state }
+        SceneCatalogue {
+            scene,
+            state,
+            boxes: None,
+            tips: None,
+        }
+    }
+
+    /// The same catalogue with objects where `boxes` puts them (by object index; `None` = the
+    /// scene's box): wells are addressed where their labware is now.
+    pub fn with_object_boxes(mut self, boxes: &'a [Option<Aabb>]) -> Self {
+        self.boxes = Some(boxes);
+        self
+    }
+
+    /// The same catalogue with tips on channels: `extension[i]` is how far below body `i`'s box
+    /// its tip reaches (0 = none).
+    pub fn with_tips(mut self, extension: &'a [f64]) -> Self {
+        self.tips = Some(extension);
+        self
+    }
+
+    /// The box of object `i` as this catalogue sees it.
+    fn object_box(&self, i: usize) -> Option<Aabb> {
+        let moved = self.boxes.and_then(|b| b.get(i).copied().flatten());
+        moved.or_else(|| self.scene.objects.get(i).map(|o| o.aabb))
     }
 
     /// The body behind a handle.
@@ -99,6 +130,57 @@ impl Catalogue for SceneCatalogue<'_> {
             .objects
             .get(object.0 as usize)
             .is_some_and(|o| o.movable)
+    }
+
+    fn wells(&self, object: ObjectHandle) -> Option<WellGrid> {
+        let i = object.0 as usize;
+        let grid = self.scene.objects.get(i)?.openings?;
+        let aabb = self.object_box(i)?;
+        let a1 = grid.centre(&aabb, gantry_geometry::OpeningIndex { row: 0, column: 0 });
+        let above = |h: Option<f64>| h.map(|h| aabb.min[2] + h);
+        Some(WellGrid {
+            rows: grid.rows,
+            columns: grid.columns,
+            pitch: grid.pitch,
+            a1,
+            bottom: grid.bottom_z(&aabb),
+            top: aabb.max[2],
+            start: above(grid.heights.start),
+            dispense: above(grid.heights.dispense),
+            travel: above(grid.heights.travel),
+        })
+    }
+
+    fn depth_below_origin(&self, body: BodyHandle) -> f64 {
+        let Some(b) = self.valid_body(body) else {
+            return 0.0;
+        };
+        let origin = self.scene.absolute_origin(b, self.state)[2];
+        let tip = |d: BodyId| {
+            self.tips
+                .and_then(|t| t.get(d.index()).copied())
+                .unwrap_or(0.0)
+        };
+        let lowest = self
+            .scene
+            .body_ids()
+            .filter(|d| *d == b || self.scene.chain(*d).any(|c| c == b))
+            .map(|d| {
+                let x = self.scene.body(d);
+                self.scene.absolute_origin(d, self.state)[2] + x.shape.min[2] - x.clearance - tip(d)
+            })
+            .fold(origin, f64::min);
+        origin - lowest
+    }
+
+    fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
+        let (Some(r), Some(f)) = (self.valid_body(rear), self.valid_body(front)) else {
+            return 0.0;
+        };
+        // Their boxes (clearances included) touch on y when rear's bottom-y edge meets front's
+        // top-y edge: rear.y + rear.min_y − c_r = front.y + front.max_y + c_f.
+        let (a, b) = (self.scene.body(r), self.scene.body(f));
+        (b.shape.max[1] + b.clearance) - (a.shape.min[1] - a.clearance)
     }
 }
 

@@ -411,7 +411,19 @@ impl Engine {
             .filter_map(|s| scene.body_id(s.target.name));
         let t0 = self.group_start(tl, addressed, now);
         let state = tl.state_at(t0);
-        let catalogue = SceneCatalogue::new(scene, &state);
+        // Wells are addressed where their labware is when the group starts.
+        let boxes: Vec<Option<gantry_geometry::Aabb>> = if group
+            .statements
+            .iter()
+            .any(|s| s.second.is_some() && !s.transfer)
+        {
+            (0..scene.objects.len())
+                .map(|i| tl.detector.object_box_at(ObjectId(i as u32), t0))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let catalogue = SceneCatalogue::new(scene, &state).with_object_boxes(&boxes);
         let cfg = RequestConfig {
             units: self.config.units,
             ..RequestConfig::default()
