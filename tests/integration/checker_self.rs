@@ -450,3 +450,51 @@ fn a_channel_moving_sideways_in_an_opening_is_caught() {
     let found = check(&r);
     assert!(found.is_empty(), "{found:#?}");
 }
+
+#[test]
+fn a_tip_lengthens_the_channel_from_when_the_report_says() {
+    // `a/1` in A1 with its box bottom at 40, 10 above the bottom (30). A tip reaching 10 below it
+    // rests on the bottom: still clean.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.5, "until": null, "extension": 10.0, "fit": 0.1}]);
+    let found = check(&r);
+    assert!(found.is_empty(), "{found:#?}");
+    // 15 below: the tip's end at 25 is in the rack's floor from the instant the ramp reaches
+    // 10 (0.5 + 0.1 · 10/15), and not before.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.5, "until": null, "extension": 15.0, "fit": 0.1}]);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    let t = v.time.unwrap();
+    assert!(t > 0.5 - 1e-9 && t < 0.6 + 1e-9, "{v}");
+    // Taken off again at 1.0 (gone by 1.1): still caught while it is on.
+    let mut r = in_a1(true);
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.5, "until": 1.0, "extension": 15.0, "fit": 0.1}]);
+    single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    // Without the tips entry the same motion is clean: the checker takes the length from the
+    // report, not from the motion.
+    let found = check(&in_a1(true));
+    assert!(found.is_empty(), "{found:#?}");
+}
+
+#[test]
+fn a_tip_that_reaches_another_body_is_caught() {
+    // The clean report: `a/1`'s box spans z 200..300 over the rack (top 120) while `a` travels. A
+    // tip reaching 90 below puts its end at 110, into the rack's box (x 300..400) as `a` passes.
+    let mut r = clean();
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.0, "until": null, "extension": 90.0, "fit": 0.1}]);
+    single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    // 70 below ends at 130: 10 above the rack.
+    let mut r = clean();
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.0, "until": null, "extension": 70.0, "fit": 0.1}]);
+    let found = check(&r);
+    assert!(found.is_empty(), "{found:#?}");
+    // A malformed entry is reported, not panicked on.
+    let mut r = clean();
+    body(&mut r, "a/1")["tips"] = json!([{"from": 0.0, "extension": -1.0, "fit": 0.1}]);
+    assert!(!check(&r).is_empty());
+}

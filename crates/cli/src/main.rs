@@ -308,6 +308,12 @@ fn render_requests(
                     Action::Free { body: b, object: o } => {
                         serde_json::json!({"action": "free", "device": body(*b), "object": o.map(object)})
                     }
+                    Action::TakeTip { body: b, object: o, spot } => serde_json::json!({
+                        "action": "take_tip", "device": body(*b), "object": object(*o), "spot": spot_name(*spot)
+                    }),
+                    Action::DropTip { body: b, object: o, spot } => serde_json::json!({
+                        "action": "drop_tip", "device": body(*b), "object": object(*o), "spot": spot_name(*spot)
+                    }),
                     Action::Transfer { object: o, destination } => serde_json::json!({
                         "action": "transfer", "object": object(*o), "destination": object(*destination)
                     }),
@@ -347,6 +353,26 @@ fn render_requests(
                 Some(o) => format!("free {}: release {}", body(*b), object(*o)),
                 None => format!("free {}: release what it holds", body(*b)),
             },
+            Action::TakeTip {
+                body: b,
+                object: o,
+                spot,
+            } => format!(
+                "take {}: the tip in {}:{}",
+                body(*b),
+                object(*o),
+                spot_name(*spot)
+            ),
+            Action::DropTip {
+                body: b,
+                object: o,
+                spot,
+            } => format!(
+                "free {}: drop its tip into {}:{}",
+                body(*b),
+                object(*o),
+                spot_name(*spot)
+            ),
             Action::Transfer {
                 object: o,
                 destination,
@@ -366,4 +392,13 @@ fn render_requests(
         out.push_str(&format!("{line}  ({})\n", extra.join(", ")));
     }
     Ok(out)
+}
+
+/// A spot's name (`A1`) from its row and column (0-based).
+fn spot_name(spot: [u32; 2]) -> String {
+    gantry_geometry::OpeningIndex {
+        row: spot[0],
+        column: spot[1],
+    }
+    .name()
 }

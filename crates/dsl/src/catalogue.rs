@@ -90,6 +90,26 @@ pub trait Catalogue {
     fn min_spacing(&self, _rear: BodyHandle, _front: BodyHandle) -> f64 {
         0.0
     }
+    /// Whether the body is, or carries, a pipetting channel that takes tips (`take liha/1
+    /// tips200_1:A1`). Default: none is.
+    fn takes_tips(&self, _body: BodyHandle) -> bool {
+        false
+    }
+    /// Whether the body's channel has a tip on. Default: no.
+    fn has_tip(&self, _body: BodyHandle) -> bool {
+        false
+    }
+    /// A spot of a tip rack: `Some(true)` when it holds a tip, `Some(false)` when it is empty,
+    /// `None` when the object holds no tips (a plate, a waste). Default: `None`.
+    fn tip_spot(&self, _object: ObjectHandle, _row: u32, _column: u32) -> Option<bool> {
+        None
+    }
+    /// Whether [`Catalogue::has_tip`] and [`Catalogue::tip_spot`]'s full or empty answers are
+    /// known; when not (a script checked before it runs), tip statements are checked for names
+    /// and wells only. Default: known.
+    fn tip_state_known(&self) -> bool {
+        true
+    }
 }
 
 impl<C: Catalogue + ?Sized> Catalogue for &C {
@@ -128,5 +148,17 @@ impl<C: Catalogue + ?Sized> Catalogue for &C {
     }
     fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
         (**self).min_spacing(rear, front)
+    }
+    fn takes_tips(&self, body: BodyHandle) -> bool {
+        (**self).takes_tips(body)
+    }
+    fn has_tip(&self, body: BodyHandle) -> bool {
+        (**self).has_tip(body)
+    }
+    fn tip_spot(&self, object: ObjectHandle, row: u32, column: u32) -> Option<bool> {
+        (**self).tip_spot(object, row, column)
+    }
+    fn tip_state_known(&self) -> bool {
+        (**self).tip_state_known()
     }
 }

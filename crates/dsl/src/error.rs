@@ -262,6 +262,46 @@ pub enum ErrorKind {
         /// Their least spacing (internal unit).
         min: f64,
     },
+    /// `take`/`free` of a tip by a body without a channel.
+    #[error("`{body}` has no pipetting channel to take tips; use a channel such as `liha/1`")]
+    NotAChannel {
+        /// The device.
+        body: String,
+    },
+    /// A tip taken from labware that holds none.
+    #[error("`{object}` holds no tips; take them from a tip rack, e.g. `tips200_1:A1`")]
+    NoTips {
+        /// The labware.
+        object: String,
+    },
+    /// A tip taken from a spot whose tip is gone.
+    #[error("spot {well} of `{object}` is empty: its tip was taken; take one from another spot")]
+    SpotEmpty {
+        /// The rack.
+        object: String,
+        /// The spot.
+        well: String,
+    },
+    /// A tip put back into a spot that holds one.
+    #[error("spot {well} of `{object}` holds a tip; put the tip into an empty spot or a waste")]
+    SpotTaken {
+        /// The rack.
+        object: String,
+        /// The spot.
+        well: String,
+    },
+    /// A second tip on a channel that has one.
+    #[error("`{body}` has a tip on already; drop it first, e.g. `free {body} diti_waste_1`")]
+    AlreadyTipped {
+        /// The channel.
+        body: String,
+    },
+    /// A tip dropped by a channel without one.
+    #[error("`{body}` has no tip to drop")]
+    NoTip {
+        /// The channel.
+        body: String,
+    },
     /// Something else than the grammar allows here.
     #[error("expected {expected}, found {found}")]
     Expected {

@@ -43,6 +43,25 @@ pub enum Action {
         /// The object, if named.
         object: Option<ObjectHandle>,
     },
+    /// A channel picks up the tip in one spot of a tip rack (`take liha/1 tips200_1:A1`).
+    TakeTip {
+        /// The channel (or the body whose channel takes it).
+        body: BodyHandle,
+        /// The tip rack.
+        object: ObjectHandle,
+        /// The spot: row (0 = `A`) and column (0 = `1`).
+        spot: [u32; 2],
+    },
+    /// A channel drops its tip into labware with openings (`free liha/1 diti_waste_1`), or back
+    /// into an empty spot of a tip rack (`free liha/1 tips200_1:A1`).
+    DropTip {
+        /// The channel.
+        body: BodyHandle,
+        /// Where the tip goes.
+        object: ObjectHandle,
+        /// The opening: row and column (0-based).
+        spot: [u32; 2],
+    },
     /// Action-oriented transfer (§3.1.16): bring `object` to `destination`; the engine picks the device.
     Transfer {
         /// What to carry.
@@ -299,6 +318,17 @@ impl<C: Catalogue> Resolver<'_, C> {
                     targets: self.targets(body, s.target.name, &axis_params[..n_axis])?,
                 }
             }
+            Command::Take | Command::Free
+                if s.well.is_some() || self.catalogue.takes_tips(self.body(&s.target)?) =>
+            {
+                if let Some((_, p)) = axis_params[0] {
+                    return Err(self.fail(p.span, || ErrorKind::Expected {
+                        expected: "only speed=, accel= or priority= after take/free",
+                        found: format!("`{}`", &self.text[p.span]),
+                    }));
+                }
+                self.tip_action(s)?
+            }
             Command::Take | Command::Free => {
                 let body = self.body(&s.target)?;
                 if !self.catalogue.is_gripper(body) {
@@ -313,12 +343,6 @@ impl<C: Catalogue> Resolver<'_, C> {
                     }));
                 }
                 let object = s.second.as_ref().map(|o| self.object(o)).transpose()?;
-                if let Some(w) = &s.well {
-                    return Err(self.fail(w.span, || ErrorKind::Expected {
-                        expected: "an object without a well (tips come with issue 17, step 2)",
-                        found: format!("`{}`", w.name),
-                    }));
-                }
                 if s.command == Command::Take {
                     let (Some(object), Some(id)) = (object, s.second.as_ref()) else {
                         return Err(self.fail(Span::at(s.span.end()), || ErrorKind::Expected {
@@ -345,6 +369,101 @@ impl<C: Catalogue> Resolver<'_, C> {
             span: s.span,
         });
         Ok(())
+    }
+
+    /// The labware and the well of a statement's place (`tips200_1:A1`, `diti_waste_1`).
+    fn place(&self, s: &Statement<'_>) -> Result<(ObjectHandle, WellGrid, [u32; 2]), RequestError> {
+        let Some(id) = s.second.as_ref() else {
+            return Err(self.fail(Span::at(s.span.end()), || ErrorKind::Expected {
+                expected: "labware with openings, e.g. `diti_waste_1` or `tips200_1:A1`",
+                found: "end of input".into(),
+            }));
+        };
+        let object = self.object(id)?;
+        let Some(grid) = self.catalogue.wells(object) else {
+            return Err(self.fail(id.span, || ErrorKind::NoWells {
+                object: id.name.to_owned(),
+            }));
+        };
+        let spot = match &s.well {
+            Some(w) => well_index(w.name)
+                .filter(|(r, c)| *r < grid.rows && *c < grid.columns)
+                .ok_or_else(|| {
+                    self.fail(w.span, || ErrorKind::UnknownWell {
+                        object: id.name.to_owned(),
+                        well: w.name.to_owned(),
+                        last: format!("{}{}", row_letter(grid.rows - 1), grid.columns),
+                    })
+                })?,
+            None if grid.rows == 1 && grid.columns == 1 => (0, 0),
+            None => {
+                return Err(self.fail(id.span, || ErrorKind::WellNeeded {
+                    object: id.name.to_owned(),
+                    count: u64::from(grid.rows) * u64::from(grid.columns),
+                }))
+            }
+        };
+        Ok((object, grid, [spot.0, spot.1]))
+    }
+
+    /// `take liha/1 tips200_1:A1` and `free liha/1 diti_waste_1`: tips on and off a channel.
+    #[cold]
+    #[inline(never)]
+    fn tip_action(&self, s: &Statement<'_>) -> Result<Action, RequestError> {
+        let body = self.body(&s.target)?;
+        let name = s.target.name;
+        if !self.catalogue.takes_tips(body) {
+            return Err(self.fail(s.target.span, || ErrorKind::NotAChannel {
+                body: name.to_owned(),
+            }));
+        }
+        let (object, _, spot) = self.place(s)?;
+        let place_span = match (&s.second, &s.well) {
+            (Some(o), Some(w)) => o.span.to(w.span),
+            (Some(o), None) => o.span,
+            _ => s.span,
+        };
+        let object_name = s.second.as_ref().map_or("", |o| o.name);
+        let well = || format!("{}{}", row_letter(spot[0]), spot[1] + 1);
+        let known = self.catalogue.tip_state_known();
+        let state = self.catalogue.tip_spot(object, spot[0], spot[1]);
+        let tipped = self.catalogue.has_tip(body);
+        if s.command == Command::Take {
+            if tipped && known {
+                return Err(self.fail(s.target.span, || ErrorKind::AlreadyTipped {
+                    body: name.to_owned(),
+                }));
+            }
+            match state {
+                Some(_) if !known => {}
+                Some(true) => {}
+                Some(false) => {
+                    return Err(self.fail(place_span, || ErrorKind::SpotEmpty {
+                        object: object_name.to_owned(),
+                        well: well(),
+                    }))
+                }
+                None => {
+                    return Err(self.fail(place_span, || ErrorKind::NoTips {
+                        object: object_name.to_owned(),
+                    }))
+                }
+            }
+            Ok(Action::TakeTip { body, object, spot })
+        } else {
+            if !tipped && known {
+                return Err(self.fail(s.target.span, || ErrorKind::NoTip {
+                    body: name.to_owned(),
+                }));
+            }
+            if state == Some(true) && known {
+                return Err(self.fail(place_span, || ErrorKind::SpotTaken {
+                    object: object_name.to_owned(),
+                    well: well(),
+                }));
+            }
+            Ok(Action::DropTip { body, object, spot })
+        }
     }
 
     /// `move liha/1 to plate_1:A1 z=…` and `move liha/1-8 to plate_1:A1`: one move per channel,

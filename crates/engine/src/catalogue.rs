@@ -4,7 +4,7 @@ use gantry_dsl::{
     parse, resolve, BodyHandle, Catalogue, MoveRequests, ObjectHandle, RequestConfig, RequestError,
     WellGrid,
 };
-use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, Scene, State};
+use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, OpeningIndex, Scene, State};
 
 /// A scene in a given state, as a catalogue of devices and objects for [`gantry_dsl::resolve`].
 ///
@@ -18,6 +18,8 @@ pub struct SceneCatalogue<'a> {
     boxes: Option<&'a [Option<Aabb>]>,
     /// How far below each body's box a tip reaches (issue 17), by body index; missing = no tips.
     tips: Option<&'a [f64]>,
+    /// Tip spots emptied or filled since the start, in order (the latest entry for a spot wins).
+    spots: &'a [(ObjectId, OpeningIndex, bool)],
 }
 
 impl<'a> SceneCatalogue<'a> {
@@ -28,6 +30,7 @@ impl<'a> SceneCatalogue<'a> {
             state,
             boxes: None,
             tips: None,
+            spots: &[],
         }
     }
 
@@ -38,10 +41,16 @@ impl<'a> SceneCatalogue<'a> {
         self
     }
 
-    /// The same catalogue with tips on channels: `extension[i]` is how far below body `i`'s box
-    /// its tip reaches (0 = none).
-    pub fn with_tips(mut self, extension: &'a [f64]) -> Self {
+    /// The same catalogue with tips on channels — `extension[i]` is how far below body `i`'s box
+    /// its tip reaches (0 = none) — and tip spots emptied or filled: `(rack, spot, holds a tip)`
+    /// in order, the latest entry for a spot winning (a spot without one holds its rack's tip).
+    pub fn with_tips(
+        mut self,
+        extension: &'a [f64],
+        spots: &'a [(ObjectId, OpeningIndex, bool)],
+    ) -> Self {
         self.tips = Some(extension);
+        self.spots = spots;
         self
     }
 
@@ -171,6 +180,36 @@ impl Catalogue for SceneCatalogue<'_> {
             })
             .fold(origin, f64::min);
         origin - lowest
+    }
+
+    fn takes_tips(&self, body: BodyHandle) -> bool {
+        self.valid_body(body)
+            .is_some_and(|b| crate::tips::channel_of(self.scene, b).is_some())
+    }
+
+    fn has_tip(&self, body: BodyHandle) -> bool {
+        let Some(c) = self
+            .valid_body(body)
+            .and_then(|b| crate::tips::channel_of(self.scene, b))
+        else {
+            return false;
+        };
+        self.tips
+            .and_then(|t| t.get(c.index()))
+            .is_some_and(|e| *e > 0.0)
+    }
+
+    fn tip_spot(&self, object: ObjectHandle, row: u32, column: u32) -> Option<bool> {
+        let o = self.scene.objects.get(object.0 as usize)?;
+        o.openings?.tip?;
+        let at = OpeningIndex { row, column };
+        let changed = self
+            .spots
+            .iter()
+            .rev()
+            .find(|(k, s, _)| k.0 == object.0 && *s == at)
+            .map(|(_, _, full)| *full);
+        Some(changed.unwrap_or(true))
     }
 
     fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {

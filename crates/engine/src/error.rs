@@ -313,6 +313,10 @@ pub enum Rejection {
         /// What it holds.
         object: String,
     },
+    /// A tip statement (`take liha/1 tips200_1:A1`, `free liha/1 diti_waste_1`) that the state of
+    /// the deck refuses when it is planned (issue 17).
+    #[error("{0}")]
+    Tip(TipRefusal),
     /// The object is held by a gripper.
     #[error("`{object}` is held by `{gripper}`")]
     HeldBy {
@@ -734,4 +738,56 @@ impl InternalError {
             detail: Box::new(self),
         }
     }
+}
+
+/// Why a tip cannot be taken or dropped (issue 17).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TipRefusal {
+    /// The body has no channel.
+    #[error("`{body}` has no pipetting channel to take tips")]
+    NotAChannel {
+        /// The device.
+        body: String,
+    },
+    /// The channel has a tip on.
+    #[error("`{channel}` has a tip on already; drop it first")]
+    AlreadyTipped {
+        /// The channel.
+        channel: String,
+    },
+    /// The channel has no tip.
+    #[error("`{channel}` has no tip to drop")]
+    NoTip {
+        /// The channel.
+        channel: String,
+    },
+    /// The labware holds no tips or has no openings.
+    #[error("`{object}` has no tip spots")]
+    NoTips {
+        /// The labware.
+        object: String,
+    },
+    /// The spot's tip was taken.
+    #[error("spot {spot} of `{object}` is empty: its tip was taken")]
+    SpotEmpty {
+        /// The rack.
+        object: String,
+        /// The spot.
+        spot: String,
+    },
+    /// The spot holds a tip.
+    #[error("spot {spot} of `{object}` holds a tip")]
+    SpotTaken {
+        /// The rack.
+        object: String,
+        /// The spot.
+        spot: String,
+    },
+    /// The labware has no openings to drop a tip into.
+    #[error("`{object}` has no openings to drop a tip into")]
+    NoOpenings {
+        /// The labware.
+        object: String,
+    },
 }

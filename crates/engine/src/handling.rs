@@ -110,7 +110,7 @@ impl Engine {
         Ok(())
     }
 
-    fn record_instant(
+    pub(crate) fn record_instant(
         &self,
         tl: &mut Timeline,
         stmt: &str,

@@ -32,6 +32,7 @@ mod planner;
 mod report;
 mod strategies;
 mod timeline;
+mod tips;
 
 use std::sync::Mutex;
 
@@ -44,7 +45,7 @@ pub use catalogue::{parse_request, SceneCatalogue};
 pub use config::{Config, GroupOrder, Screens, TimeScaling};
 pub use error::{
     Blockage, Blocker, BrakingFailure, Collision, ControlHint, ControllerMismatch, EngineError,
-    GripperUnfit, InternalError, LeftInTheAir, Reach, Rejection, Touched,
+    GripperUnfit, InternalError, LeftInTheAir, Reach, Rejection, TipRefusal, Touched,
 };
 pub use live::script;
 pub use live::{
@@ -53,7 +54,7 @@ pub use live::{
 };
 pub use planner::ScreenCounts;
 pub use report::{
-    AxisJson, BodyJson, BoxJson, CarryJson, MoveJson, ObjectJson, Outcome, SegmentJson,
+    AxisJson, BodyJson, BoxJson, CarryJson, MoveJson, ObjectJson, Outcome, SegmentJson, TipJson,
     TrajectoryReport, SCHEMA,
 };
 pub use strategies::{DetectorFactory, MapPosition, Strategies};
@@ -96,9 +97,11 @@ impl Statement {
     /// (the engine picks the gripper).
     pub fn addressed(&self) -> Option<BodyId> {
         match &self.action {
-            Action::Move { body, .. } | Action::Take { body, .. } | Action::Free { body, .. } => {
-                Some(BodyId(body.0))
-            }
+            Action::Move { body, .. }
+            | Action::Take { body, .. }
+            | Action::Free { body, .. }
+            | Action::TakeTip { body, .. }
+            | Action::DropTip { body, .. } => Some(BodyId(body.0)),
             Action::Transfer { .. } => None,
         }
     }
@@ -229,7 +232,20 @@ pub(crate) fn report_with_moves(
                 }
             })
             .collect(),
-        bodies: report::body_jsons(scene, &absolute, makespan),
+        bodies: {
+            let mut bodies = report::body_jsons(scene, &absolute, makespan);
+            for h in &tl.tips {
+                if let Some(b) = bodies.get_mut(h.channel.index()) {
+                    b.tips.push(report::TipJson {
+                        from: h.from,
+                        until: h.until,
+                        extension: h.tip.extension(),
+                        fit: tips::FIT_SECONDS,
+                    });
+                }
+            }
+            bodies
+        },
         moves,
     }
 }
@@ -423,7 +439,11 @@ impl Engine {
         } else {
             Vec::new()
         };
-        let catalogue = SceneCatalogue::new(scene, &state).with_object_boxes(&boxes);
+        let extensions = tl.tip_extensions(scene.bodies.len());
+        let spots = tl.spot_states();
+        let catalogue = SceneCatalogue::new(scene, &state)
+            .with_object_boxes(&boxes)
+            .with_tips(&extensions, &spots);
         let cfg = RequestConfig {
             units: self.config.units,
             ..RequestConfig::default()
@@ -579,6 +599,30 @@ impl Engine {
                 stmt,
                 BodyId(body.0),
                 object.map(|o| ObjectId(o.0)),
+                st.priority,
+                t0,
+            ),
+            Action::TakeTip { body, object, spot } => self.plan_take_tip(
+                tl,
+                stmt,
+                BodyId(body.0),
+                ObjectId(object.0),
+                gantry_geometry::OpeningIndex {
+                    row: spot[0],
+                    column: spot[1],
+                },
+                st.priority,
+                t0,
+            ),
+            Action::DropTip { body, object, spot } => self.plan_drop_tip(
+                tl,
+                stmt,
+                BodyId(body.0),
+                ObjectId(object.0),
+                gantry_geometry::OpeningIndex {
+                    row: spot[0],
+                    column: spot[1],
+                },
                 st.priority,
                 t0,
             ),

@@ -104,6 +104,24 @@ pub struct BodyJson {
     /// A pipetting channel (it may enter objects' openings); absent when false.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub channel: bool,
+    /// Every tip the channel has had on, in time order (issue 17); absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tips: Vec<TipJson>,
+}
+
+/// One tip on a channel: from `from` its box's bottom goes down linearly by `extension` over `fit`
+/// seconds (the tip going on) and stays there; from `until` (`null`: still on at the end) it comes
+/// back up linearly over `fit` seconds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TipJson {
+    /// When the tip starts to go on (s).
+    pub from: f64,
+    /// When it starts to come off (s), `None` while it is still on.
+    pub until: Option<f64>,
+    /// How far it reaches below the channel's box (mm): tip length minus fitting depth.
+    pub extension: f64,
+    /// How long going on and coming off take (s).
+    pub fit: f64,
 }
 
 /// One resolved statement.
@@ -238,6 +256,7 @@ pub(crate) fn body_jsons(scene: &Scene, absolute: &[BodyMotion], makespan: f64) 
             clearance: b.clearance,
             drift: None,
             channel: b.channel,
+            tips: Vec::new(),
             axes: Axis::ALL
                 .into_iter()
                 .filter_map(|a| {

@@ -34,6 +34,11 @@ pub(crate) struct Timeline {
     pub moves: Vec<Arc<MoveJson>>,
     /// Every hold of a passive object by a gripper, in the order they were planned.
     pub carries: Vec<Carry>,
+    /// Every tip a channel has had on, in the order they were taken (issue 17).
+    pub tips: Vec<crate::tips::TipHold>,
+    /// Tip spots emptied or filled, in planning order (the latest entry for a spot wins; a spot
+    /// without an entry holds its rack's tip).
+    pub spots: Vec<crate::tips::SpotChange>,
 }
 
 /// When a motion ends (0 for one that never moves).
@@ -73,6 +78,8 @@ impl Timeline {
             make_detector: make_detector.clone(),
             moves: Vec::new(),
             carries: Vec::new(),
+            tips: Vec::new(),
+            spots: Vec::new(),
         })
     }
 
@@ -192,6 +199,11 @@ impl Timeline {
                 detector.update_object(id, b)?;
             }
         }
+        // Tips are the engine's record, not the controllers': their box changes go back on.
+        let mut owns = owns;
+        for (i, m) in owns.iter_mut().enumerate() {
+            m.dimension = crate::tips::dimension(&self.tips, BodyId(i as u32));
+        }
         let motions: Vec<OwnMotion> = owns
             .iter()
             .enumerate()
@@ -211,6 +223,8 @@ impl Timeline {
             make_detector: self.make_detector.clone(),
             moves: self.moves.clone(),
             carries: self.carries.clone(),
+            tips: self.tips.clone(),
+            spots: self.spots.clone(),
         })
     }
 

@@ -175,6 +175,14 @@ struct RawOpenings {
     start: Option<Spanned<f64>>,
     dispense: Option<Spanned<f64>>,
     travel: Option<Spanned<f64>>,
+    tip: Option<Spanned<RawTip>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTip {
+    length: f64,
+    fitting_depth: f64,
 }
 
 #[derive(Deserialize)]
@@ -652,6 +660,27 @@ fn check_openings(
             start: named(&r.start, "start")?,
             dispense: named(&r.dispense, "dispense")?,
             travel: named(&r.travel, "travel")?,
+        },
+        tip: match &r.tip {
+            None => None,
+            Some(t) => {
+                let v = t.get_ref();
+                let ok = |x: f64| x.is_finite() && !too_large(x) && x >= 0.0;
+                if !(ok(v.length) && ok(v.fitting_depth) && v.fitting_depth < v.length) {
+                    return Err(ctx.err(
+                        t.span(),
+                        format!("{key}.tip"),
+                        format!(
+                            "length = {} and fitting_depth = {} must be finite, >= 0, the fitting depth shorter than the tip",
+                            v.length, v.fitting_depth
+                        ),
+                    ));
+                }
+                Some(crate::TipSpec {
+                    length: v.length,
+                    fitting_depth: v.fitting_depth,
+                })
+            }
         },
     };
     // The outermost openings' footprints stay within the object's footprint (they may touch its edge).

@@ -33,6 +33,23 @@ pub struct LabwareHeights {
     pub travel: Option<f64>,
 }
 
+/// The disposable tip each opening of a tip rack holds at the start (issue 17): a channel that
+/// takes one is longer by [`TipSpec::extension`] from then on.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TipSpec {
+    /// The tip's length (the data file's `tip_length`).
+    pub length: f64,
+    /// How far the channel's cone goes into the tip (`fitting_depth`).
+    pub fitting_depth: f64,
+}
+
+impl TipSpec {
+    /// How far the tip reaches below the channel's end: length minus fitting depth.
+    pub fn extension(&self) -> f64 {
+        self.length - self.fitting_depth
+    }
+}
+
 /// A rows × columns grid of equal openings in an object (wells, tip spots, a trough's well).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OpeningGrid {
@@ -51,6 +68,9 @@ pub struct OpeningGrid {
     /// Named heights above the box's bottom.
     #[serde(default)]
     pub heights: LabwareHeights,
+    /// A tip rack: the tip every opening holds at the start (`None`: wells, troughs, a waste).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<TipSpec>,
 }
 
 /// One opening of a grid: row (0 = `A`) and column (0 = `1`).

@@ -19,7 +19,9 @@
 //!   A body with `channel: true` and a static object with `openings` (issue 17): on a piece where the
 //!   channel's x and y rest and its grown footprint lies inside one opening's footprint (every opening
 //!   tried, none looked up), the pair only has to keep apart from the object's floor (below the
-//!   openings' bottom); on every other piece the object is its whole box.
+//!   openings' bottom); on every other piece the object is its whole box. A body's `tips` lower
+//!   its box's bottom by the tip's extension (ramped over `fit` at `from` and back at `until`):
+//!   their instants split the pieces, and on each piece the box is taken at its longest.
 //! * **axes** — every own-axis value (absolute origin − parent's absolute origin − mount) stays inside its
 //!   range, and its speed and acceleration (from the polynomial derivatives, exact extremes per piece)
 //!   stay within `v_max` and `a_max`; the own velocity does not jump where pieces meet (a jump would be an
@@ -440,6 +442,64 @@ struct Body {
     origin: [Vec<Piece>; 3],
     /// A pipetting channel (`channel: true`): it may enter objects' openings.
     channel: bool,
+    /// Its tips (`tips`): while one is on, the box's bottom is lower by its extension.
+    tips: Vec<Tip>,
+}
+
+/// One tip on a channel as the report gives it.
+#[derive(Debug, Clone, Copy)]
+struct Tip {
+    from: f64,
+    until: Option<f64>,
+    extension: f64,
+    fit: f64,
+}
+
+impl Tip {
+    /// How far the box's bottom is lowered at `t`: linear up to `extension` over `[from, from +
+    /// fit]`, held, linear back to 0 over `[until, until + fit]`.
+    fn at(&self, t: f64) -> f64 {
+        let ramp = |x: f64| (x / self.fit).clamp(0.0, 1.0);
+        let on = ramp(t - self.from);
+        let off = self.until.map_or(0.0, |u| ramp(t - u));
+        self.extension * (on - off).max(0.0)
+    }
+
+    /// The instants where the extension changes slope.
+    fn breakpoints(&self) -> Vec<f64> {
+        let mut v = vec![self.from, self.from + self.fit];
+        if let Some(u) = self.until {
+            v.extend([u, u + self.fit]);
+        }
+        v
+    }
+}
+
+fn tips(b: &Value, at: &str) -> Result<Vec<Tip>, String> {
+    let Some(list) = b.get("tips") else {
+        return Ok(Vec::new());
+    };
+    array(list, &format!("{at}.tips"))?
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let at = format!("{at}.tips[{k}]");
+            let until = match t.get("until") {
+                None | Some(Value::Null) => None,
+                Some(v) => Some(num(v, &at)?),
+            };
+            let tip = Tip {
+                from: num_at(t, "from", &at)?,
+                until,
+                extension: num_at(t, "extension", &at)?,
+                fit: num_at(t, "fit", &at)?,
+            };
+            if tip.extension < 0.0 || tip.fit <= 0.0 {
+                return Err(format!("{at}: extension must be >= 0 and fit > 0"));
+            }
+            Ok(tip)
+        })
+        .collect()
 }
 
 /// An object's opening grid as the report gives it (relative to the object's box).
@@ -718,6 +778,7 @@ impl Report {
                 clearance,
                 axes,
                 origin,
+                tips: tips(b, &at)?,
                 channel: match b.get("channel") {
                     None | Some(Value::Null) => false,
                     Some(Value::Bool(c)) => *c,
@@ -1334,6 +1395,13 @@ impl Report {
                     .flat_map(|t| t.iter().map(Vec::as_slice)),
             );
         let mut ts = boundaries(tracks, self.makespan);
+        for t in self.bodies.iter().flat_map(|b| b.tips.iter()) {
+            ts.extend(
+                t.breakpoints()
+                    .into_iter()
+                    .filter(|x| *x > 0.0 && *x < self.makespan),
+            );
+        }
         for p in &pairs {
             for (e0, e1) in &p.exempt {
                 ts.push(e0.clamp(0.0, self.makespan));
@@ -1360,6 +1428,18 @@ impl Report {
                     }
                 }
             }
+            // Each body's tip extension on this piece: it is linear between breakpoints, so its
+            // largest value is at an end (the box taken at its longest: never less than it is).
+            let ext: Vec<f64> = self
+                .bodies
+                .iter()
+                .map(|b| {
+                    b.tips
+                        .iter()
+                        .map(|t| t.at(u0).max(t.at(u1)))
+                        .fold(0.0, f64::max)
+                })
+                .collect();
             let h = u1 - u0;
             let steps = ((h / SAMPLE_STEP).ceil() as usize).max(1);
             let sample = |k: usize| {
@@ -1385,6 +1465,14 @@ impl Report {
                 // A channel resting on x and y with its footprint inside an opening only has to
                 // keep off the floor on this piece.
                 let mut hi = pair.hi;
+                let mut lo = pair.lo;
+                // A tip lowers its channel's bottom: the pair's z range grows on that side.
+                if let Party::Body(i) = pair.first {
+                    hi[2] += ext[i];
+                }
+                if let Party::Body(j) = pair.other {
+                    lo[2] -= ext[j];
+                }
                 if let (Some((g, floor)), Party::Body(i), Party::Static(k)) =
                     (&pair.openings, pair.first, pair.other)
                 {
@@ -1395,25 +1483,25 @@ impl Report {
                         let lo2 = [0, 1].map(|a| x[a] + b.min[a] - b.clearance);
                         let hi2 = [0, 1].map(|a| x[a] + b.max[a] + b.clearance);
                         if in_some_opening(g, &o.min, &o.max, lo2, hi2) {
-                            hi[2] = *floor;
+                            hi[2] = *floor + ext[i];
                         }
                     }
                 }
-                let hi = &hi;
-                if found[n].is_none() && apart(&d, &pair.lo, hi, 0.0, h) {
+                let (lo, hi) = (&lo, &hi);
+                if found[n].is_none() && apart(&d, lo, hi, 0.0, h) {
                     continue; // the exact ranges over the whole piece keep the pair apart
                 }
                 for k in 0..steps {
                     let (s0, s1) = (sample(k), sample(k + 1));
                     match &mut found[n] {
                         Some((_, worst, at)) => {
-                            let depth = depth_at(&d, &pair.lo, hi, s1);
+                            let depth = depth_at(&d, lo, hi, s1);
                             if depth > *worst {
                                 (*worst, *at) = (depth, u0 + s1);
                             }
                         }
                         None => {
-                            if let Some((tau, depth)) = first_overlap(&d, &pair.lo, hi, s0, s1) {
+                            if let Some((tau, depth)) = first_overlap(&d, lo, hi, s0, s1) {
                                 found[n] = Some((u0 + tau, depth, u0 + tau));
                             }
                         }

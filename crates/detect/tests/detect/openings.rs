@@ -24,6 +24,7 @@ fn grid() -> OpeningGrid {
         footprint: [6.0, 6.0],
         bottom: 5.0,
         heights: LabwareHeights::default(),
+        tip: None,
     }
 }
 

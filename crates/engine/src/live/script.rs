@@ -214,6 +214,25 @@ impl Catalogue for AnyReach<'_> {
     fn is_movable(&self, object: gantry_dsl::ObjectHandle) -> bool {
         self.0.is_movable(object)
     }
+    fn wells(&self, object: gantry_dsl::ObjectHandle) -> Option<gantry_dsl::WellGrid> {
+        self.0.wells(object)
+    }
+    fn depth_below_origin(&self, body: gantry_dsl::BodyHandle) -> f64 {
+        self.0.depth_below_origin(body)
+    }
+    fn min_spacing(&self, rear: gantry_dsl::BodyHandle, front: gantry_dsl::BodyHandle) -> f64 {
+        self.0.min_spacing(rear, front)
+    }
+    fn takes_tips(&self, body: gantry_dsl::BodyHandle) -> bool {
+        self.0.takes_tips(body)
+    }
+    fn tip_spot(&self, object: gantry_dsl::ObjectHandle, row: u32, column: u32) -> Option<bool> {
+        self.0.tip_spot(object, row, column)
+    }
+    // Which channels have tips and which spots are empty depends on the lines before.
+    fn tip_state_known(&self) -> bool {
+        false
+    }
 }
 
 /// Checks a request as far as it can be checked before the run: everything but the reach of
@@ -232,7 +251,9 @@ fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<Stri
     let absolute: ast::Statements<'_> = group
         .statements
         .iter()
-        .filter(|s| s.params.iter().all(|p| p.op == ast::Op::Set))
+        .filter(|s| {
+            s.command == ast::Command::Move && s.params.iter().all(|p| p.op == ast::Op::Set)
+        })
         .cloned()
         .collect();
     if !absolute.is_empty() {

@@ -192,7 +192,9 @@ impl<'a> MovePlanner<'a> {
                 goal_pos: grid_goal(start, goal),
                 start_pos: to_pos(start),
                 rides: drivers::rides(scene, &drivers),
-                exact_axes: moving.iter().any(|b| scene.body(*b).channel),
+                exact_axes: moving
+                    .iter()
+                    .any(|b| crate::tips::channel_of(scene, *b).is_some()),
                 moving,
                 screens: std::cell::Cell::new(ScreenCounts::default()),
                 carry_settled: tl

@@ -449,7 +449,10 @@ impl KnotScreen {
             .map(|(&b, rides)| (scene.volume(b, state0), *rides))
             .collect();
         // A channel may stand in an object's openings, which only the exact query decides.
-        let channels = planner.moving.iter().any(|b| scene.body(*b).channel);
+        let channels = planner
+            .moving
+            .iter()
+            .any(|b| crate::tips::channel_of(scene, *b).is_some());
         let objects = (0..scene.objects.len())
             .filter_map(|i| {
                 let id = ObjectId(i as u32);

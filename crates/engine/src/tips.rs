@@ -1,0 +1,465 @@
+//! Tips on channels (issue 17): `take liha/1 tips200_1:A1` and `free liha/1 diti_waste_1`.
+//!
+//! * Taking: the channel body (`channel = true`: the addressed body, or the first body riding on it
+//!   that is one) goes over the spot's centre, down until its end sits the tip's extension (length
+//!   minus fitting depth) above the spot's bottom — its cone inside the tip — and stays there for
+//!   [`FIT_SECONDS`] while its box grows downwards by the extension (a dynamic dimension,
+//!   [`DimensionMotion`], seen by detection like any box change), so the tip's end comes to rest on
+//!   the spot's bottom. Then it goes up to the top of its reach. The spot is empty from then on.
+//! * Dropping: over the opening, down until the tip's end is at the labware's `dispense` height
+//!   (else `start`, else its bottom; back into a rack: on the spot's bottom), the box shrinks back
+//!   over [`FIT_SECONDS`], up again. Into a rack's spot, the spot holds that tip again.
+//!
+//! The trajectory report lists every tip under its channel (`bodies[].tips`: from, until,
+//! extension, fit), so the independent checker lengthens the box the same way.
+
+use gantry_geometry::motion::{AxisMotion, DimensionMotion, Segment};
+use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, OpeningGrid, OpeningIndex, Scene, TipSpec};
+
+use crate::error::{InternalError, Rejection, TipRefusal};
+use crate::handling::Leg;
+use crate::timeline::Timeline;
+use crate::{Engine, EngineError, MoveSummary};
+
+/// How long a tip takes to go on or come off (s): the channel rests in the opening meanwhile while
+/// its box grows or shrinks (estimate).
+pub const FIT_SECONDS: f64 = 0.1;
+
+/// A tip's end stops this far (mm) above a bottom it is set on: the channel's position after a
+/// move is its target to within rounding, and 1e-14 mm below the bottom would read as pressing into
+/// the floor. A tenth of a micrometre is nothing to a tip and far above that rounding.
+const TIP_GAP: f64 = 1e-7;
+
+/// One tip on a channel.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct TipHold {
+    /// The channel body that carries it.
+    pub channel: BodyId,
+    /// What tip it is.
+    pub tip: TipSpec,
+    /// When it starts to go on (the box grows over the next [`FIT_SECONDS`]).
+    pub from: f64,
+    /// When it starts to come off (`None`: still on).
+    pub until: Option<f64>,
+}
+
+/// A tip spot emptied (`full = false`) or filled again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SpotChange {
+    pub object: ObjectId,
+    pub spot: OpeningIndex,
+    pub full: bool,
+}
+
+/// The box change of `channel` from its tips: the min corner's z offset, 0 without a tip, ramping
+/// to −extension over [`FIT_SECONDS`] at each take and back at each drop. `None` when it never had
+/// a tip (or, never for holds the engine makes, when they overlap in time).
+pub(crate) fn dimension(tips: &[TipHold], channel: BodyId) -> Option<DimensionMotion> {
+    let mut holds: Vec<&TipHold> = tips.iter().filter(|h| h.channel == channel).collect();
+    if holds.is_empty() {
+        return None;
+    }
+    holds.sort_by(|a, b| a.from.total_cmp(&b.from));
+    // Motions are finite segments from t = 0 on; after the last one the value holds.
+    let mut segments: Vec<Segment> = Vec::new();
+    let mut t = 0.0;
+    let ramp = |t: &mut f64, start: f64, from: f64, to: f64, segments: &mut Vec<Segment>| {
+        if start > *t {
+            segments.push(Segment::constant(*t, start, from));
+        }
+        let rate = (to - from) / FIT_SECONDS;
+        segments.push(Segment::new(
+            start,
+            start + FIT_SECONDS,
+            [from, rate, 0.0, 0.0],
+        ));
+        *t = start + FIT_SECONDS;
+    };
+    for h in holds {
+        let e = -h.tip.extension();
+        ramp(&mut t, h.from, 0.0, e, &mut segments);
+        if let Some(u) = h.until {
+            ramp(&mut t, u, e, 0.0, &mut segments);
+        }
+    }
+    // A last constant piece: the value holds after the last ramp.
+    if let Some(last) = segments.last().map(Segment::end_position) {
+        segments.push(Segment::constant(t, t, last));
+    }
+    let mut d = DimensionMotion::none();
+    d.min[Axis::Z.index()] = AxisMotion::new(segments).ok()?;
+    Some(d)
+}
+
+impl Timeline {
+    /// The tip `channel` has on, if it has one.
+    pub fn tip_on(&self, channel: BodyId) -> Option<&TipHold> {
+        self.tips
+            .iter()
+            .find(|h| h.channel == channel && h.until.is_none())
+    }
+
+    /// Whether spot `at` of `object` (whose grid is `grid`) holds a tip now (at the end of
+    /// everything planned); `None` when the object holds no tips.
+    pub fn spot_full(
+        &self,
+        object: ObjectId,
+        grid: &OpeningGrid,
+        at: OpeningIndex,
+    ) -> Option<bool> {
+        let last = self
+            .spots
+            .iter()
+            .rev()
+            .find(|c| c.object == object && c.spot == at);
+        match last {
+            Some(c) => Some(c.full),
+            None => grid.tip.map(|_| true),
+        }
+    }
+
+    /// Writes `channel`'s tips into its committed motion (and the detector).
+    fn apply_tips(&mut self, channel: BodyId) -> Result<(), gantry_detect::DetectError> {
+        let mut own = self.own(channel).clone();
+        own.dimension = dimension(&self.tips, channel);
+        let priority = self.priority[channel.index()];
+        self.commit(channel, own, priority)
+    }
+
+    /// How far below each body's box its tip reaches now, by body index.
+    pub fn tip_extensions(&self, bodies: usize) -> Vec<f64> {
+        let mut v = vec![0.0; bodies];
+        for h in self.tips.iter().filter(|h| h.until.is_none()) {
+            if let Some(x) = v.get_mut(h.channel.index()) {
+                *x = h.tip.extension();
+            }
+        }
+        v
+    }
+
+    /// Every spot change, for the catalogue: `(object, spot, full)`.
+    pub fn spot_states(&self) -> Vec<(ObjectId, OpeningIndex, bool)> {
+        self.spots
+            .iter()
+            .map(|c| (c.object, c.spot, c.full))
+            .collect()
+    }
+}
+
+/// The channel body of `body`: itself if it is one, else the first body riding on it that is.
+pub(crate) fn channel_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
+    scene
+        .body_ids()
+        .find(|d| scene.body(*d).channel && scene.chain(*d).any(|c| c == body))
+}
+
+impl Engine {
+    fn tip_refused(&self, stmt: &str, why: TipRefusal) -> EngineError {
+        EngineError::refused(stmt.to_owned(), Rejection::Tip(why))
+    }
+
+    /// The grid and box of `o` at `t`, or the refusal that it has no openings.
+    fn openings_at(
+        &self,
+        tl: &Timeline,
+        stmt: &str,
+        o: ObjectId,
+        t: f64,
+    ) -> Result<(OpeningGrid, Aabb), EngineError> {
+        let name = &self.scene.objects[o.index()].id;
+        let grid = self.scene.objects[o.index()].openings.ok_or_else(|| {
+            self.tip_refused(
+                stmt,
+                TipRefusal::NoOpenings {
+                    object: name.clone(),
+                },
+            )
+        })?;
+        let b = tl.detector.object_box_at(o, t).ok_or_else(|| {
+            InternalError::UnknownObject {
+                object: name.clone(),
+            }
+            .for_request(stmt)
+        })?;
+        Ok((grid, b))
+    }
+
+    /// The targets of `body`'s origin that put channel `c`'s box bottom (tip excluded) at
+    /// `bottom`, centred over opening `at`.
+    #[allow(clippy::too_many_arguments)]
+    fn over_opening(
+        &self,
+        tl: &Timeline,
+        body: BodyId,
+        c: BodyId,
+        grid: &OpeningGrid,
+        b: &Aabb,
+        at: OpeningIndex,
+        bottom: f64,
+        t: f64,
+    ) -> [f64; 3] {
+        let state = tl.state_at(t);
+        let (ob, oc) = (
+            self.scene.absolute_origin(body, &state),
+            self.scene.absolute_origin(c, &state),
+        );
+        let cb = self.scene.body(c);
+        let [cx, cy] = grid.centre(b, at);
+        let zc = bottom - cb.shape.min[2] + cb.clearance;
+        [
+            cx - (oc[0] - ob[0]),
+            cy - (oc[1] - ob[1]),
+            zc - (oc[2] - ob[2]),
+        ]
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn tip_leg(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        body: BodyId,
+        targets: [Option<f64>; 3],
+        priority: i32,
+        t: f64,
+        step: &'static str,
+    ) -> Result<MoveSummary, EngineError> {
+        let t0 = tl.chain_free(&self.scene, body, t);
+        self.plan_leg(
+            tl,
+            Leg {
+                statement: stmt,
+                body,
+                targets,
+                priority,
+                t0,
+                exempt: None,
+                step: Some(step),
+            },
+        )
+    }
+
+    /// Over the opening (at the height it is), down to `z`, then an instant step at the end.
+    #[allow(clippy::too_many_arguments)]
+    fn enter_opening(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        body: BodyId,
+        pose: [f64; 3],
+        priority: i32,
+        t: f64,
+        out: &mut Vec<MoveSummary>,
+    ) -> Result<f64, EngineError> {
+        let here = self.scene.absolute_origin(body, &tl.state_at(t));
+        if (0..2).any(|a| (here[a] - pose[a]).abs() > 1e-9) {
+            out.push(self.tip_leg(
+                tl,
+                stmt,
+                body,
+                [Some(pose[0]), Some(pose[1]), None],
+                priority,
+                t,
+                "approach",
+            )?);
+        }
+        if (here[2] - pose[2]).abs() > 1e-9 || !out.is_empty() {
+            out.push(self.tip_leg(
+                tl,
+                stmt,
+                body,
+                [None, None, Some(pose[2])],
+                priority,
+                t,
+                "approach",
+            )?);
+        }
+        Ok(tl.chain_free(&self.scene, body, t))
+    }
+
+    /// `take body o:at`: the channel picks up the tip in spot `at` of rack `o`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn plan_take_tip(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        body: BodyId,
+        o: ObjectId,
+        at: OpeningIndex,
+        priority: i32,
+        t0: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let scene = &self.scene;
+        let name = |b: BodyId| scene.body(b).id.clone();
+        let object = scene.objects[o.index()].id.clone();
+        let Some(c) = channel_of(scene, body) else {
+            return Err(self.tip_refused(stmt, TipRefusal::NotAChannel { body: name(body) }));
+        };
+        if tl.tip_on(c).is_some() {
+            return Err(self.tip_refused(stmt, TipRefusal::AlreadyTipped { channel: name(c) }));
+        }
+        let t = tl.chain_free(scene, body, t0);
+        let (grid, b) = self.openings_at(tl, stmt, o, t)?;
+        let (Some(tip), Some(true)) = (grid.tip, tl.spot_full(o, &grid, at)) else {
+            return Err(self.tip_refused(
+                stmt,
+                match grid.tip {
+                    None => TipRefusal::NoTips { object },
+                    Some(_) => TipRefusal::SpotEmpty {
+                        object,
+                        spot: at.name(),
+                    },
+                },
+            ));
+        };
+        // The tip's end rests on the spot's bottom: the channel's end one extension above it.
+        let bottom = grid.bottom_z(&b) + TIP_GAP + tip.extension();
+        let pose = self.over_opening(tl, body, c, &grid, &b, at, bottom, t);
+        let mut out = Vec::new();
+        let t_on = self.enter_opening(tl, stmt, body, pose, priority, t, &mut out)?;
+        tl.tips.push(TipHold {
+            channel: c,
+            tip,
+            from: t_on,
+            until: None,
+        });
+        tl.spots.push(SpotChange {
+            object: o,
+            spot: at,
+            full: false,
+        });
+        tl.apply_tips(c)
+            .map_err(|e| InternalError::from(e).for_request(stmt))?;
+        out.push(self.record_instant(tl, stmt, body, t_on, "attach"));
+        let top = scene.body(body).merged_range[2][1];
+        out.push(self.tip_leg(
+            tl,
+            stmt,
+            body,
+            [None, None, Some(top)],
+            priority,
+            t_on + FIT_SECONDS,
+            "retreat",
+        )?);
+        Ok(out)
+    }
+
+    /// `free body o[:at]`: the channel drops its tip into opening `at` of `o`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn plan_drop_tip(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        body: BodyId,
+        o: ObjectId,
+        at: OpeningIndex,
+        priority: i32,
+        t0: f64,
+    ) -> Result<Vec<MoveSummary>, EngineError> {
+        let scene = &self.scene;
+        let name = |b: BodyId| scene.body(b).id.clone();
+        let object = scene.objects[o.index()].id.clone();
+        let Some(c) = channel_of(scene, body) else {
+            return Err(self.tip_refused(stmt, TipRefusal::NotAChannel { body: name(body) }));
+        };
+        let Some(hold) = tl.tip_on(c).cloned() else {
+            return Err(self.tip_refused(stmt, TipRefusal::NoTip { channel: name(c) }));
+        };
+        let t = tl.chain_free(scene, body, t0);
+        let (grid, b) = self.openings_at(tl, stmt, o, t)?;
+        let spot = tl.spot_full(o, &grid, at);
+        if spot == Some(true) {
+            return Err(self.tip_refused(
+                stmt,
+                TipRefusal::SpotTaken {
+                    object,
+                    spot: at.name(),
+                },
+            ));
+        }
+        // Back into a rack: the tip's end on the spot's bottom; elsewhere at the labware's
+        // dispense height, else its start height, else its bottom.
+        let h = &grid.heights;
+        let end = match (spot, h.dispense.or(h.start)) {
+            (None, Some(above)) => b.min[2] + above,
+            _ => grid.bottom_z(&b) + TIP_GAP,
+        };
+        let pose = self.over_opening(tl, body, c, &grid, &b, at, end + hold.tip.extension(), t);
+        let mut out = Vec::new();
+        let t_off = self.enter_opening(tl, stmt, body, pose, priority, t, &mut out)?;
+        if let Some(k) = tl
+            .tips
+            .iter()
+            .rposition(|h| h.channel == c && h.until.is_none())
+        {
+            tl.tips[k].until = Some(t_off);
+        }
+        if spot.is_some() {
+            tl.spots.push(SpotChange {
+                object: o,
+                spot: at,
+                full: true,
+            });
+        }
+        tl.apply_tips(c)
+            .map_err(|e| InternalError::from(e).for_request(stmt))?;
+        out.push(self.record_instant(tl, stmt, body, t_off, "eject"));
+        let top = scene.body(body).merged_range[2][1];
+        out.push(self.tip_leg(
+            tl,
+            stmt,
+            body,
+            [None, None, Some(top)],
+            priority,
+            t_off + FIT_SECONDS,
+            "retreat",
+        )?);
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hold(from: f64, until: Option<f64>) -> TipHold {
+        TipHold {
+            channel: BodyId(3),
+            tip: TipSpec {
+                length: 58.5,
+                fitting_depth: 11.0,
+            },
+            from,
+            until,
+        }
+    }
+
+    #[test]
+    fn a_tip_lowers_the_box_bottom_by_its_extension_while_it_is_on() {
+        assert_eq!(dimension(&[hold(1.0, None)], BodyId(2)), None);
+        let d = dimension(&[hold(1.0, Some(2.0)), hold(3.0, None)], BodyId(3)).unwrap();
+        let z = &d.min[Axis::Z.index()];
+        // 58.5 − 11.0 = 47.5, ramped over 0.1 s; back over 0.1 s from 2.0; on again from 3.0.
+        for (t, want) in [
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.05, -23.75),
+            (1.1, -47.5),
+            (1.9, -47.5),
+            (2.05, -23.75),
+            (2.1, 0.0),
+            (2.5, 0.0),
+            (3.1, -47.5),
+            (9.0, -47.5),
+        ] {
+            assert!(
+                (z.position(t) - want).abs() < 1e-9,
+                "t {t}: {}",
+                z.position(t)
+            );
+        }
+        for a in 0..3 {
+            assert!(d.max[a].is_constant() && d.max[a].position(5.0) == 0.0);
+        }
+    }
+}

@@ -1,0 +1,186 @@
+//! Tips on channels (issue 17) on the EVO 150 deck with DiTi cones (scenes/evo150-tips.toml), planned, judged by the independent checker as
+//! planned and (through the [`Twin`]) as executed.
+//!
+//! Facts used (../shared/data/evo150_scene_facts.json, and the default deck built from it):
+//! `tips200_1` stands on the DiTi carrier at z = 4.5 with its box 100 mm high; its spots (DiTi 200ul
+//! LiHa) start 12.2 mm from its left edge (x 201.3) and 13.2 mm from its rear edge (y 354.2); a
+//! 200 µl tip is 58.5 mm long and fits 11.0 mm over the cone, so it reaches 47.5 mm below the cone.
+//! Its collar sits at the rack's top (104.5), its end — the spots' bottom — at 104.5 − 58.5 = 46.
+//! `diti_waste_1`: base 4.5, tips dropped with their end at EVOware's Z-dispense 125.5 above it.
+
+/// The default deck with DiTi cones under the LiHa channels (`scenes/evo150-tips.toml`).
+fn default_scene() -> gantry_geometry::Scene {
+    let text = include_str!("../../scenes/evo150-tips.toml");
+    gantry_geometry::load_scene_str(text, "evo150-tips.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+use serde_json::Value;
+
+use crate::checker::{assert_valid, position};
+use crate::scenarios::report_json;
+use crate::twin::Twin;
+
+/// The report's entry of body `id`.
+fn body<'a>(report: &'a Value, id: &str) -> &'a Value {
+    report["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["id"] == id)
+        .unwrap_or_else(|| panic!("no body {id}"))
+}
+
+fn step_end(report: &Value, step: &str) -> f64 {
+    report["moves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rfind(|m| m["step"] == step)
+        .unwrap_or_else(|| panic!("no {step} step"))["end"]
+        .as_f64()
+        .unwrap()
+}
+
+#[test]
+fn a_channel_takes_a_tip_and_drops_it_into_the_waste() {
+    let e = Twin::new(default_scene());
+    let plan = e
+        .plan("take liha/1 tips200_1:A1")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let attach = step_end(&report, "attach");
+    // At the attach instant the cone's end is one extension (47.5) above the spot's bottom (46),
+    // over A1's centre (201.3 + 12.2, 354.2 − 13.2).
+    for (axis, want) in [("x", 213.5), ("y", 341.0), ("z", 93.5)] {
+        let got = position(&report, "liha/1/cone", axis, attach).unwrap();
+        assert!((got - want).abs() < 1e-6, "{axis}: {got}");
+    }
+    let tips = body(&report, "liha/1/cone")["tips"].as_array().unwrap();
+    assert_eq!(tips.len(), 1);
+    assert!((tips[0]["extension"].as_f64().unwrap() - 47.5).abs() < 1e-12);
+    assert_eq!(tips[0]["from"].as_f64().unwrap(), attach);
+    assert!(tips[0]["until"].is_null());
+    // Afterwards the channel is fully raised: 223.5 (the cone's end; the tip ends 47.5 lower).
+    let end = report["makespan"].as_f64().unwrap();
+    let z = position(&report, "liha/1", "z", end).unwrap();
+    assert!((z - 223.5).abs() < 1e-6, "z {z}");
+    e.commit(&plan).unwrap();
+
+    let plan = e
+        .plan("free liha/1 diti_waste_1")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let eject = step_end(&report, "eject");
+    // The tip's end at 4.5 + 125.5 = 130: the cone's end 47.5 higher.
+    let z = position(&report, "liha/1/cone", "z", eject).unwrap();
+    assert!((z - 177.5).abs() < 1e-6, "z {z}");
+    let tips = body(&report, "liha/1/cone")["tips"].as_array().unwrap();
+    assert_eq!(tips[0]["until"].as_f64().unwrap(), eject);
+    e.commit(&plan).unwrap();
+}
+
+#[test]
+fn an_empty_spot_a_second_tip_and_no_tip_are_errors_with_a_caret() {
+    let e = Twin::new(default_scene());
+    let plan = e.plan("take liha/1 tips200_1:A1").unwrap();
+    e.commit(&plan).unwrap();
+    for (text, message, under) in [
+        (
+            "take liha/2 tips200_1:A1",
+            "spot A1 of `tips200_1` is empty",
+            "            ^^^^^^^^^^^^",
+        ),
+        (
+            "take liha/1 tips200_1:B1",
+            "`liha/1` has a tip on already",
+            "     ^^^^^^",
+        ),
+        (
+            "free liha/2 diti_waste_1",
+            "`liha/2` has no tip to drop",
+            "     ^^^^^^",
+        ),
+        (
+            "take liha/2 plate_1:A1",
+            "`plate_1` holds no tips",
+            "            ^^^^^^^^^^",
+        ),
+        (
+            "take roma/1 tips200_1:B1",
+            "`roma/1` has no pipetting channel",
+            "     ^^^^^^",
+        ),
+        (
+            "take liha/2 tips200_1:M1",
+            "`tips200_1` has no well `M1`",
+            "                      ^^",
+        ),
+        (
+            "free liha/1 tips200_1:B1",
+            "spot B1 of `tips200_1` holds a tip",
+            "            ^^^^^^^^^^^^",
+        ),
+    ] {
+        let err = e.plan(text).unwrap_err().to_string();
+        assert!(err.contains(message), "{text}: {err}");
+        assert!(err.ends_with(under), "{text}: {err}");
+    }
+    // Back into its own, now empty, spot: allowed, and the spot holds a tip again.
+    let plan = e
+        .plan("free liha/1 tips200_1:A1")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    // Its end back on the spot's bottom (46): the cone at 93.5.
+    let eject = step_end(&report, "eject");
+    let z = position(&report, "liha/1/cone", "z", eject).unwrap();
+    assert!((z - 93.5).abs() < 1e-6, "z {z}");
+    e.commit(&plan).unwrap();
+    let plan = e.plan("take liha/1 tips200_1:A1");
+    assert!(plan.is_ok(), "{:?}", plan.err().map(|e| e.to_string()));
+}
+
+#[test]
+fn a_tipped_channel_cannot_pass_where_its_bare_cone_could() {
+    // Over the 1000 µl rack (top 104.5) with the cone's end at 120: 15.5 mm above it bare, but a
+    // 200 µl tip reaches 47.5 below the cone, to 72.5 — inside the rack.
+    let target = "move liha/1 x=415mm y=300mm z=120mm";
+    let bare = Twin::new(default_scene());
+    let plan = bare.plan(target).unwrap_or_else(|err| panic!("{err}"));
+    assert_valid(&report_json(&plan));
+    bare.commit(&plan).unwrap();
+
+    let tipped = Twin::new(default_scene());
+    let plan = tipped.plan("take liha/1 tips200_1:A1").unwrap();
+    tipped.commit(&plan).unwrap();
+    let err = tipped.plan(target).unwrap_err().to_string();
+    assert!(err.contains("tips1000_1"), "{err}");
+    // A named height places the tip's end: `z=top` over the plate puts the cone 47.5 higher
+    // (plate_1's top 76.85 + 47.5).
+    let plan = tipped
+        .plan("move liha/1 to plate_1:A1 z=top")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    let z = position(&report, "liha/1", "z", end).unwrap();
+    assert!((z - 124.35).abs() < 1e-6, "z {z}");
+    tipped.commit(&plan).unwrap();
+    // Down into A1 with the tip's end 2 mm above the wells' bottom (62.5 + 3.9 + 2), and out.
+    let plan = tipped
+        .plan("move liha/1 to plate_1:A1 z=bottom+2mm")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    let z = position(&report, "liha/1", "z", end).unwrap();
+    assert!((z - (68.4 + 47.5)).abs() < 1e-6, "z {z}");
+    tipped.commit(&plan).unwrap();
+    // With the tip, `z=bottom-1mm` is below the bottom: refused before planning.
+    let err = tipped
+        .plan("move liha/1 to plate_1:B1 z=bottom-1mm")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("below the bottom"), "{err}");
+}
