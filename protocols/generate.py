@@ -7,10 +7,11 @@ Every coordinate comes from an object box of the deck file (`scenes/*.toml` or t
 11.24 mm from the rear edge). LiHa channel 1 is the rear-most, channel i sits 9 mm in front of
 channel i-1 (S2). Run `python3 protocols/generate.py` from the workspace root after changing a deck.
 
-Labware is a solid box today (no wells or tips in the scene format yet), so "aspirate" and
-"dispense" are the channels going down to 1 mm above the labware's top and back up, and a tip
-change is a visit above the tip rack and above the waste. Where real pipetting will go once openings
-land, the scripts say `# openings:`.
+The first protocols treat labware as solid boxes: "aspirate" and "dispense" are the channels going
+down to 1 mm above the labware's top and back up, a tip change a visit above the tip rack and the
+waste (`# openings:` marks where real pipetting goes). `*-tips.gantry` (issue 17) really pipette on
+scenes/evo150-tips.toml: they take and drop tips and address wells (`move liha/1-8 to plate_1:A2
+z=dispense`).
 
 Blocks: each repeated unit (a column, a dilution step, a transfer) starts with a `# [block ...]`
 comment; blocks marked `short` make up the shortened protocol the integration test runs in debug
@@ -210,7 +211,99 @@ def worst(path, name, arms):
     s.write(name)
 
 
+TIP_TOP = 223.5  # the cone's end fully raised on scenes/evo150-tips.toml (its channels' z range top)
+
+
+def up8(s):
+    s.say("; ".join(f"move liha/{i} z={fmt(TIP_TOP)}mm" for i in range(1, 9)))
+
+
+def take8(s, rack, c):
+    """Eight fresh tips from column c of `rack`: channel i into row i (one statement each)."""
+    s.say("; ".join(f"take liha/{i} tips200_1:{'ABCDEFGH'[i - 1]}{c}".replace("tips200_1", rack)
+                    for i in range(1, 9)))
+
+
+def drop8(s):
+    up8(s)
+    s.say("; ".join(f"free liha/{i} diti_waste_1" for i in range(1, 9)))
+
+
+def into_column(s, plate, c, height):
+    """The eight channels down column c of `plate` (A..H) at a named height (wells, issue 17)."""
+    s.say(f"move liha/1-8 to {plate}:A{c} z=travel")
+    s.say(f"move liha/1-8 to {plate}:A{c} z={height}")
+    s.say(f"move liha/1-8 to {plate}:A{c} z=travel")
+
+
+def trough8(s, d, trough):
+    """The eight channels' tips 40 mm below the trough's top, 9.5 mm apart around its centre (the
+    trough is one long well; 9.5 > the channels' 9 mm so that none is pushed inside it)."""
+    t = d[trough]
+    cx, cy = centre(t)
+    z = t["max"][2] - 40.0 + 47.5  # the tip's end 40 mm down; a 200 ul tip is 47.5 below the cone
+    parts = [f"move liha x={fmt(cx)}mm"]
+    parts += [f"move liha/{i} y={fmt(cy + 33.25 - 9.5 * (i - 1))}mm z={fmt(z)}mm" for i in range(1, 9)]
+    s.say("; ".join(parts))
+    up8(s)
+
+
+def dilution_tips(path, name, plate, steps, staging):
+    d = deck(path)
+    s = Script(
+        "Serial dilution that really pipettes (issue 17): eight fresh tips from tips200_1 for every "
+        f"step, diluent from trough100_1 into column c+1 of {plate}, column c into column c+1 at the "
+        "wells' heights, the tips into the DiTi waste; meanwhile the RoMa stages plates elsewhere.",
+        path,
+        ["the RoMa's staging moves are submitted first and run while the LiHa pipettes (another "
+         "region of the rail)"],
+    )
+    for k, (obj, dest) in enumerate(staging):
+        s.block(f"the RoMa stages {obj}", short=k < 2)
+        s.say(f"move {obj}, {dest}")
+    for c in range(1, steps + 1):
+        s.block(f"dilution step {c}: column {c} into column {c + 1}", short=c == 1)
+        take8(s, "tips200_1", c)
+        up8(s)
+        trough8(s, d, "trough100_1")
+        into_column(s, plate, c + 1, "dispense")
+        into_column(s, plate, c, "bottom+1mm")
+        into_column(s, plate, c + 1, "dispense")
+        drop8(s)
+    s.write(name)
+
+
+def replication_tips(path, name, source, dests, moves):
+    d = deck(path)
+    s = Script(
+        "Plate replication that really pipettes (issue 17): eight tips from tips200_1, then every "
+        "column of the source plate into three destination plates at the wells' heights, while "
+        "the RoMa takes each finished plate away; the tips into the DiTi waste at the end.",
+        path,
+        [f"source {source}, destinations {', '.join(dests)}; finished plates go to "
+         + ", ".join(f"{p} -> {t}" for p, t in moves)],
+    )
+    s.block("eight tips", short=True)
+    take8(s, "tips200_1", 1)
+    up8(s)
+    for n, (dest, move) in enumerate(zip(dests, moves)):
+        for c in range(1, 13):
+            s.block(f"{dest} column {c}", short=c == 1)
+            # Fully up between plates: on the way the tips pass over taller labware (deepwell_1).
+            into_column(s, source, c, "bottom+1mm")
+            up8(s)
+            into_column(s, dest, c, "dispense")
+            up8(s)
+        s.block(f"{dest} is finished: the RoMa takes it away", short=True)
+        s.say("wait")
+        s.say(f"move {move[0]}, {move[1]}")
+    s.block("the tips into the waste", short=True)
+    drop8(s)
+    s.write(name)
+
+
 DEFAULT = "crates/geometry/scenes/evo150.toml"
+TIPS = "scenes/evo150-tips.toml"
 replication(DEFAULT, "replication-evo150.gantry", "plate_1", ["plate_5", "plate_4", "plate_3"],
             [("plate_5", "site_g35_3"), ("plate_4", "site_g29_4"), ("plate_3", "site_g29_2")])
 dilution(DEFAULT, "dilution-evo150.gantry", "plate_1", 11,
@@ -225,3 +318,10 @@ dilution("scenes/evo100.toml", "dilution-evo100.gantry", "plate_1", 11,
 stamping("scenes/evo150-mca96.toml", "stamping-evo150-mca96.gantry")
 worst(DEFAULT, "worst-evo150.gantry", ["roma", "mca96"])
 worst("scenes/evo200-2roma.toml", "worst-evo200.gantry", ["roma", "roma2"])
+replication_tips(TIPS, "replication-evo150-tips.gantry", "plate_1", ["plate_5", "plate_4", "plate_3"],
+                 [("plate_5", "site_g35_3"), ("plate_4", "site_g29_4"), ("plate_3", "site_g29_2")])
+dilution_tips(TIPS, "dilution-evo150-tips.gantry", "plate_1", 11,
+              [("pcr_1", "site_g35_3"), ("plate_5", "site_g29_4"), ("pcr_2", "site_g35_1"),
+               ("plate_5", "site_g29_2"), ("pcr_1", "site_g35_2"), ("plate384_1", "site_g29_4"),
+               ("plate384_1", "site_g29_3"), ("pcr_1", "site_g35_3"), ("pcr_2", "site_g35_2"),
+               ("pcr_1", "site_g35_1")])

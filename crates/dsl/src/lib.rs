@@ -50,7 +50,9 @@ mod resolver;
 pub use catalogue::{BodyHandle, Catalogue, ObjectHandle, WellGrid};
 pub use error::{ErrorKind, RequestError};
 pub use parser::parse;
-pub use resolver::{resolve, Action, MoveRequest, MoveRequests, RequestConfig, INLINE_REQUESTS};
+pub use resolver::{
+    resolve, Action, MoveRequest, MoveRequests, RequestConfig, AT_CENTRE, INLINE_REQUESTS,
+};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;
 // this item exists only under `cargo test --doc` and does not change the rendered crate docs.

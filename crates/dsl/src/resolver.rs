@@ -115,6 +115,10 @@ pub fn resolve(
     Ok(out)
 }
 
+/// How close (internal unit, 1 µm in mm) a device must be to a well's centre on x or y to count as
+/// over it: `move liha/1 to plate_1:A1 z=…` then sets z alone.
+pub const AT_CENTRE: f64 = 1e-3;
+
 /// Row and column (0-based) of a well name (`A1`, `h12`; no leading zeros), if it is one.
 fn well_index(name: &str) -> Option<(u32, u32)> {
     let mut chars = name.chars();
@@ -565,11 +569,17 @@ impl<C: Catalogue> Resolver<'_, C> {
         for (k, (body, name)) in bodies.iter().enumerate() {
             let [x, y] = grid.centre(row + k as u32, column);
             let mut targets = [None; 3];
+            // A channel already over the centre (within `AT_CENTRE`) keeps x and y: a move in the
+            // well is then on z alone, and pushes nothing sideways.
+            let here = self.catalogue.position(*body);
+            let away = |a: Axis, v: f64| (here[a.index()] - v).abs() > AT_CENTRE;
             // The channels of a range share their arm: x goes with the first one only.
-            if k == 0 {
+            if k == 0 && away(Axis::X, x) {
                 targets[0] = Some(self.within_reach(*body, name, Axis::X, x, address_span)?);
             }
-            targets[1] = Some(self.within_reach(*body, name, Axis::Y, y, address_span)?);
+            if away(Axis::Y, y) {
+                targets[1] = Some(self.within_reach(*body, name, Axis::Y, y, address_span)?);
+            }
             let movable = self.catalogue.movable_axes(*body);
             for &(named, p) in params.iter().flatten() {
                 match named {

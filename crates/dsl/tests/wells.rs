@@ -36,7 +36,7 @@ impl Catalogue for Deck {
         (1..=4).map(|k| format!("ch/{k}")).collect()
     }
     fn object(&self, name: &str) -> Option<ObjectHandle> {
-        ["plate", "trough", "p384", "box"]
+        ["plate", "trough", "p384", "box", "here"]
             .iter()
             .position(|o| *o == name)
             .map(|i| ObjectHandle(i as u32 + 1))
@@ -80,6 +80,18 @@ impl Catalogue for Deck {
                 a1: [810.72, 191.99],
                 bottom: 66.6,
                 top: 77.05,
+                start: None,
+                dispense: None,
+                travel: None,
+            }),
+            // One well whose centre is 0.5 µm off where ch/2 stands (100, 491).
+            5 => Some(WellGrid {
+                rows: 1,
+                columns: 1,
+                pitch: [10.0, 10.0],
+                a1: [100.0005, 491.0],
+                bottom: 20.0,
+                top: 40.0,
                 start: None,
                 dispense: None,
                 travel: None,
@@ -399,4 +411,18 @@ fn the_grammar_of_addresses() {
         Some((gantry_dsl::ast::Height::Bottom, "bottom"))
     );
     assert_eq!((p.value, &text[p.value_span.range()]), (2.0, "+2"));
+}
+
+#[test]
+fn a_channel_over_the_centre_moves_on_z_alone() {
+    // ch/2 stands at (100, 491), within 1 µm of the well's centre: x and y are left as they are.
+    let m = moves("move ch/2 to here z=bottom+5mm");
+    assert_targets(m[0].1, [None, None, Some(25.0)]);
+    // ch/1 at (100, 500): x within 1 µm stays, y 9 mm away is set.
+    let m = moves("move ch/1 to here z=bottom");
+    assert_targets(m[0].1, [None, Some(491.0), Some(20.0)]);
+    // 1.5 µm off is away: ch/1 to the well 1.5 µm right of plate A1 at (414.38, 174.24) would be
+    // set on x; here the plate's own A1 from x = 100 is far: both set.
+    let m = moves("move ch/1 to plate:A1");
+    assert_targets(m[0].1, [Some(414.38), Some(174.24), None]);
 }

@@ -19,7 +19,8 @@
 //!   A body with `channel: true` and a static object with `openings` (issue 17): on a piece where the
 //!   channel's x and y rest and its grown footprint lies inside one opening's footprint (every opening
 //!   tried, none looked up), the pair only has to keep apart from the object's floor (below the
-//!   openings' bottom); on every other piece the object is its whole box. A body's `tips` lower
+//!   openings' bottom); on every other piece the object is its whole box. An object a gripper takes
+//!   keeps its openings until its first grip (it stands at its box of t = 0 until then). A body's `tips` lower
 //!   its box's bottom by the tip's extension (ramped over `fit` at `from` and back at `until`):
 //!   their instants split the pieces, and on each piece the box is taken at its longest.
 //! * **axes** — every own-axis value (absolute origin − parent's absolute origin − mount) stays inside its
@@ -1297,8 +1298,10 @@ impl Report {
             hi: [f64; 3],
             /// Intervals in which the pair may overlap (a gripper around the object it holds).
             exempt: Vec<(f64, f64)>,
-            /// A channel and a static object with openings: the grid, and `hi[2]` for the floor.
-            openings: Option<(Openings, f64)>,
+            /// A channel and an object with openings: the grid, `hi[2]` for the floor, and until
+            /// when the openings apply (a static object: always; one a gripper takes: until the
+            /// first grip, while it stands where the scene put it).
+            openings: Option<(Openings, f64, f64)>,
         }
         let size = |o: &Object| -> [f64; 3] { std::array::from_fn(|a| o.max[a] - o.min[a]) };
         let mut pairs = Vec::new();
@@ -1329,7 +1332,7 @@ impl Report {
                         openings: o
                             .openings
                             .filter(|_| bi.channel)
-                            .map(|g| (g, o.min[2] + g.bottom - bi.min[2] + c)),
+                            .map(|g| (g, o.min[2] + g.bottom - bi.min[2] + c, f64::INFINITY)),
                     });
                     continue;
                 }
@@ -1345,7 +1348,13 @@ impl Report {
                         .filter(|h| h.by == i || self.related(i, h.by))
                         .map(|h| h.exempt)
                         .collect(),
-                    openings: None,
+                    // Before its first grip the object stands at its box of t = 0: its openings
+                    // apply as for a static object (in the frame of its min corner).
+                    openings: o.openings.filter(|_| bi.channel).map(|g| {
+                        let first_grip =
+                            o.holds.iter().map(|h| h.from).fold(f64::INFINITY, f64::min);
+                        (g, g.bottom - bi.min[2] + c, first_grip)
+                    }),
                 });
             }
         }
@@ -1395,6 +1404,11 @@ impl Report {
                     .flat_map(|t| t.iter().map(Vec::as_slice)),
             );
         let mut ts = boundaries(tracks, self.makespan);
+        for h in self.objects.iter().flat_map(|o| o.holds.iter()) {
+            if h.from > 0.0 && h.from < self.makespan {
+                ts.push(h.from);
+            }
+        }
         for t in self.bodies.iter().flat_map(|b| b.tips.iter()) {
             ts.extend(
                 t.breakpoints()
@@ -1473,9 +1487,11 @@ impl Report {
                 if let Party::Body(j) = pair.other {
                     lo[2] -= ext[j];
                 }
-                if let (Some((g, floor)), Party::Body(i), Party::Static(k)) =
-                    (&pair.openings, pair.first, pair.other)
-                {
+                if let (Some((g, floor, _)), Party::Body(i), Party::Static(k) | Party::Moving(k)) = (
+                    pair.openings.as_ref().filter(|(_, _, until)| mid < *until),
+                    pair.first,
+                    pair.other,
+                ) {
                     let rests = (0..2).all(|a| max_abs_speed(&local[i][a], h).0 <= 1e-9);
                     if rests {
                         let (b, o) = (&self.bodies[i], &self.objects[k]);

@@ -47,6 +47,10 @@ pub struct Protocol {
 /// The embedded default deck's file.
 pub const DEFAULT_DECK: &str = "crates/geometry/scenes/evo150.toml";
 
+/// The default deck with DiTi cones under the LiHa channels: the protocols that really pipette
+/// (take tips, go into wells) run on it (issue 17).
+pub const TIPS_DECK: &str = "scenes/evo150-tips.toml";
+
 /// Every protocol, in table order.
 pub const PROTOCOLS: &[Protocol] = &[
     Protocol {
@@ -59,6 +63,18 @@ pub const PROTOCOLS: &[Protocol] = &[
         name: "dilution-evo150",
         scene: DEFAULT_DECK,
         script: "protocols/dilution-evo150.gantry",
+        separate: true,
+    },
+    Protocol {
+        name: "replication-evo150-tips",
+        scene: TIPS_DECK,
+        script: "protocols/replication-evo150-tips.gantry",
+        separate: false,
+    },
+    Protocol {
+        name: "dilution-evo150-tips",
+        scene: TIPS_DECK,
+        script: "protocols/dilution-evo150-tips.gantry",
         separate: true,
     },
     Protocol {
