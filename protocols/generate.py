@@ -9,8 +9,8 @@ channel i-1 (S2). Run `python3 protocols/generate.py` from the workspace root af
 
 The first protocols treat labware as solid boxes: "aspirate" and "dispense" are the channels going
 down to 1 mm above the labware's top and back up, a tip change a visit above the tip rack and the
-waste (`# openings:` marks where real pipetting goes). `*-tips.gantry` (issue 17) really pipette on
-scenes/evo150-tips.toml: they take and drop tips and address wells (`move liha/1-8 to plate_1:A2
+waste (`# openings:` marks where real pipetting goes). `*-tips.gantry` (issue 17) really pipette on the
+default deck: they take and drop tips and address wells (`move liha/1-8 to plate_1:A2
 z=dispense`).
 
 Blocks: each repeated unit (a column, a dilution step, a transfer) starts with a `# [block ...]`
@@ -211,7 +211,7 @@ def worst(path, name, arms):
     s.write(name)
 
 
-TIP_TOP = 223.5  # the cone's end fully raised on scenes/evo150-tips.toml (its channels' z range top)
+TIP_TOP = 223.5  # the cone's end fully raised on the default deck (its channels' z range top)
 
 
 def up8(s):
@@ -303,7 +303,7 @@ def replication_tips(path, name, source, dests, moves):
 
 
 DEFAULT = "crates/geometry/scenes/evo150.toml"
-TIPS = "scenes/evo150-tips.toml"
+TIPS = DEFAULT
 replication(DEFAULT, "replication-evo150.gantry", "plate_1", ["plate_5", "plate_4", "plate_3"],
             [("plate_5", "site_g35_3"), ("plate_4", "site_g29_4"), ("plate_3", "site_g29_2")])
 dilution(DEFAULT, "dilution-evo150.gantry", "plate_1", 11,

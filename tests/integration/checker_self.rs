@@ -498,3 +498,23 @@ fn a_tip_that_reaches_another_body_is_caught() {
     body(&mut r, "a/1")["tips"] = json!([{"from": 0.0, "extension": -1.0, "fit": 0.1}]);
     assert!(!check(&r).is_empty());
 }
+
+#[test]
+fn openings_of_an_object_a_gripper_takes_hold_until_its_first_grip() {
+    // `a/1` rests in A1 of the rack all along; `b` (idle at x 900) takes the rack at t = 1.0 and
+    // holds it without moving. Until the grip the rack's openings apply; from it on the rack is a
+    // solid box for the channel too.
+    let carried = |from: f64| {
+        let mut r = in_a1(true);
+        r["objects"][0]["origin"] = json!({"x": hold(300.0, 1.5), "y": hold(100.0, 1.5),
+            "z": hold(0.0, 1.5)});
+        r["objects"][0]["carried"] =
+            json!([{"by": "b", "from": from, "until": null, "exempt": [from, from]}]);
+        r
+    };
+    let v = single(&carried(1.0), Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert!((v.time.unwrap() - 1.0).abs() < 1e-6, "{v}");
+    // Taken only after the report ends: clean.
+    let found = check(&carried(2.0));
+    assert!(found.is_empty(), "{found:#?}");
+}

@@ -1,18 +1,14 @@
-//! Issue 17's done-when scenario: a serial dilution across plate_1 on the EVO 150 deck with DiTi cones (scenes/evo150-tips.toml) — fresh tip
+//! Issue 17's done-when scenario: a serial dilution across plate_1 on the default deck — fresh tip
 //! from tips200_1 for every step, diluent from trough100_1, column c into column c + 1, the tip
 //! into the DiTi waste — while the RoMa moves plate_5 away and back. Planned and (through the
 //! [`Twin`]) executed on the simulated controllers; both reports pass the independent checker and
 //! are the same motion.
 //!
-//! Heights from the data file (../shared/data/evo150_scene_facts.json) on the EVO 150 deck with DiTi cones (scenes/evo150-tips.toml): plate_1
+//! Heights from the data file (../shared/data/evo150_scene_facts.json) on the default deck: plate_1
 //! stands at z 62.5, its wells' bottom 3.9 above (66.4), Z-dispense 13.2 (75.7), Z-travel 23.2
 //! (85.7); trough100_1's top is at 101; a 200 µl tip reaches 58.5 − 11.0 = 47.5 below the cone's end.
 
-/// The default deck with DiTi cones under the LiHa channels (`scenes/evo150-tips.toml`).
-fn default_scene() -> gantry_geometry::Scene {
-    let text = include_str!("../../scenes/evo150-tips.toml");
-    gantry_geometry::load_scene_str(text, "evo150-tips.toml").unwrap_or_else(|e| panic!("{e}"))
-}
+use gantry_geometry::default_scene;
 use serde_json::Value;
 
 use crate::checker::{assert_valid, position};

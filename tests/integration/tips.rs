@@ -1,4 +1,4 @@
-//! Tips on channels (issue 17) on the EVO 150 deck with DiTi cones (scenes/evo150-tips.toml), planned, judged by the independent checker as
+//! Tips on channels (issue 17) on the default deck, planned, judged by the independent checker as
 //! planned and (through the [`Twin`]) as executed.
 //!
 //! Facts used (../shared/data/evo150_scene_facts.json, and the default deck built from it):
@@ -8,11 +8,7 @@
 //! Its collar sits at the rack's top (104.5), its end — the spots' bottom — at 104.5 − 58.5 = 46.
 //! `diti_waste_1`: base 4.5, tips dropped with their end at EVOware's Z-dispense 125.5 above it.
 
-/// The default deck with DiTi cones under the LiHa channels (`scenes/evo150-tips.toml`).
-fn default_scene() -> gantry_geometry::Scene {
-    let text = include_str!("../../scenes/evo150-tips.toml");
-    gantry_geometry::load_scene_str(text, "evo150-tips.toml").unwrap_or_else(|e| panic!("{e}"))
-}
+use gantry_geometry::default_scene;
 use serde_json::Value;
 
 use crate::checker::{assert_valid, position};

@@ -81,13 +81,18 @@ fn a_channel_rises_over_a_tip_rack() {
         (p[0] - 500.0).abs() < 1e-9 && (p[2] - 80.0).abs() < 1e-9,
         "{p:?}"
     );
-    // Over the rack (x in [351.3 - 4.5, 478.3 + 4.5]) the channel's bottom is at or above its top.
+    // Over the rack the channel stays above its top: its 4 mm cone (z from the origin up 11 mm)
+    // wherever the cone's x span [x - 2, x + 2] meets the rack's [351.3, 478.3], its 9 mm box
+    // (from 11 mm above the origin) wherever [x - 4.5, x + 4.5] does.
     let start = r.moves[2].start;
     for i in 0..=2000 {
         let t = start + (end - start) * i as f64 / 2000.0;
         let q = origin(&r, "liha/1", t);
+        if q[0] > 349.3 + 1e-6 && q[0] < 480.3 - 1e-6 {
+            assert!(q[2] >= 104.5 - 1e-6, "cone at t = {t}: {q:?}");
+        }
         if q[0] > 346.8 + 1e-6 && q[0] < 482.8 - 1e-6 {
-            assert!(q[2] >= 104.5 - 1e-6, "at t = {t}: {q:?}");
+            assert!(q[2] + 11.0 >= 104.5 - 1e-6, "channel at t = {t}: {q:?}");
         }
     }
 }

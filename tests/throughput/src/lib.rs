@@ -47,10 +47,6 @@ pub struct Protocol {
 /// The embedded default deck's file.
 pub const DEFAULT_DECK: &str = "crates/geometry/scenes/evo150.toml";
 
-/// The default deck with DiTi cones under the LiHa channels: the protocols that really pipette
-/// (take tips, go into wells) run on it (issue 17).
-pub const TIPS_DECK: &str = "scenes/evo150-tips.toml";
-
 /// Every protocol, in table order.
 pub const PROTOCOLS: &[Protocol] = &[
     Protocol {
@@ -67,13 +63,13 @@ pub const PROTOCOLS: &[Protocol] = &[
     },
     Protocol {
         name: "replication-evo150-tips",
-        scene: TIPS_DECK,
+        scene: DEFAULT_DECK,
         script: "protocols/replication-evo150-tips.gantry",
         separate: false,
     },
     Protocol {
         name: "dilution-evo150-tips",
-        scene: TIPS_DECK,
+        scene: DEFAULT_DECK,
         script: "protocols/dilution-evo150-tips.gantry",
         separate: true,
     },

@@ -265,7 +265,10 @@ impl<F: Fn([f64; 3]) -> bool> Offers<'_, '_, '_, '_, F> {
     /// colliding volume is just clear of the obstacle on either side.
     pub(super) fn volume_evasions(&mut self, m: &CollisionMoment, b_contact: [f64; 3]) {
         let p = self.oracle.planner;
-        let (v, o) = (m.body_state.volume, m.obstacle_state.volume);
+        let (v, o) = (
+            rigid_volume(p.scene, self.oracle.tl, m),
+            m.obstacle_state.volume,
+        );
         let margin = p.config.min_distance;
         for axis in Axis::ALL {
             let a = axis.index();
@@ -292,4 +295,42 @@ impl<F: Fn([f64; 3]) -> bool> Offers<'_, '_, '_, '_, F> {
             }
         }
     }
+}
+
+/// The box, at the contact, of the colliding body together with the bodies rigidly joined to it:
+/// the nearest body of its chain with own axes (itself, or the channel above a cone) and every body
+/// riding on that one without own axes on the way (a channel's cone, issue 17). They move as one,
+/// so an evading value must clear all of them; for a body alone it is its own volume.
+fn rigid_volume(scene: &Scene, tl: &Timeline, m: &CollisionMoment) -> gantry_geometry::Aabb {
+    let b = m.body;
+    let owns = |x: BodyId| scene.body(x).axes.iter().any(Option::is_some);
+    let top = scene.chain(b).find(|c| owns(*c)).unwrap_or(b);
+    // Riders of `top` whose path up to it crosses no own axis.
+    let rigid = |d: BodyId| {
+        d == top
+            || scene.chain(d).take_while(|c| *c != top).all(|c| !owns(c))
+                && scene.chain(d).any(|c| c == top)
+    };
+    let home = scene.home_state();
+    let base = scene.absolute_origin(b, &home);
+    let mut v = m.body_state.volume;
+    for d in scene.body_ids().filter(|d| *d != b && rigid(*d)) {
+        let at = scene.absolute_origin(d, &home);
+        let origin: [f64; 3] = std::array::from_fn(|a| m.body_state.origin[a] + at[a] - base[a]);
+        let own = tl.own(d);
+        let body = scene.body(d);
+        let mut w = body.shape.translated(origin);
+        if let Some(dim) = &own.dimension {
+            for a in 0..3 {
+                w.min[a] += dim.min[a].position(m.contact);
+                w.max[a] += dim.max[a].position(m.contact);
+            }
+        }
+        let w = w.inflated(body.clearance);
+        for a in 0..3 {
+            v.min[a] = v.min[a].min(w.min[a]);
+            v.max[a] = v.max[a].max(w.max[a]);
+        }
+    }
+    v
 }
