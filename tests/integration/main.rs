@@ -26,6 +26,7 @@ mod carrying;
 mod checker;
 mod checker_self;
 mod clients;
+mod docs_examples;
 mod faults;
 mod follow;
 mod fuzz;

@@ -1,0 +1,125 @@
+//! The examples of README.md, docs/request-language.md and docs/scene-format.md about wells and tips
+//! (issue 17), run: the README's tip protocol plans and executes on the default deck, every error
+//! row of the request language's tables is the error the engine gives, and the scene format's
+//! opening grids load with the centres worked out by hand.
+
+use gantry_engine::{Config, Engine};
+use gantry_geometry::{default_scene, load_scene_str, OpeningIndex};
+
+use crate::checker::assert_valid;
+use crate::scenarios::report_json;
+use crate::twin::Twin;
+
+const README: &str = include_str!("../../README.md");
+const LANGUAGE: &str = include_str!("../../docs/request-language.md");
+const SCENE_FORMAT: &str = include_str!("../../docs/scene-format.md");
+
+/// The fenced block (without its fences) that follows the first line containing `marker`.
+fn block_after<'a>(doc: &'a str, marker: &str, fence: &str) -> &'a str {
+    let from = doc.find(marker).unwrap_or_else(|| panic!("no {marker:?}"));
+    let rest = &doc[from..];
+    let open = rest.find(fence).expect("a block") + fence.len();
+    let body = &rest[open..];
+    &body[..body.find("```").expect("closed")]
+}
+
+/// The `| `request` | error |` rows of the table after `marker`.
+fn error_rows<'a>(doc: &'a str, marker: &str) -> Vec<(&'a str, &'a str)> {
+    let from = doc.find(marker).unwrap_or_else(|| panic!("no {marker:?}"));
+    doc[from..]
+        .lines()
+        .skip_while(|l| !l.starts_with("| request"))
+        .skip(2)
+        .take_while(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split(" | ").collect();
+            let request = cells[0].trim_start_matches("| `").trim_end_matches('`');
+            let error = cells[1].trim_end_matches(" |");
+            (request, error)
+        })
+        .collect()
+}
+
+#[test]
+fn the_readme_tip_protocol_runs_on_the_default_deck() {
+    let e = Twin::new(default_scene());
+    let block = block_after(README, "Tips: on the default deck", "```text\n");
+    let mut n = 0;
+    for line in block.lines() {
+        let request = line.split('#').next().unwrap().trim();
+        if request.is_empty() {
+            continue;
+        }
+        let plan = e
+            .plan(request)
+            .unwrap_or_else(|err| panic!("{request}: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+        n += 1;
+    }
+    assert_eq!(n, 4);
+}
+
+#[test]
+fn the_error_tables_of_the_request_language_are_what_the_engine_says() {
+    let engine = Engine::new(default_scene(), Config::default()).unwrap();
+    let rows = error_rows(LANGUAGE, "Those of wells:");
+    assert_eq!(rows.len(), 11);
+    for (request, error) in rows {
+        let err = engine.plan(request).unwrap_err().to_string();
+        // The table abbreviates with `…`: each part is in the message, in order.
+        let mut at = 0;
+        for part in error.split(" … ") {
+            let part = part.trim_matches('…').trim();
+            let found = err[at..].find(part);
+            assert!(found.is_some(), "{request}: {part:?} not in {err}");
+            at += found.unwrap() + part.len();
+        }
+    }
+    let tipped = Engine::new(default_scene(), Config::default()).unwrap();
+    tipped
+        .plan_and_commit("take liha/1 tips200_1:A1", 0.0)
+        .unwrap();
+    let rows = error_rows(LANGUAGE, "Those of tips");
+    assert_eq!(rows.len(), 6);
+    for (request, error) in rows {
+        let err = tipped.plan(request).unwrap_err().to_string();
+        assert!(err.contains(error), "{request}: {error:?} not in {err}");
+    }
+    // Every request of the statements table parses.
+    let from = LANGUAGE.find("## Statements").unwrap();
+    for line in LANGUAGE[from..]
+        .lines()
+        .skip(4)
+        .take_while(|l| l.starts_with("| `"))
+    {
+        let request = line.split('`').nth(1).unwrap();
+        gantry_dsl::parse(request).unwrap_or_else(|e| panic!("{request}: {e}"));
+    }
+}
+
+#[test]
+fn the_scene_formats_opening_grids_load_with_their_hand_computed_centres() {
+    for (marker, id, a1) in [
+        // plate_1: A1 14.38 right of x 493.12, 11.24 in front of y 344.69.
+        (
+            "Labware a channel pipettes into",
+            "plate_1",
+            [507.5, 333.45],
+        ),
+        // tips200_1: A1 12.2 right of x 201.3, 13.2 in front of y 354.2.
+        ("A tip rack is an object", "tips200_1", [213.5, 341.0]),
+    ] {
+        let object = block_after(SCENE_FORMAT, marker, "```toml\n");
+        let text = format!(
+            "name = \"doc\"\ndeck = {{ min = [0.0, -30.0, 0.0], max = [1315.0, 780.0, 765.0] }}\n{object}"
+        );
+        let scene = load_scene_str(&text, "doc.toml").unwrap_or_else(|e| panic!("{id}: {e}"));
+        let o = &scene.objects[scene.object_id(id).expect("object").index()];
+        let grid = o.openings.expect("openings");
+        let c = grid.centre(&o.aabb, OpeningIndex { row: 0, column: 0 });
+        for a in 0..2 {
+            assert!((c[a] - a1[a]).abs() < 1e-9, "{id}: {c:?}");
+        }
+    }
+}
