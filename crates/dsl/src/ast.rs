@@ -220,10 +220,11 @@ pub struct Param<'a> {
     /// The number as written (with a [`Param::base`], the signed offset from it; 0 when none is
     /// written).
     pub value: f64,
-    /// Span of the number (with a base and no offset, the base's span).
+    /// Span of the number (with a base, of the base and its offset: `bottom+2` in `z=bottom+2mm`;
+    /// the base's word is its first [`Height::name`]`.len()` bytes).
     pub value_span: Span,
     /// The named height the value is relative to (`z=bottom+2mm`), if one is written.
-    pub base: Option<(Height, Span)>,
+    pub base: Option<Height>,
     /// The unit, if one was written.
     pub unit: Option<(UnitSpec, Span)>,
     /// Span of the whole parameter.
@@ -248,14 +249,14 @@ pub struct Statement<'a> {
     pub command_span: Span,
     /// The body (or, for a transfer, the object) the command applies to.
     pub target: Ident<'a>,
-    /// The last index of a range of bodies (`liha/1-8`: 8 and the span of `-8`): the statement
-    /// applies to `target` and the bodies of the same name up to this index.
-    pub through: Option<(u32, Span)>,
+    /// The span of the last index of a range of bodies (`-8` in `liha/1-8`, digits checked to fit
+    /// a `u32`): the statement applies to `target` and the bodies of the same name up to it.
+    pub through: Option<Span>,
     /// Second identifier: the object for `take`/`free`, the destination for `move a, b`, the
     /// labware for `move liha/1 to plate_1:A1`.
     pub second: Option<Ident<'a>>,
-    /// The opening of `second` named after a `:` (`A1` in `plate_1:A1`).
-    pub well: Option<Ident<'a>>,
+    /// The span of the opening of `second` named after a `:` (`A1` in `plate_1:A1`).
+    pub well: Option<Span>,
     /// True for the action-oriented form `move object, destination` (§3.1.16).
     pub transfer: bool,
     /// Parameters in text order.

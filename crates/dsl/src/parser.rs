@@ -306,7 +306,7 @@ impl<'a> Parser<'a> {
     /// target: the last index and the span of `-index`.
     #[cold]
     #[inline(never)]
-    fn range(&mut self, t: Token) -> Result<(u32, Span), RequestError> {
+    fn range(&mut self, t: Token) -> Result<Span, RequestError> {
         let n = self
             .peek_next()
             .filter(|n| n.tok == Tok::Number && n.start == t.end);
@@ -323,29 +323,26 @@ impl<'a> Parser<'a> {
             .all(|b| b.is_ascii_digit())
             .then(|| digits.parse::<u32>().ok())
             .flatten();
-        let Some(index) = index else {
+        if index.is_none() {
             return Err(self.fail(span, || ErrorKind::MalformedIdentifier {
                 found: self.text[span].to_owned(),
                 reason: "a range ends in a whole number, as in `liha/1-8`",
             }));
-        };
+        }
         self.bump();
         self.bump();
-        Ok((index, span))
+        Ok(span)
     }
 
     /// The well after a `:` at the current token, if there is a `:` (`A1` in `plate_1:A1`).
-    fn well(&mut self) -> Result<Option<Ident<'a>>, RequestError> {
+    fn well(&mut self) -> Result<Option<Span>, RequestError> {
         match self.peek() {
             Some(c) if c.tok == Tok::Colon => {
                 self.bump();
                 match self.peek() {
                     Some(w) if w.tok == Tok::Word => {
                         self.bump();
-                        Ok(Some(Ident {
-                            name: self.s(w),
-                            span: w.span(),
-                        }))
+                        Ok(Some(w.span()))
                     }
                     t => Err(self.expected("a well such as `A1` after `:`", t)),
                 }
@@ -490,7 +487,7 @@ impl<'a> Parser<'a> {
         };
         self.bump();
         let mut value = 0.0;
-        let mut value_span = w.span();
+        let mut number_end = w.end;
         let mut unit = None;
         if let Some(t) = self
             .peek()
@@ -503,15 +500,16 @@ impl<'a> Parser<'a> {
                 n => return Err(self.expected("a number such as `2mm` after the height", n)),
             };
             self.bump();
-            value_span = Span::within_limit(t.start, num.end);
+            let offset = Span::within_limit(t.start, num.end);
             value = match number(self.text, num.range()) {
                 Some(v) => sign * v,
                 None => {
-                    return Err(self.fail(value_span, || ErrorKind::NumberOutOfRange {
-                        text: self.text[value_span].to_owned(),
+                    return Err(self.fail(offset, || ErrorKind::NumberOutOfRange {
+                        text: self.text[offset].to_owned(),
                     }))
                 }
             };
+            number_end = num.end;
             unit = self.unit()?;
         }
         out.push(Param {
@@ -519,8 +517,8 @@ impl<'a> Parser<'a> {
             name_span: name_tok.span(),
             op,
             value,
-            value_span,
-            base: Some((height, w.span())),
+            value_span: Span::within_limit(w.start, number_end),
+            base: Some(height),
             unit,
             span: Span::within_limit(name_tok.start, self.prev_end()),
         });

@@ -176,7 +176,22 @@ fn alias(name: &str) -> Option<String> {
         .then(|| format!("{head}{other}{idx}"))
 }
 
-impl<C: Catalogue> Resolver<'_, C> {
+impl<'t, C: Catalogue> Resolver<'t, C> {
+    /// The well after `:` of a statement as an identifier.
+    fn well_of(&self, s: &Statement<'_>) -> Option<Ident<'t>> {
+        s.well.map(|span| Ident {
+            name: &self.text[span],
+            span,
+        })
+    }
+
+    /// The last index of a statement's range of bodies and the span of `-index`.
+    fn through_of(&self, s: &Statement<'_>) -> Option<(u32, Span)> {
+        let span = s.through?;
+        let index = self.text[span].get(1..)?.parse().ok()?;
+        Some((index, span))
+    }
+
     /// The error `kind()` at `span`. Errors are built out of line, so that the resolving code
     /// stays small.
     #[cold]
@@ -389,7 +404,7 @@ impl<C: Catalogue> Resolver<'_, C> {
                 object: id.name.to_owned(),
             }));
         };
-        let spot = match &s.well {
+        let spot = match &self.well_of(s) {
             Some(w) => well_index(w.name)
                 .filter(|(r, c)| *r < grid.rows && *c < grid.columns)
                 .ok_or_else(|| {
@@ -422,8 +437,8 @@ impl<C: Catalogue> Resolver<'_, C> {
             }));
         }
         let (object, _, spot) = self.place(s)?;
-        let place_span = match (&s.second, &s.well) {
-            (Some(o), Some(w)) => o.span.to(w.span),
+        let place_span = match (&s.second, s.well) {
+            (Some(o), Some(w)) => o.span.to(w),
             (Some(o), None) => o.span,
             _ => s.span,
         };
@@ -485,9 +500,7 @@ impl<C: Catalogue> Resolver<'_, C> {
     ) -> Result<(), RequestError> {
         let first = self.body(&s.target)?;
         let Some(object_id) = s.second.as_ref() else {
-            let span = s
-                .through
-                .map_or(s.target.span, |(_, r)| s.target.span.to(r));
+            let span = s.through.map_or(s.target.span, |r| s.target.span.to(r));
             return Err(self.fail(span, || ErrorKind::RangeWithoutWell {
                 range: self.text[span].to_owned(),
             }));
@@ -499,7 +512,7 @@ impl<C: Catalogue> Resolver<'_, C> {
             }));
         };
         let last_well = || format!("{}{}", row_letter(grid.rows - 1), grid.columns);
-        let (row, column) = match &s.well {
+        let (row, column) = match &self.well_of(s) {
             Some(w) => well_index(w.name)
                 .filter(|(r, c)| *r < grid.rows && *c < grid.columns)
                 .ok_or_else(|| {
@@ -517,14 +530,11 @@ impl<C: Catalogue> Resolver<'_, C> {
                 }))
             }
         };
-        let address_span = s
-            .well
-            .as_ref()
-            .map_or(object_id.span, |w| object_id.span.to(w.span));
+        let address_span = s.well.map_or(object_id.span, |w| object_id.span.to(w));
         // The channels of a range, rear-most first.
         let mut bodies: SmallVec<[(BodyHandle, String); 8]> = SmallVec::new();
         bodies.push((first, s.target.name.to_owned()));
-        if let Some((last, span)) = s.through {
+        if let Some((last, span)) = self.through_of(s) {
             let range = s.target.span.to(span);
             let bad = || {
                 self.fail(range, || ErrorKind::BadRange {
@@ -547,7 +557,7 @@ impl<C: Catalogue> Resolver<'_, C> {
         }
         let count = bodies.len() as u32;
         if row + count > grid.rows {
-            let span = s.through.map_or(address_span, |(_, r)| r);
+            let span = s.through.unwrap_or(address_span);
             return Err(self.fail(span, || ErrorKind::SpreadOffGrid {
                 object: object_id.name.to_owned(),
                 first: row_letter(row),
@@ -626,7 +636,9 @@ impl<C: Catalogue> Resolver<'_, C> {
         let offset = self.quantity(p, Dimension::Length)?;
         let depth = self.catalogue.depth_below_origin(body);
         let lowest = match p.base {
-            Some((height, span)) => {
+            Some(height) => {
+                let start = p.value_span.start();
+                let span = Span::new(start, start + height.name().len());
                 if p.op != Op::Set {
                     return Err(self.fail(p.span, || ErrorKind::HeightNotZ {
                         height: height.name(),
@@ -702,7 +714,9 @@ impl<C: Catalogue> Resolver<'_, C> {
         let position = self.catalogue.position(body);
         let mut targets = [None; 3];
         for &(named, p) in params.iter().flatten() {
-            if let Some((height, span)) = p.base {
+            if let Some(height) = p.base {
+                let start = p.value_span.start();
+                let span = Span::new(start, start + height.name().len());
                 return Err(
                     self.fail(p.name_span.to(span), || ErrorKind::HeightWithoutWell {
                         name: p.name.to_owned(),

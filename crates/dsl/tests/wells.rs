@@ -372,7 +372,7 @@ fn heights_need_a_well_and_z() {
     assert_eq!(under, "tpo");
     let (kind, under) = error("move ch/1 to plate:A1 z=bottom+2ml");
     assert!(matches!(kind, ErrorKind::WrongDimension { .. }), "{kind:?}");
-    assert_eq!(under, "+2ml");
+    assert_eq!(under, "bottom+2ml");
 }
 
 #[test]
@@ -398,19 +398,13 @@ fn the_grammar_of_addresses() {
     let text = "move ch/1-4 to plate:A1 z=bottom+2mm";
     let g = parse(text).unwrap();
     let s = &g.statements[0];
-    assert_eq!(
-        s.through.map(|(i, sp)| (i, &text[sp.range()])),
-        Some((4, "-4"))
-    );
+    assert_eq!(s.through.map(|sp| &text[sp.range()]), Some("-4"));
     assert_eq!(s.second.as_ref().map(|i| i.name), Some("plate"));
-    assert_eq!(s.well.as_ref().map(|i| i.name), Some("A1"));
+    assert_eq!(s.well.map(|sp| &text[sp.range()]), Some("A1"));
     assert!(!s.transfer);
     let p = &s.params[0];
-    assert_eq!(
-        p.base.map(|(h, sp)| (h, &text[sp.range()])),
-        Some((gantry_dsl::ast::Height::Bottom, "bottom"))
-    );
-    assert_eq!((p.value, &text[p.value_span.range()]), (2.0, "+2"));
+    assert_eq!(p.base, Some(gantry_dsl::ast::Height::Bottom));
+    assert_eq!((p.value, &text[p.value_span.range()]), (2.0, "bottom+2"));
 }
 
 #[test]
