@@ -180,3 +180,30 @@ fn a_tipped_channel_cannot_pass_where_its_bare_cone_could() {
         .to_string();
     assert!(err.contains("below the bottom"), "{err}");
 }
+
+#[test]
+fn the_engine_refuses_tip_statements_a_group_makes_impossible() {
+    // Within one group the resolver sees the deck as the group starts; the engine refuses what an
+    // earlier statement of the group made impossible.
+    let e = Twin::new(default_scene());
+    for (text, message) in [
+        (
+            "take liha/2 tips200_1:B1; take liha/3 tips200_1:B1",
+            "spot B1 of `tips200_1` is empty",
+        ),
+        (
+            "take liha/1 tips200_1:A1; take liha/1 tips200_1:B1",
+            "`liha/1/cone` has a tip on already",
+        ),
+    ] {
+        let err = e.plan(text).unwrap_err().to_string();
+        assert!(err.contains(message), "{text}: {err}");
+    }
+    let plan = e.plan("take liha/1 tips200_1:A1").unwrap();
+    e.commit(&plan).unwrap();
+    let err = e
+        .plan("free liha/1 diti_waste_1; free liha/1 diti_waste_1")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("`liha/1/cone` has no tip to drop"), "{err}");
+}
