@@ -518,10 +518,50 @@ mod tests {
         }
         assert!((m.position(t0) - from).abs() <= 1e-9 * (1.0 + from.abs()));
         assert!((m.position(t1) - to).abs() <= 1e-9 * (1.0 + to.abs()));
+        // At rest at the end, to the resolution of time: `t1` may fall a few ulps before the end of
+        // the braking segment, where the velocity is a_max times that gap (with a_max 1e4 times
+        // v_max and t1 ≈ 1200 s, 3e-9 — found by proptest: from 296.8 to −476.6 at v_max 1.6,
+        // a_max 17 141, stretched 2.48×).
+        let ulps = 4.0 * f64::EPSILON * t1.abs();
         assert!(
-            m.velocity(t1).abs() <= 1e-9 * k.v_max,
-            "still moving at the end"
+            m.velocity(t1).abs() <= 1e-9 * k.v_max + k.a_max * ulps,
+            "still moving at the end: v({t1}) = {}",
+            m.velocity(t1)
         );
+    }
+
+    #[test]
+    fn a_stretched_line_with_a_steep_profile_ends_at_rest() {
+        // The case proptest found (see `check_limits`): the braking of a 773 mm move at 1.6 mm/s
+        // and 17 141 mm/s² ends within a few ulps of the stretched duration.
+        let ks = [
+            Kinematics {
+                v_max: 1.0,
+                a_max: 1.0,
+            },
+            Kinematics {
+                v_max: 1.5971510830689402,
+                a_max: 17140.653306864362,
+            },
+            Kinematics {
+                v_max: 1.0,
+                a_max: 1.0,
+            },
+        ];
+        let (from, to) = (
+            [0.0, 296.82289379712415, 0.0],
+            [0.0, -476.62694331410574, 0.0],
+        );
+        let m =
+            MultiAxisMove::plan(from, to, ks.map(Some), Coordination::StraightLine, 0.0).unwrap();
+        let m = m
+            .stretched(m.duration() * (1.0 + 1.4771858024332976))
+            .unwrap();
+        let y = &m.body_motion().axes[1];
+        let t1 = m.duration();
+        check_limits(y, from[1], to[1], 0.0, t1, ks[1]);
+        // Just past the end it stands still exactly.
+        assert_eq!(y.velocity(t1 * (1.0 + 1e-12)), 0.0);
     }
 
     #[test]
