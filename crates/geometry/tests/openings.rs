@@ -237,5 +237,13 @@ fn the_default_deck_declares_wells_from_the_data_file() {
     ] {
         assert_eq!(obj(id).openings.map(|g| g.len()), Some(1), "{id}");
     }
-    assert!(scene.bodies.iter().all(|b| !b.channel));
+    // The channel bodies are the LiHa's eight DiTi cones (`liha/k/cone`) and nothing else.
+    let channels: Vec<&str> = scene
+        .bodies
+        .iter()
+        .filter(|b| b.channel)
+        .map(|b| b.id.as_str())
+        .collect();
+    let cones: Vec<String> = (1..=8).map(|k| format!("liha/{k}/cone")).collect();
+    assert_eq!(channels, cones);
 }
