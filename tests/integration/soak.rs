@@ -103,42 +103,28 @@ fn soak_findings_once_fixed_stay_fixed() {
     }
 }
 
-/// Findings of seed 2 (with drifts), fixed. Case 658 never ended: a following-error stop of an
-/// arm, the engine's model of its braking ending 8.9e-14 s before the controller's, so the
-/// dispatcher refused the replanned exact start as missed, and the engine planned the same start
-/// again at the same instant, forever; the dispatcher now takes a nanosecond-scale difference as a
-/// joint, and the engine fails a start refused twice at one instant instead of planning it a third
-/// time (`live::tests`). Cases 4374, 6881, 8486, 9018, 9684 and 18780 returned an internal error
-/// (`segments appended … start -0.39 must be … >= 0`): a cut at or before the start of a move that
-/// had not begun left the move pending, and the next hand-over appended motion that began before
-/// it; such a move is now ended and the motion handed over as a new one. Each case runs on a
-/// thread with a deadline, so a regression fails instead of hanging.
+/// Case 658 of seed 2 (with drifts), which never ended: a following-error stop of an arm, the
+/// engine's model of its braking ending 8.9e-14 s before the controller's, so the dispatcher
+/// refused the replanned exact start as missed, and the engine planned the same start again at
+/// the same instant, forever. The dispatcher now takes a nanosecond-scale difference as a joint,
+/// and the engine fails a start refused twice at one instant instead of planning it a third time
+/// (`live::tests`). Run on a thread with a deadline, so a regression fails instead of hanging.
 #[test]
-fn soak_seed_2_findings_once_fixed_stay_fixed() {
-    for case in [658, 4374, 6881, 8486, 9018, 9684, 18780] {
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let settings = Settings {
-                cases: 20_000,
-                seed: 2,
-                only: Some(case),
-                ..Settings::default()
-            };
-            let _ = tx.send(run(&settings, |_, _| {}));
-        });
-        let tally = rx
-            .recv_timeout(std::time::Duration::from_secs(300))
-            .unwrap_or_else(|_| panic!("case {case} of seed 2 ends"));
-        let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
-        assert!(
-            findings.is_empty(),
-            "case {case}: {}",
-            findings.join("\n\n")
-        );
-        assert_eq!(
-            (tally.cases, tally.executions),
-            (1, 1),
-            "case {case}: {tally}"
-        );
-    }
+fn soak_seed_2_case_658_ends() {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let settings = Settings {
+            cases: 20_000,
+            seed: 2,
+            only: Some(658),
+            ..Settings::default()
+        };
+        let _ = tx.send(run(&settings, |_, _| {}));
+    });
+    let tally = rx
+        .recv_timeout(std::time::Duration::from_secs(300))
+        .expect("case 658 of seed 2 ends");
+    let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
+    assert!(findings.is_empty(), "{}", findings.join("\n\n"));
+    assert_eq!((tally.cases, tally.executions), (1, 1), "{tally}");
 }

@@ -356,16 +356,6 @@ impl Shared {
                 let at_rest = self.at_rest(st, b, t);
                 let stream = st.streams[b.index()];
                 match stream {
-                    // Cut at or before the start of a move that has not begun: nothing of it may
-                    // run, and what is planned next cannot be appended to it (it would begin
-                    // before the move does: soak seed 2, case 18780). It is ended now — a move
-                    // that has not begun brakes from nowhere — so the device is free for a new
-                    // move; its `Failed` event finds no stream and is ignored.
-                    Some(s) if t > now + margin && at_rest && t <= s.start + SAME_TIME => {
-                        let _ = self.dispatcher.interrupt(s.id, reason);
-                        st.streams[b.index()] = None;
-                        pending.push((b, t));
-                    }
                     Some(s) if t > now + margin && at_rest => {
                         match self.dispatcher.truncate(s.id, t) {
                             Ok(()) => pending.push((b, t)),
