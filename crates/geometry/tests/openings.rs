@@ -216,7 +216,7 @@ fn the_default_deck_declares_wells_from_the_data_file() {
     let p24 = g.centre(&p384.aabb, g.index("P24").unwrap());
     assert!(close(p24[0], 914.22) && close(p24[1], 124.49), "{p24:?}");
     assert_eq!(g.index("Q1"), None);
-    // Every plate and trough has openings; no body is a channel yet, so nothing plans differently.
+    // Every plate and trough has openings.
     for id in [
         "plate_2",
         "plate_3",
@@ -237,7 +237,8 @@ fn the_default_deck_declares_wells_from_the_data_file() {
     ] {
         assert_eq!(obj(id).openings.map(|g| g.len()), Some(1), "{id}");
     }
-    // The channel bodies are the LiHa's eight DiTi cones (`liha/k/cone`) and nothing else.
+    // The channels are the eight DiTi cones under the LiHa channels: 4 x 4 mm, the lowest 11 mm
+    // (the fitting depth, S10); the 9 mm channel boxes start above them.
     let channels: Vec<&str> = scene
         .bodies
         .iter()
@@ -246,4 +247,29 @@ fn the_default_deck_declares_wells_from_the_data_file() {
         .collect();
     let cones: Vec<String> = (1..=8).map(|k| format!("liha/{k}/cone")).collect();
     assert_eq!(channels, cones);
+    for k in 1..=8 {
+        let cone = scene.body(scene.body_id(&format!("liha/{k}/cone")).unwrap());
+        assert_eq!(cone.shape.min, [-2.0, -2.0, 0.0]);
+        assert_eq!(cone.shape.max, [2.0, 2.0, 11.0]);
+        let channel = scene.body(cone.parent.unwrap());
+        assert_eq!(channel.id, format!("liha/{k}"));
+        assert_eq!(channel.shape.min[2], 11.0);
+    }
+    // tips200_1 at min [201.3, 265.7, 4.5], max [328.3, 354.2, 104.5]: A1 at 201.3 + 12.2,
+    // 354.2 − 13.2 (EVOware first well, S5); 200 µl tips 58.5 long, fitting 11.0 (S9, S10); their
+    // ends 100 − 58.5 above the rack's base.
+    let rack = obj("tips200_1");
+    let g = rack.openings.unwrap();
+    let a1 = g.centre(&rack.aabb, g.index("A1").unwrap());
+    assert!(close(a1[0], 213.5) && close(a1[1], 341.0), "{a1:?}");
+    assert!(close(g.bottom, 41.5));
+    let tip = g.tip.unwrap();
+    assert!(close(tip.length, 58.5) && close(tip.fitting_depth, 11.0));
+    assert!(close(tip.extension(), 47.5));
+    let tip = obj("tips1000_1").openings.unwrap().tip.unwrap();
+    assert!(close(tip.extension(), 96.1 - 11.0));
+    // The waste drops tips at EVOware's Z-dispense 125.5 above its base (S5).
+    let waste = obj("diti_waste_1").openings.unwrap();
+    assert_eq!(waste.len(), 1);
+    assert!(waste.tip.is_none() && close(waste.heights.dispense.unwrap(), 125.5));
 }
