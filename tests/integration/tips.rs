@@ -152,6 +152,11 @@ fn a_tipped_channel_cannot_pass_where_its_bare_cone_could() {
     tipped.commit(&plan).unwrap();
     let err = tipped.plan(target).unwrap_err().to_string();
     assert!(err.contains("tips1000_1"), "{err}");
+    // Refused at once as a target inside the rack (the tip counts), not after a search.
+    assert!(
+        err.contains("the target puts `liha/1/cone` inside object `tips1000_1`"),
+        "{err}"
+    );
     // A named height places the tip's end: `z=top` over the plate puts the cone 47.5 higher
     // (plate_1's top 76.85 + 47.5).
     let plan = tipped

@@ -1,6 +1,7 @@
 //! A target that puts a moving body (or the object its gripper holds) inside a passive object can
 //! never be reached: refused at once, with the object named, instead of searching. A channel's
-//! target inside one of an object's openings is not inside the object (issue 17).
+//! target inside one of an object's openings is not inside the object, and a tip on a channel
+//! counts as part of its box (issue 17).
 
 use super::*;
 
@@ -82,12 +83,12 @@ pub(super) fn volumes_at_goal(
     let mut volumes: Vec<((BodyId, Option<ObjectId>), gantry_geometry::Aabb)> = planner
         .moving_bodies()
         .map(|b| {
-            (
-                (b, None),
-                scene
-                    .volume(b, at_goal)
-                    .inflated(planner.config.min_distance),
-            )
+            let mut v = scene.volume(b, at_goal);
+            // A tip on a channel reaches below its box (issue 17).
+            if let Some(h) = tl.tip_on(b) {
+                v.min[2] -= h.tip.extension();
+            }
+            ((b, None), v.inflated(planner.config.min_distance))
         })
         .collect();
     for c in tl.carries.iter().filter(|c| c.until.is_none()) {
