@@ -18,8 +18,13 @@ fn parse(args: &[String]) -> Result<Settings, String> {
         if flag == "--help" || flag == "-h" {
             return Err(USAGE.into());
         }
+        // The flags without a value.
         if flag == "--trace" {
             s.trace = true;
+            continue;
+        }
+        if flag == "--no-drifts" {
+            s.drifts = false;
             continue;
         }
         let value = it
@@ -38,7 +43,6 @@ fn parse(args: &[String]) -> Result<Settings, String> {
             "--max-boxes" => s.max_boxes = number()?.min(500) as usize,
             "--max-requests" => s.max_requests = number()?.max(1) as usize,
             "--max-expansions" => s.max_expansions = number()?.max(1) as usize,
-            "--no-drifts" => s.drifts = false,
             _ => return Err(format!("unknown option `{flag}`\n{USAGE}")),
         }
     }
