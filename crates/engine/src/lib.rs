@@ -175,6 +175,14 @@ fn report_of(scene: &Scene, tl: &Timeline) -> TrajectoryReport {
 }
 
 /// The report of `tl` with `moves` as its statements.
+/// The opening a tip statement names, as the request resolver gives it (`[row, column]`).
+fn opening_index(spot: [u32; 2]) -> gantry_geometry::OpeningIndex {
+    gantry_geometry::OpeningIndex {
+        row: spot[0],
+        column: spot[1],
+    }
+}
+
 pub(crate) fn report_with_moves(
     scene: &Scene,
     tl: &Timeline,
@@ -607,10 +615,7 @@ impl Engine {
                 stmt,
                 BodyId(body.0),
                 ObjectId(object.0),
-                gantry_geometry::OpeningIndex {
-                    row: spot[0],
-                    column: spot[1],
-                },
+                opening_index(*spot),
                 st.priority,
                 t0,
             ),
@@ -619,10 +624,7 @@ impl Engine {
                 stmt,
                 BodyId(body.0),
                 ObjectId(object.0),
-                gantry_geometry::OpeningIndex {
-                    row: spot[0],
-                    column: spot[1],
-                },
+                opening_index(*spot),
                 st.priority,
                 t0,
             ),

@@ -328,20 +328,39 @@ impl Engine {
             spot: at,
             full: false,
         });
+        self.tip_changed(tl, stmt, body, c, t_on, "attach", priority, &mut out)?;
+        Ok(out)
+    }
+
+    /// After a tip went on or off channel `c` at `t`: the channel's box follows (`apply_tips`),
+    /// the instant is recorded as `what`, and `body` retreats to the top of its z range once the
+    /// tip has seated or let go.
+    #[allow(clippy::too_many_arguments)]
+    fn tip_changed(
+        &self,
+        tl: &mut Timeline,
+        stmt: &str,
+        body: BodyId,
+        c: BodyId,
+        t: f64,
+        what: &str,
+        priority: i32,
+        out: &mut Vec<MoveSummary>,
+    ) -> Result<(), EngineError> {
         tl.apply_tips(c)
             .map_err(|e| InternalError::from(e).for_request(stmt))?;
-        out.push(self.record_instant(tl, stmt, body, t_on, "attach"));
-        let top = scene.body(body).merged_range[2][1];
+        out.push(self.record_instant(tl, stmt, body, t, what));
+        let top = self.scene.body(body).merged_range[2][1];
         out.push(self.tip_leg(
             tl,
             stmt,
             body,
             [None, None, Some(top)],
             priority,
-            t_on + FIT_SECONDS,
+            t + FIT_SECONDS,
             "retreat",
         )?);
-        Ok(out)
+        Ok(())
     }
 
     /// `free body o[:at]`: the channel drops its tip into opening `at` of `o`.
@@ -401,19 +420,7 @@ impl Engine {
                 full: true,
             });
         }
-        tl.apply_tips(c)
-            .map_err(|e| InternalError::from(e).for_request(stmt))?;
-        out.push(self.record_instant(tl, stmt, body, t_off, "eject"));
-        let top = scene.body(body).merged_range[2][1];
-        out.push(self.tip_leg(
-            tl,
-            stmt,
-            body,
-            [None, None, Some(top)],
-            priority,
-            t_off + FIT_SECONDS,
-            "retreat",
-        )?);
+        self.tip_changed(tl, stmt, body, c, t_off, "eject", priority, &mut out)?;
         Ok(out)
     }
 }
