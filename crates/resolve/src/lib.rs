@@ -25,6 +25,9 @@
 //!   out is the requester's choice beside its evasions.
 //! * **Rows** ([`Rows`], [`push_row`]): arms on one rail, channels on one beam keep their order; moving
 //!   one pushes its neighbours along or says why the target is unreachable.
+//! * **Brake-safe following** ([`min_braking_gap`], [`earliest_brake_safe_start`]): row members that
+//!   move one behind the other keep a distance from which both can brake at once without meeting
+//!   (closed form over stopping distances; see the module documentation of `following`).
 //! * **Evading axis alternation** (§2.4.5): axes in [`Request::evaded`] are not resolved on again.
 //!
 //! Input: a [`CollisionCase`] — detection's moment ([`gantry_detect::CollisionMoment`]) turned into
@@ -94,6 +97,7 @@
 mod candidate;
 mod error;
 mod evade;
+mod following;
 mod moment;
 mod resolver;
 mod rows;
@@ -104,6 +108,9 @@ pub use error::ResolveError;
 pub use evade::{
     clearing_interval, evade_axis, evading_points, forbidden_interval, AxisEvasion, EvadingPoints,
     Probe, Side,
+};
+pub use following::{
+    braking_gap, earliest_brake_safe_start, min_braking_gap, BrakeState, GapMin, RowTrack,
 };
 pub use moment::{Activity, AxisSet, BodyStatus, CollisionCase, Deck, Obstacle, Priority, Request};
 pub use resolver::{FunctionResolver, Resolution, ResolveConfig, Resolver};

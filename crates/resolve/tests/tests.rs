@@ -1,11 +1,13 @@
 //! Integration tests of gantry-resolve, one binary (link time on 2 cores): the thesis' collision
-//! resolution tests CR-T01..CR-T31 (§9.1.2), device collaboration, priorities and rows on the default
+//! resolution tests CR-T01..CR-T31 (§9.1.2), device collaboration, brake-safe following, priorities and rows on the default
 //! EVO 150 deck, sub-devices and the error paths.
 
 #[path = "suite/collaboration.rs"]
 mod collaboration;
 #[path = "suite/cr.rs"]
 mod cr;
+#[path = "suite/following.rs"]
+mod following;
 #[path = "suite/function.rs"]
 mod function;
 

@@ -4,12 +4,14 @@
 
 use super::messages::collision;
 use super::*;
+use gantry_geometry::motion::AxisMotion;
 
-/// Commits several rest-to-rest own-axis moves that start at `start` and share one normalised
-/// profile (every move is `from + (to - from)·s(t)`, `s` time-optimal under every move's limits).
-/// Returns when they end.
+/// Commits the rest-to-rest own-axis moves of a push that start no earlier than `start`: each
+/// pushed body on its own time-optimal profile, the one furthest ahead first and each one behind
+/// it as early as brake-safe following allows ([`staggered_starts`]). Returns when they end.
 pub(super) fn apply_synchronised(
     scene: &Scene,
+    rows: &Rows,
     tl: &mut Timeline,
     moves: &[gantry_resolve::AxisMove],
     start: f64,
@@ -20,7 +22,7 @@ pub(super) fn apply_synchronised(
     let mut start = start;
     for _ in 0..8 {
         let mut trial = tl.clone();
-        match try_synchronised(scene, &mut trial, moves, start, priority)? {
+        match try_synchronised(scene, rows, &mut trial, moves, start, priority)? {
             Ok(end) => {
                 *tl = trial;
                 return Ok(end);
@@ -37,32 +39,19 @@ pub(super) fn apply_synchronised(
 #[allow(clippy::type_complexity)]
 pub(super) fn try_synchronised(
     scene: &Scene,
+    rows: &Rows,
     tl: &mut Timeline,
     moves: &[gantry_resolve::AxisMove],
     start: f64,
     priority: i32,
 ) -> Result<Result<f64, (Blockage, Option<f64>)>, InternalError> {
-    let Some(s) = common_profile(scene, moves, start)? else {
-        return Ok(Ok(start));
+    let Some(new) = staggered_starts(scene, rows, tl, moves, start)? else {
+        return Ok(Err((Blockage::PushesKeepColliding, None)));
     };
-    let end = gantry_geometry::profile::AxisProfile::end_time(&s);
-    let mut new = Vec::new();
-    for m in moves {
-        let d = m.to - m.from;
-        let tr = Trapezoid {
-            start_time: start,
-            from: m.from,
-            to: m.to,
-            acceleration: s.acceleration * d.abs(),
-            cruise_speed: s.cruise_speed * d.abs(),
-            ramp_time: s.ramp_time,
-            cruise_time: s.cruise_time,
-        };
-        let mut leg = BodyMotion::stationary([0.0; 3]);
-        leg.axes[m.axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);
-        let motion = tl.own(m.body).then(&leg)?;
-        new.push((m.body, motion));
+    if new.is_empty() {
+        return Ok(Ok(start));
     }
+    let end = new.iter().map(|(_, m)| m.end_time()).fold(start, f64::max);
     tl.commit_all(
         new.iter()
             .map(|(b, m)| OwnMotion::new(*b, m.clone()))
@@ -75,42 +64,101 @@ pub(super) fn try_synchronised(
     }
 }
 
-/// The normalised profile `s(t)` from 0 to 1 that every move of a push follows: time-optimal
-/// under every move's limits (`from + (to - from)·s(t)`); `None` when nothing moves.
-fn common_profile(
+/// The own motions of a push's moves, brake-safe (thesis §2.4.4 pushes, issue 16): a train whose
+/// members move at different speeds and are planned to just touch collides when one of them stops,
+/// because the one behind brakes from the higher speed (soak, seed 1 case 195). So each pushed body
+/// runs its own time-optimal profile, and the bodies start front to back: the one furthest ahead in
+/// the push's direction at `start`, each one behind at the earliest instant from which it can
+/// follow every row neighbour ahead of it with a brake-safe gap
+/// ([`gantry_resolve::earliest_brake_safe_start`]: if both start braking at the same instant —
+/// the live engine stops the bodies a stop makes collide at the instant of the stop — they never
+/// overlap). Bodies that travel the same distance on the same limits move in lockstep (no delay);
+/// a faster one behind a slower one waits. The stop of a train need not be coordinated: each body
+/// brakes within its own `a_max`, and the gaps are chosen so that any such braking is safe.
+/// `None` when a body's target is itself too close to a neighbour (push_row rules that out).
+#[allow(clippy::type_complexity)]
+fn staggered_starts(
     scene: &Scene,
+    rows: &Rows,
+    tl: &Timeline,
     moves: &[gantry_resolve::AxisMove],
     start: f64,
-) -> Result<Option<Trapezoid>, InternalError> {
-    let mut v = f64::INFINITY;
-    let mut acc = f64::INFINITY;
-    for m in moves {
-        let d = (m.to - m.from).abs();
-        let Some(l) = scene.body(m.body).axis(m.axis) else {
+) -> Result<Option<Vec<(BodyId, BodyMotion)>>, InternalError> {
+    let mut order: Vec<&gantry_resolve::AxisMove> = moves
+        .iter()
+        .filter(|m| (m.to - m.from).abs() > 0.0)
+        .collect();
+    // Front to back: furthest along its direction of travel first.
+    order.sort_by(|a, b| {
+        let key = |m: &gantry_resolve::AxisMove| (m.to - m.from).signum() * m.from;
+        key(b).total_cmp(&key(a))
+    });
+    let mut new: Vec<(BodyId, BodyMotion)> = Vec::new();
+    for m in order {
+        let body = scene.body(m.body);
+        let Some(l) = body.axis(m.axis) else {
             return Err(InternalError::NoOwnAxis {
-                body: scene.body(m.body).id.clone(),
+                body: body.id.clone(),
                 axis: m.axis,
             });
         };
-        if d > 0.0 {
-            v = v.min(l.v_max / d);
-            acc = acc.min(l.a_max / d);
+        let kin = Kinematics::from(l);
+        let a = m.axis.index();
+        let dir = (m.to - m.from).signum();
+        let leg = |s: f64| -> Result<AxisMotion, InternalError> {
+            let tr = Trapezoid::time_optimal(m.from, m.to, kin, s)?;
+            Ok(gantry_geometry::profile::AxisProfile::axis_motion(&tr))
+        };
+        let mut at = start.max(tl.end_time(m.body));
+        for &n in rows.neighbours(m.body, m.axis) {
+            let Some(nl) = scene.body(n).axis(m.axis) else {
+                continue;
+            };
+            let motion = match new.iter().find(|(b, _)| *b == n) {
+                Some((_, mo)) => mo.axes[a].clone(),
+                None => tl.own(n).axes[a].clone(),
+            };
+            // Only neighbours ahead in the direction of travel are followed.
+            if (motion.position(at) - m.from) * dir <= 0.0 {
+                continue;
+            }
+            let leader = gantry_resolve::RowTrack {
+                motion: &motion,
+                braking: nl.a_max,
+            };
+            let follower_is_upper = dir < 0.0;
+            let (upper, lower) = if follower_is_upper {
+                (m.body, n)
+            } else {
+                (n, m.body)
+            };
+            let sep = row_separation(scene, upper, lower, a);
+            match gantry_resolve::earliest_brake_safe_start(
+                &leader,
+                l.a_max,
+                follower_is_upper,
+                sep,
+                -1e-9,
+                at,
+                leg,
+            )? {
+                Some(s) => at = s,
+                None => return Ok(None),
+            }
         }
+        let mut own = BodyMotion::stationary([0.0; 3]);
+        own.axes[a] = leg(at)?;
+        new.push((m.body, tl.own(m.body).then(&own)?));
     }
-    if v.is_infinite() {
-        return Ok(None);
-    }
-    Trapezoid::time_optimal(
-        0.0,
-        1.0,
-        Kinematics {
-            v_max: v,
-            a_max: acc,
-        },
-        start,
-    )
-    .map(Some)
-    .map_err(Into::into)
+    Ok(Some(new))
+}
+
+/// The least difference of own values `upper − lower` on `axis` at which the volumes of two row
+/// members (which share a frame), clearances included, do not overlap.
+fn row_separation(scene: &Scene, upper: BodyId, lower: BodyId, axis: usize) -> f64 {
+    let (u, l) = (scene.body(upper), scene.body(lower));
+    (l.mount[axis] + l.shape.max[axis] + l.clearance)
+        - (u.mount[axis] + u.shape.min[axis] - u.clearance)
 }
 
 /// The first collision of the pushed bodies' new motions (committed in `tl`), checked together:
@@ -314,8 +362,7 @@ pub(super) fn push_row_of(
     if moves.is_empty() {
         return Ok(None);
     }
-    // All pushed neighbours move on one common normalised profile, so the gap between any two
-    // changes linearly from its start to its end value and never closes in between. Not before
+    // The pushed neighbours move front to back at brake-safe distances (`staggered_starts`). Not before
     // every statement riding on a pushed body has ended: a channel still on its way down must
     // reach its target before its arm is pushed along.
     let start = moves
@@ -327,7 +374,7 @@ pub(super) fn push_row_of(
         })
         .map(|b| tl.end_time(b))
         .fold(t0, f64::max);
-    let end = apply_synchronised(scene, tl, &moves, start, planner.priority)?;
+    let end = apply_synchronised(scene, planner.rows, tl, &moves, start, planner.priority)?;
     pushed.extend(moves.iter().map(|m| m.body));
     Ok(Some(end))
 }
