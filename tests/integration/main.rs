@@ -14,6 +14,8 @@
 //!   the default deck.
 //! * `clients` — many server clients at once over loopback: every request answered, memory bounded.
 //! * `faults` — every fault kind of the simulated controller mid-move, mid-push and mid-transfer.
+//! * `follow` — pushed bodies lead, the mover follows at a brake-safe distance (issue 14 item 1,
+//!   issue 16): times against the axis kinematics, brake safety against a braking simulation.
 //! * `fuzz` — the fuzz targets of `fuzz/` on their committed corpus plus seeded generated inputs.
 //! * `soak` — the bounded soak (`gantry-soak`): random decks and streams with pauses, aborts and
 //!   faults, planned and executed, every report judged by the checker.
@@ -26,6 +28,7 @@ mod checker_self;
 mod clients;
 mod docs_examples;
 mod faults;
+mod follow;
 mod fuzz;
 mod live;
 mod matrix;

@@ -61,23 +61,37 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// that counted on an earlier statement moving its arm, which a stop cut short, and that then ended
 /// "done" short of its target; case 1989, listed with them, which no longer reproduced at e6dba2b;
 /// case 1067, a group of two statements for one gripper with conflicting y targets, whose first
-/// statement ended with y at the second's target. They were found before drift was a random fault
-/// and rerun with the streams of then (`drifts: false`).
+/// statement ended with y at the second's target; case 195, a pushed train of channels whose
+/// members moved at different speeds planned to touch, which collided when one braked. They were
+/// found before drift was a random fault and rerun with the streams of then (`drifts: false`).
+/// Then, with drift among the faults (`drifts: true`), the collisions after a stop inside a pushed
+/// row or train on a rail or a beam (cases 20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605,
+/// 1658, 1680, 1782, 1834, 1899, 1932), fixed by brake-safe pushes.
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
-    for case in [14, 1276, 578, 848, 998, 1594, 1793, 1473, 1668, 1989, 1067] {
+    let before_drift = [
+        14, 1276, 578, 848, 998, 1594, 1793, 1473, 1668, 1989, 1067, 195,
+    ];
+    let with_drift = [
+        20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605, 1658, 1680, 1782, 1834, 1899, 1932,
+    ];
+    let cases = before_drift
+        .iter()
+        .map(|&c| (c, false))
+        .chain(with_drift.iter().map(|&c| (c, true)));
+    for (case, drifts) in cases {
         let settings = Settings {
             cases: 2000,
             seed: 1,
             only: Some(case),
-            drifts: false,
+            drifts,
             ..Settings::default()
         };
         let tally = run(&settings, |_, _| {});
         let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
         assert!(
             findings.is_empty(),
-            "case {case}: {}",
+            "case {case} (drifts {drifts}): {}",
             findings.join("\n\n")
         );
         assert_eq!(tally.cases, 1, "case {case}: {tally}");

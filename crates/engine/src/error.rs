@@ -225,6 +225,15 @@ pub enum Blockage {
     /// Pushing the neighbours aside keeps meeting bodies on their way.
     #[error("pushing the neighbours aside keeps running into bodies on their way")]
     PushesKeepColliding,
+    /// Every plan found follows a row neighbour too closely: if both braked at once, they would
+    /// meet (brake-safe following, issue 16).
+    #[error("`{body}` would follow `{neighbour}` on their row too closely to stop behind it if either had to brake")]
+    FollowsTooClosely {
+        /// The body that moves.
+        body: String,
+        /// Its row neighbour.
+        neighbour: String,
+    },
     /// A neighbour pushed along its row would itself collide.
     #[error("`{body}` would have to be pushed aside but {} would then hit {} at t = {:.3} s", .collision.holding.as_ref().map_or("it".to_owned(), |_| .collision.toucher()), .collision.obstacle, .collision.contact)]
     PushAsideBlocked {

@@ -40,9 +40,24 @@ use gantry_geometry::motion::AxisMotion;
 pub struct RowTrack<'a> {
     /// Its own value on the row's axis over time (the frame the row's members share).
     pub motion: &'a AxisMotion,
-    /// The deceleration its controller brakes that axis with when it stops (> 0): the axis'
-    /// `a_max` when nothing else of the body moves.
+    /// The row axis' `a_max` (> 0): its controller brakes it at exactly that when nothing else of
+    /// the body moves.
     pub braking: f64,
+    /// The body's other own axes with their `a_max` (empty for a body with one axis). While one
+    /// of them moves, the coordinated stop lasts `T = max |vᵢ| / aᵢ` and the row axis decelerates
+    /// at `|v| / T` only.
+    pub others: &'a [(AxisMotion, f64)],
+}
+
+impl<'a> RowTrack<'a> {
+    /// A track of a body whose only own axis moving is the row's.
+    pub fn alone(motion: &'a AxisMotion, braking: f64) -> RowTrack<'a> {
+        RowTrack {
+            motion,
+            braking,
+            others: &[],
+        }
+    }
 }
 
 /// The smallest gap found over a stretch of time, and when.
@@ -153,13 +168,34 @@ pub fn braking_gap(upper: &BrakeState, lower: &BrakeState, separation: f64) -> f
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The track's state at `t`, braking as the coordinated stop from there brakes the row axis.
 fn state(track: &RowTrack<'_>, t: f64) -> BrakeState {
     let [position, velocity, _] = track.motion.state(t);
+    let own = velocity.abs() / track.braking;
+    let stop = track
+        .others
+        .iter()
+        .map(|(m, a)| m.velocity(t).abs() / a)
+        .fold(own, f64::max);
+    let braking = if stop > own && velocity != 0.0 {
+        velocity.abs() / stop
+    } else {
+        track.braking
+    };
     BrakeState {
         position,
         velocity,
-        braking: track.braking,
+        braking,
     }
+}
+
+/// Whether the track's other own axes stand still on `(a, b)` (then it brakes at its `a_max`).
+fn others_rest_on(track: &RowTrack<'_>, a: f64, b: f64) -> bool {
+    let mid = 0.5 * (a + b);
+    track.others.iter().all(|(m, _)| {
+        let (seg, _) = m.piece_at(mid);
+        seg.c[1] == 0.0 && seg.c[2] == 0.0 && seg.c[3] == 0.0
+    })
 }
 
 /// Every segment boundary of `m` inside `(a, b)`.
@@ -257,6 +293,9 @@ pub fn min_braking_gap(
     let mut cuts = vec![from, to];
     boundaries(upper.motion, from, to, &mut cuts);
     boundaries(lower.motion, from, to, &mut cuts);
+    for (m, _) in upper.others.iter().chain(lower.others) {
+        boundaries(m, from, to, &mut cuts);
+    }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
     for w in cuts.windows(2) {
@@ -265,7 +304,11 @@ pub fn min_braking_gap(
             offer(b, &mut best);
             continue;
         }
-        if quadratic_on(upper.motion, a, b) && quadratic_on(lower.motion, a, b) {
+        let exact = quadratic_on(upper.motion, a, b)
+            && quadratic_on(lower.motion, a, b)
+            && others_rest_on(upper, a, b)
+            && others_rest_on(lower, a, b);
+        if exact {
             let mut sub = vec![a, b];
             structure_roots(upper, lower, a, b, &mut sub);
             sub.sort_by(f64::total_cmp);
@@ -316,8 +359,65 @@ pub fn min_braking_gap(
     best
 }
 
+/// How far a body may stand off its plan, unknown to the planner, until when: a controller's drift
+/// below its following-error limit makes the body fall short of its commanded motion, and the
+/// engine learns the real position when the body's move ends (or the error reaches the limit and
+/// the controller stops). A follower must keep that much more room behind it until then.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriftBudget {
+    /// The most it may be off (mm, ≥ 0).
+    pub extra: f64,
+    /// Until when (the end of its committed motion).
+    pub until: f64,
+}
+
+/// [`min_braking_gap`] with each body's drift budget: for braking instants before a body's
+/// `until` the gap must also cover its `extra` (the returned gap is the smallest of the braking
+/// gap minus the budgets in force at its instant).
+pub fn min_braking_gap_within(
+    upper: &RowTrack<'_>,
+    lower: &RowTrack<'_>,
+    separation: f64,
+    from: f64,
+    to: f64,
+    budgets: [DriftBudget; 2],
+) -> GapMin {
+    let mut cuts = vec![from, to];
+    cuts.extend(
+        budgets
+            .iter()
+            .map(|b| b.until)
+            .filter(|&u| u > from && u < to),
+    );
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let mut best = GapMin {
+        gap: f64::INFINITY,
+        at: from,
+    };
+    if cuts.len() == 1 {
+        cuts.push(to);
+    }
+    for w in cuts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let extra: f64 = budgets
+            .iter()
+            .filter(|d| d.until > a || (a == b && d.until >= a))
+            .map(|d| d.extra)
+            .sum();
+        let g = min_braking_gap(upper, lower, separation + extra, a, b);
+        if g.gap < best.gap {
+            best = g;
+        }
+    }
+    best
+}
+
 /// The earliest start `s ≥ not_before` at which the lower or upper body (`follower`, whose leg is
-/// `leg(s)`, a rest-to-rest motion starting at `s` and held before and after) can move behind
+/// `leg(s)`, a rest-to-rest motion starting at `s` and held before and after, braking at
+/// `follower_braking` — for a body whose other own axes move along, the least deceleration its
+/// stops give the row axis on the leg, the safe side) can move behind `leader` (which may fall
+/// short of its motion by up to `leader_drift` until that motion ends, [`DriftBudget`])
 /// `leader` with a brake-safe gap (≥ `slack`) at every instant from `s` on, or `None` if even a
 /// start after the leader has come to rest for good is not safe (its target is too close).
 ///
@@ -327,6 +427,7 @@ pub fn min_braking_gap(
 #[allow(clippy::too_many_arguments)]
 pub fn earliest_brake_safe_start<E>(
     leader: &RowTrack<'_>,
+    leader_drift: f64,
     follower_braking: f64,
     follower_is_upper: bool,
     separation: f64,
@@ -334,17 +435,19 @@ pub fn earliest_brake_safe_start<E>(
     not_before: f64,
     mut leg: impl FnMut(f64) -> Result<AxisMotion, E>,
 ) -> Result<Option<f64>, E> {
+    let drift = DriftBudget {
+        extra: leader_drift,
+        until: leader.motion.end_time(),
+    };
     let mut safe = |s: f64| -> Result<bool, E> {
         let m = leg(s)?;
-        let f = RowTrack {
-            motion: &m,
-            braking: follower_braking,
-        };
+        let f = RowTrack::alone(&m, follower_braking);
         let end = m.end_time().max(leader.motion.end_time()).max(s);
+        let none = DriftBudget::default();
         let g = if follower_is_upper {
-            min_braking_gap(&f, leader, separation, s, end)
+            min_braking_gap_within(&f, leader, separation, s, end, [none, drift])
         } else {
-            min_braking_gap(leader, &f, separation, s, end)
+            min_braking_gap_within(leader, &f, separation, s, end, [drift, none])
         };
         Ok(g.gap >= slack)
     };

@@ -110,7 +110,8 @@ pub use evade::{
     Probe, Side,
 };
 pub use following::{
-    braking_gap, earliest_brake_safe_start, min_braking_gap, BrakeState, GapMin, RowTrack,
+    braking_gap, earliest_brake_safe_start, min_braking_gap, min_braking_gap_within, BrakeState,
+    DriftBudget, GapMin, RowTrack,
 };
 pub use moment::{Activity, AxisSet, BodyStatus, CollisionCase, Deck, Obstacle, Priority, Request};
 pub use resolver::{FunctionResolver, Resolution, ResolveConfig, Resolver};

@@ -2,7 +2,9 @@
 //!
 //! * this module — the [`MovePlanner`] of one statement (which owner drives each targeted axis,
 //!   the legs and own motions it makes) and [`plan_move`], which runs the steps in order;
-//! * `push` — rows pushed first, and idle blockers moved aside (passive evading, §2.4.4);
+//! * `push` — rows pushed, and idle blockers moved aside (passive evading, §2.4.4);
+//! * `follow` — the mover behind what it pushed or moved aside at a brake-safe distance, and every
+//!   plan checked for brake-safe following against its row neighbours (resolve's `following`);
 //! * `target` — a target inside an object refused at once;
 //! * `fit` — whether a position of the addressed body fits its drivers' ranges and the deck;
 //! * `search` — the fastest route over the lazy waypoint map (pathfind), through the `oracle`;
@@ -82,6 +84,7 @@ fn secs(n: Nanos) -> f64 {
 mod detours;
 mod drivers;
 mod fit;
+mod follow;
 mod messages;
 mod oracle;
 mod push;
@@ -425,9 +428,60 @@ pub(crate) fn plan_move(
     t0: f64,
 ) -> Result<Planned, Failure> {
     let mut pushed = Vec::new();
-    let (t0, settled) = push::push_rows(planner, tl, t0, &mut pushed)?;
-    target::check_target(planner, tl, t0, &settled)?;
-    let route = search::find_route(planner, tl, t0, &settled, &mut pushed)?;
+    let (t_push, settled) = push::push_rows(planner, tl, t0, &mut pushed)?;
+    // The pushed bodies lead and the mover follows as soon as it can brake behind them (issue 14
+    // item 1); every plan is kept only if it follows its row neighbours brake-safely, else it is
+    // planned again from later: after the pushes, then after the neighbour it follows has come
+    // to rest.
+    let mut start = follow::follow_start(planner, tl, t0, t_push)?;
+    let mut last = None;
+    for _ in 0..4 {
+        let mut trial = tl.clone();
+        let mut trial_pushed = pushed.clone();
+        let planned = plan_from(planner, &mut trial, start, &settled, &mut trial_pushed);
+        let next = match planned {
+            Ok(p) => match follow::unsafe_neighbour(planner, &trial, &p.motions, p.start) {
+                None => {
+                    *tl = trial;
+                    return Ok(p);
+                }
+                Some((b, n)) => {
+                    let rest = trial.end_time(n).max(trial.own(n).end_time());
+                    last = Some(Failure::from(Blockage::FollowsTooClosely {
+                        body: planner.scene.body(b).id.clone(),
+                        neighbour: planner.scene.body(n).id.clone(),
+                    }));
+                    if start < t_push {
+                        t_push
+                    } else {
+                        rest
+                    }
+                }
+            },
+            Err(e) if start < t_push => {
+                last = Some(e);
+                t_push
+            }
+            Err(e) => return Err(e),
+        };
+        if next <= start {
+            break;
+        }
+        start = next;
+    }
+    Err(last.unwrap_or_else(|| Blockage::PushesKeepColliding.into()))
+}
+
+/// The steps of [`plan_move`] after the pushes, with the mover starting at `t0`.
+fn plan_from(
+    planner: &MovePlanner<'_>,
+    tl: &mut Timeline,
+    t0: f64,
+    settled: &State,
+    pushed: &mut Vec<BodyId>,
+) -> Result<Planned, Failure> {
+    target::check_target(planner, tl, t0, settled)?;
+    let (route, t0) = search::find_route(planner, tl, t0, settled, pushed)?;
     let plain = search::plain_route(planner, tl, t0, &route)?;
     let (motions, end, smoothed) = match smoothing::smooth(planner, tl, t0, &route, &plain)? {
         Some((motions, end)) => (motions, end, true),
@@ -440,7 +494,7 @@ pub(crate) fn plan_move(
         smoothed,
         waits: plain.waits,
         evasions: plain.evasions,
-        pushed,
+        pushed: pushed.clone(),
         screens: planner.screens.get(),
     })
 }

@@ -1,6 +1,7 @@
-//! Moving other bodies out of the way before the mover goes (thesis §2.4.4 passive evading, and
-//! rows on a rail or beam): neighbours pushed along on one synchronised profile, idle blockers
-//! moved aside on their own axis, each checked by detection before it is committed.
+//! Moving other bodies out of the way of the mover (thesis §2.4.4 passive evading, and rows on a
+//! rail or beam): neighbours pushed along front to back at brake-safe distances, idle blockers
+//! moved aside on their own axis, each checked by detection before it is committed; the mover
+//! follows them (`follow`).
 
 use super::messages::collision;
 use super::*;
@@ -9,7 +10,7 @@ use gantry_geometry::motion::AxisMotion;
 /// Commits the rest-to-rest own-axis moves of a push that start no earlier than `start`: each
 /// pushed body on its own time-optimal profile, the one furthest ahead first and each one behind
 /// it as early as brake-safe following allows ([`staggered_starts`]). Returns when they end.
-pub(super) fn apply_synchronised(
+pub(super) fn apply_push(
     scene: &Scene,
     rows: &Rows,
     tl: &mut Timeline,
@@ -22,7 +23,7 @@ pub(super) fn apply_synchronised(
     let mut start = start;
     for _ in 0..8 {
         let mut trial = tl.clone();
-        match try_synchronised(scene, rows, &mut trial, moves, start, priority)? {
+        match try_push(scene, rows, &mut trial, moves, start, priority)? {
             Ok(end) => {
                 *tl = trial;
                 return Ok(end);
@@ -34,10 +35,10 @@ pub(super) fn apply_synchronised(
     Err(Blockage::PushesKeepColliding.into())
 }
 
-/// One attempt of [`apply_synchronised`] at `start`: `Ok(Ok(end))`, or `Ok(Err((reason, retry)))`
+/// One attempt of [`apply_push`] at `start`: `Ok(Ok(end))`, or `Ok(Err((reason, retry)))`
 /// with the time after which a retry could succeed when the obstacle is a body that moves away.
 #[allow(clippy::type_complexity)]
-pub(super) fn try_synchronised(
+pub(super) fn try_push(
     scene: &Scene,
     rows: &Rows,
     tl: &mut Timeline,
@@ -107,7 +108,11 @@ fn staggered_starts(
         let dir = (m.to - m.from).signum();
         let leg = |s: f64| -> Result<AxisMotion, InternalError> {
             let tr = Trapezoid::time_optimal(m.from, m.to, kin, s)?;
-            Ok(gantry_geometry::profile::AxisProfile::axis_motion(&tr))
+            Ok(ending_exactly(
+                gantry_geometry::profile::AxisProfile::axis_motion(&tr),
+                m.to,
+                dir,
+            ))
         };
         let mut at = start.max(tl.end_time(m.body));
         for &n in rows.neighbours(m.body, m.axis) {
@@ -122,9 +127,16 @@ fn staggered_starts(
             if (motion.position(at) - m.from) * dir <= 0.0 {
                 continue;
             }
+            let others: Vec<(AxisMotion, f64)> = match new.iter().find(|(b, _)| *b == n) {
+                Some((_, mo)) => super::follow::track_parts(scene, n, mo, m.axis),
+                None => super::follow::track_parts(scene, n, tl.own(n), m.axis),
+            }
+            .map(|p| p.2)
+            .unwrap_or_default();
             let leader = gantry_resolve::RowTrack {
                 motion: &motion,
                 braking: nl.a_max,
+                others: &others,
             };
             let follower_is_upper = dir < 0.0;
             let (upper, lower) = if follower_is_upper {
@@ -132,13 +144,14 @@ fn staggered_starts(
             } else {
                 (n, m.body)
             };
-            let sep = row_separation(scene, upper, lower, a);
+            let sep = super::follow::row_separation(scene, upper, lower, a);
             match gantry_resolve::earliest_brake_safe_start(
                 &leader,
+                super::follow::drift_budget(scene, n),
                 l.a_max,
                 follower_is_upper,
                 sep,
-                -1e-9,
+                super::follow::TOUCH,
                 at,
                 leg,
             )? {
@@ -153,12 +166,38 @@ fn staggered_starts(
     Ok(Some(new))
 }
 
-/// The least difference of own values `upper − lower` on `axis` at which the volumes of two row
-/// members (which share a frame), clearances included, do not overlap.
-fn row_separation(scene: &Scene, upper: BodyId, lower: BodyId, axis: usize) -> f64 {
-    let (u, l) = (scene.body(upper), scene.body(lower));
-    (l.mount[axis] + l.shape.max[axis] + l.clearance)
-        - (u.mount[axis] + u.shape.min[axis] - u.clearance)
+/// `motion` (a pushed body's leg toward `to`, moving in direction `dir`) with its last piece nudged
+/// by a few ulps of its constant term so that it ends exactly 8 ulps of `to` beyond `to` (about
+/// 1e-13 mm at deck coordinates): a pushed body's target can be exactly touching the mover's (at
+/// a range end, where the nanometre of room does not fit), and the rounding of the last pieces of
+/// the two profiles must not put them a few 1e-15 mm into each other (detection lets touching
+/// boxes pass, not overlapping ones); the pushed body moves away from the mover, so beyond is
+/// away from it.
+fn ending_exactly(motion: AxisMotion, to: f64, dir: f64) -> AxisMotion {
+    let mut goal = to;
+    for _ in 0..8 {
+        goal = if dir > 0.0 {
+            goal.next_up()
+        } else {
+            goal.next_down()
+        };
+    }
+    let mut segs = motion.segments().to_vec();
+    let Some(last) = segs.last_mut() else {
+        return motion;
+    };
+    for _ in 0..64 {
+        let end = last.position(last.t1);
+        if end == goal {
+            break;
+        }
+        last.c[0] = if end < goal {
+            last.c[0].next_up()
+        } else {
+            last.c[0].next_down()
+        };
+    }
+    AxisMotion::new(segs).unwrap_or(motion)
 }
 
 /// The first collision of the pushed bodies' new motions (committed in `tl`), checked together:
@@ -271,11 +310,11 @@ pub(super) fn apply_axis_move(
     Ok(tl.commit(body, m, priority)?)
 }
 
-/// Rows first: a target past a neighbour on a rail or beam pushes the neighbours along, on one
-/// synchronised prefix move before the mover starts (§2.4.4). The row is looked at as it will be
-/// once every committed motion has ended (a neighbour still moving is pushed from where it stops,
-/// after it has stopped). Returns when the mover can start and the deck once everything committed
-/// (pushes included) has ended.
+/// Rows first: a target past a neighbour on a rail or beam pushes the neighbours along, front to
+/// back at brake-safe distances (§2.4.4). The row is looked at as it will be once every committed
+/// motion has ended (a neighbour still moving is pushed from where it stops, after it has stopped).
+/// Returns when the pushed bodies have arrived (the mover may start before, `follow`) and the deck
+/// once everything committed (pushes included) has ended.
 pub(crate) fn push_rows(
     planner: &MovePlanner<'_>,
     tl: &mut Timeline,
@@ -305,7 +344,7 @@ pub(crate) fn push_rows(
             continue;
         };
         settled_state = None;
-        // The mover goes once the way is clear (a prefixed move of the blockers, §2.4.4).
+        // Later pushes of other axes start after this one's bodies have arrived.
         t0 = t0.max(end);
     }
     let t_settled = tl.makespan().max(t0);
@@ -374,7 +413,7 @@ pub(super) fn push_row_of(
         })
         .map(|b| tl.end_time(b))
         .fold(t0, f64::max);
-    let end = apply_synchronised(scene, planner.rows, tl, &moves, start, planner.priority)?;
+    let end = apply_push(scene, planner.rows, tl, &moves, start, planner.priority)?;
     pushed.extend(moves.iter().map(|m| m.body));
     Ok(Some(end))
 }

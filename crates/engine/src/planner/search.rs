@@ -8,16 +8,20 @@ use super::push::apply_axis_move;
 use super::*;
 
 /// The fastest route the search finds from the planner's start at `t0`; moving idle blockers aside
-/// (committed into `tl`, listed in `pushed`) while it cannot get past them.
+/// (committed into `tl`, listed in `pushed`) while it cannot get past them. Returns the route and
+/// when it starts: after a blocker moved aside on the mover's row, as soon as the mover can follow
+/// it brake-safely (the moved-aside body leads, issue 14 item 1).
 pub(crate) fn find_route(
     planner: &MovePlanner<'_>,
     tl: &mut Timeline,
     t0: f64,
     settled: &State,
     pushed: &mut Vec<BodyId>,
-) -> Result<Route<Pos>, Failure> {
+) -> Result<(Route<Pos>, f64), Failure> {
     let scene = planner.scene;
     let mut blocker_moves = 0;
+    let first = t0;
+    let mut t0 = t0;
     loop {
         let oracle = Oracle {
             planner,
@@ -43,7 +47,7 @@ pub(crate) fn find_route(
             planner.goal_pos,
             &planner.config.budget,
         ) {
-            Ok(route) => return Ok(route),
+            Ok(route) => return Ok((route, t0)),
             Err(PlanError::Unreachable(why)) => {
                 // Passive evading: move an idle blocker aside, then search again.
                 let suggestion = planner.suggestions.borrow().first().cloned();
@@ -63,11 +67,16 @@ pub(crate) fn find_route(
                                 mv.axis,
                                 mv.from,
                                 mv.to,
-                                t0.max(tl.end_time(mv.body)),
+                                first.max(tl.end_time(mv.body)),
                                 planner.priority,
                             )?;
                             pushed.push(mv.body);
                         }
+                        let aside = moves
+                            .iter()
+                            .map(|m| tl.end_time(m.body))
+                            .fold(first, f64::max);
+                        t0 = super::follow::follow_start(planner, tl, first, aside)?;
                     }
                     _ => return Err(no_route(&why).into()),
                 }

@@ -140,14 +140,8 @@ fn a_train_planned_to_touch_at_different_speeds_is_not_brake_safe_and_lockstep_i
     let lower = trapezoid(0.0, 100.0, v, a, 0.0);
     let sep = 9.0;
     let g = min_braking_gap(
-        &RowTrack {
-            motion: &upper,
-            braking: a,
-        },
-        &RowTrack {
-            motion: &lower,
-            braking: a,
-        },
+        &RowTrack::alone(&upper, a),
+        &RowTrack::alone(&lower, a),
         sep,
         0.0,
         1.0,
@@ -158,14 +152,8 @@ fn a_train_planned_to_touch_at_different_speeds_is_not_brake_safe_and_lockstep_i
     // The same 100 mm for both, in lockstep, 9 mm apart: the gap stays 0 whenever they brake.
     let upper = trapezoid(9.0, 109.0, v, a, 0.0);
     let g = min_braking_gap(
-        &RowTrack {
-            motion: &upper,
-            braking: a,
-        },
-        &RowTrack {
-            motion: &lower,
-            braking: a,
-        },
+        &RowTrack::alone(&upper, a),
+        &RowTrack::alone(&lower, a),
         sep,
         0.0,
         1.0,
@@ -181,11 +169,8 @@ fn the_earliest_safe_start_is_safe_and_a_millisecond_earlier_is_not() {
     let upper = trapezoid(100.0, 400.0, 300.0, au, 0.0);
     let sep = 60.0;
     let leg = |s: f64| -> Result<AxisMotion, ()> { Ok(trapezoid(-22.0, 338.0, 900.0, al, s)) };
-    let leader = RowTrack {
-        motion: &upper,
-        braking: au,
-    };
-    let s = earliest_brake_safe_start(&leader, al, false, sep, 0.0, 0.0, leg)
+    let leader = RowTrack::alone(&upper, au);
+    let s = earliest_brake_safe_start(&leader, 0.0, al, false, sep, 0.0, 0.0, leg)
         .unwrap()
         .unwrap();
     assert!(s > 0.0 && s < upper.end_time(), "{s}");
@@ -195,11 +180,33 @@ fn the_earliest_safe_start_is_safe_and_a_millisecond_earlier_is_not() {
     };
     assert!(at(s) > -1e-3, "safe start {s}: {}", at(s));
     assert!(at(s - 1e-3) < 0.0, "{}", at(s - 1e-3));
+    // A leader that may fall 0.5 mm short of its motion until it ends (a drift the engine learns
+    // at its end): the follower starts later, and from every braking instant before the leader's
+    // end it keeps 0.5 mm more; after it, the plain condition.
+    let s2 = earliest_brake_safe_start(&leader, 0.5, al, false, sep, 0.0, 0.0, leg)
+        .unwrap()
+        .unwrap();
+    assert!(s2 > s, "{s2} vs {s}");
+    let l = leg(s2).unwrap();
+    let before_end = simulated_min(&upper, au, &l, al, sep + 0.5, s2, upper.end_time(), 2e-4);
+    assert!(before_end > -1e-3, "{before_end}");
+    let l = leg(s2 - 1e-3).unwrap();
+    let early = simulated_min(
+        &upper,
+        au,
+        &l,
+        al,
+        sep + 0.5,
+        s2 - 1e-3,
+        upper.end_time(),
+        2e-4,
+    );
+    assert!(early < 0.0, "{early}");
     // A target closer than the separation is never safe.
     let too_close =
         |s: f64| -> Result<AxisMotion, ()> { Ok(trapezoid(-22.0, 345.0, 900.0, al, s)) };
     assert_eq!(
-        earliest_brake_safe_start(&leader, al, false, sep, 0.0, 0.0, too_close).unwrap(),
+        earliest_brake_safe_start(&leader, 0.0, al, false, sep, 0.0, 0.0, too_close).unwrap(),
         None
     );
 }
@@ -227,8 +234,8 @@ mod property {
             let sep = 20.0;
             let to = upper.end_time().max(lower.end_time());
             let g = min_braking_gap(
-                &RowTrack { motion: &upper, braking: bu },
-                &RowTrack { motion: &lower, braking: bl },
+                &RowTrack::alone(&upper, bu),
+                &RowTrack::alone(&lower, bl),
                 sep, 0.0, to,
             );
             let at = simulated_gap(&upper, bu, &lower, bl, sep, g.at);
@@ -238,4 +245,46 @@ mod property {
             prop_assert!(grid >= g.gap - 1e-6, "grid {} below {}", grid, g.gap);
         }
     }
+}
+
+/// A lower body that moves y and z on one straight line (both on a common normalised profile)
+/// brakes y at `|v_y| / T` with `T = max(|v_y|/a_y, |v_z|/a_z)`, the coordinated stop; the
+/// smallest gap behind a resting upper body is then the one a simulation with that deceleration
+/// gives, and smaller than with y braking at its own `a_max`.
+#[test]
+fn another_moving_axis_lengthens_the_stop() {
+    let (ay, az) = (2000.0, 500.0);
+    // 100 mm on y and 100 mm on z together: the normalised profile is limited by z (a = 500,
+    // v = 300), so y moves exactly like z.
+    let y = trapezoid(0.0, 100.0, 300.0, az, 0.0);
+    let z = trapezoid(50.0, 150.0, 300.0, az, 0.0);
+    let upper = AxisMotion::constant(130.0);
+    let sep = 20.0;
+    let others = [(z.clone(), az)];
+    let lower = RowTrack {
+        motion: &y,
+        braking: ay,
+        others: &others,
+    };
+    let g = min_braking_gap(&RowTrack::alone(&upper, ay), &lower, sep, 0.0, y.end_time());
+    // Independent: with vy = vz the stop takes |v|/az and y brakes at az: the gap at an instant
+    // is 130 − (y + v²/(2·az)) − 20; along the profile y + v²/(2 az) grows to its end value 100
+    // during cruise and stays 100 while decelerating at az, so the smallest gap is 10.
+    assert!((g.gap - 10.0).abs() < 1e-6, "{g:?}");
+    let sim = simulated_gap(&upper, ay, &y, az, sep, g.at);
+    assert!((sim - g.gap).abs() < 1e-3, "{sim} vs {g:?}");
+    // At the peak of the triangle (t = √(100/500), y = 50, v = √(100·500)) the coordinated stop
+    // ends at 50 + v²/(2·500) = 100 (gap 10); braking y at its own 2000 would end at
+    // 50 + v²/4000 = 62.5 (gap 47.5), promising room there is not.
+    let tp = (100.0f64 / 500.0).sqrt();
+    let at_peak = min_braking_gap(&RowTrack::alone(&upper, ay), &lower, sep, tp, tp);
+    assert!((at_peak.gap - 10.0).abs() < 1e-9, "{at_peak:?}");
+    let alone = min_braking_gap(
+        &RowTrack::alone(&upper, ay),
+        &RowTrack::alone(&y, ay),
+        sep,
+        tp,
+        tp,
+    );
+    assert!((alone.gap - 47.5).abs() < 1e-9, "{alone:?}");
 }
