@@ -66,7 +66,10 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// found before drift was a random fault and rerun with the streams of then (`drifts: false`).
 /// Then, with drift among the faults (`drifts: true`), the collisions after a stop inside a pushed
 /// row or train on a rail or a beam (cases 20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605,
-/// 1658, 1680, 1782, 1834, 1899, 1932), fixed by brake-safe pushes.
+/// 1658, 1680, 1782, 1834, 1899, 1932), fixed by brake-safe pushes; and two found while the mover
+/// was made to follow its pushes (case 1778, two channels without clearance 2e-6 mm into each other
+/// after a drift of the leader, fixed by keeping both drift budgets; case 658, a channel's target
+/// missed by 0.05 mm after a drift, gone with it).
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
     let before_drift = [
@@ -74,6 +77,7 @@ fn soak_findings_once_fixed_stay_fixed() {
     ];
     let with_drift = [
         20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605, 1658, 1680, 1782, 1834, 1899, 1932,
+        1778, 658,
     ];
     let cases = before_drift
         .iter()

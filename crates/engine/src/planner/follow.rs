@@ -38,15 +38,10 @@ pub(super) fn row_separation(scene: &Scene, upper: BodyId, lower: BodyId, axis: 
         - (u.mount[axis] + u.shape.min[axis] - u.clearance)
 }
 
-/// How far `b`'s controller may let it fall short of its motion before the engine learns it (its
-/// following-error limit; 0 for a body without clearance, whose limit is the checker's 1e-6 mm).
+/// How far `b`'s controller may let it fall short of its motion before the engine learns it: its
+/// following-error limit (1e-6 mm, the checker's same position, for a body without clearance).
 pub(super) fn drift_budget(scene: &Scene, b: BodyId) -> f64 {
-    let l = crate::live::following_error_limit(scene, b);
-    if l <= 1e-6 {
-        0.0
-    } else {
-        l
-    }
+    crate::live::following_error_limit(scene, b)
 }
 
 /// Below this (mm) a braking gap counts as touching: the rounding of sums of mounts, widths and
@@ -84,13 +79,15 @@ pub(super) fn pair_gap(
     let b_upper = pb > pn || (pb == pn && b > n);
     // A body that may drift short of its motion (drift scales a motion from a standstill, so a
     // resting body does not drift) matters to a neighbour that moves toward it, a follower: its
-    // budget counts until its motion ends.
+    // budget counts until its motion ends. The follower's own limit is kept on top: without it the
+    // soak found two channels without clearance 2e-6 mm into each other after a drift of the
+    // leader (seed 1, case 1778); both controllers are read only when they stop or finish.
     let moving = |m: &AxisMotion| m.segments().iter().any(|s| s.t1 > from && s.moves());
     let budget = |x: BodyId, m: &AxisMotion, other: &AxisMotion, here: f64, there: f64| {
         let follows = (other.position(to) - other.position(from)) * (here - there) > 0.0;
         gantry_resolve::DriftBudget {
             extra: if follows && moving(m) {
-                drift_budget(scene, x)
+                drift_budget(scene, x) + drift_budget(scene, if x == b { n } else { b })
             } else {
                 0.0
             },
@@ -235,7 +232,7 @@ pub(super) fn follow_start(
             };
             match gantry_resolve::earliest_brake_safe_start(
                 &leader,
-                drift_budget(scene, n),
+                drift_budget(scene, n) + drift_budget(scene, d.body),
                 braking,
                 upper,
                 sep,

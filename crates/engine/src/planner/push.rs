@@ -147,7 +147,7 @@ fn staggered_starts(
             let sep = super::follow::row_separation(scene, upper, lower, a);
             match gantry_resolve::earliest_brake_safe_start(
                 &leader,
-                super::follow::drift_budget(scene, n),
+                super::follow::drift_budget(scene, n) + super::follow::drift_budget(scene, m.body),
                 l.a_max,
                 follower_is_upper,
                 sep,
@@ -374,8 +374,10 @@ pub(super) fn push_row_of(
     let status = tl.status_at(settled);
     let deck = Deck::new(scene, planner.rows, &status);
     let target = planner.goal[axis.index()] - d.offset;
-    // A nanometre more than touching, because sums of mounts, widths and clearances round; at a
-    // range end, where that nanometre does not fit, exactly touching.
+    // Three nanometres more than touching: one because sums of mounts, widths and clearances
+    // round, two so that bodies without clearance (following-error limit 1e-6 mm each) can follow
+    // one another in lockstep with both drift budgets kept (`follow::drift_budget`); at a range
+    // end, where that does not fit, exactly touching (the one behind then waits for the one ahead).
     let ask = |margin: f64| {
         push_row(
             &deck,
@@ -389,7 +391,7 @@ pub(super) fn push_row_of(
             },
         )
     };
-    let push = ask(planner.config.min_distance + 1e-6)
+    let push = ask(planner.config.min_distance + 3e-6)
         .or_else(|_| ask(planner.config.min_distance))
         .map_err(Blockage::Push)?;
     let moves: Vec<_> = push
