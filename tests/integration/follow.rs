@@ -203,3 +203,37 @@ fn arms_pushed_along_the_rail_lead_and_the_mover_follows() {
     );
     e.commit(&plan).unwrap();
 }
+
+/// `move mca96 x=500mm`: mca96 (x 1200, 800 mm/s, 1500 mm/s²) pushes roma (x 1000, 1000 mm/s,
+/// 1600 mm/s²) to ≤ 500 − 85 − 2 − 2 − 65 = 346; liha (x 104.5) has room. Pushed first and then
+/// moved, it took roma's 654 / 1000 + 1000 / 1600 = 1.279 s and then mca96's 700 / 800 + 800 / 1500
+/// = 1.408 s, 2.687 s; now mca96 follows roma and the whole move is faster than that, and
+/// brake-safe. (It is not within 10 % of mca96's own 1.408 s: while roma moves, mca96 keeps the two
+/// arms' drift budgets, 0.5 mm each, in hand, so it can only commit to stopping at its target,
+/// which touches roma's, once roma has stopped; see docs/throughput.md.)
+#[test]
+fn an_arm_pushed_along_the_rail_by_a_slower_one_leads_it() {
+    let e = Twin::new(default_scene());
+    let plan = e.plan("move mca96 x=500mm").unwrap();
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let own = travel(700.0, 800.0, 1500.0);
+    let push_then_move = travel(654.0, 1000.0, 1600.0) + own;
+    let makespan = plan.makespan();
+    assert!(
+        makespan >= own - 1e-9 && makespan < push_then_move - 0.5,
+        "makespan {makespan} s, mca96 alone {own} s, push then move {push_then_move} s"
+    );
+    assert_brake_safe(
+        &report,
+        &[Pair {
+            upper: "mca96",
+            lower: "roma",
+            axis: "x",
+            sep: 154.0,
+            a_upper: 1500.0,
+            a_lower: 1600.0,
+        }],
+    );
+    e.commit(&plan).unwrap();
+}

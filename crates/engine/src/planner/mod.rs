@@ -431,8 +431,8 @@ pub(crate) fn plan_move(
     let (t_push, settled) = push::push_rows(planner, tl, t0, &mut pushed)?;
     // The pushed bodies lead and the mover follows as soon as it can brake behind them (issue 14
     // item 1); every plan is kept only if it follows its row neighbours brake-safely, else it is
-    // planned again from later: after the pushes, then after the neighbour it follows has come
-    // to rest.
+    // planned again from later: when its straight move would follow brake-safely, after the
+    // pushes, then after the neighbour it follows has come to rest.
     let mut start = follow::follow_start(planner, tl, t0, t_push)?;
     let mut last = None;
     for _ in 0..4 {
@@ -451,7 +451,12 @@ pub(crate) fn plan_move(
                         body: planner.scene.body(b).id.clone(),
                         neighbour: planner.scene.body(n).id.clone(),
                     }));
-                    if start < t_push {
+                    // The earliest start of the straight move that follows brake-safely, when
+                    // that is later; else after the pushes; else once the neighbour rests.
+                    let straight = follow::follow_start(planner, tl, start, rest.max(t_push))?;
+                    if straight > start + 1e-9 {
+                        straight
+                    } else if start < t_push {
                         t_push
                     } else {
                         rest
