@@ -149,8 +149,9 @@ fn eight_channels_spread_down_a_column_of_the_default_deck() {
         let y = position(&report, &id, "y", end).unwrap();
         assert!((x - 507.5).abs() < 1e-6, "{id} x {x}");
         // Channels at exactly their 9 mm spacing touch; each later channel's move pushes the ones
-        // behind it the push margin (1e-6 mm, planner/push.rs) further back.
-        let slack = (7 - k) as f64 * 1e-6 + 1e-9;
+        // behind it the push margin (3 nm, planner/push.rs: brake-safe following of bodies
+        // without clearance) further back.
+        let slack = (7 - k) as f64 * 3e-6 + 1e-9;
         assert!((y - (333.45 - 9.0 * k as f64)).abs() <= slack, "{id} y {y}");
     }
     e.commit(&plan).unwrap();
