@@ -515,3 +515,24 @@ fn live_pause_of_a_running_move_after_its_follower_was_cut_off() {
     assert!((b[0].wait().unwrap().position[0] - 300.0).abs() < 1e-6);
     assert_eq!(outcome(&ran, 1), "done");
 }
+
+/// `move roma y=100mm`, then `move mca96 x=529mm y=40mm`, which pushes roma along the rail: roma's
+/// time-optimal leg reaches v_max (1000 mm/s) and cruises for 3 ns before it brakes. The hand-over
+/// once merged the 3 ns piece's boundaries with a statement's boundary and ran the braking piece
+/// from 3 ns early, at 1000.0000048 mm/s, above v_max: the controller faulted, the engine replanned
+/// from the stop, and what ran was not the plan (the random deck test with the test plan's seed).
+/// Now every move ends done, with no stop, and what ran is what was planned.
+#[test]
+fn live_push_whose_leg_cruises_for_nanoseconds_runs_without_a_fault() {
+    let (time, live) = live(default_scene());
+    let first = live.submit("move roma y=100mm").unwrap();
+    time.advance_to(live.report().makespan);
+    let second = live.submit("move mca96 x=529mm y=40mm").unwrap();
+    let ran = finish_and_check(&time, &live);
+    for h in first.iter().chain(&second) {
+        h.wait().expect("done without a stop");
+    }
+    for k in 0..ran["moves"].as_array().unwrap().len() {
+        assert_eq!(outcome(&ran, k), "done", "move {k}");
+    }
+}

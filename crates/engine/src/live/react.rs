@@ -1028,17 +1028,35 @@ fn axis_pieces(
     cuts: &[f64],
     origin: f64,
 ) -> Vec<TimedSegment> {
-    let inside = |t: f64| t > from + SAME_TIME && t < end - SAME_TIME;
-    let mut points: Vec<f64> = cuts.iter().copied().filter(|&t| inside(t)).collect();
-    points.extend(
-        m.segments()
-            .iter()
-            .flat_map(|s| [s.t0, s.t1])
-            .filter(|&t| inside(t)),
-    );
+    // Every boundary of the motion's own pieces is kept, however close to another, so that each
+    // controller segment lies inside one piece and is that piece exactly: merging two boundaries
+    // would run a piece on past its end (or from before its start) by extrapolation, and a few
+    // nanoseconds of that before a braking piece were a speed 5e-9 above `v_max`, which a
+    // controller refuses with a fault (the random deck test's `move mca96 x=529mm y=40mm`, a push
+    // whose time-optimal leg cruises for 3 ns). Cuts (statement boundaries) add points only where
+    // no boundary is near, as they only mark where a later stop may cut.
+    let mut points: Vec<f64> = m
+        .segments()
+        .iter()
+        .flat_map(|s| [s.t0, s.t1])
+        .filter(|&t| t > from && t < end)
+        .collect();
+    points.sort_by(f64::total_cmp);
+    points.dedup();
+    let near = |t: f64, points: &[f64]| {
+        (t - from).abs() <= SAME_TIME
+            || (t - end).abs() <= SAME_TIME
+            || points.iter().any(|p| (t - p).abs() <= SAME_TIME)
+    };
+    let mut extra: Vec<f64> = Vec::new();
+    for &t in cuts {
+        if t > from && t < end && !near(t, &points) && !near(t, &extra) {
+            extra.push(t);
+        }
+    }
+    points.extend(extra);
     points.push(end);
     points.sort_by(f64::total_cmp);
-    points.dedup_by(|a, b| (*a - *b).abs() <= SAME_TIME);
     let segments = m.segments();
     let mut out = Vec::with_capacity(points.len());
     let mut t = from;
@@ -1094,5 +1112,70 @@ impl Blocking {
             request: request.to_owned(),
             paused: false,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Accelerate at 1600 mm/s² to 1000 mm/s (0.625 s), cruise for 3 ns, brake at 1600 mm/s²: the
+    /// time-optimal leg of a push whose distance is 3e-6 mm longer than that of a triangle.
+    fn cruising_for_nanoseconds() -> AxisMotion {
+        let (t0, t1, t2, t3) = (0.0, 0.625, 0.625 + 3e-9, 1.25 + 3e-9);
+        // Positions from hand arithmetic: 800 t² over the ramp (312.5 at 0.625), then 1000 mm/s.
+        let p1 = 312.5;
+        let p2 = p1 + 1000.0 * 3e-9;
+        AxisMotion::new(vec![
+            Segment::new(t0, t1, [0.0, 0.0, 800.0, 0.0]),
+            Segment::new(t1, t2, [p1, 1000.0, 0.0, 0.0]),
+            Segment::new(t2, t3, [p2, 1000.0, -800.0, 0.0]),
+        ])
+        .unwrap()
+    }
+
+    /// The controller segments' speeds at their starts and ends, from their coefficients.
+    fn speeds(segments: &[TimedSegment]) -> Vec<f64> {
+        segments
+            .iter()
+            .flat_map(|s| {
+                let g = s.segment;
+                let x = g.domain_end;
+                [g.b, g.b + 2.0 * g.c * x + 3.0 * g.d * x * x]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_cut_next_to_a_nanosecond_piece_does_not_run_a_piece_past_its_ends() {
+        let m = cruising_for_nanoseconds();
+        let end = m.end_time();
+        // A statement boundary 1 ns before the cruise begins, and one inside it.
+        for cuts in [vec![0.625 - 1e-9], vec![0.625 + 1e-9], vec![]] {
+            let out = axis_pieces(&m, 0.0, end, &cuts, 0.0);
+            // Each of the three pieces handed exactly: its own boundaries, its own speeds.
+            let starts: Vec<f64> = out.iter().map(|s| s.start).collect();
+            assert_eq!(starts, vec![0.0, 0.625, 0.625 + 3e-9], "cuts {cuts:?}");
+            for v in speeds(&out) {
+                assert!(
+                    v.abs() <= 1000.0 * (1.0 + 1e-12),
+                    "speed {v} with cuts {cuts:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_cut_away_from_boundaries_splits_a_piece_and_keeps_it_continuous() {
+        let m = cruising_for_nanoseconds();
+        let out = axis_pieces(&m, 0.0, m.end_time(), &[0.3], 0.0);
+        let starts: Vec<f64> = out.iter().map(|s| s.start).collect();
+        assert_eq!(starts, vec![0.0, 0.3, 0.625, 0.625 + 3e-9]);
+        // At 0.3 s the ramp's speed is 1600 · 0.3 = 480 mm/s on both sides of the cut.
+        let v = speeds(&out);
+        assert!(
+            (v[1] - 480.0).abs() < 1e-9 && (v[2] - 480.0).abs() < 1e-9,
+            "{v:?}"
+        );
     }
 }
