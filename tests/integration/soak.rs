@@ -128,3 +128,21 @@ fn soak_seed_2_case_658_ends() {
     assert!(findings.is_empty(), "{}", findings.join("\n\n"));
     assert_eq!((tally.cases, tally.executions), (1, 1), "{tally}");
 }
+
+/// Case 2866 of seed 2: `move arm1 x=758.5mm` pushed `arm2` to x = 850.5, inside its range (851),
+/// where its gripper (±30 mm, wider than the arm) stuck out of the 880 mm deck by 0.5 mm (a plan
+/// the checker refused as OutsideDeck). Pushes and moves aside now stop where a body riding on the
+/// pushed one would leave the deck (`Refusal::DeckEdge`); this request is refused.
+#[test]
+fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
+    let settings = Settings {
+        cases: 20_000,
+        seed: 2,
+        only: Some(2866),
+        ..Settings::default()
+    };
+    let tally = run(&settings, |_, _| {});
+    let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
+    assert!(findings.is_empty(), "{}", findings.join("\n\n"));
+    assert_eq!(tally.cases, 1, "{tally}");
+}

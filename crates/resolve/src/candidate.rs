@@ -246,6 +246,23 @@ pub enum Refusal {
         /// The range end.
         limit: f64,
     },
+    /// A body would have to go so far that it, or a body riding on it, would stick out of the deck
+    /// (its range allows more: a wider sub-device at the end of its arm's rail).
+    #[error("{name} would have to reach {axis} = {} beyond {}, where `{rider}` would leave the deck", num(*needed), num(*limit))]
+    DeckEdge {
+        /// The body.
+        body: BodyId,
+        /// Its identifier.
+        name: String,
+        /// The axis.
+        axis: Axis,
+        /// The own-axis value it would need.
+        needed: f64,
+        /// The last own-axis value at which every body riding on it stays inside the deck.
+        limit: f64,
+        /// The body (itself or one riding on it) that would leave the deck first.
+        rider: String,
+    },
     /// A body may not be moved: its move priority is above the requester's (§2.4.4 Priority Schema).
     #[error("{name} has move priority {} above the requester's {}; it may not be moved", priority.0, requester.0)]
     Priority {

@@ -148,14 +148,13 @@ fn owners_of(
         .filter_map(|o| {
             let limits = scene.body(o).axis(axis)?;
             let own = state.axis_values[o.index()][a];
+            // Its range, narrowed where it or a body riding on it would leave the deck.
+            let (reach, _) = crate::rows::deck_reach(scene, state, o, a);
             Some(Owner {
                 body: o,
                 own,
                 kinematics: Kinematics::from(limits),
-                room: [
-                    (own - limits.range[0]).max(0.0),
-                    (limits.range[1] - own).max(0.0),
-                ],
+                room: [(own - reach[0]).max(0.0), (reach[1] - own).max(0.0)],
             })
         })
         .collect()

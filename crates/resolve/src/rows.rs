@@ -73,6 +73,37 @@ fn own_range(scene: &Scene, b: BodyId, axis: usize) -> [f64; 2] {
         .unwrap_or([0.0, 0.0])
 }
 
+/// The own values on `axis` that `b` may take with itself and every body riding on it (where they
+/// stand in `state`) inside the deck box, boxes without clearance as the scene loader has them:
+/// its own range, narrowed at either end where a body would stick out (a gripper wider than its
+/// arm at the end of the rail; soak seed 2, case 2866). Per end, the body that sets the limit
+/// when it is not the range. A body standing outside already keeps its value in the interval.
+pub(crate) fn deck_reach(
+    scene: &Scene,
+    state: &State,
+    b: BodyId,
+    axis: usize,
+) -> ([f64; 2], [Option<BodyId>; 2]) {
+    let range = own_range(scene, b, axis);
+    let own = state.axis_values.get(b.index()).map_or(0.0, |v| v[axis]);
+    let (mut lo, mut hi) = (range[0], range[1]);
+    let mut by = [None, None];
+    for x in scene.body_ids().filter(|&x| scene.chain(x).any(|c| c == b)) {
+        let body = scene.body(x);
+        let o = scene.absolute_origin(x, state)[axis];
+        // Moving b's own value by d moves x by d.
+        let low = own + scene.deck.min[axis] - (o + body.shape.min[axis]);
+        let high = own + scene.deck.max[axis] - (o + body.shape.max[axis]);
+        if low > lo {
+            (lo, by[0]) = (low, Some(x));
+        }
+        if high < hi {
+            (hi, by[1]) = (high, Some(x));
+        }
+    }
+    ([lo.min(own), hi.max(own)], by)
+}
+
 fn always_overlap(scene: &Scene, p: BodyId, q: BodyId, axis: usize) -> bool {
     (0..3).filter(|&b| b != axis).all(|b| {
         let (rp, rq) = (own_range(scene, p, b), own_range(scene, q, b));
@@ -564,6 +595,18 @@ pub(crate) fn push_ahead(
                 axis,
                 needed: need,
                 limit: if need > range[1] { range[1] } else { range[0] },
+            });
+        }
+        let (reach, by) = deck_reach(scene, state, q, a);
+        let side = usize::from(need > reach[1]);
+        if let (true, Some(rider)) = (need > reach[1] || need < reach[0], by[side]) {
+            return Err(Refusal::DeckEdge {
+                body: q,
+                name: deck.name(q),
+                axis,
+                needed: need,
+                limit: reach[side],
+                rider: deck.name(rider),
             });
         }
         let duration = kinematics(deck, q, axis)

@@ -945,3 +945,84 @@ fn the_rail_orders_only_arms_whose_boxes_can_meet() {
         assert_eq!(got, want, "{}", e.scene.body(b).id);
     }
 }
+
+/// A pushed arm whose gripper is wider than the arm may not be pushed as far as its range allows:
+/// at the end of the rail the gripper would stick out of the deck (soak seed 2, case 2866, where the
+/// planner pushed an arm to x = 850.5 and its ±30 mm gripper left an 880 mm deck by 0.5 mm).
+#[test]
+fn push_row_stops_where_a_rider_would_leave_the_deck() {
+    let scene = gantry_geometry::load_scene_str(
+        r#"
+name = "rail end"
+deck = { min = [0.0, 0.0, 0.0], max = [880.0, 600.0, 500.0] }
+
+[[device]]
+id = "left"
+mount = [0.0, 0.0, 420.0]
+box = { min = [-60.0, 0.0, 0.0], max = [60.0, 600.0, 40.0] }
+axes.x = { range = [100.0, 800.0], v_max = 1000.0, a_max = 1600.0 }
+home = { x = 300.0 }
+
+[[device]]
+id = "right"
+mount = [0.0, 0.0, 420.0]
+box = { min = [-26.0, 0.0, 0.0], max = [26.0, 600.0, 40.0] }
+axes.x = { range = [400.0, 860.0], v_max = 1000.0, a_max = 1600.0 }
+home = { x = 600.0 }
+
+[[device]]
+id = "right/g"
+parent = "right"
+mount = [0.0, 0.0, -40.0]
+box = { min = [-30.0, -30.0, 0.0], max = [30.0, 30.0, 40.0] }
+axes.y = { range = [60.0, 540.0], v_max = 400.0, a_max = 800.0 }
+home = { y = 300.0 }
+"#,
+        "rail-end.toml",
+    )
+    .unwrap();
+    let id = |n: &str| scene.body_id(n).unwrap();
+    let (left, right) = (id("left"), id("right"));
+    let rows = Rows::derive(&scene);
+    let status = vec![BodyStatus::idle(); scene.bodies.len()];
+    let deck = Deck::new(&scene, &rows, &status);
+    let state = scene.home_state();
+    let send = |target: f64| RowMove {
+        body: left,
+        axis: Axis::X,
+        target,
+        priority: Priority(0),
+        margin: 0.0,
+    };
+    // `left` to 740 pushes `right` to 740 + 60 + 26 = 826: its gripper then spans 796..856.
+    let push = push_row(&deck, &state, &send(740.0)).unwrap();
+    close(push.moves[1].to, 826.0);
+    // To 764: `right` to 850, the gripper's edge exactly on the deck's (880 − 30 = 850): allowed.
+    let push = push_row(&deck, &state, &send(764.0)).unwrap();
+    close(push.moves[1].to, 850.0);
+    // To 770: `right` would need 856, inside its range (860), but its gripper would reach 886.
+    let err = push_row(&deck, &state, &send(770.0)).unwrap_err();
+    let Some(Refusal::DeckEdge {
+        body,
+        needed,
+        limit,
+        rider,
+        ..
+    }) = err.refusal()
+    else {
+        panic!("{err:?}")
+    };
+    assert_eq!(*body, right);
+    assert_eq!(rider, "right/g");
+    close(*needed, 856.0);
+    close(*limit, 850.0);
+    assert_eq!(
+        err.to_string(),
+        "target unreachable: right would have to reach x = 856 beyond 850, where `right/g` would leave the deck"
+    );
+    // To 780: `right` would need 866, past its range end: that reason first.
+    assert!(matches!(
+        push_row(&deck, &state, &send(780.0)),
+        Err(PushError::Refused(Refusal::RangeEnd { .. }))
+    ));
+}
