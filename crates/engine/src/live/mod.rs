@@ -844,6 +844,10 @@ impl Shared {
     fn settle(&self, st: &mut LiveState, t: f64) {
         for k in 0..st.stmts.len() {
             let s = &st.stmts[k];
+            // Most statements of a long run have ended: the phase first, the spans only then.
+            if s.phase != Phase::Planned || s.window[1] > t + SAME_TIME {
+                continue;
+            }
             let awaits_finish = s.spans.iter().any(|sp| {
                 st.streams[sp.body.index()].is_some_and(|x| !x.stopping)
                     && st.handed[sp.body.index()] <= s.window[1] + SAME_TIME

@@ -12,22 +12,28 @@ use gantry_geometry::motion::AxisMotion;
 /// A row member's axis motion with its `a_max`, and its other own axes with theirs.
 pub(super) type TrackParts = (AxisMotion, f64, Vec<(AxisMotion, f64)>);
 
-/// A row member's track on `axis` in `motion`: that axis and the body's other own axes with their
-/// `a_max` (the coordinated stop brakes them together).
+/// A row member's track on `axis` in `motion` from `since` on: that axis and the body's other own
+/// axes with their `a_max` (the coordinated stop brakes them together). Only the pieces from the
+/// one running at `since` are copied: a body's history grows with every statement, and the checks
+/// only look ahead of `since` (copying all of it made plan time grow with the protocol).
 pub(super) fn track_parts(
     scene: &Scene,
     body: BodyId,
     motion: &BodyMotion,
     axis: Axis,
+    since: f64,
 ) -> Option<TrackParts> {
     let b = scene.body(body);
     let own = b.axis(axis)?;
     let others = Axis::ALL
         .into_iter()
         .filter(|x| *x != axis)
-        .filter_map(|x| b.axis(x).map(|l| (motion.axes[x.index()].clone(), l.a_max)))
+        .filter_map(|x| {
+            b.axis(x)
+                .map(|l| (motion.axes[x.index()].since(since), l.a_max))
+        })
         .collect();
-    Some((motion.axes[axis.index()].clone(), own.a_max, others))
+    Some((motion.axes[axis.index()].since(since), own.a_max, others))
 }
 
 /// The least difference of own values `upper − lower` on `axis` at which the volumes of two row
@@ -61,8 +67,8 @@ pub(super) fn pair_gap(
     from: f64,
     to: f64,
 ) -> Option<f64> {
-    let (mb, ab, ob) = track_parts(scene, b, motion, axis)?;
-    let (mn, an, on) = track_parts(scene, n, other, axis)?;
+    let (mb, ab, ob) = track_parts(scene, b, motion, axis, from)?;
+    let (mn, an, on) = track_parts(scene, n, other, axis, from)?;
     let a = axis.index();
     let tb = gantry_resolve::RowTrack {
         motion: &mb,
@@ -138,12 +144,12 @@ pub(super) fn unsafe_neighbour(
                 continue;
             }
             for &n in planner.rows.neighbours(m.body, axis) {
-                let other = match motions.iter().find(|o| o.body == n) {
-                    Some(o) => o.motion.clone(),
-                    None => tl.own(n).clone(),
+                let other: &BodyMotion = match motions.iter().find(|o| o.body == n) {
+                    Some(o) => &o.motion,
+                    None => tl.own(n),
                 };
                 let to = end.max(other.end_time()).max(from);
-                if let Some(g) = pair_gap(scene, axis, m.body, &m.motion, n, &other, from, to) {
+                if let Some(g) = pair_gap(scene, axis, m.body, &m.motion, n, other, from, to) {
                     if g < TOUCH {
                         return Some((m.body, n));
                     }
@@ -212,7 +218,7 @@ pub(super) fn follow_start(
             let Some(nl) = scene.body(n).axis(axis) else {
                 continue;
             };
-            let (mn, _, on) = match track_parts(scene, n, tl.own(n), axis) {
+            let (mn, _, on) = match track_parts(scene, n, tl.own(n), axis, at) {
                 Some(p) => p,
                 None => continue,
             };

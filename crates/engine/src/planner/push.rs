@@ -120,16 +120,16 @@ fn staggered_starts(
                 continue;
             };
             let motion = match new.iter().find(|(b, _)| *b == n) {
-                Some((_, mo)) => mo.axes[a].clone(),
-                None => tl.own(n).axes[a].clone(),
+                Some((_, mo)) => mo.axes[a].since(at),
+                None => tl.own(n).axes[a].since(at),
             };
             // Only neighbours ahead in the direction of travel are followed.
             if (motion.position(at) - m.from) * dir <= 0.0 {
                 continue;
             }
             let others: Vec<(AxisMotion, f64)> = match new.iter().find(|(b, _)| *b == n) {
-                Some((_, mo)) => super::follow::track_parts(scene, n, mo, m.axis),
-                None => super::follow::track_parts(scene, n, tl.own(n), m.axis),
+                Some((_, mo)) => super::follow::track_parts(scene, n, mo, m.axis, at),
+                None => super::follow::track_parts(scene, n, tl.own(n), m.axis, at),
             }
             .map(|p| p.2)
             .unwrap_or_default();

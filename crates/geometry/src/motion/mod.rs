@@ -549,6 +549,38 @@ impl AxisMotion {
         AxisMotion { segments }
     }
 
+    /// The same motion from the piece running at `t` on: the pieces that end before `t` are left
+    /// out, the others kept unchanged, so position, velocity and acceleration at every instant
+    /// `≥ t` are exactly those of `self` (before the first kept piece it holds that piece's start,
+    /// as any motion does before its start). For looking at a window of a long history without
+    /// copying all of it (the planner's brake-safe following checks, issue 14).
+    ///
+    /// ```
+    /// use gantry_geometry::motion::{AxisMotion, Segment};
+    /// let m = AxisMotion::new(vec![
+    ///     Segment::new(0.0, 1.0, [0.0, 0.0, 0.0, 0.0]),
+    ///     Segment::new(1.0, 2.0, [0.0, 100.0, 0.0, 0.0]),
+    ///     Segment::new(2.0, 3.0, [100.0, 0.0, 0.0, 0.0]),
+    /// ])
+    /// .unwrap();
+    /// let tail = m.since(1.5);
+    /// assert_eq!(tail.segments().len(), 2);
+    /// for t in [1.5, 1.75, 2.0, 2.5, 3.0, 4.0] {
+    ///     assert_eq!(tail.position(t), m.position(t));
+    ///     assert_eq!(tail.velocity(t), m.velocity(t));
+    /// }
+    /// assert_eq!(m.since(9.0).segments().len(), 1);
+    /// ```
+    pub fn since(&self, t: f64) -> AxisMotion {
+        let k = self
+            .segments
+            .partition_point(|s| s.t1 < t)
+            .min(self.segments.len().saturating_sub(1));
+        AxisMotion {
+            segments: self.segments[k..].to_vec(),
+        }
+    }
+
     /// The segments that begin before `t`, the one running at `t` ended there (shared by
     /// [`until`](Self::until) and [`cut_at`](Self::cut_at), which differ in what follows).
     pub(crate) fn segments_before(&self, t: f64) -> Vec<Segment> {
