@@ -64,6 +64,9 @@ pub struct Settings {
     /// before drift was added (the same draws, four kinds), so that findings of those runs rerun
     /// as they were found.
     pub drifts: bool,
+    /// Where to write the last case's deck and both trajectory reports (`--dump DIR`: `deck.toml`,
+    /// `planned.json`, `ran.json`), to look at a finding's motion with other tools.
+    pub dump: Option<std::path::PathBuf>,
 }
 
 impl Default for Settings {
@@ -78,6 +81,7 @@ impl Default for Settings {
             max_expansions: 20_000,
             drifts: true,
             trace: false,
+            dump: None,
         }
     }
 }
@@ -607,6 +611,16 @@ fn live_phase(
             .executed_report()
             .map_err(|e| format!("executed report: {e}"))?,
     )?;
+    if let Some(dir) = &settings.dump {
+        let write = |name: &str, text: String| {
+            std::fs::create_dir_all(dir)
+                .and_then(|()| std::fs::write(dir.join(name), text))
+                .map_err(|e| format!("--dump {}: {e}", dir.display()))
+        };
+        write("deck.toml", deck.toml.clone())?;
+        write("planned.json", planned.to_string())?;
+        write("ran.json", ran.to_string())?;
+    }
     tally.plans += 1;
     tally.executions += 1;
     judge(tally, "the engine's timeline", check(&planned))?;

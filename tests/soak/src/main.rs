@@ -9,7 +9,7 @@ use gantry_soak::{run, Settings};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 const USAGE: &str = "usage: gantry-soak [--cases N] [--seed S] [--only K] [--max-arms A] \
-                     [--max-boxes B] [--max-requests R] [--max-expansions E] [--no-drifts] [--trace]";
+                     [--max-boxes B] [--max-requests R] [--max-expansions E] [--no-drifts] [--trace] [--dump DIR]";
 
 fn parse(args: &[String]) -> Result<Settings, String> {
     let mut s = Settings::default();
@@ -43,6 +43,7 @@ fn parse(args: &[String]) -> Result<Settings, String> {
             "--max-boxes" => s.max_boxes = number()?.min(500) as usize,
             "--max-requests" => s.max_requests = number()?.max(1) as usize,
             "--max-expansions" => s.max_expansions = number()?.max(1) as usize,
+            "--dump" => s.dump = Some(std::path::PathBuf::from(value)),
             _ => return Err(format!("unknown option `{flag}`\n{USAGE}")),
         }
     }
