@@ -64,6 +64,7 @@ fn body(id: &str, mount: [f64; 3], size: [f64; 3]) -> Body {
         home: [0.0; 3],
         gripper: false,
         channel: false,
+        tip_grid: None,
         merged_range: [[0.0; 2]; 3],
     }
 }

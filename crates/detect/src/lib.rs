@@ -53,6 +53,7 @@
 //!         home: [0.0; 3],
 //!         gripper: false,
 //!         channel: false,
+//!         tip_grid: None,
 //!         merged_range: [[0.0; 2]; 3],
 //!     }],
 //! };

@@ -11,9 +11,9 @@
 //! * Sub-devices (§2.4.3): a proposal moves the addressed body and possibly its ancestors; every body
 //!   whose absolute motion changes (the addressed body, the moved ancestors and everything riding on
 //!   them) is checked on its own, never against its own ancestors or descendants.
-//! * Openings (module `openings`): a channel body meets an object with an opening grid by the rule of
-//!   `docs/scene-format.md` (inside an opening, resting on x/y, above its bottom); every other pair
-//!   sees the solid box.
+//! * Openings (module `openings`): a channel body, or a head with a tip grid, meets an object with
+//!   an opening grid by the rule of `docs/scene-format.md` (inside an opening — every tip inside
+//!   one —, resting on x/y, above its bottom); every other pair sees the solid box.
 //! * Carried objects ([`SweepPrune::attach_object`], module `carry`): a passive object taken by a
 //!   gripper leaves the static lists and is seen, like a committed body, through its time function
 //!   derived from its carriers' committed motions.
@@ -65,6 +65,10 @@ struct BodyInfo {
     root: usize,
     /// A pipetting channel: it may enter objects' openings (module `openings`).
     channel: bool,
+    /// A head's tips: it enters objects' openings with all of them at once (module `openings`).
+    tip_grid: Option<gantry_geometry::TipGrid>,
+    /// Its clearance (its tips are grown by it).
+    clearance: f64,
 }
 
 /// A committed absolute motion with its all-time swept box (cached for the prefilter).
@@ -544,6 +548,8 @@ impl SweepPrune {
                 riders: false,
                 root: b.parent.map_or(i, |p| bodies[p.index()].root),
                 channel: b.channel,
+                tip_grid: b.tip_grid,
+                clearance: b.clearance,
             });
             if let Some(p) = b.parent {
                 bodies[p.index()].riders = true;
@@ -1464,13 +1470,21 @@ impl CollisionDetector for SweepPrune {
             };
             let id = BodyId(m as u32);
             // Static objects: sorted lists, binary search (§2.3.1).
-            let channel = self.bodies[m].channel;
+            let enters = match (&self.bodies[m].tip_grid, self.bodies[m].channel) {
+                (Some(tips), _) => Some(openings::Enters::Tips {
+                    tips,
+                    extent,
+                    clearance: self.bodies[m].clearance,
+                }),
+                (None, true) => Some(openings::Enters::Footprint),
+                (None, false) => None,
+            };
             self.objects.for_candidates(&swept, |oid, aabb| {
                 let ids = (id, Obstacle::Object(oid));
-                if channel {
+                if let Some(enters) = &enters {
                     if let Some(Some(grid)) = self.objects.grids.get(oid.index()) {
                         let s = scratch.get_or_insert_with(Scratch::default);
-                        openings::opening_pair(side(), grid, aabb, ids, window, s, out);
+                        openings::opening_pair(side(), enters, grid, aabb, ids, window, s, out);
                         return;
                     }
                 }

@@ -4,7 +4,8 @@
 //!   other (thesis §2.1, §2.4.3). Loaded from TOML by [`load_scene`] (format: `docs/scene-format.md`),
 //!   validated with errors that name file, line and key.
 //! * [`OpeningGrid`] — the wells of a plate, the spots of a tip rack: openings a channel body may
-//!   enter from above (issue 17).
+//!   enter from above (issue 17); [`TipGrid`] — a multi-channel head's tips, which enter them all
+//!   at once.
 //! * [`motion`] and [`profile`] — a body's motion as per-axis piecewise polynomials of time and the
 //!   kinematic profiles that generate them.
 //!
@@ -39,7 +40,7 @@ pub use load::{
     default_scene, load_scene, load_scene_str, SceneError, DEFAULT_SCENE_TOML, MAX_COORDINATE,
     MAX_TRAVERSE_SECONDS,
 };
-pub use openings::{LabwareHeights, OpeningGrid, OpeningIndex, TipSpec, MAX_OPENING_ROWS};
+pub use openings::{LabwareHeights, OpeningGrid, OpeningIndex, TipGrid, TipSpec, MAX_OPENING_ROWS};
 pub use scene::{AxisLimits, Body, BodyId, Object, ObjectId, Scene, State};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;

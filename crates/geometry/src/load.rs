@@ -203,6 +203,17 @@ struct RawDevice {
     gripper: bool,
     #[serde(default)]
     channel: bool,
+    tip_grid: Option<Spanned<RawTipGrid>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTipGrid {
+    rows: Spanned<i64>,
+    columns: Spanned<i64>,
+    pitch: Spanned<[f64; 2]>,
+    first: Spanned<[f64; 2]>,
+    footprint: Spanned<[f64; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -522,6 +533,19 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
             }
             home[axis.index()] = x;
         }
+        let tip_grid = match &rd.tip_grid {
+            None => None,
+            Some(g) => {
+                if rd.channel {
+                    return Err(ctx.err(
+                        g.span(),
+                        format!("{key}.tip_grid"),
+                        "a body is either a channel (`channel = true`) or a head with a tip grid, not both",
+                    ));
+                }
+                Some(check_tip_grid(ctx, g, &shape, &format!("{key}.tip_grid"))?)
+            }
+        };
         bodies.push(Body {
             id: rd.id.get_ref().clone(),
             parent: parent_of[old].map(|p| BodyId(new_index[p] as u32)),
@@ -532,6 +556,7 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
             home,
             gripper: rd.gripper,
             channel: rd.channel,
+            tip_grid,
             merged_range: [[0.0; 2]; 3],
         });
     }
@@ -707,6 +732,90 @@ fn check_openings(
                     ),
                 ));
             }
+        }
+    }
+    Ok(grid)
+}
+
+/// The finite pair `v` (both `> 0` when `positive`, else any sign) within ±[`MAX_COORDINATE`].
+fn finite_pair(
+    ctx: &Ctx,
+    v: &Spanned<[f64; 2]>,
+    key: &str,
+    positive: bool,
+) -> Result<[f64; 2], SceneError> {
+    let p = *v.get_ref();
+    if p.iter()
+        .all(|x| x.is_finite() && !too_large(*x) && (!positive || *x > 0.0))
+    {
+        Ok(p)
+    } else {
+        let want = if positive { " > 0" } else { "" };
+        Err(ctx.err(
+            v.span(),
+            key,
+            format!("both values must be finite numbers{want} within ±{MAX_COORDINATE:e}"),
+        ))
+    }
+}
+
+/// Validates a head's tip grid against its box `shape` (format: `docs/scene-format.md`, Tip grids):
+/// the box must be, on x and y, exactly the block the tips span.
+fn check_tip_grid(
+    ctx: &Ctx,
+    g: &Spanned<RawTipGrid>,
+    shape: &Aabb,
+    key: &str,
+) -> Result<crate::TipGrid, SceneError> {
+    let r = g.get_ref();
+    let count = |v: &Spanned<i64>, what: &str, max: i64| -> Result<u32, SceneError> {
+        let n = *v.get_ref();
+        if (1..=max).contains(&n) {
+            Ok(n as u32)
+        } else {
+            Err(ctx.err(
+                v.span(),
+                format!("{key}.{what}"),
+                format!("{what} = {n} must be a whole number in [1, {max}]"),
+            ))
+        }
+    };
+    let rows = count(&r.rows, "rows", i64::from(MAX_OPENING_ROWS))?;
+    let columns = count(&r.columns, "columns", 1000)?;
+    let pitch = finite_pair(ctx, &r.pitch, &format!("{key}.pitch"), true)?;
+    let first = finite_pair(ctx, &r.first, &format!("{key}.first"), false)?;
+    let footprint = finite_pair(ctx, &r.footprint, &format!("{key}.footprint"), true)?;
+    for (i, (axis, n)) in [("x", columns), ("y", rows)].into_iter().enumerate() {
+        if n > 1 && footprint[i] > pitch[i] {
+            return Err(ctx.err(
+                r.footprint.span(),
+                format!("{key}.footprint"),
+                format!(
+                    "the footprint's {axis} size {} is larger than the pitch {}; neighbouring tips would overlap",
+                    footprint[i], pitch[i]
+                ),
+            ));
+        }
+    }
+    let grid = crate::TipGrid {
+        rows,
+        columns,
+        pitch,
+        first,
+        footprint,
+    };
+    let [lo, hi] = grid.block();
+    let eps = 1e-6;
+    for (i, axis) in ["x", "y"].into_iter().enumerate() {
+        if (lo[i] - shape.min[i]).abs() > eps || (hi[i] - shape.max[i]).abs() > eps {
+            return Err(ctx.err(
+                g.span(),
+                key,
+                format!(
+                    "the tips span {axis} = [{}, {}] but the box is {axis} = [{}, {}]; a body with a tip grid is the block of its tips (put the head's housing in a parent body)",
+                    lo[i], hi[i], shape.min[i], shape.max[i]
+                ),
+            ));
         }
     }
     Ok(grid)

@@ -13,6 +13,11 @@
 //! that overlaps the object collides unless its x/y footprint lies strictly inside one opening's
 //! footprint (touching a wall collides), its bottom is at or above the opening's bottom, and it
 //! moves on z alone while it overlaps the object.
+//!
+//! A multi-channel head (the MCA96) is one body with a [`TipGrid`]: rows × columns of tips at a
+//! pitch, whose box is the block of its tips. It obeys the same rule with every tip in place of the
+//! channel's footprint: it may overlap such an object only while every tip's footprint lies strictly
+//! inside an opening, its bottom (the tips' ends) at or above the openings' bottom, resting on x/y.
 
 use serde::{Deserialize, Serialize};
 
@@ -71,6 +76,66 @@ pub struct OpeningGrid {
     /// A tip rack: the tip every opening holds at the start (`None`: wells, troughs, a waste).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip: Option<TipSpec>,
+}
+
+/// The tips of a multi-channel head (the MCA96's 8 × 12 at 9 mm, issue 17): a body with a tip grid
+/// enters an object's openings with all its tips at once. Rows advance to the front (−y) from `A`,
+/// columns to the right (+x) from `1`, as in an [`OpeningGrid`]; `first` is relative to the body's
+/// origin. Its box (loading checks this) is on x and y exactly the block its tips span.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TipGrid {
+    /// Number of rows (`A` is the rear-most), 1 ..= [`MAX_OPENING_ROWS`].
+    pub rows: u32,
+    /// Number of columns (`1` is the left-most), ≥ 1.
+    pub columns: u32,
+    /// Centre-to-centre distance `[along x between columns, along y between rows]`.
+    pub pitch: [f64; 2],
+    /// Centre of tip A1 relative to the body's origin `[x, y]`.
+    pub first: [f64; 2],
+    /// Size of each tip's footprint `[x, y]` (before the body's clearance).
+    pub footprint: [f64; 2],
+}
+
+impl TipGrid {
+    /// Absolute x/y centre of tip `at` for a body whose absolute origin is `origin`.
+    pub fn centre(&self, origin: [f64; 2], at: OpeningIndex) -> [f64; 2] {
+        [
+            origin[0] + self.first[0] + f64::from(at.column) * self.pitch[0],
+            origin[1] + self.first[1] - f64::from(at.row) * self.pitch[1],
+        ]
+    }
+
+    /// The x/y footprint of tip `at` grown by `clearance` (z is left 0..0).
+    pub fn tip_box(&self, origin: [f64; 2], at: OpeningIndex, clearance: f64) -> Aabb {
+        let [cx, cy] = self.centre(origin, at);
+        let [hw, hd] = [
+            self.footprint[0] / 2.0 + clearance,
+            self.footprint[1] / 2.0 + clearance,
+        ];
+        Aabb {
+            min: [cx - hw, cy - hd, 0.0],
+            max: [cx + hw, cy + hd, 0.0],
+        }
+    }
+
+    /// The x/y block all tips span, relative to the body's origin: `[[min x, min y], [max x,
+    /// max y]]`.
+    pub fn block(&self) -> [[f64; 2]; 2] {
+        let last = OpeningIndex {
+            row: self.rows.saturating_sub(1),
+            column: self.columns.saturating_sub(1),
+        };
+        let [ax, ay] = self.centre([0.0, 0.0], OpeningIndex { row: 0, column: 0 });
+        let [lx, ly] = self.centre([0.0, 0.0], last);
+        let [hw, hd] = [self.footprint[0] / 2.0, self.footprint[1] / 2.0];
+        [[ax - hw, ly - hd], [lx + hw, ay + hd]]
+    }
+
+    /// Every tip position, row by row.
+    pub fn indices(&self) -> impl Iterator<Item = OpeningIndex> + '_ {
+        (0..self.rows)
+            .flat_map(move |row| (0..self.columns).map(move |column| OpeningIndex { row, column }))
+    }
 }
 
 /// One opening of a grid: row (0 = `A`) and column (0 = `1`).
@@ -190,5 +255,21 @@ impl OpeningGrid {
             && b.min[1] < footprint.min[1]
             && footprint.max[1] < b.max[1])
             .then_some(at)
+    }
+
+    /// Whether every tip of `tips` (each grown by `clearance`), on a body whose absolute origin is
+    /// `origin` (x, y), lies strictly inside an opening of this grid in an object whose box is
+    /// `object` (several tips may share one opening: a trough). z is not looked at.
+    pub fn holds_tips(
+        &self,
+        object: &Aabb,
+        tips: &TipGrid,
+        origin: [f64; 2],
+        clearance: f64,
+    ) -> bool {
+        tips.indices().all(|at| {
+            self.containing(object, &tips.tip_box(origin, at, clearance))
+                .is_some()
+        })
     }
 }

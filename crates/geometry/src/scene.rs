@@ -7,7 +7,7 @@
 use gantry_units::Axis;
 use serde::{Deserialize, Serialize};
 
-use crate::{Aabb, OpeningGrid};
+use crate::{Aabb, OpeningGrid, TipGrid};
 
 /// Index of a body in [`Scene::bodies`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -65,6 +65,10 @@ pub struct Body {
     /// ([`OpeningGrid`]); every other body sees such an object as a solid box.
     #[serde(default)]
     pub channel: bool,
+    /// A multi-channel head's tips (the MCA96): the body enters an object's openings with all of
+    /// them at once ([`TipGrid`]); never together with `channel`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_grid: Option<TipGrid>,
     /// Reachable range of its absolute origin per axis: mounts along the chain plus the ranges of
     /// itself and every ancestor owning that axis (§2.4.3 Subaxes). Computed once at load.
     pub merged_range: [[f64; 2]; 3],
@@ -74,6 +78,26 @@ impl Body {
     /// Limits of an own axis, if it has one.
     pub fn axis(&self, axis: Axis) -> Option<&AxisLimits> {
         self.axes[axis.index()].as_ref()
+    }
+
+    /// Whether it may enter an object's openings at all: a channel or a body with tips.
+    pub fn enters_openings(&self) -> bool {
+        self.channel || self.tip_grid.is_some()
+    }
+
+    /// Whether this body, whose collision volume (shape grown by clearance, absolute) is
+    /// `volume`, stands inside the openings of `grid` in the object whose box is `object` on x and
+    /// y (z is not looked at): a channel's footprint strictly inside one opening, every tip of a
+    /// tip grid strictly inside one; `false` for every other body.
+    pub fn fits_openings(&self, grid: &OpeningGrid, object: &Aabb, volume: &Aabb) -> bool {
+        if let Some(tips) = &self.tip_grid {
+            let origin = [
+                volume.min[0] - (self.shape.min[0] - self.clearance),
+                volume.min[1] - (self.shape.min[1] - self.clearance),
+            ];
+            return grid.holds_tips(object, tips, origin, self.clearance);
+        }
+        self.channel && grid.containing(object, volume).is_some()
     }
 
     /// The collision box (shape grown by clearance) at a given absolute origin.

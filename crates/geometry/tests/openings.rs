@@ -273,3 +273,125 @@ fn the_default_deck_declares_wells_from_the_data_file() {
     assert_eq!(waste.len(), 1);
     assert!(waste.tip.is_none() && close(waste.heights.dispense.unwrap(), 125.5));
 }
+
+/// A head body `head` with the given box and `tip_grid` line (`DECK` only).
+fn head(shape: &str, line: &str) -> String {
+    format!(
+        "{DECK}[[device]]\nid = \"head\"\nmount = [500.0, 500.0, 500.0]\nbox = {shape}\n{line}\n"
+    )
+}
+
+/// 8 × 12 tips at 9 mm, each 4 × 4, A1 at (−49.5, 31.5): the block x −49.5 − 2 … −49.5 + 99 + 2,
+/// y 31.5 + 2 … 31.5 − 63 − 2.
+const MCA_BOX: &str = "{ min = [-51.5, -33.5, 0.0], max = [51.5, 33.5, 47.5] }";
+const MCA_TIPS: &str = "tip_grid = { rows = 8, columns = 12, pitch = [9.0, 9.0], first = [-49.5, 31.5], footprint = [4.0, 4.0] }";
+
+#[test]
+fn a_tip_grid_loads_and_every_tip_fits_the_96_wells_when_a1_is_over_a1() {
+    let text = format!(
+        "{}[[object]]\nid = \"plate\"\nmin = [100.0, 200.0, 10.0]\nmax = [227.76, 285.48, 24.35]\n{SBS96}\n",
+        head(MCA_BOX, MCA_TIPS)
+    );
+    let scene = load_scene_str(&text, "mca.toml").expect("loads");
+    let b = &scene.bodies[0];
+    let t = b.tip_grid.expect("has tips");
+    assert!(!b.channel && b.enters_openings());
+    assert_eq!((t.rows, t.columns), (8, 12));
+    let o = &scene.objects[0];
+    let g = o.openings.unwrap();
+    // The plate's A1 at (114.38, 274.24): the head's origin there minus A1's offset, (163.88,
+    // 242.74). H12's tip at 163.88 − 49.5 + 99 = 213.38, 242.74 + 31.5 − 63 = 211.24: H12's well.
+    let origin = [114.38 + 49.5, 274.24 - 31.5];
+    let h12 = t.centre(origin, OpeningIndex { row: 7, column: 11 });
+    assert!(close(h12[0], 213.38) && close(h12[1], 211.24), "{h12:?}");
+    assert!(g.holds_tips(&o.aabb, &t, origin, 0.0));
+    // Tips 4 wide in wells 6.4 wide: 1.2 each side; clearance 1.1 fits, 1.2 touches the walls.
+    assert!(g.holds_tips(&o.aabb, &t, origin, 1.1));
+    assert!(!g.holds_tips(&o.aabb, &t, origin, 1.2));
+    // Half a pitch off on x or on y: every tip on a rib.
+    assert!(!g.holds_tips(&o.aabb, &t, [origin[0] + 4.5, origin[1]], 0.0));
+    assert!(!g.holds_tips(&o.aabb, &t, [origin[0], origin[1] - 4.5], 0.0));
+    // 1.1 off on x: each tip x (cx − 0.9, cx + 3.1) inside (cx − 3.2, cx + 3.2); 1.3 off: 3.3 out.
+    assert!(g.holds_tips(&o.aabb, &t, [origin[0] + 1.1, origin[1]], 0.0));
+    assert!(!g.holds_tips(&o.aabb, &t, [origin[0] + 1.3, origin[1]], 0.0));
+    // One column to the right: column 12 of tips is off the plate.
+    assert!(!g.holds_tips(&o.aabb, &t, [origin[0] + 9.0, origin[1]], 0.0));
+    // Body::fits_openings reads the origin off the volume (shape + clearance, absolute).
+    let vol = b.volume_at([origin[0], origin[1], 20.0]);
+    assert!(b.fits_openings(&g, &o.aabb, &vol));
+    let off = b.volume_at([origin[0] + 4.5, origin[1], 20.0]);
+    assert!(!b.fits_openings(&g, &o.aabb, &off));
+}
+
+#[test]
+fn invalid_tip_grids_name_the_key_and_the_fix() {
+    let cases = [
+        (
+            MCA_BOX,
+            "tip_grid = { rows = 0, columns = 12, pitch = [9.0, 9.0], first = [-49.5, 31.5], footprint = [4.0, 4.0] }",
+            "device[0].tip_grid.rows",
+            "must be a whole number in [1, 26]",
+        ),
+        (
+            MCA_BOX,
+            "tip_grid = { rows = 8, columns = 12, pitch = [9.0, -9.0], first = [-49.5, 31.5], footprint = [4.0, 4.0] }",
+            "device[0].tip_grid.pitch",
+            "> 0",
+        ),
+        (
+            MCA_BOX,
+            "tip_grid = { rows = 8, columns = 12, pitch = [9.0, 9.0], first = [-49.5, 31.5], footprint = [10.0, 4.0] }",
+            "device[0].tip_grid.footprint",
+            "x size 10 is larger than the pitch 9",
+        ),
+        // The box one tip wider than the block on x (a housing in the tips' body).
+        (
+            "{ min = [-75.0, -33.5, 0.0], max = [75.0, 33.5, 47.5] }",
+            MCA_TIPS,
+            "device[0].tip_grid",
+            "the tips span x = [-51.5, 51.5] but the box is x = [-75, 75]",
+        ),
+        (
+            MCA_BOX,
+            "tip_grid = { rows = 8, columns = 12, pitch = [9.0, 9.0], first = [-49.5, 31.5], footprint = [4.0, 4.0] }\nchannel = true",
+            "device[0].tip_grid",
+            "either a channel",
+        ),
+        (
+            MCA_BOX,
+            "tip_grid = { rows = 8, columns = 12, pitch = [9.0, 9.0], first = [-49.5, 31.5], size = [4.0, 4.0] }",
+            "",
+            "unknown field `size`",
+        ),
+    ];
+    for (shape, line, key, problem) in cases {
+        let (l, msg) = err(&head(shape, line));
+        assert_eq!(l, 6, "{msg}");
+        assert!(msg.contains(key), "{key}: {msg}");
+        assert!(msg.contains(problem), "{problem}: {msg}");
+    }
+}
+
+#[test]
+fn the_default_deck_s_mca96_has_8_by_12_tips_over_its_block() {
+    let scene = gantry_geometry::default_scene();
+    let heads: Vec<&str> = scene
+        .bodies
+        .iter()
+        .filter(|b| b.tip_grid.is_some())
+        .map(|b| b.id.as_str())
+        .collect();
+    assert_eq!(heads, ["mca96/1/tips"]);
+    let tips = scene.body(scene.body_id("mca96/1/tips").unwrap());
+    let t = tips.tip_grid.unwrap();
+    // The data file's mca96 layout: 12 x 8 at 9.0 mm (SBS 96 format).
+    assert_eq!((t.rows, t.columns, t.pitch), (8, 12, [9.0, 9.0]));
+    // Centred: A1 5.5 pitches left, 3.5 to the rear of the head's origin.
+    assert_eq!(t.first, [-49.5, 31.5]);
+    // The housing starts where the tips end: 58.5 − 11.0 = 47.5 above the tips' ends.
+    let housing = scene.body(tips.parent.unwrap());
+    assert_eq!(housing.id, "mca96/1");
+    assert_eq!((tips.shape.max[2], housing.shape.min[2]), (47.5, 47.5));
+    // Its z reaches 40 (tips' ends), below plate_1's well bottom 66.4.
+    assert_eq!(housing.axes[2].unwrap().range, [40.0, 250.0]);
+}

@@ -12,11 +12,15 @@
 //! spans between them whose footprint is outside every opening. Between two moving spans the
 //! footprint is constant, so one look at it decides the whole span: no sampling anywhere.
 //!
+//! A head with a [`TipGrid`] (the MCA96) obeys the same rule with "its footprint lies inside one
+//! opening" read as "every one of its tips' footprints (clearance included) lies strictly inside
+//! an opening"; its box is the block of its tips, whose bottom is the tips' ends.
+//!
 //! Moments name the object and carry its whole box as the obstacle's state, so a resolver evades
 //! the object (over its top), which is the way out of an opening.
 
 use gantry_geometry::motion::{AxisMotion, Segment};
-use gantry_geometry::{Aabb, OpeningGrid};
+use gantry_geometry::{Aabb, OpeningGrid, TipGrid};
 
 use super::{emit_part, solve_pair, Scratch, Side};
 use crate::solve::Interval;
@@ -72,10 +76,43 @@ fn inside(s: f64, e: f64) -> f64 {
     }
 }
 
+/// What of a body has to lie inside openings for it to stand in an object.
+pub(super) enum Enters<'a> {
+    /// A channel: its whole x/y footprint, inside one opening.
+    Footprint,
+    /// A head: every tip of its grid (grown by the body's `clearance`), each inside an opening;
+    /// `extent` is its box grown by that clearance relative to its origin (so the origin is the
+    /// volume's min corner minus it).
+    Tips {
+        tips: &'a TipGrid,
+        extent: &'a Aabb,
+        clearance: f64,
+    },
+}
+
+impl Enters<'_> {
+    /// Whether a body of this kind whose volume is `volume` stands inside `grid`'s openings on x/y.
+    fn fits(&self, grid: &OpeningGrid, object: &Aabb, volume: &Aabb) -> bool {
+        match self {
+            Enters::Footprint => grid.containing(object, volume).is_some(),
+            Enters::Tips {
+                tips,
+                extent,
+                clearance,
+            } => {
+                let origin = [volume.min[0] - extent.min[0], volume.min[1] - extent.min[1]];
+                grid.holds_tips(object, tips, origin, *clearance)
+            }
+        }
+    }
+}
+
 /// Appends the moments of channel `a` with object `aabb` whose openings are `grid` (the whole
 /// collision set over all time, clipped to `window`).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn opening_pair(
     a: &Side<'_>,
+    enters: &Enters<'_>,
     grid: &OpeningGrid,
     aabb: &Aabb,
     ids: (BodyId, Obstacle),
@@ -97,7 +134,7 @@ pub(super) fn opening_pair(
     upper.min[2] = bottom;
     if solve_pair(a, &Side::fixed(upper), all_time, None, s) {
         let moving = moving_spans(a);
-        let fits = |t: f64| grid.containing(aabb, &a.snapshot(t).volume).is_some();
+        let fits = |t: f64| enters.fits(grid, aabb, &a.snapshot(t).volume);
         for &(u0, u1) in s.cur.as_slice() {
             let mut pos = u0;
             for &(m0, m1) in &moving {

@@ -24,6 +24,7 @@ pub fn body(id: &str, parent: Option<u32>, mount: [f64; 3], min: [f64; 3], max: 
         home: [0.0; 3],
         gripper: false,
         channel: false,
+        tip_grid: None,
         merged_range: [[0.0; 2]; 3],
     }
 }

@@ -8,7 +8,7 @@
 
 use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, SweepPrune, Window};
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
-use gantry_geometry::{BodyId, LabwareHeights, ObjectId, OpeningGrid, Scene};
+use gantry_geometry::{BodyId, LabwareHeights, ObjectId, OpeningGrid, Scene, TipGrid};
 use proptest::prelude::*;
 
 use crate::common::*;
@@ -191,6 +191,81 @@ fn an_instant_inside_is_free_and_on_a_wall_is_not() {
     let wall = motion(constant(20.0), constant(4.5), constant(8.0));
     let m = moments(&deck(2.0, true), wall, Window::new(1.0, 1.0));
     assert_eq!(m.len(), 1, "{m:?}");
+}
+
+// ---- a head with a tip grid (the MCA96's rule, on a 2 × 2 head) ---------------------------------
+
+/// The plate and a head of 2 × 2 tips at pitch 9, each 2 × 2, A1 at (−4.5, +4.5) from its origin:
+/// its box is the tips' block x, y ∈ [−5.5, 5.5], z from its origin up 30. With its origin at
+/// (9, 18) the tips stand at x 4.5, 13.5 and y 22.5, 13.5: the centres of A1, A2, B1, B2.
+fn head(clearance: f64) -> Scene {
+    let mut plate = object("plate", [0.0; 3], [36.0, 27.0, 20.0]);
+    plate.openings = Some(grid());
+    let mut b = body("head", None, [0.0; 3], [-5.5, -5.5, 0.0], [5.5, 5.5, 30.0]);
+    b.clearance = clearance;
+    b.tip_grid = Some(TipGrid {
+        rows: 2,
+        columns: 2,
+        pitch: [9.0, 9.0],
+        first: [-4.5, 4.5],
+        footprint: [2.0, 2.0],
+    });
+    scene(vec![plate], vec![b])
+}
+
+#[test]
+fn a_head_goes_down_with_every_tip_in_a_well_and_offset_by_half_a_pitch_it_collides() {
+    let aligned = moments(&head(0.0), down(9.0, 18.0, 10.0), Window::from(0.0));
+    assert!(aligned.is_empty(), "{aligned:?}");
+    // Resting on the bottom (z 5) only touches.
+    let bottom = moments(&head(0.0), down(9.0, 18.0, 5.0), Window::from(0.0));
+    assert!(bottom.is_empty(), "{bottom:?}");
+    // Half a pitch right (origin x 13.5): the tips at x 9 and 18 stand on the ribs between the
+    // columns; half a pitch to the front (origin y 13.5): the tips at y 18 and 9, on the ribs
+    // between the rows. Met at the plate's top, 30 − 20t = 20.
+    for (x, y) in [(13.5, 18.0), (9.0, 13.5)] {
+        let m = moments(&head(0.0), down(x, y, 10.0), Window::from(0.0));
+        assert_eq!(m.len(), 1, "({x}, {y}): {m:?}");
+        assert_eq!(m[0].obstacle, Obstacle::Object(PLATE));
+        assert!(near(m[0].contact, 0.5), "({x}, {y}): {}", m[0].contact);
+    }
+    // One column right (origin x 18): tips in columns 2 and 3, still every tip in a well.
+    assert!(moments(&head(0.0), down(18.0, 18.0, 10.0), Window::from(0.0)).is_empty());
+    // Three columns right (origin x 36): the right column of tips (x 40.5) is off the plate, the
+    // left one (x 31.5) in A4/B4; one tip outside is enough to collide.
+    let off = moments(&head(0.0), down(36.0, 18.0, 10.0), Window::from(0.0));
+    assert_eq!(off.len(), 1, "{off:?}");
+}
+
+#[test]
+fn a_head_s_clearance_grows_each_tip_and_touching_a_wall_collides() {
+    // Clearance 1.9: each tip 2 + 3.8 = 5.8 < 6 fits; 2.0: 6 = the opening's size, touching.
+    assert!(moments(&head(1.9), down(9.0, 18.0, 10.0), Window::from(0.0)).is_empty());
+    let m = moments(&head(2.0), down(9.0, 18.0, 10.0), Window::from(0.0));
+    assert_eq!(m.len(), 1, "{m:?}");
+    // The box grown by 2 has its bottom at z − 2: 30 − 2 − 20t = 20 at t = 0.4.
+    assert!(near(m[0].contact, 0.4), "{}", m[0].contact);
+}
+
+#[test]
+fn a_head_moving_sideways_inside_or_below_the_bottom_collides() {
+    // Parked in the wells at z 10, then x 9 → 9.5 during [1, 2]: every tip inside, but moving.
+    let nudge = motion(linear(9.0, 9.5, 1.0, 2.0), constant(18.0), constant(10.0));
+    let m = moments(&head(0.0), nudge, Window::from(0.0));
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert!(
+        near(m[0].contact, 1.0) && near(m[0].separation, 2.0),
+        "{m:?}"
+    );
+    // Down to z 3, 2 below the bottom: 30 − 27t = 5 at t = 25/27, for good.
+    let deep = moments(&head(0.0), down(9.0, 18.0, 3.0), Window::from(0.0));
+    assert_eq!(deep.len(), 1, "{deep:?}");
+    assert!(near(deep[0].contact, 25.0 / 27.0), "{}", deep[0].contact);
+    // The same box without a tip grid sees the plate solid.
+    let mut solid = head(0.0);
+    solid.bodies[0].tip_grid = None;
+    let m = moments(&solid, down(9.0, 18.0, 10.0), Window::from(0.0));
+    assert!(m.len() == 1 && near(m[0].contact, 0.5), "{m:?}");
 }
 
 // ---- property test against dense sampling -------------------------------------------------------

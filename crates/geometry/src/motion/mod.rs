@@ -1171,6 +1171,7 @@ mod tests {
             home: [0.0; 3],
             gripper: false,
             channel: false,
+            tip_grid: None,
             merged_range: [[0.0; 2]; 3],
         };
         let scene = Scene {
