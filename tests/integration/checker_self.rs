@@ -518,3 +518,78 @@ fn openings_of_an_object_a_gripper_takes_hold_until_its_first_grip() {
     let found = check(&carried(2.0));
     assert!(found.is_empty(), "{found:#?}");
 }
+
+/// `in_a1`'s rack with `a/1` turned into a head of 2 × 2 tips at the rack's pitch (50 on x, 100
+/// on y), each 10 × 10, A1's tip at (−25, +50) from its origin: its box is the tips' block x
+/// −30..30, y −55..55 (wider than any opening, so only the tips can let it in). Its origin at
+/// (350, 200, 40) puts the tips at x 325, 375 and y 250, 150: the centres of A1, A2, B1, B2
+/// (each tip x c ± 5 inside the opening's c ± 10).
+fn head_in_rack(tips: bool, dx: f64, clearance: f64) -> Value {
+    let mut r = in_a1(false);
+    body(&mut r, "a")["origin"]["x"] = hold(350.0 + dx, 1.5);
+    let h = body(&mut r, "a/1");
+    h["box"] = json!({"min": [-30.0, -55.0, 0.0], "max": [30.0, 55.0, 100.0]});
+    h["clearance"] = json!(clearance);
+    h["origin"]["x"] = hold(350.0 + dx, 1.5);
+    h["origin"]["y"] = hold(200.0, 1.5);
+    if tips {
+        h["tip_grid"] = json!({"rows": 2, "columns": 2, "pitch": [50.0, 100.0],
+            "first": [-25.0, 50.0], "footprint": [10.0, 10.0]});
+    }
+    r
+}
+
+#[test]
+fn a_head_resting_with_every_tip_in_an_opening_passes_and_off_the_grid_it_does_not() {
+    let found = check(&head_in_rack(true, 0.0, 0.0));
+    assert!(found.is_empty(), "{found:#?}");
+    // Without its tip grid the same box is a body in the rack.
+    single(
+        &head_in_rack(false, 0.0, 0.0),
+        Kind::ObjectOverlap,
+        &["a/1", "rack"],
+    );
+    // 4 right: tips x 324..334 inside 315..335; 6 right: 326..336 through the wall at 335; half a
+    // pitch (25) right: tips at 350 and 400, on the rib and the rack's edge.
+    assert!(check(&head_in_rack(true, 4.0, 0.0)).is_empty());
+    for dx in [6.0, 25.0] {
+        let v = single(
+            &head_in_rack(true, dx, 0.0),
+            Kind::ObjectOverlap,
+            &["a/1", "rack"],
+        );
+        assert_eq!(v.time, Some(0.0), "{dx}: {v}");
+    }
+    // Clearance 4: tips 18 wide in openings 20 wide (box bottom 36, above the bottom 30); 5: 20,
+    // touching both walls.
+    assert!(check(&head_in_rack(true, 0.0, 4.0)).is_empty());
+    single(
+        &head_in_rack(true, 0.0, 5.0),
+        Kind::ObjectOverlap,
+        &["a/1", "rack"],
+    );
+}
+
+#[test]
+fn a_head_below_the_bottom_or_moving_sideways_is_caught() {
+    // Tips' ends at 20, below the bottom at 30.
+    let mut r = head_in_rack(true, 0.0, 0.0);
+    body(&mut r, "a/1")["origin"]["z"] = hold(20.0, 1.5);
+    single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    // y 200 → 201 during [0, 1] (200 + 3τ² − 2τ³), every tip inside throughout, but moving.
+    let mut r = head_in_rack(true, 0.0, 0.0);
+    body(&mut r, "a/1")["origin"]["y"] = json!([
+        {"t0": 0.0, "t1": 1.0, "c": [200.0, 0.0, 3.0, -2.0]},
+        {"t0": 1.0, "t1": 1.5, "c": [201.0, 0.0, 0.0, 0.0]}
+    ]);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert!(v.time.unwrap() < 1e-6, "{v}");
+    // A malformed grid is reported, not trusted.
+    let mut r = head_in_rack(true, 0.0, 0.0);
+    body(&mut r, "a/1")["tip_grid"]["rows"] = json!(0);
+    assert!(
+        check(&r).iter().any(|v| v.kind == Kind::Malformed),
+        "{:#?}",
+        check(&r)
+    );
+}

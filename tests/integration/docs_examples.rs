@@ -123,3 +123,17 @@ fn the_scene_formats_opening_grids_load_with_their_hand_computed_centres() {
         }
     }
 }
+
+#[test]
+fn the_scene_formats_tip_grid_is_the_default_deck_s_mca96_tips() {
+    // The block hangs from `mca96/1`: give it a housing to hang from, at the deck's mounts.
+    let block = block_after(SCENE_FORMAT, "### Tip grids", "```toml\n");
+    let text = format!(
+        "name = \"doc\"\ndeck = {{ min = [0.0, -30.0, 0.0], max = [1315.0, 780.0, 765.0] }}\n[[device]]\nid = \"mca96/1\"\nmount = [600.0, 300.0, 0.0]\nbox = {{ min = [-75.0, -55.0, 47.5], max = [75.0, 55.0, 330.0] }}\naxes.z = {{ range = [40.0, 250.0], v_max = 100.0, a_max = 1000.0 }}\nhome = {{ z = 250.0 }}\n{block}"
+    );
+    let doc = load_scene_str(&text, "doc.toml").unwrap_or_else(|e| panic!("{e}"));
+    let deck = default_scene();
+    let body = |s: &gantry_geometry::Scene| s.body(s.body_id("mca96/1/tips").unwrap()).clone();
+    let (d, want) = (body(&doc), body(&deck));
+    assert_eq!((d.shape, d.tip_grid), (want.shape, want.tip_grid));
+}

@@ -6,6 +6,7 @@
 //! * `live` — the live path: requests while others run, pause, resume, abort, faults; every
 //!   scenario checked as planned and as executed.
 //! * `openings` — channels going into wells (issue 17), planned, executed and checked.
+//! * `mca` — the 96-channel head entering a whole plate at once (issue 17), planned and executed.
 //! * `twin` — a planning engine for scenario tests that replays what it committed through the live
 //!   path when the test ends and checks what ran.
 //! * `matrix` — every search strategy × every smoothing strategy on the scenario set, planned and
@@ -29,6 +30,7 @@ mod faults;
 mod fuzz;
 mod live;
 mod matrix;
+mod mca;
 mod openings;
 mod pipetting;
 mod random_scenes;

@@ -166,3 +166,20 @@ fn eight_channels_spread_down_a_column_of_the_default_deck() {
         .to_string();
     assert!(err.contains("run off `plate_1`"), "{err}");
 }
+
+#[test]
+fn z_bottom_rests_a_cone_on_a_default_deck_well_s_bottom() {
+    // plate_1's wells' bottom: 62.5 + 3.9 = 66.4 (data file: 96 Well Microplate on its carrier).
+    // The cone's end lands there up to the rounding of the mounts (+400 − 400), 1.4e-14 below:
+    // that only touches the bottom, it is not inside the plate's floor.
+    let e = Twin::new(gantry_geometry::default_scene());
+    let plan = e
+        .plan("move liha/1 to plate_1:A1 z=bottom")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    let z = position(&report, "liha/1/cone", "z", end).unwrap();
+    assert!((z - 66.4).abs() < 1e-9, "z {z}");
+    e.commit(&plan).unwrap();
+}

@@ -84,6 +84,13 @@ pub trait Catalogue {
     fn depth_below_origin(&self, _body: BodyHandle) -> f64 {
         0.0
     }
+    /// Where `move body to plate_1:A1` puts the well's centre, relative to the body's origin on x
+    /// and y: 0 for a channel; for a multi-channel head (the MCA96), or a body carrying one, the
+    /// offset of its A1 tip, so the head's A1 tip goes over the well and its grid over the
+    /// labware. Default 0.
+    fn well_offset(&self, _body: BodyHandle) -> [f64; 2] {
+        [0.0, 0.0]
+    }
     /// The least distance on y between the origins of `rear` and of `front` standing in front of
     /// it (their boxes and clearances just touching), for spreading channels over a column
     /// (`move liha/1-8 to plate_1:A1`). Default 0.
@@ -148,6 +155,9 @@ impl<C: Catalogue + ?Sized> Catalogue for &C {
     }
     fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
         (**self).min_spacing(rear, front)
+    }
+    fn well_offset(&self, body: BodyHandle) -> [f64; 2] {
+        (**self).well_offset(body)
     }
     fn takes_tips(&self, body: BodyHandle) -> bool {
         (**self).takes_tips(body)

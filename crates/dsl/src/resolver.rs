@@ -577,7 +577,10 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
             }
         }
         for (k, (body, name)) in bodies.iter().enumerate() {
-            let [x, y] = grid.centre(row + k as u32, column);
+            let [cx, cy] = grid.centre(row + k as u32, column);
+            // A head's A1 tip over the well: its origin that far off the well's centre.
+            let [ox, oy] = self.catalogue.well_offset(*body);
+            let (x, y) = (cx - ox, cy - oy);
             let mut targets = [None; 3];
             // A channel already over the centre (within `AT_CENTRE`) keeps x and y: a move in the
             // well is then on z alone, and pushes nothing sideways.

@@ -182,6 +182,18 @@ impl Catalogue for SceneCatalogue<'_> {
         origin - lowest
     }
 
+    fn well_offset(&self, body: BodyHandle) -> [f64; 2] {
+        let Some(b) = self.valid_body(body) else {
+            return [0.0, 0.0];
+        };
+        let Some((head, tips)) = crate::tips::tip_grid_of(self.scene, b) else {
+            return [0.0, 0.0];
+        };
+        let at = |d: BodyId| self.scene.absolute_origin(d, self.state);
+        let (h, o) = (at(head), at(b));
+        [h[0] + tips.first[0] - o[0], h[1] + tips.first[1] - o[1]]
+    }
+
     fn takes_tips(&self, body: BodyHandle) -> bool {
         self.valid_body(body)
             .is_some_and(|b| crate::tips::channel_of(self.scene, b).is_some())

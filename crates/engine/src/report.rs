@@ -104,6 +104,10 @@ pub struct BodyJson {
     /// A pipetting channel (it may enter objects' openings); absent when false.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub channel: bool,
+    /// A multi-channel head's tips (the MCA96): it may enter objects' openings with all of them at
+    /// once (`docs/trajectory-format.md`); absent for every other body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_grid: Option<gantry_geometry::TipGrid>,
     /// Every tip the channel has had on, in time order (issue 17); absent when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tips: Vec<TipJson>,
@@ -256,6 +260,7 @@ pub(crate) fn body_jsons(scene: &Scene, absolute: &[BodyMotion], makespan: f64) 
             clearance: b.clearance,
             drift: None,
             channel: b.channel,
+            tip_grid: b.tip_grid,
             tips: Vec::new(),
             axes: Axis::ALL
                 .into_iter()

@@ -153,6 +153,26 @@ pub(crate) fn channel_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
         .find(|d| scene.body(*d).channel && scene.chain(*d).any(|c| c == body))
 }
 
+/// The head with a tip grid of `body` (the MCA96's tips): itself if it has one, else the first
+/// body riding on it that has, with its grid.
+pub(crate) fn tip_grid_of(
+    scene: &Scene,
+    body: BodyId,
+) -> Option<(BodyId, gantry_geometry::TipGrid)> {
+    scene.body_ids().find_map(|d| {
+        let grid = scene.body(d).tip_grid?;
+        scene.chain(d).any(|c| c == body).then_some((d, grid))
+    })
+}
+
+/// The body of `body`'s chain that enters openings (a channel or a head with tips): itself, or
+/// the first body riding on it that does.
+pub(crate) fn opening_body_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
+    scene
+        .body_ids()
+        .find(|d| scene.body(*d).enters_openings() && scene.chain(*d).any(|c| c == body))
+}
+
 impl Engine {
     fn tip_refused(&self, stmt: &str, why: TipRefusal) -> EngineError {
         EngineError::refused(stmt.to_owned(), Rejection::Tip(why))

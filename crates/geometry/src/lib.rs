@@ -40,7 +40,9 @@ pub use load::{
     default_scene, load_scene, load_scene_str, SceneError, DEFAULT_SCENE_TOML, MAX_COORDINATE,
     MAX_TRAVERSE_SECONDS,
 };
-pub use openings::{LabwareHeights, OpeningGrid, OpeningIndex, TipGrid, TipSpec, MAX_OPENING_ROWS};
+pub use openings::{
+    LabwareHeights, OpeningGrid, OpeningIndex, TipGrid, TipSpec, BOTTOM_SLACK, MAX_OPENING_ROWS,
+};
 pub use scene::{AxisLimits, Body, BodyId, Object, ObjectId, Scene, State};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;

@@ -23,6 +23,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::Aabb;
 
+/// How far (in the internal unit) below the openings' bottom a body's lowest point may be and
+/// still count as resting on it: the rounding of the sums of mounts and axis values (`z=bottom`
+/// on the default deck lands 1.4e-14 below it), far below the checker's 1e-6.
+pub const BOTTOM_SLACK: f64 = 1e-9;
+
 /// The largest number of rows a grid may have: every row gets one letter, `A` … `Z`.
 pub const MAX_OPENING_ROWS: u32 = 26;
 

@@ -19,7 +19,9 @@
 //!   A body with `channel: true` and a static object with `openings` (issue 17): on a piece where the
 //!   channel's x and y rest and its grown footprint lies inside one opening's footprint (every opening
 //!   tried, none looked up), the pair only has to keep apart from the object's floor (below the
-//!   openings' bottom); on every other piece the object is its whole box. An object a gripper takes
+//!   openings' bottom); on every other piece the object is its whole box. A body with a
+//!   `tip_grid` (a multi-channel head) is judged the same way with every one of its tips (each
+//!   grown by the body's clearance) in place of the footprint: all inside openings, or the box. An object a gripper takes
 //!   keeps its openings until its first grip (it stands at its box of t = 0 until then). A body's `tips` lower
 //!   its box's bottom by the tip's extension (ramped over `fit` at `from` and back at `until`):
 //!   their instants split the pieces, and on each piece the box is taken at its longest.
@@ -443,6 +445,8 @@ struct Body {
     origin: [Vec<Piece>; 3],
     /// A pipetting channel (`channel: true`): it may enter objects' openings.
     channel: bool,
+    /// A multi-channel head's tips (`tip_grid`): it may enter objects' openings with every tip.
+    tip_grid: Option<TipGrid>,
     /// Its tips (`tips`): while one is on, the box's bottom is lower by its extension.
     tips: Vec<Tip>,
 }
@@ -501,6 +505,63 @@ fn tips(b: &Value, at: &str) -> Result<Vec<Tip>, String> {
             Ok(tip)
         })
         .collect()
+}
+
+/// A head's tips as the report gives them (`bodies[].tip_grid`, relative to the body's origin):
+/// tip (row r, column c) is centred at origin + `first` + (c · pitch x, −r · pitch y).
+#[derive(Debug, Clone, Copy)]
+struct TipGrid {
+    rows: u32,
+    columns: u32,
+    pitch: [f64; 2],
+    first: [f64; 2],
+    footprint: [f64; 2],
+}
+
+fn tip_grid(g: &Value, at: &str) -> Result<TipGrid, String> {
+    let count = |key: &str| -> Result<u32, String> {
+        let n = num_at(g, key, at)?;
+        if n >= 1.0 && n.fract() == 0.0 && n <= 1e4 {
+            Ok(n as u32)
+        } else {
+            Err(format!("{at}.{key}: {n} is not a count in [1, 10000]"))
+        }
+    };
+    let t = TipGrid {
+        rows: count("rows")?,
+        columns: count("columns")?,
+        pitch: pair2(g, "pitch", at)?,
+        first: pair2(g, "first", at)?,
+        footprint: pair2(g, "footprint", at)?,
+    };
+    if t.footprint.iter().any(|f| *f <= 0.0) {
+        return Err(format!("{at}.footprint: both sizes must be > 0"));
+    }
+    Ok(t)
+}
+
+/// Whether every tip of `t` on a body whose origin is at `origin` (x, y), each grown by
+/// `clearance`, lies inside one opening of `g` in the object `min`..`max` (by [`in_some_opening`],
+/// so clear of the walls by more than [`LENGTH_TOL`]).
+fn tips_in_openings(
+    t: &TipGrid,
+    origin: [f64; 2],
+    clearance: f64,
+    g: &Openings,
+    min: &[f64; 3],
+    max: &[f64; 3],
+) -> bool {
+    let (hx, hy) = (
+        t.footprint[0] / 2.0 + clearance,
+        t.footprint[1] / 2.0 + clearance,
+    );
+    (0..t.rows).all(|r| {
+        (0..t.columns).all(|c| {
+            let cx = origin[0] + t.first[0] + f64::from(c) * t.pitch[0];
+            let cy = origin[1] + t.first[1] - f64::from(r) * t.pitch[1];
+            in_some_opening(g, min, max, [cx - hx, cy - hy], [cx + hx, cy + hy])
+        })
+    })
 }
 
 /// An object's opening grid as the report gives it (relative to the object's box).
@@ -780,6 +841,10 @@ impl Report {
                 axes,
                 origin,
                 tips: tips(b, &at)?,
+                tip_grid: match b.get("tip_grid") {
+                    None | Some(Value::Null) => None,
+                    Some(g) => Some(tip_grid(g, &format!("{at}.tip_grid"))?),
+                },
                 channel: match b.get("channel") {
                     None | Some(Value::Null) => false,
                     Some(Value::Bool(c)) => *c,
@@ -1331,7 +1396,7 @@ impl Report {
                         exempt: Vec::new(),
                         openings: o
                             .openings
-                            .filter(|_| bi.channel)
+                            .filter(|_| bi.channel || bi.tip_grid.is_some())
                             .map(|g| (g, o.min[2] + g.bottom - bi.min[2] + c, f64::INFINITY)),
                     });
                     continue;
@@ -1350,11 +1415,14 @@ impl Report {
                         .collect(),
                     // Before its first grip the object stands at its box of t = 0: its openings
                     // apply as for a static object (in the frame of its min corner).
-                    openings: o.openings.filter(|_| bi.channel).map(|g| {
-                        let first_grip =
-                            o.holds.iter().map(|h| h.from).fold(f64::INFINITY, f64::min);
-                        (g, g.bottom - bi.min[2] + c, first_grip)
-                    }),
+                    openings: o
+                        .openings
+                        .filter(|_| bi.channel || bi.tip_grid.is_some())
+                        .map(|g| {
+                            let first_grip =
+                                o.holds.iter().map(|h| h.from).fold(f64::INFINITY, f64::min);
+                            (g, g.bottom - bi.min[2] + c, first_grip)
+                        }),
                 });
             }
         }
@@ -1498,7 +1566,11 @@ impl Report {
                         let x = [value(&local[i][0], 0.0), value(&local[i][1], 0.0)];
                         let lo2 = [0, 1].map(|a| x[a] + b.min[a] - b.clearance);
                         let hi2 = [0, 1].map(|a| x[a] + b.max[a] + b.clearance);
-                        if in_some_opening(g, &o.min, &o.max, lo2, hi2) {
+                        let inside = match &b.tip_grid {
+                            Some(t) => tips_in_openings(t, x, b.clearance, g, &o.min, &o.max),
+                            None => in_some_opening(g, &o.min, &o.max, lo2, hi2),
+                        };
+                        if inside {
                             hi[2] = *floor + ext[i];
                         }
                     }

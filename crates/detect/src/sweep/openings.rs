@@ -121,7 +121,8 @@ pub(super) fn opening_pair(
     out: &mut Vec<CollisionMoment>,
 ) {
     let all_time = (f64::NEG_INFINITY, f64::INFINITY);
-    let bottom = grid.bottom_z(aabb);
+    // Resting on the bottom only touches, within the rounding of the sums that place a body.
+    let bottom = grid.bottom_z(aabb) - gantry_geometry::BOTTOM_SLACK;
     let mut hits: Vec<Interval> = Vec::new();
     if bottom > aabb.min[2] {
         let mut floor = *aabb;

@@ -223,6 +223,9 @@ impl Catalogue for AnyReach<'_> {
     fn min_spacing(&self, rear: gantry_dsl::BodyHandle, front: gantry_dsl::BodyHandle) -> f64 {
         self.0.min_spacing(rear, front)
     }
+    fn well_offset(&self, body: gantry_dsl::BodyHandle) -> [f64; 2] {
+        self.0.well_offset(body)
+    }
     fn takes_tips(&self, body: gantry_dsl::BodyHandle) -> bool {
         self.0.takes_tips(body)
     }

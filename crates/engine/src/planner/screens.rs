@@ -63,7 +63,7 @@ impl Oracle<'_, '_> {
                 .objects
                 .get(o.index())
                 .is_some_and(|x| x.openings.is_some());
-            if openings && p.scene.body(m.body).channel {
+            if openings && p.scene.body(m.body).enters_openings() {
                 return None;
             }
         }
@@ -448,11 +448,12 @@ impl KnotScreen {
             .filter(|(b, _)| rest[b.index()] <= t0)
             .map(|(&b, rides)| (scene.volume(b, state0), *rides))
             .collect();
-        // A channel may stand in an object's openings, which only the exact query decides.
+        // A channel (or a head's tips) may stand in an object's openings, which only the exact
+        // query decides.
         let channels = planner
             .moving
             .iter()
-            .any(|b| crate::tips::channel_of(scene, *b).is_some());
+            .any(|b| crate::tips::opening_body_of(scene, *b).is_some());
         let objects = (0..scene.objects.len())
             .filter_map(|i| {
                 let id = ObjectId(i as u32);

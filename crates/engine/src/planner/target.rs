@@ -41,17 +41,18 @@ pub(crate) fn check_target(
         })
         .collect();
     // A channel may stand in an opening of an object no gripper ever takes (detection's rule,
-    // `docs/scene-format.md`): footprint strictly inside one opening, bottom not below its bottom.
+    // `docs/scene-format.md`): footprint strictly inside one opening (a head: every tip inside
+    // one), bottom not below its bottom.
     let in_opening = |b: BodyId,
                       held: Option<ObjectId>,
                       i: usize,
                       aabb: &gantry_geometry::Aabb,
                       vol: &gantry_geometry::Aabb| {
         held.is_none()
-            && scene.body(b).channel
             && tl.detector.object_motion(ObjectId(i as u32)).is_none()
             && scene.objects[i].openings.is_some_and(|g| {
-                g.containing(aabb, vol).is_some() && vol.min[2] >= g.bottom_z(aabb)
+                scene.body(b).fits_openings(&g, aabb, vol)
+                    && vol.min[2] >= g.bottom_z(aabb) - gantry_geometry::BOTTOM_SLACK
             })
     };
     for ((b, held), vol) in &volumes {
