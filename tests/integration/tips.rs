@@ -212,3 +212,102 @@ fn the_engine_refuses_tip_statements_a_group_makes_impossible() {
         .to_string();
     assert!(err.contains("`liha/1/cone` has no tip to drop"), "{err}");
 }
+
+// ---- live stops that lose a tip statement ---------------------------------------------------------
+
+fn live_deck() -> (gantry_dispatch::VirtualClock, gantry_engine::LiveEngine) {
+    let time = gantry_dispatch::VirtualClock::new();
+    let engine = gantry_engine::Engine::new(default_scene(), gantry_engine::Config::default())
+        .expect("engine");
+    let live = gantry_engine::LiveEngine::simulated(engine, time.clock()).expect("deck");
+    (time, live)
+}
+
+/// The instant of `step` ("attach" or "eject") in the live engine's plan.
+fn live_step(live: &gantry_engine::LiveEngine, step: &str) -> f64 {
+    step_end(&serde_json::to_value(live.report()).unwrap(), step)
+}
+
+fn tips_of_cone(report: &Value) -> Vec<Value> {
+    body(report, "liha/1/cone")["tips"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_take_aborted_before_its_tip_goes_on_leaves_no_tip_and_the_spot_full() {
+    let (time, live) = live_deck();
+    let take = live.submit("take liha/1 tips200_1:A1").unwrap();
+    let attach = live_step(&live, "attach");
+    // Half-way to the spot: the tip is not on yet.
+    time.advance_to(attach / 2.0);
+    take[0].abort().expect("abort");
+    assert!(take[0].wait().is_err());
+    // The channel has no tip and A1 still holds one: the same take is accepted and runs.
+    let again = live
+        .submit("take liha/1 tips200_1:A1")
+        .unwrap_or_else(|e| panic!("after the abort: {e}"));
+    time.run_until_idle();
+    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    // One tip only, the second take's: it went on after the abort.
+    let tips = tips_of_cone(&ran);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0);
+    assert!(tips[0]["until"].is_null());
+    // And a second tip is refused: the engine knows this one is on.
+    let err = live
+        .submit("take liha/1 tips200_1:A2")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("has a tip on already"), "{err}");
+}
+
+#[test]
+fn a_free_aborted_before_its_tip_comes_off_leaves_the_tip_on() {
+    let (time, live) = live_deck();
+    let take = live.submit("take liha/1 tips200_1:A1").unwrap();
+    time.run_until_idle();
+    take[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let t = time.now();
+    let free = live.submit("free liha/1 tips200_1:A1").unwrap();
+    let eject = live_step(&live, "eject");
+    time.advance_to(t + (eject - t) / 2.0);
+    free[0].abort().expect("abort");
+    assert!(free[0].wait().is_err());
+    // Still tipped: a second take is refused; A1 still empty: the free back into it is accepted
+    // (into a full spot it would be refused).
+    let err = live
+        .submit("take liha/1 tips200_1:A2")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("has a tip on already"), "{err}");
+    let again = live
+        .submit("free liha/1 tips200_1:A1")
+        .unwrap_or_else(|e| panic!("after the abort: {e}"));
+    time.run_until_idle();
+    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    let tips = tips_of_cone(&ran);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    assert!(tips[0]["until"].as_f64().unwrap() > t + (eject - t) / 2.0);
+}
+
+#[test]
+fn a_take_paused_before_its_tip_goes_on_takes_it_when_resumed() {
+    let (time, live) = live_deck();
+    let take = live.submit("take liha/1 tips200_1:A1").unwrap();
+    let attach = live_step(&live, "attach");
+    time.advance_to(attach / 2.0);
+    take[0].pause().expect("pause");
+    // Let it come to rest (braking), then resume: planned again, it takes the tip.
+    time.advance_to(attach / 2.0 + 1.0);
+    take[0].resume().unwrap_or_else(|e| panic!("resume: {e}"));
+    time.run_until_idle();
+    take[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    let tips = tips_of_cone(&ran);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0 + 1.0);
+}

@@ -49,6 +49,9 @@ pub(crate) struct SpotChange {
     pub object: ObjectId,
     pub spot: OpeningIndex,
     pub full: bool,
+    /// The instant of the tip change that made it (a take's or a drop's), so a live stop that
+    /// loses the statement finds it (`live::tip_stops`).
+    pub at: f64,
 }
 
 /// The box change of `channel` from its tips: the min corner's z offset, 0 without a tip, ramping
@@ -347,6 +350,7 @@ impl Engine {
             object: o,
             spot: at,
             full: false,
+            at: t_on,
         });
         self.tip_changed(tl, stmt, body, c, t_on, "attach", priority, &mut out)?;
         Ok(out)
@@ -438,6 +442,7 @@ impl Engine {
                 object: o,
                 spot: at,
                 full: true,
+                at: t_off,
             });
         }
         self.tip_changed(tl, stmt, body, c, t_off, "eject", priority, &mut out)?;

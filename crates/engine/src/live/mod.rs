@@ -29,6 +29,7 @@ mod react;
 pub mod script;
 #[cfg(test)]
 mod tests;
+mod tip_stops;
 mod view;
 
 use std::collections::VecDeque;

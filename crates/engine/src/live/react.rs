@@ -343,6 +343,7 @@ impl Shared {
                 self.model_stop(st, b, te)?;
             }
             self.take_back_carries(st, &cut)?;
+            self.take_back_tips(st, &cut)?; // tip changes likewise (live/tip_stops.rs)
             let now = self.now();
             let lose = self.what_to_lose(st, &cut, now)?;
             if lose.is_empty() {
