@@ -65,6 +65,7 @@ fn body(id: &str, mount: [f64; 3], size: [f64; 3]) -> Body {
         gripper: false,
         channel: false,
         tip_grid: None,
+        max_spacing: None,
         merged_range: [[0.0; 2]; 3],
     }
 }

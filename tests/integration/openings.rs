@@ -183,3 +183,71 @@ fn z_bottom_rests_a_cone_on_a_default_deck_well_s_bottom() {
     assert!((z - 66.4).abs() < 1e-9, "z {z}");
     e.commit(&plan).unwrap();
 }
+
+#[test]
+fn eight_channels_spread_along_a_trough_of_the_default_deck() {
+    let e = Twin::new(gantry_geometry::default_scene());
+    let plan = e
+        .plan("move liha/1-8 to trough100_1 z=dispense")
+        .unwrap_or_else(|err| panic!("{err}"));
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let end = report["makespan"].as_f64().unwrap();
+    // trough100_1 (Trough 100ml, the data file's EVOware first well): min x 138, max y 343.2, its
+    // one well centred 11.7 from the left and 40.9 from the rear, 81.8 long on y: centre (149.7,
+    // 302.3); eight channels get 81.8 / 8 = 10.225 each (between the LiHa's 9 and 38): channel
+    // k + 1 at 302.3 + (3.5 − k) · 10.225. Z-dispense 87.4 above the trough's base at 10.
+    for k in 0..8 {
+        let id = format!("liha/{}/cone", k + 1);
+        let want = 302.3 + (3.5 - k as f64) * 10.225;
+        let x = position(&report, &id, "x", end).unwrap();
+        let y = position(&report, &id, "y", end).unwrap();
+        let z = position(&report, &id, "z", end).unwrap();
+        assert!((x - 149.7).abs() < 1e-6, "{id} x {x}");
+        assert!((y - want).abs() < 1e-5, "{id} y {y}, want {want}");
+        assert!((z - 97.4).abs() < 1e-6, "{id} z {z}");
+    }
+    e.commit(&plan).unwrap();
+}
+
+#[test]
+fn a_spread_wider_than_the_arm_s_largest_spacing_is_refused_with_a_caret() {
+    // Two channels on an arm that keeps them at most 38 apart (the LiHa's limit, data file), over
+    // a rack whose two rows are 40 apart.
+    let text = r#"
+name = "wide rows"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 500.0, 400.0] }
+[[object]]
+id = "rack"
+min = [400.0, 100.0, 0.0]
+max = [440.0, 180.0, 20.0]
+openings = { rows = 2, columns = 1, pitch = [40.0, 40.0], first = [20.0, 20.0], footprint = [10.0, 10.0], bottom = 5.0 }
+[[device]]
+id = "arm"
+box = { min = [-20.0, 0.0, 300.0], max = [20.0, 500.0, 350.0] }
+axes.x = { range = [0.0, 900.0], v_max = 800.0, a_max = 2000.0 }
+home = { x = 100.0 }
+max_spacing = 38.0
+[[device]]
+id = "arm/1"
+parent = "arm"
+box = { min = [-1.0, -1.0, 0.0], max = [1.0, 1.0, 100.0] }
+channel = true
+axes.y = { range = [20.0, 480.0], v_max = 300.0, a_max = 1500.0 }
+axes.z = { range = [0.0, 200.0], v_max = 300.0, a_max = 1500.0 }
+home = { y = 300.0, z = 150.0 }
+[[device]]
+id = "arm/2"
+parent = "arm"
+box = { min = [-1.0, -1.0, 0.0], max = [1.0, 1.0, 100.0] }
+channel = true
+axes.y = { range = [20.0, 480.0], v_max = 300.0, a_max = 1500.0 }
+axes.z = { range = [0.0, 200.0], v_max = 300.0, a_max = 1500.0 }
+home = { y = 250.0, z = 150.0 }
+"#;
+    let e = Twin::new(load_scene_str(text, "wide.toml").unwrap_or_else(|e| panic!("{e}")));
+    let err = e.plan("move arm/1-2 to rack:A1").unwrap_err().to_string();
+    assert!(err.contains("cannot stand 40 apart"), "{err}");
+    assert!(err.contains("at most 38 apart"), "{err}");
+    assert!(err.ends_with("                ^^^^^^^"), "{err}");
+}

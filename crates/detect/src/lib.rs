@@ -54,6 +54,7 @@
 //!         gripper: false,
 //!         channel: false,
 //!         tip_grid: None,
+//!         max_spacing: None,
 //!         merged_range: [[0.0; 2]; 3],
 //!     }],
 //! };

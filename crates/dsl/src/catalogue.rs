@@ -30,6 +30,9 @@ pub struct WellGrid {
     pub bottom: f64,
     /// Absolute z of the labware's top.
     pub top: f64,
+    /// Size `[x, y]` of each well's footprint: a range of channels spreads along a well of a
+    /// one-row labware (a trough) over its y size.
+    pub footprint: [f64; 2],
     /// Absolute z of the labware's `start`, `dispense` and `travel` heights, where declared.
     pub start: Option<f64>,
     /// See [`WellGrid::start`].
@@ -97,6 +100,11 @@ pub trait Catalogue {
     fn min_spacing(&self, _rear: BodyHandle, _front: BodyHandle) -> f64 {
         0.0
     }
+    /// The largest distance on y between the origins of `rear` and of `front` in front of it
+    /// (the LiHa's 38 mm), which a spread keeps to. Default: no limit (infinity).
+    fn max_spacing(&self, _rear: BodyHandle, _front: BodyHandle) -> f64 {
+        f64::INFINITY
+    }
     /// Whether the body is, or carries, a pipetting channel that takes tips (`take liha/1
     /// tips200_1:A1`). Default: none is.
     fn takes_tips(&self, _body: BodyHandle) -> bool {
@@ -158,6 +166,9 @@ impl<C: Catalogue + ?Sized> Catalogue for &C {
     }
     fn well_offset(&self, body: BodyHandle) -> [f64; 2] {
         (**self).well_offset(body)
+    }
+    fn max_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
+        (**self).max_spacing(rear, front)
     }
     fn takes_tips(&self, body: BodyHandle) -> bool {
         (**self).takes_tips(body)

@@ -262,6 +262,30 @@ pub enum ErrorKind {
         /// Their least spacing (internal unit).
         min: f64,
     },
+    /// A spread at a row pitch wider than the channels can stand apart.
+    #[error("`{rear}` and `{front}` cannot stand {pitch} apart (the labware's row pitch): they stand at most {max} apart")]
+    SpreadTooWide {
+        /// The rear channel.
+        rear: String,
+        /// The channel in front of it.
+        front: String,
+        /// The row pitch (internal unit).
+        pitch: f64,
+        /// Their largest spacing (internal unit).
+        max: f64,
+    },
+    /// A spread along one opening (a trough) too short for the channels at their least spacing.
+    #[error("{count} channels at least {min} apart do not fit along `{object}`'s opening, {length} long on y")]
+    SpreadTooShort {
+        /// The labware.
+        object: String,
+        /// How many channels.
+        count: u32,
+        /// The opening's length on y (internal unit).
+        length: f64,
+        /// The channels' least spacing (internal unit).
+        min: f64,
+    },
     /// `take`/`free` of a tip by a body without a channel.
     #[error("`{body}` has no pipetting channel to take tips; use a channel such as `liha/1`")]
     NotAChannel {

@@ -486,7 +486,8 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
     }
 
     /// `move liha/1 to plate_1:A1 z=…` and `move liha/1-8 to plate_1:A1`: one move per channel,
-    /// over the wells of a column from the one named on, at the labware's row pitch.
+    /// over the wells of a column from the one named on, at the labware's row pitch — or, on a
+    /// labware with one row (a trough), evenly along the well.
     #[cold]
     #[inline(never)]
     fn addressed(
@@ -556,7 +557,29 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
             }
         }
         let count = bodies.len() as u32;
-        if row + count > grid.rows {
+        // One row (a trough, a reservoir's column): the channels spread evenly along the well's
+        // y size, each in a slot of `length / count`, no further apart than they can stand.
+        let along = (count > 1 && grid.rows == 1).then(|| grid.footprint[1] / f64::from(count));
+        if let Some(slot) = along {
+            for pair in bodies.windows(2) {
+                let min = self.catalogue.min_spacing(pair[0].0, pair[1].0);
+                if slot < min - 1e-9 * (1.0 + min.abs()) {
+                    return Err(self.fail(address_span, || ErrorKind::SpreadTooShort {
+                        object: object_id.name.to_owned(),
+                        count,
+                        length: grid.footprint[1],
+                        min,
+                    }));
+                }
+            }
+        }
+        let spacing = along.map(|slot| {
+            bodies
+                .windows(2)
+                .map(|p| self.catalogue.max_spacing(p[0].0, p[1].0))
+                .fold(slot, f64::min)
+        });
+        if spacing.is_none() && row + count > grid.rows {
             let span = s.through.unwrap_or(address_span);
             return Err(self.fail(span, || ErrorKind::SpreadOffGrid {
                 object: object_id.name.to_owned(),
@@ -565,7 +588,16 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
                 last: row_letter(grid.rows - 1),
             }));
         }
-        for pair in bodies.windows(2) {
+        for pair in bodies.windows(2).filter(|_| spacing.is_none()) {
+            let max = self.catalogue.max_spacing(pair[0].0, pair[1].0);
+            if grid.pitch[1] > max + 1e-9 * (1.0 + max.abs()) {
+                return Err(self.fail(address_span, || ErrorKind::SpreadTooWide {
+                    rear: pair[0].1.clone(),
+                    front: pair[1].1.clone(),
+                    pitch: grid.pitch[1],
+                    max,
+                }));
+            }
             let min = self.catalogue.min_spacing(pair[0].0, pair[1].0);
             if grid.pitch[1] < min - 1e-9 * (1.0 + min.abs()) {
                 return Err(self.fail(address_span, || ErrorKind::SpreadSpacing {
@@ -577,7 +609,14 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
             }
         }
         for (k, (body, name)) in bodies.iter().enumerate() {
-            let [cx, cy] = grid.centre(row + k as u32, column);
+            let [cx, cy] = match spacing {
+                // Centred on the well: channel k at (count − 1)/2 − k slots behind its centre.
+                Some(s) => {
+                    let [cx, cy] = grid.centre(0, column);
+                    [cx, cy + (f64::from(count - 1) / 2.0 - k as f64) * s]
+                }
+                None => grid.centre(row + k as u32, column),
+            };
             // A head's A1 tip over the well: its origin that far off the well's centre.
             let [ox, oy] = self.catalogue.well_offset(*body);
             let (x, y) = (cx - ox, cy - oy);

@@ -12,7 +12,9 @@ use gantry_units::Axis;
 /// x, y, z within [0, 1000] (z within [0, 200]); `ch/3` carries a tip reaching 47.5 below its
 /// origin; neighbours need 9 apart on y. Objects: `plate` (96 wells, A1 at (414.38, 174.24),
 /// bottom 66.4, top 76.85, start = dispense = 75.7, no travel), `trough` (one well at (150, 300),
-/// bottom 14.5, top 101, travel 124.2), `p384` (16 × 24 at 4.5), `box` (no wells).
+/// bottom 14.5, top 101, travel 124.2, 80 long on y), `p384` (16 × 24 at 4.5), `box` (no wells);
+/// `narrow` (one well at (600, 300), 30 long), `long` (one well at (700, 300), 200 long), `wide`
+/// (4 rows at 40 mm, A1 at (800, 400)). Neighbours stand at most 38 apart (the LiHa's limit).
 struct Deck;
 
 const PLATE: WellGrid = WellGrid {
@@ -22,6 +24,7 @@ const PLATE: WellGrid = WellGrid {
     a1: [414.38, 174.24],
     bottom: 66.4,
     top: 76.85,
+    footprint: [5.76, 5.76],
     start: Some(75.7),
     dispense: Some(75.7),
     travel: None,
@@ -36,10 +39,12 @@ impl Catalogue for Deck {
         (1..=4).map(|k| format!("ch/{k}")).collect()
     }
     fn object(&self, name: &str) -> Option<ObjectHandle> {
-        ["plate", "trough", "p384", "box", "here"]
-            .iter()
-            .position(|o| *o == name)
-            .map(|i| ObjectHandle(i as u32 + 1))
+        [
+            "plate", "trough", "p384", "box", "here", "narrow", "long", "wide",
+        ]
+        .iter()
+        .position(|o| *o == name)
+        .map(|i| ObjectHandle(i as u32 + 1))
     }
     fn object_names(&self) -> Vec<String> {
         ["plate", "trough", "p384", "box"]
@@ -69,6 +74,7 @@ impl Catalogue for Deck {
                 a1: [150.0, 300.0],
                 bottom: 14.5,
                 top: 101.0,
+                footprint: [15.0, 80.0],
                 start: None,
                 dispense: None,
                 travel: Some(124.2),
@@ -80,6 +86,7 @@ impl Catalogue for Deck {
                 a1: [810.72, 191.99],
                 bottom: 66.6,
                 top: 77.05,
+                footprint: [3.0, 3.0],
                 start: None,
                 dispense: None,
                 travel: None,
@@ -92,12 +99,40 @@ impl Catalogue for Deck {
                 a1: [100.0005, 491.0],
                 bottom: 20.0,
                 top: 40.0,
+                footprint: [5.0, 5.0],
+                start: None,
+                dispense: None,
+                travel: None,
+            }),
+            6 | 7 => Some(WellGrid {
+                rows: 1,
+                columns: 1,
+                pitch: [20.0, 200.0],
+                a1: [if o.0 == 6 { 600.0 } else { 700.0 }, 300.0],
+                bottom: 10.0,
+                top: 50.0,
+                footprint: [10.0, if o.0 == 6 { 30.0 } else { 200.0 }],
+                start: None,
+                dispense: None,
+                travel: None,
+            }),
+            8 => Some(WellGrid {
+                rows: 4,
+                columns: 1,
+                pitch: [40.0, 40.0],
+                a1: [800.0, 400.0],
+                bottom: 10.0,
+                top: 50.0,
+                footprint: [20.0, 20.0],
                 start: None,
                 dispense: None,
                 travel: None,
             }),
             _ => None,
         }
+    }
+    fn max_spacing(&self, _: BodyHandle, _: BodyHandle) -> f64 {
+        38.0
     }
     fn depth_below_origin(&self, b: BodyHandle) -> f64 {
         if b.0 == 3 {
@@ -419,4 +454,60 @@ fn a_channel_over_the_centre_moves_on_z_alone() {
     // set on x; here the plate's own A1 from x = 100 is far: both set.
     let m = moves("move ch/1 to plate:A1");
     assert_targets(m[0].1, [Some(414.38), Some(174.24), None]);
+}
+
+#[test]
+fn a_range_spreads_evenly_along_a_trough_s_one_well() {
+    // `trough`: one well 80 long on y around y 300; 4 channels get 20 each: at 300 + 1.5·20, +0.5·20,
+    // −0.5·20, −1.5·20 = 330, 310, 290, 270; x 150 on the first only.
+    let m = moves("move ch/1-4 to trough");
+    let want = [330.0, 310.0, 290.0, 270.0];
+    assert_eq!(m.len(), 4);
+    for (k, (body, targets)) in m.iter().enumerate() {
+        assert_eq!(*body, k as u32 + 1);
+        let x = (k == 0).then_some(150.0);
+        assert_targets(*targets, [x, Some(want[k]), None]);
+    }
+    // `long`: 200 / 4 = 50 each, more than the 38 they can stand apart: 38 apart, centred on 300:
+    // 300 + 1.5·38 = 357, 319, 281, 243; z on the bottom (10), ch/3's origin 47.5 above its tip.
+    let m = moves("move ch/1-4 to long z=bottom");
+    let z = [10.0, 10.0, 57.5, 10.0];
+    for (k, want) in [357.0, 319.0, 281.0, 243.0].into_iter().enumerate() {
+        assert_targets(m[k].1, [(k == 0).then_some(700.0), Some(want), Some(z[k])]);
+    }
+    // `narrow`: 30 / 4 = 7.5 each, less than the 9 they need.
+    let (kind, under) = error("move ch/1-4 to narrow");
+    assert_eq!(
+        kind,
+        ErrorKind::SpreadTooShort {
+            object: "narrow".into(),
+            count: 4,
+            length: 30.0,
+            min: 9.0
+        }
+    );
+    assert_eq!(under, "narrow");
+    // Two fit (15 each).
+    let m = moves("move ch/1-2 to narrow");
+    assert_targets(m[0].1, [Some(600.0), Some(307.5), None]);
+    assert_targets(m[1].1, [None, Some(292.5), None]);
+}
+
+#[test]
+fn a_spread_wider_than_the_channels_can_stand_is_an_error() {
+    // `wide`: rows 40 apart, more than 38.
+    let (kind, under) = error("move ch/1-2 to wide:A1");
+    assert_eq!(
+        kind,
+        ErrorKind::SpreadTooWide {
+            rear: "ch/1".into(),
+            front: "ch/2".into(),
+            pitch: 40.0,
+            max: 38.0
+        }
+    );
+    assert_eq!(under, "wide:A1");
+    // One channel alone has no neighbour to keep to.
+    let m = moves("move ch/1 to wide:B1");
+    assert_targets(m[0].1, [Some(800.0), Some(360.0), None]);
 }

@@ -154,6 +154,7 @@ impl Catalogue for SceneCatalogue<'_> {
             a1,
             bottom: grid.bottom_z(&aabb),
             top: aabb.max[2],
+            footprint: grid.footprint,
             start: above(grid.heights.start),
             dispense: above(grid.heights.dispense),
             travel: above(grid.heights.travel),
@@ -222,6 +223,17 @@ impl Catalogue for SceneCatalogue<'_> {
             .find(|(k, s, _)| k.0 == object.0 && *s == at)
             .map(|(_, _, full)| *full);
         Some(changed.unwrap_or(true))
+    }
+
+    fn max_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
+        let (Some(r), Some(f)) = (self.valid_body(rear), self.valid_body(front)) else {
+            return f64::INFINITY;
+        };
+        // Siblings riding on a body that limits their spacing (the LiHa's channels).
+        match (self.scene.body(r).parent, self.scene.body(f).parent) {
+            (Some(p), Some(q)) if p == q => self.scene.body(p).max_spacing.unwrap_or(f64::INFINITY),
+            _ => f64::INFINITY,
+        }
     }
 
     fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {

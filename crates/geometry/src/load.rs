@@ -204,6 +204,7 @@ struct RawDevice {
     #[serde(default)]
     channel: bool,
     tip_grid: Option<Spanned<RawTipGrid>>,
+    max_spacing: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -546,6 +547,20 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
                 Some(check_tip_grid(ctx, g, &shape, &format!("{key}.tip_grid"))?)
             }
         };
+        let max_spacing = match &rd.max_spacing {
+            None => None,
+            Some(v) => {
+                let x = *v.get_ref();
+                if !(x.is_finite() && x > 0.0 && !too_large(x)) {
+                    return Err(ctx.err(
+                        v.span(),
+                        format!("{key}.max_spacing"),
+                        format!("max_spacing = {x} must be a finite distance > 0 within {MAX_COORDINATE:e}"),
+                    ));
+                }
+                Some(x)
+            }
+        };
         bodies.push(Body {
             id: rd.id.get_ref().clone(),
             parent: parent_of[old].map(|p| BodyId(new_index[p] as u32)),
@@ -557,6 +572,7 @@ fn build(ctx: &Ctx, raw: RawScene) -> Result<Scene, SceneError> {
             gripper: rd.gripper,
             channel: rd.channel,
             tip_grid,
+            max_spacing,
             merged_range: [[0.0; 2]; 3],
         });
     }

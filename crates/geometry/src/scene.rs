@@ -69,6 +69,11 @@ pub struct Body {
     /// them at once ([`TipGrid`]); never together with `channel`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip_grid: Option<TipGrid>,
+    /// On a body carrying channels side by side on y (the LiHa): the largest distance on y
+    /// between the origins of two neighbouring bodies riding on it, which a spread (`move
+    /// liha/1-8 to …`) keeps to; `None` = no limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_spacing: Option<f64>,
     /// Reachable range of its absolute origin per axis: mounts along the chain plus the ranges of
     /// itself and every ancestor owning that axis (§2.4.3 Subaxes). Computed once at load.
     pub merged_range: [[f64; 2]; 3],

@@ -395,3 +395,18 @@ fn the_default_deck_s_mca96_has_8_by_12_tips_over_its_block() {
     // Its z reaches 40 (tips' ends), below plate_1's well bottom 66.4.
     assert_eq!(housing.axes[2].unwrap().range, [40.0, 250.0]);
 }
+
+#[test]
+fn max_spacing_loads_from_the_data_file_and_a_bad_one_names_its_key() {
+    // The data file's liha.y_spacing.max: 38 mm (S2: PAA ys between 90 and 380 in 1/10 mm).
+    let scene = gantry_geometry::default_scene();
+    let liha = scene.body(scene.body_id("liha").unwrap());
+    assert_eq!(liha.max_spacing, Some(38.0));
+    assert_eq!(scene.body(scene.body_id("roma").unwrap()).max_spacing, None);
+    for bad in ["0.0", "-3.0", "nan"] {
+        let (l, msg) = err(&head(MCA_BOX, &format!("{MCA_TIPS}\nmax_spacing = {bad}")));
+        assert_eq!(l, 7, "{msg}");
+        assert!(msg.contains("device[0].max_spacing"), "{msg}");
+        assert!(msg.contains("must be a finite distance > 0"), "{msg}");
+    }
+}

@@ -25,6 +25,7 @@ pub fn body(id: &str, parent: Option<u32>, mount: [f64; 3], min: [f64; 3], max: 
         gripper: false,
         channel: false,
         tip_grid: None,
+        max_spacing: None,
         merged_range: [[0.0; 2]; 3],
     }
 }

@@ -226,6 +226,9 @@ impl Catalogue for AnyReach<'_> {
     fn well_offset(&self, body: gantry_dsl::BodyHandle) -> [f64; 2] {
         self.0.well_offset(body)
     }
+    fn max_spacing(&self, rear: gantry_dsl::BodyHandle, front: gantry_dsl::BodyHandle) -> f64 {
+        self.0.max_spacing(rear, front)
+    }
     fn takes_tips(&self, body: gantry_dsl::BodyHandle) -> bool {
         self.0.takes_tips(body)
     }

@@ -1172,6 +1172,7 @@ mod tests {
             gripper: false,
             channel: false,
             tip_grid: None,
+            max_spacing: None,
             merged_range: [[0.0; 2]; 3],
         };
         let scene = Scene {
