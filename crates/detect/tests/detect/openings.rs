@@ -273,15 +273,21 @@ fn a_head_moving_sideways_inside_or_below_the_bottom_collides() {
 /// x or y: at rest, or one straight move, or rest–move–rest over random times (mostly rests, so a
 /// channel often sits in an opening).
 fn lateral() -> impl Strategy<Value = AxisMotion> {
+    lateral_from(4.5)
+}
+
+/// [`lateral`] with the aligned positions at `base + 9k` (4.5 for a channel over the openings'
+/// centres, 9 for the 2 × 2 head of [`head`], whose tips then stand over them).
+fn lateral_from(base: f64) -> impl Strategy<Value = AxisMotion> {
     prop_oneof![
         2 => (-4.0f64..40.0).prop_map(AxisMotion::constant),
         1 => (-4.0f64..40.0, -4.0f64..40.0, 0.0f64..1.5, 0.1f64..1.0)
             .prop_map(|(a, b, t0, len)| linear(a, b, t0, t0 + len)),
         1 => (0u32..4, -1.0f64..1.0, 0u32..4, 0.0f64..1.5, 0.1f64..1.0).prop_map(
-            |(k0, dk, k1, t0, len)| {
-                // From one opening's centre line (± a little) to another's.
-                let a = 4.5 + 9.0 * f64::from(k0) + dk;
-                let b = 4.5 + 9.0 * f64::from(k1);
+            move |(k0, dk, k1, t0, len)| {
+                // From one aligned position (± a little) to another.
+                let a = base + 9.0 * f64::from(k0) + dk;
+                let b = base + 9.0 * f64::from(k1);
                 let v = (b - a) / len;
                 AxisMotion::new(vec![Segment::new(t0, t0 + len, [a, v, 0.0, 0.0])]).unwrap()
             }
@@ -368,6 +374,87 @@ fn reference(scene: &Scene, m: &BodyMotion, t: f64) -> Option<bool> {
         }
     }
     Some(!(inside && above >= 0.0 && !moving))
+}
+
+/// [`reference`] for the 2 × 2 head of [`head`] with clearance `c`: inside when every tip's
+/// square (2 + 2c wide around origin + (−4.5 + 9j, 4.5 − 9i)) lies strictly inside some opening,
+/// brute force over every opening.
+fn reference_head(scene: &Scene, m: &BodyMotion, t: f64) -> Option<bool> {
+    let eps = 1e-6;
+    let body = &scene.bodies[0];
+    let c = body.clearance;
+    let o = &scene.objects[0].aabb;
+    let p = m.position(t);
+    let b = body.shape.translated(p).inflated(c);
+    let depth_all = depth(&b, o);
+    if depth_all.abs() < eps {
+        return None;
+    }
+    if depth_all < 0.0 {
+        return Some(false);
+    }
+    let g = grid();
+    let mut all_inside = true;
+    for (ti, tj) in [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)] {
+        let (tx, ty) = (p[0] - 4.5 + 9.0 * tj, p[1] + 4.5 - 9.0 * ti);
+        let h = 1.0 + c;
+        let mut inside = false;
+        for r in 0..g.rows {
+            for col in 0..g.columns {
+                let cx = o.min[0] + 4.5 + 9.0 * f64::from(col);
+                let cy = o.max[1] - 4.5 - 9.0 * f64::from(r);
+                let margin = [
+                    (tx - h) - (cx - 3.0),
+                    (cx + 3.0) - (tx + h),
+                    (ty - h) - (cy - 3.0),
+                    (cy + 3.0) - (ty + h),
+                ]
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+                if margin.abs() < eps {
+                    return None;
+                }
+                inside |= margin > 0.0;
+            }
+        }
+        all_inside &= inside;
+    }
+    let above = b.min[2] - (o.min[2] + 5.0);
+    if above.abs() < eps {
+        return None;
+    }
+    let v = m.velocity(t);
+    let moving = v[0] != 0.0 || v[1] != 0.0;
+    for a in 0..2 {
+        for s in m.axes[a].segments() {
+            if (t - s.t0).abs() < eps || (t - s.t1).abs() < eps {
+                return None;
+            }
+        }
+    }
+    Some(!(all_inside && above >= 0.0 && !moving))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+    #[test]
+    fn a_head_s_openings_agree_with_dense_sampling(
+        x in lateral_from(9.0),
+        y in lateral_from(9.0),
+        z in vertical(),
+        clearance in prop_oneof![Just(0.0), 0.0f64..2.5],
+        start in -0.5f64..1.0,
+    ) {
+        let s = head(clearance);
+        let m = motion(x, y, z);
+        let found = moments(&s, m.clone(), Window::from(start));
+        for k in 0..=600 {
+            let t = start + 3.5 * f64::from(k) / 600.0;
+            let Some(collide) = reference_head(&s, &m, t) else { continue };
+            let covered = found.iter().any(|c| c.contact <= t && t <= c.separation);
+            prop_assert_eq!(collide, covered, "t = {}, moments {:?}", t, found);
+        }
+    }
 }
 
 proptest! {
