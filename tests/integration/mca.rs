@@ -105,3 +105,87 @@ fn off_the_grid_or_below_the_bottom_the_head_is_refused() {
     // The aligned target is planned (and so replayed live when the test ends).
     step(&e, "move mca96/1 to plate_1:A1 z=bottom");
 }
+
+// ---- random head requests over the default deck's plates ------------------------------------------
+
+/// Labware the MCA96 reaches (x 394.2 … 1227 for the arm, so wells from x ≈ 345 on).
+const LABWARE: [&str; 9] = [
+    "plate_1",
+    "plate_2",
+    "plate_3",
+    "plate_4",
+    "plate_5",
+    "deepwell_1",
+    "pcr_1",
+    "pcr_2",
+    "plate384_1",
+];
+
+fn head_request() -> impl proptest::strategy::Strategy<Value = String> {
+    use proptest::prelude::*;
+    let well = prop_oneof![4 => Just("A1".to_owned()), 1 => (0u8..3, 1u32..4).prop_map(|(r, c)| format!("{}{c}", char::from(b'A' + r)))];
+    let height = prop_oneof![
+        (0u32..12).prop_map(|d| format!("z=bottom+{d}mm")),
+        Just("z=top".to_owned()),
+        Just("z=travel".to_owned()),
+        Just("z=dispense".to_owned()),
+        (0u32..30).prop_map(|d| format!("z=top+{d}mm")),
+    ];
+    prop_oneof![
+        (0..LABWARE.len(), well.clone())
+            .prop_map(|(o, w)| format!("move mca96 to {}:{w}", LABWARE[o])),
+        (0..LABWARE.len(), well, height)
+            .prop_map(|(o, w, h)| format!("move mca96/1 to {}:{w} {h}", LABWARE[o])),
+        (40u32..=250).prop_map(|z| format!("move mca96/1 z={z}mm")),
+        (-20i32..=20).prop_map(|d| format!("move mca96/1 x+={}mm", f64::from(d) / 10.0)),
+        (-20i32..=20).prop_map(|d| format!("move mca96/1 y+={}mm", f64::from(d) / 10.0)),
+    ]
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config {
+        cases: 48,
+        failure_persistence: None,
+        ..proptest::test_runner::Config::default()
+    })]
+
+    /// Random sequences of head requests into and out of the default deck's plates: every plan
+    /// passes the independent checker (which judges the 96 tips itself), a refused one leaves the
+    /// timeline alone, and what ran live (with a pause) passes it too and is the plan.
+    #[test]
+    fn random_head_requests_pass_the_checker(
+        requests in proptest::collection::vec(head_request(), 1..=6),
+        pause_at in 0.0..1.0f64,
+    ) {
+        let engine = gantry_engine::Engine::new(
+            gantry_geometry::default_scene(),
+            gantry_engine::Config::default(),
+        )
+        .expect("engine");
+        let mut transcript = String::new();
+        let mut all = Vec::new();
+        for request in requests {
+            let before = engine.makespan();
+            transcript.push_str(&format!("  {request:?} -> "));
+            match engine.plan(&request) {
+                Ok(plan) => {
+                    transcript.push_str("ok\n");
+                    let found = crate::checker::check(&report_json(&plan));
+                    proptest::prop_assert!(found.is_empty(), "{transcript}the plan breaks: {found:#?}");
+                    engine.commit(&plan).expect("commit of a fresh plan");
+                }
+                Err(e) => {
+                    transcript.push_str(&format!("error: {e}\n"));
+                    proptest::prop_assert_eq!(engine.makespan(), before, "{}", transcript);
+                }
+            }
+            all.push((request, 1.0));
+        }
+        crate::random_scenes::run_live(
+            gantry_geometry::default_scene(),
+            gantry_engine::Config::default(),
+            &all,
+            (pause_at, 0.5),
+        );
+    }
+}

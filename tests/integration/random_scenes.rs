@@ -30,7 +30,12 @@ use crate::scenarios::report_json;
 /// `when × (end of what is submitted so far)`; statement 0 is paused at `pause.0 ×` that end
 /// (if it still runs then) and resumed `pause.1` s later. What ran and what the engine planned pass
 /// the checker and are one motion (a panic of [`finish_and_check`] fails the case with its reason).
-fn run_live(scene: Scene, config: Config, requests: &[(String, f64)], pause: (f64, f64)) {
+pub(crate) fn run_live(
+    scene: Scene,
+    config: Config,
+    requests: &[(String, f64)],
+    pause: (f64, f64),
+) {
     let time = VirtualClock::new();
     let live = LiveEngine::simulated(Engine::new(scene, config).expect("engine"), time.clock())
         .expect("simulated deck");
