@@ -311,3 +311,38 @@ fn a_take_paused_before_its_tip_goes_on_takes_it_when_resumed() {
     assert_eq!(tips.len(), 1, "{tips:?}");
     assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0 + 1.0);
 }
+
+#[test]
+fn a_take_that_fails_with_a_fault_before_its_tip_goes_on_leaves_no_tip() {
+    let (time, live) = live_deck();
+    let take = live.submit("take liha/1 tips200_1:A1").unwrap();
+    let attach = live_step(&live, "attach");
+    // The LiHa's x drive faults half-way to the spot (the arm is still on its way: x 104.5 → 213.5).
+    let sim = live.simulated_controller("liha").expect("a simulated arm");
+    sim.inject_fault(gantry_dispatch::InjectedFault {
+        time: attach / 4.0,
+        axis: Some(0),
+        kind: gantry_dispatch::InjectedKind::Drive,
+        reason: "issue 17 fault mid-take".into(),
+    });
+    time.run_until_idle();
+    assert!(
+        take[0].wait().is_err(),
+        "the take should fail with the fault"
+    );
+    // The engine knows the tip never went on and A1 still holds it: a take from A1 resolves (the
+    // faulted arm may then refuse to run it; that is the controller's answer, not a tip error).
+    if let Err(e) = live.submit("take liha/1 tips200_1:A1") {
+        let e = e.to_string();
+        assert!(
+            !e.contains("tip on already") && !e.contains("is empty"),
+            "{e}"
+        );
+    }
+    time.run_until_idle();
+    let planned = serde_json::to_value(live.report()).unwrap();
+    for t in tips_of_cone(&planned) {
+        assert!(t["from"].as_f64().unwrap() > attach / 4.0, "{t}");
+    }
+    crate::live::finish_and_check(&time, &live);
+}
