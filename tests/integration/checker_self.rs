@@ -584,9 +584,12 @@ fn a_head_below_the_bottom_or_moving_sideways_is_caught() {
     ]);
     let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
     assert!(v.time.unwrap() < 1e-6, "{v}");
-    // A malformed grid is reported, not trusted.
+    // A malformed grid is reported, not trusted; so is one with more rows than a scene may have
+    // (26), which is not tried tip by tip.
     let mut r = head_in_rack(true, 0.0, 0.0);
     body(&mut r, "a/1")["tip_grid"]["rows"] = json!(0);
+    assert!(check(&r).iter().any(|v| v.kind == Kind::Malformed));
+    body(&mut r, "a/1")["tip_grid"]["rows"] = json!(27);
     assert!(
         check(&r).iter().any(|v| v.kind == Kind::Malformed),
         "{:#?}",

@@ -519,17 +519,19 @@ struct TipGrid {
 }
 
 fn tip_grid(g: &Value, at: &str) -> Result<TipGrid, String> {
-    let count = |key: &str| -> Result<u32, String> {
+    // The scene format's bounds (26 rows, 1000 columns): a report cannot make the checker try
+    // more tips than a loadable scene has.
+    let count = |key: &str, max: f64| -> Result<u32, String> {
         let n = num_at(g, key, at)?;
-        if n >= 1.0 && n.fract() == 0.0 && n <= 1e4 {
+        if n >= 1.0 && n.fract() == 0.0 && n <= max {
             Ok(n as u32)
         } else {
-            Err(format!("{at}.{key}: {n} is not a count in [1, 10000]"))
+            Err(format!("{at}.{key}: {n} is not a count in [1, {max}]"))
         }
     };
     let t = TipGrid {
-        rows: count("rows")?,
-        columns: count("columns")?,
+        rows: count("rows", 26.0)?,
+        columns: count("columns", 1000.0)?,
         pitch: pair2(g, "pitch", at)?,
         first: pair2(g, "first", at)?,
         footprint: pair2(g, "footprint", at)?,
