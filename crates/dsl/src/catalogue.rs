@@ -30,6 +30,9 @@ pub struct WellGrid {
     pub bottom: f64,
     /// Absolute z of the labware's top.
     pub top: f64,
+    /// Size `[x, y]` of each well's footprint: a range of channels spreads along a well of a
+    /// one-row labware (a trough) over its y size.
+    pub footprint: [f64; 2],
     /// Absolute z of the labware's `start`, `dispense` and `travel` heights, where declared.
     pub start: Option<f64>,
     /// See [`WellGrid::start`].
@@ -84,11 +87,23 @@ pub trait Catalogue {
     fn depth_below_origin(&self, _body: BodyHandle) -> f64 {
         0.0
     }
+    /// Where `move body to plate_1:A1` puts the well's centre, relative to the body's origin on x
+    /// and y: 0 for a channel; for a multi-channel head (the MCA96), or a body carrying one, the
+    /// offset of its A1 tip, so the head's A1 tip goes over the well and its grid over the
+    /// labware. Default 0.
+    fn well_offset(&self, _body: BodyHandle) -> [f64; 2] {
+        [0.0, 0.0]
+    }
     /// The least distance on y between the origins of `rear` and of `front` standing in front of
     /// it (their boxes and clearances just touching), for spreading channels over a column
     /// (`move liha/1-8 to plate_1:A1`). Default 0.
     fn min_spacing(&self, _rear: BodyHandle, _front: BodyHandle) -> f64 {
         0.0
+    }
+    /// The largest distance on y between the origins of `rear` and of `front` in front of it
+    /// (the LiHa's 38 mm), which a spread keeps to. Default: no limit (infinity).
+    fn max_spacing(&self, _rear: BodyHandle, _front: BodyHandle) -> f64 {
+        f64::INFINITY
     }
     /// Whether the body is, or carries, a pipetting channel that takes tips (`take liha/1
     /// tips200_1:A1`). Default: none is.
@@ -148,6 +163,12 @@ impl<C: Catalogue + ?Sized> Catalogue for &C {
     }
     fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
         (**self).min_spacing(rear, front)
+    }
+    fn well_offset(&self, body: BodyHandle) -> [f64; 2] {
+        (**self).well_offset(body)
+    }
+    fn max_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
+        (**self).max_spacing(rear, front)
     }
     fn takes_tips(&self, body: BodyHandle) -> bool {
         (**self).takes_tips(body)

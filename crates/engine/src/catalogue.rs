@@ -154,6 +154,7 @@ impl Catalogue for SceneCatalogue<'_> {
             a1,
             bottom: grid.bottom_z(&aabb),
             top: aabb.max[2],
+            footprint: grid.footprint,
             start: above(grid.heights.start),
             dispense: above(grid.heights.dispense),
             travel: above(grid.heights.travel),
@@ -180,6 +181,18 @@ impl Catalogue for SceneCatalogue<'_> {
             })
             .fold(origin, f64::min);
         origin - lowest
+    }
+
+    fn well_offset(&self, body: BodyHandle) -> [f64; 2] {
+        let Some(b) = self.valid_body(body) else {
+            return [0.0, 0.0];
+        };
+        let Some((head, tips)) = crate::tips::tip_grid_of(self.scene, b) else {
+            return [0.0, 0.0];
+        };
+        let at = |d: BodyId| self.scene.absolute_origin(d, self.state);
+        let (h, o) = (at(head), at(b));
+        [h[0] + tips.first[0] - o[0], h[1] + tips.first[1] - o[1]]
     }
 
     fn takes_tips(&self, body: BodyHandle) -> bool {
@@ -210,6 +223,17 @@ impl Catalogue for SceneCatalogue<'_> {
             .find(|(k, s, _)| k.0 == object.0 && *s == at)
             .map(|(_, _, full)| *full);
         Some(changed.unwrap_or(true))
+    }
+
+    fn max_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {
+        let (Some(r), Some(f)) = (self.valid_body(rear), self.valid_body(front)) else {
+            return f64::INFINITY;
+        };
+        // Siblings riding on a body that limits their spacing (the LiHa's channels).
+        match (self.scene.body(r).parent, self.scene.body(f).parent) {
+            (Some(p), Some(q)) if p == q => self.scene.body(p).max_spacing.unwrap_or(f64::INFINITY),
+            _ => f64::INFINITY,
+        }
     }
 
     fn min_spacing(&self, rear: BodyHandle, front: BodyHandle) -> f64 {

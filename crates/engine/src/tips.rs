@@ -49,6 +49,9 @@ pub(crate) struct SpotChange {
     pub object: ObjectId,
     pub spot: OpeningIndex,
     pub full: bool,
+    /// The instant of the tip change that made it (a take's or a drop's), so a live stop that
+    /// loses the statement finds it (`live::tip_stops`).
+    pub at: f64,
 }
 
 /// The box change of `channel` from its tips: the min corner's z offset, 0 without a tip, ramping
@@ -151,6 +154,26 @@ pub(crate) fn channel_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
     scene
         .body_ids()
         .find(|d| scene.body(*d).channel && scene.chain(*d).any(|c| c == body))
+}
+
+/// The head with a tip grid of `body` (the MCA96's tips): itself if it has one, else the first
+/// body riding on it that has, with its grid.
+pub(crate) fn tip_grid_of(
+    scene: &Scene,
+    body: BodyId,
+) -> Option<(BodyId, gantry_geometry::TipGrid)> {
+    scene.body_ids().find_map(|d| {
+        let grid = scene.body(d).tip_grid?;
+        scene.chain(d).any(|c| c == body).then_some((d, grid))
+    })
+}
+
+/// The body of `body`'s chain that enters openings (a channel or a head with tips): itself, or
+/// the first body riding on it that does.
+pub(crate) fn opening_body_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
+    scene
+        .body_ids()
+        .find(|d| scene.body(*d).enters_openings() && scene.chain(*d).any(|c| c == body))
 }
 
 impl Engine {
@@ -327,6 +350,7 @@ impl Engine {
             object: o,
             spot: at,
             full: false,
+            at: t_on,
         });
         self.tip_changed(tl, stmt, body, c, t_on, "attach", priority, &mut out)?;
         Ok(out)
@@ -418,6 +442,7 @@ impl Engine {
                 object: o,
                 spot: at,
                 full: true,
+                at: t_off,
             });
         }
         self.tip_changed(tl, stmt, body, c, t_off, "eject", priority, &mut out)?;

@@ -1203,6 +1203,8 @@ mod tests {
             home: [0.0; 3],
             gripper: false,
             channel: false,
+            tip_grid: None,
+            max_spacing: None,
             merged_range: [[0.0; 2]; 3],
         };
         let scene = Scene {
