@@ -146,3 +146,40 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
     assert!(findings.is_empty(), "{}", findings.join("\n\n"));
     assert_eq!(tally.cases, 1, "{tally}");
 }
+
+/// Findings of seed 2 (with drifts), fixed, rerun as they were found (`cargo xtask soak --seed 2
+/// --cases 20000 --only K`). Cases 4374, 6881, 8486, 9018, 9684 and 18780 returned an internal
+/// error (`segments appended to the move of … start -1.08 must be finite and >= 0`): a cut at or
+/// before the start of a dispatcher move that had not begun left that move pending, and the next
+/// hand-over appended motion that began before it; the emptied move is now ended and the motion
+/// handed over as a new move (`react`). Each case runs on a thread with a deadline, so a
+/// regression fails instead of hanging.
+#[test]
+fn soak_seed_2_findings_once_fixed_stay_fixed() {
+    for case in [4374, 6881, 8486, 9018, 9684, 18780] {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let settings = Settings {
+                cases: 20_000,
+                seed: 2,
+                only: Some(case),
+                ..Settings::default()
+            };
+            let _ = tx.send(run(&settings, |_, _| {}));
+        });
+        let Ok(tally) = rx.recv_timeout(std::time::Duration::from_secs(300)) else {
+            panic!("case {case} of seed 2 did not end within 300 s");
+        };
+        let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
+        assert!(
+            findings.is_empty(),
+            "case {case}: {}",
+            findings.join("\n\n")
+        );
+        assert_eq!(
+            (tally.cases, tally.executions),
+            (1, 1),
+            "case {case}: {tally}"
+        );
+    }
+}

@@ -359,6 +359,31 @@ impl Shared {
                 match stream {
                     Some(s) if t > now + margin && at_rest => {
                         match self.dispatcher.truncate(s.id, t) {
+                            // Cut at or before the start of a move that has not begun: nothing of
+                            // it is left (the dispatcher accepted the cut, so by its own clock the
+                            // move had not begun), yet it would hold the device until that start,
+                            // and what is planned next may begin earlier — appended to it, it
+                            // would begin before the move does (soak seed 2, case 4374). The empty
+                            // move is ended now and forgotten, so the next hand-over starts a new
+                            // one. Ending it stops nothing that moves, whenever the dispatcher
+                            // gets to it: interrupting the move before it is emptied (79a880a)
+                            // raced its start on a real clock and stopped a device that had begun
+                            // while the timeline kept it at rest.
+                            Ok(()) if t <= s.start + SAME_TIME => {
+                                match self.dispatcher.interrupt(s.id, reason) {
+                                    // Its `Failed` event finds no stream and is ignored.
+                                    Ok(_) | Err(UpdateError::Finished { .. }) => {
+                                        st.streams[b.index()] = None
+                                    }
+                                    Err(source) => {
+                                        return Err(internal(InternalError::Refused {
+                                            device: self.scene().body(b).id.clone(),
+                                            source,
+                                        }))
+                                    }
+                                }
+                                pending.push((b, t));
+                            }
                             Ok(()) => pending.push((b, t)),
                             // The controller failed during the cut: the dispatcher stopped the
                             // device, which brakes from `time`.
