@@ -152,11 +152,16 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// error (`segments appended to the move of … start -1.08 must be finite and >= 0`): a cut at or
 /// before the start of a dispatcher move that had not begun left that move pending, and the next
 /// hand-over appended motion that began before it; the emptied move is now ended and the motion
-/// handed over as a new move (`react`). Each case runs on a thread with a deadline, so a
-/// regression fails instead of hanging.
+/// handed over as a new move (`react`). Case 10002 returned `InternalError::Drift`: a drift that
+/// began at a momentary standstill (between two statements of one stream) reached the
+/// following-error limit; the engine put it on the latest standstill, which explains the position
+/// but not the velocity, so its braking ended 0.26 mm off the controller's and the next reading at
+/// rest had nothing to explain it; the controller now reports the real velocity with the following
+/// error and the engine takes the drift that fits it. Each case runs on a thread with a deadline,
+/// so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
-    for case in [4374, 6881, 8486, 9018, 9684, 18780] {
+    for case in [4374, 6881, 8486, 9018, 9684, 18780, 10002] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let settings = Settings {

@@ -134,6 +134,12 @@ pub enum FaultKind {
         error: f64,
         /// The controller's following-error limit (mm).
         limit: f64,
+        /// The axis' real velocity then (mm/s): with the error it says how the axis really
+        /// moves, so whoever models the braking that follows starts it from the real state (a
+        /// drift's error alone fits drifts that began at different standstills, each with a
+        /// different velocity now).
+        #[serde(default)]
+        velocity: f64,
     },
     /// A fault reported by device hardware.
     #[error("device fault: {message}")]

@@ -549,12 +549,15 @@ impl SimState {
             let from = timing.start.max(t0);
             if let Some(t) = first_reach(&q.motion, timing.start, [from, timing.end], c0, reach) {
                 let error = d.error(q.motion.position_after(t - timing.start));
+                // The drift scales the command about where it began, so its velocity too.
+                let velocity = (1.0 - d.fraction) * q.motion.velocity_after(t - timing.start);
                 return Some((
                     t,
                     d.axis,
                     FaultKind::FollowingError {
                         error,
                         limit: self.following_limit,
+                        velocity,
                     },
                 ));
             }

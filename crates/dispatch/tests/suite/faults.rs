@@ -500,8 +500,8 @@ fn a_drift_injected_while_the_axis_moves_begins_at_its_next_standstill() {
 /// A drift that reaches the following-error limit: 0.8 % of the travel from 100 reaches the default
 /// limit of 0.5 mm after 62.5 mm of command, at 162.5 on the decelerating segment: 150 + 100·τ −
 /// 50·τ² = 162.5 at τ = 1 − √0.75, where the command runs at 100·√0.75 mm/s. The controller
-/// latches `FollowingError` there (error −0.5, x really at 162) and brakes from there at its real
-/// speed, 0.992·100·√0.75 mm/s, at a_max 2000 mm/s²: (0.992²·7500)/4000 mm further.
+/// latches `FollowingError` there (error −0.5, x really at 162, the real speed it reports) and
+/// brakes from there at its real speed, 0.992·100·√0.75 mm/s, at a_max 2000 mm/s²: (0.992²·7500)/4000 mm further.
 #[test]
 fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_real_position() {
     let r = rig(&[("arm", 4)]);
@@ -524,8 +524,16 @@ fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_re
             assert!(close(time, latch, 1e-9), "{time}");
             assert!(close(position[0], 162.0, 1e-9), "{position:?}");
             match fault.kind {
-                FaultKind::FollowingError { error, limit, .. } => {
+                FaultKind::FollowingError {
+                    error,
+                    limit,
+                    velocity,
+                    ..
+                } => {
                     assert!(close(error, -0.5, 1e-9) && limit == 0.5, "{error}");
+                    // The real speed the braking starts from, as the doc comment derives it.
+                    let real = 0.992 * 100.0 * 0.75f64.sqrt();
+                    assert!(close(velocity, real, 1e-9), "{velocity} != {real}");
                 }
                 other => panic!("{other:?}"),
             }

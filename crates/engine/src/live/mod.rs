@@ -691,16 +691,23 @@ impl Shared {
                 return self.settle(st, *time);
             }
             DispatchEvent::Faulted { id, fault, .. } => {
-                if let (FaultKind::FollowingError { error, .. }, Some(k), Some(b)) =
-                    (&fault.kind, fault.axis, Self::body_of_stream(st, *id))
+                if let (
+                    FaultKind::FollowingError {
+                        error, velocity, ..
+                    },
+                    Some(k),
+                    Some(b),
+                ) = (&fault.kind, fault.axis, Self::body_of_stream(st, *id))
                 {
-                    // The controller says where the axis really is: the timeline's position plus
-                    // the error. The braking the stop path writes then starts from there.
+                    // The controller says where the axis really is (the timeline's position plus
+                    // the error) and how fast it moves. The braking the stop path writes then
+                    // starts from there.
                     let mut real = self.planned_position(st, b, fault.time);
                     if let Some(p) = real.get_mut(k) {
                         *p += error;
                     }
-                    if let Err(e) = self.reconcile(st, b, fault.time, &real, 0.0) {
+                    let moving = Some((k, *velocity));
+                    if let Err(e) = self.reconcile_moving(st, b, fault.time, &real, 0.0, moving) {
                         self.note_internal(st, &e);
                     }
                 }

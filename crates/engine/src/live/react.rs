@@ -61,14 +61,19 @@ pub(crate) const STOP_NOISE: f64 = 1e-9;
 /// always so when the axis fell short, `λ ≤ 1`).
 /// The latest such instant is taken whose stretch never goes further from `cₐ` than it ends (so
 /// the rewritten motion is nowhere further than `|real − planned|` from the plan): the drift is
-/// put on the last stretch from a standstill that explains it. `None` if there is none (a drift
-/// the model does not explain).
+/// put on the last stretch from a standstill that explains it — or, when the controller says how
+/// fast the axis really moves at `t` (`velocity`, at a following error), on the one whose scaled
+/// velocity at `t` comes closest to that: a drift that began at an earlier standstill gives the
+/// same position with another velocity, and the braking that follows starts from it (soak seed 2,
+/// case 10002: modelled from the wrong one, the braking ended 0.26 mm off the controller's).
+/// `None` if there is none (a drift the model does not explain).
 fn drifted(
     motion: &AxisMotion,
     from: f64,
     t: f64,
     real: f64,
     limits: [f64; 2],
+    velocity: Option<f64>,
 ) -> Option<AxisMotion> {
     let planned = motion.position(t);
     let mut candidates = vec![from];
@@ -79,7 +84,7 @@ fn drifted(
             .map(|s| s.t0)
             .filter(|&t0| t0 > from && t0 < t),
     );
-    let ta_lambda = candidates.into_iter().rev().find_map(|ta| {
+    let mut explaining = candidates.into_iter().rev().filter_map(|ta| {
         if motion.velocity(ta).abs() > 1e-6 {
             return None;
         }
@@ -98,7 +103,17 @@ fn drifted(
         (lambda > 0.0 && within && reach <= span.abs() * (1.0 + 1e-9) + 1e-9)
             .then_some((ta, ca, lambda))
     });
-    let (ta, ca, lambda) = ta_lambda?;
+    let (ta, ca, lambda) = match velocity {
+        // The latest of those that fit the velocity best (`min_by` keeps the first of equals).
+        Some(v) => {
+            let v_planned = motion.velocity(t);
+            explaining.min_by(|x, y| {
+                let off = |l: f64| (l * v_planned - v).abs();
+                off(x.2).total_cmp(&off(y.2))
+            })?
+        }
+        None => explaining.next()?,
+    };
     let mut out: Vec<Segment> = Vec::new();
     for seg in motion.segments() {
         if seg.t1 <= ta {
@@ -555,6 +570,21 @@ impl Shared {
         real: &[f64],
         threshold: f64,
     ) -> Result<bool, EngineError> {
+        self.reconcile_moving(st, b, t, real, threshold, None)
+    }
+
+    /// [`Shared::reconcile`], told also the real velocity of own axis `k` at `t` (`velocity`:
+    /// `(k, v)`, from a following error), which decides between drifts that explain the position
+    /// alike ([`drifted`]).
+    pub(crate) fn reconcile_moving(
+        &self,
+        st: &mut LiveState,
+        b: BodyId,
+        t: f64,
+        real: &[f64],
+        threshold: f64,
+        velocity: Option<(usize, f64)>,
+    ) -> Result<bool, EngineError> {
         let scene = self.scene();
         let own = st.tl.own(b).clone();
         let from = st.rested[b.index()].min(t);
@@ -572,7 +602,8 @@ impl Shared {
                 .body(b)
                 .axis(*a)
                 .map_or([f64::INFINITY; 2], |l| [l.v_max, l.a_max]);
-            axes[a.index()] = drifted(m, from, t, r, limits).ok_or_else(|| {
+            let hint = velocity.filter(|(j, _)| *j == k).map(|(_, v)| v);
+            axes[a.index()] = drifted(m, from, t, r, limits, hint).ok_or_else(|| {
                 internal(InternalError::Drift {
                     body: scene.body(b).id.clone(),
                     axis: *a,
