@@ -157,11 +157,15 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// following-error limit; the engine put it on the latest standstill, which explains the position
 /// but not the velocity, so its braking ended 0.26 mm off the controller's and the next reading at
 /// rest had nothing to explain it; the controller now reports the real velocity with the following
-/// error and the engine takes the drift that fits it. Each case runs on a thread with a deadline,
-/// so a regression fails instead of hanging.
+/// error and the engine takes the drift that fits it. Cases 18495, 591 and 2035 were the same
+/// error at a stop or at rest (591 and 2035 silently: a reaction's internal error fails the open
+/// statements and reached no call, so the soak counted what ran missing its targets): the
+/// controller now reports its real velocity at a stop too, and a drift that began before a stretch
+/// that went past its end is put there, with the rewrite's distance off the plan as its stated
+/// drift. Each case runs on a thread with a deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
-    for case in [4374, 6881, 8486, 9018, 9684, 18780, 10002] {
+    for case in [4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let settings = Settings {

@@ -58,14 +58,18 @@ pub(crate) const STOP_NOISE: f64 = 1e-9;
 /// controllers' drift model has it: from an instant `ta ≥ from` at which the axis stood still (at
 /// `cₐ`), `cₐ + λ·(p − cₐ)` instead of `p`, with `λ = (real − cₐ)/(planned − cₐ)` positive and
 /// the stretch's velocities and accelerations, scaled by `λ`, within `limits` (`[v_max, a_max]`;
-/// always so when the axis fell short, `λ ≤ 1`).
-/// The latest such instant is taken whose stretch never goes further from `cₐ` than it ends (so
-/// the rewritten motion is nowhere further than `|real − planned|` from the plan): the drift is
-/// put on the last stretch from a standstill that explains it — or, when the controller says how
-/// fast the axis really moves at `t` (`velocity`, at a following error), on the one whose scaled
-/// velocity at `t` comes closest to that: a drift that began at an earlier standstill gives the
-/// same position with another velocity, and the braking that follows starts from it (soak seed 2,
-/// case 10002: modelled from the wrong one, the braking ended 0.26 mm off the controller's).
+/// always so when the axis fell short, `λ ≤ 1`). Returns it with how far it runs off the plan
+/// before `t` at most, `|λ − 1|` times the stretch's reach from `cₐ`.
+///
+/// Which standstill: when the controller says how fast the axis really moves at `t` (`velocity`:
+/// at a following error), the one whose scaled velocity at `t` comes closest to
+/// that — a drift that began at an earlier standstill gives the same position with another
+/// velocity, and the braking that follows starts from it (soak seed 2, case 10002: modelled from
+/// the wrong one, the braking ended 0.26 mm off the controller's). Otherwise, and among equals,
+/// the latest whose stretch never goes further from `cₐ` than it ends (so the rewritten motion is
+/// nowhere further than `|real − planned|` from the plan), else the latest of the others (case
+/// 18495: the drift began before a stretch that went past its end, 59 → 81.3 → 78.3 mm; the
+/// rewrite then runs up to `|λ − 1|·reach` off the plan, which the returned bound states).
 /// `None` if there is none (a drift the model does not explain).
 fn drifted(
     motion: &AxisMotion,
@@ -74,7 +78,7 @@ fn drifted(
     real: f64,
     limits: [f64; 2],
     velocity: Option<f64>,
-) -> Option<AxisMotion> {
+) -> Option<(AxisMotion, f64)> {
     let planned = motion.position(t);
     let mut candidates = vec![from];
     candidates.extend(
@@ -84,36 +88,52 @@ fn drifted(
             .map(|s| s.t0)
             .filter(|&t0| t0 > from && t0 < t),
     );
-    let mut explaining = candidates.into_iter().rev().filter_map(|ta| {
-        if motion.velocity(ta).abs() > 1e-6 {
-            return None;
-        }
-        let ca = motion.position(ta);
-        let span = planned - ca;
-        if span.abs() < SAME_POSITION {
-            return None;
-        }
-        let lambda = (real - ca) / span;
-        let [lo, hi] = motion.range_on(ta, t);
-        let reach = (lo - ca).abs().max((hi - ca).abs());
-        let within = lambda <= 1.0 || {
-            let [v, a] = peaks(motion, ta, t);
-            lambda * v <= limits[0] && lambda * a <= limits[1]
-        };
-        (lambda > 0.0 && within && reach <= span.abs() * (1.0 + 1e-9) + 1e-9)
-            .then_some((ta, ca, lambda))
-    });
-    let (ta, ca, lambda) = match velocity {
-        // The latest of those that fit the velocity best (`min_by` keeps the first of equals).
+    // (ta, cₐ, λ, how far the rewrite runs off the plan, whether that is within |real − planned|),
+    // the latest first.
+    let explaining: Vec<(f64, f64, f64, f64, bool)> = candidates
+        .into_iter()
+        .rev()
+        .filter_map(|ta| {
+            if motion.velocity(ta).abs() > 1e-6 {
+                return None;
+            }
+            let ca = motion.position(ta);
+            let span = planned - ca;
+            if span.abs() < SAME_POSITION {
+                return None;
+            }
+            let lambda = (real - ca) / span;
+            let [lo, hi] = motion.range_on(ta, t);
+            let reach = (lo - ca).abs().max((hi - ca).abs());
+            let within = lambda <= 1.0 || {
+                let [v, a] = peaks(motion, ta, t);
+                lambda * v <= limits[0] && lambda * a <= limits[1]
+            };
+            let tight = reach <= span.abs() * (1.0 + 1e-9) + 1e-9;
+            (lambda > 0.0 && within).then_some((
+                ta,
+                ca,
+                lambda,
+                (lambda - 1.0).abs() * reach,
+                tight,
+            ))
+        })
+        .collect();
+    // `min_by` keeps the first of equals: the latest.
+    let chosen = match velocity {
         Some(v) => {
             let v_planned = motion.velocity(t);
-            explaining.min_by(|x, y| {
-                let off = |l: f64| (l * v_planned - v).abs();
-                off(x.2).total_cmp(&off(y.2))
-            })?
+            let off = |l: f64| (l * v_planned - v).abs();
+            explaining
+                .iter()
+                .min_by(|x, y| off(x.2).total_cmp(&off(y.2)).then_with(|| y.4.cmp(&x.4)))
         }
-        None => explaining.next()?,
+        None => explaining
+            .iter()
+            .find(|e| e.4)
+            .or_else(|| explaining.first()),
     };
+    let &(ta, ca, lambda, off_plan, _) = chosen?;
     let mut out: Vec<Segment> = Vec::new();
     for seg in motion.segments() {
         if seg.t1 <= ta {
@@ -138,7 +158,10 @@ fn drifted(
             ],
         ));
     }
-    AxisMotion::new(out).ok()
+    Some((
+        AxisMotion::new(out).ok()?,
+        off_plan.max((real - planned).abs()),
+    ))
 }
 
 /// The largest speed and acceleration of `motion` over `[from, to]` (exact for its cubic pieces:
@@ -597,13 +620,12 @@ impl Shared {
             if (r - planned).abs() <= threshold {
                 continue;
             }
-            st.drifts[b.index()] = st.drifts[b.index()].max((r - planned).abs());
             let limits = scene
                 .body(b)
                 .axis(*a)
                 .map_or([f64::INFINITY; 2], |l| [l.v_max, l.a_max]);
             let hint = velocity.filter(|(j, _)| *j == k).map(|(_, v)| v);
-            axes[a.index()] = drifted(m, from, t, r, limits, hint).ok_or_else(|| {
+            let (rewritten, off_plan) = drifted(m, from, t, r, limits, hint).ok_or_else(|| {
                 internal(InternalError::Drift {
                     body: scene.body(b).id.clone(),
                     axis: *a,
@@ -612,6 +634,8 @@ impl Shared {
                     time: t,
                 })
             })?;
+            axes[a.index()] = rewritten;
+            st.drifts[b.index()] = st.drifts[b.index()].max(off_plan);
             changed = true;
         }
         if !changed {
