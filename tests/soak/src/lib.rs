@@ -32,7 +32,10 @@ use gantry_checker::{check, same_motion_within, Kind, Violation, SAME_MOTION_TOL
 use gantry_dispatch::{
     InjectedDrift, InjectedFault, InjectedKind, InjectedRejection, VirtualClock,
 };
-use gantry_engine::{Config, Engine, EngineError, LiveEngine, MoveHandle, MoveState, Outcome};
+use gantry_engine::{
+    Config, Engine, EngineError, LiveEngine, MoveFailure, MoveHandle, MoveReason, MoveState,
+    Outcome,
+};
 use gantry_geometry::load_scene_str;
 use serde_json::Value;
 
@@ -577,7 +580,26 @@ fn live_phase(
     // Every handle resolved, exactly as the report of what ran says.
     let mut by_outcome: BTreeMap<String, u64> = BTreeMap::new();
     for h in &handles {
-        let word = match h.try_outcome() {
+        let outcome = h.try_outcome();
+        // An internal error while reacting to an event reaches no caller: the engine fails every
+        // open statement with it, and that is a finding as much as one a call returns.
+        if let Some(Err(
+            MoveFailure::Failed { reason, .. }
+            | MoveFailure::Aborted {
+                reason: Some(reason),
+                ..
+            },
+        )) = &outcome
+        {
+            if let MoveReason::Reaction(e) = &**reason {
+                return Err(format!(
+                    "internal error in a reaction, {} `{}` failed with it: {e}",
+                    h.id(),
+                    h.request()
+                ));
+            }
+        }
+        let word = match outcome {
             Some(Ok(_)) => "done",
             Some(Err(f)) => f.outcome().word(),
             None => {
