@@ -148,24 +148,33 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 }
 
 /// Findings of seed 2 (with drifts), fixed, rerun as they were found (`cargo xtask soak --seed 2
-/// --cases 20000 --only K`). Cases 4374, 6881, 8486, 9018, 9684 and 18780 returned an internal
-/// error (`segments appended to the move of … start -1.08 must be finite and >= 0`): a cut at or
-/// before the start of a dispatcher move that had not begun left that move pending, and the next
-/// hand-over appended motion that began before it; the emptied move is now ended and the motion
-/// handed over as a new move (`react`). Case 10002 returned `InternalError::Drift`: a drift that
-/// began at a momentary standstill (between two statements of one stream) reached the
-/// following-error limit; the engine put it on the latest standstill, which explains the position
-/// but not the velocity, so its braking ended 0.26 mm off the controller's and the next reading at
-/// rest had nothing to explain it; the controller now reports the real velocity with the following
-/// error and the engine takes the drift that fits it. Cases 18495, 591 and 2035 were the same
-/// error at a stop or at rest (591 and 2035 silently: a reaction's internal error fails the open
-/// statements and reached no call, so the soak counted what ran missing its targets): the
-/// controller now reports its real velocity at a stop too, and a drift that began before a stretch
-/// that went past its end is put there, with the rewrite's distance off the plan as its stated
-/// drift. Each case runs on a thread with a deadline, so a regression fails instead of hanging.
+/// --cases 20000 --only K`; each fails at ff95c22).
+///
+/// Cases 4374, 6881, 8486, 9018, 9684 and 18780 returned an internal error (`segments appended to
+/// the move of … start -1.08 must be finite and >= 0`), and 5174 and 12403 had it inside a
+/// reaction: a cut at or before the start of a dispatcher move that had not begun left that move
+/// pending, and the next hand-over appended motion that began before it; the emptied move is now
+/// ended and the motion handed over as a new move (`react`).
+///
+/// Case 10002 returned `InternalError::Drift`: a drift that began at a momentary standstill
+/// (between two statements of one stream) reached the following-error limit; the engine put it on
+/// the latest standstill, which explains the position but not the velocity, so its braking ended
+/// 0.26 mm off the controller's and the next reading at rest had nothing to explain it. The
+/// controller now reports the real velocity with the following error and the engine takes the
+/// drift that fits it; 13201 and 13212 missed targets in what ran for the same reason.
+///
+/// Case 18495 returned the same error at a stop, and 591, 2035, 6121 and 17437 had it inside a
+/// reaction (a reaction's internal error fails the open statements and reaches no call, so the
+/// soak saw only what ran missing targets); 9836 and 10162 missed targets or left a range without
+/// it: a drift that began before a stretch that went past its end is now put there, with the
+/// rewrite's distance off the plan as its stated drift. Each case runs on a thread with a
+/// deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
-    for case in [4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035] {
+    for case in [
+        4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
+        9836, 10162, 13201, 13212,
+    ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let settings = Settings {
