@@ -287,15 +287,22 @@ pub fn run(args: &[String]) -> Result<bool> {
                     eprintln!("    {l}");
                 }
             }
-            // The first few panic locations (proptest shrinking repeats them many times).
+            // The first few panic locations (proptest shrinking repeats them many times), and
+            // after a custom harness' `---- name ----` the reason it printed below it (the
+            // browser tests fail with a message, not a panic).
             let mut shown: Vec<&String> = Vec::new();
-            for l in lines
-                .iter()
-                .filter(|l| l.contains("panicked") || l.starts_with("---- "))
-            {
+            for (k, l) in lines.iter().enumerate() {
+                if !(l.contains("panicked") || l.starts_with("---- ")) {
+                    continue;
+                }
                 if shown.len() < 8 && !shown.contains(&l) {
                     eprintln!("    {l}");
                     shown.push(l);
+                    if l.starts_with("---- ") && l.ends_with(" ----") {
+                        for why in lines[k + 1..].iter().take_while(|w| !w.is_empty()).take(4) {
+                            eprintln!("      {why}");
+                        }
+                    }
                 }
             }
         }
