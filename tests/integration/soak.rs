@@ -167,13 +167,16 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// reaction (a reaction's internal error fails the open statements and reaches no call, so the
 /// soak saw only what ran missing targets); 9836 and 10162 missed targets or left a range without
 /// it: a drift that began before a stretch that went past its end is now put there, with the
-/// rewrite's distance off the plan as its stated drift. Each case runs on a thread with a
-/// deadline, so a regression fails instead of hanging.
+/// rewrite's distance off the plan as its stated drift. Case 334 was an internal error in
+/// planning (`position jumps from 1570.9 to 1359.6`): a blocker moved aside after its committed
+/// motion, but from where it stood at the collision moment (`push::apply_axis_move` now starts
+/// from where it stands then). Each case runs on a thread with a deadline, so a regression fails
+/// instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
-        9836, 10162, 13201, 13212,
+        9836, 10162, 13201, 13212, 334,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

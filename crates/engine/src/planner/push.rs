@@ -268,15 +268,17 @@ pub(super) fn overlap_depth(scene: &Scene, tl: &Timeline, m: &CollisionMoment, u
         .fold(0.0, f64::max)
 }
 
-/// Commits a rest-to-rest move of one own axis of one body (a pushed neighbour or a blocker moved
-/// aside) starting at `t`.
-#[allow(clippy::too_many_arguments)]
+/// Commits a rest-to-rest move of one own axis of one body (a blocker moved aside) to `to`,
+/// starting at `t` or once the body's committed motion has ended, from where it stands then. The
+/// resolver proposes the move from where the blocker stands at the collision moment; when the
+/// blocker has committed motion after that, it is moved aside after it, from where that motion
+/// ends (starting from the moment's position instead was a jump in the motion, an internal
+/// error: soak seed 2, case 334). The move is checked by detection like any other.
 pub(super) fn apply_axis_move(
     scene: &Scene,
     tl: &mut Timeline,
     body: BodyId,
     axis: Axis,
-    from: f64,
     to: f64,
     t: f64,
     priority: i32,
@@ -289,6 +291,7 @@ pub(super) fn apply_axis_move(
         .into());
     };
     let start = t.max(tl.end_time(body));
+    let from = tl.own(body).axes[axis.index()].position(start);
     let tr = Trapezoid::time_optimal(from, to, Kinematics::from(l), start)?;
     let mut leg = BodyMotion::stationary([0.0; 3]);
     leg.axes[axis.index()] = gantry_geometry::profile::AxisProfile::axis_motion(&tr);

@@ -65,7 +65,6 @@ pub(crate) fn find_route(
                                 tl,
                                 mv.body,
                                 mv.axis,
-                                mv.from,
                                 mv.to,
                                 first.max(tl.end_time(mv.body)),
                                 planner.priority,
