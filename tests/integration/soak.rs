@@ -170,13 +170,16 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// rewrite's distance off the plan as its stated drift. Case 334 was an internal error in
 /// planning (`position jumps from 1570.9 to 1359.6`): a blocker moved aside after its committed
 /// motion, but from where it stood at the collision moment (`push::apply_axis_move` now starts
-/// from where it stands then). Each case runs on a thread with a deadline, so a regression fails
-/// instead of hanging.
+/// from where it stands then). Cases 1273, 8937 and 14950 were plans the checker refused: a channel
+/// at z = 0 pushed along the beam across a site of zero height, 0.5 mm (its clearance) into it;
+/// the push's check measured overlap as the length the boxes share on each axis, 0 against a flat
+/// box (`push::overlap_depth` now measures how far apart they would have to move). Each case runs
+/// on a thread with a deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
-        9836, 10162, 13201, 13212, 334,
+        9836, 10162, 13201, 13212, 334, 1273, 8937, 14950,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -238,7 +238,8 @@ fn first_push_hit(
 }
 
 /// How deep the two parties of a committed collision moment overlap, at the middle of their overlap
-/// (within `until`) and at `until`, whichever is deeper (mm).
+/// (within `until`) and at `until`, whichever is deeper (mm): the least distance along an axis
+/// that would separate them.
 pub(super) fn overlap_depth(scene: &Scene, tl: &Timeline, m: &CollisionMoment, until: f64) -> f64 {
     let volume = |b: BodyId, t: f64| {
         let body = scene.body(b);
@@ -259,9 +260,13 @@ pub(super) fn overlap_depth(scene: &Scene, tl: &Timeline, m: &CollisionMoment, u
                 Obstacle::Body(b) => volume(b, t)?,
                 Obstacle::Object(o) => tl.detector.object_box_at(o, t)?,
             };
+            // Per axis how far apart they would have to move to only touch (not how long their
+            // common stretch is: against a box of zero height, such as a site on the deck
+            // surface, that is 0 however deep a channel reaches into it — soak seed 2, cases
+            // 1273, 8937, 14950, a pushed channel at z = 0 dragged across a site).
             Some(
                 (0..3)
-                    .map(|i| a.max[i].min(o.max[i]) - a.min[i].max(o.min[i]))
+                    .map(|i| (a.max[i] - o.min[i]).min(o.max[i] - a.min[i]))
                     .fold(f64::INFINITY, f64::min),
             )
         })
