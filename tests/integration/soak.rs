@@ -173,13 +173,16 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// from where it stands then). Cases 1273, 8937 and 14950 were plans the checker refused: a channel
 /// at z = 0 pushed along the beam across a site of zero height, 0.5 mm (its clearance) into it;
 /// the push's check measured overlap as the length the boxes share on each axis, 0 against a flat
-/// box (`push::overlap_depth` now measures how far apart they would have to move). Each case runs
+/// box (`push::overlap_depth` now measures how far apart they would have to move). Cases 6213 and
+/// 6704 were arms braking into the gripper of the arm they had pushed (1.3 mm, 0.5 mm): rows kept
+/// the arms' own boxes apart, not the grippers wider than them (`gantry_resolve::row_extent`, in
+/// pushes and in brake-safe following). Each case runs
 /// on a thread with a deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
-        9836, 10162, 13201, 13212, 334, 1273, 8937, 14950,
+        9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -115,7 +115,7 @@ pub use following::{
 };
 pub use moment::{Activity, AxisSet, BodyStatus, CollisionCase, Deck, Obstacle, Priority, Request};
 pub use resolver::{FunctionResolver, Resolution, ResolveConfig, Resolver};
-pub use rows::{push_row, Push, PushError, RowError, RowMove, Rows};
+pub use rows::{push_row, row_extent, Push, PushError, RowError, RowMove, Rows};
 pub use split::{divide, Capability, Division, Split};
 
 // The README (what crates.io shows) is compiled and run as doc tests, so its examples cannot rot;

@@ -66,6 +66,45 @@ fn extent(scene: &Scene, b: BodyId, axis: usize, own: f64) -> [f64; 2] {
     ]
 }
 
+/// The extent on `axis` of `b` and everything riding on it, clearances included, relative to `b`'s
+/// frame origin (its mount plus its own value): `[lowest, highest]`. A rider wider than its arm (a
+/// gripper on a narrow rail body) reaches past the arm's own box, and a row neighbour must keep
+/// clear of it too (soak seed 2, cases 6213 and 6704: an arm braked into the gripper of the arm it
+/// had pushed, 1.3 mm deep). A rider with an own axis along `axis` counts at both ends of its
+/// range. Pure geometry: the same for every state.
+pub fn row_extent(scene: &Scene, b: BodyId, axis: Axis) -> [f64; 2] {
+    let a = axis.index();
+    let mut out = [f64::INFINITY, f64::NEG_INFINITY];
+    for x in scene.body_ids() {
+        // The offset of x's origin from b's frame origin: the mounts (and own ranges) below b.
+        let mut lo = 0.0;
+        let mut hi = 0.0;
+        let mut c = x;
+        let mut rides = false;
+        loop {
+            if c == b {
+                rides = true;
+                break;
+            }
+            let body = scene.body(c);
+            let r = own_range(scene, c, a);
+            lo += body.mount[a] + r[0];
+            hi += body.mount[a] + r[1];
+            match body.parent {
+                Some(p) => c = p,
+                None => break,
+            }
+        }
+        if !rides {
+            continue;
+        }
+        let body = scene.body(x);
+        out[0] = out[0].min(lo + body.shape.min[a] - body.clearance);
+        out[1] = out[1].max(hi + body.shape.max[a] + body.clearance);
+    }
+    out
+}
+
 /// Own-axis range on `axis` (`[0, 0]` without a motor there).
 fn own_range(scene: &Scene, b: BodyId, axis: usize) -> [f64; 2] {
     scene.body(b).axes[axis]
@@ -528,18 +567,12 @@ pub(crate) fn push_ahead(
                 continue;
             }
             let bm = scene.body(m);
+            // The two bodies' extents with everything riding on them (`row_extent`).
+            let (em, eq) = (row_extent(scene, m, axis), row_extent(scene, q, axis));
             let bound = if s > 0.0 {
-                m_to + bm.mount[a] + bm.shape.max[a] + bm.clearance + p.margin
-                    - bq.mount[a]
-                    - bq.shape.min[a]
-                    + bq.clearance
+                m_to + bm.mount[a] + em[1] + p.margin - bq.mount[a] - eq[0]
             } else {
-                m_to + bm.mount[a] + bm.shape.min[a]
-                    - bm.clearance
-                    - p.margin
-                    - bq.mount[a]
-                    - bq.shape.max[a]
-                    - bq.clearance
+                m_to + bm.mount[a] + em[0] - p.margin - bq.mount[a] - eq[1]
             };
             need = Some(match need {
                 Some(n) if s > 0.0 => n.max(bound),

@@ -37,11 +37,18 @@ pub(super) fn track_parts(
 }
 
 /// The least difference of own values `upper − lower` on `axis` at which the volumes of two row
-/// members (which share a frame), clearances included, do not overlap.
+/// members (which share a frame), and of everything riding on them, clearances included, do not
+/// overlap (`gantry_resolve::row_extent`: a gripper wider than its arm counts).
 pub(super) fn row_separation(scene: &Scene, upper: BodyId, lower: BodyId, axis: usize) -> f64 {
     let (u, l) = (scene.body(upper), scene.body(lower));
-    (l.mount[axis] + l.shape.max[axis] + l.clearance)
-        - (u.mount[axis] + u.shape.min[axis] - u.clearance)
+    let Some(ax) = Axis::ALL.get(axis).copied() else {
+        return 0.0;
+    };
+    let (eu, el) = (
+        gantry_resolve::row_extent(scene, upper, ax),
+        gantry_resolve::row_extent(scene, lower, ax),
+    );
+    (l.mount[axis] + el[1]) - (u.mount[axis] + eu[0])
 }
 
 /// How far `b`'s controller may let it fall short of its motion before the engine learns it: its

@@ -994,13 +994,22 @@ home = { y = 300.0 }
         priority: Priority(0),
         margin: 0.0,
     };
-    // `left` to 740 pushes `right` to 740 + 60 + 26 = 826: its gripper then spans 796..856.
+    // `left` to 740 pushes `right` until its gripper (±30, wider than the arm's ±26) clears
+    // `left`'s box (right edge 740 + 60 = 800): `right` to 800 + 30 = 830 (`row_extent`).
     let push = push_row(&deck, &state, &send(740.0)).unwrap();
-    close(push.moves[1].to, 826.0);
-    // To 764: `right` to 850, the gripper's edge exactly on the deck's (880 − 30 = 850): allowed.
-    let push = push_row(&deck, &state, &send(764.0)).unwrap();
+    close(push.moves[1].to, 830.0);
+    assert_eq!(
+        gantry_resolve::row_extent(&scene, right, Axis::X),
+        [-30.0, 30.0]
+    );
+    assert_eq!(
+        gantry_resolve::row_extent(&scene, left, Axis::X),
+        [-60.0, 60.0]
+    );
+    // To 760: `right` to 850, the gripper's edge exactly on the deck's (880 − 30 = 850): allowed.
+    let push = push_row(&deck, &state, &send(760.0)).unwrap();
     close(push.moves[1].to, 850.0);
-    // To 770: `right` would need 856, inside its range (860), but its gripper would reach 886.
+    // To 770: `right` would need 860, inside its range (860), but its gripper would reach 890.
     let err = push_row(&deck, &state, &send(770.0)).unwrap_err();
     let Some(Refusal::DeckEdge {
         body,
@@ -1014,13 +1023,13 @@ home = { y = 300.0 }
     };
     assert_eq!(*body, right);
     assert_eq!(rider, "right/g");
-    close(*needed, 856.0);
+    close(*needed, 860.0);
     close(*limit, 850.0);
     assert_eq!(
         err.to_string(),
-        "target unreachable: right would have to reach x = 856 beyond 850, where `right/g` would leave the deck"
+        "target unreachable: right would have to reach x = 860 beyond 850, where `right/g` would leave the deck"
     );
-    // To 780: `right` would need 866, past its range end: that reason first.
+    // To 780: `right` would need 870, past its range end: that reason first.
     assert!(matches!(
         push_row(&deck, &state, &send(780.0)),
         Err(PushError::Refused(Refusal::RangeEnd { .. }))
