@@ -536,3 +536,75 @@ fn live_push_whose_leg_cruises_for_nanoseconds_runs_without_a_fault() {
         assert_eq!(outcome(&ran, k), "done", "move {k}");
     }
 }
+
+/// A fast arm pushing a slow one, with pushes ending 5 mm apart (`Config::min_distance`): `left`
+/// (800 mm/s, 2000 mm/s²) to x = 600 pushes `right` (300 mm/s, 600 mm/s²) from 300 to at least
+/// 600 + 50 + 1 + 1 + 40 + 5 = 697. The 5 mm exceed both drift budgets (1 mm each, the
+/// clearances), so `left` may brake into its target while `right` still moves, and a second
+/// request moves `left` back to x = 400 from its arrival on. The first move ends, and its device
+/// is read, when `left` arrives, not when the push it made ends: read there, `left` had already
+/// left x = 600, and what ran missed its target (soak seed 1, case 1834, once pushes ended apart).
+#[test]
+fn live_move_whose_push_outlasts_it_ends_where_its_device_arrives() {
+    let fast_and_slow = r#"
+name = "fast arm, slow arm, one rail"
+deck = { min = [0.0, 0.0, 0.0], max = [1200.0, 400.0, 400.0] }
+
+[[device]]
+id = "left"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-50.0, 0.0, 0.0], max = [50.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [60.0, 1100.0], v_max = 800.0, a_max = 2000.0 }
+home = { x = 100.0 }
+
+[[device]]
+id = "right"
+mount = [0.0, 0.0, 300.0]
+box = { min = [-40.0, 0.0, 0.0], max = [40.0, 400.0, 60.0] }
+clearance = 1.0
+axes.x = { range = [200.0, 1150.0], v_max = 300.0, a_max = 600.0 }
+home = { x = 300.0 }
+"#;
+    let time = VirtualClock::new();
+    let config = Config {
+        min_distance: 5.0,
+        ..Config::default()
+    };
+    let engine = Engine::new(scene(fast_and_slow), config).expect("engine");
+    let live = LiveEngine::simulated(engine, time.clock()).expect("simulated deck");
+    let first = live.submit("move left x=600mm").unwrap();
+    let back = live.submit("move left x=400mm").unwrap();
+    let ran = finish_and_check(&time, &live);
+    let done = first[0].wait().expect("done");
+    let done_back = back[0].wait().expect("done");
+    let end = ran["makespan"].as_f64().unwrap();
+    // The case: `right` is pushed to at least 697 and is still on its way when `left` arrives.
+    let right_end = position(&ran, "right", "x", end).unwrap();
+    assert!(right_end >= 697.0 - 1e-6, "right ran to x = {right_end}");
+    let right_then = position(&ran, "right", "x", done.finished).unwrap();
+    assert!(
+        right_then < right_end - 1e-3,
+        "right at x = {right_then} when left arrived, {right_end} at its end: the push did not \
+         outlast the move"
+    );
+    // `left` on its own needs 500 / 800 + 800 / 2000 = 1.025 s; it arrives no earlier.
+    assert!(
+        done.finished >= 1.025 - 1e-9,
+        "finished at {}",
+        done.finished
+    );
+    assert!(
+        (done.position[0] - 600.0).abs() < 1e-6,
+        "{:?}",
+        done.position
+    );
+    let left_then = position(&ran, "left", "x", done.finished).unwrap();
+    assert!(
+        (left_then - 600.0).abs() < 1e-6,
+        "left ran at x = {left_then}"
+    );
+    // The second move starts from the first's end, not before it.
+    assert!(done_back.started >= done.finished - 1e-9);
+    assert!((done_back.position[0] - 400.0).abs() < 1e-6);
+}

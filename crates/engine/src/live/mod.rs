@@ -598,6 +598,21 @@ fn status_of(s: &Stmt, now: f64) -> MoveStatus {
     }
 }
 
+/// When `s`'s device reached its target: the end of its last step (`records`), which is the end
+/// of its own motion. Its window can end later: a body it pushed may still be on its way then
+/// (pushes end apart, and the mover may brake into its target while the body ahead still moves),
+/// and the device may already run its next statement from its arrival on. A statement that ran to
+/// its end is resolved once all its motion has run, but it ended, and its device is read, there
+/// (soak seed 1, case 1834: read 12 ms late, where the next statement had moved it 0.08 mm back).
+/// The window's end when it has no steps.
+fn arrival(s: &Stmt) -> f64 {
+    s.records
+        .iter()
+        .map(|r| r.end)
+        .reduce(f64::max)
+        .map_or(s.window[1], |e| e.min(s.window[1]))
+}
+
 impl DispatchObserver for Shared {
     fn on_event(&self, event: &DispatchEvent) {
         self.inbox_lock().push_back(event.clone());
@@ -861,7 +876,7 @@ impl Shared {
                     && st.handed[sp.body.index()] <= s.window[1] + SAME_TIME
             });
             if s.phase == Phase::Planned && s.window[1] <= t + SAME_TIME && !awaits_finish {
-                let end = s.window[1];
+                let end = arrival(s);
                 self.end_stmt(st, k, Ending::Done, end, end);
             }
         }
