@@ -780,8 +780,10 @@ fn invalid_requests_are_errors() {
 /// The issue's `move liha x=700mm; move roma x=1000mm` plans alike in both orders from the home
 /// state by now; `move roma x=1050mm; move mca96 x=800mm` did not: planned as written, the statement
 /// planned first is fitted first and the other waits or evades around it (2.50 s one way, 4.02 s the
-/// other, found by scanning pairs of arm moves from home). Now both orders plan the faster one, which
-/// is the lower of the two written-order plans (each computed with `GroupOrder::AsWritten`).
+/// other, found by scanning pairs of arm moves from home; 1.39 s and 2.07 s since pushes end twice
+/// the row's largest drift budget apart, so that the mover brakes into its target while the pushed
+/// arm still moves). Now both orders plan the faster one, which is the lower of the two
+/// written-order plans (each computed with `GroupOrder::AsWritten`).
 #[test]
 fn group_makespan_does_not_depend_on_the_written_order() {
     use gantry_engine::{Engine, GroupOrder};
@@ -798,8 +800,12 @@ fn group_makespan_does_not_depend_on_the_written_order() {
         plan.makespan()
     };
     let (written_one, written_other) = (as_written(one), as_written(other));
+    // The premise: the written order matters, by far more than rounding, so that both orders
+    // planning the faster one is the order search's doing. It was "by more than 1 s" while the
+    // orders took 2.50 and 4.02 s; the faster pushes brought both down (1.39 and 2.07 s), and half
+    // a second still leaves the orders apart by a third of the faster plan.
     assert!(
-        (written_one - written_other).abs() > 1.0,
+        (written_one - written_other).abs() > 0.5,
         "the written orders differ: {written_one} s vs {written_other} s"
     );
     let best = written_one.min(written_other);

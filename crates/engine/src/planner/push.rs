@@ -382,10 +382,22 @@ pub(super) fn push_row_of(
     let status = tl.status_at(settled);
     let deck = Deck::new(scene, planner.rows, &status);
     let target = planner.goal[axis.index()] - d.offset;
-    // Three nanometres more than touching: one because sums of mounts, widths and clearances
-    // round, two so that bodies without clearance (following-error limit 1e-6 mm each) can follow
-    // one another in lockstep with both drift budgets kept (`follow::drift_budget`); at a range
-    // end, where that does not fit, exactly touching (the one behind then waits for the one ahead).
+    // A nanometre more than touching, because sums of mounts, widths and clearances round, and
+    // twice the largest drift budget of the row's members (`follow::drift_budget`, their
+    // following-error limits) on top: two neighbours that end that far apart keep both budgets
+    // while they stop, so the one behind may brake into its target while the one ahead still
+    // moves. Ending just touching, the mover could only begin its last braking once the body ahead
+    // stood still: `move mca96 x=500mm` waited 0.405 s for roma (budgets 1 mm each) to stop.
+    // Bodies without clearance (1e-6 mm each) end 3 nm apart, which is also the margin first
+    // asked for (the wider one only when it pushes the same bodies: a neighbour standing a
+    // millimetre off the target is not pushed for the budgets). Where 3 nm do not fit, at a range
+    // end, exactly touching (the one behind then waits for the one ahead).
+    let budget = planner
+        .rows
+        .component(d.body, axis)
+        .into_iter()
+        .map(|b| super::follow::drift_budget(scene, b))
+        .fold(0.0, f64::max);
     let ask = |margin: f64| {
         push_row(
             &deck,
@@ -402,6 +414,17 @@ pub(super) fn push_row_of(
     let push = ask(planner.config.min_distance + 3e-6)
         .or_else(|_| ask(planner.config.min_distance))
         .map_err(Blockage::Push)?;
+    let moved = |p: &gantry_resolve::Push| -> Vec<BodyId> {
+        p.moves
+            .iter()
+            .filter(|m| m.body != d.body && (m.to - m.from).abs() > 1e-12)
+            .map(|m| m.body)
+            .collect()
+    };
+    let push = match ask(planner.config.min_distance + 1e-6 + (2.0 * budget).max(2e-6)) {
+        Ok(wide) if !moved(&push).is_empty() && moved(&wide) == moved(&push) => wide,
+        _ => push,
+    };
     let moves: Vec<_> = push
         .moves
         .iter()
