@@ -207,10 +207,12 @@ fn arms_pushed_along_the_rail_lead_and_the_mover_follows() {
 /// `move mca96 x=500mm`: mca96 (x 1200, 800 mm/s, 1500 mm/s²) pushes roma (x 1000, 1000 mm/s,
 /// 1600 mm/s²) to ≤ 500 − 85 − 2 − 2 − 65 = 346; liha (x 104.5) has room. Pushed first and then
 /// moved, it took roma's 654 / 1000 + 1000 / 1600 = 1.279 s and then mca96's 700 / 800 + 800 / 1500
-/// = 1.408 s, 2.687 s; now mca96 follows roma and the whole move is faster than that, and
-/// brake-safe. (It is not within 10 % of mca96's own 1.408 s: while roma moves, mca96 keeps the two
-/// arms' drift budgets, 0.5 mm each, in hand, so it can only commit to stopping at its target,
-/// which touches roma's, once roma has stopped; see docs/throughput.md.)
+/// = 1.408 s, 2.687 s; now mca96 follows roma, brake-safely, within 10 % of its own 1.408 s
+/// (issue 14 item 1's target). Once roma ended touching mca96's target (1.813 s): mca96 kept both
+/// arms' drift budgets in hand while roma moved, so it could begin its final braking only once roma
+/// had stopped. The push now leaves twice the row's largest budget between them at the end (roma a
+/// little further), and mca96 brakes into its target while roma still moves; see
+/// docs/throughput.md.
 #[test]
 fn an_arm_pushed_along_the_rail_by_a_slower_one_leads_it() {
     let e = Twin::new(default_scene());
@@ -221,7 +223,7 @@ fn an_arm_pushed_along_the_rail_by_a_slower_one_leads_it() {
     let push_then_move = travel(654.0, 1000.0, 1600.0) + own;
     let makespan = plan.makespan();
     assert!(
-        makespan >= own - 1e-9 && makespan < push_then_move - 0.5,
+        makespan >= own - 1e-9 && makespan <= 1.1 * own && makespan < push_then_move,
         "makespan {makespan} s, mca96 alone {own} s, push then move {push_then_move} s"
     );
     assert_brake_safe(
