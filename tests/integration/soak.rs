@@ -69,7 +69,10 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// 1658, 1680, 1782, 1834, 1899, 1932), fixed by brake-safe pushes; and two found while the mover
 /// was made to follow its pushes (case 1778, two channels without clearance 2e-6 mm into each other
 /// after a drift of the leader, fixed by keeping both drift budgets; case 658, a channel's target
-/// missed by 0.05 mm after a drift, gone with it).
+/// missed by 0.05 mm after a drift, gone with it). Once pushes ended twice the drift budgets
+/// apart (2ed85bc), cases 80, 972 and 1834 had what ran miss a target (`TargetMissed`, 0.016–0.21
+/// mm): a statement was ended, and its device read, at the end of a push that outlasted its move
+/// while the device ran its next statement, fixed by ending it at its device's arrival (d40fa28).
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
     let before_drift = [
@@ -77,7 +80,7 @@ fn soak_findings_once_fixed_stay_fixed() {
     ];
     let with_drift = [
         20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605, 1658, 1680, 1782, 1834, 1899, 1932,
-        1778, 658,
+        1778, 658, 80, 972,
     ];
     let cases = before_drift
         .iter()
