@@ -596,3 +596,50 @@ fn a_head_below_the_bottom_or_moving_sideways_is_caught() {
         check(&r)
     );
 }
+
+/// An exemption without a hold (`objects[].fingers`, a gripper a stop left inside a plate) excuses
+/// only its interval, and only a gripper whose x and y rest: `a/1` (a plain body) rests inside the
+/// rack (box z 40..140 against the rack's top at 120, x 320..330, y 245..255) all along.
+#[test]
+fn a_gripper_inside_a_box_outside_its_exemption_without_a_hold_is_caught() {
+    let with = |exempt: [f64; 2]| {
+        let mut r = in_a1(false);
+        r["objects"][0]["fingers"] = json!([{"by": "a/1", "exempt": exempt}]);
+        r
+    };
+    let found = check(&with([0.0, 1.5]));
+    assert!(found.is_empty(), "{found:#?}");
+    // Exempt only until 1.0: inside from then on.
+    let v = single(&with([0.0, 1.0]), Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert!((v.time.unwrap() - 1.0).abs() < 1e-6, "{v}");
+    // Exempt from 0.5: inside before.
+    let v = single(&with([0.5, 1.5]), Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert_eq!(v.time, Some(0.0), "{v}");
+    // Another body is never excused by it: `a`'s own exemption does not cover `b`.
+    let mut r = with([0.0, 1.5]);
+    r["objects"][0]["fingers"] = json!([{"by": "b", "exempt": [0.0, 1.5]}]);
+    single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    // Sideways inside the box: own y 250 → 260 as a triangle of 0.2 s at 1000 mm/s² (255 at 0.1 s,
+    // 100 mm/s there), still inside the rack (y 100..300) — only straight down or up is excused.
+    let mut r = with([0.0, 1.5]);
+    body(&mut r, "a/1")["origin"]["y"] = json!([
+        {"t0": 0.0, "t1": 0.1, "c": [250.0, 0.0, 500.0, 0.0]},
+        {"t0": 0.1, "t1": 0.2, "c": [255.0, 100.0, -500.0, 0.0]},
+        {"t0": 0.2, "t1": 1.5, "c": [260.0, 0.0, 0.0, 0.0]}
+    ]);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert!(v.detail.contains("on y"), "{v}");
+    // While someone holds the object an exemption without a hold excuses nothing.
+    let mut r = with([0.0, 1.5]);
+    r["objects"][0]["origin"] = json!({"x": hold(300.0, 1.5), "y": hold(100.0, 1.5),
+        "z": hold(0.0, 1.5)});
+    r["objects"][0]["carried"] =
+        json!([{"by": "b", "from": 1.0, "until": null, "exempt": [1.0, 1.0]}]);
+    let found = check(&r);
+    assert!(
+        found
+            .iter()
+            .any(|v| v.kind == Kind::ObjectOverlap && v.detail.contains("holds the object")),
+        "{found:#?}"
+    );
+}

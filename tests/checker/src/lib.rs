@@ -9,7 +9,10 @@
 //! * **overlap** — no two unrelated bodies (neither is an ancestor of the other through `parent`) have
 //!   overlapping boxes grown by their clearances, and no grown body box overlaps an object. An object a
 //!   gripper carries (`objects[].origin`) must also not overlap other objects; the gripper's chain may
-//!   overlap it only inside the hold's `exempt` interval (fingers around a plate). Overlap is
+//!   overlap it only inside the hold's `exempt` interval (fingers around a plate), or inside an
+//!   exemption without a hold (`objects[].fingers`: a take or free a stop cut, until the gripper
+//!   has backed out), the latter only while the gripper's x and y rest and no one holds the
+//!   object. Overlap is
 //!   strict: boxes that only touch are fine. Time is cut at every segment boundary of every body (so each
 //!   body moves along one cubic per axis in between) and sampled every [`SAMPLE_STEP`] within. A pair's
 //!   relative position is then a cubic too: where its exact range (extremes at the roots of the
@@ -142,6 +145,7 @@ pub fn check(report: &Value) -> Vec<Violation> {
     report.check_deck(&mut out);
     report.check_moves(&mut out);
     report.check_carry(&mut out);
+    report.check_fingers(&mut out);
     report.check_overlaps(&mut out);
     out
 }
@@ -587,6 +591,8 @@ struct Object {
     /// Min corner over time, for an object a gripper takes.
     track: Option<[Vec<Piece>; 3]>,
     holds: Vec<Hold>,
+    /// Exemptions without a hold (`objects[].fingers`): body, interval.
+    fingers: Vec<(usize, (f64, f64))>,
     openings: Option<Openings>,
 }
 
@@ -901,6 +907,21 @@ impl Report {
                     });
                 }
             }
+            let mut fingers = Vec::new();
+            if let Some(f) = o.get("fingers") {
+                for (k, e) in array(f, &format!("{at}.fingers"))?.iter().enumerate() {
+                    let fat = format!("{at}.fingers[{k}]");
+                    let by = string(e, "by", &fat)?;
+                    let ex = array(get(e, "exempt", &fat)?, &format!("{fat}.exempt"))?;
+                    if ex.len() != 2 {
+                        return Err(format!("{fat}.exempt: expected 2 numbers"));
+                    }
+                    fingers.push((
+                        index(&by, &format!("{fat}.by"))?,
+                        (num(&ex[0], &fat)?, num(&ex[1], &fat)?),
+                    ));
+                }
+            }
             if !holds.is_empty() && track.is_none() {
                 return Err(format!("{at}: carried but has no origin"));
             }
@@ -914,6 +935,7 @@ impl Report {
                 max,
                 track,
                 holds,
+                fingers,
                 openings,
             });
         }
@@ -1284,6 +1306,53 @@ impl Report {
         }
     }
 
+    /// An exemption without a hold (`objects[].fingers`) excuses only a gripper that goes straight
+    /// down or up into a resting object: during it the gripper's absolute x and y stay where they
+    /// are and no gripper holds the object. Otherwise its overlaps are reported as such.
+    fn check_fingers(&self, out: &mut Vec<Violation>) {
+        for o in &self.objects {
+            for &(by, (e0, e1)) in &o.fingers {
+                let b = &self.bodies[by];
+                let ids = vec![b.id.clone(), o.id.clone()];
+                if let Some(h) = o.holds.iter().find(|h| h.from < e1 && e0 < h.until) {
+                    out.push(Violation {
+                        kind: Kind::ObjectOverlap,
+                        time: Some(h.from.max(e0)),
+                        ids: ids.clone(),
+                        detail: format!(
+                            "exemption [{e0:.6}, {e1:.6}] of `{}` while `{}` holds the object",
+                            b.id, self.bodies[h.by].id
+                        ),
+                    });
+                }
+                for a in 0..2 {
+                    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                    for p in b.origin[a].iter().filter(|p| p.t1 >= e0 && p.t0 <= e1) {
+                        let u0 = p.t0.max(e0);
+                        let u1 = p.t1.min(e1).max(u0);
+                        let (min, _, max, _) = extremes(&rebase(&p.c, u0 - p.t0), u1 - u0);
+                        lo = lo.min(min);
+                        hi = hi.max(max);
+                    }
+                    if hi - lo > LENGTH_TOL {
+                        out.push(Violation {
+                            kind: Kind::ObjectOverlap,
+                            time: Some(e0),
+                            ids: ids.clone(),
+                            detail: format!(
+                                "moves {:.6e} mm on {} during its exemption [{e0:.6}, {e1:.6}] \
+                                 without a hold: only straight down or up is excused",
+                                hi - lo,
+                                AXES[a]
+                            ),
+                        });
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
     fn check_carry(&self, out: &mut Vec<Violation>) {
         for o in &self.objects {
             let Some(track) = &o.track else { continue };
@@ -1395,7 +1464,12 @@ impl Report {
                         other: Party::Static(k),
                         lo: std::array::from_fn(|a| o.min[a] - bi.max[a] - c),
                         hi: std::array::from_fn(|a| o.max[a] - bi.min[a] + c),
-                        exempt: Vec::new(),
+                        exempt: o
+                            .fingers
+                            .iter()
+                            .filter(|(by, _)| *by == i || self.related(i, *by))
+                            .map(|(_, e)| *e)
+                            .collect(),
                         openings: o
                             .openings
                             .filter(|_| bi.channel || bi.tip_grid.is_some())
@@ -1414,6 +1488,12 @@ impl Report {
                         .iter()
                         .filter(|h| h.by == i || self.related(i, h.by))
                         .map(|h| h.exempt)
+                        .chain(
+                            o.fingers
+                                .iter()
+                                .filter(|(by, _)| *by == i || self.related(i, *by))
+                                .map(|(_, e)| *e),
+                        )
                         .collect(),
                     // Before its first grip the object stands at its box of t = 0: its openings
                     // apply as for a static object (in the frame of its min corner).
