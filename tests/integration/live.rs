@@ -608,3 +608,98 @@ home = { x = 300.0 }
     assert!(done_back.started >= done.finished - 1e-9);
     assert!((done_back.position[0] - 400.0).abs() < 1e-6);
 }
+
+/// `take roma/1 plate_1` on the default deck, aborted on its way down once the gripper's box is
+/// inside the plate's (issue 16, soak finding "a gripper inside a plate after a stopped take").
+///
+/// Hand arithmetic on the scene: plate_1 spans x 493.12..620.88, y 259.21..344.69, z 62.5..76.85,
+/// so the grip pose is its centre (557, 301.95) at mid-height z 69.675 (roma/1 reaches down to
+/// 60). roma/1 starts at travel height 250 (its home), box z 0..380 above its origin, clearance 1:
+/// its box meets the plate's once z < 76.85 + 1 = 77.85. Its z axis: v_max 130, a_max 1000, so
+/// the way down 250 → 69.675 (180.325 mm) ramps 0.13 s / 8.45 mm at each end and cruises
+/// 163.425 mm in 1.25711538 s; it decelerates from z 78.125 on. Aborted 4 mm earlier in the
+/// cruise, at z 82.125 (1.35634615 s after the way down began), it brakes at a_max over 8.45 mm
+/// to z 73.675, 4.175 mm inside the plate's box (clearance included), in 0.13 s. The grip never
+/// happens, so no hold; the exemption must then follow the gripper: from the start of the way
+/// down until the engine has backed it out straight up to 76.85 + 1 (+ 1 µm) = 77.851, a
+/// triangle of 4.176 mm in 2·√(4.176/1000) s, with x and y untouched.
+#[test]
+fn live_take_aborted_inside_the_plate_backs_the_gripper_out_straight_up() {
+    let (time, live) = live(default_scene());
+    let moves = live.submit("take roma/1 plate_1").unwrap();
+    let plan = live.report();
+    let down = plan
+        .moves
+        .iter()
+        .find(|m| m.step.as_deref() == Some("approach") && m.target.contains_key("z"))
+        .expect("a way down")
+        .clone();
+    assert!((down.target["z"] - 69.675).abs() < 1e-9, "{down:?}");
+    assert!(
+        (down.end - down.start - (0.26 + 163.425 / 130.0)).abs() < 1e-6,
+        "{down:?}"
+    );
+    let t_abort = down.start + 0.13 + 159.425 / 130.0;
+    time.advance_to(t_abort);
+    let z_abort = live.dispatcher().position("roma/1").unwrap()[0];
+    assert!((z_abort - 82.125).abs() < 1e-6, "roma/1 at z {z_abort}");
+    moves[0].abort().expect("abort");
+    let ran = finish_and_check(&time, &live);
+    assert!(matches!(moves[0].wait(), Err(MoveFailure::Aborted { .. })));
+    assert_eq!(outcome(&ran, 0), "aborted");
+    let rest = ran["moves"][0]["position"].as_array().unwrap().clone();
+    let rest: Vec<f64> = rest.iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(
+        (rest[0] - 557.0).abs() < 1e-6
+            && (rest[1] - 301.95).abs() < 1e-6
+            && (rest[2] - 73.675).abs() < 1e-6,
+        "came to rest at {rest:?}"
+    );
+    let planned = json(&live.report());
+    for report in [&planned, &ran] {
+        let end = report["makespan"].as_f64().unwrap();
+        let at = |axis: &str, t: f64| position(report, "roma/1", axis, t).unwrap();
+        assert!((at("z", end) - 77.851).abs() < 1e-6, "z {}", at("z", end));
+        assert!((at("x", end) - 557.0).abs() < 1e-6 && (at("y", end) - 301.95).abs() < 1e-6);
+        let plate = report["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"] == "plate_1")
+            .unwrap();
+        assert!(plate.get("carried").is_none(), "{plate}");
+        let fingers = plate["fingers"]
+            .as_array()
+            .expect("an exemption without a hold");
+        assert_eq!(fingers.len(), 1, "{plate}");
+        assert_eq!(fingers[0]["by"], "roma/1");
+        let e0 = fingers[0]["exempt"][0].as_f64().unwrap();
+        let e1 = fingers[0]["exempt"][1].as_f64().unwrap();
+        assert!((e0 - down.start).abs() < 1e-9, "{e0} vs {}", down.start);
+        // The way out: at rest inside until it starts, out at the exemption's end, 2·√(d/a) later.
+        let out = 2.0 * (4.176f64 / 1000.0).sqrt();
+        assert!(e1 >= t_abort + 0.13 + out - 1e-9, "{e1}");
+        assert!(
+            (at("z", e1) - 77.851).abs() < 1e-6,
+            "z {} at {e1}",
+            at("z", e1)
+        );
+        assert!((at("z", e1 - out) - 73.675).abs() < 1e-6);
+        assert!(at("z", e1 - 0.5 * out) > 73.675 + 1.0);
+        // Without the exemption the checker sees the gripper inside the plate.
+        let mut without = report.clone();
+        for o in without["objects"].as_array_mut().unwrap() {
+            if o["id"] == "plate_1" {
+                o.as_object_mut().unwrap().remove("fingers");
+            }
+        }
+        let found = crate::checker::check(&without);
+        assert!(
+            found
+                .iter()
+                .any(|v| v.kind == crate::checker::Kind::ObjectOverlap
+                    && v.ids == ["roma/1", "plate_1"]),
+            "{found:?}"
+        );
+    }
+}

@@ -73,6 +73,10 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// apart (2ed85bc), cases 80, 972 and 1834 had what ran miss a target (`TargetMissed`, 0.016–0.21
 /// mm): a statement was ended, and its device read, at the end of a push that outlasted its move
 /// while the device ran its next statement, fixed by ending it at its device's arrival (d40fa28).
+/// Cases 1125, 1214, 1263 and 1823 (each fails at
+/// a5d3d10): a take stopped on its way down left the gripper inside the plate after its grip (and
+/// with it the exemption) was taken back; the exemption now follows the gripper until the engine
+/// has backed it out straight up (`live/fingers.rs`).
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
     let before_drift = [
@@ -80,7 +84,7 @@ fn soak_findings_once_fixed_stay_fixed() {
     ];
     let with_drift = [
         20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605, 1658, 1680, 1782, 1834, 1899, 1932,
-        1778, 658, 80, 972,
+        1778, 658, 80, 972, 1125, 1214, 1263, 1823,
     ];
     let cases = before_drift
         .iter()
@@ -179,13 +183,19 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// box (`push::overlap_depth` now measures how far apart they would have to move). Cases 6213 and
 /// 6704 were arms braking into the gripper of the arm they had pushed (1.3 mm, 0.5 mm): rows kept
 /// the arms' own boxes apart, not the grippers wider than them (`gantry_resolve::row_extent`, in
-/// pushes and in brake-safe following). Each case runs
-/// on a thread with a deadline, so a regression fails instead of hanging.
+/// pushes and in brake-safe following).
+///
+/// Cases 298, 8802, 24, 242, 559, 748, 1464 and 2878 (each fails at a5d3d10): a gripper left inside
+/// a plate by a stopped take (its grip and exemption taken back) or by a free whose way up a stall
+/// cut (its exemption ending at the planned top); the exemption now follows the gripper until the
+/// engine has backed it out straight up (`live/fingers.rs`). Each case runs on a thread with a
+/// deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
-        9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704,
+        9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
+        748, 1464, 2878,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

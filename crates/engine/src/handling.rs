@@ -207,6 +207,97 @@ impl Engine {
         Ok(vec![up])
     }
 
+    /// How far (mm) `g`'s chain must go straight up at `t` for every body of it to clear `o`'s box
+    /// (clearances included): 0 when none of them overlaps it.
+    pub(crate) fn fingers_depth(&self, tl: &Timeline, g: BodyId, o: ObjectId, t: f64) -> f64 {
+        let Some(b) = tl.detector.object_box_at(o, t) else {
+            return 0.0;
+        };
+        let state = tl.state_at(t);
+        self.scene
+            .body_ids()
+            .filter(|&c| c == g || self.scene.related(c, g))
+            .map(|c| {
+                let body = self.scene.body(c);
+                let own = body
+                    .shape
+                    .translated(self.scene.absolute_origin(c, &state))
+                    .inflated(body.clearance);
+                if own.overlaps(&b) {
+                    b.max[2] - own.min[2]
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// After a stop left `g`'s chain inside `o`'s box (a take stopped on its way down, a free
+    /// whose way up was cut): straight up on `g`'s own z from where the chain comes to rest after
+    /// `t0`, rest to rest, just far enough for the chain to clear the box (clearances included),
+    /// `o` exempt on the way. `None` when the chain is clear already. Refused (nothing committed)
+    /// when that cannot be done without moving the gripper's x or y: the way out of a plate is up.
+    pub(crate) fn plan_fingers_out(
+        &self,
+        tl: &mut Timeline,
+        g: BodyId,
+        o: ObjectId,
+        t0: f64,
+    ) -> Result<Option<MoveSummary>, EngineError> {
+        let t = tl.chain_free(&self.scene, g, t0);
+        let depth = self.fingers_depth(tl, g, o, t);
+        if depth <= 0.0 {
+            return Ok(None);
+        }
+        let text = format!(
+            "(out of {} after a stop) move {} z",
+            self.object_name(o),
+            self.body_name(g)
+        );
+        let here = self.origin_at(tl, g, t);
+        let top = self.scene.body(g).merged_range[2][1];
+        // A micrometre above touching: the rounding of a sum of pieces must not read as inside.
+        let z = (here[2] + depth + 1e-3).min(top);
+        let mut scratch = tl.clone();
+        let priority = tl.priority[g.index()];
+        let up = self.gripper_leg(
+            &mut scratch,
+            &text,
+            g,
+            [None, None, Some(z)],
+            priority,
+            t,
+            Some(o),
+            "retreat",
+        )?;
+        let sideways = self
+            .scene
+            .body_ids()
+            .filter(|&c| c == g || self.scene.related(c, g))
+            .any(|c| {
+                [Axis::X, Axis::Y].into_iter().any(|a| {
+                    scratch.own(c).axes[a.index()].segments().iter().any(|s| {
+                        s.t1 > up.record.start
+                            && s.t0 < up.record.end
+                            && s.c[1..].iter().any(|k| k.abs() > 1e-12)
+                    })
+                })
+            });
+        if sideways {
+            return Err(EngineError::unreachable(
+                text,
+                crate::error::Blockage::NoRoute {
+                    blocker: None,
+                    evasions: 0,
+                    blocked_moves: 0,
+                    expanded: 0,
+                },
+            ));
+        }
+        *tl = scratch;
+        Ok(Some(up))
+    }
+
     /// `take g o`: approach (if not at the grip pose already) and close.
     pub(crate) fn plan_take(
         &self,

@@ -54,8 +54,8 @@ pub use live::{
 };
 pub use planner::ScreenCounts;
 pub use report::{
-    AxisJson, BodyJson, BoxJson, CarryJson, MoveJson, ObjectJson, Outcome, SegmentJson, TipJson,
-    TrajectoryReport, SCHEMA,
+    AxisJson, BodyJson, BoxJson, CarryJson, FingersJson, MoveJson, ObjectJson, Outcome,
+    SegmentJson, TipJson, TrajectoryReport, SCHEMA,
 };
 pub use strategies::{DetectorFactory, MapPosition, Strategies};
 
@@ -219,6 +219,15 @@ pub(crate) fn report_with_moves(
                         exempt: [c.exempt[0], c.exempt[1].min(makespan)],
                     })
                     .collect();
+                let fingers: Vec<FingersJson> = tl
+                    .fingers
+                    .iter()
+                    .filter(|f| f.object == id)
+                    .map(|f| FingersJson {
+                        by: scene.body(f.gripper).id.clone(),
+                        exempt: [f.exempt[0], f.exempt[1].min(makespan)],
+                    })
+                    .collect();
                 let origin = tl.detector.object_motion(id).map(|m| {
                     Axis::ALL
                         .into_iter()
@@ -236,6 +245,7 @@ pub(crate) fn report_with_moves(
                     max: aabb.max,
                     origin,
                     carried,
+                    fingers,
                     openings: o.openings,
                 }
             })

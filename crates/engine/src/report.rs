@@ -35,10 +35,26 @@ pub struct ObjectJson {
     /// Every time a gripper holds it, in time order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub carried: Vec<CarryJson>,
+    /// Exemptions without a hold, in time order: a gripper's chain inside the object's box after a
+    /// stop took its grip back or cut its way up, until the engine's retreat straight up has taken
+    /// it out. Absent when there are none (every report before them stays valid).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fingers: Vec<FingersJson>,
     /// Its opening grid (wells, tip spots), relative to its box as in the scene file; a channel may
     /// enter it from above while the object is static (never carried). Absent for a solid box.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub openings: Option<gantry_geometry::OpeningGrid>,
+}
+
+/// An exemption without a hold (`objects[].fingers`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FingersJson {
+    /// The gripper body.
+    pub by: String,
+    /// `[t0, t1]`: the gripper's chain may overlap the object's box then, while the object rests
+    /// and the gripper's absolute x and y stay where they are (it only goes down, brakes, waits or
+    /// backs out straight up).
+    pub exempt: [f64; 2],
 }
 
 /// One hold of an object by a gripper (`take` … `free`).

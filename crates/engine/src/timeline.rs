@@ -34,6 +34,9 @@ pub(crate) struct Timeline {
     pub moves: Vec<Arc<MoveJson>>,
     /// Every hold of a passive object by a gripper, in the order they were planned.
     pub carries: Vec<Carry>,
+    /// Exemptions without a hold: a gripper's chain inside an object's box after a stop took its
+    /// grip back or cut its way up (see [`Fingers`]).
+    pub fingers: Vec<Fingers>,
     /// Every tip a channel has had on, in the order they were taken (issue 17).
     pub tips: Vec<crate::tips::TipHold>,
     /// Tip spots emptied or filled, in planning order (the latest entry for a spot wins; a spot
@@ -64,6 +67,21 @@ pub(crate) struct Carry {
     pub exempt: [f64; 2],
 }
 
+/// A gripper's chain allowed to overlap an object it does not hold: a take stopped on its way down
+/// (its grip taken back) or a free whose way up a stop cut, from the start of that way down (or the
+/// stop) until the chain has left the object's box again — the engine's retreat straight up
+/// (`live/fingers.rs`). `exempt[1] = ∞` while the chain still rests inside (a paused statement's
+/// device, or a retreat that cannot be planned yet); such an open exemption excuses nothing in the
+/// engine's own checks, so no motion of the chain can be kept or planned through the object.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Fingers {
+    pub object: ObjectId,
+    pub gripper: BodyId,
+    pub exempt: [f64; 2],
+    /// When the chain came to rest after the stop that opened it (the end of its braking).
+    pub settled: f64,
+}
+
 impl Timeline {
     pub fn new(scene: &Scene, make_detector: &DetectorFactory) -> Result<Timeline, DetectError> {
         let home = scene.home_state();
@@ -78,6 +96,7 @@ impl Timeline {
             make_detector: make_detector.clone(),
             moves: Vec::new(),
             carries: Vec::new(),
+            fingers: Vec::new(),
             tips: Vec::new(),
             spots: Vec::new(),
         })
@@ -223,6 +242,7 @@ impl Timeline {
             make_detector: self.make_detector.clone(),
             moves: self.moves.clone(),
             carries: self.carries.clone(),
+            fingers: self.fingers.clone(),
             tips: self.tips.clone(),
             spots: self.spots.clone(),
         })

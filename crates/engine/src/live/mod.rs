@@ -24,6 +24,7 @@
 //! never entered twice and never blocks the dispatcher.
 
 mod executed;
+mod fingers;
 mod handle;
 mod react;
 pub mod script;

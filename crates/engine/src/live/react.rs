@@ -313,7 +313,7 @@ fn internal(detail: impl Into<InternalError>) -> EngineError {
 }
 
 impl Shared {
-    fn scene(&self) -> &Scene {
+    pub(super) fn scene(&self) -> &Scene {
         &self.engine.scene
     }
 
@@ -380,7 +380,8 @@ impl Shared {
                 all.push((b, te));
                 self.model_stop(st, b, te)?;
             }
-            self.take_back_carries(st, &cut)?;
+            let taken_back = self.take_back_carries(st, &cut)?;
+            self.open_fingers(st, &cut, taken_back); // a gripper left inside (live/fingers.rs)
             self.take_back_tips(st, &cut)?; // tip changes likewise (live/tip_stops.rs)
             let now = self.now();
             let lose = self.what_to_lose(st, &cut, now)?;
@@ -703,8 +704,9 @@ impl Shared {
         &self,
         st: &mut LiveState,
         stopped: &[Option<f64>],
-    ) -> Result<(), EngineError> {
+    ) -> Result<Vec<crate::timeline::Carry>, EngineError> {
         let mut changed = false;
+        let mut removed = Vec::new();
         let LiveState { stmts, tl, .. } = st;
         for s in stmts.iter_mut() {
             if matches!(s.phase, Phase::Planned | Phase::Ended(_)) {
@@ -724,7 +726,7 @@ impl Shared {
                     .iter()
                     .position(|c| c.object == o && c.from == from)
                 {
-                    tl.carries.remove(i);
+                    removed.push(tl.carries.remove(i));
                 }
                 s.grip = None;
                 s.release = None;
@@ -745,7 +747,7 @@ impl Shared {
         if changed {
             st.tl = st.tl.rebuilt(self.scene()).map_err(internal)?;
         }
-        Ok(())
+        Ok(removed)
     }
 
     /// When `c`'s committed motion from `now` on would first collide with anything (outside the
@@ -777,12 +779,16 @@ impl Shared {
         let Obstacle::Object(o) = m.obstacle else {
             return false;
         };
-        tl.carries.iter().any(|c| {
-            c.object == o
-                && (m.body == c.gripper || scene.related(m.body, c.gripper))
-                && m.contact >= c.exempt[0] - SAME_TIME
-                && m.contact <= c.exempt[1] + SAME_TIME
-        })
+        let chain = |g: BodyId| m.body == g || scene.related(m.body, g);
+        let inside = |e: [f64; 2]| m.contact >= e[0] - SAME_TIME && m.contact <= e[1] + SAME_TIME;
+        tl.carries
+            .iter()
+            .any(|c| c.object == o && chain(c.gripper) && inside(c.exempt))
+            // An open exemption (the gripper still inside, not backed out yet) excuses nothing:
+            // no motion of its chain may be kept through the object (live/fingers.rs).
+            || tl.fingers.iter().any(|f| {
+                f.object == o && f.exempt[1].is_finite() && chain(f.gripper) && inside(f.exempt)
+            })
     }
 
     /// The devices statements must not move now, with why: those of paused statements.
@@ -868,10 +874,12 @@ impl Shared {
         let order: Vec<usize> = (0..st.stmts.len())
             .filter(|&k| matches!(st.stmts[k].phase, Phase::Lost | Phase::Held { .. }))
             .collect();
+        let mut blocked = self.blocked(st);
+        // Grippers a stop left inside an object back out first (live/fingers.rs).
+        self.fingers_out(st, now, &blocked);
         if order.is_empty() {
             return;
         }
-        let mut blocked = self.blocked(st);
         let mut i = 0;
         while i < order.len() {
             let request = st.stmts[order[i]].request;

@@ -1,0 +1,144 @@
+//! A gripper left inside an object's box by a stop (soak finding "a gripper inside a plate after a
+//! stopped take", issue 16).
+//!
+//! The plan lets a gripper's chain overlap the object it grips from the start of the way down to
+//! the end of the way up after letting go (the hold's `exempt` interval: boxes cannot model fingers
+//! around a plate). A stop on the way down takes the grip back, and with it the hold; a stop on the
+//! way up after letting go cuts the way up. Either way the braking leaves the chain where the plan
+//! is no longer, possibly inside the box. The permission follows the gripper instead
+//! ([`Fingers`]):
+//!
+//! * At the stop ([`Shared::open_fingers`], in the cascade): a grip taken back after its way down
+//!   began leaves an exemption from the start of that way down; a kept release whose way up was
+//!   cut ends its hold's exemption at the cut and leaves one from there; an earlier retreat cut
+//!   short is opened again. Each is *open* (`exempt[1] = ∞`): it excuses nothing in the engine's
+//!   own checks, so a motion of the chain sideways through the object is lost like any collision.
+//! * Before the lost and held statements are planned again ([`Shared::fingers_out`]): for each
+//!   open one whose gripper no paused statement holds still, the engine backs the gripper out
+//!   straight up, z only, rest to rest, just until every body of its chain clears the box
+//!   (clearances included), checked by detection with only that object exempt
+//!   (`Engine::plan_fingers_out`); the exemption ends where that retreat ends, or where the
+//!   chain came to rest when it is clear already. A paused statement's device does not move: its
+//!   exemption stays open until the resume, which backs it out first and then plans the
+//!   statement again from above the box (a take's own way down then has its own exemption). A
+//!   retreat that cannot be planned now (something above) leaves it open and is tried again at the
+//!   next reaction.
+//!
+//! The report states each one (`objects[].fingers`), and the checker applies it itself, with the
+//! gripper's x and y at rest throughout.
+
+use gantry_geometry::BodyId;
+
+use super::react::Blocking;
+use super::{LiveState, Shared};
+use crate::timeline::Fingers;
+
+/// Instants closer than this are the same (s), as in the reaction.
+const SAME_TIME: f64 = 1e-7;
+
+impl Shared {
+    /// When `g`'s chain lost its motion in this reaction (the earliest cut of any of its bodies).
+    fn chain_cut(&self, cut: &[Option<f64>], g: BodyId) -> Option<f64> {
+        let scene = self.scene();
+        scene
+            .body_ids()
+            .filter(|&c| c == g || scene.related(c, g))
+            .filter_map(|c| cut[c.index()])
+            .reduce(f64::min)
+    }
+
+    /// When the bodies of `g`'s chain that this reaction cut have come to rest (their braking
+    /// ends; nothing of theirs is planned after it yet), at least `at`.
+    fn settled(&self, st: &LiveState, cut: &[Option<f64>], g: BodyId, at: f64) -> f64 {
+        let scene = self.scene();
+        scene
+            .body_ids()
+            .filter(|&c| (c == g || scene.related(c, g)) && cut[c.index()].is_some())
+            .map(|c| crate::timeline::motion_end(st.tl.own(c)))
+            .fold(at, f64::max)
+    }
+
+    /// Opens the exemptions a stop leaves behind (see the module documentation); `taken_back` are
+    /// the holds [`Shared::take_back_carries`] has just removed.
+    pub(super) fn open_fingers(
+        &self,
+        st: &mut LiveState,
+        cut: &[Option<f64>],
+        taken_back: Vec<crate::timeline::Carry>,
+    ) {
+        let mut opened = Vec::new();
+        for c in taken_back {
+            let Some(at) = self.chain_cut(cut, c.gripper) else {
+                continue;
+            };
+            if c.exempt[0] <= at + SAME_TIME {
+                opened.push(Fingers {
+                    object: c.object,
+                    gripper: c.gripper,
+                    exempt: [c.exempt[0], f64::INFINITY],
+                    settled: self.settled(st, cut, c.gripper, at),
+                });
+            }
+        }
+        for k in 0..st.tl.carries.len() {
+            let c = st.tl.carries[k].clone();
+            let Some(until) = c.until else { continue };
+            let Some(at) = self.chain_cut(cut, c.gripper) else {
+                continue;
+            };
+            if until <= at + SAME_TIME && c.exempt[1] > at + SAME_TIME {
+                let from = at.max(until);
+                st.tl.carries[k].exempt[1] = from;
+                opened.push(Fingers {
+                    object: c.object,
+                    gripper: c.gripper,
+                    exempt: [from, f64::INFINITY],
+                    settled: self.settled(st, cut, c.gripper, at),
+                });
+            }
+        }
+        for k in 0..st.tl.fingers.len() {
+            let g = st.tl.fingers[k].gripper;
+            let Some(at) = self.chain_cut(cut, g) else {
+                continue;
+            };
+            let settled = self.settled(st, cut, g, at);
+            let f = &mut st.tl.fingers[k];
+            if f.exempt[1].is_finite() && f.exempt[1] > at + SAME_TIME {
+                f.exempt[1] = f64::INFINITY;
+            }
+            if !f.exempt[1].is_finite() {
+                f.settled = f.settled.max(settled);
+            }
+        }
+        st.tl.fingers.extend(opened);
+    }
+
+    /// Backs every gripper left inside an object out straight up, unless a paused statement holds
+    /// its device still, and closes the exemptions (see the module documentation).
+    pub(super) fn fingers_out(&self, st: &mut LiveState, now: f64, blocked: &[(BodyId, Blocking)]) {
+        for k in 0..st.tl.fingers.len() {
+            let f = st.tl.fingers[k].clone();
+            if f.exempt[1].is_finite() || self.blocking_reason(blocked, Some(f.gripper)).is_some() {
+                continue;
+            }
+            let records = st.tl.moves.len();
+            let mut tl = st.tl.clone();
+            match self
+                .engine
+                .plan_fingers_out(&mut tl, f.gripper, f.object, now)
+            {
+                Ok(Some(up)) => {
+                    tl.moves.truncate(records);
+                    st.tl = tl;
+                    st.tl.fingers[k].exempt[1] = up.record.end.max(f.exempt[0]);
+                }
+                // Clear once it came to rest (it only went straight down or up since the
+                // exemption began, and braked): the exemption ends there.
+                Ok(None) => st.tl.fingers[k].exempt[1] = f.settled.max(f.exempt[0]),
+                // Left open; tried again at the next reaction.
+                Err(_) => {}
+            }
+        }
+    }
+}
