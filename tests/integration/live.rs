@@ -703,3 +703,77 @@ fn live_take_aborted_inside_the_plate_backs_the_gripper_out_straight_up() {
         );
     }
 }
+
+/// The same take as above, paused instead of aborted at z 82.125: the gripper brakes to z 73.675,
+/// 4.175 mm inside the plate's box, and does not move while paused (its exemption stays open to
+/// the report's end). Resumed, it backs out straight up to 77.851 (the triangle of 4.176 mm in
+/// 2·√(4.176/1000) s), then the take is planned again from there: over the grip pose already, so
+/// straight down 8.176 mm to 69.675 (a triangle too: 8.176 < 130²/1000 = 16.9) and the grip. The
+/// exemption without a hold ends where the take's own (the hold's) begins.
+#[test]
+fn live_take_paused_inside_the_plate_stays_until_resumed_then_backs_out_and_grips() {
+    let (time, live) = live(default_scene());
+    let moves = live.submit("take roma/1 plate_1").unwrap();
+    let down = live
+        .report()
+        .moves
+        .iter()
+        .find(|m| m.step.as_deref() == Some("approach") && m.target.contains_key("z"))
+        .expect("a way down")
+        .clone();
+    let t_pause = down.start + 0.13 + 159.425 / 130.0;
+    time.advance_to(t_pause);
+    moves[0].pause().expect("pause");
+    time.advance_to(t_pause + 1.0);
+    assert_eq!(moves[0].status().state, MoveState::Paused);
+    let z = live.dispatcher().position("roma/1").unwrap()[0];
+    assert!((z - 73.675).abs() < 1e-6, "paused at z {z}");
+    let paused = json(&live.report());
+    assert_valid(&paused);
+    let plate = |r: &Value| -> Value {
+        r["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"] == "plate_1")
+            .unwrap()
+            .clone()
+    };
+    let open = plate(&paused)["fingers"][0]["exempt"].clone();
+    assert_eq!(open[1], paused["makespan"], "{open}");
+    let t_resume = time.now();
+    moves[0].resume().expect("resume");
+    let ran = finish_and_check(&time, &live);
+    moves[0].wait().expect("the take is done after the resume");
+    let planned = json(&live.report());
+    for report in [&planned, &ran] {
+        let at = |axis: &str, t: f64| position(report, "roma/1", axis, t).unwrap();
+        // Still where it stopped until the resume.
+        assert!((at("z", t_resume) - 73.675).abs() < 1e-6);
+        let p = plate(report);
+        let f = &p["fingers"][0]["exempt"];
+        let (e0, e1) = (f[0].as_f64().unwrap(), f[1].as_f64().unwrap());
+        assert!((e0 - down.start).abs() < 1e-9, "{e0}");
+        assert!(e1 >= t_resume, "{e1} < {t_resume}");
+        assert!(
+            (at("z", e1) - 77.851).abs() < 1e-6,
+            "z {} at {e1}",
+            at("z", e1)
+        );
+        let out = 2.0 * (4.176f64 / 1000.0).sqrt();
+        assert!((at("z", e1 - out) - 73.675).abs() < 1e-6);
+        let hold = &p["carried"][0];
+        assert_eq!(hold["by"], "roma/1");
+        assert!(hold["until"].is_null(), "{hold}");
+        let from = hold["from"].as_f64().unwrap();
+        let x0 = hold["exempt"][0].as_f64().unwrap();
+        assert!(
+            (x0 - e1).abs() < 1e-9,
+            "the take's way down starts at {x0}, not at {e1}"
+        );
+        let down_again = 2.0 * (8.176f64 / 1000.0).sqrt();
+        assert!((from - x0 - down_again).abs() < 1e-6, "grip at {from}");
+        assert!((at("z", from) - 69.675).abs() < 1e-6);
+        assert!((at("x", from) - 557.0).abs() < 1e-6 && (at("y", from) - 301.95).abs() < 1e-6);
+    }
+}
