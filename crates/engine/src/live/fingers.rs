@@ -21,8 +21,8 @@
 //!   chain came to rest when it is clear already. A paused statement's device does not move: its
 //!   exemption stays open until the resume, which backs it out first and then plans the
 //!   statement again from above the box (a take's own way down then has its own exemption). A
-//!   retreat that cannot be planned now (something above) leaves it open and is tried again at the
-//!   next reaction.
+//!   retreat that cannot be planned now (something above) leaves it open and is tried again when
+//!   the held statements are (every replay: a stop, a resume, an outside change).
 //!
 //! The report states each one (`objects[].fingers`), and the checker applies it itself, with the
 //! gripper's x and y at rest throughout.
@@ -136,7 +136,7 @@ impl Shared {
                 // Clear once it came to rest (it only went straight down or up since the
                 // exemption began, and braked): the exemption ends there.
                 Ok(None) => st.tl.fingers[k].exempt[1] = f.settled.max(f.exempt[0]),
-                // Left open; tried again at the next reaction.
+                // Left open; tried again at the next replay, with the held statements.
                 Err(_) => {}
             }
         }
