@@ -76,7 +76,9 @@ fn soak_random_decks_and_streams_never_collide_and_resolve_every_move() {
 /// Cases 1125, 1214, 1263 and 1823 (each fails at
 /// a5d3d10): a take stopped on its way down left the gripper inside the plate after its grip (and
 /// with it the exemption) was taken back; the exemption now follows the gripper until the engine
-/// has backed it out straight up (`live/fingers.rs`).
+/// has backed it out straight up (`live/fingers.rs`); case 55 passes at a5d3d10 but failed with the
+/// first version of that fix (the exemption ended where the chain's later motion ended, over a
+/// move sideways).
 #[test]
 fn soak_findings_once_fixed_stay_fixed() {
     let before_drift = [
@@ -84,7 +86,7 @@ fn soak_findings_once_fixed_stay_fixed() {
     ];
     let with_drift = [
         20, 623, 665, 918, 1207, 1254, 1494, 1526, 1585, 1605, 1658, 1680, 1782, 1834, 1899, 1932,
-        1778, 658, 80, 972, 1125, 1214, 1263, 1823,
+        1778, 658, 80, 972, 1125, 1214, 1263, 1823, 55,
     ];
     let cases = before_drift
         .iter()
@@ -188,14 +190,18 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// Cases 298, 8802, 24, 242, 559, 748, 1464 and 2878 (each fails at a5d3d10): a gripper left inside
 /// a plate by a stopped take (its grip and exemption taken back) or by a free whose way up a stall
 /// cut (its exemption ending at the planned top); the exemption now follows the gripper until the
-/// engine has backed it out straight up (`live/fingers.rs`). Each case runs on a thread with a
-/// deadline, so a regression fails instead of hanging.
+/// engine has backed it out straight up (`live/fingers.rs`). Cases 5062, 7319 and 17911 pass at
+/// a5d3d10 but failed with first versions of that fix: an exemption without a hold that ended
+/// after a later move sideways (the end of a body's motion cut later taken for the chain's rest;
+/// a clear gripper's exemption left open while paused; a cut of an ancestor at rest taken for a
+/// cut of the gripper's way up). Each case runs on a thread with a deadline, so a regression fails
+/// instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
         9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
-        748, 1464, 2878,
+        748, 1464, 2878, 5062, 7319, 17911,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -11,15 +11,20 @@
 //! * At the stop ([`Shared::open_fingers`], in the cascade): a grip taken back after its way down
 //!   began leaves an exemption from the start of that way down; a kept release whose way up was
 //!   cut ends its hold's exemption at the cut and leaves one from there; an earlier retreat cut
-//!   short is opened again. Each is *open* (`exempt[1] = ∞`): it excuses nothing in the engine's
-//!   own checks, so a motion of the chain sideways through the object is lost like any collision.
+//!   short is opened again (a way up counts as cut only when the gripper's own motion is: a cut
+//!   of an ancestor at rest, a later statement cut off where it would begin, stops nothing of it).
+//!   Each is *open* (`exempt[1] = ∞`): it excuses nothing in the engine's own checks, so a motion
+//!   of the chain sideways through the object is lost like any collision. It remembers when the
+//!   chain came to rest (`settled`: the end of the braking of every body of the chain the stop
+//!   cut while the chain still braked — a body cut later keeps motion that is no braking).
 //! * Before the lost and held statements are planned again ([`Shared::fingers_out`]): for each
 //!   open one whose gripper no paused statement holds still, the engine backs the gripper out
 //!   straight up, z only, rest to rest, just until every body of its chain clears the box
 //!   (clearances included), checked by detection with only that object exempt
-//!   (`Engine::plan_fingers_out`); the exemption ends where that retreat ends, or where the
-//!   chain came to rest when it is clear already. A paused statement's device does not move: its
-//!   exemption stays open until the resume, which backs it out first and then plans the
+//!   (`Engine::plan_fingers_out`); the exemption ends where that retreat ends. A chain that is
+//!   clear where it came to rest ends its exemption there, paused or not (ending it moves
+//!   nothing). A paused statement's device does not move: an exemption with the gripper inside
+//!   stays open until the resume, which backs it out first and then plans the
 //!   statement again from above the box (a take's own way down then has its own exemption). A
 //!   retreat that cannot be planned now (something above) leaves it open and is tried again when
 //!   the held statements are (every replay: a stop, a resume, an outside change).
@@ -47,15 +52,25 @@ impl Shared {
             .reduce(f64::min)
     }
 
-    /// When the bodies of `g`'s chain that this reaction cut have come to rest (their braking
-    /// ends; nothing of theirs is planned after it yet), at least `at`.
+    /// When `g`'s chain has come to rest after the stop at `at`: the end of the braking of every
+    /// body of it this reaction cut while the chain was still braking (a body cut later keeps its
+    /// motion before its cut, which is no braking), at least `at`.
     fn settled(&self, st: &LiveState, cut: &[Option<f64>], g: BodyId, at: f64) -> f64 {
         let scene = self.scene();
-        scene
+        let mut cuts: Vec<(f64, BodyId)> = scene
             .body_ids()
-            .filter(|&c| (c == g || scene.related(c, g)) && cut[c.index()].is_some())
-            .map(|c| crate::timeline::motion_end(st.tl.own(c)))
-            .fold(at, f64::max)
+            .filter(|&c| c == g || scene.related(c, g))
+            .filter_map(|c| cut[c.index()].map(|t| (t, c)))
+            .collect();
+        cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut rest = at;
+        for (t, c) in cuts {
+            if t > rest + SAME_TIME {
+                break;
+            }
+            rest = rest.max(crate::timeline::motion_end(st.tl.own(c)));
+        }
+        rest
     }
 
     /// Opens the exemptions a stop leaves behind (see the module documentation); `taken_back` are
@@ -68,7 +83,7 @@ impl Shared {
     ) {
         let mut opened = Vec::new();
         for c in taken_back {
-            let Some(at) = self.chain_cut(cut, c.gripper) else {
+            let Some(at) = cut[c.gripper.index()].or(self.chain_cut(cut, c.gripper)) else {
                 continue;
             };
             if c.exempt[0] <= at + SAME_TIME {
@@ -83,7 +98,9 @@ impl Shared {
         for k in 0..st.tl.carries.len() {
             let c = st.tl.carries[k].clone();
             let Some(until) = c.until else { continue };
-            let Some(at) = self.chain_cut(cut, c.gripper) else {
+            // Only a cut of the gripper's own motion cuts its way up (a cut of an ancestor at
+            // rest, e.g. a later statement cut off where it would begin, stops nothing of it).
+            let Some(at) = cut[c.gripper.index()] else {
                 continue;
             };
             if until <= at + SAME_TIME && c.exempt[1] > at + SAME_TIME {
@@ -99,7 +116,7 @@ impl Shared {
         }
         for k in 0..st.tl.fingers.len() {
             let g = st.tl.fingers[k].gripper;
-            let Some(at) = self.chain_cut(cut, g) else {
+            let Some(at) = cut[g.index()] else {
                 continue;
             };
             let settled = self.settled(st, cut, g, at);
@@ -119,7 +136,17 @@ impl Shared {
     pub(super) fn fingers_out(&self, st: &mut LiveState, now: f64, blocked: &[(BodyId, Blocking)]) {
         for k in 0..st.tl.fingers.len() {
             let f = st.tl.fingers[k].clone();
-            if f.exempt[1].is_finite() || self.blocking_reason(blocked, Some(f.gripper)).is_some() {
+            if f.exempt[1].is_finite() {
+                continue;
+            }
+            // Clear where it came to rest: the exemption ends there, paused or not (ending it
+            // moves nothing).
+            let rest = f.settled.max(f.exempt[0]);
+            if self.engine.fingers_depth(&st.tl, f.gripper, f.object, rest) <= 0.0 {
+                st.tl.fingers[k].exempt[1] = rest;
+                continue;
+            }
+            if self.blocking_reason(blocked, Some(f.gripper)).is_some() {
                 continue;
             }
             let records = st.tl.moves.len();
