@@ -194,14 +194,16 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// a5d3d10 but failed with first versions of that fix: an exemption without a hold that ended
 /// after a later move sideways (the end of a body's motion cut later taken for the chain's rest;
 /// a clear gripper's exemption left open while paused; a cut of an ancestor at rest taken for a
-/// cut of the gripper's way up). Each case runs on a thread with a deadline, so a regression fails
-/// instead of hanging.
+/// cut of the gripper's way up). Case 6946 (fails at a5d3d10): a free whose way up its controller
+/// refused at once kept a later move sideways of the gripper still inside the plate (its contact at
+/// the release was read as inside the hold's exemption, which ends there). Each case runs on a
+/// thread with a deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
         9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
-        748, 1464, 2878, 5062, 7319, 17911,
+        748, 1464, 2878, 5062, 7319, 17911, 6946,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -780,7 +780,14 @@ impl Shared {
             return false;
         };
         let chain = |g: BodyId| m.body == g || scene.related(m.body, g);
-        let inside = |e: [f64; 2]| m.contact >= e[0] - SAME_TIME && m.contact <= e[1] + SAME_TIME;
+        // An overlap that begins where an exemption ends is not inside it (soak seed 2 case 6946:
+        // a free whose way up was refused at its start kept a later move sideways of the gripper
+        // still inside the plate, its contact at the release excused by the hold's exemption).
+        let inside = |e: [f64; 2]| {
+            m.contact >= e[0] - SAME_TIME
+                && (m.contact < e[1] - SAME_TIME
+                    || (e[1] - e[0] <= SAME_TIME && m.contact <= e[1] + SAME_TIME))
+        };
         tl.carries
             .iter()
             .any(|c| c.object == o && chain(c.gripper) && inside(c.exempt))
