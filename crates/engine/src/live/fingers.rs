@@ -160,8 +160,9 @@ impl Shared {
                     st.tl = tl;
                     st.tl.fingers[k].exempt[1] = up.record.end.max(f.exempt[0]);
                 }
-                // Clear once it came to rest (it only went straight down or up since the
-                // exemption began, and braked): the exemption ends there.
+                // Inside where it came to rest, yet clear where its chain's committed motion
+                // ends: a motion the reaction should have lost took it out. The exemption ends
+                // at the rest, so that motion's overlap is not hidden (the checker sees it).
                 Ok(None) => st.tl.fingers[k].exempt[1] = f.settled.max(f.exempt[0]),
                 // Left open; tried again at the next replay, with the held statements.
                 Err(_) => {}
