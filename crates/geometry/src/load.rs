@@ -618,18 +618,7 @@ fn check_openings(
     key: &str,
 ) -> Result<OpeningGrid, SceneError> {
     let r = g.get_ref();
-    let count = |v: &Spanned<i64>, what: &str, max: i64| -> Result<u32, SceneError> {
-        let n = *v.get_ref();
-        if (1..=max).contains(&n) {
-            Ok(n as u32)
-        } else {
-            Err(ctx.err(
-                v.span(),
-                format!("{key}.{what}"),
-                format!("{what} = {n} must be a whole number in [1, {max}]"),
-            ))
-        }
-    };
+    let count = |v: &Spanned<i64>, what: &str, max: i64| grid_count(ctx, key, v, what, max);
     let rows = count(&r.rows, "rows", i64::from(MAX_OPENING_ROWS))?;
     let columns = count(&r.columns, "columns", 100_000)?;
     let pair = |v: &Spanned<[f64; 2]>,
@@ -654,18 +643,7 @@ fn check_openings(
     let pitch = pair(&r.pitch, "pitch", true)?;
     let first = pair(&r.first, "first", false)?;
     let footprint = pair(&r.footprint, "footprint", true)?;
-    for (i, (axis, n)) in [("x", columns), ("y", rows)].into_iter().enumerate() {
-        if n > 1 && footprint[i] > pitch[i] {
-            return Err(ctx.err(
-                r.footprint.span(),
-                format!("{key}.footprint"),
-                format!(
-                    "the footprint's {axis} size {} is larger than the pitch {}; neighbouring openings would overlap",
-                    footprint[i], pitch[i]
-                ),
-            ));
-        }
-    }
+    footprint_fits(ctx, key, &r.footprint, [columns, rows], pitch, "openings")?;
     let height = aabb.max[2] - aabb.min[2];
     let z = |v: &Spanned<f64>, what: &str, lo: f64| -> Result<f64, SceneError> {
         let h = *v.get_ref();
@@ -775,6 +753,53 @@ fn finite_pair(
     }
 }
 
+/// A grid's row or column count: a whole number in `[1, max]`, else an error at `v` naming
+/// `key.what` (shared by opening grids and tip grids).
+fn grid_count(
+    ctx: &Ctx,
+    key: &str,
+    v: &Spanned<i64>,
+    what: &str,
+    max: i64,
+) -> Result<u32, SceneError> {
+    let n = *v.get_ref();
+    if (1..=max).contains(&n) {
+        Ok(n as u32)
+    } else {
+        Err(ctx.err(
+            v.span(),
+            format!("{key}.{what}"),
+            format!("{what} = {n} must be a whole number in [1, {max}]"),
+        ))
+    }
+}
+
+/// A grid's footprint is no larger than its pitch on an axis with more than one cell
+/// (`[columns, rows]` along x and y), or neighbouring `cells` would overlap.
+fn footprint_fits(
+    ctx: &Ctx,
+    key: &str,
+    footprint: &Spanned<[f64; 2]>,
+    [columns, rows]: [u32; 2],
+    pitch: [f64; 2],
+    cells: &str,
+) -> Result<(), SceneError> {
+    let f = *footprint.get_ref();
+    for (i, (axis, n)) in [("x", columns), ("y", rows)].into_iter().enumerate() {
+        if n > 1 && f[i] > pitch[i] {
+            return Err(ctx.err(
+                footprint.span(),
+                format!("{key}.footprint"),
+                format!(
+                    "the footprint's {axis} size {} is larger than the pitch {}; neighbouring {cells} would overlap",
+                    f[i], pitch[i]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Validates a head's tip grid against its box `shape` (format: `docs/scene-format.md`, Tip grids):
 /// the box must be, on x and y, exactly the block the tips span.
 fn check_tip_grid(
@@ -784,35 +809,13 @@ fn check_tip_grid(
     key: &str,
 ) -> Result<crate::TipGrid, SceneError> {
     let r = g.get_ref();
-    let count = |v: &Spanned<i64>, what: &str, max: i64| -> Result<u32, SceneError> {
-        let n = *v.get_ref();
-        if (1..=max).contains(&n) {
-            Ok(n as u32)
-        } else {
-            Err(ctx.err(
-                v.span(),
-                format!("{key}.{what}"),
-                format!("{what} = {n} must be a whole number in [1, {max}]"),
-            ))
-        }
-    };
+    let count = |v: &Spanned<i64>, what: &str, max: i64| grid_count(ctx, key, v, what, max);
     let rows = count(&r.rows, "rows", i64::from(MAX_OPENING_ROWS))?;
     let columns = count(&r.columns, "columns", 1000)?;
     let pitch = finite_pair(ctx, &r.pitch, &format!("{key}.pitch"), true)?;
     let first = finite_pair(ctx, &r.first, &format!("{key}.first"), false)?;
     let footprint = finite_pair(ctx, &r.footprint, &format!("{key}.footprint"), true)?;
-    for (i, (axis, n)) in [("x", columns), ("y", rows)].into_iter().enumerate() {
-        if n > 1 && footprint[i] > pitch[i] {
-            return Err(ctx.err(
-                r.footprint.span(),
-                format!("{key}.footprint"),
-                format!(
-                    "the footprint's {axis} size {} is larger than the pitch {}; neighbouring tips would overlap",
-                    footprint[i], pitch[i]
-                ),
-            ));
-        }
-    }
+    footprint_fits(ctx, key, &r.footprint, [columns, rows], pitch, "tips")?;
     let grid = crate::TipGrid {
         rows,
         columns,
