@@ -300,6 +300,19 @@ impl Engine {
         Ok(tl.chain_free(&self.scene, body, t))
     }
 
+    /// The channel body a tip statement on `body` acts on (`channel_of`), or the statement's
+    /// refusal when there is none.
+    fn tip_channel(&self, stmt: &str, body: BodyId) -> Result<BodyId, EngineError> {
+        channel_of(&self.scene, body).ok_or_else(|| {
+            self.tip_refused(
+                stmt,
+                TipRefusal::NotAChannel {
+                    body: self.scene.body(body).id.clone(),
+                },
+            )
+        })
+    }
+
     /// `take body o:at`: the channel picks up the tip in spot `at` of rack `o`.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn plan_take_tip(
@@ -315,9 +328,7 @@ impl Engine {
         let scene = &self.scene;
         let name = |b: BodyId| scene.body(b).id.clone();
         let object = scene.objects[o.index()].id.clone();
-        let Some(c) = channel_of(scene, body) else {
-            return Err(self.tip_refused(stmt, TipRefusal::NotAChannel { body: name(body) }));
-        };
+        let c = self.tip_channel(stmt, body)?;
         if tl.tip_on(c).is_some() {
             return Err(self.tip_refused(stmt, TipRefusal::AlreadyTipped { channel: name(c) }));
         }
@@ -402,9 +413,7 @@ impl Engine {
         let scene = &self.scene;
         let name = |b: BodyId| scene.body(b).id.clone();
         let object = scene.objects[o.index()].id.clone();
-        let Some(c) = channel_of(scene, body) else {
-            return Err(self.tip_refused(stmt, TipRefusal::NotAChannel { body: name(body) }));
-        };
+        let c = self.tip_channel(stmt, body)?;
         let Some(hold) = tl.tip_on(c).cloned() else {
             return Err(self.tip_refused(stmt, TipRefusal::NoTip { channel: name(c) }));
         };
