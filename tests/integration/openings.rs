@@ -9,8 +9,7 @@
 
 use gantry_geometry::{load_scene_str, Scene};
 
-use crate::checker::{assert_valid, position};
-use crate::scenarios::report_json;
+use crate::checker::position;
 use crate::twin::Twin;
 
 fn deck(channel: bool) -> Scene {
@@ -44,11 +43,7 @@ home = {{ y = 300.0, z = 150.0 }}
 #[test]
 fn a_channel_goes_down_into_a1_and_then_into_h12() {
     let e = Twin::new(deck(true));
-    let plan = e
-        .plan("move arm/1 x=414.38mm y=174.24mm z=10mm")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move arm/1 x=414.38mm y=174.24mm z=10mm");
     let end = report["makespan"].as_f64().unwrap();
     for (axis, want) in [("x", 414.38), ("y", 174.24), ("z", 10.0)] {
         let got = position(&report, "arm/1", axis, end).unwrap();
@@ -56,11 +51,7 @@ fn a_channel_goes_down_into_a1_and_then_into_h12() {
     }
     e.commit(&plan).unwrap();
     // From A1 to H12: up out of A1, across, down into H12 (a straight line would cut the walls).
-    let plan = e
-        .plan("move arm/1 x=513.38mm y=111.24mm z=5mm")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move arm/1 x=513.38mm y=111.24mm z=5mm");
     let end = report["makespan"].as_f64().unwrap();
     let got = position(&report, "arm/1", "z", end).unwrap();
     assert!((got - 5.0).abs() < 1e-6, "z: {got}");
@@ -95,11 +86,7 @@ fn wells_addressed_by_name_plan_into_their_centres() {
     let e = Twin::new(deck(true));
     // A1's centre (414.38, 174.24); the channel's box starts at its origin, so `bottom+1mm` puts
     // the origin 1 mm above the bottom: 3.9 + 1.
-    let plan = e
-        .plan("move arm/1 to plate:A1 z=bottom+1mm")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move arm/1 to plate:A1 z=bottom+1mm");
     let end = report["makespan"].as_f64().unwrap();
     for (axis, want) in [("x", 414.38), ("y", 174.24), ("z", 4.9)] {
         let got = position(&report, "arm/1", axis, end).unwrap();
@@ -107,11 +94,7 @@ fn wells_addressed_by_name_plan_into_their_centres() {
     }
     e.commit(&plan).unwrap();
     // H12, resting on its bottom: 11 columns right, 7 rows to the front.
-    let plan = e
-        .plan("move arm/1 to plate:H12 z=bottom")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move arm/1 to plate:H12 z=bottom");
     let end = report["makespan"].as_f64().unwrap();
     for (axis, want) in [("x", 513.38), ("y", 111.24), ("z", 3.9)] {
         let got = position(&report, "arm/1", axis, end).unwrap();
@@ -135,11 +118,7 @@ fn wells_addressed_by_name_plan_into_their_centres() {
 #[test]
 fn eight_channels_spread_down_a_column_of_the_default_deck() {
     let e = Twin::new(gantry_geometry::default_scene());
-    let plan = e
-        .plan("move liha/1-8 to plate_1:A1")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move liha/1-8 to plate_1:A1");
     let end = report["makespan"].as_f64().unwrap();
     // plate_1: min x 493.12, max y 344.69; A1 14.38 from the left, 11.24 from the rear, 9 mm rows
     // (the data file's 96 Well Microplate): x 507.5, row k at 333.45 − 9k.
@@ -174,11 +153,7 @@ fn z_bottom_rests_a_cone_on_a_default_deck_well_s_bottom() {
     // The cone's end lands there up to the rounding of the mounts (+400 − 400), 1.4e-14 below:
     // that only touches the bottom, it is not inside the plate's floor.
     let e = Twin::new(gantry_geometry::default_scene());
-    let plan = e
-        .plan("move liha/1 to plate_1:A1 z=bottom")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move liha/1 to plate_1:A1 z=bottom");
     let end = report["makespan"].as_f64().unwrap();
     let z = position(&report, "liha/1/cone", "z", end).unwrap();
     assert!((z - 66.4).abs() < 1e-9, "z {z}");
@@ -188,11 +163,7 @@ fn z_bottom_rests_a_cone_on_a_default_deck_well_s_bottom() {
 #[test]
 fn eight_channels_spread_along_a_trough_of_the_default_deck() {
     let e = Twin::new(gantry_geometry::default_scene());
-    let plan = e
-        .plan("move liha/1-8 to trough100_1 z=dispense")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("move liha/1-8 to trough100_1 z=dispense");
     let end = report["makespan"].as_f64().unwrap();
     // trough100_1 (Trough 100ml, the data file's EVOware first well): min x 138, max y 343.2, its
     // one well centred 11.7 from the left and 40.9 from the rear, 81.8 long on y: centre (149.7,

@@ -39,11 +39,7 @@ fn step_end(report: &Value, step: &str) -> f64 {
 #[test]
 fn a_channel_takes_a_tip_and_drops_it_into_the_waste() {
     let e = Twin::new(default_scene());
-    let plan = e
-        .plan("take liha/1 tips200_1:A1")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("take liha/1 tips200_1:A1");
     let attach = step_end(&report, "attach");
     // At the attach instant the cone's end is one extension (47.5) above the spot's bottom (46),
     // over A1's centre (201.3 + 12.2, 354.2 − 13.2).
@@ -62,11 +58,7 @@ fn a_channel_takes_a_tip_and_drops_it_into_the_waste() {
     assert!((z - 223.5).abs() < 1e-6, "z {z}");
     e.commit(&plan).unwrap();
 
-    let plan = e
-        .plan("free liha/1 diti_waste_1")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("free liha/1 diti_waste_1");
     let eject = step_end(&report, "eject");
     // The tip's end at 4.5 + 125.5 = 130: the cone's end 47.5 higher.
     let z = position(&report, "liha/1/cone", "z", eject).unwrap();
@@ -123,11 +115,7 @@ fn an_empty_spot_a_second_tip_and_no_tip_are_errors_with_a_caret() {
         assert!(err.ends_with(under), "{text}: {err}");
     }
     // Back into its own, now empty, spot: allowed, and the spot holds a tip again.
-    let plan = e
-        .plan("free liha/1 tips200_1:A1")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = e.plan_checked("free liha/1 tips200_1:A1");
     // Its end back on the spot's bottom (46): the cone at 93.5.
     let eject = step_end(&report, "eject");
     let z = position(&report, "liha/1/cone", "z", eject).unwrap();
@@ -159,21 +147,13 @@ fn a_tipped_channel_cannot_pass_where_its_bare_cone_could() {
     );
     // A named height places the tip's end: `z=top` over the plate puts the cone 47.5 higher
     // (plate_1's top 76.85 + 47.5).
-    let plan = tipped
-        .plan("move liha/1 to plate_1:A1 z=top")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = tipped.plan_checked("move liha/1 to plate_1:A1 z=top");
     let end = report["makespan"].as_f64().unwrap();
     let z = position(&report, "liha/1", "z", end).unwrap();
     assert!((z - 124.35).abs() < 1e-6, "z {z}");
     tipped.commit(&plan).unwrap();
     // Down into A1 with the tip's end 2 mm above the wells' bottom (62.5 + 3.9 + 2), and out.
-    let plan = tipped
-        .plan("move liha/1 to plate_1:A1 z=bottom+2mm")
-        .unwrap_or_else(|err| panic!("{err}"));
-    let report = report_json(&plan);
-    assert_valid(&report);
+    let (plan, report) = tipped.plan_checked("move liha/1 to plate_1:A1 z=bottom+2mm");
     let end = report["makespan"].as_f64().unwrap();
     let z = position(&report, "liha/1", "z", end).unwrap();
     assert!((z - (68.4 + 47.5)).abs() < 1e-6, "z {z}");

@@ -40,6 +40,15 @@ impl Twin {
         self.plan_at(request, 0.0)
     }
 
+    /// [`Twin::plan`] that must succeed, with its trajectory report, which must pass the checker
+    /// (the executed half of the check comes at the end, as for every plan of a twin).
+    pub fn plan_checked(&self, request: &str) -> (Plan, serde_json::Value) {
+        let plan = self.plan(request).unwrap_or_else(|err| panic!("{err}"));
+        let report = crate::scenarios::report_json(&plan);
+        assert_valid(&report);
+        (plan, report)
+    }
+
     /// [`Engine::plan_at`], remembered.
     pub fn plan_at(&self, request: &str, now: f64) -> Result<Plan, EngineError> {
         let plan = self.engine.plan_at(request, now)?;
