@@ -111,8 +111,14 @@ fn channels_pushed_down_the_beam_lead_and_the_mover_follows_in_lockstep() {
     );
     assert!(plan.moves()[0].pushed.len() == 7, "{:?}", plan.moves());
     let ids: Vec<String> = (1..=8).map(|i| format!("liha/{i}")).collect();
-    let pairs: Vec<Pair<'_>> = ids
-        .windows(2)
+    assert_brake_safe(&report, &beam_pairs(&ids));
+    e.commit(&plan).unwrap();
+}
+
+/// Neighbouring LiHa channels on the beam (`ids` in order, rear first): 9 mm apart on y, each
+/// braking at its y axis' 2400 mm/s².
+fn beam_pairs(ids: &[String]) -> Vec<Pair<'_>> {
+    ids.windows(2)
         .map(|w| Pair {
             upper: &w[0],
             lower: &w[1],
@@ -121,9 +127,7 @@ fn channels_pushed_down_the_beam_lead_and_the_mover_follows_in_lockstep() {
             a_upper: 2400.0,
             a_lower: 2400.0,
         })
-        .collect();
-    assert_brake_safe(&report, &pairs);
-    e.commit(&plan).unwrap();
+        .collect()
 }
 
 /// Channels spread over the beam, then liha/1 sent down to y = 120: liha/2..liha/4 are pushed
@@ -149,18 +153,7 @@ fn a_train_of_channels_pushed_different_distances_stays_brake_safe() {
         "took {took} s, own {own} s"
     );
     let ids: Vec<String> = (1..=8).map(|i| format!("liha/{i}")).collect();
-    let pairs: Vec<Pair<'_>> = ids
-        .windows(2)
-        .map(|w| Pair {
-            upper: &w[0],
-            lower: &w[1],
-            axis: "y",
-            sep: 9.0,
-            a_upper: 2400.0,
-            a_lower: 2400.0,
-        })
-        .collect();
-    assert_brake_safe(&report, &pairs);
+    assert_brake_safe(&report, &beam_pairs(&ids));
     e.commit(&plan).unwrap();
 }
 
