@@ -114,6 +114,13 @@ pub trait Catalogue {
     fn has_tip(&self, _body: BodyHandle) -> bool {
         false
     }
+    /// For a multi-channel head that takes its tips from racks (the MCA96, or a body carrying
+    /// it): its tip grid as `([rows, columns], pitch)`. Such a head takes and drops a whole rack's
+    /// tips at once (`take mca96/1 mca_tips_1`, no spot: its A1 tip over the rack's A1). `None`
+    /// (the default) for channels, fixed-tip heads and other bodies.
+    fn head_tips(&self, _body: BodyHandle) -> Option<([u32; 2], [f64; 2])> {
+        None
+    }
     /// A spot of a tip rack: `Some(true)` when it holds a tip, `Some(false)` when it is empty,
     /// `None` when the object holds no tips (a plate, a waste). Default: `None`.
     fn tip_spot(&self, _object: ObjectHandle, _row: u32, _column: u32) -> Option<bool> {
@@ -175,6 +182,9 @@ impl<C: Catalogue + ?Sized> Catalogue for &C {
     }
     fn has_tip(&self, body: BodyHandle) -> bool {
         (**self).has_tip(body)
+    }
+    fn head_tips(&self, body: BodyHandle) -> Option<([u32; 2], [f64; 2])> {
+        (**self).head_tips(body)
     }
     fn tip_spot(&self, object: ObjectHandle, row: u32, column: u32) -> Option<bool> {
         (**self).tip_spot(object, row, column)

@@ -390,8 +390,13 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
         Ok(())
     }
 
-    /// The labware and the well of a statement's place (`tips200_1:A1`, `diti_waste_1`).
-    fn place(&self, s: &Statement<'_>) -> Result<(ObjectHandle, WellGrid, [u32; 2]), RequestError> {
+    /// The labware and the well of a statement's place (`tips200_1:A1`, `diti_waste_1`); `whole`
+    /// (a head's whole rack: `mca_tips_1`) takes A1 where no well is named.
+    fn place(
+        &self,
+        s: &Statement<'_>,
+        whole: bool,
+    ) -> Result<(ObjectHandle, WellGrid, [u32; 2]), RequestError> {
         let Some(id) = s.second.as_ref() else {
             return Err(self.fail(Span::at(s.span.end()), || ErrorKind::Expected {
                 expected: "labware with openings, e.g. `diti_waste_1` or `tips200_1:A1`",
@@ -414,7 +419,7 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
                         last: format!("{}{}", row_letter(grid.rows - 1), grid.columns),
                     })
                 })?,
-            None if grid.rows == 1 && grid.columns == 1 => (0, 0),
+            None if whole || (grid.rows == 1 && grid.columns == 1) => (0, 0),
             None => {
                 return Err(self.fail(id.span, || ErrorKind::WellNeeded {
                     object: id.name.to_owned(),
@@ -436,7 +441,8 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
                 body: name.to_owned(),
             }));
         }
-        let (object, _, spot) = self.place(s)?;
+        let head = self.catalogue.head_tips(body);
+        let (object, grid, spot) = self.place(s, head.is_some())?;
         let place_span = match (&s.second, s.well) {
             (Some(o), Some(w)) => o.span.to(w),
             (Some(o), None) => o.span,
@@ -447,6 +453,9 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
         let known = self.catalogue.tip_state_known();
         let state = self.catalogue.tip_spot(object, spot[0], spot[1]);
         let tipped = self.catalogue.has_tip(body);
+        if let Some(head) = head {
+            return self.head_tip_action(s, body, (object, &grid, spot), head, place_span);
+        }
         if s.command == Command::Take {
             if tipped && known {
                 return Err(self.fail(s.target.span, || ErrorKind::AlreadyTipped {
@@ -483,6 +492,90 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
             }
             Ok(Action::DropTip { body, object, spot })
         }
+    }
+
+    /// `take mca96/1 mca_tips_1` and `free mca96/1 <waste or empty rack>`: a head's whole rack
+    /// of tips on and off (`head`: its `[rows, columns]` and pitch). Its grid must line up with a
+    /// rack's (same rows, columns and pitch, A1 over A1), and the rack be full for a take and empty
+    /// for a drop; a drop elsewhere goes into labware with one opening (a waste) or one whose grid
+    /// lines up.
+    #[cold]
+    #[inline(never)]
+    fn head_tip_action(
+        &self,
+        s: &Statement<'_>,
+        body: BodyHandle,
+        (object, grid, spot): (ObjectHandle, &WellGrid, [u32; 2]),
+        (size, pitch): ([u32; 2], [f64; 2]),
+        place_span: Span,
+    ) -> Result<Action, RequestError> {
+        let name = s.target.name;
+        let object_name = s.second.as_ref().map_or("", |o| o.name);
+        let known = self.catalogue.tip_state_known();
+        let tipped = self.catalogue.has_tip(body);
+        let rack = self.catalogue.tip_spot(object, 0, 0).is_some();
+        let lines_up = size == [grid.rows, grid.columns]
+            && (0..2).all(|a| (pitch[a] - grid.pitch[a]).abs() <= 1e-9)
+            && spot == [0, 0];
+        let take = s.command == Command::Take;
+        if take && tipped && known {
+            return Err(self.fail(s.target.span, || ErrorKind::AlreadyTipped {
+                body: name.to_owned(),
+            }));
+        }
+        if !take && !tipped && known {
+            return Err(self.fail(s.target.span, || ErrorKind::NoTip {
+                body: name.to_owned(),
+            }));
+        }
+        if take && !rack {
+            return Err(self.fail(place_span, || ErrorKind::NoTips {
+                object: object_name.to_owned(),
+            }));
+        }
+        let one_opening = grid.rows == 1 && grid.columns == 1;
+        if !lines_up && (rack || !one_opening) {
+            return Err(self.fail(place_span, || ErrorKind::HeadNotAligned {
+                body: name.to_owned(),
+                object: object_name.to_owned(),
+                head: format!("{} × {} at {} mm", size[0], size[1], pitch[0]),
+                grid: format!(
+                    "{} × {} openings at {} mm{}",
+                    grid.rows,
+                    grid.columns,
+                    grid.pitch[0],
+                    if spot == [0, 0] {
+                        String::new()
+                    } else {
+                        format!(", from {}{}", row_letter(spot[0]), spot[1] + 1)
+                    }
+                ),
+            }));
+        }
+        if rack && known {
+            let full = (0..grid.rows)
+                .flat_map(|r| (0..grid.columns).map(move |c| (r, c)))
+                .filter(|&(r, c)| self.catalogue.tip_spot(object, r, c) == Some(true))
+                .count() as u64;
+            let all = u64::from(grid.rows) * u64::from(grid.columns);
+            if take && full < all {
+                return Err(self.fail(place_span, || ErrorKind::RackNotFull {
+                    object: object_name.to_owned(),
+                    empty: all - full,
+                }));
+            }
+            if !take && full > 0 {
+                return Err(self.fail(place_span, || ErrorKind::RackNotEmpty {
+                    object: object_name.to_owned(),
+                    full,
+                }));
+            }
+        }
+        Ok(if take {
+            Action::TakeTip { body, object, spot }
+        } else {
+            Action::DropTip { body, object, spot }
+        })
     }
 
     /// `move liha/1 to plate_1:A1 z=…` and `move liha/1-8 to plate_1:A1`: one move per channel,

@@ -197,13 +197,20 @@ impl Catalogue for SceneCatalogue<'_> {
 
     fn takes_tips(&self, body: BodyHandle) -> bool {
         self.valid_body(body)
-            .is_some_and(|b| crate::tips::channel_of(self.scene, b).is_some())
+            .is_some_and(|b| crate::tips::tip_taker_of(self.scene, b).is_some())
+    }
+
+    fn head_tips(&self, body: BodyHandle) -> Option<([u32; 2], [f64; 2])> {
+        let b = self.valid_body(body)?;
+        let c = crate::tips::tip_taker_of(self.scene, b)?;
+        let g = self.scene.body(c).tip_grid?;
+        Some(([g.rows, g.columns], g.pitch))
     }
 
     fn has_tip(&self, body: BodyHandle) -> bool {
         let Some(c) = self
             .valid_body(body)
-            .and_then(|b| crate::tips::channel_of(self.scene, b))
+            .and_then(|b| crate::tips::tip_taker_of(self.scene, b))
         else {
             return false;
         };

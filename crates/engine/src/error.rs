@@ -790,4 +790,31 @@ pub enum TipRefusal {
         /// The labware.
         object: String,
     },
+    /// A multi-channel head's tips do not line up with the labware's openings (another grid, or
+    /// a spot other than A1).
+    #[error("the tips of `{head}` do not line up with the openings of `{object}`; a head takes and drops a whole rack of its own grid, A1 over A1")]
+    HeadNotAligned {
+        /// The head.
+        head: String,
+        /// The labware.
+        object: String,
+    },
+    /// A head's take from a rack that is not full.
+    #[error(
+        "`{object}` is not full: {empty} of its spots are empty; a head takes a whole rack at once"
+    )]
+    RackNotFull {
+        /// The rack.
+        object: String,
+        /// How many spots are empty.
+        empty: u64,
+    },
+    /// A head's drop into a rack that is not empty.
+    #[error("`{object}` still holds {full} tips; a head drops into a waste or an empty rack")]
+    RackNotEmpty {
+        /// The rack.
+        object: String,
+        /// How many spots hold a tip.
+        full: u64,
+    },
 }

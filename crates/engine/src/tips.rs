@@ -168,6 +168,16 @@ pub(crate) fn tip_grid_of(
     })
 }
 
+/// The body of `body`'s chain that takes tips: its channel ([`channel_of`]), else a head whose
+/// tip grid takes its tips from racks (`takes_tips`: the MCA96 of `scenes/evo150-mca96.toml`).
+pub(crate) fn tip_taker_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
+    channel_of(scene, body).or_else(|| {
+        tip_grid_of(scene, body)
+            .filter(|(_, g)| g.takes_tips)
+            .map(|(d, _)| d)
+    })
+}
+
 /// The body of `body`'s chain that enters openings (a channel or a head with tips): itself, or
 /// the first body riding on it that does.
 pub(crate) fn opening_body_of(scene: &Scene, body: BodyId) -> Option<BodyId> {
@@ -208,7 +218,8 @@ impl Engine {
     }
 
     /// The targets of `body`'s origin that put channel `c`'s box bottom (tip excluded) at
-    /// `bottom`, centred over opening `at`.
+    /// `bottom`, with its point `anchor` (x/y relative to its origin, [`anchor`]) over the centre
+    /// of opening `at`.
     #[allow(clippy::too_many_arguments)]
     fn over_opening(
         &self,
@@ -218,6 +229,7 @@ impl Engine {
         grid: &OpeningGrid,
         b: &Aabb,
         at: OpeningIndex,
+        anchor: [f64; 2],
         bottom: f64,
         t: f64,
     ) -> [f64; 3] {
@@ -230,10 +242,45 @@ impl Engine {
         let [cx, cy] = grid.centre(b, at);
         let zc = bottom - cb.shape.min[2] + cb.clearance;
         [
-            cx - (oc[0] - ob[0]),
-            cy - (oc[1] - ob[1]),
+            cx - anchor[0] - (oc[0] - ob[0]),
+            cy - anchor[1] - (oc[1] - ob[1]),
             zc - (oc[2] - ob[2]),
         ]
+    }
+
+    /// For a head that takes tips (`c` with a `takes_tips` grid) over labware `o` with openings
+    /// `grid`: the point of the head that goes over the opening's centre — its A1 tip when its
+    /// grid lines up with the labware's (same rows, columns and pitch, from A1 `at`), its tips'
+    /// block centre over a labware with one opening (a waste) — or the refusal that it lines up
+    /// with neither. `None` for a channel (its origin goes over the opening).
+    fn head_anchor(
+        &self,
+        stmt: &str,
+        c: BodyId,
+        o: ObjectId,
+        grid: &OpeningGrid,
+        at: OpeningIndex,
+    ) -> Result<Option<[f64; 2]>, EngineError> {
+        let Some(tips) = self.scene.body(c).tip_grid.filter(|g| g.takes_tips) else {
+            return Ok(None);
+        };
+        let lines_up = (tips.rows, tips.columns) == (grid.rows, grid.columns)
+            && (0..2).all(|a| (tips.pitch[a] - grid.pitch[a]).abs() <= 1e-9)
+            && at == OpeningIndex { row: 0, column: 0 };
+        if lines_up {
+            return Ok(Some(tips.first));
+        }
+        if grid.len() == 1 && grid.tip.is_none() {
+            let [lo, hi] = tips.block();
+            return Ok(Some([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]));
+        }
+        Err(self.tip_refused(
+            stmt,
+            TipRefusal::HeadNotAligned {
+                head: self.scene.body(c).id.clone(),
+                object: self.scene.objects[o.index()].id.clone(),
+            },
+        ))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -303,7 +350,7 @@ impl Engine {
     /// The channel body a tip statement on `body` acts on (`channel_of`), or the statement's
     /// refusal when there is none.
     fn tip_channel(&self, stmt: &str, body: BodyId) -> Result<BodyId, EngineError> {
-        channel_of(&self.scene, body).ok_or_else(|| {
+        tip_taker_of(&self.scene, body).ok_or_else(|| {
             self.tip_refused(
                 stmt,
                 TipRefusal::NotAChannel {
@@ -334,6 +381,21 @@ impl Engine {
         }
         let t = tl.chain_free(scene, body, t0);
         let (grid, b) = self.openings_at(tl, stmt, o, t)?;
+        let anchor = self.head_anchor(stmt, c, o, &grid, at)?;
+        // A head takes the tip of every spot (its grid lines up with the rack's).
+        let spots: Vec<OpeningIndex> = match anchor {
+            Some(_) => grid.indices().collect(),
+            None => vec![at],
+        };
+        if anchor.is_some() && grid.tip.is_some() {
+            let empty = spots
+                .iter()
+                .filter(|s| tl.spot_full(o, &grid, **s) != Some(true))
+                .count() as u64;
+            if empty > 0 {
+                return Err(self.tip_refused(stmt, TipRefusal::RackNotFull { object, empty }));
+            }
+        }
         let (Some(tip), Some(true)) = (grid.tip, tl.spot_full(o, &grid, at)) else {
             return Err(self.tip_refused(
                 stmt,
@@ -348,7 +410,8 @@ impl Engine {
         };
         // The tip's end rests on the spot's bottom: the channel's end one extension above it.
         let bottom = grid.bottom_z(&b) + TIP_GAP + tip.extension();
-        let pose = self.over_opening(tl, body, c, &grid, &b, at, bottom, t);
+        let anchor_xy = anchor.unwrap_or([0.0, 0.0]);
+        let pose = self.over_opening(tl, body, c, &grid, &b, at, anchor_xy, bottom, t);
         let mut out = Vec::new();
         let t_on = self.enter_opening(tl, stmt, body, pose, priority, t, &mut out)?;
         tl.tips.push(TipHold {
@@ -357,12 +420,12 @@ impl Engine {
             from: t_on,
             until: None,
         });
-        tl.spots.push(SpotChange {
+        tl.spots.extend(spots.into_iter().map(|spot| SpotChange {
             object: o,
-            spot: at,
+            spot,
             full: false,
             at: t_on,
-        });
+        }));
         self.tip_changed(tl, stmt, body, c, t_on, "attach", priority, &mut out)?;
         Ok(out)
     }
@@ -419,6 +482,21 @@ impl Engine {
         };
         let t = tl.chain_free(scene, body, t0);
         let (grid, b) = self.openings_at(tl, stmt, o, t)?;
+        let anchor = self.head_anchor(stmt, c, o, &grid, at)?;
+        // A head fills every spot of a rack (its grid lines up with the rack's).
+        let spots: Vec<OpeningIndex> = match anchor {
+            Some(_) if grid.tip.is_some() => grid.indices().collect(),
+            _ => vec![at],
+        };
+        if anchor.is_some() && grid.tip.is_some() {
+            let full = spots
+                .iter()
+                .filter(|s| tl.spot_full(o, &grid, **s) == Some(true))
+                .count() as u64;
+            if full > 0 {
+                return Err(self.tip_refused(stmt, TipRefusal::RackNotEmpty { object, full }));
+            }
+        }
         let spot = tl.spot_full(o, &grid, at);
         if spot == Some(true) {
             return Err(self.tip_refused(
@@ -436,7 +514,9 @@ impl Engine {
             (None, Some(above)) => b.min[2] + above,
             _ => grid.bottom_z(&b) + TIP_GAP,
         };
-        let pose = self.over_opening(tl, body, c, &grid, &b, at, end + hold.tip.extension(), t);
+        let anchor_xy = anchor.unwrap_or([0.0, 0.0]);
+        let bottom = end + hold.tip.extension();
+        let pose = self.over_opening(tl, body, c, &grid, &b, at, anchor_xy, bottom, t);
         let mut out = Vec::new();
         let t_off = self.enter_opening(tl, stmt, body, pose, priority, t, &mut out)?;
         if let Some(k) = tl
@@ -447,12 +527,12 @@ impl Engine {
             tl.tips[k].until = Some(t_off);
         }
         if spot.is_some() {
-            tl.spots.push(SpotChange {
+            tl.spots.extend(spots.into_iter().map(|spot| SpotChange {
                 object: o,
-                spot: at,
+                spot,
                 full: true,
                 at: t_off,
-            });
+            }));
         }
         self.tip_changed(tl, stmt, body, c, t_off, "eject", priority, &mut out)?;
         Ok(out)

@@ -215,6 +215,8 @@ struct RawTipGrid {
     pitch: Spanned<[f64; 2]>,
     first: Spanned<[f64; 2]>,
     footprint: Spanned<[f64; 2]>,
+    #[serde(default)]
+    takes_tips: bool,
 }
 
 #[derive(Deserialize)]
@@ -822,6 +824,7 @@ fn check_tip_grid(
         pitch,
         first,
         footprint,
+        takes_tips: r.takes_tips,
     };
     let [lo, hi] = grid.block();
     let eps = 1e-6;

@@ -99,6 +99,12 @@ pub struct TipGrid {
     pub first: [f64; 2],
     /// Size of each tip's footprint `[x, y]` (before the body's clearance).
     pub footprint: [f64; 2],
+    /// Whether the head takes its tips from racks (`take mca96/1 mca_tips_1`, a whole rack at
+    /// once) and drops them (`free mca96/1 …`): the body is then the block of its bare cones and a
+    /// tip lengthens it as one on a channel does. `false`: the tips are fixed on the head and the
+    /// body is the tips' block.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub takes_tips: bool,
 }
 
 impl TipGrid {
@@ -197,6 +203,12 @@ impl OpeningIndex {
 }
 
 impl OpeningGrid {
+    /// Every opening, row by row.
+    pub fn indices(&self) -> impl Iterator<Item = OpeningIndex> + '_ {
+        (0..self.rows)
+            .flat_map(move |row| (0..self.columns).map(move |column| OpeningIndex { row, column }))
+    }
+
     /// Number of openings.
     pub fn len(&self) -> usize {
         self.rows as usize * self.columns as usize

@@ -209,6 +209,7 @@ fn head(clearance: f64) -> Scene {
         pitch: [9.0, 9.0],
         first: [-4.5, 4.5],
         footprint: [2.0, 2.0],
+        takes_tips: false,
     });
     scene(vec![plate], vec![b])
 }

@@ -235,6 +235,9 @@ impl Catalogue for AnyReach<'_> {
     fn tip_spot(&self, object: gantry_dsl::ObjectHandle, row: u32, column: u32) -> Option<bool> {
         self.0.tip_spot(object, row, column)
     }
+    fn head_tips(&self, body: gantry_dsl::BodyHandle) -> Option<([u32; 2], [f64; 2])> {
+        self.0.head_tips(body)
+    }
     // Which channels have tips and which spots are empty depends on the lines before.
     fn tip_state_known(&self) -> bool {
         false
@@ -254,11 +257,14 @@ fn check_request(scene: &Scene, units: InternalUnits, text: &str) -> Result<Stri
     };
     resolve(&group, text, &AnyReach(catalogue), &cfg)?;
     // Statements with absolute targets only do not depend on the state: check their reach too.
+    // A well's height does (it places the lowest point, a tip taken before included).
     let absolute: ast::Statements<'_> = group
         .statements
         .iter()
         .filter(|s| {
-            s.command == ast::Command::Move && s.params.iter().all(|p| p.op == ast::Op::Set)
+            s.command == ast::Command::Move
+                && s.second.is_none()
+                && s.params.iter().all(|p| p.op == ast::Op::Set)
         })
         .cloned()
         .collect();

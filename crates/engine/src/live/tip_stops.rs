@@ -3,7 +3,8 @@
 //! change back — the tip, and the spot it emptied or filled — as grips and releases are taken back
 //! (`react::take_back_carries`), so the engine never believes a tip is on (or off) that the
 //! channel never took (or dropped). A tip whose instant the cut did not precede stays: it went on
-//! (or came off) before the channel stopped.
+//! (or came off) before the channel stopped. A head that takes a whole rack (the MCA96) is taken
+//! back the same way, with every spot of its rack.
 
 use gantry_geometry::{BodyId, OpeningIndex};
 
@@ -39,9 +40,11 @@ impl Shared {
                 Action::DropTip { body, object, spot } => (body, object, spot, false),
                 _ => continue,
             };
-            let Some(c) = crate::tips::channel_of(scene, BodyId(body.0)) else {
+            let Some(c) = crate::tips::tip_taker_of(scene, BodyId(body.0)) else {
                 continue;
             };
+            // A head (the MCA96) emptied or filled every spot of the rack at that instant.
+            let whole = scene.body(c).tip_grid.is_some();
             let (o, at) = (
                 gantry_geometry::ObjectId(object.0),
                 OpeningIndex {
@@ -62,8 +65,9 @@ impl Shared {
                     .and_then(|h| h.until.take())
             };
             let Some(t) = instant else { continue };
-            tl.spots
-                .retain(|x| !(x.object == o && x.spot == at && x.at == t && x.full != take));
+            tl.spots.retain(|x| {
+                !(x.object == o && (whole || x.spot == at) && x.at == t && x.full != take)
+            });
             changed = true;
         }
         if changed {
