@@ -24,7 +24,7 @@ import tomllib
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TRAVEL = 171.0  # LiHa travel height: fully raised (S6 SHZ2100, the EVOware/PLR travel height)
 ABOVE = 1.0     # "just above" the top of a labware box (mm)
-MCA_LOW = 80.0  # the MCA96 head's lowest tip-end height on these decks (its z range, estimate)
+MCA_LOW = 80.0  # the default deck's fixed-tip MCA96: tip ends 80 mm up, above every plate (worst case)
 ROMA_TOP = 250.0
 
 
@@ -143,28 +143,44 @@ def dilution(path, name, plate, steps, staging):
     s.write(name)
 
 
-def mca_stamp(s, d, src, dest, tips, drop):
-    for what, obj in [("pick up 96 tips", tips), ("aspirate from", src), ("dispense into", dest), ("drop the tips into", drop)]:
-        x, y = centre(d[obj])
-        s.say(f"move mca96 x={fmt(x)}mm y={fmt(y)}mm")
-        s.say(f"move mca96/1 z={fmt(MCA_LOW)}mm")
-        s.say(f"# openings: {what} {obj}")
-        s.say(f"move mca96/1 z={fmt(ROMA_TOP)}mm")
+MCA_TIP = 58.5 - 11.0  # a 200 ul tip reaches this far below the head's cones (S9; scenes/evo150-mca96.toml)
+
+
+def mca_travel(d, objs):
+    """The head's height between labware: its tips' ends 2.5 mm above the tallest of `objs`."""
+    return max(d[o]["max"][2] for o in objs) + MCA_TIP + 2.5
+
+
+def mca_stamp(s, d, src, dest, tips, drop, travel):
+    """One stamp with fresh tips (issue 17): the head takes the whole rack `tips` (its A1 cone over
+    the rack's A1), aspirates 1 mm above the wells' bottom of `src`, dispenses into `dest` at its
+    dispense height and drops the tips into `drop`; up to `travel` before every move across."""
+    s.say(f"take mca96/1 {tips}")
+    s.say(f"move mca96 to {src}:A1")
+    s.say(f"move mca96/1 to {src}:A1 z=bottom+1mm")
+    s.say(f"move mca96/1 z={fmt(travel)}mm")
+    s.say(f"move mca96 to {dest}:A1")
+    s.say(f"move mca96/1 to {dest}:A1 z=dispense")
+    s.say(f"move mca96/1 z={fmt(travel)}mm")
+    s.say(f"free mca96/1 {drop}")
 
 
 def stamping(path, name):
     d = deck(path)
     s = Script(
-        "MCA96 stamping: the 96-channel head stamps plate_5 into the two PCR plates (fresh tips "
-        "each time) while the LiHa refills a trough and the RoMa shuttles plates between grids 17 and 23.",
+        "MCA96 stamping: the 96-channel head stamps plate_5 into the wells of pcr_1 three times, "
+        "with a fresh rack of tips each round (mca_tips_1..3) dropped into mca_waste_1, while the "
+        "LiHa refills a trough and the RoMa shuttles plates between grids 17 and 23.",
         path,
-        ["the three arms work in three regions of the rail: LiHa grids 1-11, RoMa 17-23, MCA96 29-35"],
+        ["the three arms work in three regions of the rail: LiHa grids 1-11, RoMa 17-23, MCA96 29-35",
+         "the head takes all 96 tips of a rack at once, so three rounds need three full racks"],
     )
     rounds = 3
+    racks = [f"mca_tips_{r}" for r in range(1, rounds + 1)]
+    travel = mca_travel(d, racks + ["mca_waste_1", "plate_5", "pcr_1"])
     for r in range(1, rounds + 1):
         s.block(f"round {r}: one stamp, one trough refill, one plate shuttle", short=r == 1)
-        dest = "pcr_1" if r % 2 else "pcr_2"
-        mca_stamp(s, d, "plate_5", dest, "mca_tips_1", "mca_tips_2")
+        mca_stamp(s, d, "plate_5", "pcr_1", racks[r - 1], "mca_waste_1", travel)
         there = r % 2 == 1
         # odd rounds: plate_1 to grid 23, plate_2 over plate_1's site and back; even rounds undo it
         s.say("move plate_1, site_g23_2" if there else "move plate_1, site_g17_1")

@@ -7,6 +7,8 @@
 //!   scenario checked as planned and as executed.
 //! * `openings` — channels going into wells (issue 17), planned, executed and checked.
 //! * `mca` — the 96-channel head entering a whole plate at once (issue 17), planned and executed.
+//! * `mca_tips` — the 96-channel head taking and dropping a whole rack of tips, planned, executed
+//!   and stopped live.
 //! * `twin` — a planning engine for scenario tests that replays what it committed through the live
 //!   path when the test ends and checks what ran.
 //! * `matrix` — every search strategy × every smoothing strategy on the scenario set, planned and
@@ -34,6 +36,7 @@ mod fuzz;
 mod live;
 mod matrix;
 mod mca;
+mod mca_tips;
 mod openings;
 mod pipetting;
 mod random_scenes;

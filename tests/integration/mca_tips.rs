@@ -1,0 +1,388 @@
+//! The MCA96 head taking and dropping a whole rack of tips (issue 17), on
+//! `scenes/evo150-mca96.toml` (a bare head: cones with a `tip_grid` that `takes_tips`): planned,
+//! judged by the independent checker as planned and (through the [`Twin`]) as executed, and live
+//! stops during a take or a free, whose executed trajectories the checker judges too.
+//!
+//! Hand arithmetic from the deck file (its values sourced there from
+//! ../shared/data/evo150_scene_facts.json):
+//! * The head's cones: 8 × 12 at 9 mm centred on its origin, so cone A1 is 5.5 · 9 = 49.5 left of
+//!   and 3.5 · 9 = 31.5 behind the origin; the origin is the cones' end; the cones are 11 long and
+//!   the housing starts above them. A tip is 58.5 long and fits 11.0 over a cone: 47.5 longer.
+//! * `mca_tips_1` stands at min [798.12, 265.01, 6], max [925.88, 350.49, 62]; spot A1 14.6 from
+//!   its left and 12.3 from its rear edge: (812.72, 338.19). With cone A1 over it the origin is at
+//!   (812.72 + 49.5, 338.19 − 31.5) = (862.22, 306.69). The spots' bottom is the rack's floor (6),
+//!   so the cones' end stops 47.5 above it: z 53.5.
+//! * `mca_waste_1` stands at min [954.62, 57.21, 54], max [1082.38, 142.69, 110], one opening
+//!   centred: (1018.5, 99.95); the tip block is centred on the origin (−49.5 + 5.5 · 9 = 0,
+//!   31.5 − 3.5 · 9 = 0), so the origin goes to (1018.5, 99.95); tips drop with their ends at its
+//!   dispense height 54 + 56 = 110, the cones' end 47.5 higher: 157.5.
+//! * `plate_5`: min [798.12, 73.01, 6], max [925.88, 158.49, 20.35]; A1 at (798.12 + 14.38,
+//!   158.49 − 11.24) = (812.5, 147.25), the head's origin over it at (862, 115.75); the wells'
+//!   bottom 6 + 3.9 = 9.9.
+
+use gantry_engine::{EngineError, Rejection, TipRefusal};
+use gantry_geometry::{load_scene_str, Scene};
+use serde_json::Value;
+
+use crate::checker::position;
+use crate::twin::Twin;
+
+fn mca_deck() -> Scene {
+    let rel = "scenes/evo150-mca96.toml";
+    let text = std::fs::read_to_string(gantry_throughput::root().join(rel)).expect("deck file");
+    load_scene_str(&text, rel).unwrap_or_else(|e| panic!("{rel}: {e}"))
+}
+
+/// The report's entry of body `id`.
+fn body<'a>(report: &'a Value, id: &str) -> &'a Value {
+    report["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["id"] == id)
+        .unwrap_or_else(|| panic!("no body {id}"))
+}
+
+fn step_end(report: &Value, step: &str) -> f64 {
+    report["moves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rfind(|m| m["step"] == step)
+        .unwrap_or_else(|| panic!("no {step} step"))["end"]
+        .as_f64()
+        .unwrap()
+}
+
+fn head_tips(report: &Value) -> Vec<Value> {
+    body(report, "mca96/1/tips")["tips"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default()
+}
+
+fn near(got: f64, want: f64, what: &str) {
+    assert!((got - want).abs() < 1e-6, "{what}: {got}, want {want}");
+}
+
+#[test]
+fn the_head_takes_a_whole_rack_pipettes_into_wells_and_drops_the_tips_into_the_waste() {
+    let e = Twin::new(mca_deck());
+    let (plan, report) = e.plan_checked("take mca96/1 mca_tips_1");
+    let attach = step_end(&report, "attach");
+    for (axis, want) in [("x", 862.22), ("y", 306.69), ("z", 53.5)] {
+        let got = position(&report, "mca96/1/tips", axis, attach).unwrap();
+        near(got, want, axis);
+    }
+    // The tip: the head's cones' box is 47.5 longer from the attach on (the report says so, and
+    // the checker lengthened the box by it).
+    let tips = head_tips(&report);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    near(tips[0]["extension"].as_f64().unwrap(), 47.5, "extension");
+    assert_eq!(tips[0]["from"].as_f64().unwrap(), attach);
+    assert!(tips[0]["until"].is_null());
+    // Then fully up: z 250, the top of its range.
+    let end = report["makespan"].as_f64().unwrap();
+    near(position(&report, "mca96/1", "z", end).unwrap(), 250.0, "z");
+    e.commit(&plan).unwrap();
+
+    // Over plate_5 and down: the tips' ends 1 mm above the wells' bottom (9.9 + 1), the cones
+    // 47.5 higher.
+    let (plan, _) = e.plan_checked("move mca96 to plate_5:A1");
+    e.commit(&plan).unwrap();
+    let (plan, report) = e.plan_checked("move mca96/1 to plate_5:A1 z=bottom+1mm");
+    let end = report["makespan"].as_f64().unwrap();
+    near(position(&report, "mca96/1", "x", end).unwrap(), 862.0, "x");
+    near(position(&report, "mca96/1", "y", end).unwrap(), 115.75, "y");
+    near(
+        position(&report, "mca96/1", "z", end).unwrap(),
+        10.9 + 47.5,
+        "z",
+    );
+    e.commit(&plan).unwrap();
+    let (plan, _) = e.plan_checked("move mca96/1 z=160mm");
+    e.commit(&plan).unwrap();
+
+    let (plan, report) = e.plan_checked("free mca96/1 mca_waste_1");
+    let eject = step_end(&report, "eject");
+    for (axis, want) in [("x", 1018.5), ("y", 99.95), ("z", 157.5)] {
+        let got = position(&report, "mca96/1/tips", axis, eject).unwrap();
+        near(got, want, axis);
+    }
+    let tips = head_tips(&report);
+    assert_eq!(tips[0]["until"].as_f64().unwrap(), eject);
+    e.commit(&plan).unwrap();
+
+    // All 96 spots of mca_tips_1 are empty now: the head can take it neither again nor partly.
+    let err = e.plan("take mca96/1 mca_tips_1").unwrap_err().to_string();
+    assert!(
+        err.contains("`mca_tips_1` is not full: 96 of its spots are empty"),
+        "{err}"
+    );
+    assert!(err.ends_with("             ^^^^^^^^^^"), "{err}");
+    // But it is an empty rack the head may drop tips into: take the second rack, put its tips
+    // back into the first (the same pose as the take from it: the floor, 53.5), which is then
+    // full again.
+    let (plan, _) = e.plan_checked("take mca96/1 mca_tips_2");
+    e.commit(&plan).unwrap();
+    let (plan, report) = e.plan_checked("free mca96/1 mca_tips_1");
+    let eject = step_end(&report, "eject");
+    for (axis, want) in [("x", 862.22), ("y", 306.69), ("z", 53.5)] {
+        let got = position(&report, "mca96/1/tips", axis, eject).unwrap();
+        near(got, want, axis);
+    }
+    e.commit(&plan).unwrap();
+    let (plan, _) = e.plan_checked("take mca96/1 mca_tips_1");
+    e.commit(&plan).unwrap();
+}
+
+#[test]
+fn head_tip_refusals_point_at_the_bad_token() {
+    let e = Twin::new(mca_deck());
+    for (text, message, under) in [
+        (
+            "free mca96/1 mca_waste_1",
+            "`mca96/1` has no tip to drop",
+            "     ^^^^^^^",
+        ),
+        // A spot other than A1: the head's grid would stand one row off the rack.
+        (
+            "take mca96/1 mca_tips_1:B1",
+            "do not line up with `mca_tips_1`",
+            "             ^^^^^^^^^^^^^",
+        ),
+        (
+            "take mca96/1 plate_5",
+            "`plate_5` holds no tips",
+            "             ^^^^^^^",
+        ),
+    ] {
+        let err = e.plan(text).unwrap_err().to_string();
+        assert!(err.contains(message), "{text}: {err}");
+        assert!(err.ends_with(under), "{text}: {err}");
+    }
+    let (plan, _) = e.plan_checked("take mca96/1 mca_tips_1");
+    e.commit(&plan).unwrap();
+    for (text, message, under) in [
+        (
+            "take mca96/1 mca_tips_2",
+            "`mca96/1` has a tip on already",
+            "     ^^^^^^^",
+        ),
+        // Into a plate from B1: the head's grid would stand one row off it.
+        (
+            "free mca96/1 plate_5:B1",
+            "do not line up with `plate_5` (8 × 12 openings at 9 mm, from B1)",
+            "             ^^^^^^^^^^",
+        ),
+        // mca_tips_2 is full: not a place to drop tips.
+        (
+            "free mca96/1 mca_tips_2",
+            "`mca_tips_2` still holds 96 tips",
+            "             ^^^^^^^^^^",
+        ),
+    ] {
+        let err = e.plan(text).unwrap_err().to_string();
+        assert!(err.contains(message), "{text}: {err}");
+        assert!(err.ends_with(under), "{text}: {err}");
+    }
+    // Within one group the resolver sees the deck as the group starts; the engine refuses, typed,
+    // what an earlier statement of the group made impossible.
+    let err = e
+        .plan("free mca96/1 mca_waste_1; free mca96/1 mca_waste_1")
+        .unwrap_err();
+    assert!(
+        matches!(&err, EngineError::Refused { reason, .. }
+            if matches!(**reason, Rejection::Tip(TipRefusal::NoTip { .. }))),
+        "{err}"
+    );
+    let err = e
+        .plan("free mca96/1 mca_tips_1; free mca96/1 mca_tips_1")
+        .unwrap_err();
+    assert!(
+        matches!(&err, EngineError::Refused { reason, .. }
+            if matches!(**reason, Rejection::Tip(TipRefusal::NoTip { .. }))),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_grid_of_another_pitch_does_not_line_up_with_the_head() {
+    // The deck with plate_5 as a 384-well plate (16 × 24 at 4.5 mm, the default deck's
+    // plate384_1 grid): more than one opening, and not the head's 8 × 12 at 9 mm.
+    let rel = "scenes/evo150-mca96.toml";
+    let text = std::fs::read_to_string(gantry_throughput::root().join(rel)).expect("deck file");
+    let plate_96 = "openings = { rows = 8, columns = 12, pitch = [9.0, 9.0], first = [14.38, 11.24], footprint = [5.76, 5.76], bottom = 3.9, start = 13.2, dispense = 13.2, travel = 23.2 }";
+    let plate_384 = "openings = { rows = 16, columns = 24, pitch = [4.5, 4.5], first = [12.1, 9.0], footprint = [3.7, 3.7], bottom = 3.9, start = 16.0, dispense = 14.0, travel = 20.0 }";
+    assert_eq!(text.matches(plate_96).count(), 1, "plate_5's grid");
+    let scene = load_scene_str(&text.replace(plate_96, plate_384), rel).expect("deck");
+    let e = Twin::new(scene);
+    let (plan, _) = e.plan_checked("take mca96/1 mca_tips_1");
+    e.commit(&plan).unwrap();
+    let err = e.plan("free mca96/1 plate_5").unwrap_err().to_string();
+    assert!(
+        err.contains("the 8 × 12 at 9 mm tips of `mca96/1` do not line up with `plate_5` (16 × 24 openings at 4.5 mm)"),
+        "{err}"
+    );
+    assert!(err.ends_with("             ^^^^^^^"), "{err}");
+}
+
+#[test]
+fn a_tipped_head_cannot_stand_where_its_bare_cones_could() {
+    // Half a pitch right of plate_5's A1 alignment (862 + 4.5) at z 60: the bare cones end at 60,
+    // 39.65 above the plate's top (20.35), and the housing (from 60 + 11 − 1 = 70) clears the
+    // grid-23 carrier (62.5) and mca_tips_2 (62). With tips their ends are at 60 − 47.5 = 12.5:
+    // inside plate_5 and, half a pitch off, on the ribs between its wells.
+    let target = "move mca96/1 x=866.5mm y=115.75mm z=60mm";
+    let bare = Twin::new(mca_deck());
+    let (plan, _) = bare.plan_checked(target);
+    bare.commit(&plan).unwrap();
+
+    let tipped = Twin::new(mca_deck());
+    let (plan, _) = tipped.plan_checked("take mca96/1 mca_tips_1");
+    tipped.commit(&plan).unwrap();
+    let err = tipped.plan(target).unwrap_err().to_string();
+    assert!(err.contains("plate_5"), "{err}");
+}
+
+/// The default deck with a bare MCA96 head like that of `scenes/evo150-mca96.toml` (cones 11
+/// long, the housing above them, `takes_tips`).
+fn default_with_bare_head() -> Scene {
+    let text = gantry_geometry::DEFAULT_SCENE_TOML
+        .replace(
+            "box = { min = [-75.0, -55.0, 47.5], max = [75.0, 55.0, 330.0] }",
+            "box = { min = [-75.0, -55.0, 11.0], max = [75.0, 55.0, 330.0] }",
+        )
+        .replace(
+            "box = { min = [-51.5, -33.5, 0.0], max = [51.5, 33.5, 47.5] }",
+            "box = { min = [-51.5, -33.5, 0.0], max = [51.5, 33.5, 11.0] }",
+        )
+        .replace(
+            "footprint = [4.0, 4.0] }",
+            "footprint = [4.0, 4.0], takes_tips = true }",
+        );
+    assert_ne!(text, gantry_geometry::DEFAULT_SCENE_TOML);
+    load_scene_str(&text, "evo150 with a bare head").expect("deck")
+}
+
+#[test]
+fn a_rack_a_channel_took_one_tip_from_is_refused_to_the_head() {
+    // tips200sbs_1 (8 × 12 at 9 mm, its grid lines up with the head's) on the default deck:
+    // A1 at (798.62 + 14.6, 392.99 − 11.9) = (813.22, 381.09); row E is 4 · 9 lower, at y
+    // 345.09, within channel 1's reach (… 346.5).
+    let e = Twin::new(default_with_bare_head());
+    let (plan, _) = e.plan_checked("take liha/1 tips200sbs_1:E1");
+    e.commit(&plan).unwrap();
+    let err = e.plan("take mca96/1 tips200sbs_1").unwrap_err().to_string();
+    assert!(
+        err.contains("`tips200sbs_1` is not full: 1 of its spots are empty"),
+        "{err}"
+    );
+    assert!(err.ends_with("             ^^^^^^^^^^^^"), "{err}");
+    // The engine's own check (a group whose first statement empties the spot): typed.
+    let e = Twin::new(default_with_bare_head());
+    let err = e
+        .plan("take liha/1 tips200sbs_1:E1; take mca96/1 tips200sbs_1")
+        .unwrap_err();
+    assert!(
+        matches!(&err, EngineError::Refused { reason, .. }
+            if matches!(**reason, Rejection::Tip(TipRefusal::RackNotFull { empty: 1, .. }))),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_head_with_fixed_tips_takes_none() {
+    // The default deck's MCA96 keeps its tips fixed (its tip grid does not take tips): `take` is
+    // for heads that take them, and its moves into wells work as before (tests/integration/mca.rs).
+    let e = Twin::new(gantry_geometry::default_scene());
+    let err = e.plan("take mca96/1 tips200sbs_1").unwrap_err().to_string();
+    assert!(
+        !err.contains("line up") && !err.contains("not full"),
+        "{err}"
+    );
+}
+
+// ---- live stops during a head's take or free -------------------------------------------------------
+
+fn live_deck() -> (gantry_dispatch::VirtualClock, gantry_engine::LiveEngine) {
+    let time = gantry_dispatch::VirtualClock::new();
+    let engine =
+        gantry_engine::Engine::new(mca_deck(), gantry_engine::Config::default()).expect("engine");
+    let live = gantry_engine::LiveEngine::simulated(engine, time.clock()).expect("deck");
+    (time, live)
+}
+
+fn live_step(live: &gantry_engine::LiveEngine, step: &str) -> f64 {
+    step_end(&serde_json::to_value(live.report()).unwrap(), step)
+}
+
+#[test]
+fn a_head_take_aborted_before_its_tips_go_on_leaves_the_head_bare_and_the_rack_full() {
+    let (time, live) = live_deck();
+    let take = live.submit("take mca96/1 mca_tips_1").unwrap();
+    let attach = live_step(&live, "attach");
+    time.advance_to(attach / 2.0);
+    take[0].abort().expect("abort");
+    assert!(take[0].wait().is_err());
+    // No tips on the head (a free is refused), all 96 spots still full (the take is accepted).
+    let err = live
+        .submit("free mca96/1 mca_waste_1")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("has no tip to drop"), "{err}");
+    let again = live
+        .submit("take mca96/1 mca_tips_1")
+        .unwrap_or_else(|e| panic!("after the abort: {e}"));
+    time.run_until_idle();
+    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    let tips = head_tips(&ran);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0);
+    assert!(tips[0]["until"].is_null());
+}
+
+#[test]
+fn a_head_free_aborted_before_its_tips_come_off_keeps_them_and_the_rack_empty() {
+    let (time, live) = live_deck();
+    for request in ["take mca96/1 mca_tips_1", "take mca96/1 mca_tips_2"] {
+        let h = live.submit(request).unwrap();
+        time.run_until_idle();
+        h[0].wait().unwrap_or_else(|e| panic!("{request}: {e:?}"));
+        if request.ends_with("_1") {
+            let h = live.submit("free mca96/1 mca_waste_1").unwrap();
+            time.run_until_idle();
+            h[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+        }
+    }
+    // Tips of mca_tips_2 on; mca_tips_1 empty. Back into mca_tips_1, aborted half-way.
+    let t = time.now();
+    let free = live.submit("free mca96/1 mca_tips_1").unwrap();
+    let eject = live_step(&live, "eject");
+    time.advance_to(t + (eject - t) / 2.0);
+    free[0].abort().expect("abort");
+    assert!(free[0].wait().is_err());
+    // Still tipped; mca_tips_1 still empty everywhere, so the same free is accepted again.
+    let err = live
+        .submit("take mca96/1 mca_tips_3")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("has a tip on already"), "{err}");
+    let again = live
+        .submit("free mca96/1 mca_tips_1")
+        .unwrap_or_else(|e| panic!("after the abort: {e}"));
+    time.run_until_idle();
+    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    let tips = head_tips(&ran);
+    assert_eq!(tips.len(), 2, "{tips:?}");
+    assert!(tips[1]["until"].as_f64().unwrap() > t + (eject - t) / 2.0);
+    // mca_tips_1 holds tips again: a take from it is accepted once the head is bare … which it
+    // is now; the rack is full.
+    let h = live
+        .submit("take mca96/1 mca_tips_1")
+        .unwrap_or_else(|e| panic!("mca_tips_1 should be full: {e}"));
+    time.run_until_idle();
+    h[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+}
