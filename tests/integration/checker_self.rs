@@ -571,6 +571,31 @@ fn a_head_resting_with_every_tip_in_an_opening_passes_and_off_the_grid_it_does_n
 }
 
 #[test]
+fn tips_a_head_took_lengthen_it_from_when_the_report_says() {
+    // The head of `head_in_rack` with its box bottom (its cones' ends) at 40, 10 above the
+    // openings' bottom (30), every tip in an opening. Tips taken at 0.5 reaching 10 below: their
+    // ends rest on the bottom, clean; 15 below: their ends at 25 are in the rack's floor from the
+    // instant the ramp reaches 10 (0.5 + 0.1 · 10/15), and not before.
+    let mut r = head_in_rack(true, 0.0, 0.0);
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.5, "until": null, "extension": 10.0, "fit": 0.1}]);
+    let found = check(&r);
+    assert!(found.is_empty(), "{found:#?}");
+    let mut r = head_in_rack(true, 0.0, 0.0);
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.5, "until": null, "extension": 15.0, "fit": 0.1}]);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    let t = v.time.unwrap();
+    assert!(t > 0.5 - 1e-9 && t < 0.6 + 1e-9, "{v}");
+    // Dropped again at 1.0 (the box back by 1.1): clean after, so the finding starts before 1.1.
+    let mut r = head_in_rack(true, 0.0, 0.0);
+    body(&mut r, "a/1")["tips"] =
+        json!([{"from": 0.5, "until": 1.0, "extension": 15.0, "fit": 0.1}]);
+    let v = single(&r, Kind::ObjectOverlap, &["a/1", "rack"]);
+    assert!(v.time.unwrap() < 1.1, "{v}");
+}
+
+#[test]
 fn a_head_below_the_bottom_or_moving_sideways_is_caught() {
     // Tips' ends at 20, below the bottom at 30.
     let mut r = head_in_rack(true, 0.0, 0.0);

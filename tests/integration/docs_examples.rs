@@ -1,7 +1,8 @@
 //! The examples of README.md, docs/request-language.md and docs/scene-format.md about wells and tips
 //! (issue 17), run: the README's tip protocol plans and executes on the default deck, every error
 //! row of the request language's tables is the error the engine gives, and the scene format's
-//! opening grids load with the centres worked out by hand.
+//! opening grids load with the centres worked out by hand; the README's MCA96 tip protocol plans and
+//! executes on `scenes/evo150-mca96.toml`, whose bare head is the scene format's example.
 
 use gantry_engine::{Config, Engine};
 use gantry_geometry::{default_scene, load_scene_str, OpeningIndex};
@@ -136,4 +137,55 @@ fn the_scene_formats_tip_grid_is_the_default_deck_s_mca96_tips() {
     let body = |s: &gantry_geometry::Scene| s.body(s.body_id("mca96/1/tips").unwrap()).clone();
     let (d, want) = (body(&doc), body(&deck));
     assert_eq!((d.shape, d.tip_grid), (want.shape, want.tip_grid));
+}
+
+fn mca_deck() -> gantry_geometry::Scene {
+    let rel = "scenes/evo150-mca96.toml";
+    let text = std::fs::read_to_string(gantry_throughput::root().join(rel)).expect("deck file");
+    load_scene_str(&text, rel).unwrap_or_else(|e| panic!("{rel}: {e}"))
+}
+
+#[test]
+fn the_readme_mca96_tip_protocol_runs_on_the_mca96_deck() {
+    let e = Twin::new(mca_deck());
+    let block = block_after(README, "MCA96 tips: the default deck", "```text\n");
+    let mut n = 0;
+    for line in block.lines() {
+        let request = line.split('#').next().unwrap().trim();
+        if request.is_empty() {
+            continue;
+        }
+        let plan = e
+            .plan(request)
+            .unwrap_or_else(|err| panic!("{request}: {err}"));
+        assert_valid(&report_json(&plan));
+        e.commit(&plan).unwrap();
+        n += 1;
+    }
+    assert_eq!(n, 8);
+    // The take emptied mca_tips_1: the drop the comment names as the alternative is accepted now.
+    let plan = e.plan("take mca96/1 mca_tips_2").expect("a full rack");
+    e.commit(&plan).unwrap();
+    let plan = e.plan("free mca96/1 mca_tips_1").expect("an empty rack");
+    assert_valid(&report_json(&plan));
+    e.commit(&plan).unwrap();
+}
+
+#[test]
+fn the_scene_formats_bare_head_is_the_mca96_deck_s() {
+    // The block hangs from `mca96/1`: give it a housing to hang from (the MCA96 deck's, from 11).
+    let block = block_after(
+        SCENE_FORMAT,
+        "A head whose tips are taken and dropped",
+        "```toml\n",
+    );
+    let text = format!(
+        "name = \"doc\"\ndeck = {{ min = [0.0, -30.0, 0.0], max = [1315.0, 780.0, 765.0] }}\n[[device]]\nid = \"mca96/1\"\nmount = [600.0, 300.0, 0.0]\nbox = {{ min = [-75.0, -55.0, 11.0], max = [75.0, 55.0, 330.0] }}\naxes.z = {{ range = [40.0, 250.0], v_max = 100.0, a_max = 1000.0 }}\nhome = {{ z = 250.0 }}\n{block}"
+    );
+    let doc = load_scene_str(&text, "doc.toml").unwrap_or_else(|e| panic!("{e}"));
+    let deck = mca_deck();
+    let body = |s: &gantry_geometry::Scene| s.body(s.body_id("mca96/1/tips").unwrap()).clone();
+    let (d, want) = (body(&doc), body(&deck));
+    assert_eq!((d.shape, d.tip_grid), (want.shape, want.tip_grid));
+    assert!(d.tip_grid.is_some_and(|g| g.takes_tips));
 }

@@ -297,10 +297,8 @@ fn a_head_with_fixed_tips_takes_none() {
     // for heads that take them, and its moves into wells work as before (tests/integration/mca.rs).
     let e = Twin::new(gantry_geometry::default_scene());
     let err = e.plan("take mca96/1 tips200sbs_1").unwrap_err().to_string();
-    assert!(
-        !err.contains("line up") && !err.contains("not full"),
-        "{err}"
-    );
+    // Seen as a gripper's take of an object, which the head is not.
+    assert!(err.contains("`mca96/1` is not a gripper"), "{err}");
 }
 
 // ---- live stops during a head's take or free -------------------------------------------------------
