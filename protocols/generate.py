@@ -11,7 +11,8 @@ The first protocols treat labware as solid boxes: "aspirate" and "dispense" are 
 down to 1 mm above the labware's top and back up, a tip change a visit above the tip rack and the
 waste (`# openings:` marks where real pipetting goes). `*-tips.gantry` (issue 17) really pipette on the
 default deck: they take and drop tips and address wells (`move liha/1-8 to plate_1:A2
-z=dispense`).
+z=dispense`). In `stamping-evo150-mca96.gantry` the MCA96 does (`take mca96/1 mca_tips_1`, `move
+mca96/1 to plate_5:A1 z=bottom+1mm`, `free mca96/1 mca_waste_1`); its LiHa still visits solid boxes.
 
 Blocks: each repeated unit (a column, a dilution step, a transfer) starts with a `# [block ...]`
 comment; blocks marked `short` make up the shortened protocol the integration test runs in debug
