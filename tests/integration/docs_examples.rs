@@ -189,3 +189,35 @@ fn the_scene_formats_bare_head_is_the_mca96_deck_s() {
     assert_eq!((d.shape, d.tip_grid), (want.shape, want.tip_grid));
     assert!(d.tip_grid.is_some_and(|g| g.takes_tips));
 }
+
+#[test]
+fn the_request_languages_head_tip_errors_are_what_the_engine_says() {
+    let tipped = Engine::new(mca_deck(), Config::default()).unwrap();
+    tipped
+        .plan_and_commit("take mca96/1 mca_tips_1", 0.0)
+        .unwrap();
+    let rows = error_rows(LANGUAGE, "Those of a head's tips");
+    assert_eq!(rows.len(), 4);
+    for (request, error) in rows {
+        let err = tipped.plan(request).unwrap_err().to_string();
+        assert!(err.contains(error), "{request}: {error:?} not in {err}");
+    }
+    tipped.plan_and_commit("move mca96/1 z=160mm", 0.0).unwrap();
+    tipped
+        .plan_and_commit("free mca96/1 mca_waste_1", 0.0)
+        .unwrap();
+    for (request, error) in [
+        (
+            "take mca96/1 mca_tips_1",
+            "`mca_tips_1` is not full: 96\nof its spots are empty",
+        ),
+        ("free mca96/1 mca_waste_1", "`mca96/1` has no tip to drop"),
+    ] {
+        let err = tipped.plan(request).unwrap_err().to_string();
+        assert!(LANGUAGE.contains(error), "{error:?} not in the docs");
+        assert!(
+            err.contains(&error.replace('\n', " ")),
+            "{request}: {error:?} not in {err}"
+        );
+    }
+}
