@@ -555,6 +555,62 @@ mod tests {
         }
     }
 
+    /// The engine's own refusals of a head's take and free (the resolver's checks, which give
+    /// the caret errors, see the deck as a group starts; these hold for every statement planned),
+    /// on `scenes/evo150-mca96.toml`: its head takes 8 × 12 tips at 9 mm.
+    #[test]
+    fn the_engine_refuses_a_head_a_rack_that_is_not_full_or_not_empty_or_not_lined_up() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/evo150-mca96.toml"
+        );
+        let text = std::fs::read_to_string(path).expect("deck file");
+        let scene = gantry_geometry::load_scene_str(&text, path).expect("deck");
+        let e = Engine::new(scene, crate::Config::default()).expect("engine");
+        let head = e.scene.body_id("mca96/1").unwrap();
+        let object = |id: &str| e.scene.object_id(id).unwrap();
+        let a1 = OpeningIndex { row: 0, column: 0 };
+        let b1 = OpeningIndex { row: 1, column: 0 };
+        let refusal = |r: Result<Vec<MoveSummary>, EngineError>| match r {
+            Err(EngineError::Refused { reason, .. }) => match *reason {
+                Rejection::Tip(t) => t,
+                other => panic!("{other}"),
+            },
+            other => panic!("{other:?}"),
+        };
+        let mut tl = e.lock().0.clone();
+        // From B1: the head's grid one row off the rack's.
+        let t = refusal(e.plan_take_tip(&mut tl, "take", head, object("mca_tips_1"), b1, 0, 0.0));
+        assert!(matches!(t, TipRefusal::HeadNotAligned { .. }), "{t}");
+        e.plan_take_tip(&mut tl, "take", head, object("mca_tips_1"), a1, 0, 0.0)
+            .expect("a full rack");
+        // Into a full rack; into a plate from B1.
+        let t = refusal(e.plan_drop_tip(&mut tl, "free", head, object("mca_tips_2"), a1, 0, 0.0));
+        assert_eq!(
+            t,
+            TipRefusal::RackNotEmpty {
+                object: "mca_tips_2".into(),
+                full: 96
+            }
+        );
+        let t = refusal(e.plan_drop_tip(&mut tl, "free", head, object("plate_5"), b1, 0, 0.0));
+        assert!(matches!(t, TipRefusal::HeadNotAligned { .. }), "{t}");
+        // A second rack on a tipped head.
+        let t = refusal(e.plan_take_tip(&mut tl, "take", head, object("mca_tips_2"), a1, 0, 0.0));
+        assert!(matches!(t, TipRefusal::AlreadyTipped { .. }), "{t}");
+        e.plan_drop_tip(&mut tl, "free", head, object("mca_waste_1"), a1, 0, 0.0)
+            .expect("into the waste");
+        // mca_tips_1 has had all 96 taken.
+        let t = refusal(e.plan_take_tip(&mut tl, "take", head, object("mca_tips_1"), a1, 0, 0.0));
+        assert_eq!(
+            t,
+            TipRefusal::RackNotFull {
+                object: "mca_tips_1".into(),
+                empty: 96
+            }
+        );
+    }
+
     #[test]
     fn a_tip_lowers_the_box_bottom_by_its_extension_while_it_is_on() {
         assert_eq!(dimension(&[hold(1.0, None)], BodyId(2)), None);
