@@ -172,7 +172,7 @@ fn head_tip_refusals_point_at_the_bad_token() {
         // Into a plate from B1: the head's grid would stand one row off it.
         (
             "free mca96/1 plate_5:B1",
-            "do not line up with `plate_5` (8 × 12 openings at 9 mm, from B1)",
+            "do not line up with `plate_5` (8 × 12 tips at 9 mm, 8 × 12 openings at 9 mm, from B1)",
             "             ^^^^^^^^^^",
         ),
         // mca_tips_2 is full: not a place to drop tips.
@@ -221,7 +221,7 @@ fn a_grid_of_another_pitch_does_not_line_up_with_the_head() {
     e.commit(&plan).unwrap();
     let err = e.plan("free mca96/1 plate_5").unwrap_err().to_string();
     assert!(
-        err.contains("the 8 × 12 at 9 mm tips of `mca96/1` do not line up with `plate_5` (16 × 24 openings at 4.5 mm)"),
+        err.contains("the tips of `mca96/1` do not line up with `plate_5` (8 × 12 tips at 9 mm, 16 × 24 openings at 4.5 mm)"),
         "{err}"
     );
     assert!(err.ends_with("             ^^^^^^^"), "{err}");

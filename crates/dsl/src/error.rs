@@ -328,16 +328,14 @@ pub enum ErrorKind {
     },
     /// A multi-channel head's tips that do not line up with the labware's openings: another
     /// grid (rows, columns, pitch), or a spot other than A1.
-    #[error("the {head} tips of `{body}` do not line up with `{object}` ({grid}); a head takes and drops a whole rack of its own grid, A1 over A1")]
+    #[error("the tips of `{body}` do not line up with `{object}` ({grids}); a head takes and drops a whole rack of its own grid, A1 over A1")]
     HeadNotAligned {
         /// The head (as addressed).
         body: String,
         /// The labware.
         object: String,
-        /// The head's grid, e.g. `8 × 12 at 9 mm`.
-        head: String,
-        /// The labware's grid and spot, e.g. `16 × 24 openings at 4.5 mm`.
-        grid: String,
+        /// Both grids, e.g. `8 × 12 tips at 9 mm, 16 × 24 openings at 4.5 mm`.
+        grids: String,
     },
     /// A head's take from a rack that is not full.
     #[error("`{object}` is not full: {empty} of its spots are empty; a head takes a whole rack at once, take from a full one")]

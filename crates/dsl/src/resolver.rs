@@ -538,9 +538,11 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
             return Err(self.fail(place_span, || ErrorKind::HeadNotAligned {
                 body: name.to_owned(),
                 object: object_name.to_owned(),
-                head: format!("{} × {} at {} mm", size[0], size[1], pitch[0]),
-                grid: format!(
-                    "{} × {} openings at {} mm{}",
+                grids: format!(
+                    "{} × {} tips at {} mm, {} × {} openings at {} mm{}",
+                    size[0],
+                    size[1],
+                    pitch[0],
                     grid.rows,
                     grid.columns,
                     grid.pitch[0],
