@@ -384,3 +384,30 @@ fn a_head_free_aborted_before_its_tips_come_off_keeps_them_and_the_rack_empty() 
     time.run_until_idle();
     h[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
 }
+
+#[test]
+fn a_head_take_paused_before_its_tips_go_on_takes_them_when_resumed() {
+    let (time, live) = live_deck();
+    let take = live.submit("take mca96/1 mca_tips_1").unwrap();
+    let attach = live_step(&live, "attach");
+    time.advance_to(attach / 2.0);
+    take[0].pause().expect("pause");
+    // At rest (braking), then resumed: planned again from where it stopped, it takes the tips.
+    time.advance_to(attach / 2.0 + 1.0);
+    take[0].resume().unwrap_or_else(|e| panic!("resume: {e}"));
+    time.run_until_idle();
+    take[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    let tips = head_tips(&ran);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0 + 1.0);
+    // The cones' end at the attach: 53.5 over the rack's floor, A1 over A1, as planned.
+    let from = tips[0]["from"].as_f64().unwrap();
+    for (axis, want) in [("x", 862.22), ("y", 306.69), ("z", 53.5)] {
+        near(
+            position(&ran, "mca96/1/tips", axis, from).unwrap(),
+            want,
+            axis,
+        );
+    }
+}
