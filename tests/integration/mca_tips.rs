@@ -297,7 +297,13 @@ fn a_head_with_fixed_tips_takes_none() {
     // for heads that take them, and its moves into wells work as before (tests/integration/mca.rs).
     let e = Twin::new(gantry_geometry::default_scene());
     let err = e.plan("take mca96/1 tips200sbs_1").unwrap_err().to_string();
-    // Seen as a gripper's take of an object, which the head is not.
+    assert!(
+        err.contains("`mca96/1` has no pipetting channel to take tips"),
+        "{err}"
+    );
+    assert!(err.ends_with("     ^^^^^^^"), "{err}");
+    // A plate is still a gripper's business: not a tip rack, so the old message.
+    let err = e.plan("take mca96/1 plate_1").unwrap_err().to_string();
     assert!(err.contains("`mca96/1` is not a gripper"), "{err}");
 }
 

@@ -350,6 +350,18 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
             }
             Command::Take | Command::Free => {
                 let body = self.body(&s.target)?;
+                // `take mca96/1 tips_rack` by a body that takes no tips (a head with fixed tips):
+                // say that, not that it is no gripper.
+                let rack = s
+                    .second
+                    .as_ref()
+                    .and_then(|o| self.catalogue.object(o.name))
+                    .is_some_and(|o| self.catalogue.tip_spot(o, 0, 0).is_some());
+                if rack && !self.catalogue.is_gripper(body) {
+                    return Err(self.fail(s.target.span, || ErrorKind::NotAChannel {
+                        body: s.target.name.to_owned(),
+                    }));
+                }
                 if !self.catalogue.is_gripper(body) {
                     return Err(self.fail(s.target.span, || ErrorKind::NotAGripper {
                         body: s.target.name.to_owned(),
