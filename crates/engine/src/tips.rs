@@ -10,6 +10,13 @@
 //!   (else `start`, else its bottom; back into a rack: on the spot's bottom), the box shrinks back
 //!   over [`FIT_SECONDS`], up again. Into a rack's spot, the spot holds that tip again.
 //!
+//! * A head whose tip grid takes tips (`take mca96/1 mca_tips_1`, the MCA96 of
+//!   `scenes/evo150-mca96.toml`) does the same with its A1 cone over the rack's A1 — its grid must
+//!   line up with the rack's and the rack be full ([`TipRefusal::HeadNotAligned`],
+//!   [`TipRefusal::RackNotFull`]) — as one tip hold for its cones' body, every spot emptied at
+//!   once; `free` drops them into labware with one opening (the tip block centred over it) or into
+//!   an empty rack lined up ([`TipRefusal::RackNotEmpty`]).
+//!
 //! The trajectory report lists every tip under its channel (`bodies[].tips`: from, until,
 //! extension, fit), so the independent checker lengthens the box the same way.
 
