@@ -138,6 +138,7 @@ impl Engine {
             evasions: 0,
             pushed: Vec::new(),
             screens: Default::default(),
+            ahead_of: Vec::new(),
         }
     }
 

@@ -49,8 +49,8 @@ pub use error::{
 };
 pub use live::script;
 pub use live::{
-    LiveConfig, LiveEngine, MoveDone, MoveFailure, MoveHandle, MoveReason, MoveState, MoveStatus,
-    StatementId, StopCause,
+    ActiveEvading, LiveConfig, LiveEngine, MoveDone, MoveFailure, MoveHandle, MoveReason,
+    MoveState, MoveStatus, StatementId, StopCause,
 };
 pub use planner::ScreenCounts;
 pub use report::{
@@ -78,6 +78,9 @@ pub struct MoveSummary {
     pub pushed: Vec<String>,
     /// How often the planner's screens decided without a detection query.
     pub screens: ScreenCounts,
+    /// The queued statements (`#id` and text) it was planned ahead of by active evading, live
+    /// (`LiveConfig::active_evading`); empty when it kept submission order.
+    pub ahead_of: Vec<String>,
 }
 
 /// One resolved statement of a request. Its targets are absolute, so it means the same when it is
@@ -717,6 +720,7 @@ impl Engine {
                 evasions: planned.evasions,
                 pushed,
                 screens: planned.screens,
+                ahead_of: Vec::new(),
             },
             motions,
         ))

@@ -23,6 +23,7 @@
 //! inbox is drained under the engine's one lock, by whichever thread holds it, so the engine is
 //! never entered twice and never blocks the dispatcher.
 
+mod evading;
 mod executed;
 mod fingers;
 mod handle;
@@ -68,12 +69,33 @@ pub struct LiveConfig {
     /// it covers correspondingly more clock time. Unused on a virtual clock, which stands still
     /// while the engine plans.
     pub lead: Duration,
+    /// Active evading (thesis §2.4.4): a new request may go ahead of other requests' statements
+    /// whose motion has not begun, when that ends everything they and it do sooner; `None` keeps
+    /// submission order (a new request always waits for what was submitted before).
+    pub active_evading: Option<ActiveEvading>,
 }
 
 impl Default for LiveConfig {
     fn default() -> Self {
         LiveConfig {
             lead: Duration::from_millis(10),
+            active_evading: Some(ActiveEvading::default()),
+        }
+    }
+}
+
+/// When a new request goes ahead of statements that have not begun ([`LiveConfig::active_evading`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActiveEvading {
+    /// How much sooner (clock time) the request and the statements it would go ahead of must all
+    /// be done for the engine to replan them: below this, waiting (submission order) is kept.
+    pub min_gain: Duration,
+}
+
+impl Default for ActiveEvading {
+    fn default() -> Self {
+        ActiveEvading {
+            min_gain: Duration::from_millis(1),
         }
     }
 }
@@ -125,6 +147,8 @@ pub(crate) struct Shared {
     /// The simulated controllers by body, when the engine made them (their logs are what ran).
     sims: Vec<(BodyId, SimulatedController)>,
     lead: f64,
+    /// [`LiveConfig::active_evading`]'s least gain (s of clock time), when it is on.
+    evading_gain: Option<f64>,
     state: Mutex<LiveState>,
     inbox: Mutex<VecDeque<DispatchEvent>>,
 }
@@ -219,6 +243,7 @@ pub(crate) struct Stmt {
     cell: Arc<handle::Cell>,
 }
 
+#[derive(Clone)]
 pub(crate) struct LiveState {
     tl: Timeline,
     stmts: Vec<Stmt>,
@@ -372,6 +397,10 @@ impl LiveEngine {
             dispatcher,
             sims,
             lead,
+            evading_gain: config
+                .active_evading
+                .as_ref()
+                .map(|a| a.min_gain.as_secs_f64()),
             state: Mutex::new(LiveState {
                 tl,
                 stmts: Vec::new(),
@@ -1077,81 +1106,14 @@ impl Shared {
     ) -> Result<Vec<(StatementId, String, Arc<handle::Cell>)>, EngineError> {
         for attempt in 0..ATTEMPTS {
             let now = self.planning_now(attempt);
-            let mut tl = st.tl.clone();
-            let (statements, t0) = self.engine.resolve_at(&tl, text, now)?;
-            let order = self.engine.group_order(&tl, &statements, t0);
-            let mut blocked = self.blocked(st);
-            // Planned in `order`; kept by written position, which gives each its StatementId.
-            let mut planned = Vec::with_capacity(statements.len());
-            let all = statements.clone();
-            let mut ends: Vec<Option<f64>> = vec![None; all.len()];
-            let mut statements: Vec<Option<Statement>> = statements.into_iter().map(Some).collect();
-            for k in order {
-                let Some(statement) = statements.get_mut(k).and_then(Option::take) else {
-                    continue; // not reached: `order` names each statement once
-                };
-                let id = StatementId((st.stmts.len() + k) as u64);
-                let device = statement.addressed();
-                if let Some(reason) = self.blocking_reason(&blocked, device) {
-                    if let Some(d) = device {
-                        blocked.push((d, react::Blocking::held(id, &statement.text)));
-                    }
-                    planned.push((k, statement, Err(reason)));
-                    continue;
-                }
-                let mut next = tl.clone();
-                let before = react::Marks::of(&next);
-                let start = self.engine.statement_start(&all, k, &ends, t0);
-                let summaries = self.engine.plan_statement(&mut next, &statement, start)?;
-                let done =
-                    react::Planned::since(&self.engine.scene, &next, &before, summaries, start);
-                if let Some(reason) = self.moves_blocked(&blocked, &done) {
-                    if let Some(d) = device {
-                        blocked.push((d, react::Blocking::held(id, &statement.text)));
-                    }
-                    planned.push((k, statement, Err(reason)));
-                    continue;
-                }
-                tl = next;
-                ends[k] = Some(done.window()[1]);
-                planned.push((k, statement, Ok(done)));
-            }
-            planned.sort_by_key(|(k, ..)| *k);
-            if self.late(attempt, react::earliest_new_start(st, &tl)) {
+            let request = self.plan_request(st, text, now)?;
+            if self.late(attempt, react::earliest_new_start(st, &request.0)) {
                 continue;
             }
-            tl.moves.clear();
-            st.tl = tl;
-            let request = st.next_request;
-            st.next_request += 1;
-            let mut out = Vec::with_capacity(planned.len());
-            for (_, statement, result) in planned {
-                let id = StatementId(st.stmts.len() as u64);
-                let cell = Arc::new(handle::Cell::default());
-                out.push((id, statement.text.clone(), Arc::clone(&cell)));
-                let mut s = Stmt {
-                    id,
-                    request,
-                    device: statement.addressed(),
-                    statement,
-                    phase: Phase::Planned,
-                    spans: Vec::new(),
-                    window: [t0, t0],
-                    records: Vec::new(),
-                    summaries: Vec::new(),
-                    grip: None,
-                    release: None,
-                    started: None,
-                    end: None,
-                    tolerance: 0.0,
-                    cell,
-                };
-                match result {
-                    Ok(done) => done.apply(&mut s, now),
-                    Err(reason) => s.phase = Phase::Held { reason },
-                }
-                st.stmts.push(s);
+            if let Some(ahead) = self.go_ahead(st, text, now, attempt, &request)? {
+                return self.submit_ahead(st, text, now, &ahead);
             }
+            let out = self.commit_request(st, request, now);
             self.hand_over(st)?;
             self.settle(st, self.now());
             return Ok(out);
@@ -1161,6 +1123,133 @@ impl Shared {
             attempts: ATTEMPTS,
             last_lead_ms: self.lead_of(ATTEMPTS - 1) * 1e3,
         })
+    }
+
+    /// Plans request `text` from `now` on a copy of `st`'s timeline, after everything committed;
+    /// a statement whose device is paused or held behind one is held with the reason.
+    fn plan_request(
+        &self,
+        st: &LiveState,
+        text: &str,
+        now: f64,
+    ) -> Result<evading::PlannedRequest, EngineError> {
+        let mut tl = st.tl.clone();
+        let (statements, t0) = self.engine.resolve_at(&tl, text, now)?;
+        let order = self.engine.group_order(&tl, &statements, t0);
+        let mut blocked = self.blocked(st);
+        // Planned in `order`; kept by written position, which gives each its StatementId.
+        let mut planned = Vec::with_capacity(statements.len());
+        let all = statements.clone();
+        let mut ends: Vec<Option<f64>> = vec![None; all.len()];
+        let mut statements: Vec<Option<Statement>> = statements.into_iter().map(Some).collect();
+        for k in order {
+            let Some(statement) = statements.get_mut(k).and_then(Option::take) else {
+                continue; // not reached: `order` names each statement once
+            };
+            let id = StatementId((st.stmts.len() + k) as u64);
+            let device = statement.addressed();
+            if let Some(reason) = self.blocking_reason(&blocked, device) {
+                if let Some(d) = device {
+                    blocked.push((d, react::Blocking::held(id, &statement.text)));
+                }
+                planned.push((k, statement, Err(reason)));
+                continue;
+            }
+            let mut next = tl.clone();
+            let before = react::Marks::of(&next);
+            let start = self.engine.statement_start(&all, k, &ends, t0);
+            let summaries = self.engine.plan_statement(&mut next, &statement, start)?;
+            let done = react::Planned::since(&self.engine.scene, &next, &before, summaries, start);
+            if let Some(reason) = self.moves_blocked(&blocked, &done) {
+                if let Some(d) = device {
+                    blocked.push((d, react::Blocking::held(id, &statement.text)));
+                }
+                planned.push((k, statement, Err(reason)));
+                continue;
+            }
+            tl = next;
+            ends[k] = Some(done.window()[1]);
+            planned.push((k, statement, Ok(done)));
+        }
+        planned.sort_by_key(|(k, ..)| *k);
+        Ok((tl, planned, t0))
+    }
+
+    /// Makes a planned request part of `st`: its timeline, and its statements (with their
+    /// handles' cells) after the ones submitted before.
+    fn commit_request(
+        &self,
+        st: &mut LiveState,
+        (mut tl, planned, t0): evading::PlannedRequest,
+        now: f64,
+    ) -> Vec<(StatementId, String, Arc<handle::Cell>)> {
+        tl.moves.clear();
+        st.tl = tl;
+        let request = st.next_request;
+        st.next_request += 1;
+        let mut out = Vec::with_capacity(planned.len());
+        for (_, statement, result) in planned {
+            let id = StatementId(st.stmts.len() as u64);
+            let cell = Arc::new(handle::Cell::default());
+            out.push((id, statement.text.clone(), Arc::clone(&cell)));
+            let mut s = Stmt {
+                id,
+                request,
+                device: statement.addressed(),
+                statement,
+                phase: Phase::Planned,
+                spans: Vec::new(),
+                window: [t0, t0],
+                records: Vec::new(),
+                summaries: Vec::new(),
+                grip: None,
+                release: None,
+                started: None,
+                end: None,
+                tolerance: 0.0,
+                cell,
+            };
+            match result {
+                Ok(done) => done.apply(&mut s, now),
+                Err(reason) => s.phase = Phase::Held { reason },
+            }
+            st.stmts.push(s);
+        }
+        out
+    }
+
+    /// Active evading for real ([`Shared::go_ahead`] decided it): the statements it goes ahead of
+    /// are cut off where they would begin, the request is planned, and everything that lost its
+    /// motion is planned again after it and handed over.
+    fn submit_ahead(
+        &self,
+        st: &mut LiveState,
+        text: &str,
+        now: f64,
+        ahead: &evading::GoAhead,
+    ) -> Result<Vec<(StatementId, String, Arc<handle::Cell>)>, EngineError> {
+        for &k in &ahead.yielded {
+            st.stmts[k].phase = Phase::Lost;
+        }
+        self.react(
+            st,
+            Vec::new(),
+            &format!("`{text}` goes ahead (active evading)"),
+        )?;
+        let names: Vec<String> = ahead
+            .replanned
+            .iter()
+            .map(|&k| format!("#{} `{}`", st.stmts[k].id.0, st.stmts[k].statement.text))
+            .collect();
+        let (tl, mut planned, t0) = self.plan_request(st, text, now)?;
+        for (_, _, result) in &mut planned {
+            if let Ok(done) = result {
+                done.note_ahead_of(&names);
+            }
+        }
+        let out = self.commit_request(st, (tl, planned, t0), now);
+        self.replay_and_hand_over(st)?;
+        Ok(out)
     }
 
     fn update_object_locked(

@@ -281,6 +281,18 @@ impl Planned {
         self.window
     }
 
+    /// The waits in its route.
+    pub(crate) fn waits(&self) -> usize {
+        self.summaries.iter().map(|m| m.waits).sum()
+    }
+
+    /// Notes on every step that it was planned ahead of `statements` (active evading).
+    pub(crate) fn note_ahead_of(&mut self, statements: &[String]) {
+        for m in &mut self.summaries {
+            m.ahead_of = statements.to_vec();
+        }
+    }
+
     /// The statement as planned now; `now` decides whether its first start is kept.
     pub(crate) fn apply(self, s: &mut Stmt, now: f64) {
         s.phase = Phase::Planned;
@@ -306,6 +318,16 @@ pub(crate) fn earliest_new_start(st: &LiveState, tl: &Timeline) -> f64 {
     (0..tl.priority.len())
         .filter_map(|i| first_motion_after(tl.own(BodyId(i as u32)), st.handed[i]))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// Where a reaction's cut-offs go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Cuts {
+    /// To the dispatcher (truncating or stopping moves), and into the timeline.
+    Dispatch,
+    /// Only into the timeline: a trial on a copy of the live state (live/evading.rs), which
+    /// never touches the controllers.
+    Trial,
 }
 
 fn internal(detail: impl Into<InternalError>) -> EngineError {
@@ -366,6 +388,20 @@ impl Shared {
         stops: Vec<(BodyId, f64)>,
         reason: &str,
     ) -> Result<Vec<(BodyId, f64)>, EngineError> {
+        Ok(self
+            .react_in(st, stops, reason, Cuts::Dispatch)?
+            .unwrap_or_default())
+    }
+
+    /// [`Shared::react`], its cut-offs handed to the dispatcher or only written into `st`
+    /// ([`Cuts`]). `None` from a trial that would have to brake a body.
+    pub(crate) fn react_in(
+        &self,
+        st: &mut LiveState,
+        stops: Vec<(BodyId, f64)>,
+        reason: &str,
+        cuts: Cuts,
+    ) -> Result<Option<Vec<(BodyId, f64)>>, EngineError> {
         let n = self.scene().bodies.len();
         // Per body: from when its committed motion is gone (braked or cut off).
         let mut cut: Vec<Option<f64>> = vec![None; n];
@@ -386,7 +422,7 @@ impl Shared {
             let now = self.now();
             let lose = self.what_to_lose(st, &cut, now)?;
             if lose.is_empty() {
-                return Ok(all);
+                return Ok(Some(all));
             }
             // Cut off exactly where the lost motion begins when that is still ahead and the body
             // stands still there (the controllers then never see it); brake now otherwise.
@@ -395,6 +431,18 @@ impl Shared {
             for (b, t) in lose {
                 let at_rest = self.at_rest(st, b, t);
                 let stream = st.streams[b.index()];
+                if cuts == Cuts::Trial {
+                    // What the dispatcher would be asked, assumed granted: a cut-off still ahead
+                    // (an empty move is forgotten, as below); a body that would brake ends the trial.
+                    if !(t > now + margin && at_rest) {
+                        return Ok(None);
+                    }
+                    if stream.is_some_and(|s| t <= s.start + SAME_TIME) {
+                        st.streams[b.index()] = None;
+                    }
+                    pending.push((b, t));
+                    continue;
+                }
                 match stream {
                     Some(s) if t > now + margin && at_rest => {
                         match self.dispatcher.truncate(s.id, t) {
@@ -876,7 +924,7 @@ impl Shared {
 
     /// Plans the lost and held statements again from the present, in submission order; one that
     /// cannot be planned, or queues behind one that cannot, is held with the reason.
-    fn replay(&self, st: &mut LiveState, attempt: u32) {
+    pub(super) fn replay(&self, st: &mut LiveState, attempt: u32) {
         let now = self.planning_now(attempt);
         let order: Vec<usize> = (0..st.stmts.len())
             .filter(|&k| matches!(st.stmts[k].phase, Phase::Lost | Phase::Held { .. }))
