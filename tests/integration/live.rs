@@ -341,6 +341,7 @@ fn concurrent_run() {
         clock.clone(),
         gantry_engine::LiveConfig {
             lead: Duration::from_millis(40),
+            ..Default::default()
         },
     )
     .unwrap();

@@ -25,6 +25,7 @@
 //! * `throughput` — the decks of `scenes/` and shortened protocols of `protocols/`, planned and
 //!   executed, judged by the checker.
 
+mod active_evading;
 mod carrying;
 mod checker;
 mod checker_self;

@@ -231,6 +231,14 @@ fn notes(summaries: &[MoveSummary]) -> String {
     if !pushed.is_empty() {
         notes.push(format!("moved aside: {}", pushed.join(", ")));
     }
+    let mut ahead: Vec<&str> = summaries
+        .iter()
+        .flat_map(|s| s.ahead_of.iter().map(String::as_str))
+        .collect();
+    ahead.dedup();
+    if !ahead.is_empty() {
+        notes.push(format!("went ahead of: {}", ahead.join(", ")));
+    }
     notes.join(", ")
 }
 

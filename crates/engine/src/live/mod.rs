@@ -1106,11 +1106,21 @@ impl Shared {
     ) -> Result<Vec<(StatementId, String, Arc<handle::Cell>)>, EngineError> {
         for attempt in 0..ATTEMPTS {
             let now = self.planning_now(attempt);
-            let request = self.plan_request(st, text, now)?;
+            let request = match self.plan_request(st, text, now) {
+                Ok(request) => request,
+                // Unreachable behind what is queued: perhaps not ahead of it.
+                Err(e @ EngineError::Unreachable { .. }) => {
+                    match self.go_ahead(st, text, now, attempt, None)? {
+                        Some(ahead) => return self.submit_ahead(st, text, now, &ahead),
+                        None => return Err(e),
+                    }
+                }
+                Err(e) => return Err(e),
+            };
             if self.late(attempt, react::earliest_new_start(st, &request.0)) {
                 continue;
             }
-            if let Some(ahead) = self.go_ahead(st, text, now, attempt, &request)? {
+            if let Some(ahead) = self.go_ahead(st, text, now, attempt, Some(&request))? {
                 return self.submit_ahead(st, text, now, &ahead);
             }
             let out = self.commit_request(st, request, now);
