@@ -53,37 +53,51 @@ pub(super) struct GoAhead {
 }
 
 impl Shared {
-    /// Whether the request `text`, planned into `planned` (A, from `now`), should go ahead of
-    /// queued statements instead (see the module documentation); `None` keeps A.
+    /// Whether the request `text`, planned into `planned` (A, from `now`; `None` when it cannot
+    /// be planned after what is queued), should go ahead of queued statements instead (see the
+    /// module documentation); `None` keeps A.
     pub(super) fn go_ahead(
         &self,
         st: &LiveState,
         text: &str,
         now: f64,
         attempt: u32,
-        planned: &PlannedRequest,
+        planned: Option<&PlannedRequest>,
     ) -> Result<Option<GoAhead>, EngineError> {
         let Some(gain) = self.evading_gain else {
             return Ok(None);
         };
         let scene = &self.engine.scene;
-        let (_, statements, _) = planned;
         let mut new_bodies: Vec<BodyId> = Vec::new();
         let mut priority = i32::MAX;
-        let mut end_a = f64::NEG_INFINITY;
-        let mut delayed = false;
-        for (_, statement, result) in statements {
-            let Ok(done) = result else {
-                return Ok(None); // a held statement: its wait is not one of motion
-            };
-            priority = priority.min(statement.priority);
-            // Its addressed device: what it pushes aside is planned anew in the trial anyway.
-            new_bodies.extend(statement.addressed());
-            let [start, end] = done.window();
-            end_a = end_a.max(end);
-            delayed |= start > now + gain || done.waits() > 0;
+        // A's latest end of the request: never, when it cannot be planned.
+        let mut end_a = f64::INFINITY;
+        let mut delayed = true;
+        match planned {
+            Some((_, statements, _)) => {
+                end_a = f64::NEG_INFINITY;
+                delayed = false;
+                for (_, statement, result) in statements {
+                    let Ok(done) = result else {
+                        return Ok(None); // a held statement: its wait is not one of motion
+                    };
+                    priority = priority.min(statement.priority);
+                    // Its addressed device: what it pushes aside is planned anew in the trial.
+                    new_bodies.extend(statement.addressed());
+                    let [start, end] = done.window();
+                    end_a = end_a.max(end);
+                    delayed |= start > now + gain || done.waits() > 0;
+                }
+            }
+            None => {
+                let (statements, _) = self.engine.resolve_at(&st.tl, text, now)?;
+                for statement in &statements {
+                    priority = priority.min(statement.priority);
+                    new_bodies.extend(statement.addressed());
+                }
+            }
         }
-        if !delayed || statements.is_empty() {
+        if !delayed || new_bodies.is_empty() {
             return Ok(None);
         }
         let unrelated = |d: BodyId| new_bodies.iter().all(|&b| b != d && !scene.related(b, d));
@@ -130,7 +144,10 @@ impl Shared {
             return Ok(None);
         }
         let first_new = trial.stmts.len();
-        let request = self.plan_request(&trial, text, now)?;
+        // Refused ahead too, or held: A stands (its own answer, a wait or the refusal, is the one).
+        let Ok(request) = self.plan_request(&trial, text, now) else {
+            return Ok(None);
+        };
         if request.1.iter().any(|(_, _, r)| r.is_err()) {
             return Ok(None);
         }
