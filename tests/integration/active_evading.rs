@@ -124,10 +124,10 @@ fn live_request_goes_ahead_of_a_queued_move_when_both_end_sooner() {
     assert!(notes.iter().any(|n| n.contains(QUEUED)), "{notes:?}");
 }
 
-/// The queued y move has priority 5: the RoMa keeps it once it is committed, so the LiHa (0) may
-/// not push it aside and is refused in submission order. Going ahead would push the RoMa while it
-/// still has its hand move's priority 0 — §2.4.5 forbids that too: the request is refused either
-/// way, and the RoMa's moves run as they were.
+/// The queued y move has priority 5 (§2.4.5): the LiHa (priority 0) may neither go ahead of it
+/// nor push the RoMa, which keeps priority 5 in the timeline once that move is committed — cut
+/// off in a trial too. The request is refused with and without active evading, and the RoMa's
+/// moves run as they were.
 #[test]
 fn live_request_does_not_go_ahead_of_a_queued_move_of_higher_priority() {
     let queued = "move roma y=600mm priority=5";
