@@ -132,6 +132,8 @@ pub struct Tally {
     pub executions: u64,
     /// Statements accepted by the live engine.
     pub statements: u64,
+    /// Of those, the ones planned ahead of queued statements (active evading, thesis §2.4.4).
+    pub went_ahead: u64,
     /// Their outcomes: done, aborted, failed.
     pub outcomes: BTreeMap<String, u64>,
     /// Refused requests and control calls by typed reason (`EngineError` variant, for a bad request
@@ -166,6 +168,7 @@ impl Tally {
         self.plans += other.plans;
         self.executions += other.executions;
         self.statements += other.statements;
+        self.went_ahead += other.went_ahead;
         for (mine, theirs) in [
             (&mut self.outcomes, other.outcomes),
             (&mut self.refusals, other.refusals),
@@ -215,6 +218,11 @@ impl fmt::Display for Tally {
             "statements run {} ({})",
             self.statements,
             map(&self.outcomes)
+        )?;
+        writeln!(
+            f,
+            "went ahead of queued statements (active evading) {}",
+            self.went_ahead
         )?;
         writeln!(f, "refusals by reason: {}", map(&self.refusals))?;
         writeln!(f, "controls accepted: {}", map(&self.controls))?;
@@ -643,6 +651,14 @@ fn live_phase(
         write("planned.json", planned.to_string())?;
         write("ran.json", ran.to_string())?;
     }
+    tally.went_ahead += handles
+        .iter()
+        .filter(|h| {
+            live.summaries(h.id())
+                .iter()
+                .any(|m| !m.ahead_of.is_empty())
+        })
+        .count() as u64;
     tally.plans += 1;
     tally.executions += 1;
     judge(tally, "the engine's timeline", check(&planned))?;

@@ -26,7 +26,7 @@ use std::time::Instant;
 use gantry_checker::{check, same_motion};
 use gantry_dispatch::VirtualClock;
 use gantry_engine::script::{LineAction, LineResult, Pace, Script};
-use gantry_engine::{Config, Engine, LiveEngine, Outcome, TrajectoryReport};
+use gantry_engine::{Config, Engine, LiveConfig, LiveEngine, Outcome, TrajectoryReport};
 use gantry_geometry::{load_scene_str, Scene};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -212,10 +212,20 @@ pub fn check_live(live: &LiveEngine, what: &str) -> Result<TrajectoryReport, Str
 /// Runs `script` on `scene` through the live path as `gantry run` does, checks it
 /// ([`check_live`]) and times every request's planning.
 pub fn run_gantry(scene: &Scene, config: Config, script: &str) -> Result<LiveRun, String> {
+    run_gantry_with(scene, config, LiveConfig::default(), script)
+}
+
+/// [`run_gantry`] with the live engine's settings (active evading on or off).
+pub fn run_gantry_with(
+    scene: &Scene,
+    config: Config,
+    live: LiveConfig,
+    script: &str,
+) -> Result<LiveRun, String> {
     let parsed = Script::parse(script, scene, config.units).map_err(|e| e.to_string())?;
     let time = VirtualClock::new();
     let engine = Engine::new(scene.clone(), config).map_err(|e| e.to_string())?;
-    let live = LiveEngine::simulated(engine, time.clock()).map_err(|e| e.to_string())?;
+    let live = LiveEngine::simulated_with(engine, time.clock(), live).map_err(|e| e.to_string())?;
     let mut last = Instant::now();
     let mut deltas: Vec<(usize, f64, bool)> = Vec::new();
     let run = live
@@ -572,15 +582,26 @@ pub fn sharp_config() -> Config {
 }
 
 /// Measures one protocol. `step` is told what is being done.
-pub fn measure(p: &Protocol, short: bool, mut step: impl FnMut(&str)) -> Result<Figures, String> {
+pub fn measure(p: &Protocol, short: bool, step: impl FnMut(&str)) -> Result<Figures, String> {
+    measure_with(p, short, &LiveConfig::default(), step)
+}
+
+/// [`measure`] with gantry's live engine set up by `live` (the other columns keep the defaults:
+/// one at a time has nothing queued to go ahead of).
+pub fn measure_with(
+    p: &Protocol,
+    short: bool,
+    live: &LiveConfig,
+    mut step: impl FnMut(&str),
+) -> Result<Figures, String> {
     let (deck, text) = load(p)?;
     let script = if short { shorten(&text) } else { text };
     let scene = load_scene_str(&deck, p.scene).map_err(|e| e.to_string())?;
     let with = |e: String| format!("{}: {e}", p.name);
     step("gantry");
-    let run = run_gantry(&scene, Config::default(), &script).map_err(with)?;
+    let run = run_gantry_with(&scene, Config::default(), live.clone(), &script).map_err(with)?;
     step("sharp corners");
-    let sharp = run_gantry(&scene, sharp_config(), &script).map_err(with)?;
+    let sharp = run_gantry_with(&scene, sharp_config(), live.clone(), &script).map_err(with)?;
     step("one at a time");
     let serial = one_at_a_time(&scene, Config::default(), &script).map_err(with)?;
     step("arms alone");

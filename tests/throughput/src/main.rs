@@ -2,16 +2,17 @@
 //! throughput table behind `cargo xtask throughput` (which runs this binary in a release build):
 //! a progress bar on a terminal, then the table; the figures go to `target/throughput.json` (or
 //! `--out`), `--baseline` adds the figures of an earlier run as a "before" row under each protocol,
-//! `--docs` also writes docs/throughput.md's table and docs/throughput.svg.
+//! `--docs` also writes docs/throughput.md's table and docs/throughput.svg; `--no-active-evading`
+//! runs gantry in submission order (the "before" of issue 14 item 4).
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
-use gantry_throughput::{default_deck_plan_time, measure, root, svg, table, Saved, PROTOCOLS};
+use gantry_throughput::{default_deck_plan_time, measure_with, root, svg, table, Saved, PROTOCOLS};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 const USAGE: &str =
-    "usage: gantry-throughput [--short] [--only NAME] [--out FILE] [--baseline FILE] [--docs]";
+    "usage: gantry-throughput [--short] [--only NAME] [--out FILE] [--baseline FILE] [--docs] [--no-active-evading]";
 
 struct Args {
     short: bool,
@@ -19,6 +20,7 @@ struct Args {
     out: std::path::PathBuf,
     baseline: Option<std::path::PathBuf>,
     docs: bool,
+    no_active_evading: bool,
 }
 
 fn parse(args: &[String]) -> Result<Args, String> {
@@ -28,6 +30,7 @@ fn parse(args: &[String]) -> Result<Args, String> {
         out: root().join("target/throughput.json"),
         baseline: None,
         docs: false,
+        no_active_evading: false,
     };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
@@ -39,6 +42,7 @@ fn parse(args: &[String]) -> Result<Args, String> {
         match flag.as_str() {
             "--short" => a.short = true,
             "--docs" => a.docs = true,
+            "--no-active-evading" => a.no_active_evading = true,
             "--only" => a.only = Some(value()?),
             "--out" => a.out = value()?.into(),
             "--baseline" => a.baseline = Some(value()?.into()),
@@ -109,11 +113,19 @@ fn main() -> ExitCode {
         chosen.len(),
         if args.short { " (shortened)" } else { "" }
     );
+    let live = gantry_engine::LiveConfig {
+        active_evading: if args.no_active_evading {
+            None
+        } else {
+            Some(Default::default())
+        },
+        ..Default::default()
+    };
     let mut figures = Vec::new();
     let mut failed = false;
     for p in chosen {
         let mut first = true;
-        let result = measure(p, args.short, |what| {
+        let result = measure_with(p, args.short, &live, |what| {
             if !first {
                 bar.inc(1);
             }
