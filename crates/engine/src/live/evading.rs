@@ -52,6 +52,23 @@ pub(super) struct GoAhead {
     pub(super) ahead_end: f64,
 }
 
+/// [`super::ActiveEvading`] as the engine uses it: `min_gain` in seconds of clock time, `None`
+/// when active evading is off.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Settings {
+    pub(super) min_gain: Option<f64>,
+    pub(super) max_replanned: usize,
+}
+
+impl Settings {
+    pub(super) fn of(config: Option<&super::ActiveEvading>) -> Settings {
+        Settings {
+            min_gain: config.map(|a| a.min_gain.as_secs_f64()),
+            max_replanned: config.map_or(0, |a| a.max_replanned),
+        }
+    }
+}
+
 impl Shared {
     /// Whether the request `text`, planned into `planned` (A, from `now`; `None` when it cannot
     /// be planned after what is queued), should go ahead of queued statements instead (see the
@@ -64,7 +81,7 @@ impl Shared {
         attempt: u32,
         planned: Option<&PlannedRequest>,
     ) -> Result<Option<GoAhead>, EngineError> {
-        let Some(gain) = self.evading_gain else {
+        let Some(gain) = self.evading.min_gain else {
             return Ok(None);
         };
         let scene = &self.engine.scene;
@@ -74,7 +91,7 @@ impl Shared {
         let mut end_a = f64::INFINITY;
         let mut delayed = true;
         match planned {
-            Some((_, statements, _)) => {
+            Some((_, statements, t0)) => {
                 end_a = f64::NEG_INFINITY;
                 delayed = false;
                 for (_, statement, result) in statements {
@@ -86,7 +103,8 @@ impl Shared {
                     new_bodies.extend(statement.addressed());
                     let [start, end] = done.window();
                     end_a = end_a.max(end);
-                    delayed |= start > now + gain || done.waits() > 0;
+                    // Later than its devices are free (`t0`, after their own queue) or waiting.
+                    delayed |= start > t0 + gain || done.waits() > 0;
                 }
             }
             None => {
@@ -116,7 +134,7 @@ impl Shared {
         let yielded: Vec<usize> = (0..st.stmts.len())
             .filter(|&k| may_yield(k) && st.stmts[k].window[0] < end_a)
             .collect();
-        if yielded.is_empty() {
+        if yielded.is_empty() || yielded.len() > self.evading.max_replanned {
             return Ok(None);
         }
         // B, on a copy whose handles reach no caller.
@@ -137,9 +155,10 @@ impl Shared {
         let replanned: Vec<usize> = (0..st.stmts.len())
             .filter(|&k| st.stmts[k].phase == Phase::Planned && trial.stmts[k].phase == Phase::Lost)
             .collect();
-        if !replanned
-            .iter()
-            .all(|&k| may_yield(k) && !self.carries(st, k))
+        if replanned.len() > self.evading.max_replanned
+            || !replanned
+                .iter()
+                .all(|&k| may_yield(k) && !self.carries(st, k))
         {
             return Ok(None);
         }

@@ -90,12 +90,17 @@ pub struct ActiveEvading {
     /// How much sooner (clock time) the request and the statements it would go ahead of must all
     /// be done for the engine to replan them: below this, waiting (submission order) is kept.
     pub min_gain: Duration,
+    /// The most statements a request may go ahead of at once (those it goes ahead of and those
+    /// queued behind them that lose their motion too): each is planned again in the trial, so this
+    /// bounds what a trial costs (about one statement's plan time each). Above it, waiting is kept.
+    pub max_replanned: usize,
 }
 
 impl Default for ActiveEvading {
     fn default() -> Self {
         ActiveEvading {
             min_gain: Duration::from_millis(1),
+            max_replanned: 8,
         }
     }
 }
@@ -147,8 +152,8 @@ pub(crate) struct Shared {
     /// The simulated controllers by body, when the engine made them (their logs are what ran).
     sims: Vec<(BodyId, SimulatedController)>,
     lead: f64,
-    /// [`LiveConfig::active_evading`]'s least gain (s of clock time), when it is on.
-    evading_gain: Option<f64>,
+    /// [`LiveConfig::active_evading`], in clock time.
+    evading: evading::Settings,
     state: Mutex<LiveState>,
     inbox: Mutex<VecDeque<DispatchEvent>>,
 }
@@ -397,10 +402,7 @@ impl LiveEngine {
             dispatcher,
             sims,
             lead,
-            evading_gain: config
-                .active_evading
-                .as_ref()
-                .map(|a| a.min_gain.as_secs_f64()),
+            evading: evading::Settings::of(config.active_evading.as_ref()),
             state: Mutex::new(LiveState {
                 tl,
                 stmts: Vec::new(),
