@@ -182,6 +182,7 @@ fn live_request_keeps_submission_order_when_going_ahead_gains_less_than_min_gain
         Some(ActiveEvading {
             // More than going ahead gains (3.063 − 2.614 s): waiting is kept.
             min_gain: Duration::from_secs(1),
+            ..ActiveEvading::default()
         }),
         &[HAND, QUEUED, LIHA],
     );
@@ -192,4 +193,45 @@ fn live_request_keeps_submission_order_when_going_ahead_gains_less_than_min_gain
             "{request}: {a:?} vs {w:?}"
         );
     }
+}
+
+/// The README's example script runs as it says: the LiHa goes ahead, and the three lines end as
+/// in the reference order (the same times as [`live_request_goes_ahead_of_a_queued_move_when_both_end_sooner`]).
+#[test]
+fn the_readme_active_evading_script_goes_ahead() {
+    const README: &str = include_str!("../../README.md");
+    let from = README
+        .find("Active evading (thesis")
+        .expect("README has the active evading paragraph");
+    let block = &README[from..];
+    let start = block.find("```text\n").expect("a script block") + "```text\n".len();
+    let script = &block[start..start + block[start..].find("```").expect("closed")];
+    let requests: Vec<&str> = script
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .collect();
+    assert_eq!(requests, [HAND, QUEUED, LIHA]);
+    let (ahead, _) = run(Some(ActiveEvading::default()), &requests);
+    let (reference, _) = run(None, &[HAND, LIHA, QUEUED]);
+    for request in requests {
+        let (a, r) = (of(&ahead, request), of(&reference, request));
+        assert!(
+            (a.finished - r.finished).abs() < 1e-9,
+            "{request}: {a:?} vs {r:?}"
+        );
+    }
+    // The output block's figures are those of the run.
+    let out = &block[block
+        .find("$ gantry run evading.gantry")
+        .expect("output block")..];
+    let liha = of(&ahead, LIHA);
+    assert!(
+        out.contains(&format!(
+            "move liha x=900mm: done {:.3} s .. {:.3} s",
+            liha.started, liha.finished
+        )),
+        "{liha:?}"
+    );
+    assert!(out.contains("went ahead of: #1 `move roma y=600mm`"));
 }
