@@ -199,6 +199,15 @@ impl<'a> AxisSum<'a> {
             .fold(AxisMotion::constant(self.offset), |acc, m| acc.plus(m))
     }
 
+    /// [`build`](Self::build) exact on `[t0, t1]` only ([`AxisMotion::window`]): what a query on
+    /// that window needs, at the cost of the pieces there instead of the whole history.
+    pub fn build_window(&self, t0: f64, t1: f64) -> AxisMotion {
+        self.motions()
+            .fold(AxisMotion::constant(self.offset), |acc, m| {
+                acc.plus(&m.window(t0, t1))
+            })
+    }
+
     /// Adds the polynomial in force at `t` (rebased to `t`, times `sign`) into `c`; returns where the
     /// earliest of the pieces ends. `hints` carry segment cursors between calls with increasing `t`
     /// (the first [`HINTS`] motions; any further ones are looked up by binary search).

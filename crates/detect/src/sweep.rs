@@ -1250,16 +1250,29 @@ fn solve_axis(
     } else {
         // Box corners move too: A.lo < B.hi ⟺ g1 < hi, B.lo < A.hi ⟺ g2 > lo, with
         // g1 = oA + dA.min − oB − dB.max and g2 = oA + dA.max − oB − dB.min.
+        // Built on the window of the intervals only: exact there, and the cost of the pieces
+        // there instead of the whole history.
+        let Some(&(first, _)) = src.as_slice().first() else {
+            return;
+        };
+        let t0 = src.as_slice().iter().map(|iv| iv.0).fold(first, f64::min);
+        let t1 = src.as_slice().iter().map(|iv| iv.1).fold(t0, f64::max);
         let zero = AxisMotion::constant(0.0);
-        let (da_min, da_max) = a
-            .dimension
-            .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
-        let (db_min, db_max) = b
-            .dimension
-            .map_or((&zero, &zero), |d| (&d.min[i], &d.max[i]));
-        let (oa, ob) = (a.axes[i].build(), b.axes[i].build());
-        let g1 = oa.plus(da_min).minus(&ob).minus(db_max);
-        let g2 = oa.plus(da_max).minus(&ob).minus(db_min);
+        let window = |d: Option<&AxisMotion>| d.map_or_else(|| zero.clone(), |m| m.window(t0, t1));
+        let (da_min, da_max) = (
+            window(a.dimension.map(|d| &d.min[i])),
+            window(a.dimension.map(|d| &d.max[i])),
+        );
+        let (db_min, db_max) = (
+            window(b.dimension.map(|d| &d.min[i])),
+            window(b.dimension.map(|d| &d.max[i])),
+        );
+        let (oa, ob) = (
+            a.axes[i].build_window(t0, t1),
+            b.axes[i].build_window(t0, t1),
+        );
+        let g1 = oa.plus(&da_min).minus(&ob).minus(&db_max);
+        let g2 = oa.plus(&da_max).minus(&ob).minus(&db_min);
         let sum = |m| AxisSum {
             base: Some(m),
             ..AxisSum::default()

@@ -7,18 +7,13 @@
 use super::*;
 use gantry_detect::screen::swept_box;
 
-/// Per body, when the committed motions of its whole chain have ended, or `+∞` when a box of the
-/// chain changes size over time (such bodies are left to detection by the screens).
+/// Per body, when the committed motions of its whole chain have ended and no box of the chain
+/// changes size any more (a tip taken or dropped, a gripper opening): from then on each box is
+/// its box at that instant moved with the drivers ([`box_at`]).
 pub(super) fn rest_from(scene: &Scene, tl: &Timeline) -> Vec<f64> {
     let own: Vec<f64> = scene
         .body_ids()
-        .map(|b| {
-            if tl.own(b).dimension.is_some() {
-                f64::INFINITY
-            } else {
-                tl.end_time(b)
-            }
-        })
+        .map(|b| tl.end_time(b).max(resize_end(tl, b)))
         .collect();
     scene
         .body_ids()
@@ -29,6 +24,38 @@ pub(super) fn rest_from(scene: &Scene, tl: &Timeline) -> Vec<f64> {
                 .fold(f64::NEG_INFINITY, f64::max)
         })
         .collect()
+}
+
+/// When `b`'s box stops changing size (0 for one that never does): its dimension motion is
+/// constant afterwards.
+fn resize_end(tl: &Timeline, b: BodyId) -> f64 {
+    tl.own(b).dimension.as_ref().map_or(0.0, |d| {
+        d.min
+            .iter()
+            .chain(d.max.iter())
+            .filter(|a| !a.segments().is_empty())
+            .map(gantry_geometry::motion::AxisMotion::end_time)
+            .fold(0.0, f64::max)
+    })
+}
+
+/// `b`'s box (clearance included) with its own values from `state` and its size at `t`: the
+/// scene's box with the corners offset by its dimension motion, as detection has it.
+pub(super) fn box_at(
+    scene: &Scene,
+    tl: &Timeline,
+    b: BodyId,
+    state: &State,
+    t: f64,
+) -> gantry_geometry::Aabb {
+    let mut v = scene.volume(b, state);
+    if let Some(d) = &tl.own(b).dimension {
+        for k in 0..3 {
+            v.min[k] += d.min[k].position(t);
+            v.max[k] += d.max[k].position(t);
+        }
+    }
+    v
 }
 
 impl Oracle<'_, '_> {
@@ -185,8 +212,8 @@ impl Oracle<'_, '_> {
                 })
                 .map(|b| {
                     let rides = p.rides[b.index()];
-                    let v = swept_box(p.scene.volume(b, state_here), rides, shift, shift);
-                    (b, v, rides)
+                    let v = box_at(p.scene, self.tl, b, state_here, t);
+                    (b, swept_box(v, rides, shift, shift), rides)
                 })
                 .collect()
         })
@@ -195,11 +222,9 @@ impl Oracle<'_, '_> {
 
 /// What [`Oracle::certainly_free`] needs of the deck, once per search.
 pub(super) struct BroadPhase {
-    /// Some box changes size over time: the screen stays out of the way.
-    disabled: bool,
     /// Every body's own values once all committed motion has ended.
     settled: State,
-    /// Every body's volume in `settled`.
+    /// Every body's volume in `settled`, with its size once it no longer changes.
     volumes: Vec<gantry_geometry::Aabb>,
     /// Every object's box, grown by `SLACK` (copied at the search's second leg check).
     objects: std::cell::OnceCell<Vec<gantry_geometry::Aabb>>,
@@ -219,13 +244,17 @@ impl Oracle<'_, '_> {
     /// never while an object is carried or a box changes size (the exact query covers those).
     pub(super) fn certainly_free(&self, from: [f64; 3], to: [f64; 3], t: f64, end: f64) -> bool {
         let p = self.planner;
-        if p.config.screens == Screens::Off || !self.tl.carries.is_empty() {
+        // An object carried (or to be carried) from `t` on moves with its gripper: left to the
+        // exact query. Carries that ended before are history; their objects stay put.
+        let carried = self
+            .tl
+            .carries
+            .iter()
+            .any(|c| c.until.is_none_or(|u| u > t));
+        if p.config.screens == Screens::Off || carried {
             return false;
         }
         let bp = self.broad_phase.get_or_init(|| self.new_broad_phase());
-        if bp.disabled {
-            return false;
-        }
         let rest = self.rest_from.get_or_init(|| rest_from(p.scene, self.tl));
         if p.moving.iter().any(|m| rest[m.index()] > t) {
             return false;
@@ -251,17 +280,16 @@ impl Oracle<'_, '_> {
     /// committed motion has ended (the deck the caller has, or computed).
     fn new_broad_phase(&self) -> BroadPhase {
         let scene = self.planner.scene;
-        let disabled = scene.body_ids().any(|b| self.tl.own(b).dimension.is_some());
         let settled = match self.settled {
             Some(s) => s.clone(),
             None => self.tl.state_at(self.tl.makespan()),
         };
+        // Used only for bodies at rest (sizes included) before the leg: their final size.
         let volumes = scene
             .body_ids()
-            .map(|b| scene.volume(b, &settled))
+            .map(|b| box_at(scene, self.tl, b, &settled, f64::INFINITY))
             .collect();
         BroadPhase {
-            disabled,
             settled,
             volumes,
             objects: std::cell::OnceCell::new(),
@@ -363,7 +391,8 @@ impl Oracle<'_, '_> {
         true
     }
 
-    /// The box `b` covers over `[t, end]` by its chain's committed motion (clearance included).
+    /// The box `b` covers over `[t, end]` by its chain's committed motion and its own changes of
+    /// size (clearance included).
     fn committed_range(&self, b: BodyId, t: f64, end: f64) -> gantry_geometry::Aabb {
         let scene = self.planner.scene;
         let body = scene.body(b);
@@ -375,6 +404,12 @@ impl Oracle<'_, '_> {
                 let r = own.axes[k].range_on(t, end);
                 lo[k] += cb.mount[k] + r[0];
                 hi[k] += cb.mount[k] + r[1];
+            }
+        }
+        if let Some(d) = &self.tl.own(b).dimension {
+            for k in 0..3 {
+                lo[k] += d.min[k].range_on(t, end)[0];
+                hi[k] += d.max[k].range_on(t, end)[1];
             }
         }
         gantry_geometry::Aabb {
@@ -446,7 +481,7 @@ impl KnotScreen {
             // Only bodies whose whole chain is at rest from `t0` on apart from the drivers' new
             // motion: their volume then follows the knots exactly.
             .filter(|(b, _)| rest[b.index()] <= t0)
-            .map(|(&b, rides)| (scene.volume(b, state0), *rides))
+            .map(|(&b, rides)| (box_at(scene, tl, b, state0, t0), *rides))
             .collect();
         // A channel (or a head's tips) may stand in an object's openings, which only the exact
         // query decides.

@@ -581,6 +581,36 @@ impl AxisMotion {
         }
     }
 
+    /// The pieces of the motion that run at some instant of `[t0, t1]`, unchanged: on that window
+    /// position, velocity and acceleration are exactly those of `self` (outside it, anything), and
+    /// sums built from windows ([`plus`](Self::plus), [`minus`](Self::minus)) have there exactly
+    /// the pieces the whole motions' sums have — the same breakpoints, the same polynomials. For
+    /// detection queries on a window of a long history (a tipped channel's box, issue 14).
+    ///
+    /// ```
+    /// use gantry_geometry::motion::{AxisMotion, Segment};
+    /// let m = AxisMotion::new(vec![
+    ///     Segment::new(0.0, 1.0, [0.0, 0.0, 0.0, 0.0]),
+    ///     Segment::new(1.0, 2.0, [0.0, 100.0, 0.0, 0.0]),
+    ///     Segment::new(2.0, 3.0, [100.0, 0.0, 0.0, 0.0]),
+    /// ])
+    /// .unwrap();
+    /// let w = m.window(1.2, 1.8);
+    /// assert_eq!(w.segments().len(), 1);
+    /// assert_eq!(w.position(1.5), m.position(1.5));
+    /// ```
+    pub fn window(&self, t0: f64, t1: f64) -> AxisMotion {
+        let n = self.segments.len();
+        let first = self.segments.partition_point(|s| s.t1 < t0).min(n - 1);
+        let last = self
+            .segments
+            .partition_point(|s| s.t0 <= t1)
+            .clamp(first + 1, n);
+        AxisMotion {
+            segments: self.segments[first..last].to_vec(),
+        }
+    }
+
     /// The segments that begin before `t`, the one running at `t` ended there (shared by
     /// [`until`](Self::until) and [`cut_at`](Self::cut_at), which differ in what follows).
     pub(crate) fn segments_before(&self, t: f64) -> Vec<Segment> {
