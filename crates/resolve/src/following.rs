@@ -276,12 +276,27 @@ pub fn min_braking_gap(
     from: f64,
     to: f64,
 ) -> GapMin {
+    gap_scan(upper, lower, separation, from, to, f64::NEG_INFINITY)
+}
+
+/// [`min_braking_gap`], given up as soon as a gap below `stop_below` is found (then the result is
+/// that gap, not necessarily the smallest): the same instants are looked at in the same order, so
+/// whether the smallest gap is below `stop_below` comes out the same — for decisions, which need
+/// no more (the bisection of [`earliest_brake_safe_start`] asks it some twenty times a start).
+fn gap_scan(
+    upper: &RowTrack<'_>,
+    lower: &RowTrack<'_>,
+    separation: f64,
+    from: f64,
+    to: f64,
+    stop_below: f64,
+) -> GapMin {
     let at = |t: f64| braking_gap(&state(upper, t), &state(lower, t), separation);
     let mut best = GapMin {
         gap: at(from),
         at: from,
     };
-    if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater) {
+    if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater) || best.gap < stop_below {
         return best;
     }
     let offer = |t: f64, best: &mut GapMin| {
@@ -289,6 +304,7 @@ pub fn min_braking_gap(
         if g < best.gap {
             *best = GapMin { gap: g, at: t };
         }
+        best.gap < stop_below
     };
     let mut cuts = vec![from, to];
     boundaries(upper.motion, from, to, &mut cuts);
@@ -301,7 +317,9 @@ pub fn min_braking_gap(
     for w in cuts.windows(2) {
         let (a, b) = (w[0], w[1]);
         if b - a < 1e-12 {
-            offer(b, &mut best);
+            if offer(b, &mut best) {
+                return best;
+            }
             continue;
         }
         let exact = quadratic_on(upper.motion, a, b)
@@ -315,7 +333,9 @@ pub fn min_braking_gap(
             sub.dedup();
             for s in sub.windows(2) {
                 let (p, q) = (s[0], s[1]);
-                offer(q, &mut best);
+                if offer(q, &mut best) {
+                    return best;
+                }
                 if q - p < 1e-12 {
                     continue;
                 }
@@ -323,10 +343,14 @@ pub fn min_braking_gap(
                 let sh = shape(&state(upper, m), &state(lower, m));
                 let c = |t: f64| candidates(&state(upper, t), &state(lower, t), separation, sh);
                 let (cp, cm, cq) = (c(p), c(m), c(q));
-                offer(m, &mut best);
+                if offer(m, &mut best) {
+                    return best;
+                }
                 for k in 0..4 {
                     if let Some(v) = vertex(p, q, [cp[k], cm[k], cq[k]]) {
-                        offer(v, &mut best);
+                        if offer(v, &mut best) {
+                            return best;
+                        }
                     }
                 }
             }
@@ -340,7 +364,9 @@ pub fn min_braking_gap(
                 if g < low.1 {
                     low = (t, g);
                 }
-                offer(t, &mut best);
+                if offer(t, &mut best) {
+                    return best;
+                }
             }
             // Golden-section refinement around the smallest sample.
             let (mut lo, mut hi) = ((low.0 - step).max(a), (low.0 + step).min(b));
@@ -353,7 +379,9 @@ pub fn min_braking_gap(
                     lo = m1;
                 }
             }
-            offer(0.5 * (lo + hi), &mut best);
+            if offer(0.5 * (lo + hi), &mut best) {
+                return best;
+            }
         }
     }
     best
@@ -382,6 +410,27 @@ pub fn min_braking_gap_within(
     to: f64,
     budgets: [DriftBudget; 2],
 ) -> GapMin {
+    gap_scan_within(
+        upper,
+        lower,
+        separation,
+        from,
+        to,
+        budgets,
+        f64::NEG_INFINITY,
+    )
+}
+
+/// [`min_braking_gap_within`] given up at the first gap below `stop_below` ([`gap_scan`]).
+fn gap_scan_within(
+    upper: &RowTrack<'_>,
+    lower: &RowTrack<'_>,
+    separation: f64,
+    from: f64,
+    to: f64,
+    budgets: [DriftBudget; 2],
+    stop_below: f64,
+) -> GapMin {
     let mut cuts = vec![from, to];
     cuts.extend(
         budgets
@@ -405,9 +454,12 @@ pub fn min_braking_gap_within(
             .filter(|d| d.until > a || (a == b && d.until >= a))
             .map(|d| d.extra)
             .sum();
-        let g = min_braking_gap(upper, lower, separation + extra, a, b);
+        let g = gap_scan(upper, lower, separation + extra, a, b, stop_below);
         if g.gap < best.gap {
             best = g;
+        }
+        if best.gap < stop_below {
+            return best;
         }
     }
     best
@@ -445,9 +497,9 @@ pub fn earliest_brake_safe_start<E>(
         let end = m.end_time().max(leader.motion.end_time()).max(s);
         let none = DriftBudget::default();
         let g = if follower_is_upper {
-            min_braking_gap_within(&f, leader, separation, s, end, [none, drift])
+            gap_scan_within(&f, leader, separation, s, end, [none, drift], slack)
         } else {
-            min_braking_gap_within(leader, &f, separation, s, end, [drift, none])
+            gap_scan_within(leader, &f, separation, s, end, [drift, none], slack)
         };
         Ok(g.gap >= slack)
     };
@@ -468,4 +520,56 @@ pub fn earliest_brake_safe_start<E>(
         }
     }
     Ok(Some(hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gantry_geometry::motion::Segment;
+
+    /// A rest-to-rest move from `x0` by `d` (> 0) at `v`, `a`, starting at `t0`, held 1 s after.
+    fn trapezoid(x0: f64, d: f64, v: f64, a: f64, t0: f64) -> AxisMotion {
+        let ta = v / a;
+        let da = 0.5 * a * ta * ta;
+        let tc = (d - 2.0 * da) / v;
+        let t1 = t0 + ta;
+        let t2 = t1 + tc;
+        let t3 = t2 + ta;
+        AxisMotion::new(vec![
+            Segment::new(t0, t1, [x0, 0.0, 0.5 * a, 0.0]),
+            Segment::new(t1, t2, [x0 + da, v, 0.0, 0.0]),
+            Segment::new(t2, t3, [x0 + da + v * tc, v, -0.5 * a, 0.0]),
+            Segment::new(t3, t3 + 1.0, [x0 + d, 0.0, 0.0, 0.0]),
+        ])
+        .expect("a valid trapezoid")
+    }
+
+    /// Stopping at the first gap below a threshold decides `min < threshold` exactly as the full
+    /// scan does, on the exact pieces and on the sampled ones (an other own axis moving along).
+    #[test]
+    fn a_scan_given_up_below_a_threshold_decides_as_the_full_scan() {
+        let lower = trapezoid(0.0, 100.0, 250.0, 2000.0, 0.0);
+        let upper = trapezoid(60.0, 80.0, 200.0, 1500.0, 0.05);
+        let other = trapezoid(0.0, 40.0, 100.0, 1000.0, 0.02);
+        let others = [(other, 1000.0)];
+        let with_other = RowTrack {
+            motion: &upper,
+            braking: 1500.0,
+            others: &others,
+        };
+        for up in [RowTrack::alone(&upper, 1500.0), with_other] {
+            let low = RowTrack::alone(&lower, 2000.0);
+            let full = min_braking_gap(&up, &low, 9.0, 0.0, 1.5);
+            for k in -40..=40 {
+                let threshold = full.gap + 0.25 * f64::from(k);
+                let scan = gap_scan(&up, &low, 9.0, 0.0, 1.5, threshold);
+                assert_eq!(
+                    scan.gap < threshold,
+                    full.gap < threshold,
+                    "threshold {threshold}: {scan:?} vs {full:?}"
+                );
+                assert!(scan.gap >= full.gap, "{scan:?} below the minimum {full:?}");
+            }
+        }
+    }
 }
