@@ -223,22 +223,19 @@ fn notes(summaries: &[MoveSummary]) -> String {
     if waits > 0 {
         notes.push(format!("{waits} wait(s)"));
     }
-    let mut pushed: Vec<&str> = summaries
-        .iter()
-        .flat_map(|s| s.pushed.iter().map(String::as_str))
-        .collect();
-    pushed.dedup();
-    if !pushed.is_empty() {
-        notes.push(format!("moved aside: {}", pushed.join(", ")));
-    }
-    let mut ahead: Vec<&str> = summaries
-        .iter()
-        .flat_map(|s| s.ahead_of.iter().map(String::as_str))
-        .collect();
-    ahead.dedup();
-    if !ahead.is_empty() {
-        notes.push(format!("went ahead of: {}", ahead.join(", ")));
-    }
+    // Names the steps list (bodies moved aside, statements gone ahead of), once each in a row.
+    let mut names = |what: &str, of: fn(&MoveSummary) -> &[String]| {
+        let mut all: Vec<&str> = summaries
+            .iter()
+            .flat_map(|s| of(s).iter().map(String::as_str))
+            .collect();
+        all.dedup();
+        if !all.is_empty() {
+            notes.push(format!("{what}: {}", all.join(", ")));
+        }
+    };
+    names("moved aside", |s| &s.pushed);
+    names("went ahead of", |s| &s.ahead_of);
     notes.join(", ")
 }
 
