@@ -33,7 +33,7 @@
 //! exactly at its ends and at the vertices, [`min_braking_gap`]. Cubic pieces (smoothed routes)
 //! are scanned densely instead, at most 0.5 ms apart, and refined around their smallest sample.
 
-use gantry_geometry::motion::AxisMotion;
+use gantry_geometry::motion::{AxisMotion, Segment};
 
 /// One row member's motion along the row's axis, as brake-safety sees it.
 #[derive(Clone, Copy, Debug)]
@@ -171,12 +171,46 @@ pub fn braking_gap(upper: &BrakeState, lower: &BrakeState, separation: f64) -> f
 /// The track's state at `t`, braking as the coordinated stop from there brakes the row axis.
 fn state(track: &RowTrack<'_>, t: f64) -> BrakeState {
     let [position, velocity, _] = track.motion.state(t);
+    let others = track.others.iter().map(|(m, a)| (m.velocity(t), *a));
+    brake_state(track, position, velocity, others)
+}
+
+/// The pieces of a track in force on an open interval with no breakpoint of its motions inside:
+/// [`state`] there without looking them up, the same arithmetic on the same polynomials (so the
+/// same values, to the bit).
+struct Frozen {
+    own: Segment,
+    others: Vec<Segment>,
+}
+
+impl Frozen {
+    fn of(track: &RowTrack<'_>, t: f64) -> Frozen {
+        Frozen {
+            own: track.motion.piece_at(t).0,
+            others: track.others.iter().map(|(m, _)| m.piece_at(t).0).collect(),
+        }
+    }
+
+    fn state(&self, track: &RowTrack<'_>, t: f64) -> BrakeState {
+        let others = self
+            .others
+            .iter()
+            .zip(track.others)
+            .map(|(s, (_, a))| (s.velocity(t), *a));
+        brake_state(track, self.own.position(t), self.own.velocity(t), others)
+    }
+}
+
+/// The braking state of a track at `position`, `velocity`, its other own axes at their
+/// `(velocity, a_max)`: the coordinated stop's deceleration of the row axis.
+fn brake_state(
+    track: &RowTrack<'_>,
+    position: f64,
+    velocity: f64,
+    others: impl Iterator<Item = (f64, f64)>,
+) -> BrakeState {
     let own = velocity.abs() / track.braking;
-    let stop = track
-        .others
-        .iter()
-        .map(|(m, a)| m.velocity(t).abs() / a)
-        .fold(own, f64::max);
+    let stop = others.map(|(v, a)| v.abs() / a).fold(own, f64::max);
     let braking = if stop > own && velocity != 0.0 {
         velocity.abs() / stop
     } else {
@@ -299,8 +333,7 @@ fn gap_scan(
     if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater) || best.gap < stop_below {
         return best;
     }
-    let offer = |t: f64, best: &mut GapMin| {
-        let g = at(t);
+    let offer = |t: f64, g: f64, best: &mut GapMin| {
         if g < best.gap {
             *best = GapMin { gap: g, at: t };
         }
@@ -317,7 +350,7 @@ fn gap_scan(
     for w in cuts.windows(2) {
         let (a, b) = (w[0], w[1]);
         if b - a < 1e-12 {
-            if offer(b, &mut best) {
+            if offer(b, at(b), &mut best) {
                 return best;
             }
             continue;
@@ -333,7 +366,7 @@ fn gap_scan(
             sub.dedup();
             for s in sub.windows(2) {
                 let (p, q) = (s[0], s[1]);
-                if offer(q, &mut best) {
+                if offer(q, at(q), &mut best) {
                     return best;
                 }
                 if q - p < 1e-12 {
@@ -343,12 +376,12 @@ fn gap_scan(
                 let sh = shape(&state(upper, m), &state(lower, m));
                 let c = |t: f64| candidates(&state(upper, t), &state(lower, t), separation, sh);
                 let (cp, cm, cq) = (c(p), c(m), c(q));
-                if offer(m, &mut best) {
+                if offer(m, at(m), &mut best) {
                     return best;
                 }
                 for k in 0..4 {
                     if let Some(v) = vertex(p, q, [cp[k], cm[k], cq[k]]) {
-                        if offer(v, &mut best) {
+                        if offer(v, at(v), &mut best) {
                             return best;
                         }
                     }
@@ -357,6 +390,16 @@ fn gap_scan(
         } else {
             let n = ((b - a) / 5e-4).ceil().clamp(1.0, 1e6) as usize;
             let step = (b - a) / n as f64;
+            // Inside (a, b) every motion runs one piece (a and b are all their breakpoints).
+            let mid = 0.5 * (a + b);
+            let (fu, fl) = (Frozen::of(upper, mid), Frozen::of(lower, mid));
+            let at = |t: f64| {
+                if t > a && t < b {
+                    braking_gap(&fu.state(upper, t), &fl.state(lower, t), separation)
+                } else {
+                    at(t)
+                }
+            };
             let mut low = (a, at(a));
             for i in 1..=n {
                 let t = a + step * i as f64;
@@ -364,7 +407,7 @@ fn gap_scan(
                 if g < low.1 {
                     low = (t, g);
                 }
-                if offer(t, &mut best) {
+                if offer(t, g, &mut best) {
                     return best;
                 }
             }
@@ -379,7 +422,8 @@ fn gap_scan(
                     lo = m1;
                 }
             }
-            if offer(0.5 * (lo + hi), &mut best) {
+            let m = 0.5 * (lo + hi);
+            if offer(m, at(m), &mut best) {
                 return best;
             }
         }
@@ -525,7 +569,6 @@ pub fn earliest_brake_safe_start<E>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gantry_geometry::motion::Segment;
 
     /// A rest-to-rest move from `x0` by `d` (> 0) at `v`, `a`, starting at `t0`, held 1 s after.
     fn trapezoid(x0: f64, d: f64, v: f64, a: f64, t0: f64) -> AxisMotion {
