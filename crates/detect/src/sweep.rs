@@ -496,6 +496,16 @@ fn check_box(b: &Aabb, what: impl FnOnce() -> String) -> Result<(), DetectError>
 }
 
 fn tracked(motion: BodyMotion, extent: &Aabb) -> Tracked {
+    tracked_since(motion, extent, None)
+}
+
+/// [`tracked`] for a motion that equals `old`'s before `since`: its swept box is `old`'s joined
+/// with the box swept from `since` on, so a commit costs the pieces after the change instead of
+/// the whole history. The same box when `old` held still from `since` on (an appended motion
+/// starts where it stood), a larger one otherwise (a cut: the old motion after it still counts) —
+/// never a smaller one, so the prefilter never drops a pair the full box would keep. Boxes that
+/// change size are swept in full (a change of size may begin before `since`).
+fn tracked_since(motion: BodyMotion, extent: &Aabb, old: Option<(&Tracked, f64)>) -> Tracked {
     let mut t = Tracked {
         motion,
         swept: *extent,
@@ -505,10 +515,14 @@ fn tracked(motion: BodyMotion, extent: &Aabb) -> Tracked {
     };
     let mut side = Side::committed(&t, *extent);
     side.lin = std::array::from_fn(|i| Linear::of(&side.axes[i]));
-    let (swept, end) = (
-        side.swept(f64::NEG_INFINITY, f64::INFINITY),
-        side.end_time(),
-    );
+    let swept = match old {
+        Some((old, since)) if old.motion.dimension.is_none() && side.dimension.is_none() => {
+            old.swept.union(&side.swept(since, f64::INFINITY))
+        }
+        _ => side.swept(f64::NEG_INFINITY, f64::INFINITY),
+    };
+    debug_assert!(swept.contains(&side.swept(f64::NEG_INFINITY, f64::INFINITY)));
+    let end = side.end_time();
     let (lin, lin3) = (side.lin, side.lin3());
     t.swept = swept;
     t.end = end;
@@ -648,9 +662,14 @@ impl SweepPrune {
             debug_assert!(incremental
                 .as_ref()
                 .is_none_or(|m| *m == BodyMotion::compose(parent, info.mount, &self.own[i])));
-            let m = incremental
-                .unwrap_or_else(|| BodyMotion::compose(parent, info.mount, &self.own[i]));
-            self.absolute[i] = Arc::new(tracked(m, &info.extent));
+            let since = t.into_iter().fold(f64::INFINITY, f64::min);
+            // Before `since` its absolute motion is the one tracked now, however it is composed.
+            let old = Some((&*self.absolute[i], since));
+            let m = match incremental {
+                Some(m) => m,
+                None => BodyMotion::compose(parent, info.mount, &self.own[i]),
+            };
+            self.absolute[i] = Arc::new(tracked_since(m, &info.extent, old));
         }
         let dirty: Vec<bool> = since.iter().map(|t| *t != [f64::INFINITY; 3]).collect();
         self.recompute_carried_of(&dirty)
