@@ -768,3 +768,78 @@ fn a_script_line_makes_an_axis_drift_from_its_next_standstill() {
         assert!(e.to_string().contains(needle), "{bad:?}: {e}");
     }
 }
+
+/// A drift that shows only at a standstill inside one dispatcher move: roma stands at y = 100 when
+/// its y axis is told to fall short by 0.1 %, so the drift begins there; `move roma y=300mm; move
+/// roma y=100mm` runs as one stream that stands still at 300 between its two statements, where
+/// the controller is at 100 + 0.999·200 = 299.8. Without a reading there, the way back ends at
+/// 100 + 0.999·0 = 100, where no error shows, and the engine never learns that roma stood 0.2 mm
+/// off its plan at 300 (soak seed 2, cases 7978, 8500, …: what ran and the timeline are not one
+/// motion). The engine reads the controller at that standstill: the first statement is done at
+/// 299.8 with its target held within 0.2 mm, the stop there ends the drift, the second is planned
+/// again from 299.8 and ends at 100 exactly; roma's stated drift is 0.2 mm (below its limit of
+/// min(2, 1/2) = 0.5 mm) and both reports are one motion within it.
+#[test]
+fn a_drift_that_shows_only_at_a_standstill_inside_a_stream_is_read_there() {
+    let (time, live) = live();
+    let home = live.submit("move roma y=100mm").expect("plans");
+    time.run_until_idle();
+    home[0].wait().expect("roma reaches y = 100");
+    let kinematics = live.dispatcher().kinematics("roma").expect("roma");
+    let y = kinematics
+        .axes
+        .iter()
+        .position(|a| a.name == "y")
+        .expect("roma owns y");
+    let sim = live.simulated_controller("roma").expect("simulated");
+    sim.inject_drift(gantry_dispatch::InjectedDrift {
+        time: time.now(),
+        axis: y,
+        fraction: 1e-3,
+    });
+    let moves = live
+        .submit("move roma y=300mm; move roma y=100mm")
+        .expect("plans");
+    time.run_until_idle();
+    let first = moves[0].wait().expect("the way out is done");
+    assert!(
+        (first.position[1] - 299.8).abs() < 1e-6,
+        "the way out ended at {:?}",
+        first.position
+    );
+    let back = moves[1].wait().expect("the way back is done");
+    assert!(
+        (back.position[1] - 100.0).abs() < 1e-6,
+        "the way back ended at {:?}",
+        back.position
+    );
+    let ran = finish_and_check_within(&time, &live, 2.0 * 0.2 + 1e-6);
+    let planned = serde_json::to_value(live.report()).expect("json");
+    for report in [&ran, &planned] {
+        let at = |t: f64| position(report, "roma", "y", t).expect("roma");
+        assert!(
+            (at(first.finished) - 299.8).abs() < 1e-6,
+            "{}",
+            at(first.finished)
+        );
+        assert!(
+            (at(back.finished) - 100.0).abs() < 1e-6,
+            "{}",
+            at(back.finished)
+        );
+    }
+    let roma = planned["bodies"]
+        .as_array()
+        .expect("bodies")
+        .iter()
+        .find(|b| b["id"] == "roma")
+        .expect("roma");
+    let drift = roma["drift"].as_f64().expect("roma's stated drift");
+    assert!((drift - 0.2).abs() < 1e-6, "{drift}");
+    // moves[0] is the way to y = 100; the way out (to 300) holds its target within 0.2 mm.
+    let out = &ran["moves"][1];
+    assert_eq!(out["request"], "move roma y=300mm", "{out}");
+    assert_eq!(out["outcome"], "done", "{out}");
+    let tolerance = out["tolerance"].as_f64().expect("a tolerance");
+    assert!((tolerance - 0.2).abs() < 1e-6, "{out}");
+}

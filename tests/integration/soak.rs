@@ -198,12 +198,21 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// refused at once kept a later move sideways of the gripper still inside the plate (its contact at
 /// the release was read as inside the hold's exemption, which ends there). Each case runs on a
 /// thread with a deadline, so a regression fails instead of hanging.
+///
+/// Cases 7978, 8101, 1086, 3078, 3213, 8500, 16820 and 18383 (each fails at abc2d08): a drift that
+/// began at a standstill inside one dispatcher move (between two statements or steps of a stream)
+/// and that no reading saw — the move's end read little or no error (an arm back where its drift
+/// began), so what ran and the timeline parted in between (`NotSameMotion`, `TargetMissed`), and
+/// in 18383 a channel stood 0.03 mm further into its clearance than the timeline knew
+/// (`ObjectOverlap` in what ran, with no drift stated). The engine now reads the controller at
+/// every standstill inside a stream and, off its plan, takes that as truth and plans again from
+/// there (`Shared::read_at_standstill`).
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
         9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
-        748, 1464, 2878, 5062, 7319, 17911, 6946,
+        748, 1464, 2878, 5062, 7319, 17911, 6946, 7978, 8101, 1086, 3078, 3213, 8500, 16820, 18383,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

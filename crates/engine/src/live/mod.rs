@@ -727,7 +727,14 @@ impl Shared {
     fn handle_event(&self, st: &mut LiveState, event: &DispatchEvent) {
         let scene = &self.engine.scene;
         let (id, te, why) = match event {
-            DispatchEvent::SegmentDone { time, .. } => return self.settle(st, *time),
+            DispatchEvent::SegmentDone { id, time, .. } => {
+                if let Some(b) = Self::body_of_stream(st, *id) {
+                    if self.read_at_standstill(st, b, *time) {
+                        return;
+                    }
+                }
+                return self.settle(st, *time);
+            }
             DispatchEvent::Finished {
                 id, time, position, ..
             } => {
@@ -878,6 +885,72 @@ impl Shared {
             }
         }
         st.rested[b.index()] = st.rested[b.index()].max(t);
+    }
+
+    /// A segment of `b`'s running move ended at `t`. Where the timeline has `b` standing still
+    /// there (between two steps or statements that one dispatcher move runs), the engine reads
+    /// the controller, as it does at a move's end: a drift that began at an earlier standstill of
+    /// the stream shows there, and may show nowhere else — an arm that goes on and comes back to
+    /// where its drift began reads no error at its move's end, so its timeline and what ran part
+    /// in between without the engine ever knowing (soak seed 2, cases 7978, 8101, 8500, …). Off
+    /// the timeline, the controller's position is taken as truth (`reconcile`), what ended there
+    /// resolves with it, and `b` is stopped there (at rest: it brakes over nothing, and the stop
+    /// ends the drift) through the stop path, so its later statements and everything planned
+    /// around them are planned again from where it really stands. Returns whether it did so.
+    ///
+    /// Read only when the event comes at its instant (a virtual clock, or a real one that kept
+    /// up): later, the body may have moved on, and its position would be read mid-motion, where a
+    /// drift's velocity is not known (a move's end reads it then).
+    fn read_at_standstill(&self, st: &mut LiveState, b: BodyId, t: f64) -> bool {
+        let scene = &self.engine.scene;
+        let now = self.now();
+        if st.streams[b.index()].is_none_or(|s| s.stopping) || (now - t).abs() > SAME_TIME {
+            return false;
+        }
+        let own = st.tl.own(b);
+        let axes = own_axes(scene, b.index());
+        let still = axes.iter().all(|a| {
+            let m = &own.axes[a.index()];
+            m.velocity(now).abs() < 1e-9 && m.velocity(now - 1e-9).abs() < 1e-3
+        });
+        if axes.is_empty() || !still {
+            return false;
+        }
+        let Ok(real) = self.dispatcher.position(&scene.body(b).id) else {
+            return false;
+        };
+        let planned = self.planned_position(st, b, now);
+        if real
+            .iter()
+            .zip(&planned)
+            .all(|(r, p)| (r - p).abs() <= react::SAME_POSITION)
+        {
+            return false;
+        }
+        match self.reconcile(st, b, now, &real, react::SAME_POSITION) {
+            Ok(true) => {}
+            Ok(false) => return false,
+            Err(e) => {
+                self.settle(st, now);
+                self.note_internal(st, &e);
+                return true;
+            }
+        }
+        self.settle(st, now);
+        self.lose_riders(st, b, now);
+        let reason = format!(
+            "`{}` stood off its planned position between two moves",
+            scene.body(b).id
+        );
+        let stops = self.stop_bodies(st, &[b], &reason);
+        let replanned = self
+            .react(st, stops, &reason)
+            .and_then(|_| self.replay_and_hand_over(st));
+        if let Err(e) = replanned {
+            self.note_internal(st, &e);
+        }
+        st.rested[b.index()] = st.rested[b.index()].max(now);
+        true
     }
 
     /// A failure inside a reaction cannot be returned to anyone: every statement still planned
