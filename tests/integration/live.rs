@@ -778,3 +778,83 @@ fn live_take_paused_inside_the_plate_stays_until_resumed_then_backs_out_and_grip
         assert!((at("x", from) - 557.0).abs() < 1e-6 && (at("y", from) - 301.95).abs() < 1e-6);
     }
 }
+
+/// One arm on x (a_max 1000 mm/s²) with a channel on y (a_max 4000 mm/s²), no obstacles:
+/// `move a/1 x=600mm y=400mm` runs the channel from (100, 100) on the straight line to (600,
+/// 400), the arm's x and the channel's y together. A pause half way stops both devices; each
+/// alone would brake by its own coordinated stop, y four times harder than x, so y would come to
+/// rest first and the two together would leave the line (soak seed 2, case 14123: a channel 0.05
+/// mm into a box beside its path). Both brake over the longer of the two stops, `T = max(|vx| /
+/// 1000, |vy| / 4000)`, from the velocities of the plan at the pause (backward differences of the
+/// planned report), each to `p + v·T/2`, at rest together at the same instant, and the rest point
+/// lies on the line: (y − 100) / (x − 100) = 300 / 500.
+#[test]
+fn live_pause_of_an_arm_and_its_channel_on_one_path_brakes_them_along_it() {
+    let (time, live) = live(scene(
+        r#"
+name = "path"
+deck = { min = [0.0, 0.0, 0.0], max = [1000.0, 600.0, 500.0] }
+
+[[device]]
+id = "a"
+mount = [0.0, 0.0, 400.0]
+box = { min = [-20.0, 0.0, 0.0], max = [20.0, 600.0, 40.0] }
+axes.x = { range = [50.0, 950.0], v_max = 500.0, a_max = 1000.0 }
+home = { x = 100.0 }
+
+[[device]]
+id = "a/1"
+parent = "a"
+mount = [0.0, 0.0, -400.0]
+box = { min = [-4.5, -4.5, 0.0], max = [4.5, 4.5, 300.0] }
+axes.y = { range = [10.0, 590.0], v_max = 500.0, a_max = 4000.0 }
+home = { y = 100.0 }
+"#,
+    ));
+    let planned = {
+        let (_t, twin) = self::live(live.engine().scene().clone());
+        twin.submit("move a/1 x=600mm y=400mm").expect("plans");
+        json(&twin.report())
+    };
+    let moves = live.submit("move a/1 x=600mm y=400mm").expect("plans");
+    let end = planned["makespan"].as_f64().expect("makespan");
+    let tp = 0.5 * end;
+    let at = |axis: &str, t: f64| position(&planned, "a/1", axis, t).expect("planned");
+    // The velocity just before the pause (Richardson on backward differences: exact for pieces
+    // of degree ≤ 2).
+    let v = |axis: &str| {
+        let back = |h: f64| (at(axis, tp) - at(axis, tp - h)) / h;
+        2.0 * back(5e-4) - back(1e-3)
+    };
+    let (vx, vy) = (v("x"), v("y"));
+    assert!(vx > 10.0 && vy > 10.0, "moving at the pause: {vx}, {vy}");
+    let t = (vx / 1000.0).max(vy / 4000.0);
+    let rest = [at("x", tp) + 0.5 * vx * t, at("y", tp) + 0.5 * vy * t];
+    time.advance_to(tp);
+    moves[0].pause().expect("pauses");
+    time.advance_to(tp + t + 0.01);
+    let ran = json(&live.executed_report().expect("executed report"));
+    let was = |axis: &str, t: f64| position(&ran, "a/1", axis, t).expect("ran");
+    for (k, axis) in ["x", "y"].into_iter().enumerate() {
+        let r = was(axis, tp + t);
+        assert!(
+            (r - rest[k]).abs() < 1e-6,
+            "{axis} at rest at {r}, expected {}",
+            rest[k]
+        );
+        // Still moving a millisecond before the common rest: neither stopped on its own.
+        let before = was(axis, tp + t - 1e-3);
+        assert!(
+            (r - before).abs() > 1e-9,
+            "{axis} stood still before the common rest"
+        );
+    }
+    let (x, y) = (was("x", tp + t), was("y", tp + t));
+    assert!(
+        ((y - 100.0) * 500.0 - (x - 100.0) * 300.0).abs() < 1e-6 * 500.0,
+        "rest ({x}, {y}) is off the line"
+    );
+    moves[0].resume().expect("resumes");
+    let ran = finish_and_check(&time, &live);
+    assert_eq!(outcome(&ran, 0), "done");
+}

@@ -207,12 +207,21 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// (`ObjectOverlap` in what ran, with no drift stated). The engine now reads the controller at
 /// every standstill inside a stream and, off its plan, takes that as truth and plans again from
 /// there (`Shared::read_at_standstill`).
+///
+/// Cases 14123 and 8234 (each fails at abc2d08): a stop of a statement whose path runs on two
+/// devices (an arm's x and its channel's y and z; an arm's x and its gripper carriage's y) braked
+/// each device by its own coordinated stop — after an abort, the arm at rest after 52 ms, the
+/// channel after 128 ms — so the braked motion left the collision-checked path and the channel
+/// ran 0.05 mm into a box (14123), the gripper 2.4 mm into one (8234), in the engine's timeline
+/// and in what ran alike. The devices of one path now brake over their longest stop together
+/// (`react::stop_bodies_along`, `gantry_dispatch::coordinated_stop_over`), on the path's tangent.
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
         9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
         748, 1464, 2878, 5062, 7319, 17911, 6946, 7978, 8101, 1086, 3078, 3213, 8500, 16820, 18383,
+        14123, 8234,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -112,6 +112,31 @@ impl CoordinatedStop {
 /// # Ok::<(), gantry_dispatch::BrakingError>(())
 /// ```
 pub fn coordinated_stop(velocity: &[f64], a_max: &[f64]) -> Result<CoordinatedStop, BrakingError> {
+    coordinated_stop_over(velocity, a_max, 0.0)
+}
+
+/// [`coordinated_stop`] taking at least `at_least` seconds (when some axis moves): every axis
+/// decelerates at `|v_i| / T` with `T = max(max_i |v_i| / a_max_i, at_least)`, so each stays
+/// within its `a_max` and the device comes to rest on the same line as its own coordinated stop,
+/// only later. Several devices that run one path together brake over their common longest `T`
+/// this way, so the braked motion of all their axes stays on the path's tangent (the live
+/// engine's path-coherent stop). A non-finite or negative `at_least` counts as 0.
+///
+/// ```
+/// use gantry_dispatch::coordinated_stop_over;
+///
+/// // x at 300 mm/s with a_max 1500 needs 0.2 s alone; over 0.5 s it brakes at 600 mm/s² and
+/// // travels 300 · 0.5 / 2 = 75 mm.
+/// let stop = coordinated_stop_over(&[300.0], &[1500.0], 0.5)?;
+/// assert_eq!(stop.duration, 0.5);
+/// assert!((stop.rest_offsets()[0] - 75.0).abs() < 1e-12);
+/// # Ok::<(), gantry_dispatch::BrakingError>(())
+/// ```
+pub fn coordinated_stop_over(
+    velocity: &[f64],
+    a_max: &[f64],
+    at_least: f64,
+) -> Result<CoordinatedStop, BrakingError> {
     if velocity.len() != a_max.len() {
         return Err(BrakingError::LengthMismatch {
             velocities: velocity.len(),
@@ -134,6 +159,9 @@ pub fn coordinated_stop(velocity: &[f64], a_max: &[f64]) -> Result<CoordinatedSt
         }
     }
     let none = || vec![None; velocity.len()];
+    if duration > 0.0 && at_least.is_finite() && at_least > duration {
+        duration = at_least;
+    }
     if duration == 0.0 {
         return Ok(CoordinatedStop {
             duration: 0.0,

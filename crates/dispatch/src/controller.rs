@@ -336,6 +336,18 @@ pub trait MotionController: Send {
     /// faulted device (it began to brake when it faulted).
     fn stop(&mut self) -> Result<f64, ControllerError>;
 
+    /// [`stop`](Self::stop), braking over at least `at_least` seconds where the device brakes
+    /// from the present (moving or at rest, no fault latched, no braking under way): every axis
+    /// decelerates along the same line as in its own coordinated stop, only more gently
+    /// ([`coordinated_stop_over`](crate::coordinated_stop_over)), so that several devices that run
+    /// one path together can all come to rest on its tangent. Returns the instant from which the
+    /// device brakes and the least duration it honoured: `at_least` when it did, 0 when it braked
+    /// by its own stop (a fault's braking, one under way, or a driver that cannot; the default).
+    fn stop_over(&mut self, at_least: f64) -> Result<(f64, f64), ControllerError> {
+        let _ = at_least;
+        self.stop().map(|t| (t, 0.0))
+    }
+
     /// Drops the segments that have not begun yet; the executing ones finish (thesis §2.4.7: "an
     /// option to clear already pending polynomials would allow a delayed updating"). Returns, per
     /// axis, how many segments it dropped: the dispatcher calls it to cut a running move short
@@ -370,6 +382,9 @@ impl<C: MotionController + ?Sized> MotionController for Box<C> {
     }
     fn stop(&mut self) -> Result<f64, ControllerError> {
         (**self).stop()
+    }
+    fn stop_over(&mut self, at_least: f64) -> Result<(f64, f64), ControllerError> {
+        (**self).stop_over(at_least)
     }
     fn clear_pending(&mut self) -> Result<Vec<usize>, ControllerError> {
         (**self).clear_pending()

@@ -168,8 +168,21 @@ impl Shared {
         known_device: Option<&str>,
         reason: Option<&str>,
     ) -> Vec<Result<f64, UpdateError>> {
+        self.end_moves_over(ids, known_device, reason, &[])
+            .into_iter()
+            .map(|r| r.map(|(t, _)| t))
+            .collect()
+    }
+
+    pub(crate) fn end_moves_over(
+        &self,
+        ids: &[MoveId],
+        known_device: Option<&str>,
+        reason: Option<&str>,
+        at_least: &[f64],
+    ) -> Vec<Result<(f64, f64), UpdateError>> {
         let (mut st, now) = self.lock_now();
-        let results = st.end(ids, known_device, reason, now);
+        let results = st.end(ids, known_device, reason, now, at_least);
         drop(st);
         self.wake.notify_all();
         results
@@ -449,6 +462,22 @@ impl Dispatcher {
     /// id, in order, as [`interrupt`](Self::interrupt) would return it.
     pub fn interrupt_all(&self, ids: &[MoveId], reason: &str) -> Vec<Result<f64, UpdateError>> {
         self.shared.end_moves(ids, None, Some(reason))
+    }
+
+    /// [`interrupt_all`](Self::interrupt_all), each device braking over at least its entry of
+    /// `at_least` (seconds, per id; missing: its own coordinated stop) where it brakes from the
+    /// present (`MotionController::stop_over`): devices that run one path together then come to
+    /// rest on its tangent. One result per id: the instant its device began to brake and the
+    /// least duration its braking honoured (0: its own stop — a faulted device's braking, one
+    /// under way, or a controller that cannot brake over a duration).
+    pub fn interrupt_all_over(
+        &self,
+        ids: &[MoveId],
+        reason: &str,
+        at_least: &[f64],
+    ) -> Vec<Result<(f64, f64), UpdateError>> {
+        self.shared
+            .end_moves_over(ids, None, Some(reason), at_least)
     }
 
     /// Appends segments to a waiting or running move, so the engine can stream a device's motion

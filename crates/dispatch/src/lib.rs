@@ -87,7 +87,7 @@ mod result;
 mod sim;
 mod state;
 
-pub use braking::{coordinated_stop, BrakingError, CoordinatedStop};
+pub use braking::{coordinated_stop, coordinated_stop_over, BrakingError, CoordinatedStop};
 pub use clock::{Clock, ClockError, VirtualClock};
 pub use controller::{
     segment_problem, AxisProblem, ControllerAxis, ControllerError, ControllerFault,

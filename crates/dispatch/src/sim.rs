@@ -36,7 +36,7 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use gantry_spline::controller::InterpolationSegment;
 use serde::{Deserialize, Serialize};
 
-use crate::braking::coordinated_stop;
+use crate::braking::coordinated_stop_over;
 use crate::clock::Clock;
 use crate::controller::{
     segment_problem, ControllerError, ControllerFault, ControllerStatus, DeviceKinematics,
@@ -679,6 +679,11 @@ impl SimState {
     /// one and brakes from `t` by the coordinated stop. Requires no braking in progress and every
     /// segment that ended by `t` retired.
     fn brake(&mut self, t: f64) {
+        self.brake_over(t, 0.0);
+    }
+
+    /// [`brake`](Self::brake) over at least `at_least` seconds ([`coordinated_stop_over`]).
+    fn brake_over(&mut self, t: f64, at_least: f64) {
         // The executing segments are logged as they ran (drift included), then the drift ends.
         for i in 0..self.axes.len() {
             if let Some(Queued {
@@ -726,7 +731,7 @@ impl SimState {
             .collect();
         // Velocities come from checked segments and limits from checked kinematics, so this
         // cannot fail; if it did, an instant halt is the only stop left.
-        let stop = coordinated_stop(&velocity, &a_max).ok();
+        let stop = coordinated_stop_over(&velocity, &a_max, at_least).ok();
         for (i, axis) in self.axes.iter_mut().enumerate() {
             let position = axis.position_at(t, braking);
             axis.queue.clear();
@@ -905,24 +910,33 @@ impl MotionController for SimulatedController {
     }
 
     fn stop(&mut self) -> Result<f64, ControllerError> {
+        self.stop_over(0.0).map(|(from, _)| from)
+    }
+
+    fn stop_over(&mut self, at_least: f64) -> Result<(f64, f64), ControllerError> {
         let mut st = self.lock();
         let now = st.clock.now();
         st.update(now);
-        let from = if st.fault.take().is_some() {
-            st.fault_braking_from
+        let (from, honoured) = if st.fault.take().is_some() {
+            (st.fault_braking_from, 0.0)
         } else if let Some(b) = st.braking {
             // Still braking from an earlier stop: that braking goes on unchanged.
-            b.start
+            (b.start, 0.0)
         } else {
             // Ends a drift in progress too once at rest: the axis stays off by the error then.
-            st.brake(now);
-            now
+            let at_least = if at_least.is_finite() && at_least > 0.0 {
+                at_least
+            } else {
+                0.0
+            };
+            st.brake_over(now, at_least);
+            (now, at_least)
         };
         for axis in &mut st.axes {
             axis.queue.clear();
         }
         st.running = false;
-        Ok(from)
+        Ok((from, honoured))
     }
 
     fn clear_pending(&mut self) -> Result<Vec<usize>, ControllerError> {

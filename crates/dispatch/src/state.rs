@@ -387,16 +387,32 @@ impl State {
         now: f64,
         error: impl FnOnce(Vec<f64>, f64) -> MoveError,
     ) -> Option<f64> {
+        self.fail_active_over(id, now, 0.0, error).map(|(t, _)| t)
+    }
+
+    /// [`fail_active`](Self::fail_active), its device braking over at least `at_least` seconds
+    /// where it can (`MotionController::stop_over`); returns also the least duration honoured.
+    fn fail_active_over(
+        &mut self,
+        id: MoveId,
+        now: f64,
+        at_least: f64,
+        error: impl FnOnce(Vec<f64>, f64) -> MoveError,
+    ) -> Option<(f64, f64)> {
         let active = self.active.remove(&id)?;
         let time_done = active.time_done(now);
         let total_time = active.total_time();
-        let (position, time) = match self.devices.get_mut(&active.shared.device) {
+        let (position, time, honoured) = match self.devices.get_mut(&active.shared.device) {
             Some(d) => {
                 d.owner = None;
-                let time = d.controller.stop().unwrap_or(now);
-                (d.controller.status().position, time)
+                let (time, honoured) = if at_least > 0.0 {
+                    d.controller.stop_over(at_least).unwrap_or((now, 0.0))
+                } else {
+                    (d.controller.stop().unwrap_or(now), 0.0)
+                };
+                (d.controller.status().position, time, honoured)
             }
-            None => (Vec::new(), now),
+            None => (Vec::new(), now, 0.0),
         };
         let status = DispatchStatus {
             state: DispatchState::Failed,
@@ -405,7 +421,7 @@ impl State {
             total_time,
         };
         self.resolve_failure(&active.shared, error(position, time), status, time);
-        Some(time)
+        Some((time, honoured))
     }
 
     /// A controller refused a move update: the move ends with the refusal.
@@ -638,7 +654,8 @@ impl State {
         device: &str,
         ending: &Ending,
         now: f64,
-    ) -> Result<f64, UpdateError> {
+        at_least: f64,
+    ) -> Result<(f64, f64), UpdateError> {
         let make = |position: Vec<f64>, time: f64| match ending {
             Ending::Abort => MoveError::Aborted {
                 device: device.to_string(),
@@ -653,7 +670,9 @@ impl State {
             },
         };
         if self.active.contains_key(&id) {
-            return Ok(self.fail_active(id, now, make).unwrap_or(now));
+            return Ok(self
+                .fail_active_over(id, now, at_least, make)
+                .unwrap_or((now, 0.0)));
         }
         for gi in 0..self.waiting.len() {
             if let Some(mi) = self.waiting[gi]
@@ -673,7 +692,7 @@ impl State {
                     total_time: member.expanded.duration,
                 };
                 self.resolve_failure(&member.shared, make(position, now), status, now);
-                return Ok(now);
+                return Ok((now, 0.0));
             }
         }
         Err(UpdateError::Finished {
@@ -711,22 +730,29 @@ impl State {
     }
 
     /// Ends several moves at one instant: abort (`reason` `None`) or engine interrupt, of moves
-    /// waiting, running or paused. Returns per move the instant its device began to brake.
+    /// waiting, running or paused, each device braking over at least its `at_least` (seconds,
+    /// per move; missing: its own stop). Returns per move the instant its device began to brake
+    /// and the least braking duration it honoured (0: its own stop).
     pub(crate) fn end(
         &mut self,
         ids: &[MoveId],
         known_device: Option<&str>,
         reason: Option<&str>,
         now: f64,
-    ) -> Vec<Result<f64, UpdateError>> {
+        at_least: &[f64],
+    ) -> Vec<Result<(f64, f64), UpdateError>> {
         let ending = match reason {
             None => Ending::Abort,
             Some(r) => Ending::Interrupt(r.to_string()),
         };
         let results = ids
             .iter()
-            .map(|&id| match self.device_of(id) {
-                Some(device) => self.end_move(id, &device, &ending, now),
+            .enumerate()
+            .map(|(k, &id)| match self.device_of(id) {
+                Some(device) => {
+                    let over = at_least.get(k).copied().unwrap_or(0.0);
+                    self.end_move(id, &device, &ending, now, over)
+                }
                 None => Err(UpdateError::Finished {
                     device: known_device.map_or_else(|| id.to_string(), str::to_string),
                 }),

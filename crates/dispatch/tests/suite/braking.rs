@@ -336,3 +336,54 @@ fn injected_kinds_have_words_for_the_cli() {
     );
     assert_eq!(InjectedKind::default(), InjectedKind::Drive);
 }
+
+/// `stop_over`: a device braking from the present takes at least the duration asked for, along
+/// the line of its own stop. x at 400 mm/s (a_max 2000: 0.2 s alone), y at −100 mm/s, asked for
+/// 0.5 s: x decelerates at 400 / 0.5 = 800, y at 200; x travels 400·0.5/2 = 100, y −25, both at
+/// rest at 0.25 + 0.5 = 0.75. Asked again while braking, the braking goes on unchanged and it
+/// says so (0 honoured, the start of the braking); a shorter duration than the device's own is
+/// its own stop.
+#[test]
+fn stop_over_brakes_over_at_least_the_duration_asked_along_the_same_line() {
+    let time = VirtualClock::new();
+    let mut arm = sim(&time, xyz());
+    arm.queue(0, seg_t(400.0, 0.0, 0.0, 2.0, 1.0))
+        .expect("queue x");
+    arm.queue(1, seg_t(-100.0, 0.0, 0.0, 2.0, 1.0))
+        .expect("queue y");
+    arm.start(0.0).expect("start");
+    time.advance_to(0.25);
+    // At 0.25 s: x = 100 + 400·0.25 = 200, y = 50 − 25 = 25.
+    assert_eq!(arm.stop_over(0.5).expect("stop"), (0.25, 0.5));
+    assert!(close(
+        arm.status().braking_until.expect("braking"),
+        0.75,
+        1e-12
+    ));
+    assert_eq!(arm.stop_over(0.9).expect("again"), (0.25, 0.0));
+    time.advance_to(1.0);
+    let p = arm.position();
+    assert!(close(p[0], 300.0, 1e-9) && close(p[1], 0.0, 1e-9), "{p:?}");
+    let log = arm.log();
+    let brake = |axis: usize| {
+        log.iter()
+            .find(|e| e.axis == axis && e.braking)
+            .expect("brakes")
+    };
+    assert!(close(brake(0).segment.c, -400.0, 1e-9));
+    assert!(close(brake(0).segment.domain_end, 0.5, 1e-15));
+    assert!(close(brake(1).segment.c, 100.0, 1e-9));
+    // Shorter than its own stop (x at 400 mm/s, a_max 2000: 0.2 s): its own stop, at rest at 0.45.
+    let time = VirtualClock::new();
+    let mut arm = sim(&time, xyz());
+    arm.queue(0, seg_t(400.0, 0.0, 0.0, 2.0, 1.0))
+        .expect("queue x");
+    arm.start(0.0).expect("start");
+    time.advance_to(0.25);
+    assert_eq!(arm.stop_over(0.05).expect("stop"), (0.25, 0.05));
+    assert!(close(
+        arm.status().braking_until.expect("braking"),
+        0.45,
+        1e-12
+    ));
+}

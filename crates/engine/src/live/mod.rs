@@ -266,6 +266,10 @@ pub(crate) struct LiveState {
     /// miss of the same start at the same instant means planning again would hand over the same
     /// motion again, and the event loop would never advance.
     missed: Vec<Option<(f64, f64)>>,
+    /// Per body index: the least braking duration its controller honoured for its last stop, and
+    /// the instant it brakes from (a path-coherent stop, `react::stop_bodies_along`), until the
+    /// stop is modelled.
+    brake_over: Vec<Option<(f64, f64)>>,
     next_request: u64,
 }
 
@@ -411,6 +415,7 @@ impl LiveEngine {
                 rested: vec![0.0; n],
                 drifts: vec![0.0; n],
                 missed: vec![None; n],
+                brake_over: vec![None; n],
                 next_request: 0,
             }),
             inbox: Mutex::new(VecDeque::new()),

@@ -20,8 +20,8 @@
 
 use gantry_detect::{CollisionDetector, CollisionMoment, Obstacle, OwnMotion, Window};
 use gantry_dispatch::{
-    coordinated_stop, AxisPlan, DevicePlan, InterpolationSegment, MoveOrder, Start, TimedSegment,
-    UpdateError,
+    coordinated_stop, coordinated_stop_over, AxisPlan, DevicePlan, InterpolationSegment, MoveOrder,
+    Start, TimedSegment, UpdateError,
 };
 use gantry_geometry::motion::{AxisMotion, BodyMotion, Segment};
 use gantry_geometry::{BodyId, ObjectId, Scene};
@@ -347,6 +347,25 @@ impl Shared {
         bodies: &[BodyId],
         reason: &str,
     ) -> Vec<(BodyId, f64)> {
+        self.stop_bodies_along(st, bodies, &[], reason)
+    }
+
+    /// [`Shared::stop_bodies`], path-coherent: bodies that run one statement's path together at
+    /// the present — an arm and its channel, the x of a path and its y and z — brake over their
+    /// longest coordinated stop, each within its `a_max`, so the braked motion of all their axes
+    /// stays on the path's tangent instead of leaving the collision-checked path (soak seed 2,
+    /// cases 14123 and 8234: the arm at rest after 52 ms, its channel after 128 ms, the channel
+    /// 0.05 mm into a box beside the path). `braked` are bodies this reaction braked already from
+    /// the present (a faulted device): their braking is what it is, and its duration joins their
+    /// partners'. The common duration is kept only if its braking meets nothing the devices' own
+    /// stops would not (`coherent_durations`).
+    fn stop_bodies_along(
+        &self,
+        st: &mut LiveState,
+        bodies: &[BodyId],
+        braked: &[(BodyId, f64)],
+        reason: &str,
+    ) -> Vec<(BodyId, f64)> {
         let mut ids = Vec::new();
         let mut idle = Vec::new();
         for &b in bodies {
@@ -359,16 +378,28 @@ impl Shared {
             }
         }
         let now = self.now();
+        let moving: Vec<BodyId> = ids.iter().map(|(b, _)| *b).collect();
+        let over = self.coherent_durations(st, &moving, braked, now);
         let list: Vec<_> = ids.iter().map(|(_, id)| *id).collect();
         let instants = if list.is_empty() {
             Vec::new()
         } else {
-            self.dispatcher.interrupt_all(&list, reason)
+            self.dispatcher.interrupt_all_over(&list, reason, &over)
         };
         let mut out: Vec<(BodyId, f64)> = ids
             .iter()
             .zip(instants)
-            .map(|((b, _), r)| (*b, r.unwrap_or(now)))
+            .map(|((b, _), r)| {
+                let (t, honoured) = r.unwrap_or((now, 0.0));
+                // A controller still braking from an earlier stop brakes on as it did (and says
+                // from when): a common duration it honoured then still holds.
+                if honoured > 0.0 {
+                    st.brake_over[b.index()] = Some((t, honoured));
+                } else if Self::remaining_over(st, *b, t) == 0.0 {
+                    st.brake_over[b.index()] = None;
+                }
+                (*b, t)
+            })
             .collect();
         // Their moves have ended: what is planned next starts a new one.
         for (b, _) in &ids {
@@ -485,10 +516,254 @@ impl Shared {
                     _ => brake.push(b),
                 }
             }
-            let braked = self.stop_bodies(st, &brake, reason);
+            let now = self.now();
+            let from_now: Vec<(BodyId, f64)> = all
+                .iter()
+                .copied()
+                .filter(|(_, te)| (te - now).abs() <= SAME_TIME)
+                .collect();
+            let braked = self.stop_bodies_along(st, &brake, &from_now, reason);
             pending.extend(braked);
         }
         Err(internal(InternalError::Unsettled))
+    }
+
+    /// The least braking duration of each of `bodies` (moving, to be stopped from `now`) for a
+    /// path-coherent stop, in their order; 0 where its own coordinated stop is kept. The bodies
+    /// of a statement's device chain (the device and those carrying it) with motion of that
+    /// statement at `now` (planned, lost or paused: not ended) form a path; each
+    /// brakes over the longest coordinated stop of its path, `braked` bodies (stopped from `now`
+    /// already, their braking in the timeline) counting with theirs. Kept only when the braking
+    /// of all `bodies` over those durations meets nothing within its time, or when their own
+    /// stops would meet something too (then the path's tangent is the better guess).
+    fn coherent_durations(
+        &self,
+        st: &LiveState,
+        bodies: &[BodyId],
+        braked: &[(BodyId, f64)],
+        now: f64,
+    ) -> Vec<f64> {
+        let none = vec![0.0; bodies.len()];
+        if bodies.is_empty() || bodies.len() + braked.len() < 2 {
+            return none;
+        }
+        let scene = self.scene();
+        let n = scene.bodies.len();
+        // Per body: its own coordinated stop's duration from `now`, or its modelled braking's.
+        let mut own = vec![None; n];
+        for &b in bodies {
+            own[b.index()] = Some(self.own_stop_duration(st, b, now));
+        }
+        for &(b, te) in braked {
+            if own[b.index()].is_none() {
+                own[b.index()] = Some((motion_end(st.tl.own(b)) - te).max(0.0));
+            }
+        }
+        let mut common = own.clone();
+        let paths: Vec<Vec<BodyId>> = st
+            .stmts
+            .iter()
+            .filter(|s| matches!(s.phase, Phase::Planned | Phase::Lost | Phase::Paused { .. }))
+            .map(|s| {
+                // The addressed device and the bodies carrying it run its path; bodies it pushes
+                // or moves aside run their own, brake-safe each on its own stop.
+                let on_path = |b: BodyId| s.device.is_some_and(|d| scene.chain(d).any(|c| c == b));
+                let mut members: Vec<BodyId> = s
+                    .spans
+                    .iter()
+                    .filter(|sp| sp.from <= now + SAME_TIME && sp.to > now + SAME_TIME)
+                    .map(|sp| sp.body)
+                    .filter(|&b| own[b.index()].is_some() && on_path(b))
+                    .collect();
+                members.sort();
+                members.dedup();
+                members
+            })
+            .filter(|m| m.len() >= 2)
+            .collect();
+        if paths.is_empty() {
+            return none;
+        }
+        for _ in 0..=n {
+            let mut changed = false;
+            for members in &paths {
+                let m = members
+                    .iter()
+                    .filter_map(|b| common[b.index()])
+                    .fold(0.0f64, f64::max);
+                for b in members {
+                    if common[b.index()].is_some_and(|d| d < m) {
+                        common[b.index()] = Some(m);
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let over: Vec<f64> = bodies
+            .iter()
+            .map(|b| {
+                let (o, c) = (
+                    own[b.index()].unwrap_or(0.0),
+                    common[b.index()].unwrap_or(0.0),
+                );
+                if c > o * (1.0 + 1e-12) + 1e-12 {
+                    c
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        if over.iter().all(|&d| d == 0.0) {
+            return none;
+        }
+        // Braking longer goes further along the tangent: kept only if it stays within the axes'
+        // ranges and meets nothing, whether every other body runs on or brakes from now by its
+        // own stop too (a later round of the cascade may stop it: a channel pushed ahead on the
+        // beam brakes by its own stop, and brake-safe following counted on its pusher's own stop
+        // as well; soak seed 2, case 2289). Otherwise each device brakes by its own stop.
+        let clear = |others_brake: bool| {
+            self.braking_meets(st, bodies, &over, now, others_brake)
+                .is_ok_and(|m| m == Some(false))
+        };
+        if clear(false) && clear(true) {
+            over
+        } else {
+            none
+        }
+    }
+
+    /// How long what is left of `b`'s braking over a common duration lasts from `te`, if `b`
+    /// brakes so then (0 otherwise): a stop modelled again from inside such a braking goes on
+    /// with it, as its controller's does.
+    fn remaining_over(st: &LiveState, b: BodyId, te: f64) -> f64 {
+        st.brake_over[b.index()]
+            .filter(|&(t0, d)| te >= t0 - SAME_TIME && te < t0 + d - SAME_TIME)
+            .map_or(0.0, |(t0, d)| t0 + d - te.max(t0))
+    }
+
+    /// The duration of `b`'s own coordinated stop from `t` on its timeline velocity.
+    fn own_stop_duration(&self, st: &LiveState, b: BodyId, t: f64) -> f64 {
+        let scene = self.scene();
+        let own = st.tl.own(b);
+        let body = scene.body(b);
+        let axes = own_axes(scene, b.index());
+        let velocity: Vec<f64> = axes
+            .iter()
+            .map(|a| own.axes[a.index()].velocity(t))
+            .collect();
+        let a_max: Vec<f64> = axes
+            .iter()
+            .map(|a| body.axes[a.index()].map_or(f64::INFINITY, |l| l.a_max))
+            .collect();
+        coordinated_stop(&velocity, &a_max).map_or(0.0, |s| s.duration)
+    }
+
+    /// Whether `bodies`, braking from `now` each over at least its entry of `over` (0: its own
+    /// stop), would meet anything (outside the carries' exemptions) before they are all at rest
+    /// — with every other body that moves after `now` braking from `now` by its own stop too
+    /// when `others_brake`; `None` if one would come to rest outside an own axis' range.
+    fn braking_meets(
+        &self,
+        st: &LiveState,
+        bodies: &[BodyId],
+        over: &[f64],
+        now: f64,
+        others_brake: bool,
+    ) -> Result<Option<bool>, EngineError> {
+        let scene = self.scene();
+        let mut tl = st.tl.clone();
+        let mut rest = now;
+        if others_brake {
+            for c in scene.body_ids() {
+                if bodies.contains(&c)
+                    || own_axes(scene, c.index()).is_empty()
+                    || !moves_after(tl.own(c), now)
+                {
+                    continue;
+                }
+                let over = Self::remaining_over(st, c, now);
+                let (motion, _) = self.braked_motion(tl.own(c), c, now, over)?;
+                let priority = tl.priority[c.index()];
+                tl.commit(c, motion, priority).map_err(internal)?;
+            }
+        }
+        for (&b, &d) in bodies.iter().zip(over) {
+            let (motion, _) = self.braked_motion(tl.own(b), b, now, d)?;
+            let end = motion_end(&motion);
+            let body = scene.body(b);
+            for a in own_axes(scene, b.index()) {
+                let Some(limits) = body.axis(a) else { continue };
+                let p = motion.axes[a.index()].position(end);
+                if p < limits.range[0] - SAME_POSITION || p > limits.range[1] + SAME_POSITION {
+                    return Ok(None);
+                }
+            }
+            rest = rest.max(end);
+            let priority = tl.priority[b.index()];
+            tl.commit(b, motion, priority).map_err(internal)?;
+        }
+        for &b in bodies {
+            let moments = tl
+                .detector
+                .sorted_collision_moments(
+                    b,
+                    &[OwnMotion::new(b, tl.own(b).clone())],
+                    Window::from(now),
+                )
+                .map_err(internal)?;
+            if moments
+                .iter()
+                .any(|m| m.contact <= rest + SAME_TIME && !self.exempted(&tl, m))
+            {
+                return Ok(Some(true));
+            }
+        }
+        Ok(Some(false))
+    }
+
+    /// `own` cut at `te` and braked from there by the coordinated stop of `b`'s own axes over at
+    /// least `over` seconds (the arithmetic of the simulated controller), with the braking's
+    /// duration.
+    fn braked_motion(
+        &self,
+        own: &BodyMotion,
+        b: BodyId,
+        te: f64,
+        over: f64,
+    ) -> Result<(BodyMotion, f64), EngineError> {
+        let scene = self.scene();
+        let axes = own_axes(scene, b.index());
+        let body = scene.body(b);
+        let velocity: Vec<f64> = axes
+            .iter()
+            .map(|a| own.axes[a.index()].velocity(te))
+            .collect();
+        let a_max: Vec<f64> = axes
+            .iter()
+            .map(|a| body.axes[a.index()].map_or(f64::INFINITY, |l| l.a_max))
+            .collect();
+        let braking = |source: BrakingFailure| {
+            internal(InternalError::Braking {
+                body: body.id.clone(),
+                source,
+            })
+        };
+        let stop = coordinated_stop_over(&velocity, &a_max, over).map_err(|e| braking(e.into()))?;
+        let mut new = own.axes.clone();
+        for (k, a) in axes.iter().enumerate() {
+            let i = a.index();
+            let mut m: AxisMotion = own.axes[i].until(te);
+            if let Some(seg) = stop.segments.get(k).copied().flatten() {
+                let p = m.position(te);
+                let s = Segment::new(te, te + seg.duration(), [p, seg.b, seg.c, seg.d]);
+                m.push(s).map_err(|e| braking(e.into()))?;
+            }
+            new[i] = m;
+        }
+        Ok((BodyMotion::from_axes(new), stop.duration))
     }
 
     /// Every body that still has committed motion it must lose, with the instant from which: the
@@ -561,38 +836,16 @@ impl Shared {
             }
         }
         let own = st.tl.own(b).clone();
-        let axes = own_axes(scene, b.index());
-        let body = scene.body(b);
-        let velocity: Vec<f64> = axes
-            .iter()
-            .map(|a| own.axes[a.index()].velocity(te))
-            .collect();
-        let a_max: Vec<f64> = axes
-            .iter()
-            .map(|a| body.axes[a.index()].map_or(f64::INFINITY, |l| l.a_max))
-            .collect();
-        let braking = |source: BrakingFailure| {
-            internal(InternalError::Braking {
-                body: body.id.clone(),
-                source,
-            })
-        };
-        let stop = coordinated_stop(&velocity, &a_max).map_err(|e| braking(e.into()))?;
-        let mut new = own.axes.clone();
-        for (k, a) in axes.iter().enumerate() {
-            let i = a.index();
-            let mut m: AxisMotion = own.axes[i].until(te);
-            if let Some(seg) = stop.segments.get(k).copied().flatten() {
-                let p = m.position(te);
-                let s = Segment::new(te, te + seg.duration(), [p, seg.b, seg.c, seg.d]);
-                m.push(s).map_err(|e| braking(e.into()))?;
-            }
-            new[i] = m;
-        }
+        // Braked over a common duration with the other devices of its path (`stop_bodies_along`)
+        // when its controller honoured one for this stop; modelled again from later inside that
+        // braking (a later reaction finds the body still moving), the braking goes on as it was
+        // over what is left of it, as the controller's does — its own stop from there would
+        // brake harder than the controller.
+        let over = Self::remaining_over(st, b, te);
+        let (braked, duration) = self.braked_motion(&own, b, te, over)?;
+        st.brake_over[b.index()] = (over > 0.0).then_some((te, duration));
         let priority = st.tl.priority[b.index()];
-        st.tl
-            .commit(b, BodyMotion::from_axes(new), priority)
-            .map_err(internal)?;
+        st.tl.commit(b, braked, priority).map_err(internal)?;
         // The stream stays as it is: one the dispatcher stopped is forgotten by `stop_bodies` (or
         // the event that reported the stop); one cut off in the future runs on to the cut, and
         // what is planned next extends it from there.
