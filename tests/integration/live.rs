@@ -858,3 +858,83 @@ home = { y = 100.0 }
     let ran = finish_and_check(&time, &live);
     assert_eq!(outcome(&ran, 0), "done");
 }
+
+/// Where an object's box has its min corner at `t` in a report: its track, or its box when it
+/// has none.
+fn object_min_at(report: &Value, id: &str, t: f64) -> [f64; 3] {
+    let o = report["objects"]
+        .as_array()
+        .expect("objects")
+        .iter()
+        .find(|o| o["id"] == id)
+        .unwrap_or_else(|| panic!("no object {id}"));
+    let mut out = [0.0; 3];
+    for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+        out[k] = match o["origin"][axis].as_array() {
+            Some(track) => {
+                let piece = track
+                    .iter()
+                    .find(|p| p["t0"].as_f64() <= Some(t) && Some(t) <= p["t1"].as_f64())
+                    .or(track.last())
+                    .expect("a piece");
+                let d = t.min(piece["t1"].as_f64().unwrap()) - piece["t0"].as_f64().unwrap();
+                let c: Vec<f64> = piece["c"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap())
+                    .collect();
+                c[0] + d * (c[1] + d * (c[2] + d * c[3]))
+            }
+            None => o["min"][k].as_f64().expect("a box"),
+        };
+    }
+    out
+}
+
+/// `move plate_1, site_g23_2` aborted on roma's way down to the plate, before the grip: the hold
+/// is taken back and the detector built again without it. The plate never left its place — the
+/// scene's box, min corner (493.12, 259.21, 62.5) — so both reports keep it there from start to
+/// end, and the same transfer submitted again takes the plate from there. (Soak seed 2, case
+/// 8608, took a hold back while the carrier's motion still ran the transfer, which this abort does
+/// not: the rebuilt detector read where the hold would have set the plate down for an outside
+/// actor's change. `timeline::tests` reproduces that; this test passes before that fix too.)
+#[test]
+fn live_transfer_aborted_before_its_grip_leaves_the_plate_where_it_stands() {
+    let (time, live) = live(default_scene());
+    let moves = live.submit("move plate_1, site_g23_2").unwrap();
+    let plan = json(&live.report());
+    let grip = plan["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["id"] == "plate_1")
+        .and_then(|o| o["carried"][0]["from"].as_f64())
+        .expect("a hold of plate_1");
+    time.advance_to(0.5 * grip);
+    moves[0].abort().expect("abort");
+    time.run_until_idle();
+    assert!(matches!(moves[0].wait(), Err(MoveFailure::Aborted { .. })));
+    let home = [493.12, 259.21, 62.5];
+    let planned = json(&live.report());
+    let end = planned["makespan"].as_f64().unwrap();
+    for t in [0.0, 0.5 * grip, end] {
+        let at = object_min_at(&planned, "plate_1", t);
+        for k in 0..3 {
+            assert!((at[k] - home[k]).abs() < 1e-6, "plate_1 at {at:?} at {t}");
+        }
+    }
+    let again = live.submit("move plate_1, site_g23_2").unwrap();
+    let ran = finish_and_check(&time, &live);
+    again[0]
+        .wait()
+        .expect("the transfer runs from the plate's real place");
+    assert_eq!(outcome(&ran, 1), "done");
+    let before = object_min_at(&ran, "plate_1", end);
+    for k in 0..3 {
+        assert!(
+            (before[k] - home[k]).abs() < 1e-6,
+            "plate_1 ran at {before:?}"
+        );
+    }
+}

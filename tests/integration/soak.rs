@@ -215,13 +215,20 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// ran 0.05 mm into a box (14123), the gripper 2.4 mm into one (8234), in the engine's timeline
 /// and in what ran alike. The devices of one path now brake over their longest stop together
 /// (`react::stop_bodies_along`, `gantry_dispatch::coordinated_stop_over`), on the path's tangent.
+///
+/// Case 8608 (fails at abc2d08): a transfer of `plate1` stopped before its grip; the hold was
+/// taken back and the detector built again, which read where that hold would have set the plate
+/// down for an outside actor's change and put it on `site0` from t = 0 on. The transfer was
+/// planned again from there (a grip and release in place), and a later transfer of `plate0` was
+/// planned around a `plate1` that stood elsewhere, and ran into it (15 mm). The rebuilt
+/// detector now keeps where an object stood before anything carried it (`Timeline::with_motions`).
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
         9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
         748, 1464, 2878, 5062, 7319, 17911, 6946, 7978, 8101, 1086, 3078, 3213, 8500, 16820, 18383,
-        14123, 8234,
+        14123, 8234, 8608,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -210,11 +210,21 @@ impl Timeline {
         for (i, o) in scene.objects.iter().enumerate() {
             let id = ObjectId(i as u32);
             // An object changed from outside is never carried (the engine refuses that), so a
-            // static box that differs from the scene's is such a change.
+            // static box that differs from the scene's is such a change. Where the object stood
+            // before anything carried it, not where it ends: a hold taken back (a take a stop cut
+            // before its grip) is no longer in `carries`, but the old detector still ends the
+            // object where that hold would have set it down — read as an outside change, the
+            // object stood at its destination from the start, and everything after was planned
+            // around a plate that was not there (soak seed 2, case 8608: a plate carried into
+            // another that the engine believed on a site it never reached).
             if self.carries.iter().any(|c| c.object == id) {
                 continue;
             }
-            if let Some(b) = self.detector.object_box(id).filter(|b| *b != o.aabb) {
+            if let Some(b) = self
+                .detector
+                .object_box_at(id, 0.0)
+                .filter(|b| *b != o.aabb)
+            {
                 detector.update_object(id, b)?;
             }
         }
@@ -274,5 +284,46 @@ impl Timeline {
         self.owns[b.index()] = Arc::new(motion);
         self.priority[b.index()] = priority;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Config, Engine};
+
+    /// A hold taken back while its carrier's committed motion still runs the transfer (the stop
+    /// that took it back cut another body of the statement first; the carrier is cut in a later
+    /// round of the cascade): the old detector ends the plate on site_g23_2, where that hold would
+    /// have set it down. Rebuilt without the hold, the plate is where it stood before anything
+    /// carried it — the scene's box, at every instant — not an outside actor's change to the
+    /// destination (soak seed 2, case 8608).
+    #[test]
+    fn a_detector_rebuilt_without_a_hold_keeps_the_object_where_it_stood() {
+        let engine = Engine::new(gantry_geometry::default_scene(), Config::default())
+            .expect("the default deck");
+        let scene = &engine.scene;
+        let mut tl = Timeline::new(scene, &engine.strategies.detector).expect("a timeline");
+        let (statements, t0) = engine
+            .resolve_at(&tl, "move plate_1, site_g23_2", 0.0)
+            .expect("resolves");
+        engine
+            .plan_statement(&mut tl, &statements[0], t0)
+            .expect("plans");
+        let plate = scene.object_id("plate_1").expect("plate_1");
+        let home = scene.objects[plate.0 as usize].aabb;
+        assert_eq!(tl.carries.len(), 1);
+        let end = tl.makespan();
+        assert_ne!(tl.detector.object_box(plate), Some(home), "carried away");
+        tl.carries.clear();
+        let rebuilt = tl.rebuilt(scene).expect("rebuilt");
+        assert_eq!(rebuilt.detector.object_box(plate), Some(home));
+        for t in [0.0, 0.5 * end, end] {
+            assert_eq!(
+                rebuilt.detector.object_box_at(plate, t),
+                Some(home),
+                "at {t}"
+            );
+        }
     }
 }
