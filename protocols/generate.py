@@ -11,8 +11,9 @@ The first protocols treat labware as solid boxes: "aspirate" and "dispense" are 
 down to 1 mm above the labware's top and back up, a tip change a visit above the tip rack and the
 waste (`# openings:` marks where real pipetting goes). `*-tips.gantry` (issue 17) really pipette on the
 default deck: they take and drop tips and address wells (`move liha/1-8 to plate_1:A2
-z=dispense`). In `stamping-evo150-mca96.gantry` the MCA96 does (`take mca96/1 mca_tips_1`, `move
-mca96/1 to plate_5:A1 z=bottom+1mm`, `free mca96/1 mca_waste_1`); its LiHa still visits solid boxes.
+z=dispense`). In `stamping-evo150-mca96.gantry` both pipetting arms do: the MCA96 (`take mca96/1
+mca_tips_1`, `move mca96/1 to plate_5:A1 z=bottom+1mm`, `free mca96/1 mca_waste_1`) and the LiHa
+(`take liha/1 tips200_1:A1`, `move liha/1-8 to trough100_3 z=top-40mm`, `free liha/1 diti_waste_1`).
 
 Blocks: each repeated unit (a column, a dilution step, a transfer) starts with a `# [block ...]`
 comment; blocks marked `short` make up the shortened protocol the integration test runs in debug
@@ -171,10 +172,12 @@ def stamping(path, name):
     s = Script(
         "MCA96 stamping: the 96-channel head stamps plate_5 into the wells of pcr_1 three times, "
         "with a fresh rack of tips each round (mca_tips_1..3) dropped into mca_waste_1, while the "
-        "LiHa refills a trough and the RoMa shuttles plates between grids 17 and 23.",
+        "LiHa refills a trough with fresh tips and the RoMa shuttles plates between grids 17 and 23.",
         path,
         ["the three arms work in three regions of the rail: LiHa grids 1-11, RoMa 17-23, MCA96 29-35",
-         "the head takes all 96 tips of a rack at once, so three rounds need three full racks"],
+         "the head takes all 96 tips of a rack at once, so three rounds need three full racks",
+         "the LiHa takes eight tips from column r of tips200_1 in round r, pipettes twice from "
+         "trough100_3 into trough100_1 inside the troughs' wells and drops the tips into diti_waste_1"],
     )
     rounds = 3
     racks = [f"mca_tips_{r}" for r in range(1, rounds + 1)]
@@ -187,12 +190,14 @@ def stamping(path, name):
         s.say("move plate_1, site_g23_2" if there else "move plate_1, site_g17_1")
         s.say("move plate_2, site_g17_1" if there else "move plate_2, site_g23_2")
         s.say("move plate_2, site_g17_2")
-        tip_change(s, d, "liha", "tips200_1", r)
+        # the LiHa's refill really pipettes (issue 17): fresh tips from column r of tips200_1, twice
+        # from trough100_3 into trough100_1, the tips into the DiTi waste
+        take8(s, "tips200_1", r)
+        up8(s)
         for k in range(2):
-            src, dst = d["trough100_3"], d["trough100_1"]
-            x, _ = centre(src)
-            liha_visit(s, "liha", x, src["max"][1] - 10.0, src["max"][2], "aspirate from trough100_3")
-            liha_visit(s, "liha", x, dst["max"][1] - 10.0, dst["max"][2], "dispense into trough100_1")
+            into_trough(s, "trough100_3", "top-40mm")
+            into_trough(s, "trough100_1", "dispense")
+        drop8(s)
     s.write(name)
 
 
@@ -263,6 +268,17 @@ def trough8(s, d, trough):
     parts += [f"move liha/{i} y={fmt(cy + 33.25 - 9.5 * (i - 1))}mm z={fmt(z)}mm" for i in range(1, 9)]
     s.say("; ".join(parts))
     up8(s)
+
+
+def into_trough(s, trough, height):
+    """The eight channels into `trough`'s one long well, spread evenly along it (the request
+    language's spread on a one-row labware), at a named height or one relative to its top, and
+    back up to its travel height. They spread over it at the height they come at (fully up, or the
+    other trough's travel height) before going down: spread and descent in one move, the channels
+    pushed ahead of channel 1 towards the front (trough100_3) found no way down (refused)."""
+    s.say(f"move liha/1-8 to {trough}")
+    s.say(f"move liha/1-8 to {trough} z={height}")
+    s.say(f"move liha/1-8 to {trough} z=travel")
 
 
 def dilution_tips(path, name, plate, steps, staging):
