@@ -1,7 +1,9 @@
 //! The MCA96 head taking and dropping a whole rack of tips (issue 17), on
 //! `scenes/evo150-mca96.toml` (a bare head: cones with a `tip_grid` that `takes_tips`): planned,
 //! judged by the independent checker as planned and (through the [`Twin`]) as executed, and live
-//! stops during a take or a free, whose executed trajectories the checker judges too.
+//! stops during a take or a free, whose executed trajectories the checker judges too. The deck's
+//! LiHa is the default deck's (DiTi cones, its region's labware with openings and tips): it takes a
+//! tip, pipettes inside the troughs and drops the tip, as the stamping protocol's LiHa does.
 //!
 //! Hand arithmetic from the deck file (its values sourced there from
 //! ../shared/data/evo150_scene_facts.json):
@@ -305,6 +307,122 @@ fn a_head_with_fixed_tips_takes_none() {
     // A plate is still a gripper's business: not a tip rack, so the old message.
     let err = e.plan("take mca96/1 plate_1").unwrap_err().to_string();
     assert!(err.contains("`mca96/1` is not a gripper"), "{err}");
+}
+
+// ---- the LiHa of the MCA96 deck: the default deck's DiTi cones --------------------------------------
+
+/// The bodies of the MCA96 deck's LiHa (the arm, its channels, their cones) and the labware of its
+/// region (grids 1-11) are the default deck's: same boxes, axes, homes, cones and openings.
+#[test]
+fn the_mca96_decks_liha_and_its_labware_are_the_default_decks() {
+    let mca = mca_deck();
+    let default = gantry_geometry::default_scene();
+    let parent = |s: &Scene, b: &gantry_geometry::Body| b.parent.map(|p| s.body(p).id.clone());
+    let mut n = 0;
+    for b in default.bodies.iter().filter(|b| b.id.starts_with("liha")) {
+        let m = mca.body(mca.body_id(&b.id).unwrap_or_else(|| panic!("no {}", b.id)));
+        assert_eq!(parent(&mca, m), parent(&default, b), "{}", b.id);
+        let unparented = |b: &gantry_geometry::Body| gantry_geometry::Body {
+            parent: None,
+            ..b.clone()
+        };
+        assert_eq!(unparented(m), unparented(b), "{}", b.id);
+        n += 1;
+    }
+    // The arm, 8 channels, 8 cones.
+    assert_eq!(n, 17);
+    assert_eq!(
+        mca.bodies
+            .iter()
+            .filter(|b| b.id.starts_with("liha"))
+            .count(),
+        17
+    );
+    for id in [
+        "trough100_1",
+        "trough100_2",
+        "trough100_3",
+        "tips200_1",
+        "tips200_2",
+        "tips200_3",
+        "tips1000_1",
+        "tips1000_2",
+        "diti_waste_1",
+    ] {
+        let o = |s: &Scene| s.objects[s.object_id(id).expect("object").index()].clone();
+        assert_eq!(o(&mca), o(&default), "{id}");
+        assert!(o(&mca).openings.is_some(), "{id}");
+    }
+}
+
+/// On the MCA96 deck the LiHa takes a tip, pipettes inside the troughs and drops the tip into the
+/// DiTi waste, as `protocols/stamping-evo150-mca96.gantry` does. Hand arithmetic from the deck file:
+/// * `tips200_1`: min [201.3, 265.7, 4.5], max [328.3, 354.2, 104.5]; spot A1 12.2 from its left and
+///   13.2 from its rear edge: (213.5, 341.0); the spots' bottom 4.5 + 41.5 = 46, so the cone's end
+///   (`liha/1`'s origin) stops one extension, 58.5 − 11.0 = 47.5, above it: 93.5.
+/// * `trough100_3`: min [138, 67.2, 10], max [162, 151.2, 101]; its one opening's centre 11.7 from
+///   the left and 40.9 from the rear edge: (149.7, 110.3). `z=top-40mm` puts the tip's end at 61,
+///   the cone's end at 108.5.
+/// * `trough100_1`: max y 343.2, so its centre is at (149.7, 302.3); `z=dispense` puts the tip's
+///   end at 10 + 87.4 = 97.4, the cone's end at 144.9.
+/// * `diti_waste_1`: min [341, −4.3, 4.5], max [484, 150.7, 130]; its opening centred
+///   (341 + 71.5, −4.3 + 77.5) = (412.5, 73.2); the tip drops with its end at the dispense height
+///   4.5 + 125.5 = 130, the cone's end at 177.5.
+#[test]
+fn the_mca96_decks_liha_takes_a_tip_pipettes_in_the_troughs_and_drops_it_into_the_waste() {
+    let e = Twin::new(mca_deck());
+    let (plan, report) = e.plan_checked("take liha/1 tips200_1:A1");
+    let attach = step_end(&report, "attach");
+    for (axis, want) in [("x", 213.5), ("y", 341.0), ("z", 93.5)] {
+        near(
+            position(&report, "liha/1", axis, attach).unwrap(),
+            want,
+            axis,
+        );
+    }
+    let tips = body(&report, "liha/1/cone")["tips"].as_array().unwrap();
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    near(tips[0]["extension"].as_f64().unwrap(), 47.5, "extension");
+    e.commit(&plan).unwrap();
+
+    for (request, want) in [
+        (
+            "move liha/1 to trough100_3 z=top-40mm",
+            [149.7, 110.3, 108.5],
+        ),
+        (
+            "move liha/1 to trough100_3 z=travel",
+            [149.7, 110.3, 10.0 + 114.2 + 47.5],
+        ),
+        (
+            "move liha/1 to trough100_1 z=dispense",
+            [149.7, 302.3, 144.9],
+        ),
+        ("move liha/1 z=223.5mm", [149.7, 302.3, 223.5]),
+    ] {
+        let (plan, report) = e.plan_checked(request);
+        let end = report["makespan"].as_f64().unwrap();
+        for (a, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let got = position(&report, "liha/1", axis, end).unwrap();
+            near(got, want[a], &format!("{request}: {axis}"));
+        }
+        e.commit(&plan).unwrap();
+    }
+
+    let (plan, report) = e.plan_checked("free liha/1 diti_waste_1");
+    let eject = step_end(&report, "eject");
+    for (axis, want) in [("x", 412.5), ("y", 73.2), ("z", 177.5)] {
+        near(
+            position(&report, "liha/1", axis, eject).unwrap(),
+            want,
+            axis,
+        );
+    }
+    let tips = body(&report, "liha/1/cone")["tips"].as_array().unwrap();
+    assert_eq!(tips[0]["until"].as_f64().unwrap(), eject);
+    e.commit(&plan).unwrap();
+    let err = e.plan("free liha/1 diti_waste_1").unwrap_err().to_string();
+    assert!(err.contains("`liha/1` has no tip to drop"), "{err}");
 }
 
 // ---- live stops during a head's take or free -------------------------------------------------------
