@@ -179,7 +179,12 @@ fn main() -> ExitCode {
             saved.revision
         );
         for (path, body) in [(&svg_path, svg(&saved.figures)), (&table_path, note)] {
-            if let Err(e) = std::fs::write(path, body) {
+            // `target/` is absent when builds go to another CARGO_TARGET_DIR.
+            let written = path
+                .parent()
+                .map_or(Ok(()), std::fs::create_dir_all)
+                .and_then(|()| std::fs::write(path, body));
+            if let Err(e) = written {
                 eprintln!("cannot write {}: {e}", path.display());
                 failed = true;
             }
