@@ -235,3 +235,55 @@ fn the_readme_active_evading_script_goes_ahead() {
     );
     assert!(out.contains("went ahead of: #1 `move roma y=600mm`"));
 }
+
+/// The same case on a real-time clock (sped up 5×, 40 ms lead): the queued move is cut off
+/// through the dispatcher before it begins, the LiHa goes ahead, and what the controllers ran is
+/// the engine's timeline, both passing the checker.
+#[test]
+fn live_request_goes_ahead_on_a_real_time_clock() {
+    let clock = gantry_dispatch::Clock::scaled(5.0).expect("a valid speed-up");
+    let engine = Engine::new(default_scene(), Config::default()).expect("engine");
+    let config = LiveConfig {
+        lead: Duration::from_millis(40),
+        ..LiveConfig::default()
+    };
+    let live = LiveEngine::simulated_with(engine, clock.clone(), config).expect("simulated deck");
+    let handles: Vec<_> = [HAND, QUEUED, LIHA]
+        .iter()
+        .flat_map(|r| {
+            live.submit(r)
+                .unwrap_or_else(|e| panic!("`{r}` is refused: {e}"))
+        })
+        .collect();
+    let done: Vec<MoveDone> = handles
+        .iter()
+        .map(|h| {
+            h.wait_timeout(Duration::from_secs(60))
+                .unwrap_or_else(|| panic!("`{}` did not end within 60 s", h.request()))
+                .unwrap_or_else(|e| panic!("`{}` failed: {e}", h.request()))
+        })
+        .collect();
+    // Everything has run out once the clock is past the timeline's end.
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while live.report().makespan > clock.now() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let planned = serde_json::to_value(live.report()).expect("report");
+    let ran = serde_json::to_value(live.executed_report().expect("executed")).expect("report");
+    crate::checker::assert_valid(&planned);
+    crate::checker::assert_valid(&ran);
+    crate::checker::assert_same_motion(&planned, &ran);
+    let (liha, queued) = (&done[2], &done[1]);
+    assert!(liha.started < queued.started, "{liha:?} vs {queued:?}");
+    let notes: Vec<String> = live
+        .summaries(liha.id)
+        .into_iter()
+        .flat_map(|s| s.ahead_of)
+        .collect();
+    assert!(notes.iter().any(|n| n.contains(QUEUED)), "{notes:?}");
+    // Its y move still takes its closed-form 1.1333 s.
+    assert!(
+        (queued.finished - queued.started - (0.8 + 1.0 / 3.0)).abs() < 1e-6,
+        "{queued:?}"
+    );
+}

@@ -10,8 +10,9 @@
 //! any motion planned around committed motion), and the decision is by cost:
 //!
 //! 1. The request is planned as always (A: it waits).
-//! 2. If it waits or starts late, the statements it could go ahead of are picked: queued (not
-//!    begun, so the controllers have not started them and a cut-off stops nothing that moves),
+//! 2. If it waits or starts late, the statements it could go ahead of are picked: beginning after
+//!    the request could begin and before it would end, queued (not begun, so the controllers have
+//!    not started them and a cut-off stops nothing that moves),
 //!    plain moves (no grip, release or tip: what they do to objects keeps its order), of no
 //!    higher priority than the request (§2.4.5), on devices unrelated to the request's, starting
 //!    before the request would end.
@@ -50,6 +51,8 @@ pub(super) struct GoAhead {
     pub(super) replanned: Vec<usize>,
     pub(super) waiting_end: f64,
     pub(super) ahead_end: f64,
+    /// The earliest motion going ahead hands over (to tell whether the trial made it late).
+    pub(super) first_start: f64,
 }
 
 /// [`super::ActiveEvading`] as the engine uses it: `min_gain` in seconds of clock time, `None`
@@ -90,8 +93,11 @@ impl Shared {
         // A's latest end of the request: never, when it cannot be planned.
         let mut end_a = f64::INFINITY;
         let mut delayed = true;
+        // When its devices are free: it cannot begin sooner whatever goes ahead of what.
+        let mut free_from = now;
         match planned {
             Some((_, statements, t0)) => {
+                free_from = *t0;
                 end_a = f64::NEG_INFINITY;
                 delayed = false;
                 for (_, statement, result) in statements {
@@ -131,8 +137,14 @@ impl Shared {
                 && s.device.is_some_and(unrelated)
                 && s.spans.iter().all(|sp| unrelated(sp.body))
         };
+        // Those that begin after the request could and before it would end: the ones it waits
+        // behind. One that begins with it or before (on a real clock, motion handed over a lead
+        // ahead has not begun either) is left as it is.
         let yielded: Vec<usize> = (0..st.stmts.len())
-            .filter(|&k| may_yield(k) && st.stmts[k].window[0] < end_a)
+            .filter(|&k| {
+                let w = st.stmts[k].window;
+                may_yield(k) && w[0] > free_from + gain && w[0] < end_a
+            })
             .collect();
         if yielded.is_empty() || yielded.len() > self.evading.max_replanned {
             return Ok(None);
@@ -193,6 +205,7 @@ impl Shared {
             replanned,
             waiting_end,
             ahead_end,
+            first_start: super::react::earliest_new_start(st, &trial.tl),
         }))
     }
 

@@ -1191,6 +1191,7 @@ impl Shared {
                 // Unreachable behind what is queued: perhaps not ahead of it.
                 Err(e @ EngineError::Unreachable { .. }) => {
                     match self.go_ahead(st, text, now, attempt, None)? {
+                        Some(ahead) if self.late(attempt, ahead.first_start) => continue,
                         Some(ahead) => return self.submit_ahead(st, text, now, &ahead),
                         None => return Err(e),
                     }
@@ -1201,6 +1202,11 @@ impl Shared {
                 continue;
             }
             if let Some(ahead) = self.go_ahead(st, text, now, attempt, Some(&request))? {
+                // On a real clock the trial took time: too late to hand over what it planned, the
+                // request is planned again with a doubled lead.
+                if self.late(attempt, ahead.first_start) {
+                    continue;
+                }
                 return self.submit_ahead(st, text, now, &ahead);
             }
             let out = self.commit_request(st, request, now);
