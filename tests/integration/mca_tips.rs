@@ -428,22 +428,14 @@ fn the_mca96_decks_liha_takes_a_tip_pipettes_in_the_troughs_and_drops_it_into_th
 // ---- live stops during a head's take or free -------------------------------------------------------
 
 fn live_deck() -> (gantry_dispatch::VirtualClock, gantry_engine::LiveEngine) {
-    let time = gantry_dispatch::VirtualClock::new();
-    let engine =
-        gantry_engine::Engine::new(mca_deck(), gantry_engine::Config::default()).expect("engine");
-    let live = gantry_engine::LiveEngine::simulated(engine, time.clock()).expect("deck");
-    (time, live)
-}
-
-fn live_step(live: &gantry_engine::LiveEngine, step: &str) -> f64 {
-    step_end(&serde_json::to_value(live.report()).unwrap(), step)
+    crate::tips::live_on(mca_deck())
 }
 
 #[test]
 fn a_head_take_aborted_before_its_tips_go_on_leaves_the_head_bare_and_the_rack_full() {
     let (time, live) = live_deck();
     let take = live.submit("take mca96/1 mca_tips_1").unwrap();
-    let attach = live_step(&live, "attach");
+    let attach = crate::tips::live_step(&live, "attach");
     time.advance_to(attach / 2.0);
     take[0].abort().expect("abort");
     assert!(take[0].wait().is_err());
@@ -478,28 +470,17 @@ fn a_head_free_aborted_before_its_tips_come_off_keeps_them_and_the_rack_empty() 
             h[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
         }
     }
-    // Tips of mca_tips_2 on; mca_tips_1 empty. Back into mca_tips_1, aborted half-way.
-    let t = time.now();
-    let free = live.submit("free mca96/1 mca_tips_1").unwrap();
-    let eject = live_step(&live, "eject");
-    time.advance_to(t + (eject - t) / 2.0);
-    free[0].abort().expect("abort");
-    assert!(free[0].wait().is_err());
-    // Still tipped; mca_tips_1 still empty everywhere, so the same free is accepted again.
-    let err = live
-        .submit("take mca96/1 mca_tips_3")
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("has a tip on already"), "{err}");
-    let again = live
-        .submit("free mca96/1 mca_tips_1")
-        .unwrap_or_else(|e| panic!("after the abort: {e}"));
-    time.run_until_idle();
-    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
-    let ran = crate::live::finish_and_check(&time, &live);
+    // Tips of mca_tips_2 on; mca_tips_1 empty. Back into mca_tips_1, aborted half-way: still
+    // tipped, and mca_tips_1 still empty everywhere, so the same free is accepted again.
+    let (ran, abort_at) = crate::tips::abort_a_free_half_way(
+        &time,
+        &live,
+        "free mca96/1 mca_tips_1",
+        "take mca96/1 mca_tips_3",
+    );
     let tips = head_tips(&ran);
     assert_eq!(tips.len(), 2, "{tips:?}");
-    assert!(tips[1]["until"].as_f64().unwrap() > t + (eject - t) / 2.0);
+    assert!(tips[1]["until"].as_f64().unwrap() > abort_at);
     // mca_tips_1 holds tips again: a take from it is accepted once the head is bare … which it
     // is now; the rack is full.
     let h = live
@@ -513,7 +494,7 @@ fn a_head_free_aborted_before_its_tips_come_off_keeps_them_and_the_rack_empty() 
 fn a_head_take_paused_before_its_tips_go_on_takes_them_when_resumed() {
     let (time, live) = live_deck();
     let take = live.submit("take mca96/1 mca_tips_1").unwrap();
-    let attach = live_step(&live, "attach");
+    let attach = crate::tips::live_step(&live, "attach");
     time.advance_to(attach / 2.0);
     take[0].pause().expect("pause");
     // At rest (braking), then resumed: planned again from where it stopped, it takes the tips.

@@ -8,7 +8,7 @@
 //! Its collar sits at the rack's top (104.5), its end — the spots' bottom — at 104.5 − 58.5 = 46.
 //! `diti_waste_1`: base 4.5, tips dropped with their end at EVOware's Z-dispense 125.5 above it.
 
-use gantry_geometry::default_scene;
+use gantry_geometry::{default_scene, Scene};
 use serde_json::Value;
 
 use crate::checker::{assert_valid, position};
@@ -195,17 +195,48 @@ fn the_engine_refuses_tip_statements_a_group_makes_impossible() {
 
 // ---- live stops that lose a tip statement ---------------------------------------------------------
 
-fn live_deck() -> (gantry_dispatch::VirtualClock, gantry_engine::LiveEngine) {
+/// A live engine on simulated controllers on `scene`, in virtual time.
+pub(crate) fn live_on(scene: Scene) -> (gantry_dispatch::VirtualClock, gantry_engine::LiveEngine) {
     let time = gantry_dispatch::VirtualClock::new();
-    let engine = gantry_engine::Engine::new(default_scene(), gantry_engine::Config::default())
-        .expect("engine");
+    let engine =
+        gantry_engine::Engine::new(scene, gantry_engine::Config::default()).expect("engine");
     let live = gantry_engine::LiveEngine::simulated(engine, time.clock()).expect("deck");
     (time, live)
 }
 
+fn live_deck() -> (gantry_dispatch::VirtualClock, gantry_engine::LiveEngine) {
+    live_on(default_scene())
+}
+
 /// The instant of `step` ("attach" or "eject") in the live engine's plan.
-fn live_step(live: &gantry_engine::LiveEngine, step: &str) -> f64 {
+pub(crate) fn live_step(live: &gantry_engine::LiveEngine, step: &str) -> f64 {
     step_end(&serde_json::to_value(live.report()).unwrap(), step)
+}
+
+/// `free` (of a tipped device) submitted now and aborted half-way to its eject: it fails, the
+/// tips stay on (`second_take` is refused: a tip on already), the spots it was to fill stay empty
+/// (the same free is accepted again and runs). Returns what ran (checked) and the abort instant.
+pub(crate) fn abort_a_free_half_way(
+    time: &gantry_dispatch::VirtualClock,
+    live: &gantry_engine::LiveEngine,
+    free: &str,
+    second_take: &str,
+) -> (Value, f64) {
+    let t = time.now();
+    let first = live.submit(free).unwrap();
+    let eject = live_step(live, "eject");
+    let abort_at = t + (eject - t) / 2.0;
+    time.advance_to(abort_at);
+    first[0].abort().expect("abort");
+    assert!(first[0].wait().is_err());
+    let err = live.submit(second_take).unwrap_err().to_string();
+    assert!(err.contains("has a tip on already"), "{err}");
+    let again = live
+        .submit(free)
+        .unwrap_or_else(|e| panic!("after the abort: {e}"));
+    time.run_until_idle();
+    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    (crate::live::finish_and_check(time, live), abort_at)
 }
 
 fn tips_of_cone(report: &Value) -> Vec<Value> {
@@ -250,28 +281,17 @@ fn a_free_aborted_before_its_tip_comes_off_leaves_the_tip_on() {
     let take = live.submit("take liha/1 tips200_1:A1").unwrap();
     time.run_until_idle();
     take[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
-    let t = time.now();
-    let free = live.submit("free liha/1 tips200_1:A1").unwrap();
-    let eject = live_step(&live, "eject");
-    time.advance_to(t + (eject - t) / 2.0);
-    free[0].abort().expect("abort");
-    assert!(free[0].wait().is_err());
     // Still tipped: a second take is refused; A1 still empty: the free back into it is accepted
     // (into a full spot it would be refused).
-    let err = live
-        .submit("take liha/1 tips200_1:A2")
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("has a tip on already"), "{err}");
-    let again = live
-        .submit("free liha/1 tips200_1:A1")
-        .unwrap_or_else(|e| panic!("after the abort: {e}"));
-    time.run_until_idle();
-    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
-    let ran = crate::live::finish_and_check(&time, &live);
+    let (ran, abort_at) = abort_a_free_half_way(
+        &time,
+        &live,
+        "free liha/1 tips200_1:A1",
+        "take liha/1 tips200_1:A2",
+    );
     let tips = tips_of_cone(&ran);
     assert_eq!(tips.len(), 1, "{tips:?}");
-    assert!(tips[0]["until"].as_f64().unwrap() > t + (eject - t) / 2.0);
+    assert!(tips[0]["until"].as_f64().unwrap() > abort_at);
 }
 
 #[test]
