@@ -435,11 +435,14 @@ fn control(ctx: &Ctx) -> R {
     );
 
     // For the README: a slow move under way (its planned path in the viewer) above the others.
-    let back = if roma_x(ctx) > 700.0 { 400.0 } else { 950.0 };
+    // To the far end of roma's x range and slow, so that it runs for seconds whatever the earlier
+    // steps left roma at: at 150 mm/s from near 400 it ran for 1.1 s, and the page went from
+    // waiting to done between two looks (the test failed about 1 run in 10).
+    let back = if roma_x(ctx) > 660.0 { 300.0 } else { 1050.0 };
     retype(
         ctx,
         &format!(
-            "move roma x={back}mm y=500mm speed=150mm/s{}",
+            "move roma x={back}mm y=500mm speed=60mm/s{}",
             char::from(Key::Enter)
         ),
     )?;
