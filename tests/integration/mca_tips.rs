@@ -27,33 +27,13 @@ use gantry_geometry::{load_scene_str, Scene};
 use serde_json::Value;
 
 use crate::checker::position;
+use crate::tips::{body, step_end};
 use crate::twin::Twin;
 
 fn mca_deck() -> Scene {
     let rel = "scenes/evo150-mca96.toml";
     let text = std::fs::read_to_string(gantry_throughput::root().join(rel)).expect("deck file");
     load_scene_str(&text, rel).unwrap_or_else(|e| panic!("{rel}: {e}"))
-}
-
-/// The report's entry of body `id`.
-fn body<'a>(report: &'a Value, id: &str) -> &'a Value {
-    report["bodies"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|b| b["id"] == id)
-        .unwrap_or_else(|| panic!("no body {id}"))
-}
-
-fn step_end(report: &Value, step: &str) -> f64 {
-    report["moves"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .rfind(|m| m["step"] == step)
-        .unwrap_or_else(|| panic!("no {step} step"))["end"]
-        .as_f64()
-        .unwrap()
 }
 
 fn head_tips(report: &Value) -> Vec<Value> {

@@ -16,7 +16,7 @@ use crate::scenarios::report_json;
 use crate::twin::Twin;
 
 /// The report's entry of body `id`.
-fn body<'a>(report: &'a Value, id: &str) -> &'a Value {
+pub(crate) fn body<'a>(report: &'a Value, id: &str) -> &'a Value {
     report["bodies"]
         .as_array()
         .unwrap()
@@ -25,7 +25,8 @@ fn body<'a>(report: &'a Value, id: &str) -> &'a Value {
         .unwrap_or_else(|| panic!("no body {id}"))
 }
 
-fn step_end(report: &Value, step: &str) -> f64 {
+/// When the last step named `step` ("attach", "eject", …) of a report ends.
+pub(crate) fn step_end(report: &Value, step: &str) -> f64 {
     report["moves"]
         .as_array()
         .unwrap()
