@@ -646,19 +646,25 @@ impl Shared {
 
     /// The duration of `b`'s own coordinated stop from `t` on its timeline velocity.
     fn own_stop_duration(&self, st: &LiveState, b: BodyId, t: f64) -> f64 {
+        let (velocity, a_max) = self.stop_inputs(st.tl.own(b), b, t);
+        coordinated_stop(&velocity, &a_max).map_or(0.0, |s| s.duration)
+    }
+
+    /// What the coordinated stop of `b` from `t` brakes from: its own axes' velocities in `own`
+    /// and their `a_max`, in its controller's order.
+    fn stop_inputs(&self, own: &BodyMotion, b: BodyId, t: f64) -> (Vec<f64>, Vec<f64>) {
         let scene = self.scene();
-        let own = st.tl.own(b);
         let body = scene.body(b);
         let axes = own_axes(scene, b.index());
-        let velocity: Vec<f64> = axes
+        let velocity = axes
             .iter()
             .map(|a| own.axes[a.index()].velocity(t))
             .collect();
-        let a_max: Vec<f64> = axes
+        let a_max = axes
             .iter()
             .map(|a| body.axes[a.index()].map_or(f64::INFINITY, |l| l.a_max))
             .collect();
-        coordinated_stop(&velocity, &a_max).map_or(0.0, |s| s.duration)
+        (velocity, a_max)
     }
 
     /// Whether `bodies`, braking from `now` each over at least its entry of `over` (0: its own
@@ -737,14 +743,7 @@ impl Shared {
         let scene = self.scene();
         let axes = own_axes(scene, b.index());
         let body = scene.body(b);
-        let velocity: Vec<f64> = axes
-            .iter()
-            .map(|a| own.axes[a.index()].velocity(te))
-            .collect();
-        let a_max: Vec<f64> = axes
-            .iter()
-            .map(|a| body.axes[a.index()].map_or(f64::INFINITY, |l| l.a_max))
-            .collect();
+        let (velocity, a_max) = self.stop_inputs(own, b, te);
         let braking = |source: BrakingFailure| {
             internal(InternalError::Braking {
                 body: body.id.clone(),
