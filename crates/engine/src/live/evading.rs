@@ -43,16 +43,22 @@ pub(super) type PlannedRequest = (
     f64,
 );
 
-/// The decision to go ahead: the statements cut off (indices into the live state's statements)
-/// and the latest ends without and with going ahead.
+/// The decision to go ahead (indices into the live state's statements).
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct GoAhead {
+    /// The statements cut off where they would begin.
     pub(super) yielded: Vec<usize>,
+    /// Every statement that loses its motion with them and is planned again after the request.
     pub(super) replanned: Vec<usize>,
-    pub(super) waiting_end: f64,
-    pub(super) ahead_end: f64,
     /// The earliest motion going ahead hands over (to tell whether the trial made it late).
     pub(super) first_start: f64,
+}
+
+/// The latest planned end of statements `ks` of `state`.
+fn latest_end(state: &LiveState, ks: impl IntoIterator<Item = usize>) -> f64 {
+    ks.into_iter()
+        .map(|k| state.stmts[k].window[1])
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// [`super::ActiveEvading`] as the engine uses it: `min_gain` in seconds of clock time, `None`
@@ -191,21 +197,15 @@ impl Shared {
         }) {
             return Ok(None);
         }
-        let end_of = |state: &LiveState, ks: &mut dyn Iterator<Item = usize>| {
-            ks.map(|k| state.stmts[k].window[1])
-                .fold(f64::NEG_INFINITY, f64::max)
-        };
-        let waiting_end = end_a.max(end_of(st, &mut replanned.iter().copied()));
-        let ahead_end = end_of(
+        let waiting_end = end_a.max(latest_end(st, replanned.iter().copied()));
+        let ahead_end = latest_end(
             &trial,
-            &mut (first_new..trial.stmts.len()).chain(replanned.iter().copied()),
+            (first_new..trial.stmts.len()).chain(replanned.iter().copied()),
         );
-        Ok((ahead_end + gain < waiting_end).then_some(GoAhead {
+        Ok((ahead_end + gain < waiting_end).then(|| GoAhead {
             yielded,
-            replanned,
-            waiting_end,
-            ahead_end,
             first_start: super::react::earliest_new_start(st, &trial.tl),
+            replanned,
         }))
     }
 

@@ -1186,30 +1186,25 @@ impl Shared {
     ) -> Result<Vec<(StatementId, String, Arc<handle::Cell>)>, EngineError> {
         for attempt in 0..ATTEMPTS {
             let now = self.planning_now(attempt);
-            let request = match self.plan_request(st, text, now) {
-                Ok(request) => request,
-                // Unreachable behind what is queued: perhaps not ahead of it.
-                Err(e @ EngineError::Unreachable { .. }) => {
-                    match self.go_ahead(st, text, now, attempt, None)? {
-                        Some(ahead) if self.late(attempt, ahead.first_start) => continue,
-                        Some(ahead) => return self.submit_ahead(st, text, now, &ahead),
-                        None => return Err(e),
-                    }
-                }
+            // Unreachable behind what is queued: perhaps not ahead of it.
+            let planned = match self.plan_request(st, text, now) {
+                Ok(request) => Ok(request),
+                Err(e @ EngineError::Unreachable { .. }) => Err(e),
                 Err(e) => return Err(e),
             };
-            if self.late(attempt, react::earliest_new_start(st, &request.0)) {
-                continue;
-            }
-            if let Some(ahead) = self.go_ahead(st, text, now, attempt, Some(&request))? {
-                // On a real clock the trial took time: too late to hand over what it planned, the
-                // request is planned again with a doubled lead.
-                if self.late(attempt, ahead.first_start) {
+            if let Ok(request) = &planned {
+                if self.late(attempt, react::earliest_new_start(st, &request.0)) {
                     continue;
                 }
-                return self.submit_ahead(st, text, now, &ahead);
             }
-            let out = self.commit_request(st, request, now);
+            match self.go_ahead(st, text, now, attempt, planned.as_ref().ok())? {
+                // On a real clock the trial took time: too late to hand over what it planned, the
+                // request is planned again with a doubled lead.
+                Some(ahead) if self.late(attempt, ahead.first_start) => continue,
+                Some(ahead) => return self.submit_ahead(st, text, now, &ahead),
+                None => {}
+            }
+            let out = self.commit_request(st, planned?, now);
             self.hand_over(st)?;
             self.settle(st, self.now());
             return Ok(out);
