@@ -306,14 +306,9 @@ impl<'a> Side<'a> {
         if let Some(lin) = self.lin3() {
             return lin_end(&lin);
         }
-        let dims = self.dimension.map_or(f64::NEG_INFINITY, |d| {
-            d.min
-                .iter()
-                .chain(d.max.iter())
-                .filter(|m| !m.is_constant())
-                .map(AxisMotion::end_time)
-                .fold(f64::NEG_INFINITY, f64::max)
-        });
+        let dims = self
+            .dimension
+            .map_or(f64::NEG_INFINITY, DimensionMotion::change_end);
         (0..3)
             .map(|i| match &self.lin[i] {
                 Some(l) => l.end_time(),

@@ -26,17 +26,12 @@ pub(super) fn rest_from(scene: &Scene, tl: &Timeline) -> Vec<f64> {
         .collect()
 }
 
-/// When `b`'s box stops changing size (0 for one that never does): its dimension motion is
-/// constant afterwards.
+/// When `b`'s box stops changing size (`−∞` for one that never does).
 fn resize_end(tl: &Timeline, b: BodyId) -> f64 {
-    tl.own(b).dimension.as_ref().map_or(0.0, |d| {
-        d.min
-            .iter()
-            .chain(d.max.iter())
-            .filter(|a| !a.segments().is_empty())
-            .map(gantry_geometry::motion::AxisMotion::end_time)
-            .fold(0.0, f64::max)
-    })
+    tl.own(b)
+        .dimension
+        .as_ref()
+        .map_or(f64::NEG_INFINITY, |d| d.change_end())
 }
 
 /// `b`'s box (clearance included) with its own values from `state` and its size at `t`: the
@@ -48,14 +43,8 @@ pub(super) fn box_at(
     state: &State,
     t: f64,
 ) -> gantry_geometry::Aabb {
-    let mut v = scene.volume(b, state);
-    if let Some(d) = &tl.own(b).dimension {
-        for k in 0..3 {
-            v.min[k] += d.min[k].position(t);
-            v.max[k] += d.max[k].position(t);
-        }
-    }
-    v
+    let v = scene.volume(b, state);
+    tl.own(b).dimension.as_ref().map_or(v, |d| d.resized(v, t))
 }
 
 impl Oracle<'_, '_> {

@@ -813,6 +813,26 @@ impl DimensionMotion {
             max: std::array::from_fn(|i| self.max[i].shifted(dt)),
         }
     }
+
+    /// `b` with its corners offset as this change has them at `t`.
+    pub fn resized(&self, mut b: Aabb, t: f64) -> Aabb {
+        for i in 0..3 {
+            b.min[i] += self.min[i].position(t);
+            b.max[i] += self.max[i].position(t);
+        }
+        b
+    }
+
+    /// When the box stops changing size (`−∞` if it never does): the offsets are constant
+    /// afterwards.
+    pub fn change_end(&self) -> f64 {
+        self.min
+            .iter()
+            .chain(self.max.iter())
+            .filter(|m| !m.is_constant())
+            .map(AxisMotion::end_time)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
 }
 
 /// A body's motion: per axis (index = [`crate::Axis::index`]) the position of its origin, and
@@ -897,14 +917,8 @@ impl BodyMotion {
     /// The box of a body with this (absolute) motion at `t`: `shape` moved to the origin, corners
     /// offset by the dimension motion, grown by `clearance` (§2.4.6).
     pub fn volume_at(&self, shape: &Aabb, clearance: f64, t: f64) -> Aabb {
-        let o = self.position(t);
-        let mut b = shape.translated(o);
-        if let Some(d) = &self.dimension {
-            for i in 0..3 {
-                b.min[i] += d.min[i].position(t);
-                b.max[i] += d.max[i].position(t);
-            }
-        }
+        let b = shape.translated(self.position(t));
+        let b = self.dimension.as_ref().map_or(b, |d| d.resized(b, t));
         b.inflated(clearance)
     }
 
