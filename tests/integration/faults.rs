@@ -521,9 +521,73 @@ fn reaches(
     Some(hi)
 }
 
-/// One drift case: `fraction` of the commanded travel, below the limit over the whole stretch
-/// (`latched == false`: the statements end done, the body where the drift put it) or past it
-/// (the controller latches a following error mid-stretch and brakes).
+/// The boundaries of `body`'s planned pieces (any axis of its origin) in `(from, to]`, in order:
+/// the instants at which its controller ends a segment and the engine reads it.
+fn piece_ends(plan: &serde_json::Value, body: &str, [from, to]: [f64; 2]) -> Vec<f64> {
+    let b = plan["bodies"]
+        .as_array()
+        .expect("bodies")
+        .iter()
+        .find(|b| b["id"] == body)
+        .expect("the body");
+    let mut ends: Vec<f64> = ["x", "y", "z"]
+        .iter()
+        .flat_map(|a| b["origin"][a].as_array().cloned().unwrap_or_default())
+        .map(|p| p["t1"].as_f64().expect("t1"))
+        .filter(|&t| t > from + 1e-9 && t <= to + 1e-9)
+        .collect();
+    ends.sort_by(f64::total_cmp);
+    ends.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    ends
+}
+
+/// The planned velocity of `body.axis` just before `t`, from backward differences of the plan
+/// (Richardson: exact for the plan's pieces of degree ≤ 2, whatever piece follows `t`).
+fn velocity_before(plan: &serde_json::Value, body: &str, axis: &str, t: f64) -> f64 {
+    let p = |dt: f64| position(plan, body, axis, t - dt).expect("planned");
+    let back = |h: f64| (p(0.0) - p(h)) / h;
+    2.0 * back(5e-4) - back(1e-3)
+}
+
+/// Where `device` comes to rest when it brakes at `t` by the coordinated stop of its own axes
+/// (each within its `a_max`, all at rest after the longest of `|v|/a_max`), its drifting `axis`
+/// really at `real` and moving at `1 − fraction` times the plan's velocity, the others as planned.
+fn braked_rest(
+    plan: &serde_json::Value,
+    device: &str,
+    (axis, real, fraction): (&str, f64, f64),
+    t: f64,
+) -> (f64, f64) {
+    let scene = default_scene();
+    let body = scene
+        .body(scene.body_id(device).expect("the device"))
+        .clone();
+    let v_axis = (1.0 - fraction) * velocity_before(plan, device, axis, t);
+    let mut duration = 0.0f64;
+    for (name, a) in [
+        ("x", gantry_geometry::Axis::X),
+        ("y", gantry_geometry::Axis::Y),
+        ("z", gantry_geometry::Axis::Z),
+    ] {
+        if let Some(l) = body.axis(a) {
+            let v = if name == axis {
+                v_axis
+            } else {
+                velocity_before(plan, device, name, t)
+            };
+            duration = duration.max(v.abs() / l.a_max);
+        }
+    }
+    (real + 0.5 * v_axis * duration, duration)
+}
+
+/// One drift case. Below the limit (`latched == false`: `fraction` of the stretch's travel), the
+/// drift shows at the first end of a planned piece after it began at which the controller is
+/// more than 1e-6 mm off the plan: there the engine takes the controller's position and velocity
+/// as truth, brakes the device (the stop ends the drift) and plans the statement again from where
+/// it comes to rest, so it ends done at its planned end. Past the limit (`fraction` such that the
+/// error reaches the limit inside the stretch's first piece, before any reading), the controller
+/// latches a following error and brakes, and the statement fails with it.
 fn one_drift_case(c: &DriftContext, fraction: f64, latched: bool) {
     let what = format!("drift {fraction} {}", c.name);
     let (time, live) = live();
@@ -551,47 +615,18 @@ fn one_drift_case(c: &DriftContext, fraction: f64, latched: bool) {
     });
     let reach = DRIFT_LIMIT / fraction;
     let latch = reaches(&plan, c.device, axis, stretch, reach);
+    // The first reading off the plan: the controller is c0 + (1 − fraction)·(p − c0) there.
+    let read = piece_ends(&plan, c.device, stretch)
+        .into_iter()
+        .find(|&t| fraction * (at(t) - c0).abs() > 1e-6)
+        .expect("the stretch moves the axis");
     assert_eq!(
-        latch.is_some(),
+        latch.is_some_and(|t| t < read),
         latched,
-        "{what}: the case does not test what it says"
+        "{what}: the case does not test what it says (latch {latch:?}, first reading {read})"
     );
     time.run_until_idle();
-    // Where the controller really is, from the drift's parameters and the plan alone.
-    let expected = match latch {
-        None => c0 + (1.0 - fraction) * (planned_end - c0),
-        Some(t) => {
-            // The axis falls short by the limit at the latch and brakes from its real velocity,
-            // the command's scaled by 1 − fraction, by the coordinated stop of the device's axes.
-            // The velocity just before `t`, from backward differences of the plan (Richardson:
-            // exact for the plan's pieces of degree ≤ 2, whatever piece follows `t`).
-            let v = |body: &str, axis: &str| {
-                let p = |dt: f64| position(&plan, body, axis, t - dt).expect("planned");
-                let back = |h: f64| (p(0.0) - p(h)) / h;
-                2.0 * back(5e-4) - back(1e-3)
-            };
-            let sign = (planned_end - c0).signum();
-            let real = c0 + sign * (reach - DRIFT_LIMIT);
-            let scene = default_scene();
-            let body = scene
-                .body(scene.body_id(c.device).expect("the device"))
-                .clone();
-            let vx = (1.0 - fraction) * v(c.device, axis);
-            let mut duration = 0.0f64;
-            for (name, a) in [
-                ("x", gantry_geometry::Axis::X),
-                ("y", gantry_geometry::Axis::Y),
-                ("z", gantry_geometry::Axis::Z),
-            ] {
-                if let Some(l) = body.axis(a) {
-                    let vel = if name == axis { vx } else { v(c.device, name) };
-                    duration = duration.max(vel.abs() / l.a_max);
-                }
-            }
-            real + 0.5 * vx * duration
-        }
-    };
-    let ran = finish_and_check_within(&time, &live, 2.0 * DRIFT_LIMIT);
+    let ran = finish_and_check_within(&time, &live, 1e-6);
     let real = sim.position()[index];
     let engine_end = position(
         &serde_json::to_value(live.report()).expect("json"),
@@ -605,29 +640,23 @@ fn one_drift_case(c: &DriftContext, fraction: f64, latched: bool) {
         "{what}: the engine has {} at {engine_end}, its controller at {real}",
         c.device
     );
-    // Where the drift put it: at the end of the braking (the end of the run; a failed statement is
-    // not planned again), or, when it stayed below the limit, where the plan has it arrive (what
-    // counted on the planned position may move it on afterwards: a transfer carries the plate on
-    // to its site, a push pushes the body that fell short again), in what ran.
-    let found = match latch {
-        Some(_) => real,
-        None => {
-            let arrives = reaches(
-                &plan,
-                c.device,
-                axis,
-                stretch,
-                (planned_end - c0).abs() - 1e-9,
-            )
-            .expect("the plan arrives");
-            position(&ran, c.device, axis, arrives).expect("what ran")
-        }
+    // Where the drift put it, from the drift's parameters and the plan alone: at the latch, the
+    // axis falls short by the limit and brakes from its real velocity; at the first reading, it is
+    // where the drift has it and the engine brakes it from its real velocity.
+    let (stop, real_there) = match latch {
+        Some(t) => (t, c0 + (at(t) - c0).signum() * (reach - DRIFT_LIMIT)),
+        None => (read, c0 + (1.0 - fraction) * (at(read) - c0)),
     };
-    if c.device_addressed || latch.is_none() {
+    let (rest, braking) = braked_rest(&plan, c.device, (axis, real_there, fraction), stop);
+    let ran_at = |t: f64| position(&ran, c.device, axis, t).expect("what ran");
+    if c.device_addressed {
         assert!(
-            (found - expected).abs() < 1e-6,
-            "{what}: {} is at {found}, the drift puts it at {expected}",
-            c.device
+            (ran_at(stop) - real_there).abs() < 1e-6 && (ran_at(stop + braking) - rest).abs() < 1e-6,
+            "{what}: {} stopped at {} and came to rest at {}; the drift puts it at {real_there} at \
+             {stop} and at rest at {rest} after {braking} s",
+            c.device,
+            ran_at(stop),
+            ran_at(stop + braking),
         );
     }
     // Every statement resolved once; the addressed one as the drift says.
@@ -639,22 +668,28 @@ fn one_drift_case(c: &DriftContext, fraction: f64, latched: bool) {
         );
     }
     let last = handles.last().expect("statements");
+    let coordinate = match axis {
+        "x" => 0,
+        "y" => 1,
+        _ => 2,
+    };
     match (latch, last.try_outcome()) {
         (None, Some(Ok(done))) if c.device_addressed => {
-            let p = done.position[match axis {
-                "x" => 0,
-                "y" => 1,
-                _ => 2,
-            }];
+            // Planned again from where it came to rest, it ends where it was planned to.
+            let p = done.position[coordinate];
             assert!(
-                (p - real).abs() < 1e-6,
-                "{what}: done at {p}, really at {real}"
+                (p - planned_end).abs() < 1e-6 && (real - planned_end).abs() < 1e-6,
+                "{what}: done at {p}, really at {real}, planned to end at {planned_end}"
             );
         }
         (Some(_), Some(Err(MoveFailure::Failed { reason, .. }))) if c.device_addressed => {
             assert!(
                 reason.to_string().contains("following error"),
                 "{what}: {reason}"
+            );
+            assert!(
+                (real - rest).abs() < 1e-6,
+                "{what}: at rest at {real}, the drift puts it at {rest}"
             );
         }
         (_, outcome) if !c.device_addressed => assert!(outcome.is_some()),
@@ -683,11 +718,12 @@ fn finish_and_check_within(time: &VirtualClock, live: &LiveEngine, tol: f64) -> 
 }
 
 /// Drift in the middle of a move, of a push and of a transfer, below the following-error limit
-/// and past it: each statement resolves exactly once (the one on the drifting device done where
-/// the drift put it, or failed with the following error); the engine's timeline ends with the
-/// body where its controller really is, which is where the drift's parameters put it (computed
-/// here from the plan and the fraction alone); both reports pass the checker (the clearance absorbs
-/// the drift) and are one motion within twice the limit; no deadlock.
+/// and past it: each statement resolves exactly once (the one on the drifting device done at its
+/// planned end after the engine read the drift mid-way, braked the device and planned it again, or
+/// failed with the following error the controller latched before any reading); the device stops
+/// and comes to rest where the drift's parameters put it (computed here from the plan and the
+/// fraction alone); the engine's timeline ends with the body where its controller really is; both
+/// reports pass the checker and are one motion (within 1e-6 mm); no deadlock.
 #[test]
 fn a_drift_mid_move_mid_push_and_mid_transfer_is_taken_as_truth_and_resolves_once() {
     let (tx, rx) = std::sync::mpsc::channel();
@@ -711,12 +747,17 @@ fn a_drift_mid_move_mid_push_and_mid_transfer_is_taken_as_truth_and_resolves_onc
                     window(&plan, c.requests[0], c.inject_in)[1],
                     window(&plan, second, c.drifts_in)[1],
                 ];
-                let travel = (position(&plan, c.device, c.axis.0, w[1]).expect("planned")
-                    - position(&plan, c.device, c.axis.0, w[0]).expect("planned"))
-                .abs();
+                let at = |t: f64| position(&plan, c.device, c.axis.0, t).expect("planned");
+                let travel = (at(w[1]) - at(w[0])).abs();
                 assert!(travel > 10.0, "{}: the stretch moves {travel} mm", c.name);
+                // Past the limit before the end of the first piece that moves the axis.
+                let first = piece_ends(&plan, c.device, w)
+                    .into_iter()
+                    .map(|t| (at(t) - at(w[0])).abs())
+                    .find(|&d| d > 1e-3)
+                    .expect("a piece that moves the axis");
                 one_drift_case(c, 0.5 * DRIFT_LIMIT / travel, false);
-                one_drift_case(c, 1.5 * DRIFT_LIMIT / travel, true);
+                one_drift_case(c, 1.5 * DRIFT_LIMIT / first, true);
             }
         });
         let _ = tx.send(run);
@@ -730,10 +771,12 @@ fn a_drift_mid_move_mid_push_and_mid_transfer_is_taken_as_truth_and_resolves_onc
 
 /// `fault DEVICE drift [AXIS] [SHARE%]` in a `gantry run` script: while roma runs from y = 200 to
 /// 300 its y axis is told to fall short by 0.1 %; the drift begins where it next stands still (at
-/// 300), so the way back to 100 ends at 300 − 0.999·200 = 100.2 (0.2 mm, below roma's limit of
-/// min(2, 1/2) = 0.5 mm from the clearances of roma and its gripper). What ran says so, the
-/// statement is done with its target held within the 0.2 mm the report states, and both reports
-/// pass the checker. A bad axis or share is refused before anything moves.
+/// 300), so on the way back to 100 the controller runs short of its command by 0.1 % of the way
+/// done. The engine reads that at the first end of a planned piece, brakes roma there (the stop
+/// ends the drift) and plans the way back again from where it came to rest: it ends done at 100
+/// exactly. roma's stated drift is how far it was off (more than nothing, at most 0.1 % of the
+/// 200 mm), the timeline and what ran are one motion, and both pass the checker. A bad axis or
+/// share is refused before anything moves.
 #[test]
 fn a_script_line_makes_an_axis_drift_from_its_next_standstill() {
     use gantry_engine::script::{Pace, Script};
@@ -748,15 +791,23 @@ fn a_script_line_makes_an_axis_drift_from_its_next_standstill() {
         .expect("the script runs");
     assert_eq!(run.refused().count(), 0);
     let ran = serde_json::to_value(&run.report).expect("json");
+    let planned = serde_json::to_value(live.report()).expect("json");
     crate::checker::assert_valid(&ran);
-    crate::checker::assert_valid(&serde_json::to_value(live.report()).expect("json"));
+    crate::checker::assert_valid(&planned);
+    crate::checker::assert_same_motion(&planned, &ran);
     let end = ran["makespan"].as_f64().expect("makespan");
     let y = position(&ran, "roma", "y", end).expect("roma ran");
-    assert!((y - 100.2).abs() < 1e-6, "roma ended at {y}");
+    assert!((y - 100.0).abs() < 1e-9, "roma ended at {y}");
     let back = &ran["moves"][1];
     assert_eq!(back["outcome"], "done", "{back}");
-    let tolerance = back["tolerance"].as_f64().expect("a tolerance");
-    assert!((tolerance - 0.2).abs() < 1e-6, "{back}");
+    let roma = planned["bodies"]
+        .as_array()
+        .expect("bodies")
+        .iter()
+        .find(|b| b["id"] == "roma")
+        .expect("roma");
+    let drift = roma["drift"].as_f64().expect("roma's stated drift");
+    assert!(drift > 1e-6 && drift <= 0.2 + 1e-9, "{drift}");
     for (bad, needle) in [
         ("@0.2 fault liha drift q\n", "no own axis `q`"),
         ("@0.2 fault liha drift x 100%\n", "is not a share"),
@@ -770,15 +821,15 @@ fn a_script_line_makes_an_axis_drift_from_its_next_standstill() {
 }
 
 /// A drift that shows only at a standstill inside one dispatcher move: roma stands at y = 100 when
-/// its y axis is told to fall short by 0.1 %, so the drift begins there; `move roma y=300mm; move
-/// roma y=100mm` runs as one stream that stands still at 300 between its two statements, where
-/// the controller is at 100 + 0.999·200 = 299.8. Without a reading there, the way back ends at
-/// 100 + 0.999·0 = 100, where no error shows, and the engine never learns that roma stood 0.2 mm
-/// off its plan at 300 (soak seed 2, cases 7978, 8500, …: what ran and the timeline are not one
-/// motion). The engine reads the controller at that standstill: the first statement is done at
-/// 299.8 with its target held within 0.2 mm, the stop there ends the drift, the second is planned
-/// again from 299.8 and ends at 100 exactly; roma's stated drift is 0.2 mm (below its limit of
-/// min(2, 1/2) = 0.5 mm) and both reports are one motion within it.
+/// its y axis is told to fall short by a share so small that at the way out's interior piece end
+/// it is 0.9e-6 mm off (below the 1e-6 mm at which a reading counts), while at 110 it is twice
+/// that; `move roma y=110mm; move roma y=100mm` runs as one stream that stands still at 110
+/// between its two statements. Without a reading there, the way back ends at 100, where no error
+/// shows, and the engine never learns that roma stood off its plan at 110 (soak seed 2, cases
+/// 7978, 8500, …: what ran and the timeline are not one motion). The engine reads the controller
+/// at that standstill: the first statement is done at 100 + (1 − share)·10 with its target held
+/// within share·10, the stop there ends the drift, the second is planned again from there and ends
+/// at 100 exactly; roma's stated drift is share·10, and both reports are one motion.
 #[test]
 fn a_drift_that_shows_only_at_a_standstill_inside_a_stream_is_read_there() {
     let (time, live) = live();
@@ -791,39 +842,51 @@ fn a_drift_that_shows_only_at_a_standstill_inside_a_stream_is_read_there() {
         .iter()
         .position(|a| a.name == "y")
         .expect("roma owns y");
+    let moves = live
+        .submit("move roma y=110mm; move roma y=100mm")
+        .expect("plans");
+    let plan = serde_json::to_value(live.report()).expect("json");
+    let way_out = window(&plan, "move roma y=110mm", None);
+    let at = |t: f64| position(&plan, "roma", "y", t).expect("planned");
+    let interior = piece_ends(&plan, "roma", way_out)
+        .into_iter()
+        .filter(|&t| t < way_out[1] - 1e-9)
+        .map(|t| (at(t) - 100.0).abs())
+        .fold(0.0, f64::max);
+    assert!(interior > 0.0 && interior <= 5.0 + 1e-9, "{interior}");
+    let fraction = 0.9e-6 / interior;
+    let off = fraction * 10.0;
     let sim = live.simulated_controller("roma").expect("simulated");
     sim.inject_drift(gantry_dispatch::InjectedDrift {
         time: time.now(),
         axis: y,
-        fraction: 1e-3,
+        fraction,
     });
-    let moves = live
-        .submit("move roma y=300mm; move roma y=100mm")
-        .expect("plans");
     time.run_until_idle();
     let first = moves[0].wait().expect("the way out is done");
     assert!(
-        (first.position[1] - 299.8).abs() < 1e-6,
-        "the way out ended at {:?}",
-        first.position
+        (first.position[1] - (110.0 - off)).abs() < 1e-9,
+        "the way out ended at {:?}, the drift puts it at {}",
+        first.position,
+        110.0 - off
     );
     let back = moves[1].wait().expect("the way back is done");
     assert!(
-        (back.position[1] - 100.0).abs() < 1e-6,
+        (back.position[1] - 100.0).abs() < 1e-9,
         "the way back ended at {:?}",
         back.position
     );
-    let ran = finish_and_check_within(&time, &live, 2.0 * 0.2 + 1e-6);
+    let ran = finish_and_check_within(&time, &live, 1e-9);
     let planned = serde_json::to_value(live.report()).expect("json");
     for report in [&ran, &planned] {
         let at = |t: f64| position(report, "roma", "y", t).expect("roma");
         assert!(
-            (at(first.finished) - 299.8).abs() < 1e-6,
+            (at(first.finished) - (110.0 - off)).abs() < 1e-9,
             "{}",
             at(first.finished)
         );
         assert!(
-            (at(back.finished) - 100.0).abs() < 1e-6,
+            (at(back.finished) - 100.0).abs() < 1e-9,
             "{}",
             at(back.finished)
         );
@@ -835,11 +898,11 @@ fn a_drift_that_shows_only_at_a_standstill_inside_a_stream_is_read_there() {
         .find(|b| b["id"] == "roma")
         .expect("roma");
     let drift = roma["drift"].as_f64().expect("roma's stated drift");
-    assert!((drift - 0.2).abs() < 1e-6, "{drift}");
-    // moves[0] is the way to y = 100; the way out (to 300) holds its target within 0.2 mm.
+    assert!((drift - off).abs() < 1e-12, "{drift} (share·10 = {off})");
+    // moves[0] is the way to y = 100; the way out (to 110) holds its target within share·10.
     let out = &ran["moves"][1];
-    assert_eq!(out["request"], "move roma y=300mm", "{out}");
+    assert_eq!(out["request"], "move roma y=110mm", "{out}");
     assert_eq!(out["outcome"], "done", "{out}");
     let tolerance = out["tolerance"].as_f64().expect("a tolerance");
-    assert!((tolerance - 0.2).abs() < 1e-6, "{out}");
+    assert!((tolerance - off).abs() < 1e-12, "{out}");
 }

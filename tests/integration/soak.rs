@@ -206,7 +206,7 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// in 18383 a channel stood 0.03 mm further into its clearance than the timeline knew
 /// (`ObjectOverlap` in what ran, with no drift stated). The engine now reads the controller at
 /// every standstill inside a stream and, off its plan, takes that as truth and plans again from
-/// there (`Shared::read_at_standstill`).
+/// there (`Shared::read_at_segment_end`).
 ///
 /// Cases 14123 and 8234 (each fails at abc2d08): a stop of a statement whose path runs on two
 /// devices (an arm's x and its channel's y and z; an arm's x and its gripper carriage's y) braked
@@ -222,13 +222,25 @@ fn soak_seed_2_case_2866_pushes_nothing_off_the_deck() {
 /// planned again from there (a grip and release in place), and a later transfer of `plate0` was
 /// planned around a `plate1` that stood elsewhere, and ran into it (15 mm). The rebuilt
 /// detector now keeps where an object stood before anything carried it (`Timeline::with_motions`).
+///
+/// Case 934 (fails at d3bfc39): a gripper's z drifted below its following-error limit from a
+/// standstill at 18 mm before a move that lifts it over `box7` and lowers it back to 18 without a
+/// standstill between; the move's end read no error, yet the gripper ran 0.09 mm below its plan
+/// over the box, 1.2e-6 mm into its clearance (`ObjectOverlap` in what ran). The engine now reads
+/// the controller at every segment end mid-motion too, and off its plan brakes the statement's
+/// bodies there and plans it again (`Shared::read_at_segment_end`). Case 12904 (found with that
+/// reading): a channel braked with its arm over their common duration; the arm's next move was
+/// cut where it would begin, which forgot that duration, and when the channel's controller refused
+/// its next move at once the arm's braking was modelled again by its own, shorter stop, 9.8 mm
+/// short of where its controller came to rest, until its start was refused twice (an internal
+/// error). A cut after a common braking now keeps its record (`react::model_stop`).
 #[test]
 fn soak_seed_2_findings_once_fixed_stay_fixed() {
     for case in [
         4374, 6881, 8486, 9018, 9684, 18780, 10002, 18495, 591, 2035, 5174, 6121, 12403, 17437,
         9836, 10162, 13201, 13212, 334, 1273, 8937, 14950, 6213, 6704, 298, 8802, 24, 242, 559,
         748, 1464, 2878, 5062, 7319, 17911, 6946, 7978, 8101, 1086, 3078, 3213, 8500, 16820, 18383,
-        14123, 8234, 8608,
+        14123, 8234, 8608, 934, 12904,
     ] {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {

@@ -280,6 +280,10 @@ pub enum ControllerError {
 pub struct ControllerStatus {
     /// Position per axis.
     pub position: Vec<f64>,
+    /// Velocity per axis at the same instant (mm/s), as the axis really moves: a drive reports
+    /// its actual velocity with its actual position, so an axis found off its command mid-motion
+    /// can be modelled from how it really moves (a drift scales both).
+    pub velocity: Vec<f64>,
     /// Unfinished segments per axis (the executing one and those waiting behind it).
     pub unfinished: Vec<usize>,
     /// The latched fault, if the controller has stopped (is braking or at rest) because of one.

@@ -42,7 +42,7 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use crate::clock::{Clock, Participant};
-use crate::controller::{DeviceKinematics, MotionController};
+use crate::controller::{ControllerStatus, DeviceKinematics, MotionController};
 use crate::error::{DispatchError, UpdateError};
 use crate::event::{DispatchEvent, DispatchObserver, MoveId};
 use crate::order::{DispatcherConfig, MoveOrder, Start};
@@ -380,7 +380,13 @@ impl Dispatcher {
 
     /// Current position of a device, per axis.
     pub fn position(&self, device: &str) -> Result<Vec<f64>, DispatchError> {
-        self.shared.lock_now().0.position(device)
+        self.shared.lock_now().0.status(device).map(|s| s.position)
+    }
+
+    /// What a device's controller reports now: position and velocity per axis at one instant,
+    /// queue fill, fault.
+    pub fn status(&self, device: &str) -> Result<ControllerStatus, DispatchError> {
+        self.shared.lock_now().0.status(device)
     }
 
     /// Whether no move is running, paused or waiting.

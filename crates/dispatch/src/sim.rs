@@ -242,8 +242,14 @@ impl SimAxis {
         }
     }
 
-    /// Velocity at `t` of the executing segment (0 on a hold, before a start or when idle).
-    fn velocity_at(&self, t: f64) -> f64 {
+    /// Velocity at `t` of the braking or the executing segment (0 on a hold, before a start or
+    /// when idle).
+    fn velocity_at(&self, t: f64, braking: Option<Braking>) -> f64 {
+        if let (Some(b), Some(m)) = (braking, &self.brake) {
+            if t < b.end {
+                return m.velocity_after(t - b.start);
+            }
+        }
         match self.queue.front() {
             Some(Queued {
                 motion,
@@ -520,6 +526,24 @@ impl SimState {
             .collect()
     }
 
+    /// How fast every axis really moves at `t`: a drift in progress scales its axis' command
+    /// about where it began, so its velocity too.
+    fn real_velocities(&self, t: f64) -> Vec<f64> {
+        let braking = self.braking;
+        self.axes
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let k = self
+                    .drift
+                    .as_ref()
+                    .filter(|d| d.axis == i && d.active_at(t))
+                    .map_or(1.0, |d| 1.0 - d.fraction);
+                k * a.velocity_at(t, braking)
+            })
+            .collect()
+    }
+
     /// Ends a drift at a stop at `t`: the error then stays as the axis' offset (a drift still
     /// waiting for a standstill waits on).
     fn fold_drift(&mut self, t: f64) {
@@ -709,19 +733,7 @@ impl SimState {
         let braking = self.braking;
         // The drive brakes from where and how fast the axis really moves: a drift in progress ends
         // at the cut (its error stays as the offset) and scales the drifting axis' velocity.
-        let velocity: Vec<f64> = self
-            .axes
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                let k = self
-                    .drift
-                    .as_ref()
-                    .filter(|d| d.axis == i && d.active_at(t))
-                    .map_or(1.0, |d| 1.0 - d.fraction);
-                k * a.velocity_at(t)
-            })
-            .collect();
+        let velocity = self.real_velocities(t);
         self.fold_drift(t);
         let a_max: Vec<f64> = self
             .kinematics
@@ -839,6 +851,7 @@ impl MotionController for SimulatedController {
         let braking = st.braking;
         ControllerStatus {
             position: st.real_positions(now),
+            velocity: st.real_velocities(now),
             unfinished: st.axes.iter().map(|a| a.queue.len()).collect(),
             fault: st.fault.clone(),
             next_change: next,

@@ -12,7 +12,7 @@ use std::sync::mpsc::Sender;
 use std::sync::{Arc, Weak};
 use std::task::Waker;
 
-use crate::controller::{ControllerError, DeviceKinematics, MotionController};
+use crate::controller::{ControllerError, ControllerStatus, DeviceKinematics, MotionController};
 use crate::error::{DispatchError, MoveError, UpdateError};
 use crate::event::{DispatchEvent, DispatchObserver, FailCause, MoveId};
 use crate::order::{MoveOrder, ReplanRequest, Replanner, Start};
@@ -1221,9 +1221,9 @@ impl State {
             })
     }
 
-    pub(crate) fn position(&mut self, device: &str) -> Result<Vec<f64>, DispatchError> {
+    pub(crate) fn status(&mut self, device: &str) -> Result<ControllerStatus, DispatchError> {
         match self.devices.get_mut(device) {
-            Some(d) => Ok(d.controller.status().position),
+            Some(d) => Ok(d.controller.status()),
             None => Err(DispatchError::UnknownDevice {
                 device: device.to_string(),
             }),

@@ -734,7 +734,7 @@ impl Shared {
         let (id, te, why) = match event {
             DispatchEvent::SegmentDone { id, time, .. } => {
                 if let Some(b) = Self::body_of_stream(st, *id) {
-                    if self.read_at_standstill(st, b, *time) {
+                    if self.read_at_segment_end(st, b, *time) {
                         return;
                     }
                 }
@@ -892,21 +892,32 @@ impl Shared {
         st.rested[b.index()] = st.rested[b.index()].max(t);
     }
 
-    /// A segment of `b`'s running move ended at `t`. Where the timeline has `b` standing still
-    /// there (between two steps or statements that one dispatcher move runs), the engine reads
-    /// the controller, as it does at a move's end: a drift that began at an earlier standstill of
-    /// the stream shows there, and may show nowhere else — an arm that goes on and comes back to
-    /// where its drift began reads no error at its move's end, so its timeline and what ran part
-    /// in between without the engine ever knowing (soak seed 2, cases 7978, 8101, 8500, …). Off
-    /// the timeline, the controller's position is taken as truth (`reconcile`), what ended there
-    /// resolves with it, and `b` is stopped there (at rest: it brakes over nothing, and the stop
-    /// ends the drift) through the stop path, so its later statements and everything planned
-    /// around them are planned again from where it really stands. Returns whether it did so.
+    /// A segment of `b`'s running move ended at `t`: the engine reads the controller there, as it
+    /// does at a move's end, and takes what it reports as truth when it is off the timeline.
+    ///
+    /// * Where the timeline has `b` standing still (between two steps or statements that one
+    ///   dispatcher move runs), a drift that began at an earlier standstill of the stream shows
+    ///   there, and may show nowhere else — an arm that goes on and comes back to where its drift
+    ///   began reads no error at its move's end (soak seed 2, cases 7978, 8101, 8500, …). The
+    ///   position is taken as truth (`reconcile`), what ended there resolves with it, and `b` is
+    ///   stopped there (at rest: it brakes over nothing, and the stop ends the drift) through the
+    ///   stop path, so its later statements and everything planned around them are planned again
+    ///   from where it really stands.
+    /// * Mid-motion, a drift below the following-error limit shows only here: a gripper that lifts
+    ///   over a box and lowers back to where its drift began reads no error at its end, yet ran
+    ///   below its plan over the box, into its clearance (soak seed 2, case 934). The controller
+    ///   reports how fast the axis really moves too, which picks the drift that explains both
+    ///   (`reconcile_moving`, as for a following error). The statements moving `b` then lose their
+    ///   motion: their bodies brake together along their path from how they really move (the stop
+    ///   ends the drift; new commands would drift as well, which no plan could count on), and
+    ///   they are planned again from where the bodies come to rest, so they end at their targets.
+    ///
+    /// Returns whether it reacted (then what ended is settled already).
     ///
     /// Read only when the event comes at its instant (a virtual clock, or a real one that kept
-    /// up): later, the body may have moved on, and its position would be read mid-motion, where a
-    /// drift's velocity is not known (a move's end reads it then).
-    fn read_at_standstill(&self, st: &mut LiveState, b: BodyId, t: f64) -> bool {
+    /// up): later, the body may have moved on, and the timeline's position to compare with would
+    /// be of another instant than the controller's reading.
+    fn read_at_segment_end(&self, st: &mut LiveState, b: BodyId, t: f64) -> bool {
         let scene = &self.engine.scene;
         let now = self.now();
         if st.streams[b.index()].is_none_or(|s| s.stopping) || (now - t).abs() > SAME_TIME {
@@ -914,23 +925,58 @@ impl Shared {
         }
         let own = st.tl.own(b);
         let axes = own_axes(scene, b.index());
+        if axes.is_empty() {
+            return false;
+        }
         let still = axes.iter().all(|a| {
             let m = &own.axes[a.index()];
             m.velocity(now).abs() < 1e-9 && m.velocity(now - 1e-9).abs() < 1e-3
         });
-        if axes.is_empty() || !still {
-            return false;
-        }
-        let Ok(real) = self.dispatcher.position(&scene.body(b).id) else {
+        let Ok(reading) = self.dispatcher.status(&scene.body(b).id) else {
             return false;
         };
+        let real = reading.position;
         let planned = self.planned_position(st, b, now);
-        if real
+        let Some(off) = real
             .iter()
             .zip(&planned)
-            .all(|(r, p)| (r - p).abs() <= react::SAME_POSITION)
-        {
+            .position(|(r, p)| (r - p).abs() > react::SAME_POSITION)
+        else {
             return false;
+        };
+        if !still {
+            let velocity = reading.velocity.get(off).map(|&v| (off, v));
+            let threshold = react::SAME_POSITION;
+            match self.reconcile_moving(st, b, now, &real, threshold, velocity) {
+                Ok(true) => {}
+                Ok(false) => return false,
+                Err(e) => {
+                    self.settle(st, now);
+                    self.note_internal(st, &e);
+                    return true;
+                }
+            }
+            self.settle(st, now);
+            // The statements moving `b` now lose their motion: all their bodies brake together
+            // along their path (the stop ends the drift), and they are planned again from where
+            // the bodies really come to rest.
+            for s in &mut st.stmts {
+                let moves_b = s.spans.iter().any(|sp| {
+                    sp.body == b && sp.from <= now + SAME_TIME && sp.to > now + SAME_TIME
+                });
+                if s.phase == Phase::Planned && moves_b {
+                    s.phase = Phase::Lost;
+                }
+            }
+            self.lose_riders(st, b, now);
+            let reason = format!("`{}` ran off its planned motion", scene.body(b).id);
+            let reacted = self
+                .react(st, Vec::new(), &reason)
+                .and_then(|_| self.replay_and_hand_over(st));
+            if let Err(e) = reacted {
+                self.note_internal(st, &e);
+            }
+            return true;
         }
         match self.reconcile(st, b, now, &real, react::SAME_POSITION) {
             Ok(true) => {}

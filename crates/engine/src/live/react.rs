@@ -842,7 +842,16 @@ impl Shared {
         // brake harder than the controller.
         let over = Self::remaining_over(st, b, te);
         let (braked, duration) = self.braked_motion(&own, b, te, over)?;
-        st.brake_over[b.index()] = (over > 0.0).then_some((te, duration));
+        // A cut at or after the end of a common braking (the start of what was planned after it)
+        // keeps its record: a later reaction may model the stop again from inside that braking
+        // (soak seed 2, case 12904: a device that refused its next move at once had its partner
+        // braked again from the same instant by its own, shorter stop, 9.8 mm short of where its
+        // controller came to rest). Only a cut before the braking began takes it away.
+        st.brake_over[b.index()] = if over > 0.0 {
+            Some((te, duration))
+        } else {
+            st.brake_over[b.index()].filter(|&(t0, _)| te >= t0 - SAME_TIME)
+        };
         let priority = st.tl.priority[b.index()];
         st.tl.commit(b, braked, priority).map_err(internal)?;
         // The stream stays as it is: one the dispatcher stopped is forgotten by `stop_bodies` (or
@@ -883,7 +892,8 @@ impl Shared {
     /// carrier). Statements that ended on that stretch record how far their end moved, or for an
     /// end before `t` at least the controller's following-error limit (the tolerance of their
     /// target in the report). The caller then cuts `b` at `t` through the stop
-    /// path (`react`, after `lose_riders` for a body at rest, or braking for a following error),
+    /// path (`react`, after `lose_riders` for a body at rest, or braking for a following error or
+    /// a reading mid-motion),
     /// which takes the motion of `b`'s later statements away, re-checks every other body against
     /// where `b` really is and plans the lost statements again. Returns whether anything was off.
     pub(crate) fn reconcile(
@@ -898,8 +908,8 @@ impl Shared {
     }
 
     /// [`Shared::reconcile`], told also the real velocity of own axis `k` at `t` (`velocity`:
-    /// `(k, v)`, from a following error), which decides between drifts that explain the position
-    /// alike ([`drifted`]).
+    /// `(k, v)`, from a following error or a reading mid-motion), which decides between drifts
+    /// that explain the position alike ([`drifted`]).
     pub(crate) fn reconcile_moving(
         &self,
         st: &mut LiveState,
