@@ -496,3 +496,44 @@ fn a_head_take_paused_before_its_tips_go_on_takes_them_when_resumed() {
         );
     }
 }
+
+/// A stall of the head's controller half-way to its attach (issue 16, a fault mid-take): the take
+/// resolves once, failed with the fault; the head stays bare (a free is refused) and all 96 spots
+/// stay full (the same take is accepted again and takes them); the engine's timeline and what ran
+/// pass the checker and are one motion.
+#[test]
+fn a_head_take_whose_controller_stalls_before_its_tips_go_on_fails_and_leaves_the_rack_full() {
+    let (time, live) = live_deck();
+    let take = live.submit("take mca96/1 mca_tips_1").unwrap();
+    let attach = crate::tips::live_step(&live, "attach");
+    live.simulated_controller("mca96/1")
+        .expect("the head is simulated")
+        .inject_fault(gantry_dispatch::InjectedFault {
+            time: attach / 2.0,
+            axis: None,
+            kind: gantry_dispatch::InjectedKind::Stall,
+            reason: "issue 16 head take".into(),
+        });
+    time.run_until_idle();
+    let failed = take[0].wait().expect_err("the stall fails the take");
+    assert!(
+        failed.to_string().contains("issue 16 head take"),
+        "{failed}"
+    );
+    assert!(take[0].try_outcome().is_some_and(|o| o.is_err()));
+    let err = live
+        .submit("free mca96/1 mca_waste_1")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("has no tip to drop"), "{err}");
+    let again = live
+        .submit("take mca96/1 mca_tips_1")
+        .unwrap_or_else(|e| panic!("after the stall: {e}"));
+    time.run_until_idle();
+    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
+    let ran = crate::live::finish_and_check(&time, &live);
+    let tips = head_tips(&ran);
+    assert_eq!(tips.len(), 1, "{tips:?}");
+    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0);
+    assert!(tips[0]["until"].is_null());
+}
