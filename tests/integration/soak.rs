@@ -120,22 +120,7 @@ fn soak_findings_once_fixed_stay_fixed() {
 /// (`live::tests`). Run on a thread with a deadline, so a regression fails instead of hanging.
 #[test]
 fn soak_seed_2_case_658_ends() {
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let settings = Settings {
-            cases: 20_000,
-            seed: 2,
-            only: Some(658),
-            ..Settings::default()
-        };
-        let _ = tx.send(run(&settings, |_, _| {}));
-    });
-    let tally = rx
-        .recv_timeout(std::time::Duration::from_secs(300))
-        .expect("case 658 of seed 2 ends");
-    let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
-    assert!(findings.is_empty(), "{}", findings.join("\n\n"));
-    assert_eq!((tally.cases, tally.executions), (1, 1), "{tally}");
+    case_of_seed_stays_fixed(2, 658);
 }
 
 /// Case 2866 of seed 2: `move arm1 x=758.5mm` pushed `arm2` to x = 850.5, inside its range (851),
@@ -242,29 +227,54 @@ fn soak_seed_2_findings_once_fixed_stay_fixed() {
         748, 1464, 2878, 5062, 7319, 17911, 6946, 7978, 8101, 1086, 3078, 3213, 8500, 16820, 18383,
         14123, 8234, 8608, 934, 12904,
     ] {
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let settings = Settings {
-                cases: 20_000,
-                seed: 2,
-                only: Some(case),
-                ..Settings::default()
-            };
-            let _ = tx.send(run(&settings, |_, _| {}));
-        });
-        let Ok(tally) = rx.recv_timeout(std::time::Duration::from_secs(300)) else {
-            panic!("case {case} of seed 2 did not end within 300 s");
-        };
-        let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
-        assert!(
-            findings.is_empty(),
-            "case {case}: {}",
-            findings.join("\n\n")
-        );
-        assert_eq!(
-            (tally.cases, tally.executions),
-            (1, 1),
-            "case {case}: {tally}"
-        );
+        case_of_seed_stays_fixed(2, case);
     }
+}
+
+/// Findings of seed 3 (20 000 cases, first run at b74be1d), fixed:
+///
+/// * Case 13318 (no drift injected): a stop modelled again from inside a common braking wrote the
+///   braking's record from there, so when the controller (still braking) reported the braking's
+///   start again, the record was gone and the braking was modelled by the arm's own, shorter stop:
+///   the timeline ran 3.288 mm off what ran. On d3bfc39 that was "explained" as a drift of 3.288
+///   mm, which the soak's old allowance (twice the stated drift) let pass; the readings mid-motion
+///   saw it and could explain it by no drift (an internal error). The record now stays from the
+///   braking's start (`react::model_stop`).
+/// * Case 13528 (fails at d3bfc39): an encoder fault read 2.2e-7 mm off the timeline, below any
+///   check and explained by no drift (the dispatcher's nanosecond joints), was an internal error
+///   that failed every open statement; the timeline now stands there (`reconcile_moving`).
+#[test]
+fn soak_seed_3_findings_once_fixed_stay_fixed() {
+    for case in [13318, 13528] {
+        case_of_seed_stays_fixed(3, case);
+    }
+}
+
+/// Case `case` of `seed` (20 000 cases, drifts on), run on a thread with a deadline so a
+/// regression fails instead of hanging: no finding, and it ran to its end.
+fn case_of_seed_stays_fixed(seed: u64, case: u64) {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let settings = Settings {
+            cases: 20_000,
+            seed,
+            only: Some(case),
+            ..Settings::default()
+        };
+        let _ = tx.send(run(&settings, |_, _| {}));
+    });
+    let Ok(tally) = rx.recv_timeout(std::time::Duration::from_secs(300)) else {
+        panic!("case {case} of seed {seed} did not end within 300 s");
+    };
+    let findings: Vec<String> = tally.findings.iter().map(|f| f.to_string()).collect();
+    assert!(
+        findings.is_empty(),
+        "case {case} of seed {seed}: {}",
+        findings.join("\n\n")
+    );
+    assert_eq!(
+        (tally.cases, tally.executions),
+        (1, 1),
+        "case {case} of seed {seed}: {tally}"
+    );
 }

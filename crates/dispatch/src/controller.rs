@@ -278,6 +278,9 @@ pub enum ControllerError {
 /// A snapshot of a controller, taken by [`MotionController::status`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControllerStatus {
+    /// The clock instant this snapshot was taken at. Positions and velocities are of this instant,
+    /// which on a real-time clock is later than any instant the caller read before asking.
+    pub time: f64,
     /// Position per axis.
     pub position: Vec<f64>,
     /// Velocity per axis at the same instant (mm/s), as the axis really moves: a drive reports

@@ -850,6 +850,7 @@ impl MotionController for SimulatedController {
         }
         let braking = st.braking;
         ControllerStatus {
+            time: now,
             position: st.real_positions(now),
             velocity: st.real_velocities(now),
             unfinished: st.axes.iter().map(|a| a.queue.len()).collect(),

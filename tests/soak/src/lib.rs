@@ -663,16 +663,11 @@ fn live_phase(
     tally.executions += 1;
     judge(tally, "the engine's timeline", check(&planned))?;
     judge(tally, "what the controllers ran", check(&ran))?;
-    // A drift the engine took as truth: it knows where the body ended, not the shape of the drift
-    // before, so the two agree within the drift and the following-error limit it stayed under
-    // (twice the largest drift the timeline states).
-    let drift = planned["bodies"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|b| b["drift"].as_f64())
-        .fold(0.0, f64::max);
-    let diverged = same_motion_within(&planned, &ran, SAME_MOTION_TOL + 2.0 * drift);
+    // One motion, drifts included: the engine reads its controllers at every segment end and takes
+    // what they report as truth there (a drift's shape since the body last stood still included),
+    // so no allowance for a drift it stated is made (it was twice the largest stated drift until
+    // the readings mid-motion, and hid a timeline 3.3 mm off what ran in seed 3's case 13318).
+    let diverged = same_motion_within(&planned, &ran, SAME_MOTION_TOL);
     if !diverged.is_empty() {
         tally.violations += diverged.len() as u64;
         let list: Vec<String> = diverged.iter().map(|v| format!("  {v}")).collect();

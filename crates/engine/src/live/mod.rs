@@ -164,6 +164,8 @@ pub(crate) struct Stream {
     id: MoveId,
     /// Absolute clock instant the move's plan times are relative to.
     start: f64,
+    /// Absolute clock instant at which the motion handed to the move ends (or where it was cut).
+    end: f64,
     /// The engine has asked the dispatcher to stop it (its end is expected, not an event to react to).
     stopping: bool,
 }
@@ -744,8 +746,13 @@ impl Shared {
                 id, time, position, ..
             } => {
                 if let Some(b) = Self::body_of_stream(st, *id) {
+                    // Read at rest where its motion ended: on a real-time clock the dispatcher
+                    // looks later, when the timeline may have the body moving on already (the
+                    // 16-client server test on a 20× clock: a rest position compared with the
+                    // start of the next move was taken for a drift, and the stretch scaled).
+                    let end = st.streams[b.index()].map_or(*time, |s| s.end.min(*time));
                     st.streams[b.index()] = None;
-                    return self.on_finished(st, b, *time, position);
+                    return self.on_finished(st, b, end, position, *time);
                 }
                 return self.settle(st, *time);
             }
@@ -863,14 +870,15 @@ impl Shared {
             .collect()
     }
 
-    /// `b`'s move ended at `t` with its controller at `position`: where that is not where the
-    /// timeline has it (a drift), the engine takes the controller's word (`reconcile`), resolves
-    /// what ended and cuts `b` there through the stop path, so what counted on the planned position
-    /// is planned again from the real one.
-    fn on_finished(&self, st: &mut LiveState, b: BodyId, t: f64, position: &[f64]) {
+    /// `b`'s move ended at `t` with its controller at `position` (reported at `seen`, which on a
+    /// real-time clock is later): where that is not where the timeline has it (a drift), the
+    /// engine takes the controller's word (`reconcile`), resolves what ended and cuts `b` there
+    /// through the stop path, so what counted on the planned position is planned again from the
+    /// real one.
+    fn on_finished(&self, st: &mut LiveState, b: BodyId, t: f64, position: &[f64], seen: f64) {
         match self.reconcile(st, b, t, position, react::SAME_POSITION) {
             Ok(true) => {
-                self.settle(st, t);
+                self.settle(st, seen);
                 self.lose_riders(st, b, t);
                 let reason = format!(
                     "`{}` ended its move off its planned position",
@@ -883,9 +891,9 @@ impl Shared {
                     self.note_internal(st, &e);
                 }
             }
-            Ok(false) => self.settle(st, t),
+            Ok(false) => self.settle(st, seen),
             Err(e) => {
-                self.settle(st, t);
+                self.settle(st, seen);
                 self.note_internal(st, &e);
             }
         }
@@ -935,6 +943,9 @@ impl Shared {
         let Ok(reading) = self.dispatcher.status(&scene.body(b).id) else {
             return false;
         };
+        if (reading.time - t).abs() > SAME_TIME {
+            return false;
+        }
         let real = reading.position;
         let planned = self.planned_position(st, b, now);
         let Some(off) = real

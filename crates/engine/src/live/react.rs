@@ -502,7 +502,12 @@ impl Shared {
                                 }
                                 pending.push((b, t));
                             }
-                            Ok(()) => pending.push((b, t)),
+                            Ok(()) => {
+                                if let Some(s) = st.streams[b.index()].as_mut() {
+                                    s.end = t;
+                                }
+                                pending.push((b, t));
+                            }
                             // The controller failed during the cut: the dispatcher stopped the
                             // device, which brakes from `time`.
                             Err(UpdateError::Controller { time, .. }) => {
@@ -691,13 +696,13 @@ impl Shared {
                     continue;
                 }
                 let over = Self::remaining_over(st, c, now);
-                let (motion, _) = self.braked_motion(tl.own(c), c, now, over)?;
+                let motion = self.braked_motion(tl.own(c), c, now, over)?;
                 let priority = tl.priority[c.index()];
                 tl.commit(c, motion, priority).map_err(internal)?;
             }
         }
         for (&b, &d) in bodies.iter().zip(over) {
-            let (motion, _) = self.braked_motion(tl.own(b), b, now, d)?;
+            let motion = self.braked_motion(tl.own(b), b, now, d)?;
             let end = motion_end(&motion);
             let body = scene.body(b);
             for a in own_axes(scene, b.index()) {
@@ -731,15 +736,14 @@ impl Shared {
     }
 
     /// `own` cut at `te` and braked from there by the coordinated stop of `b`'s own axes over at
-    /// least `over` seconds (the arithmetic of the simulated controller), with the braking's
-    /// duration.
+    /// least `over` seconds (the arithmetic of the simulated controller).
     fn braked_motion(
         &self,
         own: &BodyMotion,
         b: BodyId,
         te: f64,
         over: f64,
-    ) -> Result<(BodyMotion, f64), EngineError> {
+    ) -> Result<BodyMotion, EngineError> {
         let scene = self.scene();
         let axes = own_axes(scene, b.index());
         let body = scene.body(b);
@@ -762,7 +766,7 @@ impl Shared {
             }
             new[i] = m;
         }
-        Ok((BodyMotion::from_axes(new), stop.duration))
+        Ok(BodyMotion::from_axes(new))
     }
 
     /// Every body that still has committed motion it must lose, with the instant from which: the
@@ -828,10 +832,15 @@ impl Shared {
     fn model_stop(&self, st: &mut LiveState, b: BodyId, te: f64) -> Result<(), EngineError> {
         let scene = self.scene();
         // A stop from the present: where the controller really is then is the truth the braking
-        // starts from (a drift in progress ends at the cut, see `reconcile`).
+        // starts from (a drift in progress ends at the cut, see `reconcile`). Only a reading of
+        // that instant: on a real-time clock the controller is read later, already braking, and
+        // its position then is no drift (the 16-client server test on a 20× clock: such readings,
+        // taken for drifts, scaled a pushed roma's and mca96's motion by up to 3.5e-5).
         if (te - self.now()).abs() <= SAME_TIME && !own_axes(scene, b.index()).is_empty() {
-            if let Ok(real) = self.dispatcher.position(&scene.body(b).id) {
-                self.reconcile(st, b, te, &real, STOP_NOISE)?;
+            if let Ok(reading) = self.dispatcher.status(&scene.body(b).id) {
+                if (reading.time - te).abs() <= SAME_TIME {
+                    self.reconcile(st, b, te, &reading.position, STOP_NOISE)?;
+                }
             }
         }
         let own = st.tl.own(b).clone();
@@ -841,17 +850,17 @@ impl Shared {
         // over what is left of it, as the controller's does — its own stop from there would
         // brake harder than the controller.
         let over = Self::remaining_over(st, b, te);
-        let (braked, duration) = self.braked_motion(&own, b, te, over)?;
-        // A cut at or after the end of a common braking (the start of what was planned after it)
-        // keeps its record: a later reaction may model the stop again from inside that braking
-        // (soak seed 2, case 12904: a device that refused its next move at once had its partner
-        // braked again from the same instant by its own, shorter stop, 9.8 mm short of where its
-        // controller came to rest). Only a cut before the braking began takes it away.
-        st.brake_over[b.index()] = if over > 0.0 {
-            Some((te, duration))
-        } else {
-            st.brake_over[b.index()].filter(|&(t0, _)| te >= t0 - SAME_TIME)
-        };
+        let braked = self.braked_motion(&own, b, te, over)?;
+        // The record of a common braking stays as the controller's braking is: from its start,
+        // over its whole duration. Modelled again from inside it, or cut at or after its end (the
+        // start of what was planned after it), a later reaction may still model the stop from
+        // any instant of it — a controller still braking reports the braking's start (soak seed
+        // 2, case 12904: a device that refused its next move at once had its partner braked again
+        // from the same instant by its own, shorter stop, 9.8 mm short of where its controller
+        // came to rest; seed 3, case 13318: re-modelled from inside, the record started there,
+        // and the controller's report of the original start found none, 3.3 mm off). Only a cut
+        // before the braking began takes it away.
+        st.brake_over[b.index()] = st.brake_over[b.index()].filter(|&(t0, _)| te >= t0 - SAME_TIME);
         let priority = st.tl.priority[b.index()];
         st.tl.commit(b, braked, priority).map_err(internal)?;
         // The stream stays as it is: one the dispatcher stopped is forgotten by `stop_bodies` (or
@@ -936,7 +945,15 @@ impl Shared {
                 .axis(*a)
                 .map_or([f64::INFINITY; 2], |l| [l.v_max, l.a_max]);
             let hint = velocity.filter(|(j, _)| *j == k).map(|(_, v)| v);
-            let (rewritten, off_plan) = drifted(m, from, t, r, limits, hint).ok_or_else(|| {
+            let explained = drifted(m, from, t, r, limits, hint);
+            if explained.is_none() && (r - planned).abs() <= SAME_POSITION {
+                // Below what any check can see and explained by no drift: the dispatcher's joint
+                // tolerance (nanoseconds where it joins segments), not a drift. The timeline
+                // stands (soak seed 3, case 13528: an encoder fault read 2.2e-7 mm off, which
+                // was an internal error that failed every open statement).
+                continue;
+            }
+            let (rewritten, off_plan) = explained.ok_or_else(|| {
                 internal(InternalError::Drift {
                     body: scene.body(b).id.clone(),
                     axis: *a,
@@ -1409,8 +1426,12 @@ impl Shared {
                 st.streams[i] = Some(Stream {
                     id,
                     start: first,
+                    end,
                     stopping: false,
                 });
+            }
+            if let Some(s) = st.streams[i].as_mut() {
+                s.end = end;
             }
             st.handed[i] = end;
         }
