@@ -232,3 +232,40 @@ fn an_arm_pushed_along_the_rail_by_a_slower_one_leads_it() {
     );
     e.commit(&plan).unwrap();
 }
+
+/// A channel already at its `y` target whose arm's `x` brings it to its statement's target is not
+/// pushed off that target by a later statement of the same request (soak seed 3 case 10783, seed 4
+/// cases 7725 and 13760: `TargetMissed` in plans). `move liha/2 x=600mm y=327.19mm; move liha/1
+/// y=300mm`: liha/2 stands at y = 327.19 (home), so its statement moves only the arm, over
+/// 104.5 → 600 (≈ 0.93 s); liha/1 going down to 300 must push liha/2 to at most 291, which before
+/// pushed it at once, while the arm was still on its way. Now liha/2 holds 327.19 until its
+/// statement ends, and only then is pushed down; the plan passes the checker (TargetMissed
+/// included), and what is committed runs live the same.
+#[test]
+fn a_later_statement_waits_to_push_a_channel_until_its_own_statement_has_ended() {
+    let e = Twin::new(default_scene());
+    let plan = e
+        .plan("move liha/2 x=600mm y=327.19mm; move liha/1 y=300mm")
+        .unwrap();
+    let report = report_json(&plan);
+    assert_valid(&report);
+    let moves = report["moves"].as_array().expect("moves");
+    let first = moves
+        .iter()
+        .find(|m| m["request"] == "move liha/2 x=600mm y=327.19mm")
+        .expect("the first statement");
+    let end = first["end"].as_f64().expect("its end");
+    // Rest to rest over 495.5 mm at the arm's 1000 mm/s and 1600 mm/s².
+    let arm = travel(600.0 - 104.5, 1000.0, 1600.0);
+    assert!(
+        (end - arm).abs() < 1e-6,
+        "ends at {end}, the arm alone {arm}"
+    );
+    for t in [0.0, 0.25 * end, 0.5 * end, 0.75 * end, end] {
+        let y = position(&report, "liha/2", "y", t).expect("liha/2");
+        assert!((y - 327.19).abs() < 1e-9, "liha/2 at y = {y} at {t} s");
+    }
+    let y_end = position(&report, "liha/2", "y", plan.makespan()).expect("liha/2");
+    assert!(y_end <= 291.0 + 1e-9, "liha/2 ends at y = {y_end}");
+    e.commit(&plan).unwrap();
+}

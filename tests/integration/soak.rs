@@ -243,10 +243,32 @@ fn soak_seed_2_findings_once_fixed_stay_fixed() {
 /// * Case 13528 (fails at d3bfc39): an encoder fault read 2.2e-7 mm off the timeline, below any
 ///   check and explained by no drift (the dispatcher's nanosecond joints), was an internal error
 ///   that failed every open statement; the timeline now stands there (`reconcile_moving`).
+/// * Case 10783 (fails at d3bfc39): `move arm4/1 x=1487.2mm y=60mm; move arm4/4 y=6.22cm`, the
+///   second statement pushed `arm4/1` down the beam while the first still moved its arm: the first
+///   ended 25 mm off its `y` target (`TargetMissed` in the engine's timeline). A push or a move
+///   aside of a body now waits for the statements whose target it sets (`push::held_until`).
+/// * Case 18380 (fails at d3bfc39): after stops, the engine's timeline had `arm0/g/1` move
+///   124 mm on x inside `plate0`'s box during an exemption a stopped grip left, and that exemption
+///   overlapping a hold of the plate (`ObjectOverlap`). It passes once the bodies a stop makes
+///   brake are found on a copy first and braked together (`react::with_followers`), and fails
+///   with the same code without that (checked by switching it off); how the later rounds of the
+///   old cascade produced it was not traced.
 #[test]
 fn soak_seed_3_findings_once_fixed_stay_fixed() {
-    for case in [13318, 13528] {
+    for case in [13318, 13528, 10783, 18380] {
         case_of_seed_stays_fixed(3, case);
+    }
+}
+
+/// Findings of seed 4 (20 000 cases, first run at d01d3ec), fixed: cases 7725 (`move arm2/1 y=6cm
+/// x+=26.9mm; move arm2/2 z=26.9mm y=32000um`) and 13760, the kind of seed 3's 10783 in plans —
+/// a sibling statement moved a channel aside off the `y` target it already stood at while its arm
+/// still brought it to its `x` (`TargetMissed`, each failing at d01d3ec); and case 1515, the kind
+/// of seed 3's 18380 (a gripper inside a plate's exemption while it held it, failing at d01d3ec).
+#[test]
+fn soak_seed_4_findings_once_fixed_stay_fixed() {
+    for case in [7725, 13760, 1515] {
+        case_of_seed_stays_fixed(4, case);
     }
 }
 

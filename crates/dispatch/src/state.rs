@@ -480,9 +480,13 @@ impl State {
         }
         let mut fault = None;
         let mut rejected = None;
+        // When the controller was last read: on a real-time clock later than `now`, so a move it
+        // reports done has ended by then, not necessarily by `now`.
+        let mut seen = now;
         // Zero-length segments finish the instant they are queued, so look again after feeding.
         for _ in 0..1024 {
             let status = device.controller.status();
+            seen = seen.max(status.time);
             if let Some(f) = status.fault {
                 fault = Some(f);
                 break;
@@ -556,7 +560,7 @@ impl State {
             id,
             device: device_name.clone(),
             started: active.first_start,
-            finished: now,
+            finished: seen,
             position: position.clone(),
         };
         let status = DispatchStatus {
@@ -570,7 +574,7 @@ impl State {
             self.emit(DispatchEvent::Finished {
                 id,
                 device: device_name,
-                time: now,
+                time: seen,
                 position,
             });
         }

@@ -275,6 +275,24 @@ pub(crate) struct LiveState {
     next_request: u64,
 }
 
+impl LiveState {
+    /// Puts the records of the statements still planned that end after `now` into `tl.moves`,
+    /// which the planner reads to keep their targets (a push or a move aside of a body one of them
+    /// reaches its target through waits for it). The live engine keeps its records in its
+    /// statements and clears `tl.moves` once a plan is committed, so they are put back for every
+    /// plan.
+    pub(crate) fn running_records_into(&self, tl: &mut Timeline, now: f64) {
+        tl.moves.extend(
+            self.stmts
+                .iter()
+                .filter(|s| s.phase == Phase::Planned)
+                .flat_map(|s| s.records.iter())
+                .filter(|r| r.end > now)
+                .map(|r| Arc::new(r.clone())),
+        );
+    }
+}
+
 /// The following-error limit of `b`'s simulated controller (docs/reliability.md, "Faults"): the
 /// planner keeps clearance-inflated boxes apart, so a body's box may be off its plan by its own
 /// clearance without meeting anything. A body is off by the errors of every driven body on its
@@ -1282,6 +1300,7 @@ impl Shared {
         now: f64,
     ) -> Result<evading::PlannedRequest, EngineError> {
         let mut tl = st.tl.clone();
+        st.running_records_into(&mut tl, now);
         let (statements, t0) = self.engine.resolve_at(&tl, text, now)?;
         let order = self.engine.group_order(&tl, &statements, t0);
         let mut blocked = self.blocked(st);

@@ -328,6 +328,10 @@ pub(crate) enum Cuts {
     /// Only into the timeline: a trial on a copy of the live state (live/evading.rs), which
     /// never touches the controllers.
     Trial,
+    /// Only into the timeline, a body that would brake braking from the present with the others:
+    /// which bodies a stop makes brake, on a copy, so that they all brake at one instant
+    /// ([`Shared::with_followers`]).
+    Predict,
 }
 
 fn internal(detail: impl Into<InternalError>) -> EngineError {
@@ -434,9 +438,47 @@ impl Shared {
         cuts: Cuts,
     ) -> Result<Option<Vec<(BodyId, f64)>>, EngineError> {
         let n = self.scene().bodies.len();
-        // Per body: from when its committed motion is gone (braked or cut off).
-        let mut cut: Vec<Option<f64>> = vec![None; n];
+        self.cascade(st, vec![None; n], stops, reason, cuts)
+    }
+
+    /// Adds to `brake` (bodies about to brake from the present) every body their braking would
+    /// make brake too, found by the same cascade on a copy ([`Cuts::Predict`]), so that followers
+    /// behind a stopped leader brake at the instant it does, as brake-safe following counts on,
+    /// instead of after a detection pass — which on a real-time clock is later motion (the
+    /// 16-client server test on a 20× clock: row neighbours and arms on the rail overlapping by
+    /// up to 3.3 mm in the engine's own timeline).
+    fn with_followers(
+        &self,
+        st: &LiveState,
+        cut: &[Option<f64>],
+        brake: &mut Vec<BodyId>,
+        reason: &str,
+    ) -> Result<(), EngineError> {
+        let now = self.now();
+        let mut copy = st.clone();
+        let stops = brake.iter().map(|&b| (b, now)).collect();
+        let predicted = self.cascade(&mut copy, cut.to_vec(), stops, reason, Cuts::Predict)?;
+        for (b, _) in predicted.unwrap_or_default() {
+            if !brake.contains(&b) {
+                brake.push(b);
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Shared::react_in`] from `cut` (per body: from when its committed motion is gone, braked
+    /// or cut off). In [`Cuts::Predict`] it returns the bodies it braked from the present.
+    fn cascade(
+        &self,
+        st: &mut LiveState,
+        mut cut: Vec<Option<f64>>,
+        stops: Vec<(BodyId, f64)>,
+        reason: &str,
+        cuts: Cuts,
+    ) -> Result<Option<Vec<(BodyId, f64)>>, EngineError> {
+        let n = self.scene().bodies.len();
         let mut all = Vec::new();
+        let mut braked_now = Vec::new();
         let mut pending = stops;
         for _round in 0..=2 * n + 1 {
             for (b, te) in pending.drain(..) {
@@ -445,7 +487,7 @@ impl Shared {
                 }
                 cut[b.index()] = Some(te);
                 all.push((b, te));
-                self.model_stop(st, b, te)?;
+                self.model_stop(st, b, te, cuts)?;
             }
             let taken_back = self.take_back_carries(st, &cut)?;
             self.open_fingers(st, &cut, taken_back); // a gripper left inside (live/fingers.rs)
@@ -453,7 +495,11 @@ impl Shared {
             let now = self.now();
             let lose = self.what_to_lose(st, &cut, now)?;
             if lose.is_empty() {
-                return Ok(Some(all));
+                return Ok(Some(if cuts == Cuts::Predict {
+                    braked_now
+                } else {
+                    all
+                }));
             }
             // Cut off exactly where the lost motion begins when that is still ahead and the body
             // stands still there (the controllers then never see it); brake now otherwise.
@@ -462,11 +508,17 @@ impl Shared {
             for (b, t) in lose {
                 let at_rest = self.at_rest(st, b, t);
                 let stream = st.streams[b.index()];
-                if cuts == Cuts::Trial {
+                if cuts != Cuts::Dispatch {
                     // What the dispatcher would be asked, assumed granted: a cut-off still ahead
-                    // (an empty move is forgotten, as below); a body that would brake ends the trial.
+                    // (an empty move is forgotten, as below); a body that would brake ends a
+                    // trial, and brakes from the present in a prediction.
                     if !(t > now + margin && at_rest) {
-                        return Ok(None);
+                        if cuts == Cuts::Trial {
+                            return Ok(None);
+                        }
+                        braked_now.push((b, now));
+                        pending.push((b, now));
+                        continue;
                     }
                     if stream.is_some_and(|s| t <= s.start + SAME_TIME) {
                         st.streams[b.index()] = None;
@@ -520,6 +572,9 @@ impl Shared {
                     None if t > now + margin && at_rest => pending.push((b, t)),
                     _ => brake.push(b),
                 }
+            }
+            if !brake.is_empty() {
+                self.with_followers(st, &cut, &mut brake, reason)?;
             }
             let now = self.now();
             let from_now: Vec<(BodyId, f64)> = all
@@ -828,15 +883,23 @@ impl Shared {
     }
 
     /// Writes the controllers' coordinated stop of `b` from `te` into the timeline; every planned
-    /// statement with motion on `b` after `te` has lost it.
-    fn model_stop(&self, st: &mut LiveState, b: BodyId, te: f64) -> Result<(), EngineError> {
+    /// statement with motion on `b` after `te` has lost it. Only `cuts` to the dispatcher read the
+    /// controller (a trial or a prediction on a copy has nothing to reconcile).
+    fn model_stop(
+        &self,
+        st: &mut LiveState,
+        b: BodyId,
+        te: f64,
+        cuts: Cuts,
+    ) -> Result<(), EngineError> {
         let scene = self.scene();
         // A stop from the present: where the controller really is then is the truth the braking
         // starts from (a drift in progress ends at the cut, see `reconcile`). Only a reading of
         // that instant: on a real-time clock the controller is read later, already braking, and
         // its position then is no drift (the 16-client server test on a 20× clock: such readings,
         // taken for drifts, scaled a pushed roma's and mca96's motion by up to 3.5e-5).
-        if (te - self.now()).abs() <= SAME_TIME && !own_axes(scene, b.index()).is_empty() {
+        let from_now = (te - self.now()).abs() <= SAME_TIME;
+        if cuts == Cuts::Dispatch && from_now && !own_axes(scene, b.index()).is_empty() {
             if let Ok(reading) = self.dispatcher.status(&scene.body(b).id) {
                 if (reading.time - te).abs() <= SAME_TIME {
                     self.reconcile(st, b, te, &reading.position, STOP_NOISE)?;
@@ -1241,6 +1304,7 @@ impl Shared {
                     .map(|s| s.window[1])
                     .fold(t0, f64::max);
                 let mut tl = st.tl.clone();
+                st.running_records_into(&mut tl, now);
                 let before = Marks::of(&tl);
                 match self.plan_remaining(&mut tl, &st.stmts[k], t0) {
                     Ok(summaries) => {

@@ -114,7 +114,7 @@ fn staggered_starts(
                 dir,
             ))
         };
-        let mut at = start.max(tl.end_time(m.body));
+        let mut at = start.max(held_until(scene, tl, m.body, m.axis, start));
         for &n in rows.neighbours(m.body, m.axis) {
             let Some(nl) = scene.body(n).axis(m.axis) else {
                 continue;
@@ -164,6 +164,25 @@ fn staggered_starts(
         new.push((m.body, tl.own(m.body).then(&own)?));
     }
     Ok(Some(new))
+}
+
+/// From when `body` may be pushed or moved aside on `axis` (no earlier than `t`): once its
+/// committed motion has ended, and once every planned statement ending after `t` whose target sets
+/// that axis through `body` (addressed to `body` or to a device it carries) has ended — moving it
+/// before would take that statement off its target. A channel already at its `y` target while its
+/// arm's `x` brings it there was moved aside by a sibling's statement of the same request before
+/// the arm arrived (soak seed 3 case 10783, seed 4 cases 7725 and 13760: `TargetMissed` in plans).
+fn held_until(scene: &Scene, tl: &Timeline, body: BodyId, axis: Axis, t: f64) -> f64 {
+    tl.moves
+        .iter()
+        .filter(|m| m.end > t && m.target.contains_key(axis.name()))
+        .filter(|m| {
+            scene
+                .body_id(&m.device)
+                .is_some_and(|d| scene.chain(d).any(|x| x == body))
+        })
+        .map(|m| m.end)
+        .fold(tl.end_time(body), f64::max)
 }
 
 /// `motion` (a pushed body's leg toward `to`, moving in direction `dir`) with its last piece nudged
@@ -295,7 +314,7 @@ pub(super) fn apply_axis_move(
         }
         .into());
     };
-    let start = t.max(tl.end_time(body));
+    let start = t.max(held_until(scene, tl, body, axis, t));
     let from = tl.own(body).axes[axis.index()].position(start);
     let tr = Trapezoid::time_optimal(from, to, Kinematics::from(l), start)?;
     let mut leg = BodyMotion::stationary([0.0; 3]);
