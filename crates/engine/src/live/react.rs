@@ -382,6 +382,15 @@ impl Shared {
             }
         }
         let now = self.now();
+        // Trailing first: the controllers are told one after the other, on a real-time clock a
+        // little later each, so in a row moving one way the body behind must not brake after the
+        // one ahead of it (brake-safe following assumes they brake together; the 16-client server
+        // test on a 20× clock: a train of channels pushed up the beam, stopped front first, ran
+        // 0.18 mm into itself).
+        ids.sort_by(|(a, _), (b, _)| {
+            let key = |b: BodyId| trailing_key(st.tl.own(b), now);
+            key(*a).total_cmp(&key(*b))
+        });
         let moving: Vec<BodyId> = ids.iter().map(|(b, _)| *b).collect();
         let over = self.coherent_durations(st, &moving, braked, now);
         let list: Vec<_> = ids.iter().map(|(_, id)| *id).collect();
@@ -1501,6 +1510,16 @@ impl Shared {
         }
         Ok(refused)
     }
+}
+
+/// Where a body is along its fastest own axis' direction of travel at `t` (position times the sign
+/// of its velocity): in a row moving one way, the body behind has the smaller key.
+fn trailing_key(own: &BodyMotion, t: f64) -> f64 {
+    own.axes
+        .iter()
+        .map(|a| (a.velocity(t), a.position(t)))
+        .max_by(|x, y| x.0.abs().total_cmp(&y.0.abs()))
+        .map_or(0.0, |(v, p)| v.signum() * p)
 }
 
 /// Whether `after` puts a body somewhere else at `t` than `before` did (beyond rounding).
