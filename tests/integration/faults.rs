@@ -524,12 +524,7 @@ fn reaches(
 /// The boundaries of `body`'s planned pieces (any axis of its origin) in `(from, to]`, in order:
 /// the instants at which its controller ends a segment and the engine reads it.
 fn piece_ends(plan: &serde_json::Value, body: &str, [from, to]: [f64; 2]) -> Vec<f64> {
-    let b = plan["bodies"]
-        .as_array()
-        .expect("bodies")
-        .iter()
-        .find(|b| b["id"] == body)
-        .expect("the body");
+    let b = crate::tips::body(plan, body);
     let mut ends: Vec<f64> = ["x", "y", "z"]
         .iter()
         .flat_map(|a| b["origin"][a].as_array().cloned().unwrap_or_default())
@@ -800,13 +795,9 @@ fn a_script_line_makes_an_axis_drift_from_its_next_standstill() {
     assert!((y - 100.0).abs() < 1e-9, "roma ended at {y}");
     let back = &ran["moves"][1];
     assert_eq!(back["outcome"], "done", "{back}");
-    let roma = planned["bodies"]
-        .as_array()
-        .expect("bodies")
-        .iter()
-        .find(|b| b["id"] == "roma")
-        .expect("roma");
-    let drift = roma["drift"].as_f64().expect("roma's stated drift");
+    let drift = crate::tips::body(&planned, "roma")["drift"]
+        .as_f64()
+        .expect("roma's stated drift");
     assert!(drift > 1e-6 && drift <= 0.2 + 1e-9, "{drift}");
     for (bad, needle) in [
         ("@0.2 fault liha drift q\n", "no own axis `q`"),
@@ -891,13 +882,9 @@ fn a_drift_that_shows_only_at_a_standstill_inside_a_stream_is_read_there() {
             at(back.finished)
         );
     }
-    let roma = planned["bodies"]
-        .as_array()
-        .expect("bodies")
-        .iter()
-        .find(|b| b["id"] == "roma")
-        .expect("roma");
-    let drift = roma["drift"].as_f64().expect("roma's stated drift");
+    let drift = crate::tips::body(&planned, "roma")["drift"]
+        .as_f64()
+        .expect("roma's stated drift");
     assert!((drift - off).abs() < 1e-12, "{drift} (share·10 = {off})");
     // moves[0] is the way to y = 100; the way out (to 110) holds its target within share·10.
     let out = &ran["moves"][1];

@@ -419,7 +419,17 @@ fn a_head_take_aborted_before_its_tips_go_on_leaves_the_head_bare_and_the_rack_f
     time.advance_to(attach / 2.0);
     take[0].abort().expect("abort");
     assert!(take[0].wait().is_err());
-    // No tips on the head (a free is refused), all 96 spots still full (the take is accepted).
+    bare_head_and_full_rack_after(&time, &live, attach / 2.0);
+}
+
+/// After a take of `mca_tips_1` that ended at `stopped` before its tips went on: no tips on the
+/// head (a free is refused) and all 96 spots still full (the same take is accepted and takes them,
+/// later than `stopped`); both reports pass the checker as one motion.
+fn bare_head_and_full_rack_after(
+    time: &gantry_dispatch::VirtualClock,
+    live: &gantry_engine::LiveEngine,
+    stopped: f64,
+) {
     let err = live
         .submit("free mca96/1 mca_waste_1")
         .unwrap_err()
@@ -427,13 +437,13 @@ fn a_head_take_aborted_before_its_tips_go_on_leaves_the_head_bare_and_the_rack_f
     assert!(err.contains("has no tip to drop"), "{err}");
     let again = live
         .submit("take mca96/1 mca_tips_1")
-        .unwrap_or_else(|e| panic!("after the abort: {e}"));
+        .unwrap_or_else(|e| panic!("after the stop: {e}"));
     time.run_until_idle();
     again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
-    let ran = crate::live::finish_and_check(&time, &live);
+    let ran = crate::live::finish_and_check(time, live);
     let tips = head_tips(&ran);
     assert_eq!(tips.len(), 1, "{tips:?}");
-    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0);
+    assert!(tips[0]["from"].as_f64().unwrap() > stopped);
     assert!(tips[0]["until"].is_null());
 }
 
@@ -521,19 +531,5 @@ fn a_head_take_whose_controller_stalls_before_its_tips_go_on_fails_and_leaves_th
         "{failed}"
     );
     assert!(take[0].try_outcome().is_some_and(|o| o.is_err()));
-    let err = live
-        .submit("free mca96/1 mca_waste_1")
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("has no tip to drop"), "{err}");
-    let again = live
-        .submit("take mca96/1 mca_tips_1")
-        .unwrap_or_else(|e| panic!("after the stall: {e}"));
-    time.run_until_idle();
-    again[0].wait().unwrap_or_else(|e| panic!("{e:?}"));
-    let ran = crate::live::finish_and_check(&time, &live);
-    let tips = head_tips(&ran);
-    assert_eq!(tips.len(), 1, "{tips:?}");
-    assert!(tips[0]["from"].as_f64().unwrap() > attach / 2.0);
-    assert!(tips[0]["until"].is_null());
+    bare_head_and_full_rack_after(&time, &live, attach / 2.0);
 }

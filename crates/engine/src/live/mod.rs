@@ -973,19 +973,30 @@ impl Shared {
         else {
             return false;
         };
-        if !still {
-            let velocity = reading.velocity.get(off).map(|&v| (off, v));
-            let threshold = react::SAME_POSITION;
-            match self.reconcile_moving(st, b, now, &real, threshold, velocity) {
-                Ok(true) => {}
-                Ok(false) => return false,
-                Err(e) => {
-                    self.settle(st, now);
-                    self.note_internal(st, &e);
-                    return true;
-                }
+        // Mid-motion, how fast the axis really moves picks the drift that explains both.
+        let velocity = if still {
+            None
+        } else {
+            reading.velocity.get(off).map(|&v| (off, v))
+        };
+        let threshold = react::SAME_POSITION;
+        match self.reconcile_moving(st, b, now, &real, threshold, velocity) {
+            Ok(true) => {}
+            Ok(false) => return false,
+            Err(e) => {
+                self.settle(st, now);
+                self.note_internal(st, &e);
+                return true;
             }
-            self.settle(st, now);
+        }
+        self.settle(st, now);
+        self.lose_riders(st, b, now);
+        let id = &scene.body(b).id;
+        let reacted = if still {
+            let reason = format!("`{id}` stood off its planned position between two moves");
+            let stops = self.stop_bodies(st, &[b], &reason);
+            self.react(st, stops, &reason)
+        } else {
             // The statements moving `b` now lose their motion: all their bodies brake together
             // along their path (the stop ends the drift), and they are planned again from where
             // the bodies really come to rest.
@@ -997,39 +1008,15 @@ impl Shared {
                     s.phase = Phase::Lost;
                 }
             }
-            self.lose_riders(st, b, now);
-            let reason = format!("`{}` ran off its planned motion", scene.body(b).id);
-            let reacted = self
-                .react(st, Vec::new(), &reason)
-                .and_then(|_| self.replay_and_hand_over(st));
-            if let Err(e) = reacted {
-                self.note_internal(st, &e);
-            }
-            return true;
-        }
-        match self.reconcile(st, b, now, &real, react::SAME_POSITION) {
-            Ok(true) => {}
-            Ok(false) => return false,
-            Err(e) => {
-                self.settle(st, now);
-                self.note_internal(st, &e);
-                return true;
-            }
-        }
-        self.settle(st, now);
-        self.lose_riders(st, b, now);
-        let reason = format!(
-            "`{}` stood off its planned position between two moves",
-            scene.body(b).id
-        );
-        let stops = self.stop_bodies(st, &[b], &reason);
-        let replanned = self
-            .react(st, stops, &reason)
-            .and_then(|_| self.replay_and_hand_over(st));
-        if let Err(e) = replanned {
+            let reason = format!("`{id}` ran off its planned motion");
+            self.react(st, Vec::new(), &reason)
+        };
+        if let Err(e) = reacted.and_then(|_| self.replay_and_hand_over(st)) {
             self.note_internal(st, &e);
         }
-        st.rested[b.index()] = st.rested[b.index()].max(now);
+        if still {
+            st.rested[b.index()] = st.rested[b.index()].max(now);
+        }
         true
     }
 
