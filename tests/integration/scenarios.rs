@@ -950,3 +950,62 @@ home = { x = 500.0 }
         plan.makespan()
     );
 }
+
+/// `speed=` and `accel=` cap the axes that drive the statement's device (docs/request-language.md;
+/// they were parsed and then dropped until 2026-12-17). Expected durations in closed form from the
+/// default deck's limits (roma x: 1000 mm/s, 1600 mm/s², home x = 1000; liha x 1000/1600 from
+/// 104.5, liha/1 y 350/2400 from 336.19), rest to rest: `d/v + v/a` once cruising, `2√(d/a)` when
+/// the cap on acceleration leaves no cruise. Each plan passes the checker, and what is committed
+/// runs live at the end as one motion (the twin).
+#[test]
+fn speed_and_accel_cap_the_statements_axes() {
+    let e = engine(default_scene());
+    let trapezoid = |d: f64, v: f64, a: f64| {
+        if d >= v * v / a {
+            d / v + v / a
+        } else {
+            2.0 * (d / a).sqrt()
+        }
+    };
+    for (request, want) in [
+        // 650 mm at 80 mm/s: 8.125 s cruising, 0.05 s more for the two ramps.
+        (
+            "move roma x=350mm speed=80mm/s",
+            trapezoid(650.0, 80.0, 1600.0),
+        ),
+        // At 100 mm/s² roma never reaches 1000 mm/s over 650 mm: 2·√6.5.
+        (
+            "move roma x=350mm accel=100mm/s^2",
+            trapezoid(650.0, 1000.0, 100.0),
+        ),
+        // Both axes capped; x (295.5 mm) is the longer leg at 50 mm/s.
+        (
+            "move liha/1 x=400mm y=200mm speed=50mm/s",
+            trapezoid(295.5, 50.0, 1600.0).max(trapezoid(136.19, 50.0, 2400.0)),
+        ),
+        // A cap above the axis' own limit changes nothing: 650 mm at 1000 mm/s, 1600 mm/s².
+        (
+            "move roma x=350mm speed=5000mm/s",
+            trapezoid(650.0, 1000.0, 1600.0),
+        ),
+    ] {
+        let (_plan, report) = e.plan_checked(request);
+        // The statement's own duration: it may start a little late to follow a body it moves
+        // aside brake-safely, and that body may arrive later than it.
+        let m = &report["moves"][0];
+        let got = m["end"].as_f64().expect("its end") - m["start"].as_f64().expect("its start");
+        assert!(
+            (got - want).abs() < 1e-6,
+            "`{request}`: {got} s, the closed form {want} s"
+        );
+    }
+    // A take's steps keep the statement's speed: its approach at 40 mm/s is slower than at roma's own.
+    let (slow, _) = e.plan_checked("take roma/1 plate_1 speed=40mm/s");
+    let (fast, _) = e.plan_checked("take roma/1 plate_1");
+    assert!(
+        slow.makespan() > 2.0 * fast.makespan(),
+        "take at 40 mm/s: {} s, at the axes' own limits: {} s",
+        slow.makespan(),
+        fast.makespan()
+    );
+}

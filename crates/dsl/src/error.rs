@@ -132,11 +132,14 @@ pub enum ErrorKind {
         /// The value written.
         text: String,
     },
-    /// A speed or acceleration that is not positive.
-    #[error("`{name}` must be greater than 0")]
-    NotPositive {
+    /// A speed or acceleration below the least one planned with (1 µm/s, 1 µm/s²): zero or
+    /// negative, or so small that a move would take longer than anything can be timed.
+    #[error("`{name}` must be at least {least} (internal units: mm/s, mm/s²)")]
+    TooSmall {
         /// The keyword.
         name: String,
+        /// The least value accepted, in internal units.
+        least: f64,
     },
     /// `take` by a body that cannot grip.
     #[error("`{body}` is not a gripper; use a device with a gripper (e.g. roma/1)")]

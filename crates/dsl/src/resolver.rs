@@ -10,6 +10,11 @@ use crate::ast::{Command, Group, Height, Ident, Op, Param, Span, Statement};
 use crate::catalogue::{BodyHandle, Catalogue, ObjectHandle, WellGrid};
 use crate::error::{ErrorKind, RequestError};
 
+/// The least `speed=` (mm/s) and `accel=` (mm/s²) a statement may ask for: 1 µm/s. Slower, a move
+/// across a deck would take longer than its motion can be timed in seconds of `f64` (a fuzzed
+/// `speed=1e-308mm/s` planned a move that never left its start).
+pub const LEAST_RATE: f64 = 1e-3;
+
 /// How requests are resolved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RequestConfig {
@@ -949,12 +954,14 @@ impl<'t, C: Catalogue> Resolver<'t, C> {
         }
     }
 
+    /// `v` if it is at least [`LEAST_RATE`] (NaN is not).
     fn positive(&self, p: &Param, v: f64) -> Result<f64, RequestError> {
-        if v > 0.0 {
+        if v >= LEAST_RATE {
             Ok(v)
         } else {
-            Err(self.fail(p.span, || ErrorKind::NotPositive {
+            Err(self.fail(p.span, || ErrorKind::TooSmall {
                 name: p.name.to_owned(),
+                least: LEAST_RATE,
             }))
         }
     }

@@ -27,7 +27,7 @@ use gantry_geometry::{Aabb, Axis, BodyId, ObjectId};
 use crate::error::{GripperUnfit, InternalError, LeftInTheAir, Reach, Rejection};
 use crate::report::MoveJson;
 use crate::timeline::{Carry, Timeline};
-use crate::{Engine, EngineError, MoveSummary};
+use crate::{Conduct, Engine, EngineError, MoveSummary};
 
 /// One motion to plan: a `move` statement or a step of take/free/transfer.
 pub(crate) struct Leg<'a> {
@@ -36,7 +36,8 @@ pub(crate) struct Leg<'a> {
     pub body: BodyId,
     /// Absolute targets of `body`'s origin (`None` = stay).
     pub targets: [Option<f64>; 3],
-    pub priority: i32,
+    /// Its priority and the statement's speed and acceleration limits.
+    pub conduct: Conduct,
     /// Earliest start.
     pub t0: f64,
     /// An object the body's chain may overlap during this leg (the one it grips or just let go).
@@ -151,7 +152,7 @@ impl Engine {
         stmt: &str,
         g: BodyId,
         targets: [Option<f64>; 3],
-        priority: i32,
+        conduct: Conduct,
         t: f64,
         exempt: Option<ObjectId>,
         step: &'static str,
@@ -163,7 +164,7 @@ impl Engine {
                 statement: stmt,
                 body: g,
                 targets,
-                priority,
+                conduct,
                 t0,
                 exempt,
                 step: Some(step),
@@ -192,7 +193,7 @@ impl Engine {
             &st.text,
             g,
             [None, None, Some(travel)],
-            st.priority,
+            st.conduct(),
             t,
             Some(o),
             "retreat",
@@ -260,13 +261,13 @@ impl Engine {
         // A micrometre above touching: the rounding of a sum of pieces must not read as inside.
         let z = (here[2] + depth + 1e-3).min(top);
         let mut scratch = tl.clone();
-        let priority = tl.priority[g.index()];
+        let conduct = Conduct::priority(tl.priority[g.index()]);
         let up = self.gripper_leg(
             &mut scratch,
             &text,
             g,
             [None, None, Some(z)],
-            priority,
+            conduct,
             t,
             Some(o),
             "retreat",
@@ -306,7 +307,7 @@ impl Engine {
         stmt: &str,
         g: BodyId,
         o: ObjectId,
-        priority: i32,
+        conduct: Conduct,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let refuse = |reason: Rejection| EngineError::refused(stmt.to_owned(), reason);
@@ -335,7 +336,7 @@ impl Engine {
             })
         })?;
         let mut out = Vec::new();
-        let exempt_from = self.approach(tl, stmt, g, o, grip, priority, t, &mut out)?;
+        let exempt_from = self.approach(tl, stmt, g, o, grip, conduct, t, &mut out)?;
         let t_grip = tl.chain_free(&self.scene, g, t);
         tl.detector_mut()
             .attach_object(o, g, t_grip)
@@ -362,7 +363,7 @@ impl Engine {
         g: BodyId,
         o: ObjectId,
         grip: [f64; 3],
-        priority: i32,
+        conduct: Conduct,
         t: f64,
         out: &mut Vec<MoveSummary>,
     ) -> Result<f64, EngineError> {
@@ -378,7 +379,7 @@ impl Engine {
                 stmt,
                 g,
                 [None, None, Some(travel)],
-                priority,
+                conduct,
                 t,
                 None,
                 "approach",
@@ -390,7 +391,7 @@ impl Engine {
                 stmt,
                 g,
                 [Some(grip[0]), Some(grip[1]), None],
-                priority,
+                conduct,
                 t,
                 None,
                 "approach",
@@ -401,7 +402,7 @@ impl Engine {
             stmt,
             g,
             [None, None, Some(grip[2])],
-            priority,
+            conduct,
             t,
             Some(o),
             "approach",
@@ -419,7 +420,7 @@ impl Engine {
         stmt: &str,
         g: BodyId,
         named: Option<ObjectId>,
-        priority: i32,
+        conduct: Conduct,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let refuse = |reason: Rejection| EngineError::refused(stmt.to_owned(), reason);
@@ -458,7 +459,7 @@ impl Engine {
                 stmt,
                 g,
                 [None, None, Some(travel)],
-                priority,
+                conduct,
                 t,
                 Some(o),
                 "retreat",
@@ -523,7 +524,7 @@ impl Engine {
         stmt: &str,
         o: ObjectId,
         dest: ObjectId,
-        priority: i32,
+        conduct: Conduct,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let refuse = |reason: Rejection| EngineError::refused(stmt.to_owned(), reason);
@@ -541,7 +542,7 @@ impl Engine {
         let g = self.choose_gripper(tl, stmt, o, dest, t0)?;
         let mut out = Vec::new();
         if tl.held(o).is_none() {
-            out.extend(self.plan_take(tl, stmt, g, o, priority, t0)?);
+            out.extend(self.plan_take(tl, stmt, g, o, conduct, t0)?);
         }
         let travel = self.scene.body(g).merged_range[2][1];
         let t = tl.chain_free(&self.scene, g, t0);
@@ -563,7 +564,7 @@ impl Engine {
                 stmt,
                 g,
                 [None, None, Some(travel)],
-                priority,
+                conduct,
                 t,
                 None,
                 "lift",
@@ -574,7 +575,7 @@ impl Engine {
             stmt,
             g,
             [Some(place[0]), Some(place[1]), None],
-            priority,
+            conduct,
             t,
             None,
             "carry",
@@ -584,13 +585,13 @@ impl Engine {
             stmt,
             g,
             [None, None, Some(place[2])],
-            priority,
+            conduct,
             t,
             None,
             "lower",
         )?);
         let t = tl.chain_free(&self.scene, g, t);
-        out.extend(self.plan_free(tl, stmt, g, Some(o), priority, t)?);
+        out.extend(self.plan_free(tl, stmt, g, Some(o), conduct, t)?);
         Ok(out)
     }
 }

@@ -83,6 +83,31 @@ pub struct MoveSummary {
     pub ahead_of: Vec<String>,
 }
 
+/// A statement's own limits on its device's motion (`speed=`, `accel=`), in internal units; each
+/// caps every axis that drives the statement's device, below the axis' own limit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct MoveLimits {
+    pub speed: Option<f64>,
+    pub accel: Option<f64>,
+}
+
+/// How one leg of a statement moves: the statement's priority (§2.4.4) and its limits.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Conduct {
+    pub priority: i32,
+    pub limits: MoveLimits,
+}
+
+impl Conduct {
+    /// At `priority`, at the axes' own limits.
+    pub fn priority(priority: i32) -> Self {
+        Self {
+            priority,
+            limits: MoveLimits::default(),
+        }
+    }
+}
+
 /// One resolved statement of a request. Its targets are absolute, so it means the same when it is
 /// planned again later from another state (a resume, or a replan after another arm stopped).
 #[derive(Clone, Debug, PartialEq)]
@@ -93,9 +118,19 @@ pub(crate) struct Statement {
     pub action: Action,
     /// Its priority (§2.4.4).
     pub priority: i32,
+    /// Its `speed=` and `accel=`.
+    pub limits: MoveLimits,
 }
 
 impl Statement {
+    /// Its priority and limits, for each of its legs.
+    pub fn conduct(&self) -> Conduct {
+        Conduct {
+            priority: self.priority,
+            limits: self.limits,
+        }
+    }
+
     /// The device the statement addresses: the body of a move, take or free; none for a transfer
     /// (the engine picks the gripper).
     pub fn addressed(&self) -> Option<BodyId> {
@@ -475,6 +510,10 @@ impl Engine {
                 text: text[r.span].to_owned(),
                 action: r.action,
                 priority: r.priority,
+                limits: MoveLimits {
+                    speed: r.speed,
+                    accel: r.accel,
+                },
             })
             .collect();
         Ok((statements, t0))
@@ -568,7 +607,7 @@ impl Engine {
                         statement: &st.text,
                         body: BodyId(body.0),
                         targets: *targets,
-                        priority: st.priority,
+                        conduct: st.conduct(),
                         t0,
                         exempt: None,
                         step: None,
@@ -601,7 +640,7 @@ impl Engine {
                     statement: stmt,
                     body: BodyId(body.0),
                     targets: *targets,
-                    priority: st.priority,
+                    conduct: st.conduct(),
                     t0,
                     exempt: None,
                     step: None,
@@ -612,7 +651,7 @@ impl Engine {
                 stmt,
                 BodyId(body.0),
                 ObjectId(object.0),
-                st.priority,
+                st.conduct(),
                 t0,
             ),
             Action::Free { body, object } => self.plan_free(
@@ -620,7 +659,7 @@ impl Engine {
                 stmt,
                 BodyId(body.0),
                 object.map(|o| ObjectId(o.0)),
-                st.priority,
+                st.conduct(),
                 t0,
             ),
             Action::TakeTip { body, object, spot } => self.plan_take_tip(
@@ -629,7 +668,7 @@ impl Engine {
                 BodyId(body.0),
                 ObjectId(object.0),
                 opening_index(*spot),
-                st.priority,
+                st.conduct(),
                 t0,
             ),
             Action::DropTip { body, object, spot } => self.plan_drop_tip(
@@ -638,7 +677,7 @@ impl Engine {
                 BodyId(body.0),
                 ObjectId(object.0),
                 opening_index(*spot),
-                st.priority,
+                st.conduct(),
                 t0,
             ),
             Action::Transfer {
@@ -649,7 +688,7 @@ impl Engine {
                 stmt,
                 ObjectId(object.0),
                 ObjectId(destination.0),
-                st.priority,
+                st.conduct(),
                 t0,
             ),
         }
@@ -657,7 +696,7 @@ impl Engine {
 
     /// Plans one motion of one body (a `move` statement, or a step of take/free/transfer) into `tl`.
     fn plan_leg(&self, tl: &mut Timeline, leg: Leg<'_>) -> Result<MoveSummary, EngineError> {
-        let priority = leg.priority;
+        let priority = leg.conduct.priority;
         let request = leg.statement.to_owned();
         let (summary, motions) = self.plan_leg_uncommitted(tl, leg)?;
         tl.commit_all(motions, priority)
@@ -681,13 +720,14 @@ impl Engine {
             &self.strategies,
             &self.rows,
             b,
-            leg.priority,
+            leg.conduct.priority,
             tl,
             leg.t0,
             leg.targets,
         )
         .map_err(|reason| EngineError::refused(stmt.clone(), reason))?;
         planner.exempt = leg.exempt;
+        planner.limit(leg.conduct.limits);
         let planned = plan_move(&planner, tl, t_start).map_err(|f| f.for_request(stmt.clone()))?;
         let motions = planned.motions;
         let record = MoveJson {

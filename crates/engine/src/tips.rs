@@ -26,7 +26,7 @@ use gantry_geometry::{Aabb, Axis, BodyId, ObjectId, OpeningGrid, OpeningIndex, S
 use crate::error::{InternalError, Rejection, TipRefusal};
 use crate::handling::Leg;
 use crate::timeline::Timeline;
-use crate::{Engine, EngineError, MoveSummary};
+use crate::{Conduct, Engine, EngineError, MoveSummary};
 
 /// How long a tip takes to go on or come off (s): the channel rests in the opening meanwhile while
 /// its box grows or shrinks (estimate).
@@ -297,7 +297,7 @@ impl Engine {
         stmt: &str,
         body: BodyId,
         targets: [Option<f64>; 3],
-        priority: i32,
+        conduct: Conduct,
         t: f64,
         step: &'static str,
     ) -> Result<MoveSummary, EngineError> {
@@ -308,7 +308,7 @@ impl Engine {
                 statement: stmt,
                 body,
                 targets,
-                priority,
+                conduct,
                 t0,
                 exempt: None,
                 step: Some(step),
@@ -324,7 +324,7 @@ impl Engine {
         stmt: &str,
         body: BodyId,
         pose: [f64; 3],
-        priority: i32,
+        conduct: Conduct,
         t: f64,
         out: &mut Vec<MoveSummary>,
     ) -> Result<f64, EngineError> {
@@ -335,7 +335,7 @@ impl Engine {
                 stmt,
                 body,
                 [Some(pose[0]), Some(pose[1]), None],
-                priority,
+                conduct,
                 t,
                 "approach",
             )?);
@@ -346,7 +346,7 @@ impl Engine {
                 stmt,
                 body,
                 [None, None, Some(pose[2])],
-                priority,
+                conduct,
                 t,
                 "approach",
             )?);
@@ -376,7 +376,7 @@ impl Engine {
         body: BodyId,
         o: ObjectId,
         at: OpeningIndex,
-        priority: i32,
+        conduct: Conduct,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let scene = &self.scene;
@@ -420,7 +420,7 @@ impl Engine {
         let anchor_xy = anchor.unwrap_or([0.0, 0.0]);
         let pose = self.over_opening(tl, body, c, &grid, &b, at, anchor_xy, bottom, t);
         let mut out = Vec::new();
-        let t_on = self.enter_opening(tl, stmt, body, pose, priority, t, &mut out)?;
+        let t_on = self.enter_opening(tl, stmt, body, pose, conduct, t, &mut out)?;
         tl.tips.push(TipHold {
             channel: c,
             tip,
@@ -433,7 +433,7 @@ impl Engine {
             full: false,
             at: t_on,
         }));
-        self.tip_changed(tl, stmt, body, c, t_on, "attach", priority, &mut out)?;
+        self.tip_changed(tl, stmt, body, c, t_on, "attach", conduct, &mut out)?;
         Ok(out)
     }
 
@@ -449,7 +449,7 @@ impl Engine {
         c: BodyId,
         t: f64,
         what: &str,
-        priority: i32,
+        conduct: Conduct,
         out: &mut Vec<MoveSummary>,
     ) -> Result<(), EngineError> {
         tl.apply_tips(c)
@@ -461,7 +461,7 @@ impl Engine {
             stmt,
             body,
             [None, None, Some(top)],
-            priority,
+            conduct,
             t + FIT_SECONDS,
             "retreat",
         )?);
@@ -477,7 +477,7 @@ impl Engine {
         body: BodyId,
         o: ObjectId,
         at: OpeningIndex,
-        priority: i32,
+        conduct: Conduct,
         t0: f64,
     ) -> Result<Vec<MoveSummary>, EngineError> {
         let scene = &self.scene;
@@ -525,7 +525,7 @@ impl Engine {
         let bottom = end + hold.tip.extension();
         let pose = self.over_opening(tl, body, c, &grid, &b, at, anchor_xy, bottom, t);
         let mut out = Vec::new();
-        let t_off = self.enter_opening(tl, stmt, body, pose, priority, t, &mut out)?;
+        let t_off = self.enter_opening(tl, stmt, body, pose, conduct, t, &mut out)?;
         if let Some(k) = tl
             .tips
             .iter()
@@ -541,7 +541,7 @@ impl Engine {
                 at: t_off,
             }));
         }
-        self.tip_changed(tl, stmt, body, c, t_off, "eject", priority, &mut out)?;
+        self.tip_changed(tl, stmt, body, c, t_off, "eject", conduct, &mut out)?;
         Ok(out)
     }
 }
@@ -587,12 +587,36 @@ mod tests {
         };
         let mut tl = e.lock().0.clone();
         // From B1: the head's grid one row off the rack's.
-        let t = refusal(e.plan_take_tip(&mut tl, "take", head, object("mca_tips_1"), b1, 0, 0.0));
+        let t = refusal(e.plan_take_tip(
+            &mut tl,
+            "take",
+            head,
+            object("mca_tips_1"),
+            b1,
+            crate::Conduct::priority(0),
+            0.0,
+        ));
         assert!(matches!(t, TipRefusal::HeadNotAligned { .. }), "{t}");
-        e.plan_take_tip(&mut tl, "take", head, object("mca_tips_1"), a1, 0, 0.0)
-            .expect("a full rack");
+        e.plan_take_tip(
+            &mut tl,
+            "take",
+            head,
+            object("mca_tips_1"),
+            a1,
+            crate::Conduct::priority(0),
+            0.0,
+        )
+        .expect("a full rack");
         // Into a full rack; into a plate from B1.
-        let t = refusal(e.plan_drop_tip(&mut tl, "free", head, object("mca_tips_2"), a1, 0, 0.0));
+        let t = refusal(e.plan_drop_tip(
+            &mut tl,
+            "free",
+            head,
+            object("mca_tips_2"),
+            a1,
+            crate::Conduct::priority(0),
+            0.0,
+        ));
         assert_eq!(
             t,
             TipRefusal::RackNotEmpty {
@@ -600,15 +624,47 @@ mod tests {
                 full: 96
             }
         );
-        let t = refusal(e.plan_drop_tip(&mut tl, "free", head, object("plate_5"), b1, 0, 0.0));
+        let t = refusal(e.plan_drop_tip(
+            &mut tl,
+            "free",
+            head,
+            object("plate_5"),
+            b1,
+            crate::Conduct::priority(0),
+            0.0,
+        ));
         assert!(matches!(t, TipRefusal::HeadNotAligned { .. }), "{t}");
         // A second rack on a tipped head.
-        let t = refusal(e.plan_take_tip(&mut tl, "take", head, object("mca_tips_2"), a1, 0, 0.0));
+        let t = refusal(e.plan_take_tip(
+            &mut tl,
+            "take",
+            head,
+            object("mca_tips_2"),
+            a1,
+            crate::Conduct::priority(0),
+            0.0,
+        ));
         assert!(matches!(t, TipRefusal::AlreadyTipped { .. }), "{t}");
-        e.plan_drop_tip(&mut tl, "free", head, object("mca_waste_1"), a1, 0, 0.0)
-            .expect("into the waste");
+        e.plan_drop_tip(
+            &mut tl,
+            "free",
+            head,
+            object("mca_waste_1"),
+            a1,
+            crate::Conduct::priority(0),
+            0.0,
+        )
+        .expect("into the waste");
         // mca_tips_1 has had all 96 taken.
-        let t = refusal(e.plan_take_tip(&mut tl, "take", head, object("mca_tips_1"), a1, 0, 0.0));
+        let t = refusal(e.plan_take_tip(
+            &mut tl,
+            "take",
+            head,
+            object("mca_tips_1"),
+            a1,
+            crate::Conduct::priority(0),
+            0.0,
+        ));
         assert_eq!(
             t,
             TipRefusal::RackNotFull {

@@ -147,6 +147,20 @@ pub(crate) struct MovePlanner<'a> {
 }
 
 impl<'a> MovePlanner<'a> {
+    /// Caps the drivers' speed and acceleration at the statement's `speed=` and `accel=`: the
+    /// mover's legs, smoothing and evasions are planned within them; a stop still brakes at the
+    /// axes' own `a_max`, as the controllers do.
+    pub fn limit(&mut self, limits: crate::MoveLimits) {
+        for d in self.drivers.iter_mut().flatten() {
+            if let Some(v) = limits.speed {
+                d.kinematics.v_max = d.kinematics.v_max.min(v);
+            }
+            if let Some(a) = limits.accel {
+                d.kinematics.a_max = d.kinematics.a_max.min(a);
+            }
+        }
+    }
+
     /// The planner for moving `body` to `targets` (absolute, per axis; `None` = stay) no earlier than
     /// `t0`, and the time its motion can start: when every body driving a targeted axis is free.
     /// An axis without a target is driven (available for evading) only if its owner is idle then;
