@@ -586,37 +586,19 @@ mod tests {
             other => panic!("{other:?}"),
         };
         let mut tl = e.lock().0.clone();
+        let zero = crate::Conduct::priority(0);
+        let take = |tl: &mut Timeline, o: &str, spot| {
+            e.plan_take_tip(tl, "take", head, object(o), spot, zero, 0.0)
+        };
+        let free = |tl: &mut Timeline, o: &str, spot| {
+            e.plan_drop_tip(tl, "free", head, object(o), spot, zero, 0.0)
+        };
         // From B1: the head's grid one row off the rack's.
-        let t = refusal(e.plan_take_tip(
-            &mut tl,
-            "take",
-            head,
-            object("mca_tips_1"),
-            b1,
-            crate::Conduct::priority(0),
-            0.0,
-        ));
+        let t = refusal(take(&mut tl, "mca_tips_1", b1));
         assert!(matches!(t, TipRefusal::HeadNotAligned { .. }), "{t}");
-        e.plan_take_tip(
-            &mut tl,
-            "take",
-            head,
-            object("mca_tips_1"),
-            a1,
-            crate::Conduct::priority(0),
-            0.0,
-        )
-        .expect("a full rack");
+        take(&mut tl, "mca_tips_1", a1).expect("a full rack");
         // Into a full rack; into a plate from B1.
-        let t = refusal(e.plan_drop_tip(
-            &mut tl,
-            "free",
-            head,
-            object("mca_tips_2"),
-            a1,
-            crate::Conduct::priority(0),
-            0.0,
-        ));
+        let t = refusal(free(&mut tl, "mca_tips_2", a1));
         assert_eq!(
             t,
             TipRefusal::RackNotEmpty {
@@ -624,47 +606,14 @@ mod tests {
                 full: 96
             }
         );
-        let t = refusal(e.plan_drop_tip(
-            &mut tl,
-            "free",
-            head,
-            object("plate_5"),
-            b1,
-            crate::Conduct::priority(0),
-            0.0,
-        ));
+        let t = refusal(free(&mut tl, "plate_5", b1));
         assert!(matches!(t, TipRefusal::HeadNotAligned { .. }), "{t}");
         // A second rack on a tipped head.
-        let t = refusal(e.plan_take_tip(
-            &mut tl,
-            "take",
-            head,
-            object("mca_tips_2"),
-            a1,
-            crate::Conduct::priority(0),
-            0.0,
-        ));
+        let t = refusal(take(&mut tl, "mca_tips_2", a1));
         assert!(matches!(t, TipRefusal::AlreadyTipped { .. }), "{t}");
-        e.plan_drop_tip(
-            &mut tl,
-            "free",
-            head,
-            object("mca_waste_1"),
-            a1,
-            crate::Conduct::priority(0),
-            0.0,
-        )
-        .expect("into the waste");
+        free(&mut tl, "mca_waste_1", a1).expect("into the waste");
         // mca_tips_1 has had all 96 taken.
-        let t = refusal(e.plan_take_tip(
-            &mut tl,
-            "take",
-            head,
-            object("mca_tips_1"),
-            a1,
-            crate::Conduct::priority(0),
-            0.0,
-        ));
+        let t = refusal(take(&mut tl, "mca_tips_1", a1));
         assert_eq!(
             t,
             TipRefusal::RackNotFull {
