@@ -31,17 +31,24 @@ fn sim(time: &VirtualClock, kinematics: DeviceKinematics) -> SimulatedController
     .expect("sim")
 }
 
-#[test]
-fn stop_brakes_every_axis_together_along_the_direction_of_travel() {
+/// A device whose x runs at 400 mm/s and y at −100 mm/s from 0 s (each from its segment's start
+/// position), z idle, with the clock at 0.25 s.
+fn x_and_y_moving_at_a_quarter_second() -> (VirtualClock, SimulatedController) {
     let time = VirtualClock::new();
     let mut arm = sim(&time, xyz());
-    // x at 400 mm/s (a_max 2000: 0.2 s to rest), y at −100 mm/s (a_max 1000: 0.1 s), z idle.
     arm.queue(0, seg_t(400.0, 0.0, 0.0, 2.0, 1.0))
         .expect("queue x");
     arm.queue(1, seg_t(-100.0, 0.0, 0.0, 2.0, 1.0))
         .expect("queue y");
     arm.start(0.0).expect("start");
     time.advance_to(0.25);
+    (time, arm)
+}
+
+#[test]
+fn stop_brakes_every_axis_together_along_the_direction_of_travel() {
+    // x at 400 mm/s (a_max 2000: 0.2 s to rest), y at −100 mm/s (a_max 1000: 0.1 s), z idle.
+    let (time, mut arm) = x_and_y_moving_at_a_quarter_second();
     assert_eq!(arm.stop().expect("stop"), 0.25);
     // At 0.25 s: x = 200, y = 25. T = 0.2 s (x limits): x decelerates at 2000, y at 500.
     let status = arm.status();
@@ -345,14 +352,7 @@ fn injected_kinds_have_words_for_the_cli() {
 /// its own stop.
 #[test]
 fn stop_over_brakes_over_at_least_the_duration_asked_along_the_same_line() {
-    let time = VirtualClock::new();
-    let mut arm = sim(&time, xyz());
-    arm.queue(0, seg_t(400.0, 0.0, 0.0, 2.0, 1.0))
-        .expect("queue x");
-    arm.queue(1, seg_t(-100.0, 0.0, 0.0, 2.0, 1.0))
-        .expect("queue y");
-    arm.start(0.0).expect("start");
-    time.advance_to(0.25);
+    let (time, mut arm) = x_and_y_moving_at_a_quarter_second();
     // At 0.25 s: x = 100 + 400·0.25 = 200, y = 50 − 25 = 25.
     assert_eq!(arm.stop_over(0.5).expect("stop"), (0.25, 0.5));
     assert!(close(
