@@ -272,6 +272,18 @@ fn soak_seed_4_findings_once_fixed_stay_fixed() {
     }
 }
 
+/// Finding of seed 5 (20 000 cases, first run at 6bb846d), fixed: case 16131 (fails at d3bfc39 and
+/// 6bb846d), `ObjectOverlap [arm1/g/1, plate0]` in the engine's timeline: the resumed `move arm1
+/// x-=1.02cm` moved the gripper 20.9 mm on x during an exemption [5.884, 6.849] no grip had left.
+/// A stop at 3.232 s cut the queued `take arm1/g/1 plate0` ahead, first after its grip (6.849 s:
+/// the grip taken back, an exemption opened from the way down at 5.884 s), then in a later round
+/// of the same cascade where that way down begins: the gripper never went in, yet the exemption
+/// stayed, closed at the first cut's rest. Such an exemption is now dropped (`open_fingers`).
+#[test]
+fn soak_seed_5_findings_once_fixed_stay_fixed() {
+    case_of_seed_stays_fixed(5, 16131);
+}
+
 /// Case `case` of `seed` (20 000 cases, drifts on), run on a thread with a deadline so a
 /// regression fails instead of hanging: no finding, and it ran to its end.
 fn case_of_seed_stays_fixed(seed: u64, case: u64) {

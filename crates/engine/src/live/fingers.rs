@@ -114,6 +114,15 @@ impl Shared {
                 });
             }
         }
+        // A later round of the cascade may cut a gripper earlier than the round that opened its
+        // exemption: cut at or before a way down that is still ahead, its chain never goes in, and
+        // the exemption (with the resting instant of the later cut) would excuse what is planned
+        // there next (soak seed 5, case 16131: an arm moving sideways through the plate).
+        let now = self.now();
+        st.tl.fingers.retain(|f| {
+            let at = cut[f.gripper.index()].or(self.chain_cut(cut, f.gripper));
+            !(f.exempt[0] > now + SAME_TIME && at.is_some_and(|at| at <= f.exempt[0] + SAME_TIME))
+        });
         for k in 0..st.tl.fingers.len() {
             let g = st.tl.fingers[k].gripper;
             let Some(at) = cut[g.index()] else {
