@@ -141,6 +141,16 @@ pub enum FaultKind {
         #[serde(default)]
         velocity: f64,
     },
+    /// The axis' queue ran dry before its route ended: its last queued segment had ended and the
+    /// next was not there (whoever feeds the controller fell behind). Moving then, the axis
+    /// cannot follow a command it does not have and the device brakes from that instant; at rest
+    /// it would start the next segment late, off the timing every other device was planned
+    /// against, so the device stops when that segment comes.
+    #[error("the axis queue ran dry at {velocity} mm/s: the next segment was not queued in time")]
+    QueueUnderrun {
+        /// The axis' velocity when its last segment ended (mm/s; 0 at rest).
+        velocity: f64,
+    },
     /// A fault reported by device hardware.
     #[error("device fault: {message}")]
     Device {

@@ -102,7 +102,7 @@ pub use order::{DispatcherConfig, MoveOrder, ReplanRequest, Replanner, Start};
 pub use plan::{AxisPlan, DevicePlan, TimedSegment};
 pub use result::{DispatchState, DispatchStatus, MoveReport, MoveResult};
 pub use sim::{
-    ExecutedSegment, InjectedDrift, InjectedFault, InjectedRejection, SimConfig,
+    DryQueue, ExecutedSegment, InjectedDrift, InjectedFault, InjectedRejection, SimConfig,
     SimulatedController, DEFAULT_FOLLOWING_ERROR_LIMIT,
 };
 

@@ -22,6 +22,13 @@
 //! outside the range as long as it does not go further out). While it brakes the device counts as
 //! stopped: it accepts segments, which wait for `start` and begin no earlier than the braking end.
 //!
+//! A queue that runs dry before the route ends — the last queued segment has ended and the next
+//! is not there, because whoever feeds the controller fell behind — is a fault
+//! ([`FaultKind::QueueUnderrun`], [`DryQueue::Fault`]): moving, the device brakes from the instant
+//! the queue ran dry, from the velocity it had there; at rest it faults when the late segment
+//! comes and runs none of it. Tests whose segments end at speed set [`DryQueue::Wait`] (the axis
+//! rests and begins what comes next when it comes).
+//!
 //! A drift ([`InjectedDrift`]) makes an axis fall short of its command by a fraction of the distance
 //! it is commanded to travel, from an instant at which it stands still until the device is stopped
 //! (at the end of its move, or braking from its real position and velocity), or until the error
@@ -98,6 +105,13 @@ pub struct InjectedDrift {
     pub fraction: f64,
 }
 
+/// Slower than this (mm/s) an axis counts as at rest where its queue runs dry: it would brake in
+/// under a nanosecond.
+const REST_SPEED: f64 = 1e-6;
+
+/// A segment queued more than this after its axis' queue ran dry (s) comes late.
+const LATE: f64 = 1e-9;
+
 /// The following-error limit of a simulated controller unless set otherwise (mm). A device's
 /// limit must not exceed its body's clearance for a drift below it never to bring two bodies'
 /// boxes together (docs/reliability.md, "Faults").
@@ -131,6 +145,25 @@ impl Drift {
 
 /// A commanded velocity below this (mm/s) counts as standing still for a drift's onset.
 const STANDSTILL: f64 = 1e-9;
+
+/// What a simulated device does when an axis' queue runs dry before its route ends — the last
+/// queued segment has ended and the next is not there, because whoever feeds the controller fell
+/// behind (a starved dispatcher on a real-time clock, or one that polls too seldom).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DryQueue {
+    /// As a drive does: it faults with [`FaultKind::QueueUnderrun`]. Moving, it brakes from the
+    /// instant its queue ran dry, from the velocity it had there (it cannot follow a command it
+    /// does not have); at rest it faults when the late segment comes, and runs none of it (it
+    /// would begin late, off the timing every other device was planned against).
+    #[default]
+    Fault,
+    /// Idealized, for tests whose segments end at speed (the controller does not check speed
+    /// jumps between segments): an axis that runs dry rests where its last segment ended and
+    /// begins the next segment when it is queued. A dry queue while moving is then a jump to
+    /// rest, which no drive can make: the log shows it, and a trajectory check finds it.
+    Wait,
+}
 
 /// Settings of a [`SimulatedController`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -224,6 +257,9 @@ struct SimAxis {
     queue: VecDeque<Queued>,
     /// This axis' braking segment while the device brakes (`None` for an axis at rest).
     brake: Option<SegmentMotion>,
+    /// When the last segment retired since the last `start` ended (`None`: none yet), so a
+    /// segment queued after that instant is known to come late.
+    ran_until: Option<f64>,
 }
 
 impl SimAxis {
@@ -284,6 +320,7 @@ struct SimState {
     /// A drift waiting for its instant or in progress.
     drift: Option<Drift>,
     following_limit: f64,
+    dry_queue: DryQueue,
     log: Vec<ExecutedSegment>,
 }
 
@@ -350,6 +387,7 @@ impl SimulatedController {
                 offset: 0.0,
                 queue: VecDeque::new(),
                 brake: None,
+                ran_until: None,
             })
             .collect();
         Ok(Self {
@@ -367,6 +405,7 @@ impl SimulatedController {
                 rejection: None,
                 drift: None,
                 following_limit: DEFAULT_FOLLOWING_ERROR_LIMIT,
+                dry_queue: DryQueue::default(),
                 log: Vec::new(),
             })),
         })
@@ -450,6 +489,11 @@ impl SimulatedController {
         if limit.is_finite() && limit > 0.0 {
             self.lock().following_limit = limit;
         }
+    }
+
+    /// Sets what the device does when an axis' queue runs dry before its route ends.
+    pub fn set_dry_queue(&self, dry_queue: DryQueue) {
+        self.lock().dry_queue = dry_queue;
     }
 
     /// Schedules a refusal of the next segment queued at or after `rejection.time` (replacing an
@@ -622,40 +666,78 @@ impl SimState {
                     first = Some((t, Some(axis), kind));
                 }
             }
+            if let Some((t, axis, velocity)) = self.running_dry(now) {
+                if first.as_ref().is_none_or(|x| t < x.0) {
+                    first = Some((t, Some(axis), FaultKind::QueueUnderrun { velocity }));
+                }
+            }
             let horizon = first.as_ref().map_or(now, |(t, _, _)| *t);
             self.retire_braking(horizon);
-            self.retire_segments(horizon);
+            // A queue that ran dry while moving brakes from the end of its last segment: that
+            // segment stays, so the braking starts from its end velocity.
+            let dry = matches!(first, Some((_, _, FaultKind::QueueUnderrun { .. })));
+            self.retire_segments(horizon, !dry);
             if let Some((time, axis, kind)) = first {
                 if matches!(kind, FaultKind::Injected { .. }) {
                     self.injected = None;
                 }
-                // A fault during a braking keeps that braking (it is stopping already).
-                self.fault_braking_from = match self.braking {
-                    Some(b) if b.start <= time => b.start,
-                    _ => {
-                        self.brake(time);
-                        time
-                    }
-                };
-                self.running = false;
-                for axis in &mut self.axes {
-                    axis.queue.clear();
-                }
-                self.fault = Some(ControllerFault { time, axis, kind });
+                self.raise(time, axis, kind);
             }
         }
         self.retire_braking(now);
     }
 
-    /// Logs and removes the segments that ended by `horizon`.
-    fn retire_segments(&mut self, horizon: f64) {
+    /// Latches a fault at `time` (no later than the closed-form state) and brakes for it.
+    fn raise(&mut self, time: f64, axis: Option<usize>, kind: FaultKind) {
+        // A fault during a braking keeps that braking (it is stopping already).
+        self.fault_braking_from = match self.braking {
+            Some(b) if b.start <= time => b.start,
+            _ => {
+                self.brake(time);
+                time
+            }
+        };
+        self.running = false;
+        for axis in &mut self.axes {
+            axis.queue.clear();
+        }
+        self.fault = Some(ControllerFault { time, axis, kind });
+    }
+
+    /// When an axis of a running device first ran dry while moving, before `now` (its last queued
+    /// segment ended at a speed above [`REST_SPEED`] and nothing followed): the instant, the axis
+    /// and its velocity then.
+    fn running_dry(&self, now: f64) -> Option<(f64, usize, f64)> {
+        if !self.running || self.dry_queue == DryQueue::Wait {
+            return None;
+        }
+        let mut first: Option<(f64, usize, f64)> = None;
+        for (i, axis) in self.axes.iter().enumerate() {
+            let Some(Queued {
+                motion,
+                timing: Some(timing),
+            }) = axis.queue.back()
+            else {
+                continue;
+            };
+            let velocity = motion.velocity_after(timing.end - timing.start);
+            let dry = timing.end + LATE < now && velocity.abs() > REST_SPEED;
+            if dry && first.is_none_or(|f| timing.end < f.0) {
+                first = Some((timing.end, i, velocity));
+            }
+        }
+        first
+    }
+
+    /// Logs and removes the segments that ended by `horizon` (`inclusive`), or before it.
+    fn retire_segments(&mut self, horizon: f64, inclusive: bool) {
         for (i, axis) in self.axes.iter_mut().enumerate() {
             while let Some(Queued {
                 motion,
                 timing: Some(timing),
             }) = axis.queue.front()
             {
-                if timing.end > horizon {
+                if timing.end > horizon || (!inclusive && timing.end >= horizon) {
                     break;
                 }
                 let drift = self.drift.as_ref().filter(|d| d.axis == i);
@@ -669,6 +751,7 @@ impl SimState {
                     [true, false],
                 );
                 axis.rest = motion.end_position();
+                axis.ran_until = Some(timing.end);
                 axis.queue.pop_front();
             }
         }
@@ -725,7 +808,7 @@ impl SimState {
                         motion,
                         [timing.start, t],
                         offset,
-                        [false, false],
+                        [timing.end <= t, false],
                     );
                 }
             }
@@ -887,6 +970,16 @@ impl MotionController for SimulatedController {
                 message: format!("axis {axis} refused the segment: {reason}"),
             });
         }
+        // Running, with this axis' queue dry since its last segment ended at rest: the segment
+        // would begin late (a queue that ran dry while moving has faulted in `update` already).
+        let dry_since = st.axes[axis]
+            .ran_until
+            .filter(|_| st.axes[axis].queue.is_empty());
+        let faults = st.dry_queue == DryQueue::Fault;
+        if faults && st.running && dry_since.is_some_and(|end| end + LATE < now) {
+            st.raise(now, Some(axis), FaultKind::QueueUnderrun { velocity: 0.0 });
+            return st.check_fault();
+        }
         let ax = &mut st.axes[axis];
         let start_position = ax.tail_position();
         ax.queue.push_back(Queued {
@@ -916,6 +1009,9 @@ impl MotionController for SimulatedController {
         }
         st.running = true;
         st.start_at = at;
+        for axis in &mut st.axes {
+            axis.ran_until = None;
+        }
         let earliest = st.earliest(at);
         for axis in 0..st.axes.len() {
             st.schedule(axis, earliest);

@@ -9,7 +9,9 @@ use std::task::{Context, Poll, Wake, Waker};
 use std::thread::{self, Thread};
 use std::time::{Duration, Instant};
 
-use gantry_dispatch::{Clock, DevicePlan, Dispatcher, MoveReport, SimConfig, SimulatedController};
+use gantry_dispatch::{
+    Clock, DevicePlan, Dispatcher, DryQueue, MoveReport, SimConfig, SimulatedController,
+};
 
 use crate::common::{close, is_hold, rig, seg_t, trapezoid, xyz};
 
@@ -296,6 +298,7 @@ fn controllers_without_event_times_are_polled() {
     )
     .expect("dispatcher");
     let sim = SimulatedController::new(xyz(), time.clock(), SimConfig::default()).expect("sim");
+    sim.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     dispatcher
         .add_device("arm", Opaque(sim.clone()))
         .expect("add");

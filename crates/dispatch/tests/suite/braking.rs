@@ -3,8 +3,8 @@
 //! travels v_i·T/2 and all axes rest together at ts + T. Faults of every kind brake the same way.
 
 use gantry_dispatch::{
-    coordinated_stop, ControllerAxis, ControllerError, DeviceKinematics, FaultKind, InjectedFault,
-    InjectedKind, MotionController, SimConfig, SimulatedController, VirtualClock,
+    coordinated_stop, ControllerAxis, ControllerError, DeviceKinematics, DryQueue, FaultKind,
+    InjectedFault, InjectedKind, MotionController, SimConfig, SimulatedController, VirtualClock,
 };
 
 use crate::common::{close, is_hold, seg_t, xyz};
@@ -49,6 +49,7 @@ fn x_and_y_moving_at_a_quarter_second() -> (VirtualClock, SimulatedController) {
 fn stop_brakes_every_axis_together_along_the_direction_of_travel() {
     // x at 400 mm/s (a_max 2000: 0.2 s to rest), y at −100 mm/s (a_max 1000: 0.1 s), z idle.
     let (time, mut arm) = x_and_y_moving_at_a_quarter_second();
+    arm.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     assert_eq!(arm.stop().expect("stop"), 0.25);
     // At 0.25 s: x = 200, y = 25. T = 0.2 s (x limits): x decelerates at 2000, y at 500.
     let status = arm.status();

@@ -5,9 +5,9 @@
 use std::time::Duration;
 
 use gantry_dispatch::{
-    Clock, DevicePlan, DispatchEvent, DispatchState, Dispatcher, FailCause, InterpolationSegment,
-    MotionController, MoveError, MoveOrder, SimConfig, SimulatedController, Start, UpdateError,
-    VirtualClock,
+    Clock, DevicePlan, DispatchEvent, DispatchState, Dispatcher, DryQueue, FailCause,
+    InterpolationSegment, MotionController, MoveError, MoveOrder, SimConfig, SimulatedController,
+    Start, UpdateError, VirtualClock,
 };
 
 use crate::common::{close, is_hold, rig, seg_t, xyz};
@@ -280,6 +280,7 @@ fn exact_start_on_a_real_time_clock_is_kept() {
         },
     )
     .expect("sim");
+    sim.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     dispatcher.add_device("arm", sim.clone()).expect("add");
     let t = clock.now() + 2.0;
     let group = dispatcher

@@ -3,7 +3,9 @@
 
 use std::time::Duration;
 
-use gantry_dispatch::{DevicePlan, DispatchEvent, DispatchState, MotionController, TimedSegment};
+use gantry_dispatch::{
+    DevicePlan, DispatchEvent, DispatchState, DryQueue, MotionController, TimedSegment,
+};
 
 use crate::common::{close, end_offset, is_hold, offset_after, rig, seg_t, trapezoid};
 
@@ -276,6 +278,7 @@ fn executed_segments_as_time_polynomials_match_the_motion() {
 fn clear_pending_keeps_the_executing_segment_only() {
     let r = rig(&[("arm", 4)]);
     let mut sim = r.devices[0].clone();
+    sim.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     for _ in 0..3 {
         sim.queue(0, seg_t(10.0, 0.0, 0.0, 1.0, 1.0))
             .expect("queue");

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use gantry_dispatch::{
-    AxisPlan, Clock, DevicePlan, DispatchError, DispatchEvent, DispatchState, Dispatcher,
+    AxisPlan, Clock, DevicePlan, DispatchError, DispatchEvent, DispatchState, Dispatcher, DryQueue,
     InterpolationSegment, SimConfig, SimulatedController, Start, TimedSegment, UpdateError,
 };
 
@@ -277,6 +277,7 @@ fn appended_segments_keep_their_instants_on_a_real_time_clock() {
         },
     )
     .expect("sim");
+    sim.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     dispatcher.add_device("arm", sim.clone()).expect("add");
     let t0 = clock.now() + 2.0;
     let group = dispatcher

@@ -5,8 +5,8 @@
 
 use gantry_dispatch::{
     ControllerAxis, DeviceKinematics, DevicePlan, DispatchEvent, Dispatcher, FaultKind,
-    InjectedFault, InjectedKind, InjectedRejection, InterpolationSegment, MoveError, SimConfig,
-    SimulatedController, VirtualClock,
+    InjectedFault, InjectedKind, InjectedRejection, InterpolationSegment, MotionController,
+    MoveError, SimConfig, SimulatedController, VirtualClock,
 };
 
 use crate::common::{close, offset_after, rig, seg_t};
@@ -550,4 +550,103 @@ fn a_drift_past_the_following_error_limit_latches_a_fault_and_brakes_from_the_re
     assert!(close(braking.start_position, 162.0, 1e-9), "{braking:?}");
     assert!(close(braking.end_position, rest, 1e-9), "{braking:?}");
     assert_log_is_a_possible_motion(&log);
+}
+
+/// A simulated x axis alone at rest at 100 (range [0, 1000], `v_max` 400, `a_max` 2000), its
+/// queue holding 4 segments.
+fn lone_axis() -> (VirtualClock, SimulatedController) {
+    let time = VirtualClock::new();
+    let sim = SimulatedController::new(
+        DeviceKinematics::new(vec![ControllerAxis::new("x", [0.0, 1000.0], 400.0, 2000.0)]),
+        time.clock(),
+        SimConfig {
+            queue_capacity: 4,
+            initial_position: Some(vec![100.0]),
+            fault: None,
+        },
+    )
+    .expect("sim");
+    (time, sim)
+}
+
+/// A queue that runs dry while the axis moves (the dispatcher fell behind its refills: on a
+/// starved real-time machine in the 16-client server test the simulated controller jumped from
+/// 350 mm/s to rest and started the next segment 2.8 ms late, a motion no drive can make). The
+/// axis accelerates at 1000 mm/s² for 0.2 s, to 200 mm/s at 120 mm, and nothing follows: it faults
+/// at 0.2 s and brakes at its `a_max` of 2000 mm/s², 0.1 s and 200²/(2·2000) = 10 mm, to rest at
+/// 130 mm; the accelerating segment ran whole.
+#[test]
+fn a_queue_that_runs_dry_while_moving_faults_and_brakes_from_where_it_ran_dry() {
+    let (time, mut sim) = lone_axis();
+    sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0))
+        .expect("queue");
+    sim.start(0.0).expect("start");
+    time.advance_to(0.25);
+    let status = sim.status();
+    let fault = status.fault.clone().expect("a fault");
+    assert!(
+        matches!(fault.kind, FaultKind::QueueUnderrun { velocity } if close(velocity, 200.0, 1e-9)),
+        "{fault:?}"
+    );
+    assert_eq!((fault.time, fault.axis), (0.2, Some(0)));
+    assert!(close(status.position[0], 127.5, 1e-9), "{status:?}"); // 120 + 200·0.05 − 1000·0.05²
+    time.advance_to(0.5);
+    assert!(close(sim.status().position[0], 130.0, 1e-9));
+    let log = sim.log();
+    assert_eq!(log.len(), 2, "{log:?}");
+    assert!(log[0].completed && !log[0].braking);
+    assert_eq!((log[0].start_time, log[0].end_time), (0.0, 0.2));
+    assert!(close(log[0].end_position, 120.0, 1e-9));
+    assert!(log[1].braking);
+    assert!(close(log[1].start_time, 0.2, 1e-12) && close(log[1].end_time, 0.3, 1e-12));
+    assert!(close(log[1].start_position, 120.0, 1e-9) && close(log[1].end_position, 130.0, 1e-9));
+    // Faulted: what comes now is refused.
+    assert!(sim.queue(0, seg_t(0.0, 0.0, 0.0, 0.1, 100.0)).is_err());
+}
+
+/// The same segment followed in time — queued at the very instant the first ends, as a
+/// dispatcher on a virtual clock does — runs on without a fault: 0.2 s more braking at
+/// 1000 mm/s² ends at rest at 120 + 200·0.2 − 500·0.2² = 140 mm.
+#[test]
+fn a_segment_queued_as_the_last_one_ends_runs_on_without_a_fault() {
+    let (time, mut sim) = lone_axis();
+    sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0))
+        .expect("queue");
+    sim.start(0.0).expect("start");
+    time.advance_to(0.2);
+    sim.queue(0, seg_t(200.0, -500.0, 0.0, 0.2, 100.0))
+        .expect("queue in time");
+    time.advance_to(1.0);
+    let status = sim.status();
+    assert!(status.fault.is_none(), "{status:?}");
+    assert!(close(status.position[0], 140.0, 1e-9));
+    assert!(sim.log().iter().all(|e| e.completed && !e.braking));
+}
+
+/// A queue that ran dry at rest before its route ended: the next segment, queued 0.1 s after the
+/// last ended, would begin late, off the timing the rest of the deck was planned against. The
+/// device faults when it comes (velocity 0) and runs nothing of it: it stays at 120 + 20 = 140.
+#[test]
+fn a_segment_queued_after_its_queue_ran_dry_at_rest_is_refused_with_a_fault() {
+    let (time, mut sim) = lone_axis();
+    sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0))
+        .expect("queue");
+    sim.queue(0, seg_t(200.0, -500.0, 0.0, 0.2, 100.0))
+        .expect("queue");
+    sim.start(0.0).expect("start");
+    time.advance_to(0.5);
+    assert!(
+        sim.status().fault.is_none(),
+        "at rest, nothing is wrong yet"
+    );
+    let refused = sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0));
+    let Err(gantry_dispatch::ControllerError::Faulted { fault }) = refused else {
+        panic!("{refused:?}");
+    };
+    assert!(matches!(fault.kind, FaultKind::QueueUnderrun { velocity } if velocity == 0.0));
+    assert_eq!((fault.time, fault.axis), (0.5, Some(0)));
+    time.advance_to(1.0);
+    assert!(close(sim.status().position[0], 140.0, 1e-9));
+    // A new route (stop, then start) is no late segment.
+    let _ = sim.stop();
 }

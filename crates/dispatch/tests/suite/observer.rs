@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex, Weak};
 use std::thread;
 
 use gantry_dispatch::{
-    ControllerError, DevicePlan, DispatchEvent, DispatchObserver, Dispatcher, FailCause,
+    ControllerError, DevicePlan, DispatchEvent, DispatchObserver, Dispatcher, DryQueue, FailCause,
     InjectedFault, InjectedKind, MoveError, MoveId, MoveOrder, SimConfig, SimulatedController,
     Start, UpdateError, VirtualClock,
 };
@@ -524,6 +524,7 @@ fn observer_on_a_real_time_clock_is_served_by_the_worker() {
         },
     )
     .expect("sim");
+    sim.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     dispatcher.add_device("arm", sim).expect("add");
     let (tx, rx) = std::sync::mpsc::channel();
     let forward = Arc::new(Forward(Mutex::new(tx)));

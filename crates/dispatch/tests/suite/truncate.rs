@@ -9,9 +9,9 @@ use std::time::Duration;
 
 use gantry_dispatch::{
     AxisPlan, Clock, ControllerError, ControllerStatus, DeviceKinematics, DevicePlan,
-    DispatchError, DispatchEvent, DispatchState, Dispatcher, ExecutedSegment, InterpolationSegment,
-    MotionController, SimConfig, SimulatedController, Start, TimedSegment, UpdateError,
-    VirtualClock,
+    DispatchError, DispatchEvent, DispatchState, Dispatcher, DryQueue, ExecutedSegment,
+    InterpolationSegment, MotionController, SimConfig, SimulatedController, Start, TimedSegment,
+    UpdateError, VirtualClock,
 };
 
 use crate::common::{close, is_hold, rig, seg_t, xyz};
@@ -650,6 +650,7 @@ fn a_cut_keeps_the_instants_on_a_real_time_clock() {
         },
     )
     .expect("sim");
+    sim.set_dry_queue(DryQueue::Wait); // idealized: its segments end at speed
     dispatcher.add_device("arm", sim.clone()).expect("add");
     let plan = DevicePlan::new("arm")
         .with_contiguous_axis(
