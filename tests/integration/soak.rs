@@ -279,9 +279,17 @@ fn soak_seed_4_findings_once_fixed_stay_fixed() {
 /// the grip taken back, an exemption opened from the way down at 5.884 s), then in a later round
 /// of the same cascade where that way down begins: the gripper never went in, yet the exemption
 /// stayed, closed at the first cut's rest. Such an exemption is now dropped (`open_fingers`).
+///
+/// Seed 6 (first run with that fix, at ca36dec) found what its first form broke: case 18622
+/// (passes at 6bb846d, fails at ca36dec), `free arm1/g/1` paused before it began, its release kept
+/// and its way up cut where it begins; the exemption opened at that cut was dropped as if no
+/// release had been made, in the same round and again when a fault in the next reaction cut the
+/// gripper's arm: the fingers stood 8 mm inside the plate with nothing excusing them. Only a later
+/// cut of the gripper's own motion, earlier than the one that opened the exemption, drops it now.
 #[test]
-fn soak_seed_5_findings_once_fixed_stay_fixed() {
+fn soak_seed_5_and_6_findings_once_fixed_stay_fixed() {
     case_of_seed_stays_fixed(5, 16131);
+    case_of_seed_stays_fixed(6, 18622);
 }
 
 /// Case `case` of `seed` (20 000 cases, drifts on), run on a thread with a deadline so a

@@ -92,6 +92,7 @@ impl Shared {
                     gripper: c.gripper,
                     exempt: [c.exempt[0], f64::INFINITY],
                     settled: self.settled(st, cut, c.gripper, at),
+                    opened_by: at,
                 });
             }
         }
@@ -111,17 +112,20 @@ impl Shared {
                     gripper: c.gripper,
                     exempt: [from, f64::INFINITY],
                     settled: self.settled(st, cut, c.gripper, at),
+                    opened_by: at,
                 });
             }
         }
-        // A later round of the cascade may cut a gripper earlier than the round that opened its
-        // exemption: cut at or before a way down that is still ahead, its chain never goes in, and
-        // the exemption (with the resting instant of the later cut) would excuse what is planned
-        // there next (soak seed 5, case 16131: an arm moving sideways through the plate).
-        let now = self.now();
+        // A later cut of the gripper's own motion, earlier than the one that opened an exemption
+        // and at or before the exemption begins (a way down still ahead, a release not made),
+        // leaves a chain that never goes in: the exemption, closed at the first cut's rest, would
+        // excuse what is planned there next (soak seed 5, case 16131: a later round of the same
+        // cascade cut a take where its way down begins, and the arm then moved sideways through
+        // the plate). One opened exactly at its cut (a release whose way up was cut) stays, and
+        // so does one whose gripper only an ancestor's cut reaches (seed 6, case 18622).
         st.tl.fingers.retain(|f| {
-            let at = cut[f.gripper.index()].or(self.chain_cut(cut, f.gripper));
-            !(f.exempt[0] > now + SAME_TIME && at.is_some_and(|at| at <= f.exempt[0] + SAME_TIME))
+            !cut[f.gripper.index()]
+                .is_some_and(|at| at < f.opened_by - SAME_TIME && at <= f.exempt[0] + SAME_TIME)
         });
         for k in 0..st.tl.fingers.len() {
             let g = st.tl.fingers[k].gripper;
