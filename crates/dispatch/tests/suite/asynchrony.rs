@@ -13,7 +13,7 @@ use gantry_dispatch::{
     Clock, DevicePlan, Dispatcher, DryQueue, MoveReport, SimConfig, SimulatedController,
 };
 
-use crate::common::{close, is_hold, rig, seg_t, trapezoid, xyz};
+use crate::common::{close, is_hold, rig, seg_t, trapezoid, xyz, Opaque};
 
 /// Counts wake-ups and unparks the thread that blocks on the future.
 struct CountingWaker {
@@ -254,37 +254,6 @@ fn real_time_abort_stops_where_the_log_says() {
         position[0],
         last.end_position
     );
-}
-
-/// A controller that cannot predict when its status changes, like a driver without events.
-struct Opaque(SimulatedController);
-
-impl gantry_dispatch::MotionController for Opaque {
-    fn kinematics(&self) -> gantry_dispatch::DeviceKinematics {
-        self.0.kinematics()
-    }
-    fn queue_capacity(&self) -> usize {
-        1
-    }
-    fn status(&mut self) -> gantry_dispatch::ControllerStatus {
-        gantry_dispatch::ControllerStatus {
-            next_change: None,
-            ..self.0.status()
-        }
-    }
-    fn queue(
-        &mut self,
-        axis: usize,
-        segment: gantry_dispatch::InterpolationSegment,
-    ) -> Result<(), gantry_dispatch::ControllerError> {
-        self.0.queue(axis, segment)
-    }
-    fn start(&mut self, at: f64) -> Result<(), gantry_dispatch::ControllerError> {
-        self.0.start(at)
-    }
-    fn stop(&mut self) -> Result<f64, gantry_dispatch::ControllerError> {
-        self.0.stop()
-    }
 }
 
 #[test]

@@ -101,3 +101,35 @@ pub fn rig(names_and_capacities: &[(&str, usize)]) -> Rig {
 pub fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
+
+/// A controller that cannot predict when its status changes, like a driver without events.
+/// It holds one segment per axis.
+pub struct Opaque(pub SimulatedController);
+
+impl gantry_dispatch::MotionController for Opaque {
+    fn kinematics(&self) -> gantry_dispatch::DeviceKinematics {
+        self.0.kinematics()
+    }
+    fn queue_capacity(&self) -> usize {
+        1
+    }
+    fn status(&mut self) -> gantry_dispatch::ControllerStatus {
+        gantry_dispatch::ControllerStatus {
+            next_change: None,
+            ..self.0.status()
+        }
+    }
+    fn queue(
+        &mut self,
+        axis: usize,
+        segment: gantry_dispatch::InterpolationSegment,
+    ) -> Result<(), gantry_dispatch::ControllerError> {
+        self.0.queue(axis, segment)
+    }
+    fn start(&mut self, at: f64) -> Result<(), gantry_dispatch::ControllerError> {
+        self.0.start(at)
+    }
+    fn stop(&mut self) -> Result<f64, gantry_dispatch::ControllerError> {
+        self.0.stop()
+    }
+}

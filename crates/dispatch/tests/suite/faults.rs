@@ -9,7 +9,7 @@ use gantry_dispatch::{
     MoveError, SimConfig, SimulatedController, VirtualClock,
 };
 
-use crate::common::{close, offset_after, rig, seg_t};
+use crate::common::{close, offset_after, rig, seg_t, Opaque};
 
 /// Algorithm 1 as printed (§2.4.7), stepping the parameter by `x_inc`, with the speed applied per
 /// step `(pos − oldpos)/Δt` and the acceleration as its change per step. Returns the first time
@@ -649,4 +649,48 @@ fn a_segment_queued_after_its_queue_ran_dry_at_rest_is_refused_with_a_fault() {
     assert!(close(sim.status().position[0], 140.0, 1e-9));
     // A new route (stop, then start) is no late segment.
     let _ = sim.stop();
+}
+
+/// End to end: a dispatcher that polls a controller without event times every 100 ms, one
+/// segment per axis, falls behind a move that needs a refill at 0.25 s (the kind of a starved
+/// worker on a real-time clock). x accelerates at 400 mm/s² from 0 for 0.25 s, to 100 mm/s at
+/// 12.5 mm, then should brake over 0.25 s; the queue runs dry at 0.25 s, so the device faults
+/// there and brakes at its `a_max` of 2000 mm/s²: 0.05 s and 100²/(2·2000) = 2.5 mm, to rest at
+/// 15 mm. The move fails with the fault, and what ran is a possible motion.
+#[test]
+fn a_move_whose_queue_runs_dry_fails_with_the_underrun_and_what_ran_is_possible() {
+    let time = VirtualClock::new();
+    let dispatcher = Dispatcher::with_config(
+        time.clock(),
+        gantry_dispatch::DispatcherConfig {
+            poll_interval: std::time::Duration::from_millis(100),
+        },
+    )
+    .expect("dispatcher");
+    let sim = SimulatedController::new(crate::common::xyz(), time.clock(), SimConfig::default())
+        .expect("sim");
+    dispatcher
+        .add_device("arm", Opaque(sim.clone()))
+        .expect("add");
+    let segments = [
+        seg_t(0.0, 200.0, 0.0, 0.25, 1.0),
+        seg_t(100.0, -200.0, 0.0, 0.25, 1.0),
+    ];
+    let result = dispatcher
+        .submit(DevicePlan::new("arm").with_contiguous_axis(0, &segments))
+        .expect("submit");
+    time.run_until_idle();
+    let Err(MoveError::ControllerFault { time: t, fault, .. }) = result.wait() else {
+        panic!("the move should fail with the underrun");
+    };
+    assert_eq!((t, fault.axis), (0.25, Some(0)));
+    assert!(
+        matches!(fault.kind, FaultKind::QueueUnderrun { velocity } if close(velocity, 100.0, 1e-9)),
+        "{fault:?}"
+    );
+    assert!(close(sim.position()[0], 15.0, 1e-9), "{:?}", sim.position());
+    let log = sim.log();
+    assert_log_is_a_possible_motion(&log);
+    let last = log.iter().rfind(|e| e.axis == 0).expect("logged");
+    assert!(last.braking && close(last.end_time, 0.3, 1e-12), "{last:?}");
 }
