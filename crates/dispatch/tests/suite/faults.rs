@@ -569,6 +569,16 @@ fn lone_axis() -> (VirtualClock, SimulatedController) {
     (time, sim)
 }
 
+/// [`lone_axis`] started at 0 on one queued segment: 0.2 s at 1000 mm/s² from rest, to 200 mm/s at
+/// 120 mm.
+fn accelerating_for_a_fifth_of_a_second() -> (VirtualClock, SimulatedController) {
+    let (time, mut sim) = lone_axis();
+    sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0))
+        .expect("queue");
+    sim.start(0.0).expect("start");
+    (time, sim)
+}
+
 /// A queue that runs dry while the axis moves (the dispatcher fell behind its refills: on a
 /// starved real-time machine in the 16-client server test the simulated controller jumped from
 /// 350 mm/s to rest and started the next segment 2.8 ms late, a motion no drive can make). The
@@ -577,10 +587,7 @@ fn lone_axis() -> (VirtualClock, SimulatedController) {
 /// 130 mm; the accelerating segment ran whole.
 #[test]
 fn a_queue_that_runs_dry_while_moving_faults_and_brakes_from_where_it_ran_dry() {
-    let (time, mut sim) = lone_axis();
-    sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0))
-        .expect("queue");
-    sim.start(0.0).expect("start");
+    let (time, mut sim) = accelerating_for_a_fifth_of_a_second();
     time.advance_to(0.25);
     let status = sim.status();
     let fault = status.fault.clone().expect("a fault");
@@ -609,10 +616,7 @@ fn a_queue_that_runs_dry_while_moving_faults_and_brakes_from_where_it_ran_dry() 
 /// 1000 mm/s² ends at rest at 120 + 200·0.2 − 500·0.2² = 140 mm.
 #[test]
 fn a_segment_queued_as_the_last_one_ends_runs_on_without_a_fault() {
-    let (time, mut sim) = lone_axis();
-    sim.queue(0, seg_t(0.0, 500.0, 0.0, 0.2, 100.0))
-        .expect("queue");
-    sim.start(0.0).expect("start");
+    let (time, mut sim) = accelerating_for_a_fifth_of_a_second();
     time.advance_to(0.2);
     sim.queue(0, seg_t(200.0, -500.0, 0.0, 0.2, 100.0))
         .expect("queue in time");
