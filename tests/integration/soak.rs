@@ -282,10 +282,11 @@ fn soak_seed_4_findings_once_fixed_stay_fixed() {
 ///
 /// Seed 6 (first run with that fix, at ca36dec) found what its first form broke: case 18622
 /// (passes at 6bb846d, fails at ca36dec), `free arm1/g/1` paused before it began, its release kept
-/// and its way up cut where it begins; the exemption opened at that cut was dropped as if no
-/// release had been made, in the same round and again when a fault in the next reaction cut the
-/// gripper's arm: the fingers stood 8 mm inside the plate with nothing excusing them. Only a later
-/// cut of the gripper's own motion, earlier than the one that opened the exemption, drops it now.
+/// and its way up cut where it begins; the exemption opened at that cut was dropped in the
+/// cascade's next round as if no release had been made (and a form that counted an ancestor's cut
+/// dropped it when a fault in the next reaction cut the gripper's arm): the fingers stood 8 mm
+/// inside the plate with nothing excusing them. Only a later cut of the gripper's own motion,
+/// earlier than the one that opened the exemption, drops it now.
 #[test]
 fn soak_seed_5_and_6_findings_once_fixed_stay_fixed() {
     case_of_seed_stays_fixed(5, 16131);

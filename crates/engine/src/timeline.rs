@@ -80,8 +80,9 @@ pub(crate) struct Fingers {
     pub exempt: [f64; 2],
     /// When the chain came to rest after the stop that opened it (the end of its braking).
     pub settled: f64,
-    /// The cut of the chain's motion that opened it (a later round of the same reaction may cut
-    /// the chain earlier, before the exemption begins: then its chain never goes in).
+    /// The cut of the chain's motion that opened it. A later cut of the gripper's own motion,
+    /// earlier than this and at or before the exemption begins, means the chain never goes in:
+    /// the exemption is dropped (`live/fingers.rs`).
     pub opened_by: f64,
 }
 
