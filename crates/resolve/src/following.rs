@@ -11,7 +11,11 @@
 //! devices from that same clock instant; a pause or an abort stops all of them in one call. So the
 //! reaction lag the engine has is zero, and the condition is: **if both bodies start braking at
 //! the same instant, each from its planned state then, they never overlap.** (A controller that
-//! reports a fault late would add its lag; the live engine's simulated controllers have none.)
+//! reports a fault late would add its lag; the live engine's simulated controllers have none on a
+//! virtual clock. On a real-time clock the reaction comes once the dispatcher's worker has woken
+//! and the engine's lock is free, and one interrupt tells the controllers in turn — trailing first
+//! along their travel, so a row stopped together never closes up — a lag this condition does not
+//! cover: docs/reliability.md, "The 16-client server test".)
 //! Planned contact is no protection: a pushed train planned to just touch while its members move
 //! at different speeds collides when one brakes, because the one behind brakes from the higher
 //! speed. A train moving in lockstep (same velocity profile) with the same braking keeps its gap,
