@@ -585,6 +585,23 @@ fn live_phase(
         .map_err(|e| format!("abort_all: {e}"))?;
     time.run_until_idle();
 
+    let planned = json(&live.report())?;
+    let ran = json(
+        &live
+            .executed_report()
+            .map_err(|e| format!("executed report: {e}"))?,
+    )?;
+    // Written before any check, so a failing case can be read whatever failed.
+    if let Some(dir) = &settings.dump {
+        let write = |name: &str, text: String| {
+            std::fs::create_dir_all(dir)
+                .and_then(|()| std::fs::write(dir.join(name), text))
+                .map_err(|e| format!("--dump {}: {e}", dir.display()))
+        };
+        write("deck.toml", deck.toml.clone())?;
+        write("planned.json", planned.to_string())?;
+        write("ran.json", ran.to_string())?;
+    }
     // Every handle resolved, exactly as the report of what ran says.
     let mut by_outcome: BTreeMap<String, u64> = BTreeMap::new();
     for h in &handles {
@@ -634,22 +651,6 @@ fn live_phase(
             ));
         }
         *by_outcome.entry(word.to_owned()).or_default() += 1;
-    }
-    let planned = json(&live.report())?;
-    let ran = json(
-        &live
-            .executed_report()
-            .map_err(|e| format!("executed report: {e}"))?,
-    )?;
-    if let Some(dir) = &settings.dump {
-        let write = |name: &str, text: String| {
-            std::fs::create_dir_all(dir)
-                .and_then(|()| std::fs::write(dir.join(name), text))
-                .map_err(|e| format!("--dump {}: {e}", dir.display()))
-        };
-        write("deck.toml", deck.toml.clone())?;
-        write("planned.json", planned.to_string())?;
-        write("ran.json", ran.to_string())?;
     }
     tally.went_ahead += handles
         .iter()
