@@ -293,6 +293,24 @@ fn soak_seed_5_and_6_findings_once_fixed_stay_fixed() {
     case_of_seed_stays_fixed(6, 18622);
 }
 
+/// Findings of seed 8 (20 000 cases, first run at 56b9e51), fixed: cases 14605 and 2479 (each
+/// failing at d3bfc39 too), internal errors. A controller latched a fault while its device stood
+/// idle under a paused statement; the resume handed that statement to it, and the controller
+/// refused it at once. Before that failure's event was handled, a reaction in the same instant
+/// handed the device more: the dispatcher refused to extend the failed move (`Finished`), so the
+/// engine began a new move where the refused one was to end. 14605: `arm1/2` ran `move arm1/2
+/// z=0dm` from 12.5 mm off, the engine took that for a drift of 30.8 mm, and its braking from there
+/// missed the exact start twice. 2479 (traced less far: its transcript has the same pause, fault
+/// on an idle device and resume) had `arm2` 159 mm off, explained by no drift. A move that ends
+/// before the motion handed to it is now left to its `Failed` event (`hand_over_streams`); both
+/// cases pass with that alone.
+#[test]
+fn soak_seed_8_findings_once_fixed_stay_fixed() {
+    for case in [14605, 2479] {
+        case_of_seed_stays_fixed(8, case);
+    }
+}
+
 /// Case `case` of `seed` (20 000 cases, drifts on), run on a thread with a deadline so a
 /// regression fails instead of hanging: no finding, and it ran to its end.
 fn case_of_seed_stays_fixed(seed: u64, case: u64) {

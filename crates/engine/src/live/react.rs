@@ -1447,6 +1447,16 @@ impl Shared {
             if let Some(stream) = st.streams[i].filter(|_| from >= now) {
                 match self.dispatcher.extend(stream.id, plan(from, stream.start)) {
                     Ok(()) => handed = true,
+                    // Ended before the motion handed to it (by the clock now, read after the
+                    // refusal: on a real one a move that just ended on time is no such case): it
+                    // failed — a controller faulted while idle refuses a move at once — and its
+                    // `Failed` event, still to come, finds the stream and makes the engine react
+                    // from where the body really is. Handed over now, a new move would begin
+                    // where the failed one was to end (soak seed 8, case 14605: `arm1/2` ran its
+                    // next statement from 12.5 mm off, which the engine took for a drift).
+                    Err(UpdateError::Finished { .. }) if stream.end > self.now() + SAME_TIME => {
+                        continue
+                    }
                     Err(UpdateError::Finished { .. } | UpdateError::Late { .. }) => {
                         st.streams[i] = None
                     }
