@@ -893,3 +893,64 @@ fn a_drift_that_shows_only_at_a_standstill_inside_a_stream_is_read_there() {
     let tolerance = out["tolerance"].as_f64().expect("a tolerance");
     assert!((tolerance - off).abs() < 1e-12, "{out}");
 }
+
+/// Controllers that latch a fault while their devices stand idle (the faults above all come
+/// mid-motion): liha's and roma's controllers fault at 0.1 s with nothing to do; at 0.2 s one
+/// request moves both. Each controller refuses its move at once, so each statement fails with its
+/// controller's fault and nothing of it runs: liha and roma stay where they stood. Asked again,
+/// both run to their targets from there (the refusal acknowledged the faults), and the timeline and
+/// what ran are one motion. (Soak seed 8's cases 14605 and 2479 add a second hand-over to such a
+/// device in the same instant, before its refusal is handled; only they reproduce that, in
+/// `soak_seed_8_findings_once_fixed_stay_fixed`.)
+#[test]
+fn statements_handed_to_controllers_that_faulted_while_idle_fail_and_nothing_of_them_runs() {
+    let (time, live) = live();
+    let home = |id: &str| live.simulated_controller(id).expect("simulated").position()[0];
+    let (liha0, roma0) = (home("liha"), home("roma"));
+    for id in ["liha", "roma"] {
+        live.simulated_controller(id)
+            .expect("simulated")
+            .inject_fault(InjectedFault {
+                time: 0.1,
+                axis: Some(0),
+                kind: InjectedKind::Drive,
+                reason: format!("{id} faulted while idle"),
+            });
+    }
+    time.advance_to(0.2);
+    let (liha1, roma1) = (liha0 + 40.0, roma0 + 30.0);
+    let request = format!("move liha x={liha1}mm; move roma x={roma1}mm");
+    let moves = live.submit(&request).expect("the request plans");
+    time.run_until_idle();
+    for (h, id) in moves.iter().zip(["liha", "roma"]) {
+        match h.try_outcome() {
+            Some(Err(MoveFailure::Failed { reason, .. })) => match *reason {
+                MoveReason::Stopped {
+                    ref body,
+                    cause:
+                        StopCause::Failed {
+                            cause: FailCause::ControllerRejected { ref message },
+                            ..
+                        },
+                    ..
+                } => {
+                    assert_eq!(body, id);
+                    assert!(
+                        message.contains(&format!("{id} faulted while idle")),
+                        "{message}"
+                    );
+                }
+                ref other => panic!("{}: failed for another reason: {other}", h.id()),
+            },
+            other => panic!("{}: expected the refusal, got {other:?}", h.id()),
+        }
+    }
+    assert_eq!((home("liha"), home("roma")), (liha0, roma0), "nothing ran");
+    let again = live.submit(&request).expect("the request plans again");
+    time.run_until_idle();
+    for h in &again {
+        h.wait().expect("runs once the faults are acknowledged");
+    }
+    assert!((home("liha") - liha1).abs() < 1e-9 && (home("roma") - roma1).abs() < 1e-9);
+    finish_and_check(&time, &live);
+}
