@@ -311,6 +311,19 @@ fn soak_seed_8_findings_once_fixed_stay_fixed() {
     }
 }
 
+/// Finding of seed 9 (20 000 cases, first run at 970b3b3), fixed: case 1641 (failing at d3bfc39
+/// too), `ObjectOverlap [arm1/1, box3]` of 0.91 mm in the engine's timeline. `arm1` faulted at
+/// 1.408 s while carrying `arm1/1` along a path that rises over `box3` and pushing `arm1/2` and
+/// `arm1/3` ahead on the beam; the arm braked 62 mm by its own stop. The channel braked by its own
+/// stop stayed below the box's top inside its footprint; braked along the path's tangent over the
+/// arm's braking (0.33 s) it would have cleared the box, but ran into the channels it pushed, which
+/// braked by their own stops, so that braking was not kept. Now the pushed bodies are given their
+/// pusher's longer braking too when the path's alone meets something (`coherent_durations`).
+#[test]
+fn soak_seed_9_findings_once_fixed_stay_fixed() {
+    case_of_seed_stays_fixed(9, 1641);
+}
+
 /// Case `case` of `seed` (20 000 cases, drifts on), run on a thread with a deadline so a
 /// regression fails instead of hanging: no finding, and it ran to its end.
 fn case_of_seed_stays_fixed(seed: u64, case: u64) {

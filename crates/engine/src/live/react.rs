@@ -628,7 +628,51 @@ impl Shared {
                 own[b.index()] = Some((motion_end(st.tl.own(b)) - te).max(0.0));
             }
         }
-        let mut common = own.clone();
+        // Braking longer goes further along the tangent: kept only if it stays within the axes'
+        // ranges and meets nothing, whether every other body runs on or brakes from now by its
+        // own stop too (a later round of the cascade may stop it: a channel pushed ahead on the
+        // beam brakes by its own stop, and brake-safe following counted on its pusher's own stop
+        // as well; soak seed 2, case 2289). Otherwise each device brakes by its own stop.
+        let clear = |over: &Vec<f64>| {
+            [false, true].into_iter().all(|others_brake| {
+                self.braking_meets(st, bodies, over, now, others_brake)
+                    .is_ok_and(|m| m == Some(false))
+            })
+        };
+        let Some(over) = self.common_over(st, bodies, &own, now, false) else {
+            return none;
+        };
+        if clear(&over) {
+            return over;
+        }
+        // It meets something: once more with the bodies the statements push or move aside
+        // braking as long as their pushers (soak seed 9, case 1641: an arm faulted on its way over
+        // a box; its channel, braked by its own stop, stayed 0.9 mm inside the box, and braked
+        // along its path's tangent over the arm's braking, it ran into the channels it pushed
+        // ahead on the beam, which braked by their own stops; braked as long as it, they keep
+        // ahead of it).
+        match self.common_over(st, bodies, &own, now, true) {
+            Some(wider) if clear(&wider) => wider,
+            _ => none,
+        }
+    }
+
+    /// The braking duration of each of `bodies` over the longest coordinated stop of every
+    /// statement path it runs on at `now` (`own`: per body, its own stop's duration, or its
+    /// modelled braking's), 0 where its own stop is kept; `None` when none brakes longer. A path is
+    /// the statement's device and the bodies carrying it, and with `with_pushed` also the bodies
+    /// the statement pushes or moves aside then.
+    fn common_over(
+        &self,
+        st: &LiveState,
+        bodies: &[BodyId],
+        own: &[Option<f64>],
+        now: f64,
+        with_pushed: bool,
+    ) -> Option<Vec<f64>> {
+        let scene = self.scene();
+        let n = scene.bodies.len();
+        let mut common = own.to_vec();
         let paths: Vec<Vec<BodyId>> = st
             .stmts
             .iter()
@@ -636,7 +680,9 @@ impl Shared {
             .map(|s| {
                 // The addressed device and the bodies carrying it run its path; bodies it pushes
                 // or moves aside run their own, brake-safe each on its own stop.
-                let on_path = |b: BodyId| s.device.is_some_and(|d| scene.chain(d).any(|c| c == b));
+                let on_path = |b: BodyId| {
+                    with_pushed || s.device.is_some_and(|d| scene.chain(d).any(|c| c == b))
+                };
                 let mut members: Vec<BodyId> = s
                     .spans
                     .iter()
@@ -651,7 +697,7 @@ impl Shared {
             .filter(|m| m.len() >= 2)
             .collect();
         if paths.is_empty() {
-            return none;
+            return None;
         }
         for _ in 0..=n {
             let mut changed = false;
@@ -685,23 +731,7 @@ impl Shared {
                 }
             })
             .collect();
-        if over.iter().all(|&d| d == 0.0) {
-            return none;
-        }
-        // Braking longer goes further along the tangent: kept only if it stays within the axes'
-        // ranges and meets nothing, whether every other body runs on or brakes from now by its
-        // own stop too (a later round of the cascade may stop it: a channel pushed ahead on the
-        // beam brakes by its own stop, and brake-safe following counted on its pusher's own stop
-        // as well; soak seed 2, case 2289). Otherwise each device brakes by its own stop.
-        let clear = |others_brake: bool| {
-            self.braking_meets(st, bodies, &over, now, others_brake)
-                .is_ok_and(|m| m == Some(false))
-        };
-        if clear(false) && clear(true) {
-            over
-        } else {
-            none
-        }
+        (!over.iter().all(|&d| d == 0.0)).then_some(over)
     }
 
     /// How long what is left of `b`'s braking over a common duration lasts from `te`, if `b`
