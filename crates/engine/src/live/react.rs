@@ -603,8 +603,10 @@ impl Shared {
     /// statement at `now` (planned, lost or paused: not ended) form a path; each
     /// brakes over the longest coordinated stop of its path, `braked` bodies (stopped from `now`
     /// already, their braking in the timeline) counting with theirs. Kept only when the braking
-    /// of all `bodies` over those durations meets nothing within its time, or when their own
-    /// stops would meet something too (then the path's tangent is the better guess).
+    /// of all `bodies` over those durations stays within the axes' ranges and meets nothing
+    /// within its time, whether the other bodies run on or brake by their own stops; if it meets
+    /// something, tried once more with the bodies the statements push or move aside braking as
+    /// long as their pushers; else every body brakes by its own stop.
     fn coherent_durations(
         &self,
         st: &LiveState,
@@ -679,7 +681,8 @@ impl Shared {
             .filter(|s| matches!(s.phase, Phase::Planned | Phase::Lost | Phase::Paused { .. }))
             .map(|s| {
                 // The addressed device and the bodies carrying it run its path; bodies it pushes
-                // or moves aside run their own, brake-safe each on its own stop.
+                // or moves aside run their own, brake-safe each on its own stop, unless they are
+                // asked to brake with it (`with_pushed`).
                 let on_path = |b: BodyId| {
                     with_pushed || s.device.is_some_and(|d| scene.chain(d).any(|c| c == b))
                 };
