@@ -586,12 +586,12 @@ fn live_phase(
     time.run_until_idle();
 
     let planned = json(&live.report())?;
-    let ran = json(
-        &live
-            .executed_report()
-            .map_err(|e| format!("executed report: {e}"))?,
-    )?;
-    // Written before any check, so a failing case can be read whatever failed.
+    let ran = live
+        .executed_report()
+        .map_err(|e| format!("executed report: {e}"))
+        .and_then(|r| json(&r));
+    // Written before any check, so a failing case can be read whatever failed (the report of
+    // what ran too, when it could be made).
     if let Some(dir) = &settings.dump {
         let write = |name: &str, text: String| {
             std::fs::create_dir_all(dir)
@@ -600,8 +600,11 @@ fn live_phase(
         };
         write("deck.toml", deck.toml.clone())?;
         write("planned.json", planned.to_string())?;
-        write("ran.json", ran.to_string())?;
+        if let Ok(ran) = &ran {
+            write("ran.json", ran.to_string())?;
+        }
     }
+    let ran = ran?;
     // Every handle resolved, exactly as the report of what ran says.
     let mut by_outcome: BTreeMap<String, u64> = BTreeMap::new();
     for h in &handles {
