@@ -324,6 +324,21 @@ fn soak_seed_9_findings_once_fixed_stay_fixed() {
     case_of_seed_stays_fixed(9, 1641);
 }
 
+/// Findings of seed 10 (20 000 cases, first run at 633458a), fixed: cases 10050 and 15134 (each
+/// failing at d3bfc39 too). `take arm0/g/1 plate0; move plate0, site0` while the gripper held the
+/// plate already: the transfer puts it down at 5.631 s and the take grips it again at 7.589 s.
+/// A fault at 4.169 s stopped the transfer before it let go — its release was taken back, the plate
+/// still held — while the take's grip stayed: two holds of one plate, an internal error of the
+/// reaction that failed every open statement and left the report of what ran impossible to make.
+/// A grip of an object planned after a release taken back is now taken back too
+/// (`take_back_carries`).
+#[test]
+fn soak_seed_10_findings_once_fixed_stay_fixed() {
+    for case in [10050, 15134] {
+        case_of_seed_stays_fixed(10, case);
+    }
+}
+
 /// Case `case` of `seed` (20 000 cases, drifts on), run on a thread with a deadline so a
 /// regression fails instead of hanging: no finding, and it ran to its end.
 fn case_of_seed_stays_fixed(seed: u64, case: u64) {

@@ -1139,6 +1139,7 @@ impl Shared {
     ) -> Result<Vec<crate::timeline::Carry>, EngineError> {
         let mut changed = false;
         let mut removed = Vec::new();
+        let mut kept_held = Vec::new();
         let LiveState { stmts, tl, .. } = st;
         for s in stmts.iter_mut() {
             if matches!(s.phase, Phase::Planned | Phase::Ended(_)) {
@@ -1172,8 +1173,35 @@ impl Shared {
                     c.until = None;
                     c.exempt[1] = f64::INFINITY;
                 }
+                kept_held.push((o, until));
                 s.release = None;
                 changed = true;
+            }
+        }
+        // A grip of the object planned after a release taken back would take what is still held
+        // (soak seed 10, cases 10050 and 15134: `move plate0, site0` was stopped before letting
+        // go, while `take arm0/g/1 plate0` was planned to take the plate again where it was put:
+        // two holds of one plate, an internal error of the reaction). Taken back too, whatever
+        // the statement's state; one still planned is planned again.
+        for s in stmts.iter_mut() {
+            let Some((o, from)) = s.grip else { continue };
+            let after = kept_held
+                .iter()
+                .any(|&(k, until)| k == o && from > until - SAME_TIME);
+            if !after || s.phase == Phase::Ended(Outcome::Done) {
+                continue;
+            }
+            if let Some(i) = tl
+                .carries
+                .iter()
+                .position(|c| c.object == o && c.from == from)
+            {
+                removed.push(tl.carries.remove(i));
+            }
+            s.grip = None;
+            s.release = None;
+            if s.phase == Phase::Planned {
+                s.phase = Phase::Lost;
             }
         }
         if changed {
