@@ -1153,16 +1153,8 @@ impl Shared {
             else {
                 continue;
             };
-            if let Some((o, from)) = s.grip.filter(|g| g.1 > cut + SAME_TIME) {
-                if let Some(i) = tl
-                    .carries
-                    .iter()
-                    .position(|c| c.object == o && c.from == from)
-                {
-                    removed.push(tl.carries.remove(i));
-                }
-                s.grip = None;
-                s.release = None;
+            if s.grip.is_some_and(|g| g.1 > cut + SAME_TIME) {
+                removed.extend(take_back_grip(&mut tl.carries, s));
                 changed = true;
             } else if let Some((o, until)) = s.release.filter(|r| r.1 > cut + SAME_TIME) {
                 if let Some(c) = tl
@@ -1191,15 +1183,7 @@ impl Shared {
             if !after || s.phase == Phase::Ended(Outcome::Done) {
                 continue;
             }
-            if let Some(i) = tl
-                .carries
-                .iter()
-                .position(|c| c.object == o && c.from == from)
-            {
-                removed.push(tl.carries.remove(i));
-            }
-            s.grip = None;
-            s.release = None;
+            removed.extend(take_back_grip(&mut tl.carries, s));
             if s.phase == Phase::Planned {
                 s.phase = Phase::Lost;
             }
@@ -1581,6 +1565,20 @@ impl Shared {
         }
         Ok(refused)
     }
+}
+
+/// Takes back `s`'s grip (and with it its release): the statement grips nothing, and the hold
+/// it would have made leaves the carries (returned, if it was there).
+fn take_back_grip(
+    carries: &mut Vec<crate::timeline::Carry>,
+    s: &mut Stmt,
+) -> Option<crate::timeline::Carry> {
+    let (o, from) = s.grip.take()?;
+    s.release = None;
+    let i = carries
+        .iter()
+        .position(|c| c.object == o && c.from == from)?;
+    Some(carries.remove(i))
 }
 
 /// Where a body is along its fastest own axis' direction of travel at `t` (position times the sign
